@@ -1,0 +1,243 @@
+//! Contact resolution: no body ends a sub-step inside another or outside the arena.
+//!
+//! Contacts are kinematic (positional projection, Gauss–Seidel): walls never move; a robot
+//! and the object it holds form one rigid shape; robots push free objects fully out of their
+//! way; robot–robot and object–object overlaps are shared half and half. A second phase then
+//! treats free objects as fixed and moves robots back, so an object pinned against a wall
+//! or another object blocks the robot instead of being driven into it.
+
+use crate::world::World;
+
+/// Iterations of each phase (early exit once no overlap is found).
+const ITERATIONS: usize = 12;
+/// Iterations of the blocking phase, which converges more slowly in jammed scenes.
+const BLOCK_ITERATIONS: usize = 100;
+/// Bodies are separated to this gap, m, so rounding never leaves them touching-overlapping.
+const SKIN: f64 = 1e-9;
+
+/// A circle of a robot's compound shape: centre offset from the robot centre and radius.
+#[derive(Clone, Copy)]
+struct Part {
+    dx: f64,
+    dy: f64,
+    r: f64,
+}
+
+/// Shift that keeps the circle (x, y, r) inside [0, lx] × [0, ly].
+#[inline]
+fn wall_shift(x: f64, y: f64, r: f64, lx: f64, ly: f64) -> (f64, f64) {
+    let sx = if x - r < 0.0 {
+        r - x + SKIN
+    } else if x + r > lx {
+        lx - r - x - SKIN
+    } else {
+        0.0
+    };
+    let sy = if y - r < 0.0 {
+        r - y + SKIN
+    } else if y + r > ly {
+        ly - r - y - SKIN
+    } else {
+        0.0
+    };
+    (sx, sy)
+}
+
+/// If circles overlap, the unit normal from a to b and the penetration depth.
+#[inline]
+fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64, f64, f64)> {
+    let dx = bx - ax;
+    let dy = by - ay;
+    let rr = ar + br;
+    let d2 = dx * dx + dy * dy;
+    if d2 >= rr * rr {
+        return None;
+    }
+    let d = d2.sqrt();
+    if d < 1e-12 {
+        Some((1.0, 0.0, rr + SKIN))
+    } else {
+        Some((dx / d, dy / d, rr - d + SKIN))
+    }
+}
+
+impl World {
+    fn parts(&self, i: usize) -> ([Part; 2], usize) {
+        let r = &self.robots[i];
+        let body = Part {
+            dx: 0.0,
+            dy: 0.0,
+            r: self.cfg.robot.radius,
+        };
+        match r.held {
+            Some(k) => {
+                let o = &self.objects[k];
+                (
+                    [
+                        body,
+                        Part {
+                            dx: o.x - r.x,
+                            dy: o.y - r.y,
+                            r: self.cfg.arena.object_radius,
+                        },
+                    ],
+                    2,
+                )
+            }
+            None => ([body, body], 1),
+        }
+    }
+
+    fn shift_robot(&mut self, i: usize, sx: f64, sy: f64) {
+        let r = &mut self.robots[i];
+        r.x += sx;
+        r.y += sy;
+        if let Some(k) = r.held {
+            self.objects[k].x += sx;
+            self.objects[k].y += sy;
+        }
+    }
+
+    /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
+    fn robot_walls(&mut self, i: usize) -> bool {
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+        let (parts, n) = self.parts(i);
+        let (rx, ry) = (self.robots[i].x, self.robots[i].y);
+        let (mut sx, mut sy) = (0.0f64, 0.0f64);
+        for p in &parts[..n] {
+            let (px, py) = wall_shift(rx + p.dx, ry + p.dy, p.r, lx, ly);
+            if px.abs() > sx.abs() {
+                sx = px;
+            }
+            if py.abs() > sy.abs() {
+                sy = py;
+            }
+        }
+        if sx != 0.0 || sy != 0.0 {
+            self.shift_robot(i, sx, sy);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// Separates robots `i` and `j`, half each; returns whether they overlapped.
+    fn robot_robot(&mut self, i: usize, j: usize) -> bool {
+        let (pi, ni) = self.parts(i);
+        let (pj, nj) = self.parts(j);
+        let mut any = false;
+        for a in &pi[..ni] {
+            for b in &pj[..nj] {
+                let (ri, rj) = (&self.robots[i], &self.robots[j]);
+                if let Some((nx, ny, depth)) =
+                    overlap(ri.x + a.dx, ri.y + a.dy, a.r, rj.x + b.dx, rj.y + b.dy, b.r)
+                {
+                    let h = 0.5 * depth;
+                    self.shift_robot(i, -nx * h, -ny * h);
+                    self.shift_robot(j, nx * h, ny * h);
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    /// Free object `k` against robot `i`: the object moves (`push`) or the robot does.
+    fn robot_object(&mut self, i: usize, k: usize, push: bool) -> bool {
+        let (parts, n) = self.parts(i);
+        let ro = self.cfg.arena.object_radius;
+        let mut any = false;
+        for p in &parts[..n] {
+            let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
+            let o = &self.objects[k];
+            if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
+                if push {
+                    let o = &mut self.objects[k];
+                    o.x += nx * depth;
+                    o.y += ny * depth;
+                } else {
+                    self.shift_robot(i, -nx * depth, -ny * depth);
+                }
+                any = true;
+            }
+        }
+        any
+    }
+
+    fn objects_pass(&mut self) -> bool {
+        let ro = self.cfg.arena.object_radius;
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+        let mut any = false;
+        let m = self.objects.len();
+        for a in 0..m {
+            if self.objects[a].held_by.is_some() {
+                continue;
+            }
+            for b in a + 1..m {
+                if self.objects[b].held_by.is_some() {
+                    continue;
+                }
+                let (oa, ob) = (&self.objects[a], &self.objects[b]);
+                if let Some((nx, ny, depth)) = overlap(oa.x, oa.y, ro, ob.x, ob.y, ro) {
+                    let h = 0.5 * depth;
+                    self.objects[a].x -= nx * h;
+                    self.objects[a].y -= ny * h;
+                    self.objects[b].x += nx * h;
+                    self.objects[b].y += ny * h;
+                    any = true;
+                }
+            }
+        }
+        for o in self.objects.iter_mut().filter(|o| o.held_by.is_none()) {
+            let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
+            if sx != 0.0 || sy != 0.0 {
+                o.x += sx;
+                o.y += sy;
+                any = true;
+            }
+        }
+        any
+    }
+
+    fn robots_pass(&mut self, push_objects: bool) -> bool {
+        let mut any = false;
+        let n = self.robots.len();
+        for i in 0..n {
+            any |= self.robot_walls(i);
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                any |= self.robot_robot(i, j);
+            }
+        }
+        for i in 0..n {
+            for k in 0..self.objects.len() {
+                if self.objects[k].held_by.is_none() {
+                    any |= self.robot_object(i, k, push_objects);
+                }
+            }
+        }
+        for i in 0..n {
+            any |= self.robot_walls(i);
+        }
+        any
+    }
+
+    /// Resolves all overlaps (see the module docs).
+    pub(crate) fn resolve_contacts(&mut self) {
+        for _ in 0..ITERATIONS {
+            let robots = self.robots_pass(true);
+            let objects = self.objects_pass();
+            if !robots && !objects {
+                return;
+            }
+        }
+        for _ in 0..BLOCK_ITERATIONS {
+            let objects = self.objects_pass();
+            let robots = self.robots_pass(false);
+            if !robots && !objects {
+                return;
+            }
+        }
+    }
+}

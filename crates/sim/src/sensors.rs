@@ -1,0 +1,249 @@
+//! The 21 sensor inputs of a robot, in SPEC order, with their noise models.
+//!
+//! | index | inputs | sensor |
+//! |---|---|---|
+//! | 0–6 | s1–s7 | infrared rays at the configured angles (default −65.5° … +65.3°) |
+//! | 7–14 | s8–s15 | LiDAR sectors centred at 0°, 45°, …, 315° (CCW from the heading) |
+//! | 15–18 | s16–s19 | ground sensors at the configured robot-frame positions |
+//! | 19 | s20 | quantised light direction |
+//! | 20 | s21 | grasp flag |
+//!
+//! Reading the sensors draws noise from the world's RNG, so it takes `&mut World`; it
+//! never changes the physical state.
+
+use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
+
+use rand::RngExt;
+use rand_distr::StandardNormal;
+
+use crate::arena::{ray_to_circle, ray_to_walls};
+use crate::world::{wrap_angle, World};
+
+/// Number of network inputs.
+pub const N_INPUTS: usize = 21;
+/// Index of the first IR input.
+pub const IR: usize = 0;
+/// Index of the first LiDAR input.
+pub const LIDAR: usize = 7;
+/// Index of the first ground-sensor input.
+pub const GROUND: usize = 15;
+/// Index of the light-direction input.
+pub const LIGHT: usize = 19;
+/// Index of the grasp-flag input.
+pub const GRASP: usize = 20;
+/// Number of LiDAR sectors (45° each).
+pub const LIDAR_SECTORS: usize = 8;
+
+/// Half-width of a LiDAR sector, rad (22.5°).
+const SECTOR_HALF: f64 = FRAC_PI_8;
+
+/// Minimum range over the directions of a sector to an infinite wall line whose normal
+/// points at bearing `phi` (relative to the sector's frame) at perpendicular distance `d`.
+#[inline]
+fn sector_wall(d: f64, delta: f64) -> f64 {
+    let off = delta.abs() - SECTOR_HALF;
+    if off <= 0.0 {
+        d
+    } else if off < FRAC_PI_2 {
+        d / off.cos()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Minimum range over a sector's directions to a circle at distance `dist`, angular offset
+/// `delta` from the sector centre, radius `r`.
+#[inline]
+fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
+    if dist <= r {
+        return 0.0;
+    }
+    let off = delta.abs() - SECTOR_HALF;
+    if off <= 0.0 {
+        return dist - r;
+    }
+    if off >= FRAC_PI_2 {
+        return f64::INFINITY;
+    }
+    let (s, c) = off.sin_cos();
+    let perp = dist * s;
+    if perp >= r {
+        f64::INFINITY
+    } else {
+        dist * c - (r * r - perp * perp).sqrt()
+    }
+}
+
+impl World {
+    /// The 21 sensor readings of robot `robot`, in SPEC order (see the module docs).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn observe(&mut self, robot: usize) -> [f64; N_INPUTS] {
+        let mut out = [0.0; N_INPUTS];
+        self.read_ir(robot, &mut out);
+        self.read_lidar(robot, &mut out);
+        self.read_ground(robot, &mut out);
+        out[LIGHT] = self.read_light(robot);
+        out[GRASP] = if self.robots[robot].held.is_some() {
+            1.0
+        } else {
+            0.0
+        };
+        out
+    }
+
+    fn gauss(&mut self, sd: f64) -> f64 {
+        if sd > 0.0 {
+            let z: f64 = self.rng.sample(StandardNormal);
+            sd * z
+        } else {
+            0.0
+        }
+    }
+
+    fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let cfg = &self.cfg;
+        let me = &self.robots[robot];
+        let (s, c) = me.theta.sin_cos();
+        let rr = cfg.robot.radius;
+        let ro = cfg.arena.object_radius;
+        let range = cfg.sensors.ir_range;
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        for (k, d) in cfg.ir_dirs.iter().enumerate() {
+            let ux = c * d[0] - s * d[1];
+            let uy = s * d[0] + c * d[1];
+            let ox = me.x + rr * ux;
+            let oy = me.y + rr * uy;
+            let mut best = ray_to_walls(ox, oy, ux, uy, lx, ly);
+            for (j, other) in self.robots.iter().enumerate() {
+                if j == robot {
+                    continue;
+                }
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                    best = best.min(t);
+                }
+            }
+            for o in &self.objects {
+                if o.held_by == Some(robot) {
+                    continue;
+                }
+                let wx = o.x - ox;
+                let wy = o.y - oy;
+                // Cheap reject: farther than range + radius.
+                if wx * wx + wy * wy > (range + ro) * (range + ro) {
+                    continue;
+                }
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                    best = best.min(t);
+                }
+            }
+            out[k] = if best <= range {
+                (-cfg.sensors.ir_decay * best).exp()
+            } else {
+                0.0
+            };
+        }
+        let sd = self.cfg.sensors.ir_noise_sd;
+        if sd > 0.0 {
+            for v in &mut out[..7] {
+                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
+            }
+        }
+    }
+
+    fn read_lidar(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let cfg = &self.cfg;
+        let me = &self.robots[robot];
+        let cap = cfg.sensors.lidar_range;
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        // Perpendicular distances and normal bearings (relative to heading) of the walls.
+        let walls = [
+            (lx - me.x, -me.theta),
+            (me.y, -FRAC_PI_2 - me.theta),
+            (me.x, PI - me.theta),
+            (ly - me.y, FRAC_PI_2 - me.theta),
+        ];
+        for sector in 0..LIDAR_SECTORS {
+            let centre = sector as f64 * (PI / 4.0);
+            let mut best = cap;
+            for &(d, phi) in &walls {
+                if d < best {
+                    best = best.min(sector_wall(d, wrap_angle(phi - centre)));
+                }
+            }
+            for (j, other) in self.robots.iter().enumerate() {
+                if j == robot {
+                    continue;
+                }
+                let dx = other.x - me.x;
+                let dy = other.y - me.y;
+                let dist = dx.hypot(dy);
+                if dist - cfg.robot.radius >= best {
+                    continue;
+                }
+                let bearing = dy.atan2(dx) - me.theta;
+                best = best.min(sector_circle(
+                    dist,
+                    wrap_angle(bearing - centre),
+                    cfg.robot.radius,
+                ));
+            }
+            out[LIDAR + sector] = best.min(cap) / cap;
+        }
+        let sd = self.cfg.sensors.lidar_noise_sd;
+        if sd > 0.0 {
+            for k in LIDAR..LIDAR + LIDAR_SECTORS {
+                out[k] = (out[k] + self.gauss(sd)).clamp(0.0, 1.0);
+            }
+        }
+    }
+
+    fn read_ground(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let me = &self.robots[robot];
+        let (s, c) = me.theta.sin_cos();
+        let (x, y) = (me.x, me.y);
+        let p = self.cfg.sensors.ground_correct_prob;
+        for k in 0..4 {
+            let [f, l] = self.cfg.sensors.ground_positions[k];
+            let gx = x + c * f - s * l;
+            let _gy = y + s * f + c * l;
+            let truth = self.cfg.arena.area_of(gx).index();
+            let area = if p >= 1.0 || self.rng.random::<f64>() < p {
+                truth
+            } else {
+                let u: f64 = self.rng.random();
+                let cdf = &self.cfg.ground_misread_cdf[truth];
+                cdf.iter().position(|&c| u < c).unwrap_or(3)
+            };
+            out[GROUND + k] = self.cfg.arena.area_codes[area];
+        }
+    }
+
+    fn read_light(&self, robot: usize) -> f64 {
+        let me = &self.robots[robot];
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for l in &self.cfg.arena.lights {
+            let dx = l[0] - me.x;
+            let dy = l[1] - me.y;
+            let d2 = dx * dx + dy * dy;
+            let w = 1.0 / (d2 * d2.sqrt());
+            fx += dx * w;
+            fy += dy * w;
+        }
+        let (s, c) = me.theta.sin_cos();
+        // Into the robot frame: forward, left.
+        let f = c * fx + s * fy;
+        let l = -s * fx + c * fy;
+        let codes = &self.cfg.sensors.light_codes;
+        if f >= l.abs() {
+            codes[0]
+        } else if -f >= l.abs() {
+            codes[3]
+        } else if l > 0.0 {
+            codes[2]
+        } else {
+            codes[1]
+        }
+    }
+}

@@ -1,0 +1,342 @@
+//! The world: robots, objects, and the control step that advances them.
+//!
+//! `World::step` runs one control period: robot kinematics with acceleration limits and
+//! object sliding over `substeps` physics sub-steps, contact resolution after each, then
+//! grasping. It never fails and never does IO; all randomness (sensor noise) comes from the
+//! world's own explicitly seeded RNG.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::arena::Area;
+use crate::params::WorldConfig;
+
+/// What a robot is evolved for; decides its pick and drop areas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Role {
+    /// Carries objects all the way: picks in the source, drops in the nest.
+    Generalist,
+    /// Picks in the source, drops on the slope.
+    Dropper,
+    /// Picks in the cache, drops in the nest.
+    Collector,
+}
+
+impl Role {
+    /// All roles.
+    pub const ALL: [Role; 3] = [Role::Generalist, Role::Dropper, Role::Collector];
+
+    /// Area in which this role can pick an object up.
+    pub fn pick_area(self) -> Area {
+        match self {
+            Role::Generalist | Role::Dropper => Area::Source,
+            Role::Collector => Area::Cache,
+        }
+    }
+
+    /// Area on entering which this role releases its object.
+    pub fn drop_area(self) -> Area {
+        match self {
+            Role::Generalist | Role::Collector => Area::Nest,
+            Role::Dropper => Area::Slope,
+        }
+    }
+
+    /// Lower-case name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Generalist => "generalist",
+            Role::Dropper => "dropper",
+            Role::Collector => "collector",
+        }
+    }
+}
+
+impl std::fmt::Display for Role {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Position and heading: x, y in m, θ in rad (0 = +x, CCW).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Pose {
+    /// x, m.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// Heading, rad.
+    pub theta: f64,
+}
+
+/// Motor command of one robot: the two network outputs y₁, y₂ ∈ [−1, 1].
+///
+/// Values outside [−1, 1] are clamped; a non-finite value counts as 0.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Command {
+    /// y₁: forward speed fraction (negative values mean stop: no reversing).
+    pub linear: f64,
+    /// y₂: turning rate fraction (positive = CCW).
+    pub angular: f64,
+}
+
+/// A robot's state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Robot {
+    /// Centre x, m.
+    pub x: f64,
+    /// Centre y, m.
+    pub y: f64,
+    /// Heading, rad, kept in (−π, π].
+    pub theta: f64,
+    /// Current forward speed, m/s.
+    pub v: f64,
+    /// Current turning rate, rad/s.
+    pub omega: f64,
+    /// Role (pick and drop areas).
+    pub role: Role,
+    /// Index of the held object, if any.
+    pub held: Option<usize>,
+}
+
+impl Robot {
+    /// The robot's pose.
+    pub fn pose(&self) -> Pose {
+        Pose {
+            x: self.x,
+            y: self.y,
+            theta: self.theta,
+        }
+    }
+}
+
+/// An object's state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Centre x, m.
+    pub x: f64,
+    /// Centre y, m.
+    pub y: f64,
+    /// Downhill (−x) sliding speed, m/s, ≥ 0.
+    pub slide_speed: f64,
+    /// Index of the robot holding it, if any.
+    pub held_by: Option<usize>,
+}
+
+/// The simulated foraging arena with its robots and objects.
+#[derive(Clone, Debug)]
+pub struct World {
+    pub(crate) cfg: WorldConfig,
+    pub(crate) robots: Vec<Robot>,
+    pub(crate) objects: Vec<Object>,
+    pub(crate) steps: u64,
+    pub(crate) rng: ChaCha8Rng,
+    /// Scratch: object abscissae after free sliding, before the sub-step's contacts.
+    pub(crate) x_before: Vec<f64>,
+}
+
+#[inline]
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI {
+        a - TAU * ((a + PI) / TAU).floor()
+    } else if a <= -PI {
+        a + TAU * ((PI - a) / TAU).floor()
+    } else {
+        a
+    }
+}
+
+#[inline]
+fn clean(u: f64) -> f64 {
+    if u.is_finite() {
+        u.clamp(-1.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+impl World {
+    /// An empty world; `noise_seed` seeds the sensor-noise RNG.
+    pub fn new(cfg: WorldConfig, noise_seed: u64) -> World {
+        World {
+            cfg,
+            robots: Vec::new(),
+            objects: Vec::new(),
+            steps: 0,
+            rng: ChaCha8Rng::seed_from_u64(noise_seed),
+            x_before: Vec::new(),
+        }
+    }
+
+    /// The validated configuration.
+    pub fn config(&self) -> &WorldConfig {
+        &self.cfg
+    }
+
+    /// The robots, in the order they were added.
+    pub fn robots(&self) -> &[Robot] {
+        &self.robots
+    }
+
+    /// The objects, in the order they were added.
+    pub fn objects(&self) -> &[Object] {
+        &self.objects
+    }
+
+    /// Control steps done so far.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.cfg.robot.control_period
+    }
+
+    /// Number of objects whose centre is in each area, indexed by [`Area::index`]
+    /// (held objects count where they are).
+    pub fn objects_per_area(&self) -> [usize; 4] {
+        let mut n = [0; 4];
+        for o in &self.objects {
+            n[self.cfg.arena.area_of(o.x).index()] += 1;
+        }
+        n
+    }
+
+    /// Number of objects whose centre is in `area`.
+    pub fn count_in(&self, area: Area) -> usize {
+        self.objects_per_area()[area.index()]
+    }
+
+    /// Advances one control period. `commands[i]` drives robot `i`; a robot without a
+    /// command stops (command 0, 0).
+    pub fn step(&mut self, commands: &[Command]) {
+        let dt = self.cfg.dt;
+        for _ in 0..self.cfg.robot.substeps {
+            self.move_robots(commands, dt);
+            let sliding = self.slide_objects(dt);
+            if sliding {
+                self.x_before.clear();
+                self.x_before.extend(self.objects.iter().map(|o| o.x));
+            }
+            self.resolve_contacts();
+            if sliding {
+                self.settle_slide_speeds(dt);
+            }
+        }
+        if self.update_grasps() {
+            self.resolve_contacts();
+        }
+        self.steps += 1;
+    }
+
+    fn move_robots(&mut self, commands: &[Command], dt: f64) {
+        let rp = &self.cfg.robot;
+        let dv = rp.linear_accel_max * dt;
+        let dw = rp.angular_accel_max * dt;
+        let hold = self.cfg.hold_distance;
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            let c = commands.get(i).copied().unwrap_or_default();
+            let v_target = rp.v_max * clean(c.linear).max(0.0);
+            let w_target = rp.omega_max * clean(c.angular);
+            r.v += (v_target - r.v).clamp(-dv, dv);
+            r.omega += (w_target - r.omega).clamp(-dw, dw);
+            let mid = r.theta + 0.5 * r.omega * dt;
+            let (s, co) = mid.sin_cos();
+            r.x += r.v * co * dt;
+            r.y += r.v * s * dt;
+            r.theta = wrap_angle(r.theta + r.omega * dt);
+            if let Some(k) = r.held {
+                let (s, co) = r.theta.sin_cos();
+                let o = &mut self.objects[k];
+                o.x = r.x + hold * co;
+                o.y = r.y + hold * s;
+            }
+        }
+    }
+
+    /// Moves free objects by their sliding speed; returns whether any moved.
+    fn slide_objects(&mut self, dt: f64) -> bool {
+        let a = &self.cfg.arena;
+        let mut any = false;
+        for o in self.objects.iter_mut().filter(|o| o.held_by.is_none()) {
+            let before = o.slide_speed;
+            if a.area_of(o.x) == Area::Slope {
+                o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
+            } else if o.slide_speed > 0.0 {
+                o.slide_speed = (o.slide_speed - a.cache_friction * dt).max(0.0);
+            } else {
+                continue;
+            }
+            o.x -= 0.5 * (before + o.slide_speed) * dt;
+            any = true;
+        }
+        any
+    }
+
+    /// After contacts, a free object slides no faster than it actually moved downhill in
+    /// the sub-step: an obstacle in its way slows or stops it.
+    fn settle_slide_speeds(&mut self, dt: f64) {
+        for (o, &xb) in self.objects.iter_mut().zip(&self.x_before) {
+            if o.held_by.is_some() || o.slide_speed <= 0.0 {
+                continue;
+            }
+            let pushed_back = o.x - xb;
+            if pushed_back > 1e-12 {
+                let kept = 1.0 - pushed_back / (o.slide_speed * dt);
+                o.slide_speed *= kept.clamp(0.0, 1.0);
+            }
+        }
+    }
+
+    /// Release then pick, at the end of a control step. Returns whether an object was
+    /// picked (it snaps to the front of its robot, so contacts must be resolved again).
+    fn update_grasps(&mut self) -> bool {
+        let a = &self.cfg.arena;
+        let hold = self.cfg.hold_distance;
+        let pick2 = self.cfg.pick_distance * self.cfg.pick_distance;
+        let mut picked = false;
+        for i in 0..self.robots.len() {
+            let role = self.robots[i].role;
+            if let Some(k) = self.robots[i].held {
+                if a.area_of(self.robots[i].x) == role.drop_area() {
+                    self.robots[i].held = None;
+                    self.objects[k].held_by = None;
+                    self.objects[k].slide_speed = 0.0;
+                }
+                continue;
+            }
+            let r = &self.robots[i];
+            let (s, c) = r.theta.sin_cos();
+            let mut best: Option<(f64, usize)> = None;
+            for (k, o) in self.objects.iter().enumerate() {
+                if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
+                    continue;
+                }
+                let dx = o.x - r.x;
+                let dy = o.y - r.y;
+                let d2 = dx * dx + dy * dy;
+                if d2 > pick2 || dx * c + dy * s < 0.0 {
+                    continue;
+                }
+                if best.is_none_or(|(b, _)| d2 < b) {
+                    best = Some((d2, k));
+                }
+            }
+            if let Some((_, k)) = best {
+                let (rx, ry) = (r.x, r.y);
+                let o = &mut self.objects[k];
+                o.x = rx + hold * c;
+                o.y = ry + hold * s;
+                o.slide_speed = 0.0;
+                o.held_by = Some(i);
+                self.robots[i].held = Some(k);
+                picked = true;
+            }
+        }
+        picked
+    }
+}

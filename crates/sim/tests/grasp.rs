@@ -1,0 +1,219 @@
+//! Emulated grasping: pick areas, reach, front half, release in the drop area.
+
+mod common;
+use common::*;
+use sim::{Area, Command, Pose, Role};
+use std::f64::consts::PI;
+
+const FWD: Command = Command {
+    linear: 1.0,
+    angular: 0.0,
+};
+
+#[test]
+fn picks_an_object_within_reach_in_front_and_holds_it_at_the_front() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Generalist,
+    )
+    .unwrap();
+    // Edge gap 0.015 m < 0.02 m reach, 30° to the left.
+    let d = R + RO + 0.015;
+    let a = 30f64.to_radians();
+    w.add_object(7.0 + d * a.cos(), 2.0 + d * a.sin()).unwrap();
+    w.step(&[]);
+    let r = &w.robots()[0];
+    assert_eq!(r.held, Some(0));
+    let o = &w.objects()[0];
+    assert_eq!(o.held_by, Some(0));
+    assert!((o.x - (r.x + 0.271)).abs() < 1e-12 && (o.y - r.y).abs() < 1e-12);
+}
+
+#[test]
+fn does_not_pick_beyond_reach_or_behind() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: PI / 2.0,
+        },
+        Role::Generalist,
+    )
+    .unwrap();
+    // Edge gap 0.03 m > reach, straight ahead (+y).
+    w.add_object(7.0, 2.0 + R + RO + 0.03).unwrap();
+    // Within reach but behind (−y).
+    w.add_object(7.0, 2.0 - R - RO - 0.01).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, None);
+}
+
+#[test]
+fn picks_only_in_its_pick_area() {
+    // A collector in the source touching an object: no pick (its pick area is the cache).
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    w.add_object(7.0 + R + RO + 0.01, 2.0).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, None);
+    // The same in the cache: picked.
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 1.8,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    w.add_object(1.8 + R + RO + 0.01, 2.0).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, Some(0));
+    // A dropper cannot pick in the cache.
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 1.8,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_object(1.8 + R + RO + 0.01, 2.0).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, None);
+}
+
+#[test]
+fn picks_the_nearest_and_never_two() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Generalist,
+    )
+    .unwrap();
+    w.add_object(7.0 + R + RO + 0.015, 2.0).unwrap();
+    let a = 70f64.to_radians();
+    let d = R + RO + 0.005;
+    w.add_object(7.0 + d * a.cos(), 2.0 + d * a.sin()).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, Some(1));
+    for _ in 0..5 {
+        w.step(&[]);
+    }
+    let held = w.objects().iter().filter(|o| o.held_by.is_some()).count();
+    assert_eq!(held, 1);
+}
+
+#[test]
+fn dropper_releases_on_entering_the_slope_and_the_object_slides_to_the_cache() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_object(7.0 - R - RO - 0.01, 2.0).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, Some(0));
+    // Drive towards −x; it lets go at the end of the first step its centre is on the slope.
+    let mut released_at = None;
+    for _ in 0..40 {
+        w.step(&[FWD]);
+        if w.robots()[0].held.is_none() {
+            released_at = Some(w.robots()[0].x);
+            break;
+        }
+    }
+    let x = released_at.expect("released");
+    assert!(x < 6.5 && x > 6.5 - 0.04, "released at robot x = {x}");
+    for _ in 0..3 {
+        w.step(&[]);
+    }
+    assert!(w.objects()[0].slide_speed > 0.0);
+    for _ in 0..200 {
+        w.step(&[]);
+    }
+    assert_eq!(w.count_in(Area::Cache), 1);
+}
+
+#[test]
+fn generalist_carries_through_the_slope_and_releases_in_the_nest() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 6.9,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Generalist,
+    )
+    .unwrap();
+    w.add_object(6.9 - R - RO - 0.01, 2.0).unwrap();
+    let mut crossed_slope_carrying = false;
+    for _ in 0..300 {
+        w.step(&[FWD]);
+        let r = &w.robots()[0];
+        if w.config().arena().area_of(r.x) == Area::Slope && r.held.is_some() {
+            crossed_slope_carrying = true;
+        }
+        if r.x < 1.5 {
+            break;
+        }
+    }
+    assert!(crossed_slope_carrying);
+    assert_eq!(w.robots()[0].held, None);
+    assert_eq!(w.count_in(Area::Nest), 1);
+}
+
+#[test]
+fn a_held_object_is_part_of_the_robot_shape() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 6.9,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Generalist,
+    )
+    .unwrap();
+    w.add_object(6.9 + R + RO + 0.01, 2.0).unwrap();
+    w.step(&[]);
+    assert_eq!(w.robots()[0].held, Some(0));
+    // Drive into the wall: the object stops at the wall, the robot behind it.
+    for _ in 0..30 {
+        w.step(&[FWD]);
+    }
+    let o = &w.objects()[0];
+    assert!(
+        o.x <= 7.5 - RO + 1e-9 && o.x > 7.5 - RO - 1e-6,
+        "object x {}",
+        o.x
+    );
+    assert!((w.robots()[0].x - (o.x - 0.271)).abs() < 1e-9);
+}

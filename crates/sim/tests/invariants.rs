@@ -1,0 +1,178 @@
+//! Properties that hold for any commands and seeds: no interpenetration, everything inside
+//! the arena, objects conserved, finite state, determinism.
+
+use proptest::prelude::*;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use sim::{Area, Command, Role, World, WorldConfig};
+
+const TOL: f64 = 1e-6;
+
+fn build(seed: u64, robots: usize, roles: &[Role]) -> World {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut w = World::new(WorldConfig::spec_default(), seed ^ 0xabc);
+    w.place_objects(Area::Source, 7, &mut rng).unwrap();
+    for i in 0..robots {
+        let area = if i % 2 == 0 {
+            Area::Source
+        } else {
+            Area::Cache
+        };
+        w.place_robot(area, roles[i % roles.len()], &mut rng)
+            .unwrap();
+    }
+    w
+}
+
+fn check(w: &World) -> Result<(), TestCaseError> {
+    let cfg = w.config();
+    let (lx, ly) = (cfg.arena().length, cfg.arena().width);
+    let rr = cfg.robot().radius;
+    let ro = cfg.arena().object_radius;
+    prop_assert_eq!(w.objects().len(), 7);
+    prop_assert_eq!(w.objects_per_area().iter().sum::<usize>(), 7);
+    let mut circles: Vec<(f64, f64, f64, Option<usize>)> = Vec::new();
+    for (i, r) in w.robots().iter().enumerate() {
+        prop_assert!(r.x.is_finite() && r.y.is_finite() && r.theta.is_finite());
+        prop_assert!(r.v.is_finite() && r.omega.is_finite());
+        circles.push((r.x, r.y, rr, Some(i)));
+    }
+    for o in w.objects() {
+        prop_assert!(o.x.is_finite() && o.y.is_finite() && o.slide_speed >= 0.0);
+        circles.push((o.x, o.y, ro, o.held_by));
+    }
+    for &(x, y, r, _) in &circles {
+        prop_assert!(
+            x - r >= -TOL && x + r <= lx + TOL && y - r >= -TOL && y + r <= ly + TOL,
+            "outside: ({x}, {y}) r {r}"
+        );
+    }
+    for a in 0..circles.len() {
+        for b in a + 1..circles.len() {
+            let (ax, ay, ar, ao) = circles[a];
+            let (bx, by, br, bo) = circles[b];
+            let d = (ax - bx).hypot(ay - by);
+            // A robot and the object it holds touch by construction.
+            if ao.is_some() && ao == bo {
+                continue;
+            }
+            prop_assert!(
+                d >= ar + br - TOL,
+                "overlap {} between {:?} and {:?}",
+                ar + br - d,
+                circles[a],
+                circles[b]
+            );
+        }
+    }
+    for (i, r) in w.robots().iter().enumerate() {
+        if let Some(k) = r.held {
+            prop_assert_eq!(w.objects()[k].held_by, Some(i));
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    #[test]
+    fn invariants_hold_under_random_commands(
+        seed in any::<u64>(),
+        robots in 1usize..4,
+        cmds in prop::collection::vec((-1.5f64..1.5, -1.5f64..1.5), 1..40),
+        hold in 5usize..40,
+    ) {
+        let roles = [Role::Generalist, Role::Dropper, Role::Collector];
+        let mut w = build(seed, robots, &roles);
+        check(&w)?;
+        // Each random command is held for `hold` steps, for every robot with a twist.
+        for (k, &(l, a)) in cmds.iter().enumerate() {
+            for _ in 0..hold {
+                let c: Vec<Command> = (0..robots)
+                    .map(|i| Command { linear: l, angular: if (i + k) % 2 == 0 { a } else { -a } })
+                    .collect();
+                w.step(&c);
+            }
+            check(&w)?;
+        }
+    }
+
+    #[test]
+    fn same_seed_gives_bit_identical_trajectories(seed in any::<u64>()) {
+        let roles = [Role::Generalist, Role::Collector];
+        let mut a = build(seed, 2, &roles);
+        let mut b = build(seed, 2, &roles);
+        let mut c_rng = ChaCha8Rng::seed_from_u64(seed);
+        for _ in 0..300 {
+            let ia = a.observe(0);
+            let ib = b.observe(0);
+            prop_assert_eq!(ia.map(f64::to_bits), ib.map(f64::to_bits));
+            let cmd = [
+                Command { linear: rand::RngExt::random_range(&mut c_rng, -1.0..1.0), angular: ia[3] - ia[4] },
+                Command { linear: 0.8, angular: ia[9] - 0.5 },
+            ];
+            a.step(&cmd);
+            b.step(&cmd);
+        }
+        for (ra, rb) in a.robots().iter().zip(b.robots()) {
+            prop_assert_eq!(ra.x.to_bits(), rb.x.to_bits());
+            prop_assert_eq!(ra.theta.to_bits(), rb.theta.to_bits());
+        }
+        for (oa, ob) in a.objects().iter().zip(b.objects()) {
+            prop_assert_eq!((oa.x.to_bits(), oa.y.to_bits()), (ob.x.to_bits(), ob.y.to_bits()));
+        }
+    }
+}
+
+#[test]
+fn crowded_corner_pushing_keeps_bodies_apart() {
+    // Regression-style scene: a robot drives into a cluster of objects in a corner.
+    let mut w = World::new(WorldConfig::spec_default(), 0);
+    for (x, y) in [
+        (7.39, 0.11),
+        (7.39, 0.32),
+        (7.18, 0.11),
+        (7.18, 0.32),
+        (6.97, 0.2),
+    ] {
+        w.add_object(x, y).unwrap();
+    }
+    w.add_object(6.7, 0.6).unwrap();
+    w.add_object(6.6, 3.0).unwrap();
+    w.add_robot(
+        sim::Pose {
+            x: 6.5,
+            y: 0.3,
+            theta: -0.3,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    for step in 0..200 {
+        w.step(&[Command {
+            linear: 1.0,
+            angular: if step % 50 < 25 { 0.1 } else { -0.1 },
+        }]);
+        check(&w).unwrap();
+    }
+}
+
+#[test]
+fn placement_fails_clearly_when_the_area_is_full() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut w = World::new(WorldConfig::spec_default(), 0);
+    // The source is 1 m × 4 m; 0.2 m discs centred in [6.6, 7.4] × [0.1, 3.9] cannot
+    // number 200.
+    let err = w.place_objects(Area::Source, 200, &mut rng).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        msg.contains("no room for another object in the source"),
+        "{msg}"
+    );
+    // An arena narrower than a body: the config is refused before any placement.
+    let mut arena = sim::ArenaParams::default();
+    arena.width = 0.3;
+    let e = WorldConfig::new(arena, Default::default(), Default::default()).unwrap_err();
+    assert_eq!(e.key, "world.width");
+}

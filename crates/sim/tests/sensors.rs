@@ -1,0 +1,314 @@
+//! Sensor readings against values computed from geometry (noise off unless stated).
+
+mod common;
+use common::*;
+use rand::SeedableRng;
+use sim::sensors::{GRASP, GROUND, IR, LIDAR, LIGHT};
+use sim::{Pose, Role, World, WorldConfig};
+use std::f64::consts::PI;
+
+#[test]
+fn wall_half_a_metre_ahead_reads_half_in_front_lidar_sector_and_ir_sees_nothing() {
+    let mut w = world();
+    // Facing +x, 0.5 m from the far wall x = 7.5, mid-width.
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let s = w.observe(0);
+    assert!((s[LIDAR] - 0.5).abs() < 1e-12, "front sector {}", s[LIDAR]);
+    // ±45° sectors: the wall's nearest point inside the sector is at 22.5° off the normal.
+    let diag = 0.5 / (22.5f64.to_radians()).cos();
+    assert!((s[LIDAR + 1] - diag).abs() < 1e-12);
+    assert!((s[LIDAR + 7] - diag).abs() < 1e-12);
+    // Sideways and behind: nothing within 1 m (walls 2 m away, back wall 7 m).
+    assert_eq!(s[LIDAR + 2], 1.0);
+    assert_eq!(s[LIDAR + 4], 1.0);
+    assert_eq!(s[LIDAR + 6], 1.0);
+    // The wall is 0.5 − 0.171 = 0.329 m from the body edge, beyond the 0.2 m IR range.
+    for k in 0..7 {
+        assert_eq!(s[IR + k], 0.0, "ray {k}");
+    }
+}
+
+#[test]
+fn object_a_tenth_of_a_metre_before_the_front_ray_reads_exp_minus_2_72() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 5.0,
+            y: 2.0,
+            theta: 0.3,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    // Put the object on the −3° ray (s4), its edge 0.1 m from the body edge.
+    let a = 0.3 + (-3.0f64).to_radians();
+    let d = R + 0.1 + RO;
+    w.add_object(5.0 + d * a.cos(), 2.0 + d * a.sin()).unwrap();
+    let s = w.observe(0);
+    assert!(
+        (s[IR + 3] - (-2.72f64).exp()).abs() < 1e-9,
+        "got {}",
+        s[IR + 3]
+    );
+    assert_eq!(s[IR], 0.0);
+    assert_eq!(s[IR + 6], 0.0);
+}
+
+#[test]
+fn wall_within_ir_range_is_seen_by_the_facing_ray() {
+    let mut w = world();
+    // Facing −y with the body edge 0.05 m from the wall y = 0: ray s4 (−3°) hits at
+    // 0.05 / cos 3° from its origin on the edge.
+    w.add_robot(
+        Pose {
+            x: 4.0,
+            y: R + 0.05,
+            theta: -PI / 2.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let s = w.observe(0);
+    let a = 3f64.to_radians();
+    let origin_y = R + 0.05 - R * a.cos();
+    let d = origin_y / a.cos();
+    assert!((s[IR + 3] - (-27.2 * d).exp()).abs() < 1e-9);
+}
+
+#[test]
+fn objects_are_invisible_to_the_lidar_but_robots_are_not() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 4.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_object(4.5, 2.0).unwrap();
+    let s = w.observe(0);
+    assert_eq!(s[LIDAR], 1.0);
+    // A robot 0.6 m ahead: its near edge is 0.6 − 0.171 from our centre.
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 4.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 4.6,
+            y: 2.0,
+            theta: 1.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let s = w.observe(0);
+    assert!((s[LIDAR] - (0.6 - R)).abs() < 1e-12);
+    // Behind us for the other robot: its sector 4 (180°).
+    let s1 = w.observe(1);
+    // The other robot faces 1 rad; we are at bearing π − 1 relative to it, which lies in
+    // the 135° sector (3): [112.5°, 157.5°].
+    assert!(
+        (s1[LIDAR + 3] - (0.6 - R)).abs() < 1e-12,
+        "{:?}",
+        &s1[LIDAR..LIDAR + 8]
+    );
+}
+
+#[test]
+fn light_reads_front_facing_minus_x_and_back_facing_plus_x() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 4.0,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 5.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 6.0,
+            y: 2.0,
+            theta: PI / 2.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: -PI / 2.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    assert_eq!(w.observe(0)[LIGHT], 0.2);
+    assert_eq!(w.observe(1)[LIGHT], 0.8);
+    // The left of a robot facing +y is −x, where the lights are: left (0.6); facing −y,
+    // right (0.4).
+    assert_eq!(w.observe(2)[LIGHT], 0.6);
+    assert_eq!(w.observe(3)[LIGHT], 0.4);
+}
+
+#[test]
+fn ground_sensors_read_the_area_under_them() {
+    let mut w = world();
+    // Centre at x = 1.55 facing +x: front sensors (x + 0.16) in the cache, the side
+    // sensors (x + 0.06) too; facing −x: front sensors at 1.39 (nest), side at 1.49 (nest).
+    w.add_robot(
+        Pose {
+            x: 1.55,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 1.55,
+            y: 1.0,
+            theta: PI,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    w.add_robot(
+        Pose {
+            x: 2.45,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    let a = w.observe(0);
+    assert_eq!(&a[GROUND..GROUND + 4], &[0.4, 0.4, 0.4, 0.4]);
+    let b = w.observe(1);
+    assert_eq!(&b[GROUND..GROUND + 4], &[0.2, 0.2, 0.2, 0.2]);
+    // x = 2.45: front sensors at 2.61 are on the slope, side sensors at 2.51 too.
+    let c = w.observe(2);
+    assert_eq!(&c[GROUND..GROUND + 4], &[0.6, 0.6, 0.6, 0.6]);
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 2.42,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    let d = w.observe(0);
+    // Front at 2.58 (slope), side at 2.48 (cache).
+    assert_eq!(&d[GROUND..GROUND + 4], &[0.6, 0.6, 0.4, 0.4]);
+}
+
+#[test]
+fn ground_sensors_misread_fifteen_percent_with_distance_weights() {
+    let mut w = World::new(WorldConfig::spec_default(), 99);
+    // In the nest: wrong readings are cache : slope : source = 1 : 1/2 : 1/4.
+    w.add_robot(
+        Pose {
+            x: 0.5,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    let mut counts = [0usize; 4];
+    let n = 50_000;
+    for _ in 0..n {
+        let s = w.observe(0);
+        for v in &s[GROUND..GROUND + 4] {
+            let k = ((v / 0.2).round() as usize) - 1;
+            counts[k] += 1;
+        }
+    }
+    let total = (4 * n) as f64;
+    let wrong = 1.0 - counts[0] as f64 / total;
+    assert!((wrong - 0.15).abs() < 0.005, "misread rate {wrong}");
+    let p = |k: usize| counts[k] as f64 / total;
+    let norm = 1.0 + 0.5 + 0.25;
+    assert!((p(1) - 0.15 / norm).abs() < 0.004, "cache {}", p(1));
+    assert!((p(2) - 0.15 * 0.5 / norm).abs() < 0.003, "slope {}", p(2));
+    assert!((p(3) - 0.15 * 0.25 / norm).abs() < 0.002, "source {}", p(3));
+}
+
+#[test]
+fn noise_has_the_configured_spread() {
+    let mut w = World::new(WorldConfig::spec_default(), 5);
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let n = 20_000;
+    let (mut sum, mut sum2) = (0.0, 0.0);
+    for _ in 0..n {
+        let v = w.observe(0)[LIDAR];
+        sum += v;
+        sum2 += v * v;
+    }
+    let mean = sum / n as f64;
+    let sd = (sum2 / n as f64 - mean * mean).sqrt();
+    assert!((mean - 0.5).abs() < 0.001, "mean {mean}");
+    assert!((sd - 0.01).abs() < 0.0005, "sd {sd}");
+}
+
+#[test]
+fn grasp_flag_is_one_while_carrying() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    w.add_object(7.0 + R + RO + 0.01, 2.0).unwrap();
+    assert_eq!(w.observe(0)[GRASP], 0.0);
+    w.step(&[]);
+    assert_eq!(w.observe(0)[GRASP], 1.0);
+    // Seeds differ → a different noise stream, same physics.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut w2 = World::new(noiseless(), 2);
+    w2.place_robot(sim::Area::Nest, Role::Collector, &mut rng)
+        .unwrap();
+    assert_eq!(w2.observe(0)[GRASP], 0.0);
+}
