@@ -1,1 +1,17 @@
+//! `evo`: genomes, the neural controller, the evolutionary algorithm (SPEC §4–5) and the
+//! [`Evaluator`] abstraction that hides whether fitness is computed on local threads or on
+//! a cluster.
+//!
+//! Nothing here knows about the arena: a fitness function is anything implementing
+//! [`FitnessFn`]. No IO apart from parsing and formatting genome text held in memory.
 
+pub mod ea;
+pub mod evaluator;
+pub mod genome;
+pub mod network;
+pub mod seed;
+
+pub use ea::{EaParams, GenerationStats};
+pub use evaluator::{EvalError, EvalKey, Evaluator, FitnessFn, LocalEvaluator, Task};
+pub use genome::{Genome, GenomeError};
+pub use network::{Layout, Network};

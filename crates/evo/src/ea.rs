@@ -1,0 +1,244 @@
+//! The evolutionary algorithm of SPEC §5: uniform initialisation, tournament selection,
+//! elitism, Gaussian per-gene mutation, no crossover.
+//!
+//! The EA is a pure function of (population, fitnesses, RNG): IO and evaluation live
+//! elsewhere, so any evaluator (threads, MPI) gives the same next generation.
+
+use rand::seq::index;
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, Normal};
+
+use crate::genome::Genome;
+
+/// Parameters of the EA (validated by the caller's configuration layer).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EaParams {
+    /// Individuals per generation (≥ 2).
+    pub population: usize,
+    /// Generations to run (≥ 1).
+    pub generations: usize,
+    /// Genes are initialised uniformly in [−init_range, init_range].
+    pub init_range: f64,
+    /// Tournament size (1 ≤ k ≤ population).
+    pub tournament_size: usize,
+    /// Best individuals copied unchanged into the next generation (< population).
+    pub elitism: usize,
+    /// Per-gene mutation probability.
+    pub mutation_prob: f64,
+    /// Standard deviation of the Gaussian mutation.
+    pub mutation_sd: f64,
+}
+
+impl Default for EaParams {
+    fn default() -> Self {
+        EaParams {
+            population: 100,
+            generations: 100,
+            init_range: 0.5,
+            tournament_size: 2,
+            elitism: 1,
+            mutation_prob: 0.02,
+            mutation_sd: 0.2,
+        }
+    }
+}
+
+/// A random initial population of genomes of length `len`.
+pub fn initial_population(p: &EaParams, len: usize, rng: &mut impl Rng) -> Vec<Genome> {
+    (0..p.population)
+        .map(|_| {
+            Genome(
+                (0..len)
+                    .map(|_| rng.random_range(-p.init_range..=p.init_range))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// Indices sorted by decreasing fitness, ties by increasing index.
+pub fn ranking(fitness: &[f64]) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..fitness.len()).collect();
+    idx.sort_by(|&a, &b| fitness[b].total_cmp(&fitness[a]).then(a.cmp(&b)));
+    idx
+}
+
+/// Tournament selection: the fittest of `k` distinct random individuals, ties at random.
+pub fn tournament(fitness: &[f64], k: usize, rng: &mut impl Rng) -> usize {
+    let k = k.clamp(1, fitness.len());
+    let picks = index::sample(rng, fitness.len(), k).into_vec();
+    let best = picks
+        .iter()
+        .map(|&i| fitness[i])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let tied: Vec<usize> = picks.into_iter().filter(|&i| fitness[i] == best).collect();
+    if tied.len() == 1 {
+        tied[0]
+    } else {
+        tied[rng.random_range(0..tied.len())]
+    }
+}
+
+/// Adds N(0, sd) to each gene with probability `prob`; returns how many genes changed.
+pub fn mutate(g: &mut Genome, prob: f64, sd: f64, rng: &mut impl Rng) -> usize {
+    let normal = Normal::new(0.0, sd).unwrap_or_else(|_| Normal::new(0.0, 0.0).expect("sd 0"));
+    let mut n = 0;
+    for v in &mut g.0 {
+        if rng.random_bool(prob) {
+            *v += normal.sample(rng);
+            n += 1;
+        }
+    }
+    n
+}
+
+/// The next generation: the `elitism` best unchanged (first), then mutated tournament
+/// winners.
+pub fn breed(pop: &[Genome], fitness: &[f64], p: &EaParams, rng: &mut impl Rng) -> Vec<Genome> {
+    assert_eq!(pop.len(), fitness.len());
+    let mut next = Vec::with_capacity(p.population);
+    for &i in ranking(fitness).iter().take(p.elitism) {
+        next.push(pop[i].clone());
+    }
+    while next.len() < p.population {
+        let w = tournament(fitness, p.tournament_size, rng);
+        let mut child = pop[w].clone();
+        mutate(&mut child, p.mutation_prob, p.mutation_sd, rng);
+        next.push(child);
+    }
+    next
+}
+
+/// Summary of one generation's fitnesses.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct GenerationStats {
+    /// Generation index (0-based).
+    pub generation: usize,
+    /// Highest fitness.
+    pub best: f64,
+    /// Mean fitness.
+    pub mean: f64,
+    /// Median fitness (mean of the two middle values for even sizes).
+    pub median: f64,
+    /// Lowest fitness.
+    pub worst: f64,
+    /// Evaluations done in this generation.
+    pub evaluations: usize,
+}
+
+impl GenerationStats {
+    /// Statistics of `fitness` for generation `generation`.
+    pub fn of(generation: usize, fitness: &[f64]) -> GenerationStats {
+        let mut s = fitness.to_vec();
+        s.sort_by(f64::total_cmp);
+        let n = s.len();
+        let median = if n == 0 {
+            f64::NAN
+        } else if n % 2 == 1 {
+            s[n / 2]
+        } else {
+            0.5 * (s[n / 2 - 1] + s[n / 2])
+        };
+        GenerationStats {
+            generation,
+            best: s.last().copied().unwrap_or(f64::NAN),
+            mean: s.iter().sum::<f64>() / n.max(1) as f64,
+            median,
+            worst: s.first().copied().unwrap_or(f64::NAN),
+            evaluations: n,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn tournament_of_two_picks_the_better_of_the_two() {
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        // With two individuals, every tournament sees both and must pick the better.
+        for _ in 0..100 {
+            assert_eq!(tournament(&[1.0, 3.0], 2, &mut rng), 1);
+        }
+        // In a larger population the winner is never the worst, and selection pressure
+        // shows: P(pick best of 4) = 1 − (3/4 · 2/3) = 1/2 for distinct pairs.
+        let f = [0.0, 1.0, 2.0, 3.0];
+        let mut wins = [0usize; 4];
+        for _ in 0..20_000 {
+            wins[tournament(&f, 2, &mut rng)] += 1;
+        }
+        assert_eq!(wins[0], 0);
+        assert!((wins[3] as f64 / 20_000.0 - 0.5).abs() < 0.02, "{wins:?}");
+    }
+
+    #[test]
+    fn tournament_ties_are_broken_at_random() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut wins = [0usize; 2];
+        for _ in 0..10_000 {
+            wins[tournament(&[2.0, 2.0], 2, &mut rng)] += 1;
+        }
+        assert!((wins[0] as f64 / 10_000.0 - 0.5).abs() < 0.03, "{wins:?}");
+    }
+
+    #[test]
+    fn elitism_keeps_the_best_unchanged_in_first_place() {
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let p = EaParams {
+            population: 10,
+            mutation_prob: 1.0,
+            ..EaParams::default()
+        };
+        let pop = initial_population(&p, 194, &mut rng);
+        let fit: Vec<f64> = (0..10).map(|i| ((i * 7) % 10) as f64).collect();
+        let best = ranking(&fit)[0];
+        let next = breed(&pop, &fit, &p, &mut rng);
+        assert_eq!(next.len(), 10);
+        assert_eq!(next[0], pop[best]);
+        // With mutation probability 1, nobody else is an exact copy of a parent.
+        for child in &next[1..] {
+            assert!(pop.iter().all(|g| g != child));
+        }
+    }
+
+    #[test]
+    fn mutation_rate_is_two_percent() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut g = Genome(vec![0.0; 100_000]);
+        let n = mutate(&mut g, 0.02, 0.2, &mut rng);
+        assert!(
+            (n as f64 / 100_000.0 - 0.02).abs() < 0.002,
+            "rate {}",
+            n as f64 / 1e5
+        );
+        let changed: Vec<f64> = g.0.iter().copied().filter(|v| *v != 0.0).collect();
+        assert_eq!(changed.len(), n);
+        let sd = (changed.iter().map(|v| v * v).sum::<f64>() / n as f64).sqrt();
+        assert!((sd - 0.2).abs() < 0.01, "sd {sd}");
+    }
+
+    #[test]
+    fn initial_genes_are_uniform_in_range() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let p = EaParams::default();
+        let pop = initial_population(&p, 194, &mut rng);
+        assert_eq!(pop.len(), 100);
+        let all: Vec<f64> = pop.iter().flat_map(|g| g.0.iter().copied()).collect();
+        assert!(all.iter().all(|v| (-0.5..=0.5).contains(v)));
+        let mean = all.iter().sum::<f64>() / all.len() as f64;
+        let var = all.iter().map(|v| v * v).sum::<f64>() / all.len() as f64;
+        assert!(mean.abs() < 0.01 && (var - 1.0 / 12.0).abs() < 0.003);
+    }
+
+    #[test]
+    fn stats_of_a_generation() {
+        let s = GenerationStats::of(3, &[4.0, 1.0, 3.0, 2.0]);
+        assert_eq!(
+            (s.best, s.mean, s.median, s.worst, s.evaluations),
+            (4.0, 2.5, 2.5, 1.0, 4)
+        );
+    }
+}
