@@ -50,11 +50,25 @@ impl Layout {
     }
 }
 
-/// A network ready to run, with its weights laid out as in the genome.
+/// tanh(x) = 1 − 2 / (e^{2x} + 1): one `exp` instead of libm's `expm1`-based `tanh`,
+/// about twice as fast; absolute error below 4.5e-16 (tested), saturating exactly at ±1.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    1.0 - 2.0 / ((2.0 * x).exp() + 1.0)
+}
+
+/// A network ready to run. Weights are stored input-major (transposed from the genome
+/// order) so the hidden layer is computed as independent per-unit sums that vectorise;
+/// each unit still sums its inputs in genome order, so results equal the textbook loop.
 #[derive(Clone, Debug)]
 pub struct Network {
     layout: Layout,
-    w: Vec<f64>,
+    /// Hidden weights, input-major: `hw_t[j * hidden + h]` = weight from input j to unit h.
+    hw_t: Vec<f64>,
+    hb: Vec<f64>,
+    /// Output weights, hidden-major: `ow_t[h * outputs + o]`.
+    ow_t: Vec<f64>,
+    ob: Vec<f64>,
     hidden: Vec<f64>,
 }
 
@@ -67,10 +81,33 @@ impl Network {
                 found: genome.len(),
             });
         }
+        let Layout {
+            inputs,
+            hidden,
+            outputs,
+        } = layout;
+        let (hw, rest) = genome.0.split_at(hidden * inputs);
+        let (hb, rest) = rest.split_at(hidden);
+        let (ow, ob) = rest.split_at(outputs * hidden);
+        let mut hw_t = vec![0.0; hidden * inputs];
+        for h in 0..hidden {
+            for j in 0..inputs {
+                hw_t[j * hidden + h] = hw[h * inputs + j];
+            }
+        }
+        let mut ow_t = vec![0.0; outputs * hidden];
+        for o in 0..outputs {
+            for h in 0..hidden {
+                ow_t[h * outputs + o] = ow[o * hidden + h];
+            }
+        }
         Ok(Network {
             layout,
-            w: genome.0.clone(),
-            hidden: vec![0.0; layout.hidden],
+            hw_t,
+            hb: hb.to_vec(),
+            ow_t,
+            ob: ob.to_vec(),
+            hidden: vec![0.0; hidden],
         })
     }
 
@@ -91,22 +128,49 @@ impl Network {
         } = self.layout;
         assert_eq!(input.len(), inputs);
         assert_eq!(out.len(), outputs);
-        let (hw, rest) = self.w.split_at(hidden * inputs);
-        let (hb, rest) = rest.split_at(hidden);
-        let (ow, ob) = rest.split_at(outputs * hidden);
-        for (h, (row, b)) in self.hidden.iter_mut().zip(hw.chunks_exact(inputs).zip(hb)) {
-            let mut acc = *b;
-            for (w, x) in row.iter().zip(input) {
-                acc += w * x;
-            }
-            *h = acc.tanh();
+        if hidden == 8 && outputs == 2 {
+            // The SPEC layout, with sizes known at compile time (same arithmetic).
+            return self.forward_fixed::<8, 2>(input, out);
         }
-        for (o, (row, b)) in out.iter_mut().zip(ow.chunks_exact(hidden).zip(ob)) {
-            let mut acc = *b;
-            for (w, x) in row.iter().zip(&self.hidden) {
-                acc += w * x;
+        let acc = &mut self.hidden;
+        acc.copy_from_slice(&self.hb);
+        for (x, col) in input.iter().zip(self.hw_t.chunks_exact(hidden)) {
+            for (a, w) in acc.iter_mut().zip(col) {
+                *a += w * x;
             }
-            *o = acc.tanh();
+        }
+        for a in acc.iter_mut() {
+            *a = tanh(*a);
+        }
+        out.copy_from_slice(&self.ob);
+        for (h, col) in acc.iter().zip(self.ow_t.chunks_exact(outputs)) {
+            for (o, w) in out.iter_mut().zip(col) {
+                *o += w * h;
+            }
+        }
+        for o in out.iter_mut() {
+            *o = tanh(*o);
+        }
+    }
+
+    fn forward_fixed<const H: usize, const O: usize>(&mut self, input: &[f64], out: &mut [f64]) {
+        let mut acc: [f64; H] = self.hb.as_slice().try_into().expect("H hidden biases");
+        for (x, col) in input.iter().zip(self.hw_t.chunks_exact(H)) {
+            let col: &[f64; H] = col.try_into().expect("H weights");
+            for h in 0..H {
+                acc[h] += col[h] * x;
+            }
+        }
+        let mut o: [f64; O] = self.ob.as_slice().try_into().expect("O output biases");
+        for (a, col) in acc.iter().zip(self.ow_t.chunks_exact(O)) {
+            let h = tanh(*a);
+            let col: &[f64; O] = col.try_into().expect("O weights");
+            for k in 0..O {
+                o[k] += col[k] * h;
+            }
+        }
+        for (dst, v) in out.iter_mut().zip(o) {
+            *dst = tanh(v);
         }
     }
 }
@@ -132,10 +196,53 @@ mod tests {
         let mut n = Network::new(layout, &g).unwrap();
         let mut out = [0.0];
         n.forward(&[1.0, 2.0], &mut out);
-        let h0 = (0.5 * 1.0 - 1.0 * 2.0 + 0.1f64).tanh();
-        let h1 = (2.0 * 1.0 + 0.0 * 2.0 - 0.2f64).tanh();
-        let o = (1.5 * h0 - 0.5 * h1 + 0.3f64).tanh();
+        let h0 = tanh(0.5 * 1.0 - 1.0 * 2.0 + 0.1f64);
+        let h1 = tanh(2.0 * 1.0 + 0.0 * 2.0 - 0.2f64);
+        let o = tanh(1.5 * h0 - 0.5 * h1 + 0.3f64);
         assert!((out[0] - o).abs() < 1e-15, "{} vs {o}", out[0]);
+    }
+
+    #[test]
+    fn fast_tanh_matches_std_tanh() {
+        let mut worst: f64 = 0.0;
+        for i in -200_000..=200_000 {
+            let x = i as f64 * 1e-4;
+            worst = worst.max((tanh(x) - x.tanh()).abs());
+        }
+        assert!(worst < 4.5e-16, "max abs error {worst}");
+        assert_eq!(tanh(1e6), 1.0);
+        assert_eq!(tanh(-1e6), -1.0);
+        assert_eq!(tanh(0.0), 0.0);
+    }
+
+    #[test]
+    fn fixed_size_path_equals_the_general_loop() {
+        let layout = Layout::SPEC;
+        let g = Genome(
+            (0..194)
+                .map(|i| ((i * 37 % 101) as f64 - 50.0) / 60.0)
+                .collect(),
+        );
+        let mut n = Network::new(layout, &g).unwrap();
+        let x: Vec<f64> = (0..21).map(|i| (i as f64 * 0.13).sin()).collect();
+        let mut fast = [0.0; 2];
+        n.forward(&x, &mut fast);
+        // Textbook loop in genome order.
+        let mut h = [0.0; 8];
+        for (k, hk) in h.iter_mut().enumerate() {
+            let mut a = g.0[168 + k];
+            for (j, xj) in x.iter().enumerate() {
+                a += g.0[k * 21 + j] * xj;
+            }
+            *hk = tanh(a);
+        }
+        for (o, f) in fast.iter().enumerate() {
+            let mut a = g.0[192 + o];
+            for (k, hk) in h.iter().enumerate() {
+                a += g.0[176 + o * 8 + k] * hk;
+            }
+            assert_eq!(f.to_bits(), tanh(a).to_bits());
+        }
     }
 
     #[test]

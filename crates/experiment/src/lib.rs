@@ -1,1 +1,10 @@
+//! `experiment`: everything between the simulator and the command line — configuration,
+//! behaviours and fitness, evolution runs with checkpoints, post-evaluation, studies,
+//! statistics, figures and replays. All of atta's file IO lives here or in the binary.
 
+pub mod behaviour;
+pub mod config;
+pub mod episode;
+pub mod post_eval;
+
+pub use config::{load_setup, Config, ConfigFileError, Setup, DEFAULT_TOML};

@@ -155,6 +155,7 @@ impl World {
                     let o = &mut self.objects[k];
                     o.x += nx * depth;
                     o.y += ny * depth;
+                    self.dirty[k] = true;
                 } else {
                     self.shift_robot(i, -nx * depth, -ny * depth);
                 }
@@ -165,6 +166,9 @@ impl World {
     }
 
     fn objects_pass(&mut self) -> bool {
+        if !self.dirty.contains(&true) {
+            return false;
+        }
         let ro = self.cfg.arena.object_radius;
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let mut any = false;
@@ -174,7 +178,7 @@ impl World {
                 continue;
             }
             for b in a + 1..m {
-                if self.objects[b].held_by.is_some() {
+                if self.objects[b].held_by.is_some() || !(self.dirty[a] || self.dirty[b]) {
                     continue;
                 }
                 let (oa, ob) = (&self.objects[a], &self.objects[b]);
@@ -184,11 +188,18 @@ impl World {
                     self.objects[a].y -= ny * h;
                     self.objects[b].x += nx * h;
                     self.objects[b].y += ny * h;
+                    self.dirty[a] = true;
+                    self.dirty[b] = true;
                     any = true;
                 }
             }
         }
-        for o in self.objects.iter_mut().filter(|o| o.held_by.is_none()) {
+        for (o, _) in self
+            .objects
+            .iter_mut()
+            .zip(&self.dirty)
+            .filter(|(o, d)| **d && o.held_by.is_none())
+        {
             let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
             if sx != 0.0 || sy != 0.0 {
                 o.x += sx;
@@ -205,26 +216,35 @@ impl World {
         for i in 0..n {
             any |= self.robot_walls(i);
         }
+        let mut pushed = false;
         for i in 0..n {
             for j in i + 1..n {
-                any |= self.robot_robot(i, j);
+                pushed |= self.robot_robot(i, j);
             }
         }
         for i in 0..n {
             for k in 0..self.objects.len() {
                 if self.objects[k].held_by.is_none() {
-                    any |= self.robot_object(i, k, push_objects);
+                    pushed |= self.robot_object(i, k, push_objects);
                 }
             }
         }
-        for i in 0..n {
-            any |= self.robot_walls(i);
+        if pushed {
+            for i in 0..n {
+                self.robot_walls(i);
+            }
         }
-        any
+        any | pushed
     }
 
-    /// Resolves all overlaps (see the module docs).
+    /// Resolves all overlaps (see the module docs). Object pairs are checked only when one
+    /// of the two moved since the last resolution.
     pub(crate) fn resolve_contacts(&mut self) {
+        self.resolve_phases();
+        self.dirty.iter_mut().for_each(|d| *d = false);
+    }
+
+    fn resolve_phases(&mut self) {
         for _ in 0..ITERATIONS {
             let robots = self.robots_pass(true);
             let objects = self.objects_pass();

@@ -115,10 +115,12 @@ impl World {
                 y: pose.y,
             });
         }
+        let theta = crate::world::wrap_angle(pose.theta);
         self.robots.push(Robot {
             x: pose.x,
             y: pose.y,
-            theta: crate::world::wrap_angle(pose.theta),
+            theta,
+            heading: (theta.cos(), theta.sin()),
             v: 0.0,
             omega: 0.0,
             role,
@@ -143,6 +145,7 @@ impl World {
             slide_speed: 0.0,
             held_by: None,
         });
+        self.dirty.push(false);
         Ok(self.objects.len() - 1)
     }
 

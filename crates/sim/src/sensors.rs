@@ -37,19 +37,23 @@ pub const LIDAR_SECTORS: usize = 8;
 /// Half-width of a LiDAR sector, rad (22.5°).
 const SECTOR_HALF: f64 = FRAC_PI_8;
 
-/// Minimum range over the directions of a sector to an infinite wall line whose normal
-/// points at bearing `phi` (relative to the sector's frame) at perpendicular distance `d`.
-#[inline]
-fn sector_wall(d: f64, delta: f64) -> f64 {
-    let off = delta.abs() - SECTOR_HALF;
-    if off <= 0.0 {
-        d
-    } else if off < FRAC_PI_2 {
-        d / off.cos()
-    } else {
-        f64::INFINITY
-    }
-}
+/// (sin, cos) of the LiDAR sector edges relative to the heading: (k − ½) · 45°.
+const EDGE_SIN_COS: [(f64, f64); LIDAR_SECTORS + 1] = {
+    // sin/cos of 22.5° and 67.5°.
+    const S1: f64 = 0.382_683_432_365_089_8;
+    const C1: f64 = 0.923_879_532_511_286_7;
+    [
+        (-S1, C1),
+        (S1, C1),
+        (C1, S1),
+        (C1, -S1),
+        (S1, -C1),
+        (-S1, -C1),
+        (-C1, -S1),
+        (-C1, S1),
+        (-S1, C1),
+    ]
+};
 
 /// Minimum range over a sector's directions to a circle at distance `dist`, angular offset
 /// `delta` from the sector centre, radius `r`.
@@ -105,40 +109,69 @@ impl World {
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let cfg = &self.cfg;
         let me = &self.robots[robot];
-        let (s, c) = me.theta.sin_cos();
+        let (c, s) = me.heading;
         let rr = cfg.robot.radius;
         let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        // Only bodies within reach of some ray can be hit: gather them once.
+        let reach = rr + range;
+        let mut near = [(0.0, 0.0, 0.0); 16];
+        let mut n_near = 0;
+        let mut consider = |x: f64, y: f64, r: f64| {
+            let (dx, dy) = (x - me.x, y - me.y);
+            let lim = reach + r;
+            if dx * dx + dy * dy < lim * lim {
+                if n_near < near.len() {
+                    near[n_near] = (x, y, r);
+                }
+                n_near += 1;
+            }
+        };
+        for (j, other) in self.robots.iter().enumerate() {
+            if j != robot {
+                consider(other.x, other.y, rr);
+            }
+        }
+        for o in &self.objects {
+            if o.held_by != Some(robot) {
+                consider(o.x, o.y, ro);
+            }
+        }
+        let overflow = n_near > near.len();
+        let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
             let uy = s * d[0] + c * d[1];
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
-            let mut best = ray_to_walls(ox, oy, ux, uy, lx, ly);
-            for (j, other) in self.robots.iter().enumerate() {
-                if j == robot {
-                    continue;
+            let mut best = if near_walls {
+                ray_to_walls(ox, oy, ux, uy, lx, ly)
+            } else {
+                f64::INFINITY
+            };
+            if overflow {
+                // Crowded scene: test every body.
+                for (j, other) in self.robots.iter().enumerate() {
+                    if j != robot {
+                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                            best = best.min(t);
+                        }
+                    }
                 }
-                if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
-                    best = best.min(t);
+                for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                        best = best.min(t);
+                    }
+                }
+            } else {
+                for &(x, y, r) in &near[..n_near] {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
+                        best = best.min(t);
+                    }
                 }
             }
-            for o in &self.objects {
-                if o.held_by == Some(robot) {
-                    continue;
-                }
-                let wx = o.x - ox;
-                let wy = o.y - oy;
-                // Cheap reject: farther than range + radius.
-                if wx * wx + wy * wy > (range + ro) * (range + ro) {
-                    continue;
-                }
-                if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
-                    best = best.min(t);
-                }
-            }
-            out[k] = if best <= range {
+            out[IR + k] = if best <= range {
                 (-cfg.sensors.ir_decay * best).exp()
             } else {
                 0.0
@@ -146,7 +179,7 @@ impl World {
         }
         let sd = self.cfg.sensors.ir_noise_sd;
         if sd > 0.0 {
-            for v in &mut out[..7] {
+            for v in &mut out[IR..IR + 7] {
                 *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
             }
         }
@@ -157,51 +190,78 @@ impl World {
         let me = &self.robots[robot];
         let cap = cfg.sensors.lidar_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
-        // Perpendicular distances and normal bearings (relative to heading) of the walls.
+        let (c, s) = me.heading;
+        // World-frame unit vectors of the sector edges: edge k is at (k − ½)·45° from the
+        // heading, so sector k spans edges k and k + 1.
+        let mut edges = [(0.0, 0.0); LIDAR_SECTORS + 1];
+        for (k, e) in edges.iter_mut().enumerate() {
+            let (es, ec) = EDGE_SIN_COS[k];
+            *e = (c * ec - s * es, s * ec + c * es);
+        }
+        let mut best = [cap; LIDAR_SECTORS];
+        // Walls: outward normal n and perpendicular distance d. Along a direction u the
+        // wall line is at d / (u·n); the minimum over a sector is d if n lies inside it,
+        // else at the edge with the larger u·n.
         let walls = [
-            (lx - me.x, -me.theta),
-            (me.y, -FRAC_PI_2 - me.theta),
-            (me.x, PI - me.theta),
-            (ly - me.y, FRAC_PI_2 - me.theta),
+            (lx - me.x, 1.0, 0.0),
+            (me.x, -1.0, 0.0),
+            (ly - me.y, 0.0, 1.0),
+            (me.y, 0.0, -1.0),
         ];
-        for sector in 0..LIDAR_SECTORS {
-            let centre = sector as f64 * (PI / 4.0);
-            let mut best = cap;
-            for &(d, phi) in &walls {
-                if d < best {
-                    best = best.min(sector_wall(d, wrap_angle(phi - centre)));
-                }
+        for &(d, nx, ny) in &walls {
+            if d >= cap {
+                continue;
             }
-            for (j, other) in self.robots.iter().enumerate() {
-                if j == robot {
-                    continue;
-                }
-                let dx = other.x - me.x;
-                let dy = other.y - me.y;
-                let dist = dx.hypot(dy);
-                if dist - cfg.robot.radius >= best {
-                    continue;
-                }
-                let bearing = dy.atan2(dx) - me.theta;
-                best = best.min(sector_circle(
+            for (k, b) in best.iter_mut().enumerate() {
+                let (e1, e2) = (edges[k], edges[k + 1]);
+                let inside = e1.0 * ny - e1.1 * nx >= 0.0 && nx * e2.1 - ny * e2.0 >= 0.0;
+                let r = if inside {
+                    d
+                } else {
+                    let dot = (e1.0 * nx + e1.1 * ny).max(e2.0 * nx + e2.1 * ny);
+                    if dot > 0.0 {
+                        d / dot
+                    } else {
+                        f64::INFINITY
+                    }
+                };
+                *b = b.min(r);
+            }
+        }
+        for (j, other) in self.robots.iter().enumerate() {
+            if j == robot {
+                continue;
+            }
+            let dx = other.x - me.x;
+            let dy = other.y - me.y;
+            let dist = dx.hypot(dy);
+            if dist - cfg.robot.radius >= cap {
+                continue;
+            }
+            let bearing = dy.atan2(dx) - me.theta;
+            for (sector, b) in best.iter_mut().enumerate() {
+                let centre = sector as f64 * (PI / 4.0);
+                *b = b.min(sector_circle(
                     dist,
                     wrap_angle(bearing - centre),
                     cfg.robot.radius,
                 ));
             }
-            out[LIDAR + sector] = best.min(cap) / cap;
+        }
+        for (k, b) in best.iter().enumerate() {
+            out[LIDAR + k] = b.min(cap) / cap;
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {
-            for k in LIDAR..LIDAR + LIDAR_SECTORS {
-                out[k] = (out[k] + self.gauss(sd)).clamp(0.0, 1.0);
+            for v in &mut out[LIDAR..LIDAR + LIDAR_SECTORS] {
+                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
             }
         }
     }
 
     fn read_ground(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let me = &self.robots[robot];
-        let (s, c) = me.theta.sin_cos();
+        let (c, s) = me.heading;
         let (x, y) = (me.x, me.y);
         let p = self.cfg.sensors.ground_correct_prob;
         for k in 0..4 {
@@ -231,7 +291,7 @@ impl World {
             fx += dx * w;
             fy += dy * w;
         }
-        let (s, c) = me.theta.sin_cos();
+        let (c, s) = me.heading;
         // Into the robot frame: forward, left.
         let f = c * fx + s * fy;
         let l = -s * fx + c * fy;

@@ -6,7 +6,7 @@
 //! world's own explicitly seeded RNG.
 
 use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
@@ -99,9 +99,17 @@ pub struct Robot {
     pub role: Role,
     /// Index of the held object, if any.
     pub held: Option<usize>,
+    /// (cos θ, sin θ), kept in step with `theta`.
+    pub(crate) heading: (f64, f64),
 }
 
 impl Robot {
+    /// (cos θ, sin θ) of the current heading.
+    #[inline]
+    pub fn heading_vector(&self) -> (f64, f64) {
+        self.heading
+    }
+
     /// The robot's pose.
     pub fn pose(&self) -> Pose {
         Pose {
@@ -132,7 +140,9 @@ pub struct World {
     pub(crate) robots: Vec<Robot>,
     pub(crate) objects: Vec<Object>,
     pub(crate) steps: u64,
-    pub(crate) rng: ChaCha8Rng,
+    pub(crate) rng: Xoshiro256PlusPlus,
+    /// Per object: moved since contacts were last resolved (only those need checking).
+    pub(crate) dirty: Vec<bool>,
     /// Scratch: object abscissae after free sliding, before the sub-step's contacts.
     pub(crate) x_before: Vec<f64>,
 }
@@ -166,8 +176,9 @@ impl World {
             robots: Vec::new(),
             objects: Vec::new(),
             steps: 0,
-            rng: ChaCha8Rng::seed_from_u64(noise_seed),
+            rng: Xoshiro256PlusPlus::seed_from_u64(noise_seed),
             x_before: Vec::new(),
+            dirty: Vec::new(),
         }
     }
 
@@ -244,13 +255,21 @@ impl World {
             let w_target = rp.omega_max * clean(c.angular);
             r.v += (v_target - r.v).clamp(-dv, dv);
             r.omega += (w_target - r.omega).clamp(-dw, dw);
-            let mid = r.theta + 0.5 * r.omega * dt;
-            let (s, co) = mid.sin_cos();
+            let (co, s) = if r.omega == 0.0 {
+                r.heading
+            } else {
+                let (s, c) = (r.theta + 0.5 * r.omega * dt).sin_cos();
+                (c, s)
+            };
             r.x += r.v * co * dt;
             r.y += r.v * s * dt;
-            r.theta = wrap_angle(r.theta + r.omega * dt);
+            if r.omega != 0.0 {
+                r.theta = wrap_angle(r.theta + r.omega * dt);
+                let (s, c) = r.theta.sin_cos();
+                r.heading = (c, s);
+            }
             if let Some(k) = r.held {
-                let (s, co) = r.theta.sin_cos();
+                let (co, s) = r.heading;
                 let o = &mut self.objects[k];
                 o.x = r.x + hold * co;
                 o.y = r.y + hold * s;
@@ -262,7 +281,10 @@ impl World {
     fn slide_objects(&mut self, dt: f64) -> bool {
         let a = &self.cfg.arena;
         let mut any = false;
-        for o in self.objects.iter_mut().filter(|o| o.held_by.is_none()) {
+        for (o, dirty) in self.objects.iter_mut().zip(&mut self.dirty) {
+            if o.held_by.is_some() {
+                continue;
+            }
             let before = o.slide_speed;
             if a.area_of(o.x) == Area::Slope {
                 o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
@@ -272,6 +294,7 @@ impl World {
                 continue;
             }
             o.x -= 0.5 * (before + o.slide_speed) * dt;
+            *dirty = true;
             any = true;
         }
         any
@@ -310,7 +333,7 @@ impl World {
                 continue;
             }
             let r = &self.robots[i];
-            let (s, c) = r.theta.sin_cos();
+            let (c, s) = r.heading;
             let mut best: Option<(f64, usize)> = None;
             for (k, o) in self.objects.iter().enumerate() {
                 if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {

@@ -171,8 +171,10 @@ fn placement_fails_clearly_when_the_area_is_full() {
         "{msg}"
     );
     // An arena narrower than a body: the config is refused before any placement.
-    let mut arena = sim::ArenaParams::default();
-    arena.width = 0.3;
+    let arena = sim::ArenaParams {
+        width: 0.3,
+        ..Default::default()
+    };
     let e = WorldConfig::new(arena, Default::default(), Default::default()).unwrap_err();
     assert_eq!(e.key, "world.width");
 }

@@ -1,0 +1,117 @@
+//! `atta bench`: simulator throughput on one thread.
+//!
+//! Episodes use random 21-8-2 controllers (genes uniform in [−0.5, 0.5], a fresh one per
+//! episode from a fixed seed) in the SPEC setups: a generalist 240 s episode with 7 objects
+//! in the source, and a 2-robot 300 s post-evaluation trial.
+
+use std::time::Instant;
+
+use evo::seed::{self, Purpose};
+use evo::{ea, Genome};
+use experiment::post_eval::{self, Team};
+use experiment::Setup;
+use serde_json::json;
+use sim::Role;
+
+/// Figures of one benchmark case.
+pub struct Case {
+    pub name: &'static str,
+    pub episodes: usize,
+    pub sim_seconds_per_episode: f64,
+    pub steps_per_episode: u64,
+    pub wall_s: f64,
+}
+
+impl Case {
+    pub fn control_steps_per_s(&self) -> f64 {
+        (self.episodes as u64 * self.steps_per_episode) as f64 / self.wall_s
+    }
+    pub fn realtime_factor(&self) -> f64 {
+        self.episodes as f64 * self.sim_seconds_per_episode / self.wall_s
+    }
+    pub fn ms_per_episode(&self) -> f64 {
+        1000.0 * self.wall_s / self.episodes as f64
+    }
+    pub fn json(&self) -> serde_json::Value {
+        json!({
+            "episodes": self.episodes,
+            "realtime_factor": self.realtime_factor(),
+            "control_steps_per_s": self.control_steps_per_s(),
+            "ms_per_episode": self.ms_per_episode(),
+        })
+    }
+}
+
+fn genomes(setup: &Setup, n: usize) -> Vec<Genome> {
+    let mut rng = seed::rng(12345, Purpose::Init, &[]);
+    let p = evo::EaParams {
+        population: n,
+        ..setup.ea.clone()
+    };
+    ea::initial_population(&p, setup.layout.genome_len(), &mut rng)
+}
+
+/// Runs the single-robot generalist case for about `budget_s` seconds of wall time.
+pub fn single(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
+    let b = setup.behaviour(Role::Generalist);
+    let pool = genomes(setup, 64);
+    let start = Instant::now();
+    let mut episodes = 0usize;
+    let mut sink = 0.0;
+    while fixed.map_or(
+        episodes < 5 || start.elapsed().as_secs_f64() < budget_s,
+        |n| episodes < n,
+    ) {
+        let g = &pool[episodes % pool.len()];
+        sink += b
+            .evaluate(
+                &setup.world,
+                setup.layout,
+                g,
+                episodes as u64,
+                episodes as u64 + 7,
+            )
+            .unwrap_or(0.0);
+        episodes += 1;
+    }
+    std::hint::black_box(sink);
+    Case {
+        name: "single_robot_240s",
+        episodes,
+        sim_seconds_per_episode: b.params.eval_time,
+        steps_per_episode: b.steps(&setup.world),
+        wall_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// Runs the 2-robot post-evaluation case for about `budget_s` seconds of wall time.
+pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
+    let pool = genomes(setup, 64);
+    let start = Instant::now();
+    let mut episodes = 0usize;
+    let mut sink = 0.0;
+    while fixed.map_or(
+        episodes < 3 || start.elapsed().as_secs_f64() < budget_s,
+        |n| episodes < n,
+    ) {
+        let g = &pool[episodes % pool.len()];
+        let t = Team {
+            name: format!("bench{episodes}"),
+            nest: (Role::Generalist, g.clone()),
+            source: (Role::Generalist, g.clone()),
+        };
+        if let Ok((s, _)) = post_eval::run_trial(setup, &t, 99, episodes % 10, &mut |_| {}) {
+            sink += s.score;
+        }
+        episodes += 1;
+    }
+    std::hint::black_box(sink);
+    let t = setup.config.posteval.time;
+    Case {
+        name: "two_robots_300s",
+        episodes,
+        sim_seconds_per_episode: t,
+        steps_per_episode: setup.world.steps_for(t),
+        wall_s: start.elapsed().as_secs_f64(),
+    }
+}

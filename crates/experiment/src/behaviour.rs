@@ -1,0 +1,154 @@
+//! Behaviours (generalist, dropper, collector): their start conditions, episode length and
+//! fitness (SPEC §5), and the fitness function evolution uses.
+
+use evo::seed::{self, Purpose};
+use evo::{EvalKey, FitnessFn, Genome, Layout, Network};
+use rand::{RngExt, SeedableRng};
+use sim::{Area, PlacementError, Role, World, WorldConfig};
+
+use crate::config::{BehaviourParams, Setup};
+use crate::episode;
+
+/// Stable index of a role in seed derivations and file layouts.
+pub fn role_index(role: Role) -> u64 {
+    match role {
+        Role::Generalist => 0,
+        Role::Dropper => 1,
+        Role::Collector => 2,
+    }
+}
+
+/// A behaviour's evolution setup.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Behaviour {
+    /// The role being evolved.
+    pub role: Role,
+    /// Its start conditions, duration and fitness.
+    pub params: BehaviourParams,
+}
+
+impl Behaviour {
+    /// A behaviour from its parameters.
+    pub fn new(role: Role, params: BehaviourParams) -> Self {
+        Behaviour { role, params }
+    }
+
+    /// Control steps of one evaluation.
+    pub fn steps(&self, cfg: &WorldConfig) -> u64 {
+        cfg.steps_for(self.params.eval_time)
+    }
+
+    /// The start world for initial conditions `conditions_seed`, with sensor noise from
+    /// `noise_seed`: objects first, then the robot in one of its start areas (chosen
+    /// uniformly), never overlapping.
+    pub fn build_world(
+        &self,
+        cfg: &WorldConfig,
+        conditions_seed: u64,
+        noise_seed: u64,
+    ) -> Result<World, PlacementError> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(conditions_seed);
+        let mut world = World::new(cfg.clone(), noise_seed);
+        let starts = &self.params.robot_start;
+        let area = starts[rng.random_range(0..starts.len())];
+        world.place_objects(self.params.object_start, self.params.objects, &mut rng)?;
+        world.place_robot(area, self.role, &mut rng)?;
+        Ok(world)
+    }
+
+    /// Tries the placement for every start area with a few seeds (validation).
+    pub fn try_all_starts(&self, cfg: &WorldConfig) -> Result<(), PlacementError> {
+        for &area in &self.params.robot_start {
+            let b = Behaviour {
+                role: self.role,
+                params: BehaviourParams {
+                    robot_start: vec![area],
+                    ..self.params.clone()
+                },
+            };
+            for s in 0..8 {
+                b.build_world(cfg, s, 0)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Fitness of the final world: objects in the fitness area.
+    pub fn fitness(&self, world: &World) -> f64 {
+        world.count_in(self.params.fitness_area) as f64
+    }
+
+    /// One evaluation of `genome` with the given seeds; `None` if the start placement
+    /// failed (validation makes this practically impossible).
+    pub fn evaluate(
+        &self,
+        cfg: &WorldConfig,
+        layout: Layout,
+        genome: &Genome,
+        conditions_seed: u64,
+        noise_seed: u64,
+    ) -> Option<f64> {
+        let mut world = self.build_world(cfg, conditions_seed, noise_seed).ok()?;
+        let mut net = [Network::new(layout, genome).ok()?];
+        episode::run(&mut world, &mut net, self.steps(cfg), &mut |_| {});
+        Some(self.fitness(&world))
+    }
+}
+
+/// Seeds (conditions, noise) of an evolution evaluation under `master`.
+pub fn evolution_seeds(master: u64, role: Role, key: EvalKey) -> (u64, u64) {
+    let r = role_index(role);
+    (
+        seed::derive(master, Purpose::Conditions, &[r, key.run, key.generation]),
+        seed::derive(
+            master,
+            Purpose::Noise,
+            &[r, key.run, key.generation, key.individual, key.trial],
+        ),
+    )
+}
+
+/// The fitness function of evolution for one behaviour: one evaluation in its setup,
+/// initial conditions shared by the generation, noise per individual.
+#[derive(Clone, Debug)]
+pub struct BehaviourFitness {
+    world: WorldConfig,
+    layout: Layout,
+    behaviour: Behaviour,
+    master: u64,
+}
+
+impl BehaviourFitness {
+    /// The fitness function of `role` under `setup` with master seed `master`.
+    pub fn new(setup: &Setup, role: Role, master: u64) -> Self {
+        BehaviourFitness {
+            world: setup.world.clone(),
+            layout: setup.layout,
+            behaviour: setup.behaviour(role),
+            master,
+        }
+    }
+
+    /// The behaviour.
+    pub fn behaviour(&self) -> &Behaviour {
+        &self.behaviour
+    }
+}
+
+impl FitnessFn for BehaviourFitness {
+    fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
+        let (c, n) = evolution_seeds(self.master, self.behaviour.role, key);
+        self.behaviour
+            .evaluate(&self.world, self.layout, genome, c, n)
+            .unwrap_or(0.0)
+    }
+}
+
+/// A start area list's display, e.g. "nest or cache".
+pub fn describe_areas(areas: &[Area]) -> String {
+    areas
+        .iter()
+        .map(|a| a.name())
+        .collect::<Vec<_>>()
+        .join(" or ")
+}

@@ -1,0 +1,512 @@
+//! The configuration file: parsing, defaults, validation.
+//!
+//! A TOML file is parsed with `deny_unknown_fields` into plain structs whose missing keys
+//! take the SPEC defaults ([`DEFAULT_TOML`], printed by `atta config`), then validated once
+//! into a [`Setup`], the only thing the rest of atta runs on. Every error names the file,
+//! the key and, where it can, the line.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use sim::{Area, ArenaParams, RobotParams, Role, SensorParams, WorldConfig};
+
+/// The default configuration, with a comment for every key.
+pub const DEFAULT_TOML: &str = include_str!("default.toml");
+
+/// `[controller]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControllerParams {
+    /// Hidden units.
+    pub hidden: usize,
+}
+
+impl Default for ControllerParams {
+    fn default() -> Self {
+        ControllerParams { hidden: 8 }
+    }
+}
+
+/// `[evolution]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct EvolutionParams {
+    /// Individuals per generation.
+    pub population: usize,
+    /// Generations per run.
+    pub generations: usize,
+    /// Initialisation half-range.
+    pub init_range: f64,
+    /// Tournament size.
+    pub tournament_size: usize,
+    /// Elite individuals.
+    pub elitism: usize,
+    /// Per-gene mutation probability.
+    pub mutation_prob: f64,
+    /// Mutation standard deviation.
+    pub mutation_sd: f64,
+}
+
+impl Default for EvolutionParams {
+    fn default() -> Self {
+        let d = evo::EaParams::default();
+        EvolutionParams {
+            population: d.population,
+            generations: d.generations,
+            init_range: d.init_range,
+            tournament_size: d.tournament_size,
+            elitism: d.elitism,
+            mutation_prob: d.mutation_prob,
+            mutation_sd: d.mutation_sd,
+        }
+    }
+}
+
+/// `[study]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct StudyParams {
+    /// Master seed.
+    pub seed: u64,
+    /// Runs per behaviour.
+    pub runs: usize,
+}
+
+impl Default for StudyParams {
+    fn default() -> Self {
+        StudyParams { seed: 1, runs: 3 }
+    }
+}
+
+/// `[generalist]`, `[dropper]`, `[collector]`: one behaviour's evolution setup (SPEC §5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BehaviourParams {
+    /// Evaluation time, s.
+    pub eval_time: f64,
+    /// Candidate start areas of the robot (one drawn uniformly per generation).
+    pub robot_start: Vec<Area>,
+    /// Objects placed at the start.
+    pub objects: usize,
+    /// Where the objects start.
+    pub object_start: Area,
+    /// Fitness = objects in this area at the end.
+    pub fitness_area: Area,
+}
+
+impl BehaviourParams {
+    /// SPEC §5 defaults for `role`.
+    pub fn spec(role: Role) -> Self {
+        match role {
+            Role::Generalist => BehaviourParams {
+                eval_time: 240.0,
+                robot_start: vec![Area::Nest, Area::Cache],
+                objects: 7,
+                object_start: Area::Source,
+                fitness_area: Area::Nest,
+            },
+            Role::Dropper => BehaviourParams {
+                eval_time: 60.0,
+                robot_start: vec![Area::Source],
+                objects: 7,
+                object_start: Area::Source,
+                fitness_area: Area::Cache,
+            },
+            Role::Collector => BehaviourParams {
+                eval_time: 60.0,
+                robot_start: vec![Area::Nest, Area::Cache],
+                objects: 7,
+                object_start: Area::Cache,
+                fitness_area: Area::Nest,
+            },
+        }
+    }
+}
+
+/// Per-section defaults for serde (a missing `[dropper]` table takes the dropper's SPEC).
+fn generalist_default() -> BehaviourParams {
+    BehaviourParams::spec(Role::Generalist)
+}
+fn dropper_default() -> BehaviourParams {
+    BehaviourParams::spec(Role::Dropper)
+}
+fn collector_default() -> BehaviourParams {
+    BehaviourParams::spec(Role::Collector)
+}
+
+/// `[posteval]` (SPEC §6).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PostEvalParams {
+    /// Trial duration, s.
+    pub time: f64,
+    /// Trials per team.
+    pub trials: usize,
+    /// Objects in the source at the start.
+    pub objects: usize,
+    /// Single-robot trials to rank droppers and collectors.
+    pub selection_trials: usize,
+}
+
+impl Default for PostEvalParams {
+    fn default() -> Self {
+        PostEvalParams {
+            time: 300.0,
+            trials: 10,
+            objects: 7,
+            selection_trials: 10,
+        }
+    }
+}
+
+/// The whole configuration file, as written (unvalidated).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// `[world]`.
+    #[serde(default)]
+    pub world: ArenaParams,
+    /// `[robot]`.
+    #[serde(default)]
+    pub robot: RobotParams,
+    /// `[sensors]`.
+    #[serde(default)]
+    pub sensors: SensorParams,
+    /// `[controller]`.
+    #[serde(default)]
+    pub controller: ControllerParams,
+    /// `[evolution]`.
+    #[serde(default)]
+    pub evolution: EvolutionParams,
+    /// `[study]`.
+    #[serde(default)]
+    pub study: StudyParams,
+    /// `[generalist]`.
+    #[serde(default = "generalist_default")]
+    pub generalist: BehaviourParams,
+    /// `[dropper]`.
+    #[serde(default = "dropper_default")]
+    pub dropper: BehaviourParams,
+    /// `[collector]`.
+    #[serde(default = "collector_default")]
+    pub collector: BehaviourParams,
+    /// `[posteval]`.
+    #[serde(default)]
+    pub posteval: PostEvalParams,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            world: ArenaParams::default(),
+            robot: RobotParams::default(),
+            sensors: SensorParams::default(),
+            controller: ControllerParams::default(),
+            evolution: EvolutionParams::default(),
+            study: StudyParams::default(),
+            generalist: generalist_default(),
+            dropper: dropper_default(),
+            collector: collector_default(),
+            posteval: PostEvalParams::default(),
+        }
+    }
+}
+
+/// A configuration that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigFileError {
+    /// The file could not be read.
+    #[error("cannot read config file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Syntax error, unknown key or wrong type (the message has line and column).
+    #[error("{origin}: {message}")]
+    Parse {
+        /// File name or "embedded defaults".
+        origin: String,
+        /// The TOML error, with its position.
+        message: String,
+    },
+    /// A value out of range.
+    #[error("{origin}{line}: {key}: {message}")]
+    Invalid {
+        /// File name or "embedded defaults".
+        origin: String,
+        /// ", line N" when the key's line is known, else empty.
+        line: String,
+        /// Dotted key.
+        key: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+/// The line (1-based) at which `section.key` is set in TOML `text`, if it is.
+pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
+    let (section, key) = dotted.split_once('.')?;
+    let key = key.split('[').next()?;
+    let mut in_section = false;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.trim();
+        if line.starts_with('[') {
+            in_section = line.trim_start_matches('[').trim_end_matches(']').trim() == section;
+            continue;
+        }
+        if in_section {
+            if let Some(rest) = line.strip_prefix(key) {
+                if rest.trim_start().starts_with('=') {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+impl Config {
+    /// Parses TOML `text` coming from `origin` (a file name, used in errors).
+    pub fn from_toml(text: &str, origin: &str) -> Result<Config, ConfigFileError> {
+        toml::from_str(text).map_err(|e| ConfigFileError::Parse {
+            origin: origin.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })
+    }
+
+    /// Reads and parses a file.
+    pub fn load(path: &Path) -> Result<(Config, String), ConfigFileError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let cfg = Config::from_toml(&text, &path.display().to_string())?;
+        Ok((cfg, text))
+    }
+
+    /// The resolved configuration as TOML (every key, no comments).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("config serialises")
+    }
+
+    /// The parameters of a behaviour.
+    pub fn behaviour(&self, role: Role) -> &BehaviourParams {
+        match role {
+            Role::Generalist => &self.generalist,
+            Role::Dropper => &self.dropper,
+            Role::Collector => &self.collector,
+        }
+    }
+
+    /// Validates into a [`Setup`]; `origin` and `text` (the file's contents, if any) are
+    /// used to name the file and line in errors.
+    pub fn validate(&self, origin: &str, text: Option<&str>) -> Result<Setup, ConfigFileError> {
+        let invalid = |key: &str, message: String| {
+            let line = text
+                .and_then(|t| locate_key(t, key))
+                .map(|l| format!(", line {l}"))
+                .unwrap_or_default();
+            ConfigFileError::Invalid {
+                origin: origin.to_string(),
+                line,
+                key: key.to_string(),
+                message,
+            }
+        };
+        let world = WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
+            .map_err(|e| invalid(&e.key, e.message))?;
+        let c = &self.controller;
+        if c.hidden == 0 || c.hidden > 1024 {
+            return Err(invalid(
+                "controller.hidden",
+                format!("must be in 1..=1024, got {}", c.hidden),
+            ));
+        }
+        let e = &self.evolution;
+        if e.population < 2 {
+            return Err(invalid(
+                "evolution.population",
+                format!("must be at least 2, got {}", e.population),
+            ));
+        }
+        if e.generations == 0 {
+            return Err(invalid(
+                "evolution.generations",
+                "must be at least 1, got 0".into(),
+            ));
+        }
+        if !(e.init_range.is_finite() && e.init_range >= 0.0) {
+            return Err(invalid(
+                "evolution.init_range",
+                format!("must be finite and ≥ 0, got {}", e.init_range),
+            ));
+        }
+        if e.tournament_size == 0 || e.tournament_size > e.population {
+            return Err(invalid(
+                "evolution.tournament_size",
+                format!(
+                    "must be in 1..=population ({}), got {}",
+                    e.population, e.tournament_size
+                ),
+            ));
+        }
+        if e.elitism >= e.population {
+            return Err(invalid(
+                "evolution.elitism",
+                format!(
+                    "must be less than the population ({}), got {}",
+                    e.population, e.elitism
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&e.mutation_prob) {
+            return Err(invalid(
+                "evolution.mutation_prob",
+                format!("must be a probability in [0, 1], got {}", e.mutation_prob),
+            ));
+        }
+        if !(e.mutation_sd.is_finite() && e.mutation_sd >= 0.0) {
+            return Err(invalid(
+                "evolution.mutation_sd",
+                format!("must be finite and ≥ 0, got {}", e.mutation_sd),
+            ));
+        }
+        if self.study.runs == 0 {
+            return Err(invalid("study.runs", "must be at least 1, got 0".into()));
+        }
+        for role in Role::ALL {
+            let b = self.behaviour(role);
+            let key = |k: &str| format!("{}.{k}", role.name());
+            if !(b.eval_time.is_finite() && b.eval_time > 0.0) {
+                return Err(invalid(
+                    &key("eval_time"),
+                    format!("must be a finite time > 0 s, got {}", b.eval_time),
+                ));
+            }
+            if world.steps_for(b.eval_time) == 0 {
+                return Err(invalid(
+                    &key("eval_time"),
+                    "is shorter than one control period".into(),
+                ));
+            }
+            if b.robot_start.is_empty() {
+                return Err(invalid(
+                    &key("robot_start"),
+                    "needs at least one area".into(),
+                ));
+            }
+            // The areas must fit the bodies: try a placement.
+            let trial = crate::behaviour::Behaviour::new(role, b.clone());
+            if let Err(err) = trial.try_all_starts(&world) {
+                return Err(invalid(
+                    &key("objects"),
+                    format!("the start areas cannot hold the bodies: {err}"),
+                ));
+            }
+        }
+        let p = &self.posteval;
+        if !(p.time.is_finite() && p.time > 0.0) {
+            return Err(invalid(
+                "posteval.time",
+                format!("must be a finite time > 0 s, got {}", p.time),
+            ));
+        }
+        if p.trials == 0 {
+            return Err(invalid("posteval.trials", "must be at least 1".into()));
+        }
+        if p.selection_trials == 0 {
+            return Err(invalid(
+                "posteval.selection_trials",
+                "must be at least 1".into(),
+            ));
+        }
+        let probe = crate::post_eval::TeamStart::probe(&world, p.objects);
+        if let Err(err) = probe {
+            return Err(invalid(
+                "posteval.objects",
+                format!("the start areas cannot hold the bodies: {err}"),
+            ));
+        }
+        Ok(Setup {
+            config: self.clone(),
+            world,
+            layout: evo::Layout {
+                inputs: sim::N_INPUTS,
+                hidden: c.hidden,
+                outputs: 2,
+            },
+            ea: evo::EaParams {
+                population: e.population,
+                generations: e.generations,
+                init_range: e.init_range,
+                tournament_size: e.tournament_size,
+                elitism: e.elitism,
+                mutation_prob: e.mutation_prob,
+                mutation_sd: e.mutation_sd,
+            },
+        })
+    }
+}
+
+/// A validated configuration: what runs, evaluations and studies are built from.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The configuration it came from (resolved: every key).
+    pub config: Config,
+    /// The validated world.
+    pub world: WorldConfig,
+    /// Controller layout.
+    pub layout: evo::Layout,
+    /// EA parameters.
+    pub ea: evo::EaParams,
+}
+
+impl Setup {
+    /// The SPEC defaults.
+    pub fn spec_default() -> Setup {
+        Config::default()
+            .validate("defaults", None)
+            .expect("defaults are valid")
+    }
+
+    /// The behaviour of `role`.
+    pub fn behaviour(&self, role: Role) -> crate::behaviour::Behaviour {
+        crate::behaviour::Behaviour::new(role, self.config.behaviour(role).clone())
+    }
+}
+
+/// Loads a config file (or the defaults when `path` is `None`) and validates it.
+pub fn load_setup(path: Option<&Path>) -> Result<Setup, ConfigFileError> {
+    match path {
+        None => Config::default().validate("embedded defaults", None),
+        Some(p) => {
+            let (cfg, text) = Config::load(p)?;
+            cfg.validate(&p.display().to_string(), Some(&text))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn embedded_default_toml_is_the_default_config_with_every_key() {
+        let parsed = Config::from_toml(DEFAULT_TOML, "default.toml").unwrap();
+        assert_eq!(parsed, Config::default());
+        // Every key is written out: the parsed TOML tree equals the serialised defaults.
+        let written: toml::Value = toml::from_str(DEFAULT_TOML).unwrap();
+        let full: toml::Value = toml::from_str(&Config::default().to_toml()).unwrap();
+        assert_eq!(written, full);
+    }
+
+    #[test]
+    fn locate_key_finds_the_line_in_its_section() {
+        let t = "[world]\nlength = 3\n\n[robot]\nradius = 0.2\nv_max=1\n";
+        assert_eq!(locate_key(t, "robot.v_max"), Some(6));
+        assert_eq!(locate_key(t, "world.length"), Some(2));
+        assert_eq!(locate_key(t, "robot.length"), None);
+    }
+}

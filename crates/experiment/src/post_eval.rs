@@ -1,0 +1,214 @@
+//! Team post-evaluation (SPEC §6): pairs of evolved robots foraging together.
+//!
+//! Every trial starts one robot (generalist or collector) at a random pose in the nest and
+//! the other (generalist or dropper) in the source, with the objects in the source. Start
+//! conditions depend only on the trial index, so every team faces the same trials; sensor
+//! noise depends on the team's name and the trial.
+
+use evo::seed::{self, Purpose};
+use evo::{Genome, Layout, Network};
+use rand::SeedableRng;
+use rayon::prelude::*;
+use sim::{Area, PlacementError, Pose, Role, World, WorldConfig};
+
+use crate::behaviour::role_index;
+use crate::config::Setup;
+use crate::episode;
+
+/// Seed-derivation tag of post-evaluation trials.
+const POSTEVAL_TAG: u64 = 10;
+/// Seed-derivation tag of the single-robot selection trials (plus the role index).
+const SELECTION_TAG: u64 = 20;
+
+/// A team: a name like `G1` or `D2+C3`, and the two robots' (role, genome); robot 0 starts
+/// in the nest, robot 1 in the source.
+#[derive(Clone, Debug)]
+pub struct Team {
+    /// Display name.
+    pub name: String,
+    /// Robot 0 (generalist or collector; starts in the nest).
+    pub nest: (Role, Genome),
+    /// Robot 1 (generalist or dropper; starts in the source).
+    pub source: (Role, Genome),
+}
+
+/// Stable 64-bit FNV-1a hash of a team name (seeds the team's sensor noise).
+pub fn name_hash(name: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in name.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+/// Start conditions of a team trial.
+pub struct TeamStart;
+
+impl TeamStart {
+    /// The start world of trial `trial` for roles (`nest_role`, `source_role`).
+    pub fn build(
+        cfg: &WorldConfig,
+        objects: usize,
+        roles: (Role, Role),
+        master: u64,
+        trial: u64,
+        noise_seed: u64,
+    ) -> Result<World, PlacementError> {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::derive(
+            master,
+            Purpose::Conditions,
+            &[POSTEVAL_TAG, trial],
+        ));
+        let mut w = World::new(cfg.clone(), noise_seed);
+        w.place_objects(Area::Source, objects, &mut rng)?;
+        w.place_robot(Area::Nest, roles.0, &mut rng)?;
+        w.place_robot(Area::Source, roles.1, &mut rng)?;
+        Ok(w)
+    }
+
+    /// Checks that the team start fits (validation).
+    pub fn probe(cfg: &WorldConfig, objects: usize) -> Result<(), PlacementError> {
+        for t in 0..8 {
+            Self::build(cfg, objects, (Role::Collector, Role::Dropper), 0, t, 0)?;
+        }
+        Ok(())
+    }
+}
+
+/// The score of one team trial.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TrialScore {
+    /// Team name.
+    pub team: String,
+    /// Trial index (0-based).
+    pub trial: usize,
+    /// Objects in the nest at the end.
+    pub score: f64,
+    /// Start pose of robot 0 (nest).
+    pub start_nest: Pose,
+    /// Start pose of robot 1 (source).
+    pub start_source: Pose,
+}
+
+/// Runs one team trial; returns the final world too (for replays).
+pub fn run_trial(
+    setup: &Setup,
+    team: &Team,
+    master: u64,
+    trial: usize,
+    observe: &mut impl FnMut(&World),
+) -> Result<(TrialScore, World), PlacementError> {
+    let cfg = &setup.world;
+    let noise = seed::derive(
+        master,
+        Purpose::Noise,
+        &[POSTEVAL_TAG, name_hash(&team.name), trial as u64],
+    );
+    let mut w = TeamStart::build(
+        cfg,
+        setup.config.posteval.objects,
+        (team.nest.0, team.source.0),
+        master,
+        trial as u64,
+        noise,
+    )?;
+    let starts = (w.robots()[0].pose(), w.robots()[1].pose());
+    observe(&w);
+    let layout = setup.layout;
+    let net = |g: &Genome| Network::new(layout, g).expect("genome length checked when loaded");
+    let mut nets = [net(&team.nest.1), net(&team.source.1)];
+    episode::run(
+        &mut w,
+        &mut nets,
+        cfg.steps_for(setup.config.posteval.time),
+        observe,
+    );
+    let score = w.count_in(Area::Nest) as f64;
+    Ok((
+        TrialScore {
+            team: team.name.clone(),
+            trial,
+            score,
+            start_nest: starts.0,
+            start_source: starts.1,
+        },
+        w,
+    ))
+}
+
+/// All trials of all teams, in (team, trial) order, evaluated in parallel.
+pub fn evaluate_teams(
+    setup: &Setup,
+    teams: &[Team],
+    master: u64,
+) -> Result<Vec<TrialScore>, PlacementError> {
+    let trials = setup.config.posteval.trials;
+    let jobs: Vec<(usize, usize)> = (0..teams.len())
+        .flat_map(|t| (0..trials).map(move |k| (t, k)))
+        .collect();
+    jobs.par_iter()
+        .with_max_len(1)
+        .map(|&(t, k)| run_trial(setup, &teams[t], master, k, &mut |_| {}).map(|r| r.0))
+        .collect()
+}
+
+/// Mean single-robot fitness of each genome over `selection_trials` fresh trials of its
+/// own evolution setup (all candidates of a role face the same trials).
+pub fn selection_means(
+    setup: &Setup,
+    role: Role,
+    genomes: &[Genome],
+    master: u64,
+    layout: Layout,
+) -> Vec<f64> {
+    let b = setup.behaviour(role);
+    let n = setup.config.posteval.selection_trials;
+    let tag = SELECTION_TAG + role_index(role);
+    let jobs: Vec<(usize, usize)> = (0..genomes.len())
+        .flat_map(|g| (0..n).map(move |t| (g, t)))
+        .collect();
+    let scores: Vec<f64> = jobs
+        .par_iter()
+        .with_max_len(1)
+        .map(|&(g, t)| {
+            let c = seed::derive(master, Purpose::Conditions, &[tag, t as u64]);
+            let noise = seed::derive(master, Purpose::Noise, &[tag, g as u64, t as u64]);
+            b.evaluate(&setup.world, layout, &genomes[g], c, noise)
+                .unwrap_or(0.0)
+        })
+        .collect();
+    scores
+        .chunks(n)
+        .map(|c| c.iter().sum::<f64>() / n as f64)
+        .collect()
+}
+
+/// The teams of a study with `k` runs per behaviour: G1..Gk, then every Di+Cj (i, j in
+/// 1..=k, i-major). `g`, `d`, `c` are the final best genomes of the runs, in run order.
+pub fn study_teams(g: &[Genome], d: &[Genome], c: &[Genome]) -> Vec<Team> {
+    let mut teams: Vec<Team> = g
+        .iter()
+        .enumerate()
+        .map(|(i, x)| Team {
+            name: format!("G{}", i + 1),
+            nest: (Role::Generalist, x.clone()),
+            source: (Role::Generalist, x.clone()),
+        })
+        .collect();
+    for (i, dg) in d.iter().enumerate() {
+        for (j, cg) in c.iter().enumerate() {
+            teams.push(Team {
+                name: format!("D{}+C{}", i + 1, j + 1),
+                nest: (Role::Collector, cg.clone()),
+                source: (Role::Dropper, dg.clone()),
+            });
+        }
+    }
+    teams
+}
+
+/// Index of the highest mean (first on ties).
+pub fn argmax(v: &[f64]) -> usize {
+    evo::ea::ranking(v).first().copied().unwrap_or(0)
+}
