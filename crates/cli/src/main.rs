@@ -2,12 +2,16 @@
 //! done by the `sim`, `evo` and `experiment` crates.
 
 mod bench;
+mod progress;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
-use clap::{Parser, Subcommand};
+use anyhow::{bail, Context, Result};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use experiment::run::{Existing, RunSpec};
+use experiment::{Config, Setup};
+use sim::Role;
 
 /// Fast, deterministic evolutionary swarm-robotics foraging studies.
 #[derive(Parser)]
@@ -17,8 +21,117 @@ struct Cli {
     command: Command,
 }
 
+/// A behaviour to evolve.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+enum Behaviour {
+    Generalist,
+    Dropper,
+    Collector,
+}
+
+impl From<Behaviour> for Role {
+    fn from(b: Behaviour) -> Role {
+        match b {
+            Behaviour::Generalist => Role::Generalist,
+            Behaviour::Dropper => Role::Dropper,
+            Behaviour::Collector => Role::Collector,
+        }
+    }
+}
+
+/// Options shared by the commands that load a configuration.
+#[derive(Args, Clone, Debug)]
+struct ConfigArgs {
+    /// Configuration file (TOML; default: the embedded SPEC defaults, see `atta config`).
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Master seed (overrides `study.seed`).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Population size (overrides `evolution.population`).
+    #[arg(long)]
+    population: Option<usize>,
+    /// Generations (overrides `evolution.generations`).
+    #[arg(long)]
+    generations: Option<usize>,
+}
+
+impl ConfigArgs {
+    /// Loads the file (or defaults), applies the flags, validates once.
+    fn setup(&self) -> Result<Setup> {
+        let (mut cfg, text, origin) = match &self.config {
+            Some(p) => {
+                let (c, t) = Config::load(p)?;
+                (c, Some(t), p.display().to_string())
+            }
+            None => (Config::default(), None, "embedded defaults".to_string()),
+        };
+        if let Some(s) = self.seed {
+            cfg.study.seed = s;
+        }
+        if let Some(p) = self.population {
+            cfg.evolution.population = p;
+        }
+        if let Some(g) = self.generations {
+            cfg.evolution.generations = g;
+        }
+        Ok(cfg.validate(&origin, text.as_deref())?)
+    }
+}
+
+/// Refuses `--mpi` in a build without the `mpi` feature.
+fn check_mpi_flag(mpi: bool) -> Result<()> {
+    if mpi && !cfg!(feature = "mpi") {
+        bail!(
+            "this atta was built without MPI support; rebuild with `cargo build --release --features mpi` \
+             (needs Open MPI and libclang, see docs/cluster.md)"
+        );
+    }
+    Ok(())
+}
+
 #[derive(Subcommand)]
 enum Command {
+    /// Evolve controllers for one behaviour (one run) into a run folder.
+    Evolve {
+        /// Behaviour to evolve.
+        #[arg(long, value_enum)]
+        behaviour: Behaviour,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Run number (1-based); a study's run k is reproduced by `--run k`.
+        #[arg(long, default_value_t = 1)]
+        run: u64,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Continue an interrupted run from its last checkpoint.
+        #[arg(long, conflicts_with = "force")]
+        resume: bool,
+        /// Delete an existing output folder and start over.
+        #[arg(long)]
+        force: bool,
+        /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+        #[arg(long)]
+        mpi: bool,
+    },
+    /// Evaluate a genome file in its behaviour's single-robot setup over fresh trials.
+    Evaluate {
+        /// Genome file (text, one weight per line; see docs/formats.md).
+        #[arg(long)]
+        genome: PathBuf,
+        /// Behaviour whose setup to use.
+        #[arg(long, value_enum)]
+        behaviour: Behaviour,
+        /// Number of trials (default: `posteval.selection_trials`).
+        #[arg(long)]
+        trials: Option<usize>,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+    },
     /// Print the complete default configuration as commented TOML.
     Config,
     /// Measure simulator throughput on one thread.
@@ -40,6 +153,80 @@ enum Command {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
+        Command::Evolve {
+            behaviour,
+            cfg,
+            run,
+            threads,
+            out,
+            resume,
+            force,
+            mpi,
+        } => {
+            check_mpi_flag(mpi)?;
+            let setup = cfg.setup()?;
+            let role: Role = behaviour.into();
+            let spec = RunSpec {
+                role,
+                run,
+                seed: setup.config.study.seed,
+            };
+            let existing = if resume {
+                Existing::Resume
+            } else if force {
+                Existing::Overwrite
+            } else {
+                Existing::Refuse
+            };
+            let fitness = experiment::behaviour::BehaviourFitness::new(&setup, role, spec.seed);
+            let mut evaluator =
+                evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+            let mut bar = progress::GenerationBar::new(format!("{role} run {run}"));
+            let result =
+                experiment::run::evolve(&setup, &spec, &out, &mut evaluator, existing, &mut bar);
+            bar.finish();
+            let result = result?;
+            let last = result.history.last().context("no generation")?;
+            println!(
+                "{role} run {run}: {} generations ({} evaluated now), final best fitness {}, mean {:.3}; results in {}",
+                result.history.len(),
+                result.evaluated_now,
+                last.best,
+                last.mean,
+                out.display()
+            );
+            Ok(())
+        }
+        Command::Evaluate {
+            genome,
+            behaviour,
+            trials,
+            cfg,
+        } => {
+            let mut setup = cfg.setup()?;
+            if let Some(t) = trials {
+                if t == 0 {
+                    bail!("--trials must be at least 1");
+                }
+                setup.config.posteval.selection_trials = t;
+            }
+            let g = load_genome(&genome, &setup)?;
+            let role: Role = behaviour.into();
+            let scores = experiment::post_eval::selection_scores(
+                &setup,
+                role,
+                &[g],
+                setup.config.study.seed,
+            );
+            let scores = &scores[0];
+            println!("trial,fitness");
+            for (t, f) in scores.iter().enumerate() {
+                println!("{t},{f}");
+            }
+            let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+            println!("# {role} mean fitness over {} trials: {mean}", scores.len());
+            Ok(())
+        }
         Command::Config => {
             print!("{}", experiment::DEFAULT_TOML);
             Ok(())
@@ -77,6 +264,19 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Reads and checks a genome file for `setup`'s controller.
+fn load_genome(path: &std::path::Path, setup: &Setup) -> Result<evo::Genome> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read genome file {}", path.display()))?;
+    evo::Genome::parse(&text, setup.layout.genome_len()).with_context(|| {
+        format!(
+            "genome file {} is not a valid {}-gene genome",
+            path.display(),
+            setup.layout.genome_len()
+        )
+    })
 }
 
 fn main() -> ExitCode {

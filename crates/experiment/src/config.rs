@@ -270,9 +270,21 @@ pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
 impl Config {
     /// Parses TOML `text` coming from `origin` (a file name, used in errors).
     pub fn from_toml(text: &str, origin: &str) -> Result<Config, ConfigFileError> {
-        toml::from_str(text).map_err(|e| ConfigFileError::Parse {
-            origin: origin.to_string(),
-            message: e.to_string().trim_end().to_string(),
+        toml::from_str(text).map_err(|e: toml::de::Error| {
+            // One line: "line L, column C: message" (toml's own text has a code snippet).
+            let at = e
+                .span()
+                .map(|sp| {
+                    let before = &text[..sp.start.min(text.len())];
+                    let line = before.matches('\n').count() + 1;
+                    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+                    format!("line {line}, column {col}: ")
+                })
+                .unwrap_or_default();
+            ConfigFileError::Parse {
+                origin: origin.to_string(),
+                message: format!("{at}{}", e.message().trim_end().replace('\n', "; ")),
+            }
         })
     }
 

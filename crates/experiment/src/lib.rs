@@ -5,6 +5,8 @@
 pub mod behaviour;
 pub mod config;
 pub mod episode;
+pub mod files;
 pub mod post_eval;
+pub mod run;
 
 pub use config::{load_setup, Config, ConfigFileError, Setup, DEFAULT_TOML};

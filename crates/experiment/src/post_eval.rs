@@ -155,13 +155,36 @@ pub fn evaluate_teams(
 
 /// Mean single-robot fitness of each genome over `selection_trials` fresh trials of its
 /// own evolution setup (all candidates of a role face the same trials).
-pub fn selection_means(
+pub fn selection_means(setup: &Setup, role: Role, genomes: &[Genome], master: u64) -> Vec<f64> {
+    selection_scores(setup, role, genomes, master)
+        .iter()
+        .map(|s| s.iter().sum::<f64>() / s.len() as f64)
+        .collect()
+}
+
+/// Stable 64-bit FNV-1a hash of a genome's bits (seeds its selection-trial noise, so a
+/// genome scores the same whichever list it is evaluated in).
+pub fn genome_hash(g: &Genome) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for v in &g.0 {
+        for b in v.to_bits().to_le_bytes() {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    h
+}
+
+/// Per genome, its single-robot fitness in each of `selection_trials` fresh trials of its
+/// role's evolution setup: start conditions depend on the trial only, noise on the genome
+/// and the trial.
+pub fn selection_scores(
     setup: &Setup,
     role: Role,
     genomes: &[Genome],
     master: u64,
-    layout: Layout,
-) -> Vec<f64> {
+) -> Vec<Vec<f64>> {
+    let layout: Layout = setup.layout;
     let b = setup.behaviour(role);
     let n = setup.config.posteval.selection_trials;
     let tag = SELECTION_TAG + role_index(role);
@@ -173,15 +196,16 @@ pub fn selection_means(
         .with_max_len(1)
         .map(|&(g, t)| {
             let c = seed::derive(master, Purpose::Conditions, &[tag, t as u64]);
-            let noise = seed::derive(master, Purpose::Noise, &[tag, g as u64, t as u64]);
+            let noise = seed::derive(
+                master,
+                Purpose::Noise,
+                &[tag, genome_hash(&genomes[g]), t as u64],
+            );
             b.evaluate(&setup.world, layout, &genomes[g], c, noise)
                 .unwrap_or(0.0)
         })
         .collect();
-    scores
-        .chunks(n)
-        .map(|c| c.iter().sum::<f64>() / n as f64)
-        .collect()
+    scores.chunks(n).map(<[f64]>::to_vec).collect()
 }
 
 /// The teams of a study with `k` runs per behaviour: G1..Gk, then every Di+Cj (i, j in

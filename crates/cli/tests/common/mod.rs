@@ -1,0 +1,86 @@
+//! Helpers for the command-line integration tests: run the real `atta` binary.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn atta() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_atta"))
+}
+
+/// Runs atta with `args`, returning the output.
+pub fn run(args: &[&str]) -> Output {
+    atta().args(args).output().expect("atta starts")
+}
+
+/// Runs atta and asserts success.
+pub fn ok(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(
+        o.status.success(),
+        "atta {args:?} failed: {}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Runs atta, asserts failure, returns stderr.
+pub fn fails(args: &[&str]) -> String {
+    let o = run(args);
+    assert!(!o.status.success(), "atta {args:?} should fail");
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// All files below `dir` (relative path → bytes), skipping names in `skip`.
+pub fn tree(dir: &Path, skip: &[&str]) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    fn walk(base: &Path, d: &Path, skip: &[&str], out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            let name = e.file_name().to_string_lossy().into_owned();
+            if skip.contains(&name.as_str()) {
+                continue;
+            }
+            if p.is_dir() {
+                walk(base, &p, skip, out);
+            } else {
+                out.insert(
+                    p.strip_prefix(base).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    walk(dir, dir, skip, &mut out);
+    out
+}
+
+/// Asserts two folders hold the same files with the same bytes (apart from `skip`).
+pub fn assert_same_tree(a: &Path, b: &Path, skip: &[&str]) {
+    let (ta, tb) = (tree(a, skip), tree(b, skip));
+    let names_a: Vec<_> = ta.keys().collect();
+    let names_b: Vec<_> = tb.keys().collect();
+    assert_eq!(names_a, names_b, "file lists differ");
+    for (k, v) in &ta {
+        assert!(
+            v == &tb[k],
+            "{} differs between {} and {}",
+            k.display(),
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+/// Writes a config file into `dir` and returns its path.
+pub fn config_file(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+pub fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}

@@ -1,0 +1,217 @@
+//! Bad input gets one clear error line, a non-zero exit and nothing written.
+
+mod common;
+use common::*;
+
+/// Runs `evolve` with a config file holding `text`; returns stderr and checks nothing was
+/// written.
+fn evolve_with(text: &str) -> String {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "bad.toml", text);
+    let out = d.path().join("out");
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+    ]);
+    assert!(!out.exists(), "nothing may be written on bad input");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "one error line, got: {err}"
+    );
+    assert!(err.contains("bad.toml"), "names the file: {err}");
+    err
+}
+
+#[test]
+fn unknown_key_is_named_with_its_line() {
+    let err = evolve_with("[world]\nlength = 7.5\nslide_acel = 0.2\n");
+    assert!(err.contains("unknown field `slide_acel`"), "{err}");
+    assert!(err.contains("line 3"), "{err}");
+}
+
+#[test]
+fn unknown_section_is_an_error() {
+    let err = evolve_with("[wrold]\nlength = 7.5\n");
+    assert!(err.contains("wrold"), "{err}");
+}
+
+#[test]
+fn wrong_type_is_named() {
+    let err = evolve_with("[evolution]\npopulation = \"many\"\n");
+    assert!(
+        err.contains("line 2, column 14") && err.contains("invalid type"),
+        "{err}"
+    );
+}
+
+#[test]
+fn toml_syntax_error_gives_the_line() {
+    let err = evolve_with("[robot]\nradius = = 0.2\n");
+    assert!(err.contains("line 2"), "{err}");
+}
+
+#[test]
+fn out_of_range_values_name_the_key_and_line() {
+    let err = evolve_with("[evolution]\npopulation = 1\n");
+    assert!(
+        err.contains("evolution.population")
+            && err.contains("at least 2")
+            && err.contains("line 2"),
+        "{err}"
+    );
+    let err = evolve_with("[evolution]\nmutation_prob = 1.5\n");
+    assert!(
+        err.contains("evolution.mutation_prob") && err.contains("[0, 1]"),
+        "{err}"
+    );
+    let err = evolve_with("[dropper]\neval_time = -3.0\nrobot_start = [\"source\"]\nobjects = 7\nobject_start = \"source\"\nfitness_area = \"cache\"\n");
+    assert!(
+        err.contains("dropper.eval_time") && err.contains("line 2"),
+        "{err}"
+    );
+    let err = evolve_with("[world]\nslide_accel = -1.0\n");
+    assert!(err.contains("world.slide_accel"), "{err}");
+    let err = evolve_with("[sensors]\nground_correct_prob = 2.0\n");
+    assert!(err.contains("sensors.ground_correct_prob"), "{err}");
+}
+
+#[test]
+fn areas_that_cannot_hold_the_bodies_are_refused() {
+    let err = evolve_with("[collector]\neval_time = 60.0\nrobot_start = [\"nest\"]\nobjects = 200\nobject_start = \"cache\"\nfitness_area = \"nest\"\n");
+    assert!(
+        err.contains("collector.objects") && err.contains("no room"),
+        "{err}"
+    );
+}
+
+#[test]
+fn negative_unsigned_value_is_refused() {
+    let err = evolve_with("[evolution]\ngenerations = -5\n");
+    assert!(err.contains("line 2"), "{err}");
+}
+
+#[test]
+fn unknown_area_name_is_refused() {
+    let err = evolve_with("[generalist]\neval_time = 240.0\nrobot_start = [\"kitchen\"]\nobjects = 7\nobject_start = \"source\"\nfitness_area = \"nest\"\n");
+    assert!(err.contains("kitchen") && err.contains("line 3"), "{err}");
+}
+
+#[test]
+fn missing_config_file_is_named() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        "/nonexistent/atta.toml",
+        "--out",
+        s(&out),
+    ]);
+    assert!(
+        err.contains("/nonexistent/atta.toml") && err.contains("cannot read"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn unknown_behaviour_is_refused_with_the_choices() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let o = run(&["evolve", "--behaviour", "forager", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("forager") && err.contains("generalist") && err.contains("collector"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn bad_genome_files_are_refused_with_the_reason() {
+    let d = tempfile::tempdir().unwrap();
+    let check = |name: &str, text: &str, expect: &str| {
+        let p = config_file(d.path(), name, text);
+        let err = fails(&["evaluate", "--behaviour", "dropper", "--genome", s(&p)]);
+        assert!(err.contains(expect) && err.contains(name), "{name}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    };
+    check(
+        "garbage.genome",
+        "\u{1}\u{2}binary junk\n",
+        "is not a number",
+    );
+    check(
+        "short.genome",
+        "0.1\n0.2\n",
+        "expected 194 weights, found 2",
+    );
+    let mut nan = "0.5\n".repeat(193);
+    nan.push_str("NaN\n");
+    check("nan.genome", &nan, "line 194: value NaN is not finite");
+    let err = fails(&[
+        "evaluate",
+        "--behaviour",
+        "dropper",
+        "--genome",
+        "/nonexistent.genome",
+    ]);
+    assert!(
+        err.contains("cannot read genome file /nonexistent.genome"),
+        "{err}"
+    );
+}
+
+#[test]
+fn printed_default_config_is_complete_and_loads() {
+    let text = ok(&["config"]);
+    assert!(text.contains("[world]") && text.contains("slide_accel = 0.2"));
+    // Every key has a comment line right above it.
+    let lines: Vec<&str> = text.lines().collect();
+    let mut keys = 0;
+    for (i, l) in lines.iter().enumerate() {
+        if l.contains(" = ") && !l.starts_with('#') {
+            keys += 1;
+            assert!(lines[i - 1].starts_with('#'), "undocumented key: {l}");
+        }
+    }
+    assert!(keys > 50, "{keys} keys");
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "default.toml", &text);
+    let a = d.path().join("a");
+    let b = d.path().join("b");
+    ok(&[
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--config",
+        s(&cfg),
+        "--population",
+        "4",
+        "--generations",
+        "2",
+        "--out",
+        s(&a),
+    ]);
+    ok(&[
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--population",
+        "4",
+        "--generations",
+        "2",
+        "--out",
+        s(&b),
+    ]);
+    assert_same_tree(&a, &b, &["timing.csv"]);
+}
