@@ -115,3 +115,23 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
         wall_s: start.elapsed().as_secs_f64(),
     }
 }
+
+/// Wall time of a full evolution run of `role` (the configured population × generations)
+/// with `threads` threads, in a temporary folder that is removed afterwards.
+pub fn evolution(setup: &Setup, role: Role, threads: usize) -> anyhow::Result<f64> {
+    use experiment::run::{evolve, Existing, RunSpec};
+    let dir = std::env::temp_dir().join(format!("atta-bench-{}-{threads}", std::process::id()));
+    let spec = RunSpec {
+        role,
+        run: 1,
+        seed: setup.config.study.seed,
+    };
+    let fitness = experiment::behaviour::BehaviourFitness::new(setup, role, spec.seed);
+    let mut ev = evo::LocalEvaluator::new(fitness, threads)?;
+    let start = Instant::now();
+    let r = evolve(setup, &spec, &dir, &mut ev, Existing::Overwrite, &mut ());
+    let wall = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&dir);
+    r?;
+    Ok(wall)
+}

@@ -132,6 +132,40 @@ enum Command {
         #[command(flatten)]
         cfg: ConfigArgs,
     },
+    /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
+    /// summary tables and figures.
+    Reproduce {
+        /// Study folder (default: results/<UTC date-time>; never overwritten).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Runs per behaviour (overrides `study.runs`).
+        #[arg(long)]
+        runs: Option<usize>,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Continue an interrupted study (needs --out); finished runs are not redone.
+        #[arg(long)]
+        resume: bool,
+        /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+        #[arg(long)]
+        mpi: bool,
+    },
+    /// Post-evaluate the teams of a study whose runs are finished (and redo its summary
+    /// and figures).
+    Posteval {
+        /// Study folder made by `atta reproduce`.
+        #[arg(long)]
+        study: PathBuf,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Recompute even if post-evaluation results exist.
+        #[arg(long)]
+        force: bool,
+    },
     /// Print the complete default configuration as commented TOML.
     Config,
     /// Measure simulator throughput on one thread.
@@ -142,6 +176,9 @@ enum Command {
         /// Wall-clock seconds to spend on each case.
         #[arg(long, default_value_t = 3.0)]
         seconds: f64,
+        /// Also time a full default generalist evolution run on 1 and on 2 threads.
+        #[arg(long)]
+        evolution: bool,
         /// Run exactly this many episodes per case instead of a time budget.
         #[arg(long)]
         episodes: Option<usize>,
@@ -227,6 +264,46 @@ fn run(cli: Cli) -> Result<()> {
             println!("# {role} mean fitness over {} trials: {mean}", scores.len());
             Ok(())
         }
+        Command::Reproduce {
+            out,
+            runs,
+            cfg,
+            threads,
+            resume,
+            mpi,
+        } => {
+            check_mpi_flag(mpi)?;
+            let mut setup = cfg.setup()?;
+            if let Some(k) = runs {
+                if k == 0 {
+                    bail!("--runs must be at least 1");
+                }
+                setup.config.study.runs = k;
+                setup = setup.config.validate("command line", None)?;
+            }
+            let dir = match out {
+                Some(d) => d,
+                None if resume => bail!("--resume needs --out DIR (the study folder to continue)"),
+                None => PathBuf::from("results").join(utc_stamp()),
+            };
+            global_threads(threads)?;
+            reproduce(&setup, &dir, threads, resume)
+        }
+        Command::Posteval {
+            study,
+            threads,
+            force,
+        } => {
+            global_threads(threads)?;
+            let setup = experiment::study::load(&study)?;
+            let summary = experiment::study::post_evaluate(&setup, &study, force)?;
+            print!("{}", experiment::study::summary_table(&summary));
+            println!(
+                "wrote {}/posteval, summary.md, summary.json and figures/",
+                study.display()
+            );
+            Ok(())
+        }
         Command::Config => {
             print!("{}", experiment::DEFAULT_TOML);
             Ok(())
@@ -234,6 +311,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Bench {
             json,
             seconds,
+            evolution,
             episodes,
             config,
         } => {
@@ -242,9 +320,25 @@ fn run(cli: Cli) -> Result<()> {
                 bench::single(&setup, seconds, episodes),
                 bench::team(&setup, seconds, episodes.map(|n| n.div_ceil(3))),
             ];
+            let evo_times = if evolution {
+                let two = bench::evolution(&setup, Role::Generalist, 2)?;
+                let one = bench::evolution(&setup, Role::Generalist, 1)?;
+                Some((one, two))
+            } else {
+                None
+            };
             if json {
                 let mut obj = cases[0].json();
                 obj["two_robots_300s"] = cases[1].json();
+                if let Some((one, two)) = evo_times {
+                    obj["generalist_run"] = serde_json::json!({
+                        "population": setup.ea.population,
+                        "generations": setup.ea.generations,
+                        "wall_s_1_thread": one,
+                        "wall_s_2_threads": two,
+                        "parallel_efficiency": one / (2.0 * two),
+                    });
+                }
                 println!("{}", serde_json::to_string_pretty(&obj).context("json")?);
             } else {
                 println!(
@@ -260,10 +354,102 @@ fn run(cli: Cli) -> Result<()> {
                         c.ms_per_episode()
                     );
                 }
+                if let Some((one, two)) = evo_times {
+                    println!(
+                        "generalist run {}x{}: {one:.2} s on 1 thread, {two:.2} s on 2 threads, parallel efficiency {:.1} %",
+                        setup.ea.population,
+                        setup.ea.generations,
+                        100.0 * one / (2.0 * two)
+                    );
+                }
             }
             Ok(())
         }
     }
+}
+
+/// Sizes rayon's global pool (used by post-evaluation).
+fn global_threads(threads: usize) -> Result<()> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .context("thread pool")
+}
+
+/// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.
+fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// The whole study into `dir`.
+fn reproduce(setup: &Setup, dir: &std::path::Path, threads: usize, resume: bool) -> Result<()> {
+    use experiment::study;
+    let start = std::time::Instant::now();
+    study::prepare(setup, dir, resume)?;
+    let runs = study::runs(setup);
+    let multi = indicatif::MultiProgress::new();
+    let weight = |r: &RunSpec| {
+        (setup.ea.population as f64 * setup.behaviour(r.role).params.eval_time) as u64
+    };
+    let total: u64 = runs
+        .iter()
+        .map(|r| weight(r) * setup.ea.generations as u64)
+        .sum();
+    let overall = progress::StudyBar::new(&multi, total);
+    for (i, spec) in runs.iter().enumerate() {
+        overall.message(format!("runs {i}/{}", runs.len()));
+        let rdir = study::run_dir(dir, spec.role, spec.run);
+        if experiment::run::is_complete(&rdir, setup) {
+            overall.skip(weight(spec) * setup.ea.generations as u64);
+            continue;
+        }
+        let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
+        let mut evaluator = evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+        let mut bar = progress::GenerationBar::in_multi(
+            format!("{} run {}", spec.role, spec.run),
+            &multi,
+            &overall,
+            weight(spec),
+        );
+        let done_before = experiment::run::read_generations(&rdir)
+            .map(|h| h.len())
+            .unwrap_or(0);
+        overall.skip(weight(spec) * done_before as u64);
+        let r = study::evolve_run(setup, dir, spec, &mut evaluator, &mut bar);
+        bar.finish();
+        r?;
+    }
+    overall.message("post-evaluation".into());
+    let summary = study::post_evaluate(setup, dir, true)?;
+    overall.finish();
+    print!("{}", study::summary_table(&summary));
+    println!(
+        "study of {} runs done in {:.1} s; results in {} (summary.md, summary.json, posteval/, figures/)",
+        runs.len(),
+        start.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
 }
 
 /// Reads and checks a genome file for `setup`'s controller.

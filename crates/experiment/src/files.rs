@@ -40,8 +40,19 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp"))
 }
 
-/// Writes `bytes` to `path` atomically (temp file, fsync, rename).
+/// Writes `bytes` to `path` atomically (temp file, rename): a crash or kill at any moment
+/// leaves either the old or the new complete file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    write_atomic_impl(path, bytes, false)
+}
+
+/// As [`write_atomic`], and flushed to disk before the rename, so the new content also
+/// survives a power loss (used for checkpoints).
+pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    write_atomic_impl(path, bytes, true)
+}
+
+fn write_atomic_impl(path: &Path, bytes: &[u8], sync: bool) -> Result<(), FileError> {
     if let Some(parent) = path.parent() {
         if !parent.as_os_str().is_empty() {
             fs::create_dir_all(parent)
@@ -52,8 +63,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     let mut f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
     f.write_all(bytes)
         .map_err(|e| FileError::new("cannot write", &tmp, e))?;
-    f.sync_all()
-        .map_err(|e| FileError::new("cannot sync", &tmp, e))?;
+    if sync {
+        f.sync_all()
+            .map_err(|e| FileError::new("cannot sync", &tmp, e))?;
+    }
     drop(f);
     fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))
 }

@@ -5,8 +5,11 @@
 pub mod behaviour;
 pub mod config;
 pub mod episode;
+pub mod figures;
 pub mod files;
 pub mod post_eval;
 pub mod run;
+pub mod stats;
+pub mod study;
 
 pub use config::{load_setup, Config, ConfigFileError, Setup, DEFAULT_TOML};

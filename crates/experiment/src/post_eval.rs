@@ -236,3 +236,102 @@ pub fn study_teams(g: &[Genome], d: &[Genome], c: &[Genome]) -> Vec<Team> {
 pub fn argmax(v: &[f64]) -> usize {
     evo::ea::ranking(v).first().copied().unwrap_or(0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn genome(v: f64) -> Genome {
+        Genome(vec![v; Layout::SPEC.genome_len()])
+    }
+
+    fn tiny_setup() -> Setup {
+        let mut c = crate::Config::default();
+        c.posteval.time = 20.0;
+        c.posteval.trials = 3;
+        c.posteval.selection_trials = 3;
+        c.dropper.eval_time = 10.0;
+        c.validate("test", None).unwrap()
+    }
+
+    #[test]
+    fn study_teams_are_generalist_pairs_then_every_dropper_collector_combination() {
+        let g = [genome(0.1), genome(0.2), genome(0.3)];
+        let d = [genome(1.1), genome(1.2), genome(1.3)];
+        let c = [genome(2.1), genome(2.2), genome(2.3)];
+        let teams = study_teams(&g, &d, &c);
+        let names: Vec<&str> = teams.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "G1", "G2", "G3", "D1+C1", "D1+C2", "D1+C3", "D2+C1", "D2+C2", "D2+C3", "D3+C1",
+                "D3+C2", "D3+C3"
+            ]
+        );
+        // Generalist pairs share weights; robot 0 (nest) is the collector, robot 1 the dropper.
+        assert_eq!(teams[1].nest, (Role::Generalist, g[1].clone()));
+        assert_eq!(teams[1].source, (Role::Generalist, g[1].clone()));
+        let d2c3 = &teams[8];
+        assert_eq!(d2c3.nest, (Role::Collector, c[2].clone()));
+        assert_eq!(d2c3.source, (Role::Dropper, d[1].clone()));
+    }
+
+    #[test]
+    fn every_team_faces_the_same_start_conditions_per_trial() {
+        let cfg = WorldConfig::spec_default();
+        let poses = |roles, trial, noise| {
+            let w = TeamStart::build(&cfg, 7, roles, 5, trial, noise).unwrap();
+            let r: Vec<Pose> = w.robots().iter().map(|r| r.pose()).collect();
+            let o: Vec<(f64, f64)> = w.objects().iter().map(|o| (o.x, o.y)).collect();
+            (r, o)
+        };
+        let a = poses((Role::Generalist, Role::Generalist), 2, 1);
+        let b = poses((Role::Collector, Role::Dropper), 2, 99);
+        assert_eq!(a, b);
+        assert_ne!(a, poses((Role::Generalist, Role::Generalist), 3, 1));
+        let (robots, objects) = a;
+        assert!(robots[0].x < 1.5 && robots[1].x >= 6.5);
+        assert!(objects.iter().all(|o| o.0 >= 6.5));
+    }
+
+    #[test]
+    fn a_trial_is_a_pure_function_of_team_name_and_trial() {
+        let setup = tiny_setup();
+        // Weights that make the outputs depend on the (noisy) inputs; forward bias.
+        let mut g = Genome(
+            (0..Layout::SPEC.genome_len())
+                .map(|i| ((i * 37 % 11) as f64 - 5.0) / 10.0)
+                .collect(),
+        );
+        let n = g.len();
+        g.0[n - 2] = 1.0;
+        let team = |name: &str| Team {
+            name: name.into(),
+            nest: (Role::Generalist, g.clone()),
+            source: (Role::Generalist, g.clone()),
+        };
+        let (s1, w1) = run_trial(&setup, &team("G1"), 4, 1, &mut |_| {}).unwrap();
+        let (s2, w2) = run_trial(&setup, &team("G1"), 4, 1, &mut |_| {}).unwrap();
+        assert_eq!(s1, s2);
+        assert_eq!(w1.robots(), w2.robots());
+        // Another name: the same start, another noise stream.
+        let (s3, w3) = run_trial(&setup, &team("G2"), 4, 1, &mut |_| {}).unwrap();
+        assert_eq!(
+            (s1.start_nest, s1.start_source),
+            (s3.start_nest, s3.start_source)
+        );
+        assert_ne!(w1.robots(), w3.robots());
+    }
+
+    #[test]
+    fn selection_scores_do_not_depend_on_the_genome_position() {
+        let setup = tiny_setup();
+        let (a, b) = (genome(0.05), genome(-0.2));
+        let one = selection_scores(&setup, Role::Dropper, &[a.clone(), b.clone()], 3);
+        let two = selection_scores(&setup, Role::Dropper, &[b, a], 3);
+        assert_eq!(one[0], two[1]);
+        assert_eq!(one[1], two[0]);
+        assert_eq!(one[0].len(), 3);
+        assert_eq!(argmax(&[1.0, 3.0, 3.0, 2.0]), 1);
+    }
+}

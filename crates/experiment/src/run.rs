@@ -413,7 +413,7 @@ pub fn evolve(
             population,
             history,
         };
-        files::write_atomic(&dir.join("checkpoint.json"), &json(&cp))?;
+        files::write_durable(&dir.join("checkpoint.json"), &json(&cp))?;
         (population, history) = (cp.population, cp.history);
         files::append_line(
             &timing,

@@ -159,6 +159,27 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
     }
 }
 
+/// (sin a, cos a): Taylor polynomials for the small per-sub-step turns (|a| ≤ 0.25 rad,
+/// truncation error below 1e-16), libm otherwise.
+#[inline]
+pub(crate) fn small_sin_cos(a: f64) -> (f64, f64) {
+    if a.abs() > 0.25 {
+        return a.sin_cos();
+    }
+    let a2 = a * a;
+    let s = a
+        * (1.0
+            - a2 / 6.0
+                * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0 * (1.0 - a2 / 110.0)))));
+    let c = 1.0
+        - a2 / 2.0
+            * (1.0
+                - a2 / 12.0
+                    * (1.0
+                        - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0 * (1.0 - a2 / 132.0)))));
+    (s, c)
+}
+
 #[inline]
 fn clean(u: f64) -> f64 {
     if u.is_finite() {
@@ -238,6 +259,7 @@ impl World {
                 self.settle_slide_speeds(dt);
             }
         }
+        self.resync_headings();
         if self.update_grasps() {
             self.resolve_contacts();
         }
@@ -255,24 +277,37 @@ impl World {
             let w_target = rp.omega_max * clean(c.angular);
             r.v += (v_target - r.v).clamp(-dv, dv);
             r.omega += (w_target - r.omega).clamp(-dw, dw);
-            let (co, s) = if r.omega == 0.0 {
-                r.heading
+            if r.omega == 0.0 {
+                let (co, s) = r.heading;
+                r.x += r.v * co * dt;
+                r.y += r.v * s * dt;
             } else {
-                let (s, c) = (r.theta + 0.5 * r.omega * dt).sin_cos();
-                (c, s)
-            };
-            r.x += r.v * co * dt;
-            r.y += r.v * s * dt;
-            if r.omega != 0.0 {
+                // Rotate the heading vector by half the turn to the midpoint, move, rotate
+                // by the other half. The exact (cos θ, sin θ) is restored at the end of the
+                // control step (`resync_headings`).
+                let (hs, hc) = small_sin_cos(0.5 * r.omega * dt);
+                let (c0, s0) = r.heading;
+                let (cm, sm) = (c0 * hc - s0 * hs, s0 * hc + c0 * hs);
+                r.x += r.v * cm * dt;
+                r.y += r.v * sm * dt;
+                r.heading = (cm * hc - sm * hs, sm * hc + cm * hs);
                 r.theta = wrap_angle(r.theta + r.omega * dt);
-                let (s, c) = r.theta.sin_cos();
-                r.heading = (c, s);
             }
             if let Some(k) = r.held {
                 let (co, s) = r.heading;
                 let o = &mut self.objects[k];
                 o.x = r.x + hold * co;
                 o.y = r.y + hold * s;
+            }
+        }
+    }
+
+    /// Sets every turning robot's heading vector to the exact (cos θ, sin θ).
+    fn resync_headings(&mut self) {
+        for r in &mut self.robots {
+            if r.omega != 0.0 {
+                let (s, c) = r.theta.sin_cos();
+                r.heading = (c, s);
             }
         }
     }
@@ -361,5 +396,21 @@ impl World {
             }
         }
         picked
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn small_sin_cos_matches_libm() {
+        for i in -2500..=2500 {
+            let a = i as f64 * 1e-4;
+            let (s, c) = super::small_sin_cos(a);
+            assert!(
+                (s - a.sin()).abs() < 2e-16 && (c - a.cos()).abs() < 2e-16,
+                "{a}"
+            );
+        }
+        assert_eq!(super::small_sin_cos(1.0), 1.0f64.sin_cos());
     }
 }

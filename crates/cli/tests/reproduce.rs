@@ -1,0 +1,273 @@
+//! `atta reproduce` and `atta posteval` end to end on a tiny study.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// A study small enough for a test: 2 runs, 6 individuals, 3 generations, short trials.
+const TINY: &str = r#"
+[evolution]
+population = 6
+generations = 3
+
+[generalist]
+eval_time = 30.0
+robot_start = ["nest", "cache"]
+objects = 7
+object_start = "source"
+fitness_area = "nest"
+
+[dropper]
+eval_time = 20.0
+robot_start = ["source"]
+objects = 7
+object_start = "source"
+fitness_area = "cache"
+
+[collector]
+eval_time = 20.0
+robot_start = ["nest", "cache"]
+objects = 7
+object_start = "cache"
+fitness_area = "nest"
+
+[posteval]
+time = 30.0
+trials = 3
+objects = 7
+selection_trials = 2
+"#;
+
+fn reproduce(cfg: &Path, out: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "reproduce",
+        "--config",
+        s(cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "11",
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args)
+}
+
+fn is_png(p: &Path) -> bool {
+    let b = std::fs::read(p).unwrap();
+    b.len() > 10_000 && b.starts_with(b"\x89PNG\r\n\x1a\n")
+}
+
+fn is_svg(p: &Path) -> bool {
+    let t = std::fs::read_to_string(p).unwrap();
+    t.len() > 10_000
+        && t.contains("<svg")
+        && t.trim_end().ends_with("</svg>")
+        && t.contains("<text")
+}
+
+#[test]
+fn tiny_study_writes_every_output_and_they_parse() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let out = d.path().join("study");
+    let stdout = reproduce(&cfg, &out, &[]);
+    // The one-screen summary.
+    assert!(
+        stdout.contains("G1") && stdout.contains("D2+C2") && stdout.contains("A12"),
+        "{stdout}"
+    );
+    for role in ["generalist", "dropper", "collector"] {
+        for k in 1..=2 {
+            let r = out.join(format!("evolution/{role}/run-{k}"));
+            assert!(r.join("generations.csv").is_file(), "{}", r.display());
+            assert!(r.join("best/gen-0002.genome").is_file());
+            assert!(r.join("checkpoint.json").is_file());
+        }
+    }
+    // scores.csv: header, 2 generalist + 4 dropper-collector teams × 3 trials.
+    let scores = std::fs::read_to_string(out.join("posteval/scores.csv")).unwrap();
+    let mut lines = scores.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("team,trial,score,nest_robot_x_m"));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 6 * 3);
+    let teams: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0]).collect();
+    assert_eq!(
+        teams.into_iter().collect::<Vec<_>>(),
+        ["D1+C1", "D1+C2", "D2+C1", "D2+C2", "G1", "G2"]
+    );
+    for r in &rows {
+        let score: f64 = r[2].parse().unwrap();
+        assert!((0.0..=7.0).contains(&score));
+        // The nest robot starts in the nest, the source robot in the source.
+        assert!(
+            r[3].parse::<f64>().unwrap() < 1.5 && r[6].parse::<f64>().unwrap() >= 6.5,
+            "{r:?}"
+        );
+    }
+    // Every team faces the same start conditions in trial k.
+    for k in 0..3 {
+        let starts: std::collections::BTreeSet<String> = rows
+            .iter()
+            .filter(|r| r[1] == k.to_string())
+            .map(|r| r[3..].join(","))
+            .collect();
+        assert_eq!(starts.len(), 1, "trial {k}: {starts:?}");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["runs"], 2);
+    assert_eq!(summary["teams"].as_array().unwrap().len(), 6);
+    assert_eq!(summary["evolution"].as_array().unwrap().len(), 3);
+    assert_eq!(
+        summary["evolution"][0]["per_generation"]
+            .as_array()
+            .unwrap()
+            .len(),
+        3
+    );
+    let p = summary["comparisons"][0]["mann_whitney"]["p_value"]
+        .as_f64()
+        .unwrap();
+    assert!((0.0..=1.0).contains(&p));
+    let sel = std::fs::read_to_string(out.join("posteval/selection.csv")).unwrap();
+    assert_eq!(sel.lines().count(), 1 + 4);
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(md.contains("| G1 |") && md.contains("Mann–Whitney"));
+    for f in ["fitness", "posteval"] {
+        assert!(is_png(&out.join(format!("figures/{f}.png"))), "{f}.png");
+        assert!(is_svg(&out.join(format!("figures/{f}.svg"))), "{f}.svg");
+    }
+    // No temporary files are left behind.
+    assert!(tree(&out, &[])
+        .keys()
+        .all(|k| !k.to_string_lossy().contains(".tmp")));
+    // An existing study folder is refused, and post-evaluation refuses to recompute
+    // without --force.
+    let err = fails(&[
+        "reproduce",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "11",
+        "--out",
+        s(&out),
+    ]);
+    assert!(err.contains("--resume"), "{err}");
+    let err = fails(&["posteval", "--study", s(&out)]);
+    assert!(err.contains("--force"), "{err}");
+    let again = ok(&["posteval", "--study", s(&out), "--force"]);
+    assert!(again.contains("G1"));
+}
+
+#[test]
+fn same_seed_gives_identical_study_on_one_and_two_threads() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    reproduce(&cfg, &a, &["--threads", "1"]);
+    reproduce(&cfg, &b, &["--threads", "2"]);
+    for f in [
+        "posteval/scores.csv",
+        "summary.json",
+        "summary.md",
+        "posteval/selection.csv",
+        "figures/fitness.svg",
+        "figures/posteval.svg",
+        "figures/posteval.png",
+    ] {
+        assert_eq!(
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    assert_same_tree(&a, &b, &["timing.csv"]);
+    // A different seed gives a different study.
+    let c = d.path().join("c");
+    ok(&[
+        "reproduce",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "12",
+        "--out",
+        s(&c),
+    ]);
+    assert_ne!(
+        std::fs::read(a.join("posteval/scores.csv")).unwrap(),
+        std::fs::read(c.join("posteval/scores.csv")).unwrap()
+    );
+}
+
+#[test]
+fn interrupted_study_resumes_without_redoing_finished_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let (a, b) = (d.path().join("full"), d.path().join("resumed"));
+    reproduce(&cfg, &a, &[]);
+    // Interrupt the study (SIGKILL) once its first generation is checkpointed.
+    let mut child = atta()
+        .args([
+            "reproduce",
+            "--config",
+            s(&cfg),
+            "--runs",
+            "2",
+            "--seed",
+            "11",
+            "--out",
+            s(&b),
+            "--threads",
+            "1",
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let first = b.join("evolution/generalist/run-1/checkpoint.json");
+    for _ in 0..5000 {
+        if first.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let out = reproduce(&cfg, &b, &["--resume"]);
+    assert!(out.contains("study of 6 runs done"), "{out}");
+    assert_same_tree(&a, &b, &["timing.csv"]);
+    // Resuming a finished study redoes no run: no timing log grows.
+    let timings = |dir: &Path| -> Vec<Vec<u8>> {
+        tree(dir, &[])
+            .into_iter()
+            .filter(|(k, _)| k.ends_with("timing.csv"))
+            .map(|(_, v)| v)
+            .collect()
+    };
+    let before = timings(&a);
+    assert_eq!(before.len(), 6);
+    reproduce(&cfg, &a, &["--resume"]);
+    assert_eq!(before, timings(&a));
+    // Resuming with another configuration is refused.
+    let err = fails(&[
+        "reproduce",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "12",
+        "--out",
+        s(&b),
+        "--resume",
+    ]);
+    assert!(err.contains("differs"), "{err}");
+}

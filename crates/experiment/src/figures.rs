@@ -1,0 +1,322 @@
+//! Figures of a study, drawn with plotters as PNG and SVG with an embedded font (DejaVu
+//! Sans), so they render on machines without system fonts.
+//!
+//! - `fitness`: best fitness per generation, one panel per behaviour, each run dashed and
+//!   the mean over runs bold.
+//! - `posteval`: post-evaluation score distribution per team (box: quartiles, line: median,
+//!   whiskers: min–max, dots: trials).
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use crate::files::{self, FileError};
+
+static FONT: Once = Once::new();
+
+fn register_font() {
+    FONT.call_once(|| {
+        // The embedded font is valid by construction; a failure would show as missing text.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// A figure that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+pub enum FigureError {
+    /// Drawing failed.
+    #[error("cannot draw figure {name}: {message}")]
+    Draw {
+        /// Figure name.
+        name: String,
+        /// Backend message.
+        message: String,
+    },
+    /// Writing failed.
+    #[error(transparent)]
+    File(#[from] FileError),
+}
+
+/// One behaviour's panel: title, y-axis label, best fitness per generation per run.
+pub struct FitnessPanel {
+    /// Panel title.
+    pub title: String,
+    /// Y-axis label (with unit).
+    pub y_label: String,
+    /// Per run, the best fitness of each generation.
+    pub runs: Vec<Vec<f64>>,
+    /// Upper end of the y axis (headroom above `y_top` holds the legend).
+    pub y_max: f64,
+    /// Highest possible fitness (top labelled tick).
+    pub y_top: f64,
+}
+
+/// One team's scores.
+pub struct TeamScores {
+    /// Team name (x label).
+    pub name: String,
+    /// One score per trial.
+    pub scores: Vec<f64>,
+    /// Colour group: 0 generalist pairs, 1 in-order dropper–collector pairs, 2 other
+    /// dropper–collector combinations.
+    pub group: usize,
+}
+
+const RUN_COLOURS: [RGBColor; 6] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+const GROUP_COLOURS: [RGBColor; 3] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(150, 150, 150),
+];
+
+type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+fn draw_fitness<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    panels: &[FitnessPanel],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((1, panels.len().max(1)));
+    for (area, p) in areas.iter().zip(panels) {
+        let gens = p.runs.iter().map(Vec::len).max().unwrap_or(1).max(2);
+        let mut chart = ChartBuilder::on(area)
+            .caption(&p.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0f64..(gens - 1) as f64, 0f64..p.y_max)?;
+        chart
+            .configure_mesh()
+            .x_desc("generation")
+            .y_desc(p.y_label.as_str())
+            .x_label_formatter(&|x| format!("{x:.0}"))
+            .y_label_formatter(&|y| {
+                if *y <= p.y_top + 1e-9 {
+                    format!("{y:.0}")
+                } else {
+                    String::new()
+                }
+            })
+            .y_labels(p.y_max.ceil() as usize + 1)
+            .light_line_style(WHITE)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 15))
+            .draw()?;
+        for (k, run) in p.runs.iter().enumerate() {
+            let c = RUN_COLOURS[k % RUN_COLOURS.len()];
+            chart
+                .draw_series(DashedLineSeries::new(
+                    run.iter().enumerate().map(|(g, &f)| (g as f64, f)),
+                    6,
+                    4,
+                    c.stroke_width(1),
+                ))?
+                .label(format!("run {}", k + 1))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1))
+                });
+        }
+        let mean: Vec<(f64, f64)> = (0..gens)
+            .filter_map(|g| {
+                let v: Vec<f64> = p.runs.iter().filter_map(|r| r.get(g).copied()).collect();
+                (!v.is_empty()).then(|| (g as f64, v.iter().sum::<f64>() / v.len() as f64))
+            })
+            .collect();
+        chart
+            .draw_series(LineSeries::new(mean, BLACK.stroke_width(3)))?
+            .label("mean of runs")
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(3)));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK.mix(0.3))
+            .label_font(("sans-serif", 13))
+            .draw()?;
+    }
+    root.present()
+}
+
+fn draw_posteval<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    teams: &[TeamScores],
+    title: &str,
+    y_top: f64,
+) -> DrawResult<DB> {
+    let y_max = y_top + 2.0;
+    root.fill(&WHITE)?;
+    let n = teams.len().max(1);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..y_max)?;
+    let names: Vec<String> = teams.iter().map(|t| t.name.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .disable_x_mesh()
+        .y_label_formatter(&|y| {
+            if *y <= y_top + 1e-9 {
+                format!("{y:.0}")
+            } else {
+                String::new()
+            }
+        })
+        .y_labels(y_max.ceil() as usize + 1)
+        .light_line_style(WHITE)
+        .x_desc("team")
+        .y_desc("objects in the nest after the trial")
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()?;
+    for (i, t) in teams.iter().enumerate() {
+        let c = GROUP_COLOURS[t.group.min(2)];
+        let d = crate::stats::Describe::of(&t.scores);
+        let x = i as f64;
+        let w = 0.3;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x - w, d.q1), (x + w, d.q3)],
+            c.mix(0.35).filled(),
+        )))?;
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(x - w, d.q1), (x + w, d.q3)],
+            c.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(x - w, d.median), (x + w, d.median)],
+            BLACK.stroke_width(3),
+        )))?;
+        for (a, b) in [(d.min, d.q1), (d.q3, d.max)] {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x, a), (x, b)],
+                c.stroke_width(1),
+            )))?;
+        }
+        for (a, b) in [(d.min, d.min), (d.max, d.max)] {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x - w / 2.0, a), (x + w / 2.0, b)],
+                c.stroke_width(1),
+            )))?;
+        }
+        // Trials as dots, spread deterministically across the box width.
+        let k = t.scores.len().max(1) as f64;
+        chart.draw_series(t.scores.iter().enumerate().map(|(j, &s)| {
+            let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
+            Circle::new((x + off, s), 3, BLACK.mix(0.6).filled())
+        }))?;
+    }
+    for (g, label) in [
+        "generalist pairs",
+        "dropper–collector (same run)",
+        "dropper–collector (other combinations)",
+    ]
+    .iter()
+    .enumerate()
+    {
+        if teams.iter().any(|t| t.group == g) {
+            let c = GROUP_COLOURS[g];
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(-10.0, -10.0), (-9.0, -9.0)],
+                    c.mix(0.35).filled(),
+                )))?
+                .label(*label)
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.mix(0.6).filled())
+                });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()
+}
+
+/// Draws with `draw` into `dir/name.png` and `dir/name.svg` (each written atomically).
+fn both(
+    dir: &Path,
+    name: &str,
+    size: (u32, u32),
+    draw_png: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    draw_svg: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<(), FigureError> {
+    register_font();
+    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+    let err = |message: String| FigureError::Draw {
+        name: name.to_string(),
+        message,
+    };
+    let tmp_png = dir.join(format!(".{name}.tmp.png"));
+    {
+        let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
+        draw_png(&root).map_err(err)?;
+    }
+    let png = dir.join(format!("{name}.png"));
+    std::fs::rename(&tmp_png, &png)
+        .map_err(|e| FileError::new("cannot rename into place", &png, e))?;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        draw_svg(&root).map_err(err)?;
+    }
+    files::write_atomic(&dir.join(format!("{name}.svg")), svg.as_bytes())?;
+    Ok(())
+}
+
+/// Writes `fitness.png` and `fitness.svg` into `dir`.
+pub fn fitness(dir: &Path, panels: &[FitnessPanel]) -> Result<(), FigureError> {
+    let size = (520 * panels.len().max(1) as u32, 460);
+    both(
+        dir,
+        "fitness",
+        size,
+        |r| draw_fitness(r, panels).map_err(|e| e.to_string()),
+        |r| draw_fitness(r, panels).map_err(|e| e.to_string()),
+    )
+}
+
+/// Writes `posteval.png` and `posteval.svg` into `dir`.
+pub fn posteval(
+    dir: &Path,
+    teams: &[TeamScores],
+    title: &str,
+    y_top: f64,
+) -> Result<(), FigureError> {
+    let size = ((90 * teams.len() as u32).max(700) + 100, 520);
+    both(
+        dir,
+        "posteval",
+        size,
+        |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
+        |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
+    )
+}
