@@ -215,12 +215,16 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 Existing::Refuse
             };
-            let fitness = experiment::behaviour::BehaviourFitness::new(&setup, role, spec.seed);
-            let mut evaluator =
-                evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+            let mut evaluator = evaluator(&setup, &spec, threads)?;
             let mut bar = progress::GenerationBar::new(format!("{role} run {run}"));
-            let result =
-                experiment::run::evolve(&setup, &spec, &out, &mut evaluator, existing, &mut bar);
+            let result = experiment::run::evolve(
+                &setup,
+                &spec,
+                &out,
+                evaluator.as_mut(),
+                existing,
+                &mut bar,
+            );
             bar.finish();
             let result = result?;
             let last = result.history.last().context("no generation")?;
@@ -368,6 +372,14 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
+/// The evaluator of one run: local threads (0 = all cores).
+fn evaluator(setup: &Setup, spec: &RunSpec, threads: usize) -> Result<Box<dyn evo::Evaluator>> {
+    let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
+    Ok(Box::new(
+        evo::LocalEvaluator::new(fitness, threads).context("thread pool")?,
+    ))
+}
+
 /// Sizes rayon's global pool (used by post-evaluation).
 fn global_threads(threads: usize) -> Result<()> {
     rayon::ThreadPoolBuilder::new()
@@ -423,8 +435,7 @@ fn reproduce(setup: &Setup, dir: &std::path::Path, threads: usize, resume: bool)
             overall.skip(weight(spec) * setup.ea.generations as u64);
             continue;
         }
-        let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
-        let mut evaluator = evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+        let mut evaluator = evaluator(setup, spec, threads)?;
         let mut bar = progress::GenerationBar::in_multi(
             format!("{} run {}", spec.role, spec.run),
             &multi,
@@ -435,7 +446,7 @@ fn reproduce(setup: &Setup, dir: &std::path::Path, threads: usize, resume: bool)
             .map(|h| h.len())
             .unwrap_or(0);
         overall.skip(weight(spec) * done_before as u64);
-        let r = study::evolve_run(setup, dir, spec, &mut evaluator, &mut bar);
+        let r = study::evolve_run(setup, dir, spec, evaluator.as_mut(), &mut bar);
         bar.finish();
         r?;
     }
