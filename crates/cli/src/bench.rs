@@ -100,7 +100,7 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
             nest: (Role::Generalist, g.clone()),
             source: (Role::Generalist, g.clone()),
         };
-        if let Ok((s, _)) = post_eval::run_trial(setup, &t, 99, episodes % 10, &mut |_| {}) {
+        if let Ok((s, _)) = post_eval::run_trial(setup, &t, 99, episodes % 10, &mut |_, _| {}) {
             sink += s.score;
         }
         episodes += 1;

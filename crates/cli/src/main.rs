@@ -166,6 +166,55 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained
+    /// HTML player (plus the trajectory as CSV next to it).
+    #[command(group(clap::ArgGroup::new("source").required(true).args(["genome", "study"])))]
+    Replay {
+        /// Genome file: replay one single-robot evaluation in its behaviour's setup.
+        #[arg(long, requires = "behaviour")]
+        genome: Option<PathBuf>,
+        /// Behaviour whose setup to use (with --genome).
+        #[arg(long, value_enum)]
+        behaviour: Option<Behaviour>,
+        /// Run number of the evaluation to replay (with --genome).
+        #[arg(long, default_value_t = 1)]
+        run: u64,
+        /// Generation of the evaluation to replay (with --genome).
+        #[arg(long, default_value_t = 0)]
+        generation: u64,
+        /// Individual index of the evaluation to replay (with --genome).
+        #[arg(long, default_value_t = 0)]
+        individual: u64,
+        #[command(flatten)]
+        cfg: ConfigArgs,
+        /// Study folder: replay a post-evaluation trial exactly as it was scored.
+        #[arg(long, requires_all = ["team", "trial"], conflicts_with_all = ["genome", "config"])]
+        study: Option<PathBuf>,
+        /// Team name in the study (G1, D1+C2, …).
+        #[arg(long)]
+        team: Option<String>,
+        /// Trial index (0-based).
+        #[arg(long)]
+        trial: Option<usize>,
+        /// Output page (HTML); the trajectory CSV goes next to it with `.csv`.
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write an occupancy heatmap of the robots (PNG).
+        #[arg(long)]
+        heatmap: Option<PathBuf>,
+    },
+    /// Occupancy heatmap of a study team's robots over all its post-evaluation trials.
+    Heatmap {
+        /// Study folder.
+        #[arg(long)]
+        study: PathBuf,
+        /// Team name (G1, D1+C2, …).
+        #[arg(long)]
+        team: String,
+        /// Output PNG.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print the complete default configuration as commented TOML.
     Config,
     /// Measure simulator throughput on one thread.
@@ -306,6 +355,74 @@ fn run(cli: Cli) -> Result<()> {
                 "wrote {}/posteval, summary.md, summary.json and figures/",
                 study.display()
             );
+            Ok(())
+        }
+        Command::Replay {
+            genome,
+            behaviour,
+            run,
+            generation,
+            individual,
+            cfg,
+            study,
+            team,
+            trial,
+            out,
+            heatmap,
+        } => {
+            use experiment::replay;
+            let rec = match (genome, study) {
+                (Some(path), None) => {
+                    let setup = cfg.setup()?;
+                    let g = load_genome(&path, &setup)?;
+                    let role: Role = behaviour.context("--genome needs --behaviour")?.into();
+                    let key = evo::EvalKey {
+                        run,
+                        generation,
+                        individual,
+                        trial: 0,
+                    };
+                    replay::record_evaluation(&setup, role, &g, setup.config.study.seed, key)?
+                }
+                (None, Some(dir)) => {
+                    let setup = experiment::study::load(&dir)?;
+                    let name = team.context("--study needs --team")?;
+                    let trial = trial.context("--study needs --trial")?;
+                    replay::check_trial(&setup, trial)?;
+                    let t = replay::find_team(experiment::study::teams(&setup, &dir)?, &name)?;
+                    replay::record_team_trial(&setup, &t, trial)?
+                }
+                _ => bail!(
+                    "give either --genome (with --behaviour) or --study (with --team and --trial)"
+                ),
+            };
+            let csv = replay::write(&rec, &out)?;
+            if let Some(h) = &heatmap {
+                replay::write_heatmap(std::slice::from_ref(&rec), h, "this trial")?;
+            }
+            println!(
+                "{}: score {}; wrote {} ({} frames) and {}{}",
+                rec.title,
+                rec.score,
+                out.display(),
+                rec.frames.len(),
+                csv.display(),
+                heatmap
+                    .map(|h| format!(" and {}", h.display()))
+                    .unwrap_or_default()
+            );
+            Ok(())
+        }
+        Command::Heatmap { study, team, out } => {
+            use experiment::replay;
+            let setup = experiment::study::load(&study)?;
+            let t = replay::find_team(experiment::study::teams(&setup, &study)?, &team)?;
+            let recs = (0..setup.config.posteval.trials)
+                .map(|k| replay::record_team_trial(&setup, &t, k))
+                .collect::<Result<Vec<_>, _>>()?;
+            let what = format!("team {team}, {} post-evaluation trials", recs.len());
+            replay::write_heatmap(&recs, &out, &what)?;
+            println!("wrote {} ({what})", out.display());
             Ok(())
         }
         Command::Config => {

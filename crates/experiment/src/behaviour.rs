@@ -88,10 +88,36 @@ impl Behaviour {
         conditions_seed: u64,
         noise_seed: u64,
     ) -> Option<f64> {
-        let mut world = self.build_world(cfg, conditions_seed, noise_seed).ok()?;
-        let mut net = [Network::new(layout, genome).ok()?];
-        episode::run(&mut world, &mut net, self.steps(cfg), &mut |_| {});
-        Some(self.fitness(&world))
+        self.evaluate_observed(
+            cfg,
+            layout,
+            genome,
+            conditions_seed,
+            noise_seed,
+            &mut |_, _| {},
+        )
+        .ok()
+    }
+
+    /// As [`Behaviour::evaluate`], calling `observe` with the start world (no readings) and
+    /// after every step (see [`episode::run`]); placement errors are returned.
+    pub fn evaluate_observed(
+        &self,
+        cfg: &WorldConfig,
+        layout: Layout,
+        genome: &Genome,
+        conditions_seed: u64,
+        noise_seed: u64,
+        observe: &mut impl FnMut(&World, &episode::Readings),
+    ) -> Result<f64, PlacementError> {
+        let mut world = self.build_world(cfg, conditions_seed, noise_seed)?;
+        // The caller checked the genome length against the layout.
+        let Ok(net) = Network::new(layout, genome) else {
+            return Ok(0.0);
+        };
+        observe(&world, &[]);
+        episode::run(&mut world, &mut [net], self.steps(cfg), observe);
+        Ok(self.fitness(&world))
     }
 }
 

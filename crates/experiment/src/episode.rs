@@ -1,30 +1,35 @@
 //! Running robots with their neural controllers in the loop at the control rate.
 
 use evo::Network;
-use sim::{Command, World};
+use sim::{Command, World, N_INPUTS};
+
+/// Sensor readings of every robot in one step.
+pub type Readings = [[f64; N_INPUTS]];
 
 /// Runs `steps` control steps: every robot reads its sensors, its network computes
 /// (y₁, y₂), then the world advances. `controllers[i]` drives robot `i`. `observe` is
-/// called with the world after every step (a no-op closure costs nothing).
+/// called after every step with the new world and the readings the robots acted on (a
+/// no-op closure costs nothing).
 pub fn run(
     world: &mut World,
     controllers: &mut [Network],
     steps: u64,
-    observe: &mut impl FnMut(&World),
+    observe: &mut impl FnMut(&World, &Readings),
 ) {
     let n = world.robots().len();
     let mut commands = vec![Command::default(); n];
+    let mut readings = vec![[0.0; N_INPUTS]; n];
     let mut out = [0.0; 2];
     for _ in 0..steps {
-        for (i, c) in commands.iter_mut().enumerate() {
-            let inputs = world.observe(i);
-            controllers[i].forward(&inputs, &mut out);
+        for (i, (c, r)) in commands.iter_mut().zip(readings.iter_mut()).enumerate() {
+            *r = world.observe(i);
+            controllers[i].forward(r, &mut out);
             *c = Command {
                 linear: out[0],
                 angular: out[1],
             };
         }
         world.step(&commands);
-        observe(world);
+        observe(world, &readings);
     }
 }

@@ -320,3 +320,129 @@ pub fn posteval(
         |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
     )
 }
+
+/// Occupancy of one role over the arena.
+pub struct Occupancy {
+    /// Panel title.
+    pub title: String,
+    /// Robot centre positions (x, y), m, one per recorded step.
+    pub positions: Vec<(f64, f64)>,
+}
+
+/// Arena geometry for heatmaps: length, width and the area borders along x, m.
+pub struct ArenaOutline {
+    /// Length, m.
+    pub length: f64,
+    /// Width, m.
+    pub width: f64,
+    /// nest_end, cache_end, slope_end, m.
+    pub borders: [f64; 3],
+}
+
+/// Heatmap cell size, m.
+const CELL: f64 = 0.1;
+
+fn draw_heatmap<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    arena: &ArenaOutline,
+    panels: &[Occupancy],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let areas = root.split_evenly((panels.len().max(1), 1));
+    let (nx, ny) = (
+        (arena.length / CELL).ceil() as usize,
+        (arena.width / CELL).ceil() as usize,
+    );
+    for (area, p) in areas.iter().zip(panels) {
+        let mut grid = vec![0usize; nx * ny];
+        for &(x, y) in &p.positions {
+            let i = ((x / CELL) as usize).min(nx - 1);
+            let j = ((y / CELL) as usize).min(ny - 1);
+            grid[j * nx + i] += 1;
+        }
+        let total = p.positions.len().max(1) as f64;
+        let max = grid.iter().copied().max().unwrap_or(0).max(1) as f64;
+        let mut chart = ChartBuilder::on(area)
+            .caption(
+                format!(
+                    "{} — share of time per {:.0} cm cell (darkest = {:.2} %)",
+                    p.title,
+                    CELL * 100.0,
+                    100.0 * max / total
+                ),
+                ("sans-serif", 17),
+            )
+            .margin(10)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(0f64..arena.length, 0f64..arena.width)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (m)")
+            .y_desc("y (m)")
+            .label_style(("sans-serif", 13))
+            .draw()?;
+        chart.draw_series(
+            grid.iter()
+                .enumerate()
+                .filter(|(_, &c)| c > 0)
+                .map(|(k, &c)| {
+                    let (i, j) = ((k % nx) as f64, (k / nx) as f64);
+                    // Square-root scale so rarely visited cells stay visible.
+                    let v = (c as f64 / max).sqrt();
+                    let colour = RGBColor(
+                        255,
+                        (255.0 * (1.0 - 0.85 * v)) as u8,
+                        (255.0 * (1.0 - v)) as u8,
+                    );
+                    Rectangle::new(
+                        [(i * CELL, j * CELL), ((i + 1.0) * CELL, (j + 1.0) * CELL)],
+                        colour.filled(),
+                    )
+                }),
+        )?;
+        for (b, name) in arena.borders.iter().zip(["cache", "slope", "source"]) {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(*b, 0.0), (*b, arena.width)],
+                BLACK.mix(0.5).stroke_width(1),
+            )))?;
+            chart.draw_series(std::iter::once(Text::new(
+                name.to_string(),
+                (*b + 0.05, arena.width - 0.05),
+                ("sans-serif", 13),
+            )))?;
+        }
+        chart.draw_series(std::iter::once(Text::new(
+            "nest".to_string(),
+            (0.05, arena.width - 0.05),
+            ("sans-serif", 13),
+        )))?;
+    }
+    root.present()
+}
+
+/// Writes an occupancy heatmap PNG (one panel per role) to `path`, atomically.
+pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Result<(), FigureError> {
+    register_font();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "heatmap".into());
+    let tmp = dir.join(format!(".{name}.tmp.png"));
+    let h = 330 * panels.len().max(1) as u32;
+    {
+        let root = BitMapBackend::new(&tmp, (800, h)).into_drawing_area();
+        draw_heatmap(&root, arena, panels).map_err(|e| FigureError::Draw {
+            name: name.clone(),
+            message: e.to_string(),
+        })?;
+    }
+    std::fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))?;
+    Ok(())
+}

@@ -8,6 +8,7 @@ pub mod episode;
 pub mod figures;
 pub mod files;
 pub mod post_eval;
+pub mod replay;
 pub mod run;
 pub mod stats;
 pub mod study;

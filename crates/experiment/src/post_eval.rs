@@ -97,7 +97,7 @@ pub fn run_trial(
     team: &Team,
     master: u64,
     trial: usize,
-    observe: &mut impl FnMut(&World),
+    observe: &mut impl FnMut(&World, &episode::Readings),
 ) -> Result<(TrialScore, World), PlacementError> {
     let cfg = &setup.world;
     let noise = seed::derive(
@@ -114,7 +114,7 @@ pub fn run_trial(
         noise,
     )?;
     let starts = (w.robots()[0].pose(), w.robots()[1].pose());
-    observe(&w);
+    observe(&w, &[]);
     let layout = setup.layout;
     let net = |g: &Genome| Network::new(layout, g).expect("genome length checked when loaded");
     let mut nets = [net(&team.nest.1), net(&team.source.1)];
@@ -149,7 +149,7 @@ pub fn evaluate_teams(
         .collect();
     jobs.par_iter()
         .with_max_len(1)
-        .map(|&(t, k)| run_trial(setup, &teams[t], master, k, &mut |_| {}).map(|r| r.0))
+        .map(|&(t, k)| run_trial(setup, &teams[t], master, k, &mut |_, _| {}).map(|r| r.0))
         .collect()
 }
 
@@ -310,12 +310,12 @@ mod tests {
             nest: (Role::Generalist, g.clone()),
             source: (Role::Generalist, g.clone()),
         };
-        let (s1, w1) = run_trial(&setup, &team("G1"), 4, 1, &mut |_| {}).unwrap();
-        let (s2, w2) = run_trial(&setup, &team("G1"), 4, 1, &mut |_| {}).unwrap();
+        let (s1, w1) = run_trial(&setup, &team("G1"), 4, 1, &mut |_, _| {}).unwrap();
+        let (s2, w2) = run_trial(&setup, &team("G1"), 4, 1, &mut |_, _| {}).unwrap();
         assert_eq!(s1, s2);
         assert_eq!(w1.robots(), w2.robots());
         // Another name: the same start, another noise stream.
-        let (s3, w3) = run_trial(&setup, &team("G2"), 4, 1, &mut |_| {}).unwrap();
+        let (s3, w3) = run_trial(&setup, &team("G2"), 4, 1, &mut |_, _| {}).unwrap();
         assert_eq!(
             (s1.start_nest, s1.start_source),
             (s3.start_nest, s3.start_source)
