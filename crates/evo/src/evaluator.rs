@@ -1,5 +1,5 @@
 //! Evaluating genomes: the [`FitnessFn`] (what an evaluation is) and the [`Evaluator`]
-//! (where it runs: local threads now, MPI ranks later).
+//! (where it runs: local threads here, remote workers in [`crate::distributed`]).
 //!
 //! An evaluation is fully identified by its [`EvalKey`]; the fitness function derives all
 //! its randomness from the key, so an evaluator may run tasks in any order, on any thread
@@ -78,17 +78,26 @@ impl<F: FitnessFn> LocalEvaluator<F> {
     }
 }
 
+/// Fitness of every task on `pool`'s threads, in task order (one task per rayon job, so
+/// uneven evaluation costs balance across threads).
+pub fn evaluate_on<F: FitnessFn>(
+    pool: &rayon::ThreadPool,
+    fitness: &F,
+    tasks: &[Task<'_>],
+) -> Vec<f64> {
+    use rayon::prelude::*;
+    pool.install(|| {
+        tasks
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| fitness.fitness(t.genome, t.key))
+            .collect()
+    })
+}
+
 impl<F: FitnessFn> Evaluator for LocalEvaluator<F> {
     fn evaluate(&mut self, tasks: &[Task<'_>]) -> Result<Vec<f64>, EvalError> {
-        use rayon::prelude::*;
-        let f = &self.fitness;
-        Ok(self.pool.install(|| {
-            tasks
-                .par_iter()
-                .with_max_len(1)
-                .map(|t| f.fitness(t.genome, t.key))
-                .collect()
-        }))
+        Ok(evaluate_on(&self.pool, &self.fitness, tasks))
     }
 
     fn parallelism(&self) -> usize {

@@ -1,10 +1,11 @@
 //! `evo`: genomes, the neural controller, the evolutionary algorithm (SPEC §4–5) and the
 //! [`Evaluator`] abstraction that hides whether fitness is computed on local threads or on
-//! a cluster.
+//! a cluster ([`distributed`]: batching and the worker loop over any message transport).
 //!
 //! Nothing here knows about the arena: a fitness function is anything implementing
 //! [`FitnessFn`]. No IO apart from parsing and formatting genome text held in memory.
 
+pub mod distributed;
 pub mod ea;
 pub mod evaluator;
 pub mod genome;
