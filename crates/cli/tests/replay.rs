@@ -5,39 +5,6 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-const TINY: &str = r#"
-[evolution]
-population = 6
-generations = 2
-
-[generalist]
-eval_time = 30.0
-robot_start = ["nest", "cache"]
-objects = 7
-object_start = "source"
-fitness_area = "nest"
-
-[dropper]
-eval_time = 20.0
-robot_start = ["source"]
-objects = 7
-object_start = "source"
-fitness_area = "cache"
-
-[collector]
-eval_time = 20.0
-robot_start = ["nest", "cache"]
-objects = 7
-object_start = "cache"
-fitness_area = "nest"
-
-[posteval]
-time = 40.0
-trials = 3
-objects = 7
-selection_trials = 2
-"#;
-
 /// "…: score X; wrote …" → X.
 fn printed_score(stdout: &str) -> f64 {
     let after = stdout.split(": score ").nth(1).expect("score in output");
@@ -45,7 +12,7 @@ fn printed_score(stdout: &str) -> f64 {
 }
 
 fn study(dir: &Path) -> PathBuf {
-    let cfg = config_file(dir, "tiny.toml", TINY);
+    let cfg = config_file(dir, "tiny.toml", &tiny_config(2, 40.0));
     let out = dir.join("study");
     ok(&[
         "reproduce",

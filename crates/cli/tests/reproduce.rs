@@ -4,40 +4,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-/// A study small enough for a test: 2 runs, 6 individuals, 3 generations, short trials.
-const TINY: &str = r#"
-[evolution]
-population = 6
-generations = 3
-
-[generalist]
-eval_time = 30.0
-robot_start = ["nest", "cache"]
-objects = 7
-object_start = "source"
-fitness_area = "nest"
-
-[dropper]
-eval_time = 20.0
-robot_start = ["source"]
-objects = 7
-object_start = "source"
-fitness_area = "cache"
-
-[collector]
-eval_time = 20.0
-robot_start = ["nest", "cache"]
-objects = 7
-object_start = "cache"
-fitness_area = "nest"
-
-[posteval]
-time = 30.0
-trials = 3
-objects = 7
-selection_trials = 2
-"#;
-
 fn reproduce(cfg: &Path, out: &Path, extra: &[&str]) -> String {
     let mut args = vec![
         "reproduce",
@@ -70,7 +36,7 @@ fn is_svg(p: &Path) -> bool {
 #[test]
 fn tiny_study_writes_every_output_and_they_parse() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
     let out = d.path().join("study");
     let stdout = reproduce(&cfg, &out, &[]);
     // The one-screen summary.
@@ -169,7 +135,7 @@ fn tiny_study_writes_every_output_and_they_parse() {
 #[test]
 fn same_seed_gives_identical_study_on_one_and_two_threads() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
     let (a, b) = (d.path().join("a"), d.path().join("b"));
     reproduce(&cfg, &a, &["--threads", "1"]);
     reproduce(&cfg, &b, &["--threads", "2"]);
@@ -211,7 +177,7 @@ fn same_seed_gives_identical_study_on_one_and_two_threads() {
 #[test]
 fn interrupted_study_resumes_without_redoing_finished_runs() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = config_file(d.path(), "tiny.toml", TINY);
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
     let (a, b) = (d.path().join("full"), d.path().join("resumed"));
     reproduce(&cfg, &a, &[]);
     // Interrupt the study (SIGKILL) once its first generation is checkpointed.

@@ -10,8 +10,10 @@ use rand_distr::{Distribution, Normal};
 
 use crate::genome::Genome;
 
-/// Parameters of the EA (validated by the caller's configuration layer).
-#[derive(Clone, Debug, PartialEq)]
+/// Parameters of the EA: the `[evolution]` section of a configuration file (validated by
+/// the caller's configuration layer).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct EaParams {
     /// Individuals per generation (≥ 2).
     pub population: usize,

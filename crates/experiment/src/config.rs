@@ -27,41 +27,6 @@ impl Default for ControllerParams {
     }
 }
 
-/// `[evolution]`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct EvolutionParams {
-    /// Individuals per generation.
-    pub population: usize,
-    /// Generations per run.
-    pub generations: usize,
-    /// Initialisation half-range.
-    pub init_range: f64,
-    /// Tournament size.
-    pub tournament_size: usize,
-    /// Elite individuals.
-    pub elitism: usize,
-    /// Per-gene mutation probability.
-    pub mutation_prob: f64,
-    /// Mutation standard deviation.
-    pub mutation_sd: f64,
-}
-
-impl Default for EvolutionParams {
-    fn default() -> Self {
-        let d = evo::EaParams::default();
-        EvolutionParams {
-            population: d.population,
-            generations: d.generations,
-            init_range: d.init_range,
-            tournament_size: d.tournament_size,
-            elitism: d.elitism,
-            mutation_prob: d.mutation_prob,
-            mutation_sd: d.mutation_sd,
-        }
-    }
-}
-
 /// `[study]`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -177,7 +142,7 @@ pub struct Config {
     pub controller: ControllerParams,
     /// `[evolution]`.
     #[serde(default)]
-    pub evolution: EvolutionParams,
+    pub evolution: evo::EaParams,
     /// `[study]`.
     #[serde(default)]
     pub study: StudyParams,
@@ -202,7 +167,7 @@ impl Default for Config {
             robot: RobotParams::default(),
             sensors: SensorParams::default(),
             controller: ControllerParams::default(),
-            evolution: EvolutionParams::default(),
+            evolution: evo::EaParams::default(),
             study: StudyParams::default(),
             generalist: generalist_default(),
             dropper: dropper_default(),
@@ -449,15 +414,7 @@ impl Config {
                 hidden: c.hidden,
                 outputs: 2,
             },
-            ea: evo::EaParams {
-                population: e.population,
-                generations: e.generations,
-                init_range: e.init_range,
-                tournament_size: e.tournament_size,
-                elitism: e.elitism,
-                mutation_prob: e.mutation_prob,
-                mutation_sd: e.mutation_sd,
-            },
+            ea: e.clone(),
         })
     }
 }

@@ -452,6 +452,25 @@ fn num(v: f64) -> String {
     }
 }
 
+/// A team's row: name (the best pair wrapped in `before`/`after`), kind, mean, median,
+/// IQR, min, max.
+fn team_cells(t: &TeamSummary, before: &str, after: &str) -> [String; 7] {
+    let name = if t.best_pair {
+        format!("{before}{}{after}", t.team)
+    } else {
+        t.team.clone()
+    };
+    [
+        name,
+        t.kind.clone(),
+        format!("{:.2}", t.stats.mean),
+        num(t.stats.median),
+        num(t.stats.iqr),
+        num(t.stats.min),
+        num(t.stats.max),
+    ]
+}
+
 /// The team and comparison tables, as printed at the end of `atta reproduce`.
 pub fn summary_table(s: &Summary) -> String {
     let mut out = String::new();
@@ -460,20 +479,10 @@ pub fn summary_table(s: &Summary) -> String {
         "team", "kind", "mean", "median", "IQR", "min", "max"
     ));
     for t in &s.teams {
-        let name = if t.best_pair {
-            format!("{}*", t.team)
-        } else {
-            t.team.clone()
-        };
+        let c = team_cells(t, "", "*");
         out.push_str(&format!(
-            "{:<10} {:<12} {:>6.2} {:>7} {:>6} {:>5} {:>5}\n",
-            name,
-            t.kind,
-            t.stats.mean,
-            num(t.stats.median),
-            num(t.stats.iqr),
-            num(t.stats.min),
-            num(t.stats.max)
+            "{:<10} {:<12} {:>6} {:>7} {:>6} {:>5} {:>5}\n",
+            c[0], c[1], c[2], c[3], c[4], c[5], c[6]
         ));
     }
     out.push_str("(* best dropper + best collector)\n\n");
@@ -531,21 +540,7 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
         "| team | kind | mean | median | IQR | min | max |\n|---|---|---|---|---|---|---|\n",
     );
     for t in &s.teams {
-        let name = if t.best_pair {
-            format!("**{}**", t.team)
-        } else {
-            t.team.clone()
-        };
-        md.push_str(&format!(
-            "| {} | {} | {:.2} | {} | {} | {} | {} |\n",
-            name,
-            t.kind,
-            t.stats.mean,
-            num(t.stats.median),
-            num(t.stats.iqr),
-            num(t.stats.min),
-            num(t.stats.max)
-        ));
+        md.push_str(&format!("| {} |\n", team_cells(t, "**", "**").join(" | ")));
     }
     md.push_str("\n## Generalists vs specialists\n\nTwo-sided Mann–Whitney U test (normal approximation, tie- and continuity-corrected) on all trial scores; A12 = P(generalist pair scores higher), ties ½.\n\n| comparison | n | mean | n | mean | U | p | A12 |\n|---|---|---|---|---|---|---|---|\n");
     for c in &s.comparisons {

@@ -84,3 +84,42 @@ pub fn config_file(dir: &Path, name: &str, text: &str) -> PathBuf {
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
+
+/// A study small enough for a test: 6 individuals, `generations` generations, 20–30 s
+/// evaluations, 3 post-evaluation trials of `posteval_time` s, 2 selection trials.
+pub fn tiny_config(generations: usize, posteval_time: f64) -> String {
+    format!(
+        r#"
+[evolution]
+population = 6
+generations = {generations}
+
+[generalist]
+eval_time = 30.0
+robot_start = ["nest", "cache"]
+objects = 7
+object_start = "source"
+fitness_area = "nest"
+
+[dropper]
+eval_time = 20.0
+robot_start = ["source"]
+objects = 7
+object_start = "source"
+fitness_area = "cache"
+
+[collector]
+eval_time = 20.0
+robot_start = ["nest", "cache"]
+objects = 7
+object_start = "cache"
+fitness_area = "nest"
+
+[posteval]
+time = {posteval_time:?}
+trials = 3
+objects = 7
+selection_trials = 2
+"#
+    )
+}
