@@ -84,6 +84,22 @@ pub enum RunError {
     /// Evaluation failed (remote workers).
     #[error(transparent)]
     Eval(#[from] evo::EvalError),
+    /// An evaluator returned the wrong number of fitnesses.
+    #[error("evaluation returned {found} fitnesses for {expected} tasks")]
+    FitnessCount {
+        /// Tasks given.
+        expected: usize,
+        /// Fitnesses returned.
+        found: usize,
+    },
+    /// Runs of different behaviours or seeds cannot share an evaluator in lockstep.
+    #[error("runs evolved in lockstep must share behaviour and seed: {first} vs {other}")]
+    MixedLockstep {
+        /// The first run's behaviour and seed.
+        first: String,
+        /// The first that differs.
+        other: String,
+    },
 }
 
 /// `manifest.json`.
@@ -246,153 +262,170 @@ pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
         .unwrap_or(false)
 }
 
-/// Runs (or resumes) the evolution `spec` in folder `dir`.
-pub fn evolve(
-    setup: &Setup,
-    spec: &RunSpec,
-    dir: &Path,
-    evaluator: &mut dyn Evaluator,
-    existing: Existing,
-    progress: &mut dyn Progress,
-) -> Result<RunResult, RunError> {
-    let config_text = setup.config.to_toml();
-    let man = manifest(setup, spec);
-    let mut checkpoint = None;
-    if files::is_non_empty_dir(dir) {
-        match existing {
-            Existing::Refuse => return Err(RunError::NotEmpty(dir.into())),
-            Existing::Overwrite => {
-                std::fs::remove_dir_all(dir)
-                    .map_err(|e| FileError::new("cannot remove", dir, e))?;
-            }
-            Existing::Resume => {
-                let m: Manifest = read_json(&dir.join("manifest.json"))?;
-                if (m.behaviour, m.run, m.seed) != (man.behaviour, man.run, man.seed) {
-                    return Err(RunError::Mismatch {
-                        dir: dir.into(),
-                        why: format!(
-                            "it holds {} run {} with seed {}, not {} run {} with seed {}",
-                            m.behaviour, m.run, m.seed, spec.role, spec.run, spec.seed
-                        ),
-                    });
-                }
-                // The run may be extended: everything but the generation count must match.
-                let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
-                let same = Config::from_toml(&found, "config.toml")
-                    .ok()
-                    .is_some_and(|mut c| {
-                        c.evolution.generations = setup.config.evolution.generations;
-                        c == setup.config
-                    });
-                if !same {
-                    return Err(RunError::Mismatch {
-                        dir: dir.into(),
-                        why: "its config.toml differs from the current configuration (use the same --config and flags; only --generations may grow)".into(),
-                    });
-                }
-                files::remove_temp_files(dir)?;
-                let cp_path = dir.join("checkpoint.json");
-                if cp_path.exists() {
-                    let c: Checkpoint = read_json(&cp_path)?;
-                    if c.format != FORMAT
-                        || c.population.len() != setup.ea.population
-                        || c.population
-                            .iter()
-                            .any(|g| g.len() != setup.layout.genome_len())
-                        || c.history.len() != c.next_generation
-                    {
-                        return Err(RunError::BadCheckpoint {
-                            path: cp_path,
-                            why: "inconsistent with the configuration".into(),
-                        });
-                    }
-                    if c.next_generation > setup.ea.generations {
-                        return Err(RunError::Mismatch {
-                            dir: dir.into(),
-                            why: format!(
-                                "it already has {} generations, more than the {} asked for",
-                                c.next_generation, setup.ea.generations
-                            ),
-                        });
-                    }
-                    checkpoint = Some(c);
-                }
-            }
-        }
-    }
-    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
-    files::write_atomic(&dir.join("config.toml"), config_text.as_bytes())?;
-    files::write_atomic(&dir.join("manifest.json"), &json(&man))?;
+/// A run in progress, advanced one generation at a time: [`RunState::tasks`] gives the
+/// next generation's evaluations, [`RunState::absorb`] takes their fitnesses, writes that
+/// generation's files and breeds the next one. [`evolve`] is exactly this loop; a caller
+/// may also advance several runs in lockstep ([`evolve_lockstep`]) and evaluate their
+/// generations as one batch — each run's files are the same either way.
+pub struct RunState<'a> {
+    setup: &'a Setup,
+    spec: RunSpec,
+    dir: PathBuf,
+    first: usize,
+    generation: usize,
+    population: Vec<Genome>,
+    history: Vec<GenerationStats>,
+    timing: PathBuf,
+    host: String,
+}
 
-    let p = &setup.ea;
-    let r = role_index(spec.role);
-    let (mut generation, mut population, mut history) = match checkpoint {
-        Some(c) => (c.next_generation, c.population, c.history),
-        None => {
-            let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
-            (
-                0,
-                ea::initial_population(p, setup.layout.genome_len(), &mut rng),
-                Vec::new(),
-            )
+impl<'a> RunState<'a> {
+    /// Opens (or, with [`Existing::Resume`], resumes) the run `spec` in folder `dir`:
+    /// checks the folder, writes `config.toml`, `manifest.json`, `generations.csv` and the
+    /// header of `timing.csv`, and loads the checkpoint or makes the initial population.
+    pub fn open(
+        setup: &'a Setup,
+        spec: &RunSpec,
+        dir: &Path,
+        existing: Existing,
+    ) -> Result<Self, RunError> {
+        let config_text = setup.config.to_toml();
+        let man = manifest(setup, spec);
+        let mut checkpoint = None;
+        if files::is_non_empty_dir(dir) {
+            match existing {
+                Existing::Refuse => return Err(RunError::NotEmpty(dir.into())),
+                Existing::Overwrite => {
+                    std::fs::remove_dir_all(dir)
+                        .map_err(|e| FileError::new("cannot remove", dir, e))?;
+                }
+                Existing::Resume => checkpoint = resumable(setup, spec, &man, dir)?,
+            }
         }
-    };
-    files::write_atomic(
-        &dir.join("generations.csv"),
-        generations_csv(&history).as_bytes(),
-    )?;
-    let timing = dir.join("timing.csv");
-    if !timing.exists() {
-        files::append_line(&timing, "generation,wall_s,evaluations,threads,host")?;
+        std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+        files::write_atomic(&dir.join("config.toml"), config_text.as_bytes())?;
+        files::write_atomic(&dir.join("manifest.json"), &json(&man))?;
+
+        let (generation, population, history) = match checkpoint {
+            Some(c) => (c.next_generation, c.population, c.history),
+            None => {
+                let r = role_index(spec.role);
+                let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
+                (
+                    0,
+                    ea::initial_population(&setup.ea, setup.layout.genome_len(), &mut rng),
+                    Vec::new(),
+                )
+            }
+        };
+        files::write_atomic(
+            &dir.join("generations.csv"),
+            generations_csv(&history).as_bytes(),
+        )?;
+        let timing = dir.join("timing.csv");
+        if !timing.exists() {
+            files::append_line(&timing, "generation,wall_s,evaluations,threads,host")?;
+        }
+        Ok(RunState {
+            setup,
+            spec: *spec,
+            dir: dir.to_path_buf(),
+            first: generation,
+            generation,
+            population,
+            history,
+            timing,
+            host: files::host_name(),
+        })
     }
-    let host = files::host_name();
-    let header = |g: usize, f: f64| {
-        format!(
-            "atta genome\n{} run {}, seed {}, generation {g}, fitness {f}\n{}",
-            spec.role,
-            spec.run,
-            spec.seed,
-            setup.layout.describe()
-        )
-    };
-    let first = generation;
-    progress.start(first, p.generations);
-    while generation < p.generations {
-        let t0 = Instant::now();
-        let tasks: Vec<Task> = population
+
+    /// The run.
+    pub fn spec(&self) -> &RunSpec {
+        &self.spec
+    }
+
+    /// The generation evaluated next (= generations done).
+    pub fn generation(&self) -> usize {
+        self.generation
+    }
+
+    /// The generation this state was opened at.
+    pub fn first_generation(&self) -> usize {
+        self.first
+    }
+
+    /// Whether every configured generation is done.
+    pub fn is_done(&self) -> bool {
+        self.generation >= self.setup.ea.generations
+    }
+
+    /// The evaluations of the next generation, in individual order (empty when done).
+    pub fn tasks(&self) -> Vec<Task<'_>> {
+        if self.is_done() {
+            return Vec::new();
+        }
+        self.population
             .iter()
             .enumerate()
             .map(|(i, g)| Task {
                 genome: g,
                 key: EvalKey {
-                    run: spec.run,
-                    generation: generation as u64,
+                    run: self.spec.run,
+                    generation: self.generation as u64,
                     individual: i as u64,
                     trial: 0,
                 },
             })
-            .collect();
-        let fitness = evaluator.evaluate(&tasks)?;
-        let evaluations = tasks.len();
-        drop(tasks);
-        let stats = GenerationStats::of(generation, &fitness);
-        let best = ea::ranking(&fitness)[0];
+            .collect()
+    }
+
+    /// Takes the fitnesses of the generation [`RunState::tasks`] gave (in its order),
+    /// writes `best/gen-XXXX.genome`, `generations.csv`, `population.json`, breeds the
+    /// next generation, writes the checkpoint (fsynced, last) and appends to `timing.csv`
+    /// the wall time since `started` with `parallelism` threads. Returns the generation's
+    /// statistics.
+    pub fn absorb(
+        &mut self,
+        fitness: &[f64],
+        started: Instant,
+        parallelism: usize,
+    ) -> Result<GenerationStats, RunError> {
+        if self.is_done() || fitness.len() != self.population.len() {
+            return Err(RunError::FitnessCount {
+                expected: if self.is_done() {
+                    0
+                } else {
+                    self.population.len()
+                },
+                found: fitness.len(),
+            });
+        }
+        let (setup, spec, dir, generation) = (self.setup, self.spec, &self.dir, self.generation);
+        let stats = GenerationStats::of(generation, fitness);
+        let best = ea::ranking(fitness)[0];
+        let header = format!(
+            "atta genome\n{} run {}, seed {}, generation {generation}, fitness {}\n{}",
+            spec.role,
+            spec.run,
+            spec.seed,
+            fitness[best],
+            setup.layout.describe()
+        );
         files::write_atomic(
             &best_path(dir, generation),
-            population[best]
-                .to_text(&header(generation, fitness[best]))
-                .as_bytes(),
+            self.population[best].to_text(&header).as_bytes(),
         )?;
-        history.push(stats.clone());
+        self.history.push(stats.clone());
         files::write_atomic(
             &dir.join("generations.csv"),
-            generations_csv(&history).as_bytes(),
+            generations_csv(&self.history).as_bytes(),
         )?;
         let pop_file = PopulationFile {
             generation,
-            individuals: population
+            individuals: self
+                .population
                 .iter()
-                .zip(&fitness)
+                .zip(fitness)
                 .map(|(g, &f)| Individual {
                     fitness: f,
                     genome: g.clone(),
@@ -403,35 +436,337 @@ pub fn evolve(
         let mut rng = seed::rng(
             spec.seed,
             Purpose::Breed,
-            &[r, spec.run, generation as u64 + 1],
+            &[role_index(spec.role), spec.run, generation as u64 + 1],
         );
-        population = ea::breed(&population, &fitness, p, &mut rng);
-        generation += 1;
+        let next = ea::breed(&self.population, fitness, &setup.ea, &mut rng);
         let cp = Checkpoint {
             format: FORMAT,
-            next_generation: generation,
-            population,
-            history,
+            next_generation: generation + 1,
+            population: next,
+            history: std::mem::take(&mut self.history),
         };
-        files::write_durable(&dir.join("checkpoint.json"), &json(&cp))?;
-        (population, history) = (cp.population, cp.history);
+        let written = files::write_durable(&dir.join("checkpoint.json"), &json(&cp));
+        (self.population, self.history) = (cp.population, cp.history);
+        written?;
+        self.generation += 1;
         files::append_line(
-            &timing,
+            &self.timing,
             &format!(
                 "{},{:.6},{},{},{}",
-                generation - 1,
-                t0.elapsed().as_secs_f64(),
-                evaluations,
-                evaluator.parallelism(),
-                host
+                generation,
+                started.elapsed().as_secs_f64(),
+                fitness.len(),
+                parallelism,
+                self.host
             ),
         )?;
+        Ok(stats)
+    }
+
+    /// The outcome, read back from the run folder.
+    pub fn finish(self) -> Result<RunResult, RunError> {
+        let best = final_best(&self.dir, self.setup)?;
+        Ok(RunResult {
+            history: self.history,
+            best,
+            evaluated_now: self.generation - self.first,
+        })
+    }
+}
+
+/// The checkpoint to resume `dir` from (`None`: none written yet), after checking that the
+/// folder holds this run with a compatible configuration. Removes left-over temporary
+/// files.
+fn resumable(
+    setup: &Setup,
+    spec: &RunSpec,
+    man: &Manifest,
+    dir: &Path,
+) -> Result<Option<Checkpoint>, RunError> {
+    let m: Manifest = read_json(&dir.join("manifest.json"))?;
+    if (m.behaviour, m.run, m.seed) != (man.behaviour, man.run, man.seed) {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: format!(
+                "it holds {} run {} with seed {}, not {} run {} with seed {}",
+                m.behaviour, m.run, m.seed, spec.role, spec.run, spec.seed
+            ),
+        });
+    }
+    // The run may be extended: everything but the generation count must match.
+    let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+    let same = Config::from_toml(&found, "config.toml")
+        .ok()
+        .is_some_and(|mut c| {
+            c.evolution.generations = setup.config.evolution.generations;
+            c == setup.config
+        });
+    if !same {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: "its config.toml differs from the current configuration (use the same --config and flags; only --generations may grow)".into(),
+        });
+    }
+    files::remove_temp_files(dir)?;
+    let cp_path = dir.join("checkpoint.json");
+    if !cp_path.exists() {
+        return Ok(None);
+    }
+    let c: Checkpoint = read_json(&cp_path)?;
+    if c.format != FORMAT
+        || c.population.len() != setup.ea.population
+        || c.population
+            .iter()
+            .any(|g| g.len() != setup.layout.genome_len())
+        || c.history.len() != c.next_generation
+    {
+        return Err(RunError::BadCheckpoint {
+            path: cp_path,
+            why: "inconsistent with the configuration".into(),
+        });
+    }
+    if c.next_generation > setup.ea.generations {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: format!(
+                "it already has {} generations, more than the {} asked for",
+                c.next_generation, setup.ea.generations
+            ),
+        });
+    }
+    Ok(Some(c))
+}
+
+/// Runs (or resumes) the evolution `spec` in folder `dir`.
+pub fn evolve(
+    setup: &Setup,
+    spec: &RunSpec,
+    dir: &Path,
+    evaluator: &mut dyn Evaluator,
+    existing: Existing,
+    progress: &mut dyn Progress,
+) -> Result<RunResult, RunError> {
+    let mut state = RunState::open(setup, spec, dir, existing)?;
+    progress.start(state.generation(), setup.ea.generations);
+    while !state.is_done() {
+        let t0 = Instant::now();
+        let fitness = evaluator.evaluate(&state.tasks())?;
+        let stats = state.absorb(&fitness, t0, evaluator.parallelism())?;
         progress.generation(&stats);
     }
-    let best = final_best(dir, setup)?;
-    Ok(RunResult {
-        history,
-        best,
-        evaluated_now: generation - first,
-    })
+    state.finish()
+}
+
+/// Runs (or resumes) several runs of one behaviour and seed in lockstep: each step
+/// evaluates the next generation of every unfinished run as one batch (runs in the given
+/// order, individuals in order; [`EvalKey::run`] tells them apart), then absorbs each
+/// run's share. Each run's folder ends up byte-identical to [`evolve`]'s (apart from
+/// `timing.csv`, whose `wall_s` is the wall time of the whole step up to that run's
+/// files). Bigger batches balance better over many workers.
+///
+/// `progress` hears `start` once (with the earliest first generation) and `generation`
+/// for every run and generation.
+pub fn evolve_lockstep(
+    setup: &Setup,
+    runs: &[(RunSpec, PathBuf)],
+    evaluator: &mut dyn Evaluator,
+    existing: Existing,
+    progress: &mut dyn Progress,
+) -> Result<Vec<RunResult>, RunError> {
+    if let Some((first, _)) = runs.first() {
+        if let Some((other, _)) = runs
+            .iter()
+            .find(|(s, _)| (s.role, s.seed) != (first.role, first.seed))
+        {
+            return Err(RunError::MixedLockstep {
+                first: format!("{} with seed {}", first.role, first.seed),
+                other: format!("{} with seed {}", other.role, other.seed),
+            });
+        }
+    }
+    let mut states = runs
+        .iter()
+        .map(|(spec, dir)| RunState::open(setup, spec, dir, existing))
+        .collect::<Result<Vec<_>, _>>()?;
+    let start = states.iter().map(RunState::generation).min().unwrap_or(0);
+    progress.start(start, setup.ea.generations);
+    loop {
+        let t0 = Instant::now();
+        let (fitness, counts) = {
+            let per_run: Vec<Vec<Task>> = states.iter().map(RunState::tasks).collect();
+            if per_run.iter().all(Vec::is_empty) {
+                break;
+            }
+            let counts: Vec<usize> = per_run.iter().map(Vec::len).collect();
+            let batch: Vec<Task> = per_run.into_iter().flatten().collect();
+            (evaluator.evaluate(&batch)?, counts)
+        };
+        if fitness.len() != counts.iter().sum::<usize>() {
+            return Err(RunError::FitnessCount {
+                expected: counts.iter().sum(),
+                found: fitness.len(),
+            });
+        }
+        let mut at = 0;
+        for (state, n) in states.iter_mut().zip(counts) {
+            if n == 0 {
+                continue;
+            }
+            let stats = state.absorb(&fitness[at..at + n], t0, evaluator.parallelism())?;
+            at += n;
+            progress.generation(&stats);
+        }
+    }
+    states.into_iter().map(RunState::finish).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::BTreeMap;
+
+    fn setup(generations: usize) -> Setup {
+        let mut c = Config::default();
+        c.evolution.population = 6;
+        c.evolution.generations = generations;
+        c.dropper.eval_time = 5.0;
+        c.validate("test", None).unwrap()
+    }
+
+    fn evaluator(setup: &Setup, threads: usize) -> impl Evaluator {
+        let f = crate::behaviour::BehaviourFitness::new(setup, Role::Dropper, 5);
+        evo::LocalEvaluator::new(f, threads).unwrap()
+    }
+
+    fn spec(run: u64) -> RunSpec {
+        RunSpec {
+            role: Role::Dropper,
+            run,
+            seed: 5,
+        }
+    }
+
+    /// Every file below `dir` but `timing.csv`, by relative path.
+    fn files_of(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+        fn walk(base: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+            for e in std::fs::read_dir(d).unwrap().flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    walk(base, &p, out);
+                } else if e.file_name() != "timing.csv" {
+                    let rel = p.strip_prefix(base).unwrap().to_path_buf();
+                    out.insert(rel, std::fs::read(&p).unwrap());
+                }
+            }
+        }
+        let mut out = BTreeMap::new();
+        walk(dir, dir, &mut out);
+        out
+    }
+
+    #[test]
+    fn lockstep_runs_write_the_same_files_as_runs_one_after_another() {
+        let d = tempfile::tempdir().unwrap();
+        let s3 = setup(3);
+        let mut ev = evaluator(&s3, 2);
+        for k in 1..=3 {
+            let dir = d.path().join(format!("seq/run-{k}"));
+            evolve(&s3, &spec(k), &dir, &mut ev, Existing::Refuse, &mut ()).unwrap();
+        }
+        // Run 2 is one generation ahead when the lockstep starts (as after a kill).
+        let s1 = setup(1);
+        let runs: Vec<(RunSpec, PathBuf)> = (1..=3)
+            .map(|k| (spec(k), d.path().join(format!("lock/run-{k}"))))
+            .collect();
+        evolve(
+            &s1,
+            &runs[1].0,
+            &runs[1].1,
+            &mut ev,
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap();
+
+        struct Count(Vec<(u64, usize)>);
+        impl Progress for Count {
+            fn start(&mut self, first: usize, total: usize) {
+                self.0.push((first as u64, total));
+            }
+            fn generation(&mut self, s: &GenerationStats) {
+                self.0.push((u64::MAX, s.generation));
+            }
+        }
+        let mut seen = Count(Vec::new());
+        let results = evolve_lockstep(&s3, &runs, &mut ev, Existing::Resume, &mut seen).unwrap();
+        assert_eq!(
+            results.iter().map(|r| r.evaluated_now).collect::<Vec<_>>(),
+            vec![3, 2, 3]
+        );
+        // start once, then 3 + 2 + 3 generations.
+        assert_eq!(seen.0[0], (0, 3));
+        assert_eq!(seen.0.len(), 1 + 8);
+        for k in 1..=3 {
+            let (a, b) = (
+                d.path().join(format!("seq/run-{k}")),
+                d.path().join(format!("lock/run-{k}")),
+            );
+            let (fa, fb) = (files_of(&a), files_of(&b));
+            assert_eq!(fa.keys().collect::<Vec<_>>(), fb.keys().collect::<Vec<_>>());
+            for (name, bytes) in &fa {
+                assert!(bytes == &fb[name], "run {k}: {} differs", name.display());
+            }
+        }
+        // The runs are really different runs (the keys carry the run number).
+        let best = |k: u64| std::fs::read(d.path().join(format!("seq/run-{k}/population.json")));
+        assert_ne!(best(1).unwrap(), best(2).unwrap());
+        // Finished runs in lockstep: nothing to do, nothing changes.
+        let before = files_of(&d.path().join("lock"));
+        let again = evolve_lockstep(&s3, &runs, &mut ev, Existing::Resume, &mut ()).unwrap();
+        assert!(again.iter().all(|r| r.evaluated_now == 0));
+        assert_eq!(before, files_of(&d.path().join("lock")));
+    }
+
+    #[test]
+    fn lockstep_refuses_runs_of_different_behaviours() {
+        let d = tempfile::tempdir().unwrap();
+        let s = setup(1);
+        let mut ev = evaluator(&s, 1);
+        let other = RunSpec {
+            role: Role::Collector,
+            ..spec(2)
+        };
+        let runs = vec![(spec(1), d.path().join("a")), (other, d.path().join("b"))];
+        let err = evolve_lockstep(&s, &runs, &mut ev, Existing::Refuse, &mut ()).unwrap_err();
+        assert!(matches!(err, RunError::MixedLockstep { .. }), "{err}");
+        assert!(!d.path().join("a").exists());
+    }
+
+    #[test]
+    fn a_wrong_fitness_count_is_an_error_not_a_panic() {
+        struct Short;
+        impl Evaluator for Short {
+            fn evaluate(&mut self, tasks: &[Task<'_>]) -> Result<Vec<f64>, evo::EvalError> {
+                Ok(vec![0.0; tasks.len() - 1])
+            }
+            fn parallelism(&self) -> usize {
+                1
+            }
+        }
+        let d = tempfile::tempdir().unwrap();
+        let s = setup(2);
+        let err = evolve(
+            &s,
+            &spec(1),
+            d.path(),
+            &mut Short,
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "evaluation returned 5 fitnesses for 6 tasks"
+        );
+    }
 }
