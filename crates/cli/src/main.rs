@@ -2,6 +2,7 @@
 //! done by the `sim`, `evo` and `experiment` crates.
 
 mod bench;
+mod cluster;
 mod progress;
 
 use std::path::PathBuf;
@@ -251,6 +252,11 @@ fn run(cli: Cli) -> Result<()> {
         } => {
             check_mpi_flag(mpi)?;
             let setup = cfg.setup()?;
+            let mut master = match cluster::join(mpi, &setup, threads)? {
+                cluster::Node::Worker => return Ok(()),
+                cluster::Node::Master(m) => Some(m),
+                cluster::Node::Alone => None,
+            };
             let role: Role = behaviour.into();
             let spec = RunSpec {
                 role,
@@ -264,7 +270,7 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 Existing::Refuse
             };
-            let mut evaluator = evaluator(&setup, &spec, threads)?;
+            let mut evaluator = evaluator(&setup, &spec, threads, master.as_mut())?;
             let mut bar = progress::GenerationBar::new(format!("{role} run {run}"));
             let result = experiment::run::evolve(
                 &setup,
@@ -334,13 +340,18 @@ fn run(cli: Cli) -> Result<()> {
                 setup.config.study.runs = k;
                 setup = setup.config.validate("command line", None)?;
             }
+            let master = match cluster::join(mpi, &setup, threads)? {
+                cluster::Node::Worker => return Ok(()),
+                cluster::Node::Master(m) => Some(m),
+                cluster::Node::Alone => None,
+            };
             let dir = match out {
                 Some(d) => d,
                 None if resume => bail!("--resume needs --out DIR (the study folder to continue)"),
                 None => PathBuf::from("results").join(utc_stamp()),
             };
             global_threads(threads)?;
-            reproduce(&setup, &dir, threads, resume)
+            reproduce(&setup, &dir, threads, resume, master)
         }
         Command::Posteval {
             study,
@@ -489,12 +500,20 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// The evaluator of one run: local threads (0 = all cores).
-fn evaluator(setup: &Setup, spec: &RunSpec, threads: usize) -> Result<Box<dyn evo::Evaluator>> {
+/// The evaluator of one run: local threads (0 = all cores), and with `--mpi` (`master`)
+/// the other ranks too.
+fn evaluator<'a>(
+    setup: &Setup,
+    spec: &RunSpec,
+    threads: usize,
+    master: Option<&'a mut cluster::Master>,
+) -> Result<Box<dyn evo::Evaluator + 'a>> {
     let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
-    Ok(Box::new(
-        evo::LocalEvaluator::new(fitness, threads).context("thread pool")?,
-    ))
+    let local = evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+    Ok(match master {
+        Some(m) => m.evaluator(local, spec),
+        None => Box::new(local),
+    })
 }
 
 /// Sizes rayon's global pool (used by post-evaluation).
@@ -530,8 +549,14 @@ fn utc_stamp() -> String {
     )
 }
 
-/// The whole study into `dir`.
-fn reproduce(setup: &Setup, dir: &std::path::Path, threads: usize, resume: bool) -> Result<()> {
+/// The whole study into `dir` (with `--mpi`, `master` lends the other ranks).
+fn reproduce(
+    setup: &Setup,
+    dir: &std::path::Path,
+    threads: usize,
+    resume: bool,
+    mut master: Option<cluster::Master>,
+) -> Result<()> {
     use experiment::study;
     let start = std::time::Instant::now();
     study::prepare(setup, dir, resume)?;
@@ -545,27 +570,55 @@ fn reproduce(setup: &Setup, dir: &std::path::Path, threads: usize, resume: bool)
         .map(|r| weight(r) * setup.ea.generations as u64)
         .sum();
     let overall = progress::StudyBar::new(&multi, total);
-    for (i, spec) in runs.iter().enumerate() {
-        overall.message(format!("runs {i}/{}", runs.len()));
-        let rdir = study::run_dir(dir, spec.role, spec.run);
-        if experiment::run::is_complete(&rdir, setup) {
-            overall.skip(weight(spec) * setup.ea.generations as u64);
-            continue;
+    // Alone, the runs go one after another. With MPI the runs of a behaviour advance in
+    // lockstep, one batch per generation for all of them, so many ranks have work; the
+    // files are the same either way.
+    let groups: Vec<Vec<RunSpec>> = match master {
+        None => runs.iter().map(|&r| vec![r]).collect(),
+        Some(_) => Role::ALL
+            .iter()
+            .map(|&role| runs.iter().filter(|r| r.role == role).copied().collect())
+            .collect(),
+    };
+    let mut started = 0;
+    for group in groups {
+        overall.message(format!("runs {started}/{}", runs.len()));
+        started += group.len();
+        let mut todo = Vec::new();
+        for spec in group {
+            let rdir = study::run_dir(dir, spec.role, spec.run);
+            if experiment::run::is_complete(&rdir, setup) {
+                overall.skip(weight(&spec) * setup.ea.generations as u64);
+                continue;
+            }
+            let done_before = experiment::run::read_generations(&rdir)
+                .map(|h| h.len())
+                .unwrap_or(0);
+            overall.skip(weight(&spec) * done_before as u64);
+            todo.push((spec, rdir));
         }
-        let mut evaluator = evaluator(setup, spec, threads)?;
-        let mut bar = progress::GenerationBar::in_multi(
-            format!("{} run {}", spec.role, spec.run),
-            &multi,
-            &overall,
-            weight(spec),
+        let Some((first, _)) = todo.first() else {
+            continue;
+        };
+        let label = match todo.len() {
+            1 => format!("{} run {}", first.role, first.run),
+            n => format!("{} {n} runs", first.role),
+        };
+        let mut evaluator = evaluator(setup, first, threads, master.as_mut())?;
+        let mut bar = progress::GenerationBar::in_multi(label, &multi, &overall, weight(first));
+        let r = experiment::run::evolve_lockstep(
+            setup,
+            &todo,
+            evaluator.as_mut(),
+            Existing::Resume,
+            &mut bar,
         );
-        let done_before = experiment::run::read_generations(&rdir)
-            .map(|h| h.len())
-            .unwrap_or(0);
-        overall.skip(weight(spec) * done_before as u64);
-        let r = study::evolve_run(setup, dir, spec, evaluator.as_mut(), &mut bar);
         bar.finish();
         r?;
+    }
+    // Post-evaluation runs on this rank alone: let the workers go.
+    if let Some(m) = master.take() {
+        m.finish();
     }
     overall.message("post-evaluation".into());
     let summary = study::post_evaluate(setup, dir, true)?;

@@ -1,0 +1,273 @@
+//! Running atta under MPI (`--mpi`, cargo feature `mpi`): rank 0 runs the EA exactly as a
+//! single process does and is the only rank that writes files or prints; every other rank
+//! is a worker that evaluates the batches rank 0 sends until it is told to stop.
+//!
+//! The batching, the message format and the worker loop are transport-agnostic and tested
+//! in `evo::distributed`; this module only moves their words with rsmpi (Open MPI) and maps
+//! a batch's [`evo::distributed::FitnessId`] (behaviour index, master seed) back to the
+//! behaviour's fitness function, which every rank builds from the same `Setup` (same argv,
+//! same configuration file — checked by a fingerprint in the workers' hello).
+//!
+//! Without `--mpi` nothing here touches MPI ([`join`] returns [`Node::Alone`]); without the
+//! feature [`Master`] cannot exist and [`join`] refuses `--mpi`.
+//!
+//! Waiting never blocks inside MPI: Open MPI's blocking receive busy-polls a core, which
+//! would take CPU from rank 0 while it writes files or post-evaluates on a shared node.
+//! Messages are polled with `MPI_Improbe` and short sleeps ([`evo::distributed::idle_pause`]).
+
+use anyhow::Result;
+use experiment::Setup;
+
+pub use imp::Master;
+
+/// What this process is in the job.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+pub enum Node {
+    /// No `--mpi`: a single process, MPI untouched.
+    Alone,
+    /// Rank 0 of an MPI job: runs the command, evaluates with every rank.
+    Master(Master),
+    /// A worker rank whose work is done (it was told to stop); the command must return
+    /// without doing anything else.
+    Worker,
+}
+
+/// Joins the MPI job when `mpi` is set: on rank 0 waits for every worker's hello and
+/// returns the [`Master`]; on other ranks serves batches until rank 0 stops them and
+/// returns [`Node::Worker`] (a worker that fails prints its error and aborts the job).
+pub fn join(mpi: bool, setup: &Setup, threads: usize) -> Result<Node> {
+    if !mpi {
+        return Ok(Node::Alone);
+    }
+    imp::join(setup, threads)
+}
+
+/// The configuration fingerprint every rank must share.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn fingerprint(setup: &Setup) -> u64 {
+    evo::distributed::fingerprint(setup.config.to_toml().as_bytes())
+}
+
+#[cfg(not(feature = "mpi"))]
+mod imp {
+    use anyhow::{bail, Result};
+    use experiment::behaviour::BehaviourFitness;
+    use experiment::run::RunSpec;
+    use experiment::Setup;
+
+    /// Rank 0 of an MPI job; cannot exist in a build without the `mpi` feature.
+    pub enum Master {}
+
+    impl Master {
+        /// See the `mpi` build.
+        pub fn evaluator<'a>(
+            &'a mut self,
+            _local: evo::LocalEvaluator<BehaviourFitness>,
+            _spec: &RunSpec,
+        ) -> Box<dyn evo::Evaluator + 'a> {
+            match *self {}
+        }
+
+        /// See the `mpi` build.
+        pub fn finish(self) {
+            match self {}
+        }
+    }
+
+    pub fn join(_setup: &Setup, _threads: usize) -> Result<super::Node> {
+        bail!("this atta was built without MPI support (see docs/cluster.md)")
+    }
+}
+
+#[cfg(feature = "mpi")]
+mod imp {
+    use std::time::Instant;
+
+    use anyhow::{Context, Result};
+    use evo::distributed::{
+        idle_pause, serve, FitnessId, Transport, TransportError, WorkerTransport, Workers,
+    };
+    use experiment::behaviour::{role_index, BehaviourFitness};
+    use experiment::run::RunSpec;
+    use experiment::Setup;
+    use mpi::environment::Universe;
+    use mpi::point_to_point::MatchedReceiveVec;
+    use mpi::topology::SimpleCommunicator;
+    use mpi::traits::*;
+    use sim::Role;
+
+    use super::Node;
+
+    /// Tag of master → worker messages (batches, stop).
+    const TO_WORKER: mpi::Tag = 1;
+    /// Tag of worker → master messages (hello, fitnesses).
+    const TO_MASTER: mpi::Tag = 2;
+
+    /// Polls `f` until it gives a value, sleeping [`idle_pause`] in between.
+    fn poll<T>(mut f: impl FnMut() -> Option<T>) -> T {
+        let start = Instant::now();
+        loop {
+            if let Some(x) = f() {
+                return x;
+            }
+            std::thread::sleep(idle_pause(start.elapsed()));
+        }
+    }
+
+    fn rank_of(k: usize) -> Result<mpi::Rank, TransportError> {
+        mpi::Rank::try_from(k).map_err(|_| TransportError(format!("no MPI rank {k}")))
+    }
+
+    /// Rank 0's side: worker `k` is MPI rank `k`.
+    pub struct MasterTransport {
+        world: SimpleCommunicator,
+    }
+
+    impl Transport for MasterTransport {
+        fn workers(&self) -> usize {
+            usize::try_from(self.world.size()).map_or(0, |n| n.saturating_sub(1))
+        }
+
+        fn send(&mut self, messages: &[(usize, Vec<u64>)]) -> Result<(), TransportError> {
+            let ranks = messages
+                .iter()
+                .map(|(k, _)| rank_of(*k))
+                .collect::<Result<Vec<_>, _>>()?;
+            let world = &self.world;
+            mpi::request::scope(|scope| {
+                // All sends are started before any is waited for, so the workers receive
+                // their batches concurrently.
+                let requests: Vec<_> = ranks
+                    .iter()
+                    .zip(messages)
+                    .map(|(&r, (_, m))| {
+                        world
+                            .process_at_rank(r)
+                            .immediate_send_with_tag(scope, &m[..], TO_WORKER)
+                    })
+                    .collect();
+                for request in requests {
+                    let mut pending = Some(request);
+                    poll(|| match pending.take().map(|r| r.test()) {
+                        Some(Err(r)) => {
+                            pending = Some(r);
+                            None
+                        }
+                        Some(Ok(_)) | None => Some(()),
+                    });
+                }
+            });
+            Ok(())
+        }
+
+        fn receive(&mut self) -> Result<(usize, Vec<u64>), TransportError> {
+            let any = self.world.any_process();
+            let probed = poll(|| any.immediate_matched_probe_with_tag(TO_MASTER));
+            let (words, status) = probed.matched_receive_vec::<u64>();
+            let from = usize::try_from(status.source_rank())
+                .map_err(|_| TransportError("message from a negative rank".into()))?;
+            Ok((from, words))
+        }
+    }
+
+    /// A worker's side: talks to rank 0.
+    struct WorkerEnd<'a> {
+        world: &'a SimpleCommunicator,
+    }
+
+    impl WorkerTransport for WorkerEnd<'_> {
+        fn receive(&mut self) -> Result<Vec<u64>, TransportError> {
+            let root = self.world.process_at_rank(0);
+            let probed = poll(|| root.immediate_matched_probe_with_tag(TO_WORKER));
+            Ok(probed.matched_receive_vec::<u64>().0)
+        }
+
+        fn send(&mut self, message: &[u64]) -> Result<(), TransportError> {
+            self.world
+                .process_at_rank(0)
+                .send_with_tag(message, TO_MASTER);
+            Ok(())
+        }
+    }
+
+    /// The fitness id of a run's evaluations: behaviour index and master seed.
+    fn fitness_id(spec: &RunSpec) -> FitnessId {
+        FitnessId {
+            function: role_index(spec.role),
+            seed: spec.seed,
+        }
+    }
+
+    /// Rank 0 of an MPI job: the connected workers. Dropping it stops the workers and
+    /// finalises MPI.
+    pub struct Master {
+        // Field order matters: the workers are stopped (in `Drop`) before MPI is
+        // finalised (when `_universe` drops).
+        workers: Workers<MasterTransport>,
+        _universe: Universe,
+    }
+
+    impl Master {
+        /// An evaluator for `spec`'s evaluations: `local` (this rank's threads, same
+        /// fitness function) takes this rank's share, the workers the rest.
+        pub fn evaluator<'a>(
+            &'a mut self,
+            local: evo::LocalEvaluator<BehaviourFitness>,
+            spec: &RunSpec,
+        ) -> Box<dyn evo::Evaluator + 'a> {
+            Box::new(self.workers.evaluator(local, fitness_id(spec)))
+        }
+
+        /// Stops the workers (they exit) and finalises MPI; this process goes on alone.
+        /// Dropping a `Master` does the same.
+        pub fn finish(self) {
+            drop(self);
+        }
+    }
+
+    impl Drop for Master {
+        fn drop(&mut self) {
+            if let Err(e) = self.workers.stop() {
+                eprintln!("error: cannot stop the MPI workers: {e}");
+            }
+        }
+    }
+
+    pub fn join(setup: &Setup, threads: usize) -> Result<Node> {
+        let (universe, _level) = mpi::initialize_with_threading(mpi::Threading::Funneled)
+            .context("MPI was already initialised")?;
+        let world = universe.world();
+        let rank = world.rank();
+        let fp = super::fingerprint(setup);
+        if rank == 0 {
+            let workers = Workers::connect(MasterTransport { world }, fp)?;
+            return Ok(Node::Master(Master {
+                workers,
+                _universe: universe,
+            }));
+        }
+        if let Err(e) = work(setup, threads, fp, &world) {
+            eprintln!("error: MPI rank {rank}: {e:#}");
+            world.abort(1);
+        }
+        drop(universe);
+        Ok(Node::Worker)
+    }
+
+    /// A worker rank's life: hello, batches, stop.
+    fn work(setup: &Setup, threads: usize, fp: u64, world: &SimpleCommunicator) -> Result<()> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .context("thread pool")?;
+        let mut end = WorkerEnd { world };
+        serve(&mut end, fp, &pool, |id: FitnessId| {
+            let role = Role::ALL
+                .into_iter()
+                .find(|&r| role_index(r) == id.function)
+                .ok_or_else(|| format!("no behaviour with index {}", id.function))?;
+            Ok(BehaviourFitness::new(setup, role, id.seed))
+        })?;
+        Ok(())
+    }
+}
