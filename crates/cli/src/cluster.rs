@@ -261,13 +261,74 @@ mod imp {
             .build()
             .context("thread pool")?;
         let mut end = WorkerEnd { world };
-        serve(&mut end, fp, &pool, |id: FitnessId| {
-            let role = Role::ALL
-                .into_iter()
-                .find(|&r| role_index(r) == id.function)
-                .ok_or_else(|| format!("no behaviour with index {}", id.function))?;
-            Ok(BehaviourFitness::new(setup, role, id.seed))
-        })?;
+        serve(&mut end, fp, &pool, |id| fitness_for(setup, id))?;
         Ok(())
+    }
+
+    /// The fitness function a worker builds for a batch's id: the one the master's
+    /// evaluator for that behaviour and seed uses.
+    fn fitness_for(setup: &Setup, id: FitnessId) -> Result<BehaviourFitness, String> {
+        let role = Role::ALL
+            .into_iter()
+            .find(|&r| role_index(r) == id.function)
+            .ok_or_else(|| format!("no behaviour with index {}", id.function))?;
+        Ok(BehaviourFitness::new(setup, role, id.seed))
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use evo::{EvalKey, FitnessFn, Genome};
+
+        #[test]
+        fn workers_build_the_masters_fitness_function_for_every_behaviour() {
+            let setup = Setup::spec_default();
+            let genome = Genome(
+                (0..setup.layout.genome_len())
+                    .map(|i| (i as f64 * 0.7).sin())
+                    .collect(),
+            );
+            let key = EvalKey {
+                run: 2,
+                generation: 3,
+                individual: 4,
+                trial: 0,
+            };
+            for role in Role::ALL {
+                let spec = RunSpec {
+                    role,
+                    run: 2,
+                    seed: 9,
+                };
+                let worker = fitness_for(&setup, fitness_id(&spec)).unwrap();
+                assert_eq!(worker.behaviour().role, role);
+                let master = BehaviourFitness::new(&setup, role, 9);
+                assert_eq!(
+                    worker.fitness(&genome, key).to_bits(),
+                    master.fitness(&genome, key).to_bits()
+                );
+            }
+            let bad = FitnessId {
+                function: 3,
+                seed: 9,
+            };
+            assert_eq!(
+                fitness_for(&setup, bad).err().unwrap(),
+                "no behaviour with index 3"
+            );
+        }
+
+        #[test]
+        fn the_fingerprint_tells_configurations_apart() {
+            let a = Setup::spec_default();
+            let mut c = a.config.clone();
+            assert_eq!(
+                super::super::fingerprint(&a),
+                super::super::fingerprint(&a.clone())
+            );
+            c.evolution.population += 1;
+            let b = c.validate("test", None).unwrap();
+            assert_ne!(super::super::fingerprint(&a), super::super::fingerprint(&b));
+        }
     }
 }
