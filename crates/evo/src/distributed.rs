@@ -16,18 +16,21 @@
 //! |---|---|---|
 //! | hello | worker → master, once | kind, [`PROTOCOL`], threads, configuration fingerprint |
 //! | batch | master → worker | kind, function, seed, n, then per task: run, generation, individual, trial, genome length, genes |
-//! | fitness | worker → master, one per batch | kind, n, fitness bits × n |
+//! | fitness | worker → master, one per batch | kind, n, evaluation seconds (bits), fitness bits × n |
 //! | stop | master → worker | kind |
 //!
-//! A batch of `n` tasks is split into one contiguous range per worker, proportional to the
-//! workers' thread counts ([`split`]); a worker gets at most one message per batch and
-//! answers it with one message, so the exchange needs no sequence numbers.
+//! A batch of `n` tasks is split into one contiguous range per worker ([`split`]),
+//! proportional to each worker's measured speed: its threads times its evaluation rate per
+//! thread in the previous batches (a smoothed average of tasks per second, which each
+//! worker reports with its fitnesses), so a slower or busier node gets fewer tasks. A
+//! worker gets at most one message per batch and answers it with one message, so the
+//! exchange needs no sequence numbers.
 //!
-//! This module never does IO and never lets timing influence a result (only
-//! [`idle_pause`], a transport's polling interval, looks at time).
+//! This module never does IO. Timing decides only who evaluates which task (the split and
+//! [`idle_pause`], a transport's polling interval), never a result.
 
 use std::ops::Range;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use crate::evaluator::{evaluate_on, EvalError, EvalKey, Evaluator, FitnessFn, Task};
 use crate::genome::Genome;
@@ -91,8 +94,14 @@ pub enum Message {
     Hello(Hello),
     /// Master → worker: tasks to evaluate.
     Batch(Batch),
-    /// Worker → master: the fitnesses of the last batch, in its task order.
-    Fitness(Vec<f64>),
+    /// Worker → master: the fitnesses of the last batch, in its task order, and the wall
+    /// time their evaluation took (for the split of later batches).
+    Fitness {
+        /// Fitnesses in task order.
+        values: Vec<f64>,
+        /// Seconds spent evaluating.
+        seconds: f64,
+    },
     /// Master → worker: no more batches; leave the worker loop.
     Stop,
 }
@@ -137,10 +146,10 @@ impl Message {
         match self {
             Message::Hello(h) => vec![HELLO, h.protocol, h.threads, h.fingerprint],
             Message::Batch(b) => encode_batch(b.fitness, &b.tasks()),
-            Message::Fitness(f) => {
-                let mut w = Vec::with_capacity(2 + f.len());
-                w.extend([FITNESS, f.len() as u64]);
-                w.extend(f.iter().map(|x| x.to_bits()));
+            Message::Fitness { values, seconds } => {
+                let mut w = Vec::with_capacity(3 + values.len());
+                w.extend([FITNESS, values.len() as u64, seconds.to_bits()]);
+                w.extend(values.iter().map(|x| x.to_bits()));
                 w
             }
             Message::Stop => vec![STOP],
@@ -188,9 +197,17 @@ impl Message {
             }
             FITNESS => {
                 let name = "fitness";
-                let n = r.count(name, 1)?;
-                let f = r.take(name, n)?;
-                Message::Fitness(f.iter().map(|&b| f64::from_bits(b)).collect())
+                let n = r.word(name)?;
+                let seconds = f64::from_bits(r.word(name)?);
+                let left = (r.words.len() - r.at) as u64;
+                if n > left {
+                    return Err(ProtocolError::Truncated(name));
+                }
+                let f = r.take(name, n as usize)?;
+                Message::Fitness {
+                    values: f.iter().map(|&b| f64::from_bits(b)).collect(),
+                    seconds,
+                }
             }
             STOP => Message::Stop,
             other => return Err(ProtocolError::UnknownKind(other)),
@@ -198,7 +215,7 @@ impl Message {
         let name = match msg {
             Message::Hello(_) => "hello",
             Message::Batch(_) => "batch",
-            Message::Fitness(_) => "fitness",
+            Message::Fitness { .. } => "fitness",
             Message::Stop => "stop",
         };
         match words.len() - r.at {
@@ -257,27 +274,38 @@ pub fn fingerprint(bytes: &[u8]) -> u64 {
     })
 }
 
-/// Contiguous task ranges for `n` tasks, one per worker, proportional to `weights` (thread
-/// counts; worker 0 first). Boundaries are `⌊n·Wₖ/W⌋` with `Wₖ` the weight of the workers
-/// before `k`, so every share is within one task of exact and the ranges cover `0..n`
-/// in order. All-zero weights count as equal.
-pub fn split(n: usize, weights: &[usize]) -> Vec<Range<usize>> {
-    let equal = weights.iter().all(|&w| w == 0);
-    let weight = |w: usize| if equal { 1 } else { w as u128 };
-    let total: u128 = weights.iter().map(|&w| weight(w)).sum();
-    let mut before = 0u128;
+/// Contiguous task ranges for `n` tasks, one per worker, proportional to `weights` (worker
+/// 0 first). Boundaries are `n·Wₖ/W` rounded to the nearest task, with `Wₖ` the weight of
+/// the workers before `k`, so every share is within one task of exact and the ranges cover
+/// `0..n` in order. Weights that are not positive and finite count as 0; if none is
+/// positive, all count as equal.
+pub fn split(n: usize, weights: &[f64]) -> Vec<Range<usize>> {
+    let usable = |w: f64| if w.is_finite() && w > 0.0 { w } else { 0.0 };
+    let equal = weights.iter().all(|&w| usable(w) == 0.0);
+    let weight = |w: f64| if equal { 1.0 } else { usable(w) };
+    let total: f64 = weights.iter().map(|&w| weight(w)).sum();
+    let mut before = 0.0;
     let mut start = 0usize;
+    let last = weights.len().saturating_sub(1);
     weights
         .iter()
-        .map(|&w| {
+        .enumerate()
+        .map(|(k, &w)| {
             before += weight(w);
-            let end = (n as u128 * before / total.max(1)) as usize;
+            let end = if k == last {
+                n
+            } else {
+                ((n as f64 * before / total).round() as usize).clamp(start, n)
+            };
             let r = start..end;
             start = end;
             r
         })
         .collect()
 }
+
+/// Smoothing of the measured evaluation rates: the weight of the newest batch.
+const RATE_SMOOTHING: f64 = 0.5;
 
 /// How long a transport should sleep before polling again for a message after waiting
 /// `waited` so far: 50 µs for the first 100 ms (a generation's hand-over costs little),
@@ -329,6 +357,9 @@ fn worker_error(worker: usize, message: impl ToString) -> EvalError {
 pub struct Workers<T> {
     transport: T,
     threads: Vec<usize>,
+    /// Smoothed tasks per second per thread of worker `k` (index `k`, 0 = the master's
+    /// local evaluator); `None` until measured.
+    rates: Vec<Option<f64>>,
     stopped: bool,
 }
 
@@ -341,6 +372,7 @@ impl<T: Transport> Workers<T> {
         let mut w = Workers {
             transport,
             threads: vec![0; n],
+            rates: vec![None; n + 1],
             stopped: false,
         };
         let mut seen = vec![false; n];
@@ -403,6 +435,37 @@ impl<T: Transport> Workers<T> {
         &self.threads
     }
 
+    /// Relative speeds of worker 0 (with `local_threads`) and the remote workers, used to
+    /// split the next batch: threads times the measured rate per thread (the mean measured
+    /// rate for a worker not measured yet, or 1 before any measurement).
+    pub fn weights(&self, local_threads: usize) -> Vec<f64> {
+        let measured: Vec<f64> = self.rates.iter().flatten().copied().collect();
+        let default = if measured.is_empty() {
+            1.0
+        } else {
+            measured.iter().sum::<f64>() / measured.len() as f64
+        };
+        std::iter::once(local_threads)
+            .chain(self.threads.iter().copied())
+            .zip(&self.rates)
+            .map(|(t, r)| t.max(1) as f64 * r.unwrap_or(default))
+            .collect()
+    }
+
+    /// Records that worker `k` (with `threads` threads) evaluated `tasks` tasks in
+    /// `seconds`.
+    fn measured(&mut self, k: usize, threads: usize, tasks: usize, seconds: f64) {
+        if tasks == 0 || !(seconds.is_finite() && seconds > 0.0) {
+            return;
+        }
+        let rate = tasks as f64 / seconds / threads.max(1) as f64;
+        let slot = &mut self.rates[k];
+        *slot = Some(match *slot {
+            None => rate,
+            Some(old) => old + RATE_SMOOTHING * (rate - old),
+        });
+    }
+
     /// Tells every worker to leave its loop (once; later calls do nothing).
     pub fn stop(&mut self) -> Result<(), EvalError> {
         if self.stopped {
@@ -441,9 +504,8 @@ pub struct DistributedEvaluator<'a, T, L> {
 
 impl<T: Transport, L: Evaluator> Evaluator for DistributedEvaluator<'_, T, L> {
     fn evaluate(&mut self, tasks: &[Task<'_>]) -> Result<Vec<f64>, EvalError> {
-        let mut weights = vec![self.local.parallelism()];
-        weights.extend_from_slice(&self.workers.threads);
-        let ranges = split(tasks.len(), &weights);
+        let local_threads = self.local.parallelism();
+        let ranges = split(tasks.len(), &self.workers.weights(local_threads));
         let messages: Vec<(usize, Vec<u64>)> = ranges
             .iter()
             .enumerate()
@@ -459,7 +521,9 @@ impl<T: Transport, L: Evaluator> Evaluator for DistributedEvaluator<'_, T, L> {
         let mut out = vec![0.0; tasks.len()];
         // The local share runs while the workers compute theirs; its error (none for local
         // threads) is reported after the workers' answers are collected.
+        let started = Instant::now();
         let local = self.local.evaluate(&tasks[ranges[0].clone()]);
+        let local_seconds = started.elapsed().as_secs_f64();
         let mut pending: Vec<bool> = ranges.iter().map(|r| !r.is_empty()).collect();
         pending[0] = false;
         for _ in 0..pending.iter().filter(|&&p| p).count() {
@@ -474,11 +538,15 @@ impl<T: Transport, L: Evaluator> Evaluator for DistributedEvaluator<'_, T, L> {
             pending[k] = false;
             let r = ranges[k].clone();
             match Message::decode(&words).map_err(|e| worker_error(k, e))? {
-                Message::Fitness(f) if f.len() == r.len() => out[r].copy_from_slice(&f),
-                Message::Fitness(f) => {
+                Message::Fitness { values, seconds } if values.len() == r.len() => {
+                    out[r.clone()].copy_from_slice(&values);
+                    let threads = self.workers.threads[k - 1];
+                    self.workers.measured(k, threads, r.len(), seconds);
+                }
+                Message::Fitness { values, .. } => {
                     return Err(worker_error(
                         k,
-                        format!("returned {} fitnesses for {} tasks", f.len(), r.len()),
+                        format!("returned {} fitnesses for {} tasks", values.len(), r.len()),
                     ))
                 }
                 other => {
@@ -494,6 +562,8 @@ impl<T: Transport, L: Evaluator> Evaluator for DistributedEvaluator<'_, T, L> {
             return Err(worker_error(0, "local evaluator returned a wrong count"));
         }
         out[ranges[0].clone()].copy_from_slice(&local);
+        self.workers
+            .measured(0, local_threads, ranges[0].len(), local_seconds);
         Ok(out)
     }
 
@@ -568,9 +638,11 @@ where
                 message,
             })?,
         };
-        let fitness = evaluate_on(pool, &f, &batch.tasks());
+        let started = Instant::now();
+        let values = evaluate_on(pool, &f, &batch.tasks());
+        let seconds = started.elapsed().as_secs_f64();
         current = Some((batch.fitness, f));
-        transport.send(&Message::Fitness(fitness).encode())?;
+        transport.send(&Message::Fitness { values, seconds }.encode())?;
         served.batches += 1;
         served.tasks += batch.keys.len();
     }
@@ -580,6 +652,7 @@ where
 mod tests {
     use super::*;
     use crate::evaluator::LocalEvaluator;
+    use std::cell::Cell;
     use std::sync::mpsc::{channel, Receiver, Sender};
 
     /// A fitness whose every bit depends on the genes, the key and the function's id.
@@ -729,62 +802,131 @@ mod tests {
                 let mut w = Workers::connect(transport, 42).unwrap();
                 let want_threads: Vec<usize> = (0..workers).map(|i| 1 + i % 2).collect();
                 assert_eq!(w.threads(), &want_threads[..]);
-                for (g, n) in [0usize, 1, 2, 5, 37, 100].into_iter().enumerate() {
+                let local_tasks = Cell::new(0);
+                for (g, n) in SIZES.into_iter().enumerate() {
                     let gs = genomes(n);
                     let ts = tasks(&gs, g as u64);
                     for &id in &ids {
                         let mut local = LocalEvaluator::new(Mix(id), 2).unwrap();
                         let want = local.evaluate(&ts).unwrap();
-                        let mut d = w.evaluator(LocalEvaluator::new(Mix(id), 1).unwrap(), id);
-                        assert_eq!(d.parallelism(), 1 + want_threads.iter().sum::<usize>());
-                        let got = d.evaluate(&ts).unwrap();
+                        let sent = w.transport.sent;
+                        let got = {
+                            let local = Counting {
+                                inner: LocalEvaluator::new(Mix(id), 1).unwrap(),
+                                tasks: &local_tasks,
+                            };
+                            let mut d = w.evaluator(local, id);
+                            assert_eq!(d.parallelism(), 1 + want_threads.iter().sum::<usize>());
+                            d.evaluate(&ts).unwrap()
+                        };
                         assert_eq!(bits(&got), bits(&want), "{workers} workers, {n} tasks");
+                        // At most one message per worker, none for an empty share.
+                        assert!(w.transport.sent - sent <= n.min(workers), "{n} tasks");
                     }
                 }
                 let sent = w.transport.sent;
                 w.stop().unwrap();
                 w.stop().unwrap(); // idempotent: no second stop message
                 assert_eq!(w.transport.sent, sent + workers);
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap())
-                    .collect::<Vec<_>>()
+                let served: Vec<Served> = handles.into_iter().map(|h| h.join().unwrap()).collect();
+                (served, local_tasks.get())
             });
-            // Every task was evaluated exactly once somewhere, and only non-empty shares
-            // were sent (with 7 workers a 1-task batch goes to one worker only).
-            let weights: Vec<usize> = std::iter::once(1)
-                .chain((0..workers).map(|i| 1 + i % 2))
-                .collect();
-            let sizes = [0usize, 1, 2, 5, 37, 100];
-            let local_share: usize = sizes.iter().map(|&n| split(n, &weights)[0].len()).sum();
+            // Every task was evaluated exactly once, here or on a worker.
+            let (served, local_tasks) = served;
             let remote: usize = served.iter().map(|s| s.tasks).sum();
-            assert_eq!(remote + 2 * local_share, 2 * sizes.iter().sum::<usize>());
-            let non_empty: usize = sizes
-                .iter()
-                .map(|&n| {
-                    split(n, &weights)[1..]
-                        .iter()
-                        .filter(|r| !r.is_empty())
-                        .count()
-                })
-                .sum();
-            assert_eq!(
-                served.iter().map(|s| s.batches).sum::<usize>(),
-                2 * non_empty
-            );
+            assert_eq!(remote + local_tasks, 2 * SIZES.iter().sum::<usize>());
+            assert!(served.iter().all(|s| s.batches <= 2 * SIZES.len()));
         }
+    }
+
+    /// Batch sizes of the equality test, from empty to more tasks than threads.
+    const SIZES: [usize; 6] = [0, 1, 2, 5, 37, 100];
+
+    /// A local evaluator that counts the tasks it was given.
+    struct Counting<'c, L> {
+        inner: L,
+        tasks: &'c Cell<usize>,
+    }
+
+    impl<L: Evaluator> Evaluator for Counting<'_, L> {
+        fn evaluate(&mut self, tasks: &[Task<'_>]) -> Result<Vec<f64>, EvalError> {
+            self.tasks.set(self.tasks.get() + tasks.len());
+            self.inner.evaluate(tasks)
+        }
+        fn parallelism(&self) -> usize {
+            self.inner.parallelism()
+        }
+    }
+
+    #[test]
+    fn a_slow_worker_gets_a_smaller_share_of_the_next_batch() {
+        let (transport, mut ends) = channels(1);
+        let mut slow = ends.pop().unwrap();
+        let id = FitnessId {
+            function: 1,
+            seed: 4,
+        };
+        let _master = std::thread::scope(|s| {
+            let worker = s.spawn(move || {
+                // Evaluates correctly but reports one task per second.
+                let hello = Hello {
+                    protocol: PROTOCOL,
+                    threads: 1,
+                    fingerprint: 0,
+                };
+                slow.send(&Message::Hello(hello).encode()).unwrap();
+                let mut sizes = Vec::new();
+                while let Message::Batch(b) = Message::decode(&slow.receive().unwrap()).unwrap() {
+                    let values: Vec<f64> = b
+                        .tasks()
+                        .iter()
+                        .map(|t| Mix(id).fitness(t.genome, t.key))
+                        .collect();
+                    sizes.push(values.len());
+                    let seconds = values.len() as f64;
+                    slow.send(&Message::Fitness { values, seconds }.encode())
+                        .unwrap();
+                }
+                sizes
+            });
+            let mut w = Workers::connect(transport, 0).unwrap();
+            assert_eq!(w.weights(1), vec![1.0, 1.0]);
+            let gs = genomes(100);
+            for g in 0..3 {
+                let ts = tasks(&gs, g);
+                let want = LocalEvaluator::new(Mix(id), 1)
+                    .unwrap()
+                    .evaluate(&ts)
+                    .unwrap();
+                let got = w
+                    .evaluator(LocalEvaluator::new(Mix(id), 1).unwrap(), id)
+                    .evaluate(&ts)
+                    .unwrap();
+                assert_eq!(bits(&got), bits(&want));
+            }
+            let weights = w.weights(1);
+            assert!(weights[1] < weights[0] / 100.0, "{weights:?}");
+            w.stop().unwrap();
+            // First an even split, then almost nothing (the local threads are far faster).
+            let sizes = worker.join().unwrap();
+            assert_eq!(sizes[0], 50);
+            assert!(sizes[1..].iter().all(|&n| n <= 1), "{sizes:?}");
+            w
+        });
     }
 
     #[test]
     fn split_covers_all_tasks_in_order_proportionally() {
         for n in [0, 1, 2, 3, 10, 99, 100, 3000] {
             for weights in [
-                vec![1],
-                vec![1, 1],
-                vec![2, 1, 1],
-                vec![1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1],
-                vec![0, 0],
-                vec![4, 0, 4],
+                vec![1.0],
+                vec![1.0, 1.0],
+                vec![2.0, 1.0, 1.0],
+                vec![1.0; 12],
+                vec![0.0, 0.0],
+                vec![4.0, 0.0, 4.0],
+                vec![0.3, 1e-9, 2.7],
+                vec![1.0, f64::NAN, -1.0, f64::INFINITY, 1.0],
             ] {
                 let r = split(n, &weights);
                 assert_eq!(r.len(), weights.len());
@@ -793,22 +935,24 @@ mod tests {
                 for pair in r.windows(2) {
                     assert_eq!(pair[0].end, pair[1].start);
                 }
-                let total: usize = weights.iter().sum();
+                let usable = |w: f64| if w.is_finite() && w > 0.0 { w } else { 0.0 };
+                let total: f64 = weights.iter().map(|&w| usable(w)).sum();
                 for (range, &w) in r.iter().zip(&weights) {
-                    let exact = if total == 0 {
+                    let exact = if total == 0.0 {
                         n as f64 / weights.len() as f64
                     } else {
-                        n as f64 * w as f64 / total as f64
+                        n as f64 * usable(w) / total
                     };
                     assert!(
-                        (range.len() as f64 - exact).abs() < 1.0,
+                        (range.len() as f64 - exact).abs() <= 1.0,
                         "{n} {weights:?} {r:?}"
                     );
                 }
             }
         }
-        assert_eq!(split(5, &[1, 1, 1]), vec![0..1, 1..3, 3..5]);
-        assert_eq!(split(2, &[1, 1, 1, 1]), vec![0..0, 0..1, 1..1, 1..2]);
+        assert_eq!(split(5, &[1.0, 1.0, 1.0]), vec![0..2, 2..3, 3..5]);
+        assert_eq!(split(100, &[1.0, 3.0]), vec![0..25, 25..100]);
+        assert_eq!(split(9, &[1.0, f64::NAN, 2.0]), vec![0..3, 3..3, 3..9]);
     }
 
     #[test]
@@ -837,8 +981,14 @@ mod tests {
                 threads: 8,
                 fingerprint: 5,
             }),
-            Message::Fitness(vec![1.5, -0.0, f64::NAN]),
-            Message::Fitness(vec![]),
+            Message::Fitness {
+                values: vec![1.5, -0.0, f64::NAN],
+                seconds: 0.25,
+            },
+            Message::Fitness {
+                values: vec![],
+                seconds: 0.0,
+            },
             Message::Stop,
         ] {
             let back = Message::decode(&m.encode()).unwrap();
@@ -858,7 +1008,7 @@ mod tests {
         );
         // A corrupt count is refused before anything is allocated for it.
         assert_eq!(
-            Message::decode(&[FITNESS, u64::MAX, 1]),
+            Message::decode(&[FITNESS, u64::MAX, 0, 1]),
             Err(ProtocolError::Truncated("fitness"))
         );
         assert_eq!(
@@ -914,7 +1064,11 @@ mod tests {
                 };
                 bad.send(&Message::Hello(hello).encode()).unwrap();
                 let _batch = bad.receive().unwrap();
-                bad.send(&Message::Fitness(vec![1.0]).encode()).unwrap();
+                let wrong = Message::Fitness {
+                    values: vec![1.0],
+                    seconds: 0.1,
+                };
+                bad.send(&wrong.encode()).unwrap();
                 assert_eq!(bad.receive().unwrap(), Message::Stop.encode());
             });
             let mut w = Workers::connect(transport, 1).unwrap();
