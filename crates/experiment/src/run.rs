@@ -16,7 +16,9 @@
 //!
 //! Each generation writes its files in that order, each atomically, and the checkpoint
 //! last; a run killed at any moment resumes from the last checkpoint and rewrites the same
-//! bytes.
+//! bytes. A generation's files are written on another thread while the next generation is
+//! evaluated (they do not influence it), so this serial work stays off the critical path;
+//! runs advanced in lockstep write their files in parallel.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -263,10 +265,11 @@ pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
 }
 
 /// A run in progress, advanced one generation at a time: [`RunState::tasks`] gives the
-/// next generation's evaluations, [`RunState::absorb`] takes their fitnesses, writes that
-/// generation's files and breeds the next one. [`evolve`] is exactly this loop; a caller
-/// may also advance several runs in lockstep ([`evolve_lockstep`]) and evaluate their
-/// generations as one batch — each run's files are the same either way.
+/// next generation's evaluations, [`RunState::absorb`] takes their fitnesses, breeds the
+/// next generation and returns the generation's [`GenerationFiles`] to write. [`evolve`]
+/// is this loop (writing each generation's files while the next one is evaluated); a
+/// caller may also advance several runs in lockstep ([`evolve_lockstep`]) and evaluate
+/// their generations as one batch — each run's files are the same either way.
 pub struct RunState<'a> {
     setup: &'a Setup,
     spec: RunSpec,
@@ -380,16 +383,16 @@ impl<'a> RunState<'a> {
     }
 
     /// Takes the fitnesses of the generation [`RunState::tasks`] gave (in its order),
-    /// writes `best/gen-XXXX.genome`, `generations.csv`, `population.json`, breeds the
-    /// next generation, writes the checkpoint (fsynced, last) and appends to `timing.csv`
-    /// the wall time since `started` with `parallelism` threads. Returns the generation's
-    /// statistics.
+    /// breeds the next generation (the state moves on to it) and returns that
+    /// generation's files, to be written with [`GenerationFiles::write`] — possibly while
+    /// the next generation is being evaluated. `started` (when the generation's evaluation
+    /// began) and `parallelism` go to `timing.csv`.
     pub fn absorb(
         &mut self,
         fitness: &[f64],
         started: Instant,
         parallelism: usize,
-    ) -> Result<GenerationStats, RunError> {
+    ) -> Result<GenerationFiles, RunError> {
         if self.is_done() || fitness.len() != self.population.len() {
             return Err(RunError::FitnessCount {
                 expected: if self.is_done() {
@@ -400,7 +403,7 @@ impl<'a> RunState<'a> {
                 found: fitness.len(),
             });
         }
-        let (setup, spec, dir, generation) = (self.setup, self.spec, &self.dir, self.generation);
+        let (setup, spec, generation) = (self.setup, self.spec, self.generation);
         let stats = GenerationStats::of(generation, fitness);
         let best = ea::ranking(fitness)[0];
         let header = format!(
@@ -411,56 +414,39 @@ impl<'a> RunState<'a> {
             fitness[best],
             setup.layout.describe()
         );
-        files::write_atomic(
-            &best_path(dir, generation),
-            self.population[best].to_text(&header).as_bytes(),
-        )?;
+        let best_text = self.population[best].to_text(&header);
         self.history.push(stats.clone());
-        files::write_atomic(
-            &dir.join("generations.csv"),
-            generations_csv(&self.history).as_bytes(),
-        )?;
-        let pop_file = PopulationFile {
-            generation,
-            individuals: self
-                .population
-                .iter()
-                .zip(fitness)
-                .map(|(g, &f)| Individual {
-                    fitness: f,
-                    genome: g.clone(),
-                })
-                .collect(),
-        };
-        files::write_atomic(&dir.join("population.json"), &json(&pop_file))?;
         let mut rng = seed::rng(
             spec.seed,
             Purpose::Breed,
             &[role_index(spec.role), spec.run, generation as u64 + 1],
         );
         let next = ea::breed(&self.population, fitness, &setup.ea, &mut rng);
-        let cp = Checkpoint {
-            format: FORMAT,
-            next_generation: generation + 1,
-            population: next,
-            history: std::mem::take(&mut self.history),
-        };
-        let written = files::write_durable(&dir.join("checkpoint.json"), &json(&cp));
-        (self.population, self.history) = (cp.population, cp.history);
-        written?;
+        let evaluated = std::mem::replace(&mut self.population, next);
         self.generation += 1;
-        files::append_line(
-            &self.timing,
-            &format!(
-                "{},{:.6},{},{},{}",
+        Ok(GenerationFiles {
+            dir: self.dir.clone(),
+            best_text,
+            generations_csv: generations_csv(&self.history),
+            population: PopulationFile {
                 generation,
-                started.elapsed().as_secs_f64(),
-                fitness.len(),
-                parallelism,
-                self.host
-            ),
-        )?;
-        Ok(stats)
+                individuals: evaluated
+                    .into_iter()
+                    .zip(fitness)
+                    .map(|(genome, &fitness)| Individual { fitness, genome })
+                    .collect(),
+            },
+            checkpoint: Checkpoint {
+                format: FORMAT,
+                next_generation: self.generation,
+                population: self.population.clone(),
+                history: self.history.clone(),
+            },
+            timing: self.timing.clone(),
+            timing_line: format!(",{},{},{}", fitness.len(), parallelism, self.host),
+            started,
+            stats,
+        })
     }
 
     /// The outcome, read back from the run folder.
@@ -472,6 +458,113 @@ impl<'a> RunState<'a> {
             evaluated_now: self.generation - self.first,
         })
     }
+}
+
+/// The files of one evaluated generation, made by [`RunState::absorb`] and not written
+/// yet. [`GenerationFiles::write`] writes `best/gen-XXXX.genome`, `generations.csv`,
+/// `population.json`, then the checkpoint (fsynced, last), then appends to `timing.csv`.
+#[must_use = "a generation's files must be written"]
+pub struct GenerationFiles {
+    dir: PathBuf,
+    best_text: String,
+    generations_csv: String,
+    population: PopulationFile,
+    checkpoint: Checkpoint,
+    timing: PathBuf,
+    /// `timing.csv` line after the generation and wall time.
+    timing_line: String,
+    started: Instant,
+    stats: GenerationStats,
+}
+
+impl GenerationFiles {
+    /// The generation's statistics.
+    pub fn stats(&self) -> &GenerationStats {
+        &self.stats
+    }
+
+    /// Writes the files in order (each atomically, the checkpoint last and durable) and
+    /// returns the generation's statistics.
+    pub fn write(self) -> Result<GenerationStats, RunError> {
+        let (dir, g) = (&self.dir, self.population.generation);
+        files::write_atomic(&best_path(dir, g), self.best_text.as_bytes())?;
+        files::write_atomic(
+            &dir.join("generations.csv"),
+            self.generations_csv.as_bytes(),
+        )?;
+        files::write_atomic(&dir.join("population.json"), &json(&self.population))?;
+        files::write_durable(&dir.join("checkpoint.json"), &json(&self.checkpoint))?;
+        files::append_line(
+            &self.timing,
+            &format!(
+                "{g},{:.6}{}",
+                self.started.elapsed().as_secs_f64(),
+                self.timing_line
+            ),
+        )?;
+        Ok(self.stats)
+    }
+}
+
+/// Runs `evaluate` on this thread while `pending` files are written on another one (so a
+/// generation's serial file work overlaps the next generation's evaluation); returns
+/// both outcomes.
+fn overlapped<R>(
+    pending: Vec<GenerationFiles>,
+    evaluate: impl FnOnce() -> R,
+) -> (R, Result<Vec<GenerationStats>, RunError>) {
+    if pending.is_empty() {
+        return (evaluate(), Ok(Vec::new()));
+    }
+    std::thread::scope(|s| {
+        let writer = s.spawn(move || write_all(pending));
+        let r = evaluate();
+        let written = writer
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (r, written)
+    })
+}
+
+/// Writes the files of several runs, runs in parallel (up to one thread per core; each
+/// run's files in their order), and returns their statistics in the given order. The
+/// first error in that order wins.
+fn write_all(pending: Vec<GenerationFiles>) -> Result<Vec<GenerationStats>, RunError> {
+    let n = pending.len();
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |p| p.get())
+        .min(n);
+    if threads <= 1 {
+        return pending.into_iter().map(GenerationFiles::write).collect();
+    }
+    let mut groups: Vec<Vec<(usize, GenerationFiles)>> = (0..threads).map(|_| Vec::new()).collect();
+    for (i, files) in pending.into_iter().enumerate() {
+        groups[i % threads].push((i, files));
+    }
+    let mut results: Vec<Option<Result<GenerationStats, RunError>>> =
+        (0..n).map(|_| None).collect();
+    std::thread::scope(|s| {
+        let handles: Vec<_> = groups
+            .into_iter()
+            .map(|group| {
+                s.spawn(move || {
+                    group
+                        .into_iter()
+                        .map(|(i, files)| (i, files.write()))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            let done = h
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            for (i, r) in done {
+                results[i] = Some(r);
+            }
+        }
+    });
+    results.into_iter().flatten().collect()
 }
 
 /// The checkpoint to resume `dir` from (`None`: none written yet), after checking that the
@@ -548,11 +641,20 @@ pub fn evolve(
 ) -> Result<RunResult, RunError> {
     let mut state = RunState::open(setup, spec, dir, existing)?;
     progress.start(state.generation(), setup.ea.generations);
+    let mut pending = Vec::new();
     while !state.is_done() {
         let t0 = Instant::now();
-        let fitness = evaluator.evaluate(&state.tasks())?;
-        let stats = state.absorb(&fitness, t0, evaluator.parallelism())?;
-        progress.generation(&stats);
+        let tasks = state.tasks();
+        let (fitness, written) = overlapped(pending, || evaluator.evaluate(&tasks));
+        drop(tasks);
+        for stats in written? {
+            progress.generation(&stats);
+        }
+        let files = state.absorb(&fitness?, t0, evaluator.parallelism())?;
+        pending = vec![files];
+    }
+    for files in pending {
+        progress.generation(&files.write()?);
     }
     state.finish()
 }
@@ -590,32 +692,39 @@ pub fn evolve_lockstep(
         .collect::<Result<Vec<_>, _>>()?;
     let start = states.iter().map(RunState::generation).min().unwrap_or(0);
     progress.start(start, setup.ea.generations);
+    let mut pending = Vec::new();
     loop {
         let t0 = Instant::now();
-        let (fitness, counts) = {
-            let per_run: Vec<Vec<Task>> = states.iter().map(RunState::tasks).collect();
-            if per_run.iter().all(Vec::is_empty) {
-                break;
-            }
-            let counts: Vec<usize> = per_run.iter().map(Vec::len).collect();
-            let batch: Vec<Task> = per_run.into_iter().flatten().collect();
-            (evaluator.evaluate(&batch)?, counts)
-        };
+        let per_run: Vec<Vec<Task>> = states.iter().map(RunState::tasks).collect();
+        if per_run.iter().all(Vec::is_empty) {
+            break;
+        }
+        let counts: Vec<usize> = per_run.iter().map(Vec::len).collect();
+        let batch: Vec<Task> = per_run.into_iter().flatten().collect();
+        let (fitness, written) = overlapped(pending, || evaluator.evaluate(&batch));
+        drop(batch);
+        for stats in written? {
+            progress.generation(&stats);
+        }
+        let fitness = fitness?;
         if fitness.len() != counts.iter().sum::<usize>() {
             return Err(RunError::FitnessCount {
                 expected: counts.iter().sum(),
                 found: fitness.len(),
             });
         }
+        pending = Vec::new();
         let mut at = 0;
         for (state, n) in states.iter_mut().zip(counts) {
             if n == 0 {
                 continue;
             }
-            let stats = state.absorb(&fitness[at..at + n], t0, evaluator.parallelism())?;
+            pending.push(state.absorb(&fitness[at..at + n], t0, evaluator.parallelism())?);
             at += n;
-            progress.generation(&stats);
         }
+    }
+    for files in pending {
+        progress.generation(&files.write()?);
     }
     states.into_iter().map(RunState::finish).collect()
 }
