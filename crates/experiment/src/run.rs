@@ -25,6 +25,7 @@ use std::time::Instant;
 
 use evo::seed::{self, Purpose};
 use evo::{ea, EvalKey, Evaluator, GenerationStats, Genome, Task};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::Role;
 
@@ -713,15 +714,21 @@ pub fn evolve_lockstep(
                 found: fitness.len(),
             });
         }
-        pending = Vec::new();
+        // Each run's share of the batch; the runs absorb (rank statistics, breed) in
+        // parallel, which keeps this serial step short when many runs share a batch.
+        let mut shares = Vec::with_capacity(counts.len());
         let mut at = 0;
-        for (state, n) in states.iter_mut().zip(counts) {
-            if n == 0 {
-                continue;
-            }
-            pending.push(state.absorb(&fitness[at..at + n], t0, evaluator.parallelism())?);
+        for n in counts {
+            shares.push(&fitness[at..at + n]);
             at += n;
         }
+        let parallelism = evaluator.parallelism();
+        pending = states
+            .par_iter_mut()
+            .zip(shares)
+            .filter(|(_, share)| !share.is_empty())
+            .map(|(state, share)| state.absorb(share, t0, parallelism))
+            .collect::<Result<Vec<_>, _>>()?;
     }
     for files in pending {
         progress.generation(&files.write()?);
