@@ -86,6 +86,63 @@ fn replayed_evaluations_score_what_evolution_recorded() {
 }
 
 #[test]
+fn the_best_genome_of_a_generation_replays_to_its_recorded_fitness() {
+    // The header of best/gen-XXXX.genome names the individual and its fitness.
+    let d = tempfile::tempdir().unwrap();
+    let run = d.path().join("run");
+    ok(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--seed",
+        "4",
+        "--population",
+        "10",
+        "--generations",
+        "3",
+        "--out",
+        s(&run),
+    ]);
+    for g in 0..3 {
+        let file = run.join(format!("best/gen-{g:04}.genome"));
+        let text = std::fs::read_to_string(&file).unwrap();
+        let info = text.lines().nth(1).unwrap();
+        let field = |name: &str| -> String {
+            info.split(&format!("{name} "))
+                .nth(1)
+                .unwrap()
+                .split(',')
+                .next()
+                .unwrap()
+                .trim()
+                .to_string()
+        };
+        let (individual, fitness) = (field("individual"), field("fitness"));
+        let page = d.path().join(format!("best{g}.html"));
+        let out = ok(&[
+            "replay",
+            "--genome",
+            s(&file),
+            "--behaviour",
+            "dropper",
+            "--seed",
+            "4",
+            "--generation",
+            &g.to_string(),
+            "--individual",
+            &individual,
+            "--out",
+            s(&page),
+        ]);
+        assert_eq!(
+            printed_score(&out),
+            fitness.parse::<f64>().unwrap(),
+            "{info}: {out}"
+        );
+    }
+}
+
+#[test]
 fn replayed_team_trials_score_what_post_evaluation_recorded() {
     let d = tempfile::tempdir().unwrap();
     let st = study(d.path());

@@ -181,12 +181,12 @@ impl Default for Config {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigFileError {
     /// The file could not be read.
-    #[error("cannot read config file {path}: {source}")]
+    #[error("cannot read config file {path}: {error}")]
     Read {
         /// The file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// Syntax error, unknown key or wrong type (the message has line and column).
     #[error("{origin}: {message}")]
@@ -255,9 +255,9 @@ impl Config {
 
     /// Reads and parses a file.
     pub fn load(path: &Path) -> Result<(Config, String), ConfigFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigFileError::Read {
+        let text = std::fs::read_to_string(path).map_err(|error| ConfigFileError::Read {
             path: path.to_path_buf(),
-            source,
+            error,
         })?;
         let cfg = Config::from_toml(&text, &path.display().to_string())?;
         Ok((cfg, text))

@@ -10,23 +10,24 @@ use std::path::{Path, PathBuf};
 
 /// A file-system operation that failed, with the path it was about.
 #[derive(Debug, thiserror::Error)]
-#[error("{action} {path}: {source}")]
+#[error("{action} {path}: {error}")]
 pub struct FileError {
     /// What was being done ("cannot write", …).
     pub action: &'static str,
     /// The path.
     pub path: PathBuf,
-    /// The OS error.
-    pub source: std::io::Error,
+    /// The OS error (part of the message, not a separate `source`, so error chains do not
+    /// repeat it).
+    pub error: std::io::Error,
 }
 
 impl FileError {
     /// Wraps an IO error.
-    pub fn new(action: &'static str, path: &Path, source: std::io::Error) -> Self {
+    pub fn new(action: &'static str, path: &Path, error: std::io::Error) -> Self {
         FileError {
             action,
             path: path.to_path_buf(),
-            source,
+            error,
         }
     }
 }

@@ -77,7 +77,7 @@ pub enum RunError {
         why: String,
     },
     /// A checkpoint or manifest could not be read.
-    #[error("cannot resume {path}: {why}")]
+    #[error("cannot read {path}: {why}")]
     BadCheckpoint {
         /// The file.
         path: PathBuf,
@@ -408,7 +408,7 @@ impl<'a> RunState<'a> {
         let stats = GenerationStats::of(generation, fitness);
         let best = ea::ranking(fitness)[0];
         let header = format!(
-            "atta genome\n{} run {}, seed {}, generation {generation}, fitness {}\n{}",
+            "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}",
             spec.role,
             spec.run,
             spec.seed,

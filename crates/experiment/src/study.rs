@@ -22,7 +22,7 @@ use crate::config::{Config, ConfigFileError, Setup};
 use crate::figures::{self, FigureError, FitnessPanel, TeamScores};
 use crate::files::{self, FileError};
 use crate::post_eval::{self, Team, TrialScore};
-use crate::run::{self, Existing, RunError, RunSpec};
+use crate::run::{self, RunError, RunSpec};
 use crate::stats::{self, Describe, MannWhitney};
 
 /// Errors of a study.
@@ -108,24 +108,6 @@ pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<(), StudyError
     };
     files::write_atomic(&dir.join("study.json"), &json(&m))?;
     Ok(())
-}
-
-/// Runs one run of the study (resuming it if partly done).
-pub fn evolve_run(
-    setup: &Setup,
-    dir: &Path,
-    spec: &RunSpec,
-    evaluator: &mut dyn evo::Evaluator,
-    progress: &mut dyn run::Progress,
-) -> Result<run::RunResult, StudyError> {
-    Ok(run::evolve(
-        setup,
-        spec,
-        &run_dir(dir, spec.role, spec.run),
-        evaluator,
-        Existing::Resume,
-        progress,
-    )?)
 }
 
 /// Loads the setup of an existing study folder.
