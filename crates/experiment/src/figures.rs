@@ -117,19 +117,26 @@ fn draw_fitness<DB: DrawingBackend>(
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 15))
             .draw()?;
+        // One legend entry per run for a few runs; one for all of them beyond that.
+        let many = p.runs.len() > RUN_COLOURS.len();
         for (k, run) in p.runs.iter().enumerate() {
             let c = RUN_COLOURS[k % RUN_COLOURS.len()];
-            chart
-                .draw_series(DashedLineSeries::new(
-                    run.iter().enumerate().map(|(g, &f)| (g as f64, f)),
-                    6,
-                    4,
-                    c.stroke_width(1),
-                ))?
-                .label(format!("run {}", k + 1))
-                .legend(move |(x, y)| {
+            let series = chart.draw_series(DashedLineSeries::new(
+                run.iter().enumerate().map(|(g, &f)| (g as f64, f)),
+                6,
+                4,
+                c.stroke_width(1),
+            ))?;
+            if !many || k == 0 {
+                let label = if many {
+                    format!("each of {} runs", p.runs.len())
+                } else {
+                    format!("run {}", k + 1)
+                };
+                series.label(label).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1))
                 });
+            }
         }
         let mean: Vec<(f64, f64)> = (0..gens)
             .filter_map(|g| {
@@ -223,7 +230,11 @@ fn draw_posteval<DB: DrawingBackend>(
                 c.stroke_width(1),
             )))?;
         }
-        // Trials as dots, spread deterministically across the box width.
+        // Trials as dots, spread deterministically across the box width (not for pooled
+        // groups of hundreds of trials).
+        if t.scores.len() > 200 {
+            continue;
+        }
         let k = t.scores.len().max(1) as f64;
         chart.draw_series(t.scores.iter().enumerate().map(|(j, &s)| {
             let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
@@ -311,7 +322,7 @@ pub fn posteval(
     title: &str,
     y_top: f64,
 ) -> Result<(), FigureError> {
-    let size = ((90 * teams.len() as u32).max(700) + 100, 520);
+    let size = ((90 * teams.len() as u32).max(1000) + 100, 520);
     both(
         dir,
         "posteval",

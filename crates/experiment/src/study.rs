@@ -397,33 +397,89 @@ pub fn post_evaluate(setup: &Setup, dir: &Path, force: bool) -> Result<Summary, 
     )?;
     let fig_dir = dir.join("figures");
     figures::fitness(&fig_dir, &panels)?;
-    let team_scores: Vec<TeamScores> = summary
-        .teams
-        .iter()
-        .map(|t| TeamScores {
-            name: if t.best_pair {
-                format!("{}*", t.team)
-            } else {
-                t.team.clone()
-            },
-            scores: t.scores.clone(),
-            group: match t.kind.as_str() {
-                "generalist" => 0,
-                "in-order" => 1,
-                _ => 2,
-            },
-        })
-        .collect();
+    let team_scores: Vec<TeamScores> = if summary.teams.len() <= MAX_TEAMS_SHOWN {
+        summary
+            .teams
+            .iter()
+            .map(|t| TeamScores {
+                name: if t.best_pair {
+                    format!("{}*", t.team)
+                } else {
+                    t.team.clone()
+                },
+                scores: t.scores.clone(),
+                group: kind_group(&t.kind),
+            })
+            .collect()
+    } else {
+        pooled_groups(&summary)
+            .into_iter()
+            .map(|(name, group, scores)| TeamScores {
+                name,
+                scores,
+                group,
+            })
+            .collect()
+    };
     figures::posteval(
         &fig_dir,
         &team_scores,
         &format!(
-            "Post-evaluation: {} trials of {} s per team, 2 robots, {} objects (* best dropper + best collector)",
+            "Post-evaluation: {} trials of {} s per team, 2 robots, {} objects (* = best dropper + best collector)",
             setup.config.posteval.trials, setup.config.posteval.time, setup.config.posteval.objects
         ),
         setup.config.posteval.objects as f64,
     )?;
     Ok(summary)
+}
+
+/// Studies with more teams than this show pooled groups in the figure and the printed
+/// table (every team stays in `summary.md` and `summary.json`).
+const MAX_TEAMS_SHOWN: usize = 24;
+
+/// Colour group of a team kind in the post-evaluation figure.
+fn kind_group(kind: &str) -> usize {
+    match kind {
+        "generalist" => 0,
+        "in-order" => 1,
+        _ => 2,
+    }
+}
+
+/// Pooled trial scores of the generalist pairs, the in-order pairs, the best pair and the
+/// other combinations: (label, colour group, scores).
+fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
+    let pool = |f: &dyn Fn(&TeamSummary) -> bool| -> (usize, Vec<f64>) {
+        let teams: Vec<&TeamSummary> = s.teams.iter().filter(|t| f(t)).collect();
+        (
+            teams.len(),
+            teams
+                .iter()
+                .flat_map(|t| t.scores.iter().copied())
+                .collect(),
+        )
+    };
+    let mut out = Vec::new();
+    for (label, kind) in [("G pairs", "generalist"), ("Di+Ci", "in-order")] {
+        let (n, scores) = pool(&|t| t.kind == kind);
+        out.push((format!("{label} ({n} teams)"), kind_group(kind), scores));
+    }
+    let (_, best) = pool(&|t| t.best_pair);
+    out.push((format!("{}*", s.best_pair), 1, best));
+    let (n, other) = pool(&|t| t.kind == "combination");
+    if n > 0 {
+        out.push((format!("other Di+Cj ({n} teams)"), 2, other));
+    }
+    out
+}
+
+/// A p-value: four decimals, or scientific notation below 1e-4.
+fn p_value(p: f64) -> String {
+    if p < 1e-4 {
+        format!("{p:.2e}")
+    } else {
+        format!("{p:.4}")
+    }
 }
 
 fn num(v: f64) -> String {
@@ -456,26 +512,49 @@ fn team_cells(t: &TeamSummary, before: &str, after: &str) -> [String; 7] {
 /// The team and comparison tables, as printed at the end of `atta reproduce`.
 pub fn summary_table(s: &Summary) -> String {
     let mut out = String::new();
-    out.push_str(&format!(
-        "{:<10} {:<12} {:>6} {:>7} {:>6} {:>5} {:>5}\n",
-        "team", "kind", "mean", "median", "IQR", "min", "max"
-    ));
-    for t in &s.teams {
-        let c = team_cells(t, "", "*");
+    if s.teams.len() <= MAX_TEAMS_SHOWN {
         out.push_str(&format!(
             "{:<10} {:<12} {:>6} {:>7} {:>6} {:>5} {:>5}\n",
-            c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+            "team", "kind", "mean", "median", "IQR", "min", "max"
+        ));
+        for t in &s.teams {
+            let c = team_cells(t, "", "*");
+            out.push_str(&format!(
+                "{:<10} {:<12} {:>6} {:>7} {:>6} {:>5} {:>5}\n",
+                c[0], c[1], c[2], c[3], c[4], c[5], c[6]
+            ));
+        }
+    } else {
+        out.push_str(&format!(
+            "{:<24} {:>6} {:>7} {:>6} {:>5} {:>5}\n",
+            "teams (trials pooled)", "mean", "median", "IQR", "min", "max"
+        ));
+        for (label, _, scores) in pooled_groups(s) {
+            let d = Describe::of(&scores);
+            out.push_str(&format!(
+                "{:<24} {:>6.2} {:>7} {:>6} {:>5} {:>5}\n",
+                label,
+                d.mean,
+                num(d.median),
+                num(d.iqr),
+                num(d.min),
+                num(d.max)
+            ));
+        }
+        out.push_str(&format!(
+            "({} teams, pooled here; every team in summary.md)\n",
+            s.teams.len()
         ));
     }
     out.push_str("(* best dropper + best collector)\n\n");
     for c in &s.comparisons {
         out.push_str(&format!(
-            "{}: mean {:.2} vs {:.2}, U = {}, p = {:.4}, A12 = {:.3} ({})\n",
+            "{}: mean {:.2} vs {:.2}, U = {}, p = {}, A12 = {:.3} ({})\n",
             c.label,
             c.a.mean,
             c.b.mean,
             c.mann_whitney.u_x,
-            c.mann_whitney.p_value,
+            p_value(c.mann_whitney.p_value),
             c.a12,
             c.a12_magnitude
         ));
@@ -527,18 +606,98 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
     md.push_str("\n## Generalists vs specialists\n\nTwo-sided Mann–Whitney U test (normal approximation, tie- and continuity-corrected) on all trial scores; A12 = P(generalist pair scores higher), ties ½.\n\n| comparison | n | mean | n | mean | U | p | A12 |\n|---|---|---|---|---|---|---|---|\n");
     for c in &s.comparisons {
         md.push_str(&format!(
-            "| {} | {} | {:.2} | {} | {:.2} | {} | {:.4} | {:.3} ({}) |\n",
+            "| {} | {} | {:.2} | {} | {:.2} | {} | {} | {:.3} ({}) |\n",
             c.label,
             c.a.n,
             c.a.mean,
             c.b.n,
             c.b.mean,
             c.mann_whitney.u_x,
-            c.mann_whitney.p_value,
+            p_value(c.mann_whitney.p_value),
             c.a12,
             c.a12_magnitude
         ));
     }
     md.push_str("\n![fitness](figures/fitness.png)\n\n![post-evaluation](figures/posteval.png)\n");
     md
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn team(name: &str, kind: &str, scores: Vec<f64>) -> TeamSummary {
+        TeamSummary {
+            team: name.into(),
+            kind: kind.into(),
+            best_pair: name == "D2+C1",
+            stats: Describe::of(&scores),
+            scores,
+        }
+    }
+
+    fn summary(k: usize) -> Summary {
+        let mut teams = Vec::new();
+        for i in 1..=k {
+            teams.push(team(&format!("G{i}"), "generalist", vec![4.0, 5.0]));
+        }
+        for i in 1..=k {
+            for j in 1..=k {
+                let kind = if i == j { "in-order" } else { "combination" };
+                teams.push(team(
+                    &format!("D{i}+C{j}"),
+                    kind,
+                    vec![(i + j) as f64 % 7.0],
+                ));
+            }
+        }
+        Summary {
+            seed: 1,
+            runs: k,
+            evolution: Vec::new(),
+            dropper_selection: vec![0.0; k],
+            collector_selection: vec![0.0; k],
+            best_pair: "D2+C1".into(),
+            teams,
+            comparisons: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn small_studies_list_every_team_and_large_ones_pool_them() {
+        let small = summary_table(&summary(3));
+        assert!(
+            small.contains("D3+C3") && small.contains("D2+C1*"),
+            "{small}"
+        );
+        assert_eq!(
+            small
+                .lines()
+                .filter(|l| l.starts_with('G') || l.starts_with('D'))
+                .count(),
+            12
+        );
+        let s = summary(10);
+        let large = summary_table(&s);
+        assert!(
+            large.contains("G pairs (10 teams)") && large.contains("Di+Ci (10 teams)"),
+            "{large}"
+        );
+        assert!(
+            large.contains("other Di+Cj (90 teams)") && large.contains("D2+C1*"),
+            "{large}"
+        );
+        assert!(large.lines().count() < 12, "{large}");
+        let groups = pooled_groups(&s);
+        assert_eq!(
+            groups.iter().map(|g| g.2.len()).collect::<Vec<_>>(),
+            [20, 10, 1, 90]
+        );
+    }
+
+    #[test]
+    fn tiny_p_values_are_shown_in_scientific_notation() {
+        assert_eq!(p_value(3.9e-8), "3.90e-8");
+        assert_eq!(p_value(0.21634), "0.2163");
+    }
 }
