@@ -14,17 +14,7 @@ fn printed_score(stdout: &str) -> f64 {
 fn study(dir: &Path) -> PathBuf {
     let cfg = config_file(dir, "tiny.toml", &tiny_config(2, 40.0));
     let out = dir.join("study");
-    ok(&[
-        "reproduce",
-        "--config",
-        s(&cfg),
-        "--runs",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        s(&out),
-    ]);
+    reproduce_tiny(&cfg, &out, "5", &[]);
     out
 }
 

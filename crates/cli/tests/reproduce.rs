@@ -5,19 +5,7 @@ use common::*;
 use std::path::Path;
 
 fn reproduce(cfg: &Path, out: &Path, extra: &[&str]) -> String {
-    let mut args = vec![
-        "reproduce",
-        "--config",
-        s(cfg),
-        "--runs",
-        "2",
-        "--seed",
-        "11",
-        "--out",
-        s(out),
-    ];
-    args.extend_from_slice(extra);
-    ok(&args)
+    reproduce_tiny(cfg, out, "11", extra)
 }
 
 fn is_png(p: &Path) -> bool {
@@ -157,17 +145,7 @@ fn same_seed_gives_identical_study_on_one_and_two_threads() {
     assert_same_tree(&a, &b, &["timing.csv"]);
     // A different seed gives a different study.
     let c = d.path().join("c");
-    ok(&[
-        "reproduce",
-        "--config",
-        s(&cfg),
-        "--runs",
-        "2",
-        "--seed",
-        "12",
-        "--out",
-        s(&c),
-    ]);
+    reproduce_tiny(&cfg, &c, "12", &[]);
     assert_ne!(
         std::fs::read(a.join("posteval/scores.csv")).unwrap(),
         std::fs::read(c.join("posteval/scores.csv")).unwrap()

@@ -269,9 +269,7 @@ impl<'a> Reader<'a> {
 /// A stable 64-bit fingerprint (FNV-1a) of a configuration's text, so the master can check
 /// that every worker builds the same fitness functions.
 pub fn fingerprint(bytes: &[u8]) -> u64 {
-    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    crate::seed::fnv1a(bytes.iter().copied())
 }
 
 /// Contiguous task ranges for `n` tasks, one per worker, proportional to `weights` (worker

@@ -40,6 +40,14 @@ pub fn derive(master: u64, purpose: Purpose, indices: &[u64]) -> u64 {
     h
 }
 
+/// Stable 64-bit FNV-1a hash of a byte sequence (names, genomes and configurations that
+/// identify a stream or a setup; independent of platform and Rust version).
+pub fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
 /// A ChaCha8 RNG for the stream (`purpose`, `indices`) under `master`.
 pub fn rng(master: u64, purpose: Purpose, indices: &[u64]) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(derive(master, purpose, indices))

@@ -4,7 +4,7 @@
 use evo::seed::{self, Purpose};
 use evo::{EvalKey, FitnessFn, Genome, Layout, Network};
 use rand::{RngExt, SeedableRng};
-use sim::{Area, PlacementError, Role, World, WorldConfig};
+use sim::{PlacementError, Role, World, WorldConfig};
 
 use crate::config::{BehaviourParams, Setup};
 use crate::episode;
@@ -168,13 +168,4 @@ impl FitnessFn for BehaviourFitness {
             .evaluate(&self.world, self.layout, genome, c, n)
             .unwrap_or(0.0)
     }
-}
-
-/// A start area list's display, e.g. "nest or cache".
-pub fn describe_areas(areas: &[Area]) -> String {
-    areas
-        .iter()
-        .map(|a| a.name())
-        .collect::<Vec<_>>()
-        .join(" or ")
 }

@@ -72,6 +72,13 @@ fn write_atomic_impl(path: &Path, bytes: &[u8], sync: bool) -> Result<(), FileEr
     fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))
 }
 
+/// `v` as pretty-printed JSON with a final newline (the form of every JSON result file).
+pub fn pretty_json<T: serde::Serialize>(v: &T) -> Vec<u8> {
+    let mut s = serde_json::to_vec_pretty(v).expect("result types serialise");
+    s.push(b'\n');
+    s
+}
+
 /// Appends a line to `path` (for logs that may differ between reruns, like timings).
 pub fn append_line(path: &Path, line: &str) -> Result<(), FileError> {
     let mut f = fs::OpenOptions::new()

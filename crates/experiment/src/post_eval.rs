@@ -34,12 +34,7 @@ pub struct Team {
 
 /// Stable 64-bit FNV-1a hash of a team name (seeds the team's sensor noise).
 pub fn name_hash(name: &str) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for b in name.bytes() {
-        h ^= u64::from(b);
-        h = h.wrapping_mul(0x0100_0000_01b3);
-    }
-    h
+    seed::fnv1a(name.bytes())
 }
 
 /// Start conditions of a team trial.
@@ -165,14 +160,7 @@ pub fn selection_means(setup: &Setup, role: Role, genomes: &[Genome], master: u6
 /// Stable 64-bit FNV-1a hash of a genome's bits (seeds its selection-trial noise, so a
 /// genome scores the same whichever list it is evaluated in).
 pub fn genome_hash(g: &Genome) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for v in &g.0 {
-        for b in v.to_bits().to_le_bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-    h
+    seed::fnv1a(g.0.iter().flat_map(|v| v.to_bits().to_le_bytes()))
 }
 
 /// Per genome, its single-robot fitness in each of `selection_trials` fresh trials of its

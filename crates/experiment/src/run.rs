@@ -200,12 +200,6 @@ pub fn manifest(setup: &Setup, spec: &RunSpec) -> Manifest {
     }
 }
 
-fn json<T: Serialize>(v: &T) -> Vec<u8> {
-    let mut s = serde_json::to_vec_pretty(v).expect("serialisable");
-    s.push(b'\n');
-    s
-}
-
 fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, RunError> {
     let text = std::fs::read_to_string(path).map_err(|e| RunError::BadCheckpoint {
         path: path.into(),
@@ -308,7 +302,7 @@ impl<'a> RunState<'a> {
         }
         std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
         files::write_atomic(&dir.join("config.toml"), config_text.as_bytes())?;
-        files::write_atomic(&dir.join("manifest.json"), &json(&man))?;
+        files::write_atomic(&dir.join("manifest.json"), &files::pretty_json(&man))?;
 
         let (generation, population, history) = match checkpoint {
             Some(c) => (c.next_generation, c.population, c.history),
@@ -493,8 +487,14 @@ impl GenerationFiles {
             &dir.join("generations.csv"),
             self.generations_csv.as_bytes(),
         )?;
-        files::write_atomic(&dir.join("population.json"), &json(&self.population))?;
-        files::write_durable(&dir.join("checkpoint.json"), &json(&self.checkpoint))?;
+        files::write_atomic(
+            &dir.join("population.json"),
+            &files::pretty_json(&self.population),
+        )?;
+        files::write_durable(
+            &dir.join("checkpoint.json"),
+            &files::pretty_json(&self.checkpoint),
+        )?;
         files::append_line(
             &self.timing,
             &format!(

@@ -106,7 +106,7 @@ pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<(), StudyError
         seed: setup.config.study.seed,
         runs: setup.config.study.runs,
     };
-    files::write_atomic(&dir.join("study.json"), &json(&m))?;
+    files::write_atomic(&dir.join("study.json"), &files::pretty_json(&m))?;
     Ok(())
 }
 
@@ -118,12 +118,6 @@ pub fn load(dir: &Path) -> Result<Setup, StudyError> {
     }
     let (cfg, text) = Config::load(&path)?;
     Ok(cfg.validate(&path.display().to_string(), Some(&text))?)
-}
-
-fn json<T: Serialize>(v: &T) -> Vec<u8> {
-    let mut s = serde_json::to_vec_pretty(v).expect("serialisable");
-    s.push(b'\n');
-    s
 }
 
 /// Per-behaviour evolution summary.
@@ -390,7 +384,7 @@ pub fn post_evaluate(setup: &Setup, dir: &Path, force: bool) -> Result<Summary, 
         teams: team_summaries,
         comparisons,
     };
-    files::write_atomic(&dir.join("summary.json"), &json(&summary))?;
+    files::write_atomic(&dir.join("summary.json"), &files::pretty_json(&summary))?;
     files::write_atomic(
         &dir.join("summary.md"),
         summary_markdown(setup, &summary).as_bytes(),

@@ -123,3 +123,20 @@ selection_trials = 2
 "#
     )
 }
+
+/// `atta reproduce --config CFG --runs 2 --seed SEED --out OUT EXTRA…`, asserting success.
+pub fn reproduce_tiny(cfg: &Path, out: &Path, seed: &str, extra: &[&str]) -> String {
+    let mut args = vec![
+        "reproduce",
+        "--config",
+        s(cfg),
+        "--runs",
+        "2",
+        "--seed",
+        seed,
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args)
+}
