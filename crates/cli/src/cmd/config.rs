@@ -1,0 +1,12 @@
+//! `atta config`: print the complete default configuration.
+
+use anyhow::Result;
+
+/// Print the complete default configuration as commented TOML.
+#[derive(clap::Args)]
+pub struct Args {}
+
+pub fn run(_: Args) -> Result<()> {
+    print!("{}", experiment::DEFAULT_TOML);
+    Ok(())
+}

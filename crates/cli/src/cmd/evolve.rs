@@ -1,0 +1,84 @@
+//! `atta evolve`: one evolutionary run into a run folder.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use experiment::run::{Existing, RunSpec};
+use sim::Role;
+
+use super::{check_mpi_flag, evaluator, Behaviour, ConfigArgs};
+use crate::{cluster, progress};
+
+/// Evolve controllers for one behaviour (one run) into a run folder.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Behaviour to evolve.
+    #[arg(long, value_enum)]
+    behaviour: Behaviour,
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    /// Run number (1-based); a study's run k is reproduced by `--run k`.
+    #[arg(long, default_value_t = 1)]
+    run: u64,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Continue an interrupted run from its last checkpoint.
+    #[arg(long, conflicts_with = "force")]
+    resume: bool,
+    /// Delete an existing output folder and start over.
+    #[arg(long)]
+    force: bool,
+    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+    #[arg(long)]
+    mpi: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    check_mpi_flag(a.mpi)?;
+    let setup = a.cfg.setup()?;
+    let mut master = match cluster::join(a.mpi, &setup, a.threads)? {
+        cluster::Node::Worker => return Ok(()),
+        cluster::Node::Master(m) => Some(m),
+        cluster::Node::Alone => None,
+    };
+    let role: Role = a.behaviour.into();
+    let run = a.run;
+    let spec = RunSpec {
+        role,
+        run,
+        seed: setup.config.study.seed,
+    };
+    let existing = if a.resume {
+        Existing::Resume
+    } else if a.force {
+        Existing::Overwrite
+    } else {
+        Existing::Refuse
+    };
+    let mut evaluator = evaluator(&setup, &spec, a.threads, master.as_mut())?;
+    let mut bar = progress::GenerationBar::new(format!("{role} run {run}"));
+    let result = experiment::run::evolve(
+        &setup,
+        &spec,
+        &a.out,
+        evaluator.as_mut(),
+        existing,
+        &mut bar,
+    );
+    bar.finish();
+    let result = result?;
+    let last = result.history.last().context("no generation")?;
+    println!(
+        "{role} run {run}: {} generations ({} evaluated now), final best fitness {}, mean {:.3}; results in {}",
+        result.history.len(),
+        result.evaluated_now,
+        last.best,
+        last.mean,
+        a.out.display()
+    );
+    Ok(())
+}

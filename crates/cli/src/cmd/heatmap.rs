@@ -1,0 +1,32 @@
+//! `atta heatmap`: occupancy of a study team's robots over all its trials.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+/// Occupancy heatmap of a study team's robots over all its post-evaluation trials.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Study folder.
+    #[arg(long)]
+    study: PathBuf,
+    /// Team name (G1, D1+C2, …).
+    #[arg(long)]
+    team: String,
+    /// Output PNG.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    use experiment::replay;
+    let setup = experiment::study::load(&a.study)?;
+    let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
+    let recs = (0..setup.config.posteval.trials)
+        .map(|k| replay::record_team_trial(&setup, &t, k))
+        .collect::<Result<Vec<_>, _>>()?;
+    let what = format!("team {}, {} post-evaluation trials", a.team, recs.len());
+    replay::write_heatmap(&recs, &a.out, &what)?;
+    println!("wrote {} ({what})", a.out.display());
+    Ok(())
+}

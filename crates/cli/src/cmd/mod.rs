@@ -1,0 +1,128 @@
+//! One module per subcommand: each defines its `Args` (clap) and `run`. What several
+//! commands share (behaviour names, configuration flags, the evaluator, genome loading)
+//! lives here.
+
+pub mod bench;
+pub mod config;
+pub mod evaluate;
+pub mod evolve;
+pub mod heatmap;
+pub mod posteval;
+pub mod replay;
+pub mod reproduce;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Args, ValueEnum};
+use experiment::run::RunSpec;
+use experiment::{Config, Setup};
+use sim::Role;
+
+use crate::cluster;
+
+/// A behaviour to evolve.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Behaviour {
+    Generalist,
+    Dropper,
+    Collector,
+}
+
+impl From<Behaviour> for Role {
+    fn from(b: Behaviour) -> Role {
+        match b {
+            Behaviour::Generalist => Role::Generalist,
+            Behaviour::Dropper => Role::Dropper,
+            Behaviour::Collector => Role::Collector,
+        }
+    }
+}
+
+/// Options shared by the commands that load a configuration.
+#[derive(Args, Clone, Debug)]
+pub struct ConfigArgs {
+    /// Configuration file (TOML; default: the embedded defaults, see `atta config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Master seed (overrides `study.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Population size (overrides `evolution.population`).
+    #[arg(long)]
+    pub population: Option<usize>,
+    /// Generations (overrides `evolution.generations`).
+    #[arg(long)]
+    pub generations: Option<usize>,
+}
+
+impl ConfigArgs {
+    /// Loads the file (or defaults), applies the flags, validates once.
+    pub fn setup(&self) -> Result<Setup> {
+        let (mut cfg, text, origin) = match &self.config {
+            Some(p) => {
+                let (c, t) = Config::load(p)?;
+                (c, Some(t), p.display().to_string())
+            }
+            None => (Config::default(), None, "embedded defaults".to_string()),
+        };
+        if let Some(s) = self.seed {
+            cfg.study.seed = s;
+        }
+        if let Some(p) = self.population {
+            cfg.evolution.population = p;
+        }
+        if let Some(g) = self.generations {
+            cfg.evolution.generations = g;
+        }
+        Ok(cfg.validate(&origin, text.as_deref())?)
+    }
+}
+
+/// Refuses `--mpi` in a build without the `mpi` feature.
+pub fn check_mpi_flag(mpi: bool) -> Result<()> {
+    if mpi && !cfg!(feature = "mpi") {
+        bail!(
+            "this atta was built without MPI support; rebuild with `cargo build --release --features mpi` \
+             (needs Open MPI and libclang, see docs/cluster.md)"
+        );
+    }
+    Ok(())
+}
+
+/// The evaluator of one run: local threads (0 = all cores), and with `--mpi` (`master`)
+/// the other ranks too.
+pub fn evaluator<'a>(
+    setup: &Setup,
+    spec: &RunSpec,
+    threads: usize,
+    master: Option<&'a mut cluster::Master>,
+) -> Result<Box<dyn evo::Evaluator + 'a>> {
+    let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
+    let local = evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
+    Ok(match master {
+        Some(m) => m.evaluator(local, spec),
+        None => Box::new(local),
+    })
+}
+
+/// Sizes rayon's global pool (used by post-evaluation).
+pub fn global_threads(threads: usize) -> Result<()> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .context("thread pool")
+}
+
+/// Reads and checks a genome file for `setup`'s controller.
+pub fn load_genome(path: &Path, setup: &Setup) -> Result<evo::Genome> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read genome file {}", path.display()))?;
+    evo::Genome::parse(&text, setup.layout.genome_len()).with_context(|| {
+        format!(
+            "genome file {} is not a valid {}-gene genome",
+            path.display(),
+            setup.layout.genome_len()
+        )
+    })
+}

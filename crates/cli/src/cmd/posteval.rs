@@ -1,0 +1,34 @@
+//! `atta posteval`: post-evaluate a finished study's teams and redo its summary.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+use super::global_threads;
+
+/// Post-evaluate the teams of a study whose runs are finished (and redo its summary and
+/// figures).
+#[derive(clap::Args)]
+pub struct Args {
+    /// Study folder made by `atta reproduce`.
+    #[arg(long)]
+    study: PathBuf,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Recompute even if post-evaluation results exist.
+    #[arg(long)]
+    force: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    global_threads(a.threads)?;
+    let setup = experiment::study::load(&a.study)?;
+    let summary = experiment::study::post_evaluate(&setup, &a.study, a.force)?;
+    print!("{}", experiment::study::summary_table(&summary));
+    println!(
+        "wrote {}/posteval, summary.md, summary.json and figures/",
+        a.study.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,168 @@
+//! `atta reproduce`: the whole study (evolve every behaviour K times, post-evaluate teams,
+//! summary and figures).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Result};
+use experiment::run::{Existing, RunSpec};
+use experiment::Setup;
+use sim::Role;
+
+use super::{check_mpi_flag, evaluator, global_threads, ConfigArgs};
+use crate::{cluster, progress};
+
+/// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
+/// summary tables and figures.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Study folder (default: results/<UTC date-time>; never overwritten).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Runs per behaviour (overrides `study.runs`).
+    #[arg(long)]
+    runs: Option<usize>,
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Continue an interrupted study (needs --out); finished runs are not redone.
+    #[arg(long)]
+    resume: bool,
+    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+    #[arg(long)]
+    mpi: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    check_mpi_flag(a.mpi)?;
+    let mut setup = a.cfg.setup()?;
+    if let Some(k) = a.runs {
+        if k == 0 {
+            bail!("--runs must be at least 1");
+        }
+        setup.config.study.runs = k;
+        setup = setup.config.validate("command line", None)?;
+    }
+    let master = match cluster::join(a.mpi, &setup, a.threads)? {
+        cluster::Node::Worker => return Ok(()),
+        cluster::Node::Master(m) => Some(m),
+        cluster::Node::Alone => None,
+    };
+    let dir = match a.out {
+        Some(d) => d,
+        None if a.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
+        None => PathBuf::from("results").join(utc_stamp()),
+    };
+    global_threads(a.threads)?;
+    reproduce(&setup, &dir, a.threads, a.resume, master)
+}
+
+/// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.
+pub fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
+/// The whole study into `dir` (with `--mpi`, `master` lends the other ranks).
+fn reproduce(
+    setup: &Setup,
+    dir: &Path,
+    threads: usize,
+    resume: bool,
+    mut master: Option<cluster::Master>,
+) -> Result<()> {
+    use experiment::study;
+    let start = std::time::Instant::now();
+    study::prepare(setup, dir, resume)?;
+    let runs = study::runs(setup);
+    let multi = indicatif::MultiProgress::new();
+    let weight = |r: &RunSpec| {
+        (setup.ea.population as f64 * setup.behaviour(r.role).params.eval_time) as u64
+    };
+    let total: u64 = runs
+        .iter()
+        .map(|r| weight(r) * setup.ea.generations as u64)
+        .sum();
+    let overall = progress::StudyBar::new(&multi, total);
+    // Alone, the runs go one after another. With MPI the runs of a behaviour advance in
+    // lockstep, one batch per generation for all of them, so many ranks have work; the
+    // files are the same either way.
+    let groups: Vec<Vec<RunSpec>> = match master {
+        None => runs.iter().map(|&r| vec![r]).collect(),
+        Some(_) => Role::ALL
+            .iter()
+            .map(|&role| runs.iter().filter(|r| r.role == role).copied().collect())
+            .collect(),
+    };
+    let mut started = 0;
+    for group in groups {
+        overall.message(format!("runs {started}/{}", runs.len()));
+        started += group.len();
+        let mut todo = Vec::new();
+        for spec in group {
+            let rdir = study::run_dir(dir, spec.role, spec.run);
+            if experiment::run::is_complete(&rdir, setup) {
+                overall.skip(weight(&spec) * setup.ea.generations as u64);
+                continue;
+            }
+            let done_before = experiment::run::read_generations(&rdir)
+                .map(|h| h.len())
+                .unwrap_or(0);
+            overall.skip(weight(&spec) * done_before as u64);
+            todo.push((spec, rdir));
+        }
+        let Some((first, _)) = todo.first() else {
+            continue;
+        };
+        let label = match todo.len() {
+            1 => format!("{} run {}", first.role, first.run),
+            n => format!("{} {n} runs", first.role),
+        };
+        let mut evaluator = evaluator(setup, first, threads, master.as_mut())?;
+        let mut bar = progress::GenerationBar::in_multi(label, &multi, &overall, weight(first));
+        let r = experiment::run::evolve_lockstep(
+            setup,
+            &todo,
+            evaluator.as_mut(),
+            Existing::Resume,
+            &mut bar,
+        );
+        bar.finish();
+        r?;
+    }
+    // Post-evaluation runs on this rank alone: let the workers go.
+    if let Some(m) = master.take() {
+        m.finish();
+    }
+    overall.message("post-evaluation".into());
+    let summary = study::post_evaluate(setup, dir, true)?;
+    overall.finish();
+    print!("{}", study::summary_table(&summary));
+    println!(
+        "study of {} runs done in {:.1} s; results in {} (summary.md, summary.json, posteval/, figures/)",
+        runs.len(),
+        start.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}
