@@ -19,9 +19,9 @@ pub struct Args {
     /// Also time a full default generalist evolution run on 1 and on 2 threads.
     #[arg(long)]
     evolution: bool,
-    /// Run exactly this many episodes per case instead of a time budget.
-    #[arg(long)]
-    episodes: Option<usize>,
+    /// Run exactly this many episodes of every case instead of a time budget.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    episodes: Option<u64>,
     /// Configuration file (default: the embedded defaults).
     #[arg(long)]
     config: Option<PathBuf>,
@@ -29,9 +29,10 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     let setup = experiment::load_setup(a.config.as_deref())?;
+    let episodes = a.episodes.map(|n| n as usize);
     let cases = [
-        bench::single(&setup, a.seconds, a.episodes),
-        bench::team(&setup, a.seconds, a.episodes.map(|n| n.div_ceil(3))),
+        bench::single(&setup, a.seconds, episodes),
+        bench::team(&setup, a.seconds, episodes),
     ];
     let evo_times = if a.evolution {
         let two = bench::evolution(&setup, Role::Generalist, 2)?;
@@ -54,15 +55,19 @@ pub fn run(a: Args) -> Result<()> {
         }
         println!("{}", serde_json::to_string_pretty(&obj).context("json")?);
     } else {
-        println!("case                 episodes  control steps/s  real-time factor  ms/episode");
+        println!(
+            "case                 episodes  control steps/s  real-time factor  ms/episode  wall s   CPU s"
+        );
         for c in &cases {
+            let cpu = c.cpu_s.map_or("-".to_string(), |s| format!("{s:.3}"));
             println!(
-                "{:<20} {:>8}  {:>15.0}  {:>16.0}  {:>10.3}",
+                "{:<20} {:>8}  {:>15.0}  {:>16.0}  {:>10.3}  {:>6.3}  {cpu:>6}",
                 c.name,
                 c.episodes,
                 c.control_steps_per_s(),
                 c.realtime_factor(),
-                c.ms_per_episode()
+                c.ms_per_episode(),
+                c.wall_s,
             );
         }
         if let Some((one, two)) = evo_times {
