@@ -142,24 +142,37 @@ impl World {
         any
     }
 
-    /// Free object `k` against robot `i`: the object moves (`push`) or the robot does.
-    fn robot_object(&mut self, i: usize, k: usize, push: bool) -> bool {
-        let (parts, n) = self.parts(i);
+    /// Free objects against robot `i`, in index order: each object moves (`push`) or the
+    /// robot does. The robot's shape is recomputed only after the robot moved (it is a
+    /// function of the robot's and its held object's positions), so every check sees the
+    /// same numbers as a fresh computation would.
+    fn robot_objects(&mut self, i: usize, push: bool) -> bool {
         let ro = self.cfg.arena.object_radius;
+        let (mut parts, mut n) = self.parts(i);
         let mut any = false;
-        for p in &parts[..n] {
-            let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
-            let o = &self.objects[k];
-            if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
-                if push {
-                    let o = &mut self.objects[k];
-                    o.x += nx * depth;
-                    o.y += ny * depth;
-                    self.dirty[k] = true;
-                } else {
-                    self.shift_robot(i, -nx * depth, -ny * depth);
+        for k in 0..self.objects.len() {
+            if self.objects[k].held_by.is_some() {
+                continue;
+            }
+            let mut robot_moved = false;
+            for p in &parts[..n] {
+                let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
+                let o = &self.objects[k];
+                if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
+                    if push {
+                        let o = &mut self.objects[k];
+                        o.x += nx * depth;
+                        o.y += ny * depth;
+                        self.dirty[k] = true;
+                    } else {
+                        self.shift_robot(i, -nx * depth, -ny * depth);
+                        robot_moved = true;
+                    }
+                    any = true;
                 }
-                any = true;
+            }
+            if robot_moved {
+                (parts, n) = self.parts(i);
             }
         }
         any
@@ -223,11 +236,7 @@ impl World {
             }
         }
         for i in 0..n {
-            for k in 0..self.objects.len() {
-                if self.objects[k].held_by.is_none() {
-                    pushed |= self.robot_object(i, k, push_objects);
-                }
-            }
+            pushed |= self.robot_objects(i, push_objects);
         }
         if pushed {
             for i in 0..n {

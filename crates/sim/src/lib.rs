@@ -25,6 +25,7 @@
 
 pub mod arena;
 mod contacts;
+mod noise;
 pub mod params;
 pub mod placement;
 pub mod sensors;

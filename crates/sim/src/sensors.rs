@@ -13,10 +13,8 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
-use rand::RngExt;
-use rand_distr::StandardNormal;
-
 use crate::arena::{ray_to_circle, ray_to_walls};
+use crate::noise;
 use crate::world::{wrap_angle, World};
 
 /// Number of network inputs.
@@ -97,13 +95,10 @@ impl World {
         out
     }
 
+    /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
+    #[inline(always)]
     fn gauss(&mut self, sd: f64) -> f64 {
-        if sd > 0.0 {
-            let z: f64 = self.rng.sample(StandardNormal);
-            sd * z
-        } else {
-            0.0
-        }
+        sd * noise::standard_normal(&mut self.rng)
     }
 
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
@@ -193,40 +188,46 @@ impl World {
         let (c, s) = me.heading;
         // World-frame unit vectors of the sector edges: edge k is at (k − ½)·45° from the
         // heading, so sector k spans edges k and k + 1.
-        let mut edges = [(0.0, 0.0); LIDAR_SECTORS + 1];
-        for (k, e) in edges.iter_mut().enumerate() {
-            let (es, ec) = EDGE_SIN_COS[k];
-            *e = (c * ec - s * es, s * ec + c * es);
+        let mut ex = [0.0; LIDAR_SECTORS + 1];
+        let mut ey = [0.0; LIDAR_SECTORS + 1];
+        for (k, &(es, ec)) in EDGE_SIN_COS.iter().enumerate() {
+            ex[k] = c * ec - s * es;
+            ey[k] = s * ec + c * es;
         }
         let mut best = [cap; LIDAR_SECTORS];
-        // Walls: outward normal n and perpendicular distance d. Along a direction u the
+        // A wall at perpendicular distance d with outward normal n: along a direction u the
         // wall line is at d / (u·n); the minimum over a sector is d if n lies inside it,
-        // else at the edge with the larger u·n.
-        let walls = [
-            (lx - me.x, 1.0, 0.0),
-            (me.x, -1.0, 0.0),
-            (ly - me.y, 0.0, 1.0),
-            (me.y, 0.0, -1.0),
-        ];
-        for &(d, nx, ny) in &walls {
-            if d >= cap {
-                continue;
-            }
-            for (k, b) in best.iter_mut().enumerate() {
-                let (e1, e2) = (edges[k], edges[k + 1]);
-                let inside = e1.0 * ny - e1.1 * nx >= 0.0 && nx * e2.1 - ny * e2.0 >= 0.0;
-                let r = if inside {
-                    d
-                } else {
-                    let dot = (e1.0 * nx + e1.1 * ny).max(e2.0 * nx + e2.1 * ny);
-                    if dot > 0.0 {
-                        d / dot
+        // else at the edge with the larger u·n. `along[k]` = edge k · n and `across[k]` =
+        // edge k · (n turned +90°); the walls are axis-aligned, so these are edge components
+        // (exactly the dot products with a unit axis).
+        let mut wall =
+            |d: f64, along: [f64; LIDAR_SECTORS + 1], across: [f64; LIDAR_SECTORS + 1]| {
+                for (k, b) in best.iter_mut().enumerate() {
+                    let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
+                        d
                     } else {
-                        f64::INFINITY
-                    }
-                };
-                *b = b.min(r);
-            }
+                        let dot = along[k].max(along[k + 1]);
+                        if dot > 0.0 {
+                            d / dot
+                        } else {
+                            f64::INFINITY
+                        }
+                    };
+                    *b = b.min(r);
+                }
+            };
+        let neg = |v: [f64; LIDAR_SECTORS + 1]| v.map(|x| -x);
+        if lx - me.x < cap {
+            wall(lx - me.x, ex, ey); // n = +x
+        }
+        if me.x < cap {
+            wall(me.x, neg(ex), neg(ey)); // n = −x
+        }
+        if ly - me.y < cap {
+            wall(ly - me.y, ey, neg(ex)); // n = +y
+        }
+        if me.y < cap {
+            wall(me.y, neg(ey), ex); // n = −y
         }
         for (j, other) in self.robots.iter().enumerate() {
             if j == robot {
@@ -269,10 +270,10 @@ impl World {
             let gx = x + c * f - s * l;
             let _gy = y + s * f + c * l;
             let truth = self.cfg.arena.area_of(gx).index();
-            let area = if p >= 1.0 || self.rng.random::<f64>() < p {
+            let area = if p >= 1.0 || noise::uniform(&mut self.rng) < p {
                 truth
             } else {
-                let u: f64 = self.rng.random();
+                let u = noise::uniform(&mut self.rng);
                 let cdf = &self.cfg.ground_misread_cdf[truth];
                 cdf.iter().position(|&c| u < c).unwrap_or(3)
             };

@@ -6,10 +6,10 @@
 //! world's own explicitly seeded RNG.
 
 use rand::SeedableRng;
-use rand_xoshiro::Xoshiro256PlusPlus;
 use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
+use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
 
 /// What a robot is evolved for; decides its pick and drop areas.
@@ -140,7 +140,7 @@ pub struct World {
     pub(crate) robots: Vec<Robot>,
     pub(crate) objects: Vec<Object>,
     pub(crate) steps: u64,
-    pub(crate) rng: Xoshiro256PlusPlus,
+    pub(crate) rng: NoiseRng,
     /// Per object: moved since contacts were last resolved (only those need checking).
     pub(crate) dirty: Vec<bool>,
     /// Scratch: object abscissae after free sliding, before the sub-step's contacts.
@@ -197,7 +197,7 @@ impl World {
             robots: Vec::new(),
             objects: Vec::new(),
             steps: 0,
-            rng: Xoshiro256PlusPlus::seed_from_u64(noise_seed),
+            rng: NoiseRng::seed_from_u64(noise_seed),
             x_before: Vec::new(),
             dirty: Vec::new(),
         }

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# Side-by-side speed of the current tree against an older revision, on this machine, in
+# one run: both binaries are built (release, each with its own Cargo profile) and run in
+# alternating order, round after round, so drifts in machine load hit both alike.
+#
+#   bench/compare.sh OLD_REV [--rounds N] [--episodes N] [--reproduce] [--threads N]
+#
+# Default: `atta bench --episodes N --json` (N = 300) per binary and round; prints every
+# round's ms per episode of both cases, the new/old speed ratios, and their medians.
+# --reproduce: the whole default `atta reproduce` per binary and round (on --threads, default
+# 2), wall and CPU time from /usr/bin/time; also checks that every output
+# file except timing.csv is byte-identical between the two binaries.
+#
+# The old revision is exported with `git archive` into target/compare/REV (kept, so a
+# second run reuses its build). Other processes on the machine make wall-clock ratios
+# noisy: run it on a quiet machine for the record, or use more rounds.
+set -euo pipefail
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+[ $# -ge 1 ] || usage
+old_rev=$1
+shift
+rounds=5 episodes=300 reproduce=0 threads=2
+while [ $# -gt 0 ]; do
+  case $1 in
+    --rounds) rounds=$2; shift 2 ;;
+    --episodes) episodes=$2; shift 2 ;;
+    --threads) threads=$2; shift 2 ;;
+    --reproduce) reproduce=1; shift ;;
+    *) usage ;;
+  esac
+done
+root=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
+cd "$root"
+rev=$(git rev-parse --short "$old_rev^{commit}")
+old_src=$root/target/compare/$rev
+if [ ! -x "$old_src/target/release/atta" ]; then
+  echo "building $rev in $old_src ..." >&2
+  rm -rf "$old_src" && mkdir -p "$old_src"
+  git archive "$rev" | tar -x -C "$old_src"
+  (cd "$old_src" && cargo build --release --quiet --bin atta)
+fi
+echo "building the current tree ..." >&2
+cargo build --release --quiet --bin atta
+old=$old_src/target/release/atta
+new=$root/target/release/atta
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+echo "old: $rev ($old)"
+echo "new: $(git rev-parse --short HEAD)$(git diff --quiet HEAD || echo '+changes') ($new)"
+echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+
+median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
+
+if [ $reproduce -eq 0 ]; then
+  field() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["ms_per_episode"], d["two_robots_300s"]["ms_per_episode"])' "$1"; }
+  printf '%-6s %-9s %13s %13s %13s %13s %8s %8s\n' round order "old 1-robot" "new 1-robot" \
+    "old 2-robot" "new 2-robot" "ratio 1" "ratio 2"
+  for r in $(seq 1 "$rounds"); do
+    if [ $((r % 2)) -eq 1 ]; then order="old new"; else order="new old"; fi
+    for b in $order; do
+      bin=$old; [ "$b" = new ] && bin=$new
+      "$bin" bench --episodes "$episodes" --json >"$tmp/$b.json"
+    done
+    read -r o1 o2 < <(field "$tmp/old.json")
+    read -r n1 n2 < <(field "$tmp/new.json")
+    awk -v r="$r" -v ord="${order/ /-}" -v o1="$o1" -v o2="$o2" -v n1="$n1" -v n2="$n2" 'BEGIN {
+      printf "%-6s %-9s %10.3f ms %10.3f ms %10.3f ms %10.3f ms %7.3fx %7.3fx\n",
+        r, ord, o1, n1, o2, n2, o1 / n1, o2 / n2 }' | tee -a "$tmp/rounds"
+  done
+  echo "median speed-up (old time / new time): 1-robot 240 s $(awk '{ print $7 }' "$tmp/rounds" | tr -d x | median)x, 2-robot 300 s $(awk '{ print $8 }' "$tmp/rounds" | tr -d x | median)x ($rounds rounds of $episodes episodes per case)"
+else
+  # run BIN OUT: wall and CPU seconds of one default reproduce.
+  run() {
+    rm -rf "$2"
+    local t0 t1
+    t0=$(date +%s.%N)
+    /usr/bin/time -f '%U %S' -o "$tmp/cpu" "$1" reproduce --threads "$threads" --out "$2" >/dev/null 2>"$tmp/err" \
+      || { cat "$tmp/err" >&2; exit 1; }
+    t1=$(date +%s.%N)
+    awk -v a="$t0" -v b="$t1" '{ printf "%.2f %.2f\n", b - a, $1 + $2 }' "$tmp/cpu"
+  }
+  [ -x /usr/bin/time ] || { echo "needs /usr/bin/time (Debian package time)" >&2; exit 1; }
+  printf '%-6s %-9s %10s %10s %10s %10s %8s\n' round order "old wall" "new wall" "old CPU" "new CPU" ratio
+  for r in $(seq 1 "$rounds"); do
+    if [ $((r % 2)) -eq 1 ]; then order="old new"; else order="new old"; fi
+    for b in $order; do
+      bin=$old; [ "$b" = new ] && bin=$new
+      run "$bin" "$tmp/$b" >"$tmp/$b.t"
+    done
+    read -r ow oc <"$tmp/old.t"
+    read -r nw nc <"$tmp/new.t"
+    awk -v r="$r" -v ord="${order/ /-}" -v ow="$ow" -v oc="$oc" -v nw="$nw" -v nc="$nc" 'BEGIN {
+      printf "%-6s %-9s %8.2f s %8.2f s %8.2f s %8.2f s %7.3fx\n", r, ord, ow, nw, oc, nc, ow / nw }' | tee -a "$tmp/rounds"
+    if diff -r -q -x timing.csv "$tmp/old" "$tmp/new" >"$tmp/diff"; then
+      echo "       outputs identical (all files but timing.csv)"
+    else
+      echo "       OUTPUTS DIFFER:"; sed 's/^/       /' "$tmp/diff"
+    fi
+  done
+  echo "median speed-up (old wall / new wall): $(awk '{ print $7 }' "$tmp/rounds" | tr -d x | median)x ($rounds rounds of the default reproduce on $threads threads)"
+fi
