@@ -5,8 +5,9 @@
 #
 #   bench/compare.sh OLD_REV [--rounds N] [--episodes N] [--reproduce] [--threads N]
 #
-# Default: `atta bench --episodes N --json` (N = 300) per binary and round; prints every
-# round's ms per episode of both cases, the new/old speed ratios, and their medians.
+# Default: the two cases of `atta bench` (1-robot 240 s episode, 2-robot 300 s trial), each
+# alone (see bench/common.sh), N episodes (default 300) per binary and round; prints every
+# round's ms per episode, the speed-ups (old time / new time) and their medians.
 # --reproduce: the whole default `atta reproduce` per binary and round (on --threads, default
 # 2), wall and CPU time from /usr/bin/time; also checks that every output
 # file except timing.csv is byte-identical between the two binaries.
@@ -15,7 +16,7 @@
 # second run reuses its build). Other processes on the machine make wall-clock ratios
 # noisy: run it on a quiet machine for the record, or use more rounds.
 set -euo pipefail
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [ $# -ge 1 ] || usage
 old_rev=$1
 shift
@@ -52,22 +53,46 @@ echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
 if [ $reproduce -eq 0 ]; then
-  field() { python3 -c 'import json,sys; d=json.load(open(sys.argv[1])); print(d["ms_per_episode"], d["two_robots_300s"]["ms_per_episode"])' "$1"; }
-  printf '%-6s %-9s %13s %13s %13s %13s %8s %8s\n' round order "old 1-robot" "new 1-robot" \
-    "old 2-robot" "new 2-robot" "ratio 1" "ratio 2"
+  . "$root/bench/common.sh"
+  write_configs
+  old_team=$(episodes_flag "$old" "$episodes")
+  new_team=$(episodes_flag "$new" "$episodes")
+  # ms BIN CONFIG FLAG FIELD: "wall CPU" ms per episode of one case (wall as the binary
+  # measured it; CPU of the whole process, from getrusage, divided by the episodes).
+  ms() {
+    python3 - "$@" <<'PY'
+import json, resource, subprocess, sys
+bin_, cfg, flag, field = sys.argv[1:]
+before = resource.getrusage(resource.RUSAGE_CHILDREN)
+out = subprocess.run([bin_, "bench", "--config", cfg, "--episodes", flag, "--json"],
+                     check=True, capture_output=True, text=True).stdout
+after = resource.getrusage(resource.RUSAGE_CHILDREN)
+d = json.loads(out)
+case = d if field == "1" else d["two_robots_300s"]
+cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+print(case["ms_per_episode"], 1000 * cpu / case["episodes"])
+PY
+  }
+  printf '%-5s %-7s %21s %21s %21s %21s %15s %15s\n' round order "old 1-robot wall/CPU" \
+    "new 1-robot wall/CPU" "old 2-robot wall/CPU" "new 2-robot wall/CPU" "speed-up 1" "speed-up 2"
   for r in $(seq 1 "$rounds"); do
     if [ $((r % 2)) -eq 1 ]; then order="old new"; else order="new old"; fi
     for b in $order; do
-      bin=$old; [ "$b" = new ] && bin=$new
-      "$bin" bench --episodes "$episodes" --json >"$tmp/$b.json"
+      if [ "$b" = old ]; then
+        read -r o1 c1 < <(ms "$old" "$tmp/single.toml" "$episodes" 1)
+        read -r o2 c2 < <(ms "$old" "$tmp/team.toml" "$old_team" 2)
+      else
+        read -r n1 d1 < <(ms "$new" "$tmp/single.toml" "$episodes" 1)
+        read -r n2 d2 < <(ms "$new" "$tmp/team.toml" "$new_team" 2)
+      fi
     done
-    read -r o1 o2 < <(field "$tmp/old.json")
-    read -r n1 n2 < <(field "$tmp/new.json")
-    awk -v r="$r" -v ord="${order/ /-}" -v o1="$o1" -v o2="$o2" -v n1="$n1" -v n2="$n2" 'BEGIN {
-      printf "%-6s %-9s %10.3f ms %10.3f ms %10.3f ms %10.3f ms %7.3fx %7.3fx\n",
-        r, ord, o1, n1, o2, n2, o1 / n1, o2 / n2 }' | tee -a "$tmp/rounds"
+    awk -v r="$r" -v ord="${order/ /-}" -v o1="$o1" -v o2="$o2" -v n1="$n1" -v n2="$n2" \
+      -v c1="$c1" -v c2="$c2" -v d1="$d1" -v d2="$d2" 'BEGIN {
+      printf "%-5s %-7s %8.3f / %6.3f ms %8.3f / %6.3f ms %8.3f / %6.3f ms %8.3f / %6.3f ms %.3fx/%.3fx %.3fx/%.3fx\n",
+        r, ord, o1, c1, n1, d1, o2, c2, n2, d2, o1 / n1, c1 / d1, o2 / n2, c2 / d2 }' | tee -a "$tmp/rounds"
   done
-  echo "median speed-up (old time / new time): 1-robot 240 s $(awk '{ print $7 }' "$tmp/rounds" | tr -d x | median)x, 2-robot 300 s $(awk '{ print $8 }' "$tmp/rounds" | tr -d x | median)x ($rounds rounds of $episodes episodes per case)"
+  med() { awk -v c="$1" -v k="$2" '{ split($c, v, "/"); gsub("x", "", v[k]); print v[k] }' "$tmp/rounds" | median; }
+  echo "median speed-up (old time / new time), wall / CPU: 1-robot 240 s $(med 19 1)x / $(med 19 2)x, 2-robot 300 s $(med 20 1)x / $(med 20 2)x ($rounds rounds, $episodes episodes of each case per binary and round)"
 else
   # run BIN OUT: wall and CPU seconds of one default reproduce.
   run() {

@@ -143,39 +143,62 @@ impl World {
     }
 
     /// Free objects against robot `i`, in index order: each object moves (`push`) or the
-    /// robot does. The robot's shape is recomputed only after the robot moved (it is a
-    /// function of the robot's and its held object's positions), so every check sees the
-    /// same numbers as a fresh computation would.
+    /// robot does. A read-only scan finds the next free object that overlaps one of the
+    /// robot's circles (the same distance test as `overlap`, so it skips exactly the
+    /// objects `overlap` would reject); that object is then resolved part by part. The
+    /// robot's shape is recomputed only after the robot moved (it is a function of the
+    /// robot's and its held object's positions), so every test sees the numbers a fresh
+    /// computation would.
     fn robot_objects(&mut self, i: usize, push: bool) -> bool {
         let ro = self.cfg.arena.object_radius;
-        let (mut parts, mut n) = self.parts(i);
         let mut any = false;
-        for k in 0..self.objects.len() {
-            if self.objects[k].held_by.is_some() {
-                continue;
-            }
-            let mut robot_moved = false;
+        let mut k = 0;
+        while let Some(hit) = self.next_overlapping_object(i, k) {
+            let (parts, n) = self.parts(i);
             for p in &parts[..n] {
                 let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
-                let o = &self.objects[k];
+                let o = &self.objects[hit];
                 if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
                     if push {
-                        let o = &mut self.objects[k];
+                        let o = &mut self.objects[hit];
                         o.x += nx * depth;
                         o.y += ny * depth;
-                        self.dirty[k] = true;
+                        self.dirty[hit] = true;
                     } else {
                         self.shift_robot(i, -nx * depth, -ny * depth);
-                        robot_moved = true;
                     }
                     any = true;
                 }
             }
-            if robot_moved {
-                (parts, n) = self.parts(i);
-            }
+            k = hit + 1;
         }
         any
+    }
+
+    /// The first free object from index `from` on that overlaps a circle of robot `i`.
+    #[inline]
+    fn next_overlapping_object(&self, i: usize, from: usize) -> Option<usize> {
+        let ro = self.cfg.arena.object_radius;
+        let (parts, n) = self.parts(i);
+        let (x, y) = (self.robots[i].x, self.robots[i].y);
+        // Absolute circle centres and squared contact distances, as `overlap` computes them.
+        let mut circles = [(0.0, 0.0, 0.0); 2];
+        for (c, p) in circles.iter_mut().zip(&parts[..n]) {
+            let rr = p.r + ro;
+            *c = (x + p.dx, y + p.dy, rr * rr);
+        }
+        let circles = &circles[..n];
+        self.objects
+            .get(from..)?
+            .iter()
+            .position(|o| {
+                o.held_by.is_none()
+                    && circles.iter().any(|&(cx, cy, rr2)| {
+                        let (dx, dy) = (o.x - cx, o.y - cy);
+                        !(dx * dx + dy * dy >= rr2)
+                    })
+            })
+            .map(|j| from + j)
     }
 
     fn objects_pass(&mut self) -> bool {
@@ -186,14 +209,24 @@ impl World {
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let mut any = false;
         let m = self.objects.len();
+        let rr2 = (ro + ro) * (ro + ro);
         for a in 0..m {
             if self.objects[a].held_by.is_some() {
                 continue;
             }
-            for b in a + 1..m {
-                if self.objects[b].held_by.is_some() || !(self.dirty[a] || self.dirty[b]) {
-                    continue;
-                }
+            let mut from = a + 1;
+            // Read-only scan for the next pair to separate (the test of `overlap`).
+            while let Some(b) = {
+                let (oa, da) = (&self.objects[a], self.dirty[a]);
+                self.objects[from..]
+                    .iter()
+                    .zip(&self.dirty[from..])
+                    .position(|(ob, &db)| {
+                        let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
+                        ob.held_by.is_none() && (da || db) && !(dx * dx + dy * dy >= rr2)
+                    })
+                    .map(|j| from + j)
+            } {
                 let (oa, ob) = (&self.objects[a], &self.objects[b]);
                 if let Some((nx, ny, depth)) = overlap(oa.x, oa.y, ro, ob.x, ob.y, ro) {
                     let h = 0.5 * depth;
@@ -205,6 +238,7 @@ impl World {
                     self.dirty[b] = true;
                     any = true;
                 }
+                from = b + 1;
             }
         }
         for (o, _) in self
