@@ -4,6 +4,9 @@
 //! seed, one of 64 per episode in turn) in the default setups: a generalist 240 s episode
 //! with 7 objects in the source, and a 2-robot 300 s post-evaluation trial. Each case
 //! reports wall time and the process's CPU time (user + system, from `getrusage`).
+//!
+//! `--robots N,…` measures swarms instead (`swarm`): N generalists at constant density,
+//! the arena's width growing with N, reported per robot-step.
 
 use std::time::Instant;
 
@@ -192,4 +195,167 @@ pub fn evolution(setup: &Setup, role: Role, threads: usize) -> anyhow::Result<f6
     let _ = std::fs::remove_dir_all(&dir);
     r?;
     Ok(wall)
+}
+
+/// How a swarm world grows with the number of robots N.
+#[derive(Clone, Copy, Debug)]
+pub struct Density {
+    /// Arena width (along y) per robot, m.
+    pub width_per_robot: f64,
+    /// Objects per robot (rounded to the nearest whole number of objects).
+    pub objects_per_robot: f64,
+    /// Broad phase of the simulator.
+    pub broad_phase: sim::BroadPhase,
+}
+
+/// Figures of one swarm size.
+pub struct SwarmCase {
+    pub robots: usize,
+    pub objects: usize,
+    pub width_m: f64,
+    pub episodes: usize,
+    pub sim_seconds_per_episode: f64,
+    pub steps_per_episode: u64,
+    /// Wall time of the episodes' control steps (world construction excluded), s.
+    pub wall_s: f64,
+    /// Process CPU time (user + system) of the same, s.
+    pub cpu_s: Option<f64>,
+    /// Wall time spent building the start worlds (random placement), s.
+    pub build_s: f64,
+}
+
+impl SwarmCase {
+    fn robot_steps(&self) -> f64 {
+        (self.episodes as u64 * self.steps_per_episode) as f64 * self.robots as f64
+    }
+    /// Wall time per robot per control step (sensors, network, physics), µs.
+    pub fn us_per_robot_step(&self) -> f64 {
+        1e6 * self.wall_s / self.robot_steps()
+    }
+    /// CPU time per robot per control step, µs.
+    pub fn cpu_us_per_robot_step(&self) -> Option<f64> {
+        self.cpu_s.map(|c| 1e6 * c / self.robot_steps())
+    }
+    /// Simulated seconds of the whole swarm per wall-clock second.
+    pub fn realtime_factor(&self) -> f64 {
+        self.episodes as f64 * self.sim_seconds_per_episode / self.wall_s
+    }
+    pub fn json(&self) -> serde_json::Value {
+        json!({
+            "robots": self.robots,
+            "objects": self.objects,
+            "arena_width_m": self.width_m,
+            "episodes": self.episodes,
+            "sim_seconds_per_episode": self.sim_seconds_per_episode,
+            "us_per_robot_step": self.us_per_robot_step(),
+            "cpu_us_per_robot_step": self.cpu_us_per_robot_step(),
+            "realtime_factor": self.realtime_factor(),
+            "wall_s": self.wall_s,
+            "cpu_s": self.cpu_s,
+            "build_s": self.build_s,
+        })
+    }
+}
+
+/// The start world of a swarm of `robots` generalists: the configured arena made
+/// `width_per_robot · robots` m wide, the robots alternately in the nest and in the
+/// source, `objects_per_robot · robots` objects in the source, all placed at random from
+/// `seed` with the usual placement rules.
+pub fn swarm_world(
+    setup: &Setup,
+    robots: usize,
+    density: Density,
+    seed: u64,
+) -> anyhow::Result<sim::World> {
+    use anyhow::Context;
+    let width = density.width_per_robot * robots as f64;
+    let w = &setup.world;
+    let cfg = sim::WorldConfig::new(
+        w.arena().clone().with_width(width),
+        w.robot().clone(),
+        w.sensors().clone(),
+    )
+    .with_context(|| {
+        format!(
+            "--width-per-robot {} m gives an arena {width} m wide for {robots} robots",
+            density.width_per_robot
+        )
+    })?;
+    let mut place = seed::rng(seed, Purpose::Init, &[robots as u64]);
+    let mut world = sim::World::new(cfg, seed ^ robots as u64);
+    world.set_broad_phase(density.broad_phase);
+    let objects = (density.objects_per_robot * robots as f64).round() as usize;
+    world
+        .place_objects(sim::Area::Source, objects, &mut place)
+        .with_context(|| {
+            format!("placing {objects} objects for {robots} robots (--objects-per-robot)")
+        })?;
+    for i in 0..robots {
+        let area = if i % 2 == 0 {
+            sim::Area::Nest
+        } else {
+            sim::Area::Source
+        };
+        world
+            .place_robot(area, Role::Generalist, &mut place)
+            .with_context(|| format!("placing robot {} of {robots}", i + 1))?;
+    }
+    Ok(world)
+}
+
+/// Runs swarm episodes of `robots` generalists with random controllers, each episode as
+/// long as a post-evaluation trial: exactly `fixed` episodes, or at least one and for
+/// about `budget_s` seconds of wall time. Only the control steps are timed.
+pub fn swarm(
+    setup: &Setup,
+    robots: usize,
+    density: Density,
+    budget_s: f64,
+    fixed: Option<usize>,
+) -> anyhow::Result<SwarmCase> {
+    let pool = genomes(setup, 64);
+    let t = setup.config.posteval.time;
+    let steps = setup.world.steps_for(t);
+    let (mut wall_s, mut cpu_s, mut build_s) = (0.0, Some(0.0), 0.0);
+    let mut episodes = 0usize;
+    let mut objects = 0;
+    let mut width_m = 0.0;
+    let started = Instant::now();
+    let mut sink = 0usize;
+    loop {
+        let go_on = match fixed {
+            Some(n) => episodes < n,
+            None => episodes < 1 || started.elapsed().as_secs_f64() < budget_s,
+        };
+        if !go_on {
+            break;
+        }
+        let b = Instant::now();
+        let mut world = swarm_world(setup, robots, density, episodes as u64)?;
+        let mut nets = (0..robots)
+            .map(|i| evo::Network::new(setup.layout, &pool[(episodes + i) % pool.len()]))
+            .collect::<Result<Vec<_>, _>>()?;
+        build_s += b.elapsed().as_secs_f64();
+        objects = world.objects().len();
+        width_m = world.config().arena().width;
+        let clocks = Clocks::start();
+        experiment::episode::run(&mut world, &mut nets, steps, &mut |_, _| {});
+        let (w, c) = clocks.elapsed();
+        wall_s += w;
+        cpu_s = cpu_s.zip(c).map(|(a, b)| a + b);
+        sink += world.count_in(sim::Area::Nest);
+        episodes += 1;
+    }
+    std::hint::black_box(sink);
+    Ok(SwarmCase {
+        robots,
+        objects,
+        width_m,
+        episodes,
+        sim_seconds_per_episode: t,
+        steps_per_episode: steps,
+        wall_s,
+        cpu_s,
+        build_s,
+    })
 }

@@ -5,8 +5,15 @@
 //! way; robot–robot and object–object overlaps are shared half and half. A second phase then
 //! treats free objects as fixed and moves robots back, so an object pinned against a wall
 //! or another object blocks the robot instead of being driven into it.
+//!
+//! Every pass visits the pairs in index order and only overlapping pairs change anything,
+//! so a pass is "for each body in order, resolve the next overlapping partner with a
+//! higher index, until there is none". The all-pairs code finds that partner by scanning
+//! every body; with the grid (`GRID = true`) the same read-only test runs only on the
+//! bodies the grid returns near the body, and the lowest index wins: the same partner, the
+//! same arithmetic, the same bits. Every body a pass moves is re-linked in the grid at once.
 
-use crate::world::World;
+use crate::world::{World, QUERY_MARGIN};
 
 /// Iterations of each phase (early exit once no overlap is found).
 const ITERATIONS: usize = 12;
@@ -88,18 +95,25 @@ impl World {
         }
     }
 
-    fn shift_robot(&mut self, i: usize, sx: f64, sy: f64) {
+    fn shift_robot<const GRID: bool>(&mut self, i: usize, sx: f64, sy: f64) {
         let r = &mut self.robots[i];
         r.x += sx;
         r.y += sy;
+        if GRID {
+            self.robot_grid.update(i, r.x, r.y);
+        }
         if let Some(k) = r.held {
-            self.objects[k].x += sx;
-            self.objects[k].y += sy;
+            let o = &mut self.objects[k];
+            o.x += sx;
+            o.y += sy;
+            if GRID {
+                self.object_grid.update(k, o.x, o.y);
+            }
         }
     }
 
     /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
-    fn robot_walls(&mut self, i: usize) -> bool {
+    fn robot_walls<const GRID: bool>(&mut self, i: usize) -> bool {
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let (parts, n) = self.parts(i);
         let (rx, ry) = (self.robots[i].x, self.robots[i].y);
@@ -114,7 +128,7 @@ impl World {
             }
         }
         if sx != 0.0 || sy != 0.0 {
-            self.shift_robot(i, sx, sy);
+            self.shift_robot::<GRID>(i, sx, sy);
             true
         } else {
             false
@@ -122,7 +136,7 @@ impl World {
     }
 
     /// Separates robots `i` and `j`, half each; returns whether they overlapped.
-    fn robot_robot(&mut self, i: usize, j: usize) -> bool {
+    fn robot_robot<const GRID: bool>(&mut self, i: usize, j: usize) -> bool {
         let (pi, ni) = self.parts(i);
         let (pj, nj) = self.parts(j);
         let mut any = false;
@@ -133,13 +147,41 @@ impl World {
                     overlap(ri.x + a.dx, ri.y + a.dy, a.r, rj.x + b.dx, rj.y + b.dy, b.r)
                 {
                     let h = 0.5 * depth;
-                    self.shift_robot(i, -nx * h, -ny * h);
-                    self.shift_robot(j, nx * h, ny * h);
+                    self.shift_robot::<GRID>(i, -nx * h, -ny * h);
+                    self.shift_robot::<GRID>(j, nx * h, ny * h);
                     any = true;
                 }
             }
         }
         any
+    }
+
+    /// Whether `robot_robot(i, j)` would move anything: some circle of one overlaps some
+    /// circle of the other (the test of `overlap`, on the same numbers).
+    #[inline]
+    fn robots_overlap(&self, i: usize, j: usize) -> bool {
+        let (pi, ni) = self.parts(i);
+        let (pj, nj) = self.parts(j);
+        let (ri, rj) = (&self.robots[i], &self.robots[j]);
+        pi[..ni].iter().any(|a| {
+            pj[..nj].iter().any(|b| {
+                overlap(ri.x + a.dx, ri.y + a.dy, a.r, rj.x + b.dx, rj.y + b.dy, b.r).is_some()
+            })
+        })
+    }
+
+    /// The lowest robot index from `from` on whose shape overlaps robot `i`'s (grid).
+    #[inline]
+    fn next_overlapping_robot(&self, i: usize, from: usize) -> Option<usize> {
+        let r = &self.robots[i];
+        let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
+        let mut best: Option<usize> = None;
+        self.robot_grid.for_each_near(r.x, r.y, half, |j| {
+            if j >= from && best.is_none_or(|b| j < b) && self.robots_overlap(i, j) {
+                best = Some(j);
+            }
+        });
+        best
     }
 
     /// Free objects against robot `i`, in index order: each object moves (`push`) or the
@@ -149,11 +191,11 @@ impl World {
     /// robot's shape is recomputed only after the robot moved (it is a function of the
     /// robot's and its held object's positions), so every test sees the numbers a fresh
     /// computation would.
-    fn robot_objects(&mut self, i: usize, push: bool) -> bool {
+    fn robot_objects<const GRID: bool>(&mut self, i: usize, push: bool) -> bool {
         let ro = self.cfg.arena.object_radius;
         let mut any = false;
         let mut k = 0;
-        while let Some(hit) = self.next_overlapping_object(i, k) {
+        while let Some(hit) = self.next_overlapping_object::<GRID>(i, k) {
             let (parts, n) = self.parts(i);
             for p in &parts[..n] {
                 let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
@@ -163,9 +205,13 @@ impl World {
                         let o = &mut self.objects[hit];
                         o.x += nx * depth;
                         o.y += ny * depth;
+                        if GRID {
+                            let (ox, oy) = (o.x, o.y);
+                            self.object_grid.update(hit, ox, oy);
+                        }
                         self.dirty[hit] = true;
                     } else {
-                        self.shift_robot(i, -nx * depth, -ny * depth);
+                        self.shift_robot::<GRID>(i, -nx * depth, -ny * depth);
                     }
                     any = true;
                 }
@@ -177,7 +223,7 @@ impl World {
 
     /// The first free object from index `from` on that overlaps a circle of robot `i`.
     #[inline]
-    fn next_overlapping_object(&self, i: usize, from: usize) -> Option<usize> {
+    fn next_overlapping_object<const GRID: bool>(&self, i: usize, from: usize) -> Option<usize> {
         let ro = self.cfg.arena.object_radius;
         let (parts, n) = self.parts(i);
         let (x, y) = (self.robots[i].x, self.robots[i].y);
@@ -188,6 +234,24 @@ impl World {
             *c = (x + p.dx, y + p.dy, rr * rr);
         }
         let circles = &circles[..n];
+        if GRID {
+            let half = self.robot_extent() + ro + QUERY_MARGIN;
+            let mut best: Option<usize> = None;
+            self.object_grid.for_each_near(x, y, half, |k| {
+                if k >= from && best.is_none_or(|b| k < b) {
+                    let o = &self.objects[k];
+                    if o.held_by.is_none()
+                        && circles.iter().any(|&(cx, cy, rr2)| {
+                            let (dx, dy) = (o.x - cx, o.y - cy);
+                            !(dx * dx + dy * dy >= rr2)
+                        })
+                    {
+                        best = Some(k);
+                    }
+                }
+            });
+            return best;
+        }
         self.objects
             .get(from..)?
             .iter()
@@ -201,7 +265,26 @@ impl World {
             .map(|j| from + j)
     }
 
-    fn objects_pass(&mut self) -> bool {
+    /// The lowest free object index from `from` on that overlaps free object `a`, where
+    /// one of the two moved (grid; the test of `objects_pass`).
+    #[inline]
+    fn next_overlapping_pair(&self, a: usize, from: usize, rr2: f64) -> Option<usize> {
+        let (oa, da) = (&self.objects[a], self.dirty[a]);
+        let half = 2.0 * self.cfg.arena.object_radius + QUERY_MARGIN;
+        let mut best: Option<usize> = None;
+        self.object_grid.for_each_near(oa.x, oa.y, half, |b| {
+            if b >= from && best.is_none_or(|k| b < k) {
+                let ob = &self.objects[b];
+                let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
+                if ob.held_by.is_none() && (da || self.dirty[b]) && !(dx * dx + dy * dy >= rr2) {
+                    best = Some(b);
+                }
+            }
+        });
+        best
+    }
+
+    fn objects_pass<const GRID: bool>(&mut self) -> bool {
         if !self.dirty.contains(&true) {
             return false;
         }
@@ -216,7 +299,9 @@ impl World {
             }
             let mut from = a + 1;
             // Read-only scan for the next pair to separate (the test of `overlap`).
-            while let Some(b) = {
+            while let Some(b) = if GRID {
+                self.next_overlapping_pair(a, from, rr2)
+            } else {
                 let (oa, da) = (&self.objects[a], self.dirty[a]);
                 self.objects[from..]
                     .iter()
@@ -234,6 +319,12 @@ impl World {
                     self.objects[a].y -= ny * h;
                     self.objects[b].x += nx * h;
                     self.objects[b].y += ny * h;
+                    if GRID {
+                        let (oa, ob) = (&self.objects[a], &self.objects[b]);
+                        let (ax, ay, bx, by) = (oa.x, oa.y, ob.x, ob.y);
+                        self.object_grid.update(a, ax, ay);
+                        self.object_grid.update(b, bx, by);
+                    }
                     self.dirty[a] = true;
                     self.dirty[b] = true;
                     any = true;
@@ -241,40 +332,52 @@ impl World {
                 from = b + 1;
             }
         }
-        for (o, _) in self
+        for (k, (o, _)) in self
             .objects
             .iter_mut()
             .zip(&self.dirty)
-            .filter(|(o, d)| **d && o.held_by.is_none())
+            .enumerate()
+            .filter(|(_, (o, d))| **d && o.held_by.is_none())
         {
             let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
             if sx != 0.0 || sy != 0.0 {
                 o.x += sx;
                 o.y += sy;
+                if GRID {
+                    self.object_grid.update(k, o.x, o.y);
+                }
                 any = true;
             }
         }
         any
     }
 
-    fn robots_pass(&mut self, push_objects: bool) -> bool {
+    fn robots_pass<const GRID: bool>(&mut self, push_objects: bool) -> bool {
         let mut any = false;
         let n = self.robots.len();
         for i in 0..n {
-            any |= self.robot_walls(i);
+            any |= self.robot_walls::<GRID>(i);
         }
         let mut pushed = false;
         for i in 0..n {
-            for j in i + 1..n {
-                pushed |= self.robot_robot(i, j);
+            if GRID {
+                let mut from = i + 1;
+                while let Some(j) = self.next_overlapping_robot(i, from) {
+                    pushed |= self.robot_robot::<GRID>(i, j);
+                    from = j + 1;
+                }
+            } else {
+                for j in i + 1..n {
+                    pushed |= self.robot_robot::<GRID>(i, j);
+                }
             }
         }
         for i in 0..n {
-            pushed |= self.robot_objects(i, push_objects);
+            pushed |= self.robot_objects::<GRID>(i, push_objects);
         }
         if pushed {
             for i in 0..n {
-                self.robot_walls(i);
+                self.robot_walls::<GRID>(i);
             }
         }
         any | pushed
@@ -283,21 +386,27 @@ impl World {
     /// Resolves all overlaps (see the module docs). Object pairs are checked only when one
     /// of the two moved since the last resolution.
     pub(crate) fn resolve_contacts(&mut self) {
-        self.resolve_phases();
+        if self.uses_grid() {
+            self.sync_grids();
+            self.resolve_phases::<true>();
+        } else {
+            self.grid_stale = true;
+            self.resolve_phases::<false>();
+        }
         self.dirty.iter_mut().for_each(|d| *d = false);
     }
 
-    fn resolve_phases(&mut self) {
+    fn resolve_phases<const GRID: bool>(&mut self) {
         for _ in 0..ITERATIONS {
-            let robots = self.robots_pass(true);
-            let objects = self.objects_pass();
+            let robots = self.robots_pass::<GRID>(true);
+            let objects = self.objects_pass::<GRID>();
             if !robots && !objects {
                 return;
             }
         }
         for _ in 0..BLOCK_ITERATIONS {
-            let objects = self.objects_pass();
-            let robots = self.robots_pass(false);
+            let objects = self.objects_pass::<GRID>();
+            let robots = self.robots_pass::<GRID>(false);
             if !robots && !objects {
                 return;
             }

@@ -25,6 +25,7 @@
 
 pub mod arena;
 mod contacts;
+mod grid;
 mod noise;
 pub mod params;
 pub mod placement;
@@ -32,6 +33,7 @@ pub mod sensors;
 pub mod world;
 
 pub use arena::Area;
+pub use grid::{BroadPhase, GRID_MIN_BODIES};
 pub use params::{ArenaParams, ConfigError, RobotParams, SensorParams, WorldConfig};
 pub use placement::PlacementError;
 pub use sensors::N_INPUTS;

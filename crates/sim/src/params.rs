@@ -59,6 +59,20 @@ impl Default for ArenaParams {
     }
 }
 
+impl ArenaParams {
+    /// The same arena `width` m wide (along y): areas unchanged, the lights' y
+    /// coordinates scaled with the width, so they stay spread over the nest wall the same
+    /// way. Used to keep the density constant when the number of robots grows.
+    pub fn with_width(mut self, width: f64) -> Self {
+        let scale = width / self.width;
+        for l in &mut self.lights {
+            l[1] *= scale;
+        }
+        self.width = width;
+        self
+    }
+}
+
 /// The TurtleBot-4-like differential-drive robot.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]

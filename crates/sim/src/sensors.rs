@@ -15,7 +15,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
 use crate::arena::{ray_to_circle, ray_to_walls};
 use crate::noise;
-use crate::world::{wrap_angle, World};
+use crate::world::{wrap_angle, World, QUERY_MARGIN};
 
 /// Number of network inputs.
 pub const N_INPUTS: usize = 21;
@@ -101,39 +101,85 @@ impl World {
         sd * noise::standard_normal(&mut self.rng)
     }
 
+    /// Calls `f` with (x, y, radius) of every other robot and every object not held by
+    /// `robot` whose centre is close enough for an IR ray to reach it — scanning every
+    /// body, or only the grid's candidates (the same bodies pass the same test).
+    #[inline(always)]
+    fn ir_candidates(&self, robot: usize, grid: bool, mut f: impl FnMut(f64, f64, f64)) {
+        let me = &self.robots[robot];
+        let rr = self.cfg.robot.radius;
+        let ro = self.cfg.arena.object_radius;
+        let reach = rr + self.cfg.sensors.ir_range;
+        let mut consider = |x: f64, y: f64, r: f64| {
+            let (dx, dy) = (x - me.x, y - me.y);
+            let lim = reach + r;
+            if dx * dx + dy * dy < lim * lim {
+                f(x, y, r);
+            }
+        };
+        if grid {
+            let m = QUERY_MARGIN;
+            self.robot_grid
+                .for_each_near(me.x, me.y, reach + rr + m, |j| {
+                    if j != robot {
+                        consider(self.robots[j].x, self.robots[j].y, rr);
+                    }
+                });
+            self.object_grid
+                .for_each_near(me.x, me.y, reach + ro + m, |k| {
+                    let o = &self.objects[k];
+                    if o.held_by != Some(robot) {
+                        consider(o.x, o.y, ro);
+                    }
+                });
+        } else {
+            for (j, other) in self.robots.iter().enumerate() {
+                if j != robot {
+                    consider(other.x, other.y, rr);
+                }
+            }
+            for o in &self.objects {
+                if o.held_by != Some(robot) {
+                    consider(o.x, o.y, ro);
+                }
+            }
+        }
+    }
+
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let grid = self.uses_grid();
+        if grid {
+            self.ensure_grids();
+        }
         let cfg = &self.cfg;
         let me = &self.robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
-        let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         // Only bodies within reach of some ray can be hit: gather them once.
         let reach = rr + range;
         let mut near = [(0.0, 0.0, 0.0); 16];
         let mut n_near = 0;
-        let mut consider = |x: f64, y: f64, r: f64| {
-            let (dx, dy) = (x - me.x, y - me.y);
-            let lim = reach + r;
-            if dx * dx + dy * dy < lim * lim {
-                if n_near < near.len() {
-                    near[n_near] = (x, y, r);
-                }
-                n_near += 1;
+        self.ir_candidates(robot, grid, |x, y, r| {
+            if n_near < near.len() {
+                near[n_near] = (x, y, r);
             }
+            n_near += 1;
+        });
+        // A crowded scene (more than 16 bodies in reach): gather them all on the heap.
+        let crowded: Vec<(f64, f64, f64)> = if n_near > near.len() {
+            let mut v = Vec::with_capacity(n_near);
+            self.ir_candidates(robot, grid, |x, y, r| v.push((x, y, r)));
+            v
+        } else {
+            Vec::new()
         };
-        for (j, other) in self.robots.iter().enumerate() {
-            if j != robot {
-                consider(other.x, other.y, rr);
-            }
-        }
-        for o in &self.objects {
-            if o.held_by != Some(robot) {
-                consider(o.x, o.y, ro);
-            }
-        }
-        let overflow = n_near > near.len();
+        let bodies = if n_near > near.len() {
+            &crowded[..]
+        } else {
+            &near[..n_near]
+        };
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -145,25 +191,10 @@ impl World {
             } else {
                 f64::INFINITY
             };
-            if overflow {
-                // Crowded scene: test every body.
-                for (j, other) in self.robots.iter().enumerate() {
-                    if j != robot {
-                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
-                            best = best.min(t);
-                        }
-                    }
-                }
-                for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
-                        best = best.min(t);
-                    }
-                }
-            } else {
-                for &(x, y, r) in &near[..n_near] {
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
-                        best = best.min(t);
-                    }
+            // The nearest hit: a minimum, so the order of the bodies does not matter.
+            for &(x, y, r) in bodies {
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
+                    best = best.min(t);
                 }
             }
             out[IR + k] = if best <= range {
@@ -181,6 +212,10 @@ impl World {
     }
 
     fn read_lidar(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let grid = self.uses_grid();
+        if grid {
+            self.ensure_grids();
+        }
         let cfg = &self.cfg;
         let me = &self.robots[robot];
         let cap = cfg.sensors.lidar_range;
@@ -229,25 +264,32 @@ impl World {
         if me.y < cap {
             wall(me.y, neg(ey), ex); // n = −y
         }
-        for (j, other) in self.robots.iter().enumerate() {
+        // Other robots within range: per sector the minimum, so their order does not
+        // matter (all robots, or the grid's candidates).
+        let rr = cfg.robot.radius;
+        let mut robot_in_sectors = |j: usize| {
             if j == robot {
-                continue;
+                return;
             }
+            let other = &self.robots[j];
             let dx = other.x - me.x;
             let dy = other.y - me.y;
             let dist = dx.hypot(dy);
-            if dist - cfg.robot.radius >= cap {
-                continue;
+            if dist - rr >= cap {
+                return;
             }
             let bearing = dy.atan2(dx) - me.theta;
             for (sector, b) in best.iter_mut().enumerate() {
                 let centre = sector as f64 * (PI / 4.0);
-                *b = b.min(sector_circle(
-                    dist,
-                    wrap_angle(bearing - centre),
-                    cfg.robot.radius,
-                ));
+                *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
             }
+        };
+        if grid {
+            let half = cap + rr + QUERY_MARGIN;
+            self.robot_grid
+                .for_each_near(me.x, me.y, half, &mut robot_in_sectors);
+        } else {
+            (0..self.robots.len()).for_each(robot_in_sectors);
         }
         for (k, b) in best.iter().enumerate() {
             out[LIDAR + k] = b.min(cap) / cap;

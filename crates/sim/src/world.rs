@@ -9,6 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
+use crate::grid::{BroadPhase, Grid, GRID_MIN_BODIES};
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
 
@@ -145,7 +146,20 @@ pub struct World {
     pub(crate) dirty: Vec<bool>,
     /// Scratch: object abscissae after free sliding, before the sub-step's contacts.
     pub(crate) x_before: Vec<f64>,
+    /// Which broad phase to use.
+    pub(crate) broad_phase: BroadPhase,
+    /// Robots by the grid cell of their centre (kept current while the grid is in use).
+    pub(crate) robot_grid: Grid,
+    /// Objects, free and held, by the grid cell of their centre.
+    pub(crate) object_grid: Grid,
+    /// The grids do not reflect the bodies (never built, bodies added, or a step ran
+    /// without them): rebuilt before the next use.
+    pub(crate) grid_stale: bool,
 }
+
+/// Slack added to every grid query, m: far larger than the rounding of the coordinates,
+/// so a body that passes a test of the all-pairs code is always among the candidates.
+pub(crate) const QUERY_MARGIN: f64 = 1e-6;
 
 #[inline]
 pub(crate) fn wrap_angle(a: f64) -> f64 {
@@ -200,6 +214,88 @@ impl World {
             rng: NoiseRng::seed_from_u64(noise_seed),
             x_before: Vec::new(),
             dirty: Vec::new(),
+            broad_phase: BroadPhase::Auto,
+            robot_grid: Grid::default(),
+            object_grid: Grid::default(),
+            grid_stale: true,
+        }
+    }
+
+    /// Chooses the broad phase (default [`BroadPhase::Auto`]). Results do not depend on
+    /// it, only the speed does.
+    pub fn set_broad_phase(&mut self, broad_phase: BroadPhase) {
+        self.broad_phase = broad_phase;
+        self.grid_stale = true;
+    }
+
+    /// The broad phase chosen with [`World::set_broad_phase`].
+    pub fn broad_phase(&self) -> BroadPhase {
+        self.broad_phase
+    }
+
+    /// Whether contacts, sensors and grasping use the grids now.
+    #[inline]
+    pub fn uses_grid(&self) -> bool {
+        match self.broad_phase {
+            BroadPhase::Auto => self.robots.len() + self.objects.len() >= GRID_MIN_BODIES,
+            BroadPhase::AllPairs => false,
+            BroadPhase::Grid => true,
+        }
+    }
+
+    /// Largest distance from a robot's centre to the edge of its shape (with a held
+    /// object), m.
+    #[inline]
+    pub(crate) fn robot_extent(&self) -> f64 {
+        self.cfg
+            .robot
+            .radius
+            .max(self.cfg.hold_distance + self.cfg.arena.object_radius)
+    }
+
+    /// Builds both grids from the current positions.
+    fn rebuild_grids(&mut self) {
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+        let ext = self.robot_extent();
+        let ro = self.cfg.arena.object_radius;
+        // Robot cells fit a robot–robot contact query in at most 3 × 3 cells; object cells
+        // a robot–object one.
+        self.robot_grid = Grid::new(2.0 * ext, lx, ly);
+        self.object_grid = Grid::new(ext + ro, lx, ly);
+        self.robot_grid
+            .rebuild(self.robots.iter().map(|r| (r.x, r.y)));
+        self.object_grid
+            .rebuild(self.objects.iter().map(|o| (o.x, o.y)));
+        self.grid_stale = false;
+    }
+
+    /// Makes sure the grids exist and hold every body (they are kept current by the code
+    /// that moves bodies between uses).
+    #[inline]
+    pub(crate) fn ensure_grids(&mut self) {
+        if self.grid_stale
+            || self.robot_grid.len() != self.robots.len()
+            || self.object_grid.len() != self.objects.len()
+        {
+            self.rebuild_grids();
+        }
+    }
+
+    /// Brings the grids up to date with the current positions (after the kinematic part
+    /// of a sub-step moved every body).
+    pub(crate) fn sync_grids(&mut self) {
+        if self.grid_stale
+            || self.robot_grid.len() != self.robots.len()
+            || self.object_grid.len() != self.objects.len()
+        {
+            self.rebuild_grids();
+            return;
+        }
+        for (i, r) in self.robots.iter().enumerate() {
+            self.robot_grid.update(i, r.x, r.y);
+        }
+        for (k, o) in self.objects.iter().enumerate() {
+            self.object_grid.update(k, o.x, o.y);
         }
     }
 
@@ -353,6 +449,10 @@ impl World {
     /// Release then pick, at the end of a control step. Returns whether an object was
     /// picked (it snaps to the front of its robot, so contacts must be resolved again).
     fn update_grasps(&mut self) -> bool {
+        let grid = self.uses_grid();
+        if grid {
+            self.ensure_grids();
+        }
         let a = &self.cfg.arena;
         let hold = self.cfg.hold_distance;
         let pick2 = self.cfg.pick_distance * self.cfg.pick_distance;
@@ -370,18 +470,28 @@ impl World {
             let r = &self.robots[i];
             let (c, s) = r.heading;
             let mut best: Option<(f64, usize)> = None;
-            for (k, o) in self.objects.iter().enumerate() {
+            // Among the pickable objects the nearest, the lowest index on a tie.
+            let mut consider = |k: usize, o: &Object| {
                 if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
-                    continue;
+                    return;
                 }
                 let dx = o.x - r.x;
                 let dy = o.y - r.y;
                 let d2 = dx * dx + dy * dy;
                 if d2 > pick2 || dx * c + dy * s < 0.0 {
-                    continue;
+                    return;
                 }
-                if best.is_none_or(|(b, _)| d2 < b) {
+                if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
                     best = Some((d2, k));
+                }
+            };
+            if grid {
+                let half = self.cfg.pick_distance + QUERY_MARGIN;
+                self.object_grid
+                    .for_each_near(r.x, r.y, half, |k| consider(k, &self.objects[k]));
+            } else {
+                for (k, o) in self.objects.iter().enumerate() {
+                    consider(k, o);
                 }
             }
             if let Some((_, k)) = best {
@@ -391,6 +501,10 @@ impl World {
                 o.y = ry + hold * s;
                 o.slide_speed = 0.0;
                 o.held_by = Some(i);
+                let (ox, oy) = (o.x, o.y);
+                if grid {
+                    self.object_grid.update(k, ox, oy);
+                }
                 self.robots[i].held = Some(k);
                 picked = true;
             }

@@ -25,11 +25,38 @@ pub struct Args {
     /// Configuration file (default: the embedded defaults).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Measure swarms of these sizes instead (comma-separated robot counts, e.g.
+    /// 1,2,10,100,1000): µs per robot-step and real-time factor at constant density.
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    robots: Vec<u64>,
+    /// With --robots: arena width per robot, m (2.0 makes 2 robots the default 4 m arena).
+    #[arg(long, default_value_t = 2.0, requires = "robots")]
+    width_per_robot: f64,
+    /// With --robots: objects in the source per robot (3.5: 7 for 2 robots).
+    #[arg(long, default_value_t = 3.5, requires = "robots")]
+    objects_per_robot: f64,
+    /// With --robots: the simulator's broad phase.
+    #[arg(long, value_enum, default_value_t = BroadPhaseArg::Auto, requires = "robots")]
+    broad_phase: BroadPhaseArg,
+}
+
+/// `--broad-phase`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum BroadPhaseArg {
+    /// The grid from a few dozen bodies on, all pairs below.
+    Auto,
+    /// Every pair of bodies.
+    AllPairs,
+    /// Always the grid.
+    Grid,
 }
 
 pub fn run(a: Args) -> Result<()> {
     let setup = experiment::load_setup(a.config.as_deref())?;
     let episodes = a.episodes.map(|n| n as usize);
+    if !a.robots.is_empty() {
+        return swarms(&a, &setup, episodes);
+    }
     let cases = [
         bench::single(&setup, a.seconds, episodes),
         bench::team(&setup, a.seconds, episodes),
@@ -76,6 +103,88 @@ pub fn run(a: Args) -> Result<()> {
                 setup.ea.population,
                 setup.ea.generations,
                 100.0 * one / (2.0 * two)
+            );
+        }
+    }
+    Ok(())
+}
+
+/// `--robots`: one line (or JSON object) per swarm size.
+fn swarms(a: &Args, setup: &experiment::Setup, episodes: Option<usize>) -> Result<()> {
+    for (flag, v) in [
+        ("--width-per-robot", a.width_per_robot),
+        ("--objects-per-robot", a.objects_per_robot),
+    ] {
+        if !(v.is_finite() && v >= 0.0) || (flag == "--width-per-robot" && v <= 0.0) {
+            anyhow::bail!("{flag} must be a finite number > 0 (objects: ≥ 0), got {v}");
+        }
+    }
+    let density = bench::Density {
+        width_per_robot: a.width_per_robot,
+        objects_per_robot: a.objects_per_robot,
+        broad_phase: match a.broad_phase {
+            BroadPhaseArg::Auto => sim::BroadPhase::Auto,
+            BroadPhaseArg::AllPairs => sim::BroadPhase::AllPairs,
+            BroadPhaseArg::Grid => sim::BroadPhase::Grid,
+        },
+    };
+    // Weighted by robots (the work grows with N); hidden when stderr is not a terminal.
+    let bar = indicatif::ProgressBar::new(a.robots.iter().sum());
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{prefix:>16} [{bar:30.cyan/blue}] {msg} [{elapsed_precise}]",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix("bench swarms");
+    let mut cases = Vec::new();
+    for &n in &a.robots {
+        bar.set_message(format!("{n} robots"));
+        cases.push(bench::swarm(
+            setup, n as usize, density, a.seconds, episodes,
+        )?);
+        bar.inc(n);
+    }
+    bar.finish_and_clear();
+    let base = cases
+        .iter()
+        .find(|c| c.robots == 2)
+        .map(|c| c.us_per_robot_step());
+    if a.json {
+        let list: Vec<_> = cases
+            .iter()
+            .map(|c| {
+                let mut v = c.json();
+                v["ratio_to_2_robots"] = base.map(|b| c.us_per_robot_step() / b).into();
+                v
+            })
+            .collect();
+        let obj = serde_json::json!({
+            "width_per_robot_m": a.width_per_robot,
+            "objects_per_robot": a.objects_per_robot,
+            "swarms": list,
+        });
+        println!("{}", serde_json::to_string_pretty(&obj).context("json")?);
+    } else {
+        println!(
+            "robots  objects  arena m        episodes  µs/robot-step  CPU µs/robot-step  real-time factor  ratio to N=2"
+        );
+        for c in &cases {
+            let cpu = c
+                .cpu_us_per_robot_step()
+                .map_or("-".to_string(), |s| format!("{s:.3}"));
+            let ratio = base.map_or("-".to_string(), |b| {
+                format!("{:.2}", c.us_per_robot_step() / b)
+            });
+            println!(
+                "{:>6}  {:>7}  {:>13}  {:>8}  {:>13.3}  {cpu:>17}  {:>16.0}  {ratio:>12}",
+                c.robots,
+                c.objects,
+                format!("{} × {}", setup.world.arena().length, c.width_m),
+                c.episodes,
+                c.us_per_robot_step(),
+                c.realtime_factor(),
             );
         }
     }
