@@ -99,17 +99,50 @@ impl World {
         let r = &mut self.robots[i];
         r.x += sx;
         r.y += sy;
-        if GRID {
-            self.robot_grid.update(i, r.x, r.y);
-        }
         if let Some(k) = r.held {
-            let o = &mut self.objects[k];
-            o.x += sx;
-            o.y += sy;
-            if GRID {
-                self.object_grid.update(k, o.x, o.y);
-            }
+            self.objects[k].x += sx;
+            self.objects[k].y += sy;
         }
+        if GRID {
+            self.robot_moved(i);
+        }
+    }
+
+    /// Robot `i` (and its held object) moved: re-link them in the grids and wake the
+    /// checks it can affect — its own walls and robot–object checks, and the robot–robot
+    /// checks of every robot near where it is now.
+    pub(crate) fn robot_moved(&mut self, i: usize) {
+        let r = &self.robots[i];
+        self.robot_grid.update(i, r.x, r.y);
+        if let Some(k) = r.held {
+            let o = &self.objects[k];
+            self.object_grid.update(k, o.x, o.y);
+        }
+        self.wake.walls.insert(i);
+        self.wake.robot_objects.insert(i);
+        let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
+        let wake = &mut self.wake.robots;
+        self.robot_grid
+            .for_each_near(r.x, r.y, half, |j| wake.insert(j));
+    }
+
+    /// Free object `k` moved: re-link it and wake its walls check, the object–object
+    /// checks of the objects near it (itself included) and the robot–object checks of the
+    /// robots near it.
+    pub(crate) fn object_moved(&mut self, k: usize) {
+        let o = &self.objects[k];
+        let (x, y) = (o.x, o.y);
+        self.object_grid.update(k, x, y);
+        self.wake.object_walls.insert(k);
+        self.wake.any_dirty = true;
+        let ro = self.cfg.arena.object_radius;
+        let half = self.robot_extent() + ro + QUERY_MARGIN;
+        let wake = &mut self.wake.robot_objects;
+        self.robot_grid
+            .for_each_near(x, y, half, |i| wake.insert(i));
+        let wake = &mut self.wake.pairs;
+        self.object_grid
+            .for_each_near(x, y, 2.0 * ro + QUERY_MARGIN, |b| wake.insert(b));
     }
 
     /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
@@ -205,11 +238,10 @@ impl World {
                         let o = &mut self.objects[hit];
                         o.x += nx * depth;
                         o.y += ny * depth;
-                        if GRID {
-                            let (ox, oy) = (o.x, o.y);
-                            self.object_grid.update(hit, ox, oy);
-                        }
                         self.dirty[hit] = true;
+                        if GRID {
+                            self.object_moved(hit);
+                        }
                     } else {
                         self.shift_robot::<GRID>(i, -nx * depth, -ny * depth);
                     }
@@ -284,7 +316,61 @@ impl World {
         best
     }
 
+    /// `objects_pass` over the woken objects only (grid).
+    fn objects_pass_woken(&mut self) -> bool {
+        if !self.wake.any_dirty {
+            return false;
+        }
+        let ro = self.cfg.arena.object_radius;
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+        let rr2 = (ro + ro) * (ro + ro);
+        let mut any = false;
+        let mut from = 0;
+        while let Some(a) = self.wake.pairs.take_from(from) {
+            from = a + 1;
+            if self.objects[a].held_by.is_some() {
+                continue;
+            }
+            let mut next = a + 1;
+            while let Some(b) = self.next_overlapping_pair(a, next, rr2) {
+                let (oa, ob) = (&self.objects[a], &self.objects[b]);
+                if let Some((nx, ny, depth)) = overlap(oa.x, oa.y, ro, ob.x, ob.y, ro) {
+                    let h = 0.5 * depth;
+                    self.objects[a].x -= nx * h;
+                    self.objects[a].y -= ny * h;
+                    self.objects[b].x += nx * h;
+                    self.objects[b].y += ny * h;
+                    self.dirty[a] = true;
+                    self.dirty[b] = true;
+                    self.object_moved(a);
+                    self.object_moved(b);
+                    any = true;
+                }
+                next = b + 1;
+            }
+        }
+        let mut from = 0;
+        while let Some(k) = self.wake.object_walls.take_from(from) {
+            from = k + 1;
+            let o = &mut self.objects[k];
+            if !self.dirty[k] || o.held_by.is_some() {
+                continue;
+            }
+            let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
+            if sx != 0.0 || sy != 0.0 {
+                o.x += sx;
+                o.y += sy;
+                self.object_moved(k);
+                any = true;
+            }
+        }
+        any
+    }
+
     fn objects_pass<const GRID: bool>(&mut self) -> bool {
+        if GRID {
+            return self.objects_pass_woken();
+        }
         if !self.dirty.contains(&true) {
             return false;
         }
@@ -299,9 +385,7 @@ impl World {
             }
             let mut from = a + 1;
             // Read-only scan for the next pair to separate (the test of `overlap`).
-            while let Some(b) = if GRID {
-                self.next_overlapping_pair(a, from, rr2)
-            } else {
+            while let Some(b) = {
                 let (oa, da) = (&self.objects[a], self.dirty[a]);
                 self.objects[from..]
                     .iter()
@@ -319,12 +403,6 @@ impl World {
                     self.objects[a].y -= ny * h;
                     self.objects[b].x += nx * h;
                     self.objects[b].y += ny * h;
-                    if GRID {
-                        let (oa, ob) = (&self.objects[a], &self.objects[b]);
-                        let (ax, ay, bx, by) = (oa.x, oa.y, ob.x, ob.y);
-                        self.object_grid.update(a, ax, ay);
-                        self.object_grid.update(b, bx, by);
-                    }
                     self.dirty[a] = true;
                     self.dirty[b] = true;
                     any = true;
@@ -332,27 +410,59 @@ impl World {
                 from = b + 1;
             }
         }
-        for (k, (o, _)) in self
+        for (o, _) in self
             .objects
             .iter_mut()
             .zip(&self.dirty)
-            .enumerate()
-            .filter(|(_, (o, d))| **d && o.held_by.is_none())
+            .filter(|(o, d)| **d && o.held_by.is_none())
         {
             let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
             if sx != 0.0 || sy != 0.0 {
                 o.x += sx;
                 o.y += sy;
-                if GRID {
-                    self.object_grid.update(k, o.x, o.y);
-                }
                 any = true;
             }
         }
         any
     }
 
+    /// `robots_pass` over the woken robots only (grid).
+    fn robots_pass_woken(&mut self, push_objects: bool) -> bool {
+        let mut any = false;
+        let mut from = 0;
+        while let Some(i) = self.wake.walls.take_from(from) {
+            any |= self.robot_walls::<true>(i);
+            from = i + 1;
+        }
+        let mut pushed = false;
+        let mut from = 0;
+        while let Some(i) = self.wake.robots.take_from(from) {
+            let mut next = i + 1;
+            while let Some(j) = self.next_overlapping_robot(i, next) {
+                pushed |= self.robot_robot::<true>(i, j);
+                next = j + 1;
+            }
+            from = i + 1;
+        }
+        let mut from = 0;
+        while let Some(i) = self.wake.robot_objects.take_from(from) {
+            pushed |= self.robot_objects::<true>(i, push_objects);
+            from = i + 1;
+        }
+        if pushed {
+            let mut from = 0;
+            while let Some(i) = self.wake.walls.take_from(from) {
+                self.robot_walls::<true>(i);
+                from = i + 1;
+            }
+        }
+        any | pushed
+    }
+
     fn robots_pass<const GRID: bool>(&mut self, push_objects: bool) -> bool {
+        if GRID {
+            return self.robots_pass_woken(push_objects);
+        }
         let mut any = false;
         let n = self.robots.len();
         for i in 0..n {
@@ -360,16 +470,8 @@ impl World {
         }
         let mut pushed = false;
         for i in 0..n {
-            if GRID {
-                let mut from = i + 1;
-                while let Some(j) = self.next_overlapping_robot(i, from) {
-                    pushed |= self.robot_robot::<GRID>(i, j);
-                    from = j + 1;
-                }
-            } else {
-                for j in i + 1..n {
-                    pushed |= self.robot_robot::<GRID>(i, j);
-                }
+            for j in i + 1..n {
+                pushed |= self.robot_robot::<GRID>(i, j);
             }
         }
         for i in 0..n {
@@ -387,7 +489,8 @@ impl World {
     /// of the two moved since the last resolution.
     pub(crate) fn resolve_contacts(&mut self) {
         if self.uses_grid() {
-            self.sync_grids();
+            self.ensure_grids();
+            self.wake.any_dirty = self.dirty.contains(&true);
             self.resolve_phases::<true>();
         } else {
             self.grid_stale = true;

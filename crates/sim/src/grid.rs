@@ -154,9 +154,101 @@ impl Grid {
     }
 }
 
+/// A set of body indices taken out in increasing order (a bit set): the bodies whose
+/// contact check may find something, so a pass can skip the others.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Active {
+    words: Vec<u64>,
+}
+
+impl Active {
+    /// All of 0..n.
+    pub(crate) fn fill(&mut self, n: usize) {
+        self.words.clear();
+        self.words.resize(n.div_ceil(64), u64::MAX);
+        if n % 64 != 0 {
+            *self.words.last_mut().expect("n > 0") = (1u64 << (n % 64)) - 1;
+        }
+    }
+
+    #[inline]
+    pub(crate) fn insert(&mut self, i: usize) {
+        self.words[i / 64] |= 1 << (i % 64);
+    }
+
+    /// Removes and returns the lowest member ≥ `from`.
+    #[inline]
+    pub(crate) fn take_from(&mut self, from: usize) -> Option<usize> {
+        let mut w = from / 64;
+        let mut bits = *self.words.get(w)? & (u64::MAX << (from % 64));
+        loop {
+            if bits != 0 {
+                let i = w * 64 + bits.trailing_zeros() as usize;
+                self.words[w] &= !(1 << (i % 64));
+                return Some(i);
+            }
+            w += 1;
+            bits = *self.words.get(w)?;
+        }
+    }
+}
+
+/// Per kind of contact check, the bodies whose next check may find something: every body
+/// at the start of a contact resolution; afterwards a body that moved and the bodies
+/// within reach of where it moved to. A body not in the set would find nothing (it and
+/// everything near it are where they were when its last check found nothing), so a pass
+/// that visits only the members, in index order, does exactly what a full pass does.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Wake {
+    /// Robots to keep inside the walls.
+    pub(crate) walls: Active,
+    /// Robots whose robot–robot check (partners of higher index) may find an overlap.
+    pub(crate) robots: Active,
+    /// Robots whose robot–object check may find an overlap.
+    pub(crate) robot_objects: Active,
+    /// Objects whose object–object check (partners of higher index) may find an overlap.
+    pub(crate) pairs: Active,
+    /// Objects to keep inside the walls.
+    pub(crate) object_walls: Active,
+    /// Some object moved since the contact resolution started.
+    pub(crate) any_dirty: bool,
+}
+
+impl Wake {
+    /// Everything is a candidate.
+    pub(crate) fn all(&mut self, robots: usize, objects: usize, any_dirty: bool) {
+        self.walls.fill(robots);
+        self.robots.fill(robots);
+        self.robot_objects.fill(robots);
+        self.pairs.fill(objects);
+        self.object_walls.fill(objects);
+        self.any_dirty = any_dirty;
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::Grid;
+    use super::{Active, Grid};
+
+    #[test]
+    fn active_set_gives_members_in_order() {
+        let mut a = Active::default();
+        a.fill(130);
+        let mut got = Vec::new();
+        let mut from = 0;
+        while let Some(i) = a.take_from(from) {
+            got.push(i);
+            if i == 70 {
+                a.insert(3); // below the cursor: left for the next sweep
+                a.insert(129);
+            }
+            from = i + 1;
+        }
+        assert_eq!(got, (0..130).collect::<Vec<_>>());
+        assert_eq!(a.take_from(0), Some(3));
+        assert_eq!(a.take_from(0), None);
+    }
+
     use rand::{RngExt, SeedableRng};
 
     #[test]

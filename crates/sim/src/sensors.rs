@@ -267,6 +267,7 @@ impl World {
         // Other robots within range: per sector the minimum, so their order does not
         // matter (all robots, or the grid's candidates).
         let rr = cfg.robot.radius;
+        let far2 = ((cap + rr) * (1.0 + 1e-6)).powi(2);
         let mut robot_in_sectors = |j: usize| {
             if j == robot {
                 return;
@@ -274,6 +275,10 @@ impl World {
             let other = &self.robots[j];
             let dx = other.x - me.x;
             let dy = other.y - me.y;
+            // Clearly out of range (a margin far above rounding): skip the square root.
+            if dx * dx + dy * dy > far2 {
+                return;
+            }
             let dist = dx.hypot(dy);
             if dist - rr >= cap {
                 return;

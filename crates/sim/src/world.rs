@@ -9,7 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
-use crate::grid::{BroadPhase, Grid, GRID_MIN_BODIES};
+use crate::grid::{BroadPhase, Grid, Wake, GRID_MIN_BODIES};
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
 
@@ -155,6 +155,8 @@ pub struct World {
     /// The grids do not reflect the bodies (never built, bodies added, or a step ran
     /// without them): rebuilt before the next use.
     pub(crate) grid_stale: bool,
+    /// With the grid: which contact checks of the running resolution may find something.
+    pub(crate) wake: Wake,
 }
 
 /// Slack added to every grid query, m: far larger than the rounding of the coordinates,
@@ -218,6 +220,7 @@ impl World {
             robot_grid: Grid::default(),
             object_grid: Grid::default(),
             grid_stale: true,
+            wake: Wake::default(),
         }
     }
 
@@ -258,19 +261,21 @@ impl World {
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let ext = self.robot_extent();
         let ro = self.cfg.arena.object_radius;
-        // Robot cells fit a robot–robot contact query in at most 3 × 3 cells; object cells
-        // a robot–object one.
-        self.robot_grid = Grid::new(2.0 * ext, lx, ly);
+        // Robot cells fit a robot–robot contact query and a LiDAR query in at most 3 × 3
+        // cells; object cells a robot–object one.
+        let lidar = self.cfg.sensors.lidar_range + self.cfg.robot.radius;
+        self.robot_grid = Grid::new((2.0 * ext).max(lidar), lx, ly);
         self.object_grid = Grid::new(ext + ro, lx, ly);
         self.robot_grid
             .rebuild(self.robots.iter().map(|r| (r.x, r.y)));
         self.object_grid
             .rebuild(self.objects.iter().map(|o| (o.x, o.y)));
+        self.wake.all(self.robots.len(), self.objects.len(), true);
         self.grid_stale = false;
     }
 
-    /// Makes sure the grids exist and hold every body (they are kept current by the code
-    /// that moves bodies between uses).
+    /// Makes sure the grids exist and hold every body. While the grid is in use, every
+    /// piece of code that moves a body re-links it (`robot_moved`, `object_moved`).
     #[inline]
     pub(crate) fn ensure_grids(&mut self) {
         if self.grid_stale
@@ -278,24 +283,6 @@ impl World {
             || self.object_grid.len() != self.objects.len()
         {
             self.rebuild_grids();
-        }
-    }
-
-    /// Brings the grids up to date with the current positions (after the kinematic part
-    /// of a sub-step moved every body).
-    pub(crate) fn sync_grids(&mut self) {
-        if self.grid_stale
-            || self.robot_grid.len() != self.robots.len()
-            || self.object_grid.len() != self.objects.len()
-        {
-            self.rebuild_grids();
-            return;
-        }
-        for (i, r) in self.robots.iter().enumerate() {
-            self.robot_grid.update(i, r.x, r.y);
-        }
-        for (k, o) in self.objects.iter().enumerate() {
-            self.object_grid.update(k, o.x, o.y);
         }
     }
 
@@ -343,9 +330,16 @@ impl World {
     /// command stops (command 0, 0).
     pub fn step(&mut self, commands: &[Command]) {
         let dt = self.cfg.dt;
+        let grid = self.uses_grid();
+        if grid {
+            self.ensure_grids();
+        }
         for _ in 0..self.cfg.robot.substeps {
             self.move_robots(commands, dt);
             let sliding = self.slide_objects(dt);
+            if grid {
+                self.wake_moved_by_kinematics();
+            }
             if sliding {
                 self.x_before.clear();
                 self.x_before.extend(self.objects.iter().map(|o| o.x));
@@ -394,6 +388,23 @@ impl World {
                 let o = &mut self.objects[k];
                 o.x = r.x + hold * co;
                 o.y = r.y + hold * s;
+            }
+        }
+    }
+
+    /// With the grid: re-link and wake what the kinematic part of a sub-step moved —
+    /// robots that drive or turn or carry (a carried object is re-placed from the heading),
+    /// and sliding objects (marked dirty).
+    fn wake_moved_by_kinematics(&mut self) {
+        for i in 0..self.robots.len() {
+            let r = &self.robots[i];
+            if r.v != 0.0 || r.omega != 0.0 || r.held.is_some() {
+                self.robot_moved(i);
+            }
+        }
+        for k in 0..self.objects.len() {
+            if self.dirty[k] && self.objects[k].held_by.is_none() {
+                self.object_moved(k);
             }
         }
     }
@@ -453,20 +464,24 @@ impl World {
         if grid {
             self.ensure_grids();
         }
-        let a = &self.cfg.arena;
         let hold = self.cfg.hold_distance;
         let pick2 = self.cfg.pick_distance * self.cfg.pick_distance;
         let mut picked = false;
         for i in 0..self.robots.len() {
             let role = self.robots[i].role;
             if let Some(k) = self.robots[i].held {
-                if a.area_of(self.robots[i].x) == role.drop_area() {
+                if self.cfg.arena.area_of(self.robots[i].x) == role.drop_area() {
                     self.robots[i].held = None;
                     self.objects[k].held_by = None;
                     self.objects[k].slide_speed = 0.0;
+                    if grid {
+                        // A free body again: its own checks and its neighbours' wake.
+                        self.object_moved(k);
+                    }
                 }
                 continue;
             }
+            let a = &self.cfg.arena;
             let r = &self.robots[i];
             let (c, s) = r.heading;
             let mut best: Option<(f64, usize)> = None;
@@ -501,11 +516,11 @@ impl World {
                 o.y = ry + hold * s;
                 o.slide_speed = 0.0;
                 o.held_by = Some(i);
-                let (ox, oy) = (o.x, o.y);
-                if grid {
-                    self.object_grid.update(k, ox, oy);
-                }
                 self.robots[i].held = Some(k);
+                if grid {
+                    // The robot's shape changed (re-links the held object too).
+                    self.robot_moved(i);
+                }
                 picked = true;
             }
         }
