@@ -181,7 +181,7 @@ fn swarms(a: &Args, setup: &experiment::Setup, episodes: Option<usize>) -> Resul
                 "{:>6}  {:>7}  {:>13}  {:>8}  {:>13.3}  {cpu:>17}  {:>16.0}  {ratio:>12}",
                 c.robots,
                 c.objects,
-                format!("{} × {}", setup.world.arena().length, c.width_m),
+                format!("{:.1} × {:.1}", setup.world.arena().length, c.width_m),
                 c.episodes,
                 c.us_per_robot_step(),
                 c.realtime_factor(),
