@@ -22,7 +22,7 @@ pub fn run(
     let mut out = [0.0; 2];
     for _ in 0..steps {
         for (i, (c, r)) in commands.iter_mut().zip(readings.iter_mut()).enumerate() {
-            *r = world.observe(i);
+            world.observe_into(i, r);
             controllers[i].forward(r, &mut out);
             *c = Command {
                 linear: out[0],

@@ -84,8 +84,8 @@ impl ArenaParams {
 }
 
 /// Distance along the unit ray (ox, oy) + t·(ux, uy) from a point inside the box
-/// [0, lx] × [0, ly] to its boundary.
-#[inline]
+/// [0, lx] × [0, ly] to its boundary (the reference for [`ray_to_walls_within`]).
+#[cfg(test)]
 pub(crate) fn ray_to_walls(ox: f64, oy: f64, ux: f64, uy: f64, lx: f64, ly: f64) -> f64 {
     let tx = if ux > 1e-12 {
         (lx - ox) / ux
@@ -98,6 +98,55 @@ pub(crate) fn ray_to_walls(ox: f64, oy: f64, ux: f64, uy: f64, lx: f64, ly: f64)
         (ly - oy) / uy
     } else if uy < -1e-12 {
         -oy / uy
+    } else {
+        f64::INFINITY
+    };
+    tx.min(ty).max(0.0)
+}
+
+/// [`ray_to_walls`] where only distances up to `range` matter: returns exactly the same
+/// value when that is ≤ `range`, else some value > `range` (a wall more than 2·`range`
+/// away along an axis is not divided out: rounding cannot bring its quotient to `range`).
+#[inline]
+pub(crate) fn ray_to_walls_within(
+    ox: f64,
+    oy: f64,
+    ux: f64,
+    uy: f64,
+    lx: f64,
+    ly: f64,
+    range: f64,
+) -> f64 {
+    let far = 2.0 * range;
+    let tx = if ux > 1e-12 {
+        let n = lx - ox;
+        if n > far * ux {
+            f64::INFINITY
+        } else {
+            n / ux
+        }
+    } else if ux < -1e-12 {
+        if ox > far * -ux {
+            f64::INFINITY
+        } else {
+            -ox / ux
+        }
+    } else {
+        f64::INFINITY
+    };
+    let ty = if uy > 1e-12 {
+        let n = ly - oy;
+        if n > far * uy {
+            f64::INFINITY
+        } else {
+            n / uy
+        }
+    } else if uy < -1e-12 {
+        if oy > far * -uy {
+            f64::INFINITY
+        } else {
+            -oy / uy
+        }
     } else {
         f64::INFINITY
     };
@@ -131,4 +180,43 @@ pub(crate) fn ray_to_circle(
         return None;
     }
     Some(b - disc.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn walls_within_range_equal_the_full_computation() {
+        let (lx, ly) = (7.5, 4.0);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut close = 0;
+        for _ in 0..200_000 {
+            let (ox, oy) = (rng.random_range(0.0..lx), rng.random_range(0.0..ly));
+            let a: f64 = rng.random_range(-3.2..3.2);
+            let (ux, uy) = (a.cos(), a.sin());
+            let range = rng.random_range(0.01..1.0);
+            let full = ray_to_walls(ox, oy, ux, uy, lx, ly);
+            let within = ray_to_walls_within(ox, oy, ux, uy, lx, ly, range);
+            if full <= range {
+                assert_eq!(within.to_bits(), full.to_bits(), "({ox}, {oy}) along {a}");
+                close += 1;
+            } else {
+                assert!(within > range, "({ox}, {oy}) along {a}: {within} vs {full}");
+            }
+        }
+        assert!(close > 1000, "the close case was exercised {close} times");
+        // Axis-aligned rays and rays from the walls themselves.
+        for (ox, oy, ux, uy) in [
+            (0.0, 1.0, -1.0, 0.0),
+            (7.5, 2.0, 1.0, 0.0),
+            (3.0, 0.1, 0.0, -1.0),
+        ] {
+            assert_eq!(
+                ray_to_walls_within(ox, oy, ux, uy, lx, ly, 0.2).to_bits(),
+                ray_to_walls(ox, oy, ux, uy, lx, ly).to_bits()
+            );
+        }
+    }
 }

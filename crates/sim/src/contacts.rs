@@ -284,7 +284,9 @@ impl World {
     /// of the two moved since the last resolution.
     pub(crate) fn resolve_contacts(&mut self) {
         self.resolve_phases();
-        self.dirty.iter_mut().for_each(|d| *d = false);
+        if self.dirty.contains(&true) {
+            self.dirty.fill(false);
+        }
     }
 
     fn resolve_phases(&mut self) {

@@ -13,7 +13,7 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
-use crate::arena::{ray_to_circle, ray_to_walls};
+use crate::arena::{ray_to_circle, ray_to_walls_within};
 use crate::noise;
 use crate::world::{wrap_angle, World};
 
@@ -31,6 +31,10 @@ pub const LIGHT: usize = 19;
 pub const GRASP: usize = 20;
 /// Number of LiDAR sectors (45° each).
 pub const LIDAR_SECTORS: usize = 8;
+
+/// Bodies gathered as IR candidates before a scene counts as crowded (then every body is
+/// tested against every ray).
+pub(crate) const IR_NEAR_MAX: usize = 16;
 
 /// Half-width of a LiDAR sector, rad (22.5°).
 const SECTOR_HALF: f64 = FRAC_PI_8;
@@ -81,18 +85,27 @@ impl World {
     ///
     /// # Panics
     /// If `robot` is not a robot index of this world.
+    #[inline]
     pub fn observe(&mut self, robot: usize) -> [f64; N_INPUTS] {
         let mut out = [0.0; N_INPUTS];
-        self.read_ir(robot, &mut out);
-        self.read_lidar(robot, &mut out);
-        self.read_ground(robot, &mut out);
+        self.observe_into(robot, &mut out);
+        out
+    }
+
+    /// As [`World::observe`], writing all 21 readings into `out` (no copy of the array).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        self.read_ir(robot, out);
+        self.read_lidar(robot, out);
+        self.read_ground(robot, out);
         out[LIGHT] = self.read_light(robot);
         out[GRASP] = if self.robots[robot].held.is_some() {
             1.0
         } else {
             0.0
         };
-        out
     }
 
     /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
@@ -102,38 +115,45 @@ impl World {
     }
 
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let cfg = &self.cfg;
-        let me = &self.robots[robot];
+        let World {
+            cfg,
+            robots,
+            objects,
+            ir_near: near,
+            ..
+        } = self;
+        let me = &robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
         let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
-        // Only bodies within reach of some ray can be hit: gather them once.
+        // Only bodies within reach of some ray can be hit: gather them once (up to
+        // IR_NEAR_MAX of them; beyond that every body is tested).
         let reach = rr + range;
-        let mut near = [(0.0, 0.0, 0.0); 16];
+        near.clear();
         let mut n_near = 0;
         let mut consider = |x: f64, y: f64, r: f64| {
             let (dx, dy) = (x - me.x, y - me.y);
             let lim = reach + r;
             if dx * dx + dy * dy < lim * lim {
-                if n_near < near.len() {
-                    near[n_near] = (x, y, r);
+                if n_near < IR_NEAR_MAX {
+                    near.push((x, y, r));
                 }
                 n_near += 1;
             }
         };
-        for (j, other) in self.robots.iter().enumerate() {
+        for (j, other) in robots.iter().enumerate() {
             if j != robot {
                 consider(other.x, other.y, rr);
             }
         }
-        for o in &self.objects {
+        for o in objects.iter() {
             if o.held_by != Some(robot) {
                 consider(o.x, o.y, ro);
             }
         }
-        let overflow = n_near > near.len();
+        let overflow = n_near > IR_NEAR_MAX;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -141,26 +161,26 @@ impl World {
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
             let mut best = if near_walls {
-                ray_to_walls(ox, oy, ux, uy, lx, ly)
+                ray_to_walls_within(ox, oy, ux, uy, lx, ly, range)
             } else {
                 f64::INFINITY
             };
             if overflow {
                 // Crowded scene: test every body.
-                for (j, other) in self.robots.iter().enumerate() {
+                for (j, other) in robots.iter().enumerate() {
                     if j != robot {
                         if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
                             best = best.min(t);
                         }
                     }
                 }
-                for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
+                for o in objects.iter().filter(|o| o.held_by != Some(robot)) {
                     if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
                         best = best.min(t);
                     }
                 }
             } else {
-                for &(x, y, r) in &near[..n_near] {
+                for &(x, y, r) in near.iter() {
                     if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
                         best = best.min(t);
                     }
@@ -249,8 +269,16 @@ impl World {
                 ));
             }
         }
+        // b / cap; for a power-of-two range (the default 1 m) the product with its exact
+        // reciprocal is the same number, without the division.
+        let pow2 = cap.to_bits() & ((1 << 52) - 1) == 0 && cap.is_normal();
+        let inv = 1.0 / cap;
         for (k, b) in best.iter().enumerate() {
-            out[LIDAR + k] = b.min(cap) / cap;
+            out[LIDAR + k] = if pow2 {
+                b.min(cap) * inv
+            } else {
+                b.min(cap) / cap
+            };
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {

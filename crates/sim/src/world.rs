@@ -145,6 +145,8 @@ pub struct World {
     pub(crate) dirty: Vec<bool>,
     /// Scratch: object abscissae after free sliding, before the sub-step's contacts.
     pub(crate) x_before: Vec<f64>,
+    /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
+    pub(crate) ir_near: Vec<(f64, f64, f64)>,
 }
 
 #[inline]
@@ -200,6 +202,7 @@ impl World {
             rng: NoiseRng::seed_from_u64(noise_seed),
             x_before: Vec::new(),
             dirty: Vec::new(),
+            ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
         }
     }
 
