@@ -4,6 +4,7 @@
 
 pub mod behaviour;
 pub mod config;
+pub mod env;
 pub mod episode;
 pub mod figures;
 pub mod files;
