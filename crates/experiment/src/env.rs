@@ -280,7 +280,8 @@ impl EpisodeBatch {
     }
 
     /// Steps every episode with its row of `actions`; an episode that ends writes its last
-    /// observation to `final_observations` and starts its next episode.
+    /// observation to `final_observations` and starts its next episode. Runs on the
+    /// current rayon pool; the result does not depend on its thread count.
     pub fn step<T: Send>(
         &mut self,
         actions: &[f64],
@@ -297,17 +298,51 @@ impl EpisodeBatch {
             .zip(out.truncated.par_iter_mut())
             .with_min_len(16)
             .try_for_each(|(((((e, a), obs), fin), rew), done)| {
-                let t = e.step(a);
-                *rew = t.reward;
-                *done = t.truncated;
-                if t.truncated {
-                    e.observe_into(fin, &conv);
-                    e.reset_next()?;
-                }
-                e.observe_into(obs, &conv);
-                Ok(())
+                step_one(e, a, obs, fin, rew, done, &conv)
             })
     }
+
+    /// As [`EpisodeBatch::step`], on the calling thread only (cheaper for a few episodes:
+    /// no hand-over to a thread pool). Same results.
+    pub fn step_serial<T>(
+        &mut self,
+        actions: &[f64],
+        out: BatchOutput<'_, T>,
+        conv: impl Fn(f64) -> T,
+    ) -> Result<(), PlacementError> {
+        let (ol, al) = (self.observation_len().max(1), self.action_len().max(1));
+        self.episodes
+            .iter_mut()
+            .zip(actions.chunks(al))
+            .zip(out.observations.chunks_mut(ol))
+            .zip(out.final_observations.chunks_mut(ol))
+            .zip(out.rewards.iter_mut())
+            .zip(out.truncated.iter_mut())
+            .try_for_each(|(((((e, a), obs), fin), rew), done)| {
+                step_one(e, a, obs, fin, rew, done, &conv)
+            })
+    }
+}
+
+/// One episode's step in a batch (see [`EpisodeBatch::step`]).
+fn step_one<T>(
+    e: &mut Episode,
+    actions: &[f64],
+    obs: &mut [T],
+    fin: &mut [T],
+    reward: &mut f64,
+    done: &mut bool,
+    conv: &impl Fn(f64) -> T,
+) -> Result<(), PlacementError> {
+    let t = e.step(actions);
+    *reward = t.reward;
+    *done = t.truncated;
+    if t.truncated {
+        e.observe_into(fin, conv);
+        e.reset_next()?;
+    }
+    e.observe_into(obs, conv);
+    Ok(())
 }
 
 #[cfg(test)]
@@ -381,6 +416,7 @@ mod tests {
         assert_eq!(e.max_steps(), 20);
     }
 
+    /// `threads == 0`: the serial path.
     fn run_batch(threads: usize, n: usize, steps: usize) -> (Vec<f32>, Vec<f32>, Vec<f64>) {
         let setup = short_setup();
         let mut b = EpisodeBatch::new(
@@ -388,7 +424,7 @@ mod tests {
             n,
         );
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
+            .num_threads(threads.max(1))
             .build()
             .unwrap();
         let ol = b.observation_len();
@@ -416,8 +452,12 @@ mod tests {
     }
 
     #[test]
-    fn a_batch_does_not_depend_on_the_thread_count() {
-        assert_eq!(run_batch(1, 37, 45), run_batch(3, 37, 45));
+    fn a_batch_does_not_depend_on_the_thread_count_or_the_serial_path() {
+        let one = run_batch(1, 37, 45);
+        assert_eq!(one, run_batch(3, 37, 45));
+        assert_eq!(one, run_batch(0, 37, 45));
+        // The 2 s (20-step) team episodes ended twice: final observations were written.
+        assert!(one.1.iter().any(|&v| v != 0.0));
     }
 
     #[test]

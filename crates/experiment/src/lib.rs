@@ -8,6 +8,7 @@ pub mod env;
 pub mod episode;
 pub mod figures;
 pub mod files;
+pub mod frame;
 pub mod post_eval;
 pub mod replay;
 pub mod run;

@@ -1,0 +1,487 @@
+//! `atta._atta`: the native half of the Python package — a thin shell over the Rust crates.
+//!
+//! It converts between Python/NumPy values and `experiment`'s types and releases the GIL
+//! around simulation; every model, seeding and protocol rule lives in `experiment`
+//! (`env`, `post_eval`, `study`, `frame`). The Gymnasium/PettingZoo classes are written in
+//! Python on top of these (`atta/__init__.py`).
+
+use std::path::PathBuf;
+
+use evo::Genome;
+use experiment::env::{BatchOutput, Episode, EpisodeBatch};
+use experiment::{post_eval, study, Setup};
+use numpy::{
+    PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sim::{Role, N_INPUTS};
+
+/// Loads the configuration file at `config`, or the embedded defaults.
+fn setup(config: Option<PathBuf>) -> PyResult<Setup> {
+    experiment::load_setup(config.as_deref()).map_err(|e| PyValueError::new_err(format!("{e:#}")))
+}
+
+fn role(name: &str) -> PyResult<Role> {
+    Role::ALL
+        .into_iter()
+        .find(|r| r.name() == name)
+        .ok_or_else(|| {
+            PyValueError::new_err(format!(
+                "unknown behaviour {name:?}: expected \"generalist\", \"dropper\" or \"collector\""
+            ))
+        })
+}
+
+/// A team kind: a post-evaluation name (`G`, `G1`, `D+C`, `D2+C1`; run numbers do not
+/// matter without genomes) or two role names in robot order (robot 0 starts in the nest).
+fn team_roles(name: Option<&str>, roles: Option<Vec<String>>) -> PyResult<(Role, Role)> {
+    if let Some(list) = roles {
+        return match list.as_slice() {
+            [a, b] => Ok((role(a)?, role(b)?)),
+            _ => Err(PyValueError::new_err(format!(
+                "a team is two roles (robot 0 starts in the nest, robot 1 in the source); got {} roles",
+                list.len()
+            ))),
+        };
+    }
+    let name = name.unwrap_or("G");
+    let kind: String = name.chars().filter(|c| !c.is_ascii_digit()).collect();
+    match kind.as_str() {
+        "G" => Ok((Role::Generalist, Role::Generalist)),
+        "D+C" | "C+D" => Ok((Role::Collector, Role::Dropper)),
+        _ => Err(PyValueError::new_err(format!(
+            "unknown team {name:?}: expected \"G\", \"D+C\" (run numbers such as \"D1+C2\" are accepted) or a list of two roles"
+        ))),
+    }
+}
+
+fn episode(
+    setup: &Setup,
+    behaviour: Option<&str>,
+    team: Option<(Role, Role)>,
+) -> PyResult<Episode> {
+    match (behaviour, team) {
+        (Some(b), None) => Ok(Episode::behaviour(setup, role(b)?)),
+        (None, Some(t)) => Ok(Episode::team(setup, t)),
+        _ => Err(PyValueError::new_err("give either a behaviour or a team")),
+    }
+}
+
+fn placement_error(e: sim::PlacementError) -> PyErr {
+    PyRuntimeError::new_err(format!("start placement failed: {e}"))
+}
+
+fn thread_pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(t) = threads {
+        if t == 0 {
+            return Err(PyValueError::new_err("threads must be at least 1"));
+        }
+        b = b.num_threads(t);
+    }
+    b.build()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start threads: {e}")))
+}
+
+/// One episode at a time of a behaviour or a team, stepped from Python.
+#[pyclass(module = "atta._atta")]
+struct Env {
+    episode: Episode,
+    obs: Vec<f64>,
+}
+
+#[pymethods]
+impl Env {
+    #[new]
+    #[pyo3(signature = (behaviour=None, team=None, roles=None, config=None))]
+    fn new(
+        behaviour: Option<&str>,
+        team: Option<&str>,
+        roles: Option<Vec<String>>,
+        config: Option<PathBuf>,
+    ) -> PyResult<Env> {
+        let s = setup(config)?;
+        let t = if team.is_some() || roles.is_some() {
+            Some(team_roles(team, roles)?)
+        } else {
+            None
+        };
+        let episode = episode(&s, behaviour, t)?;
+        let obs = vec![0.0; episode.robots() * N_INPUTS];
+        Ok(Env { episode, obs })
+    }
+
+    /// Starts episode `episode` of master seed `seed`; returns the first observation
+    /// (robots × 21).
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: u64,
+        episode: u64,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.episode.reset(seed, episode).map_err(placement_error)?;
+        self.observation(py)
+    }
+
+    /// Advances one control step with actions (robots × 2, flattened); returns
+    /// (observation, reward, truncated).
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, bool)> {
+        let a = actions.as_slice()?;
+        if a.len() != self.episode.robots() * 2 {
+            return Err(PyValueError::new_err(format!(
+                "expected {} action values (y1, y2 per robot), got {}",
+                self.episode.robots() * 2,
+                a.len()
+            )));
+        }
+        let t = self.episode.step(a);
+        Ok((self.observation(py)?, t.reward, t.truncated))
+    }
+
+    /// Top-down RGB frame, `width` pixels wide (height × width × 3, uint8).
+    fn render<'py>(&self, py: Python<'py>, width: u32) -> PyResult<Bound<'py, PyArray3<u8>>> {
+        let w = width.max(1);
+        let h = experiment::frame::frame_height(self.episode.world(), w);
+        let px = experiment::frame::rgb(self.episode.world(), w);
+        PyArray1::from_vec(py, px).reshape([h as usize, w as usize, 3])
+    }
+
+    /// Role names, in robot order.
+    #[getter]
+    fn roles(&self) -> Vec<&'static str> {
+        self.episode.roles().into_iter().map(Role::name).collect()
+    }
+
+    /// Control steps of a full episode.
+    #[getter]
+    fn max_steps(&self) -> u64 {
+        self.episode.max_steps()
+    }
+
+    /// Control steps done in this episode.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.episode.world().steps()
+    }
+
+    /// Objects in the score area now.
+    #[getter]
+    fn score(&self) -> usize {
+        self.episode.score()
+    }
+
+    /// Name of the score area.
+    #[getter]
+    fn score_area(&self) -> &'static str {
+        self.episode.score_area().name()
+    }
+
+    /// Objects per area (nest, cache, slope, source).
+    #[getter]
+    fn objects_per_area(&self) -> [usize; 4] {
+        self.episode.world().objects_per_area()
+    }
+
+    /// Robot poses (x m, y m, θ rad), one row per robot.
+    #[getter]
+    fn poses<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = self
+            .episode
+            .world()
+            .robots()
+            .iter()
+            .flat_map(|r| [r.x, r.y, r.theta])
+            .collect();
+        PyArray1::from_vec(py, v).reshape([self.episode.robots(), 3])
+    }
+
+    /// (master seed, episode index) of the current episode.
+    #[getter]
+    fn seed(&self) -> (u64, u64) {
+        self.episode.seed()
+    }
+}
+
+impl Env {
+    fn observation<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        self.episode.observe_into(&mut self.obs, |v| v);
+        PyArray1::from_slice(py, &self.obs).reshape([self.episode.robots(), N_INPUTS])
+    }
+}
+
+/// Batches smaller than this are stepped on the calling thread (handing a few worlds to a
+/// thread pool costs more than stepping them).
+const SERIAL_BELOW: usize = 32;
+
+/// `n` episodes stepped together in Rust (GIL released), self-resetting.
+#[pyclass(module = "atta._atta")]
+struct Batch {
+    batch: EpisodeBatch,
+    pool: rayon::ThreadPool,
+    n: usize,
+    obs: Vec<f32>,
+    final_obs: Vec<f32>,
+    rewards: Vec<f64>,
+    truncated: Vec<bool>,
+}
+
+#[pymethods]
+impl Batch {
+    #[new]
+    #[pyo3(signature = (n, behaviour=None, team=None, roles=None, config=None, threads=None))]
+    fn new(
+        n: usize,
+        behaviour: Option<&str>,
+        team: Option<&str>,
+        roles: Option<Vec<String>>,
+        config: Option<PathBuf>,
+        threads: Option<usize>,
+    ) -> PyResult<Batch> {
+        if n == 0 {
+            return Err(PyValueError::new_err("n must be at least 1"));
+        }
+        let s = setup(config)?;
+        let t = if team.is_some() || roles.is_some() {
+            Some(team_roles(team, roles)?)
+        } else {
+            None
+        };
+        let batch = EpisodeBatch::new(&episode(&s, behaviour, t)?, n);
+        let ol = batch.observation_len();
+        Ok(Batch {
+            batch,
+            pool: thread_pool(threads)?,
+            n,
+            obs: vec![0.0; n * ol],
+            final_obs: vec![0.0; n * ol],
+            rewards: vec![0.0; n],
+            truncated: vec![false; n],
+        })
+    }
+
+    /// Resets world `i` to episode 0 of master seed `seed + i`; returns the observations
+    /// (n × robots·21, float32).
+    fn reset<'py>(&mut self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let Batch {
+            batch, pool, obs, ..
+        } = self;
+        py.detach(|| pool.install(|| batch.reset(seed, obs, |v| v as f32)))
+            .map_err(placement_error)?;
+        self.observations(py)
+    }
+
+    /// Steps every world with its row of `actions` (n × robots·2); returns (observations,
+    /// rewards, truncated, final observations or None when no world ended).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<(
+        Bound<'py, PyArray2<f32>>,
+        Bound<'py, PyArray1<f64>>,
+        Bound<'py, PyArray1<bool>>,
+        Option<Bound<'py, PyArray2<f32>>>,
+    )> {
+        let al = self.batch.action_len();
+        let shape = actions.shape();
+        if shape != [self.n, al] {
+            return Err(PyValueError::new_err(format!(
+                "expected actions of shape ({}, {al}), got {shape:?}",
+                self.n
+            )));
+        }
+        let a: Vec<f64> = match actions.as_slice() {
+            Ok(s) => s.to_vec(),
+            Err(_) => actions.as_array().iter().copied().collect(),
+        };
+        let Batch {
+            batch,
+            pool,
+            obs,
+            final_obs,
+            rewards,
+            truncated,
+            ..
+        } = self;
+        let serial = self.n < SERIAL_BELOW || pool.current_num_threads() == 1;
+        py.detach(|| {
+            let out = BatchOutput {
+                observations: obs,
+                final_observations: final_obs,
+                rewards,
+                truncated,
+            };
+            if serial {
+                batch.step_serial(&a, out, |v| v as f32)
+            } else {
+                pool.install(|| batch.step(&a, out, |v| v as f32))
+            }
+        })
+        .map_err(placement_error)?;
+        let fin = if self.truncated.iter().any(|&d| d) {
+            let ol = self.batch.observation_len();
+            Some(PyArray1::from_slice(py, &self.final_obs).reshape([self.n, ol])?)
+        } else {
+            None
+        };
+        Ok((
+            self.observations(py)?,
+            PyArray1::from_slice(py, &self.rewards),
+            PyArray1::from_slice(py, &self.truncated),
+            fin,
+        ))
+    }
+
+    /// Number of worlds.
+    #[getter]
+    fn n(&self) -> usize {
+        self.n
+    }
+
+    /// Role names, in robot order.
+    #[getter]
+    fn roles(&self) -> Vec<&'static str> {
+        self.batch.episodes()[0]
+            .roles()
+            .into_iter()
+            .map(Role::name)
+            .collect()
+    }
+
+    /// Control steps of a full episode.
+    #[getter]
+    fn max_steps(&self) -> u64 {
+        self.batch.episodes()[0].max_steps()
+    }
+
+    /// Threads stepping the worlds.
+    #[getter]
+    fn threads(&self) -> usize {
+        self.pool.current_num_threads()
+    }
+}
+
+impl Batch {
+    fn observations<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        PyArray1::from_slice(py, &self.obs).reshape([self.n, self.batch.observation_len()])
+    }
+}
+
+fn genomes_from_rows(rows: &[f64], len: usize) -> PyResult<Vec<Genome>> {
+    if let Some(i) = rows.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!(
+            "gene {} of genome {} is not finite ({})",
+            i % len,
+            i / len,
+            rows[i]
+        )));
+    }
+    Ok(rows.chunks(len).map(|c| Genome(c.to_vec())).collect())
+}
+
+/// Scores of each genome (rows of `genomes`) in `trials` selection trials of its
+/// behaviour's setup, seeded as `atta evaluate` (returns genomes × trials).
+#[pyfunction]
+#[pyo3(signature = (genomes, behaviour, trials=None, seed=None, config=None, threads=None))]
+fn evaluate_batch<'py>(
+    py: Python<'py>,
+    genomes: PyReadonlyArray2<'py, f64>,
+    behaviour: &str,
+    trials: Option<usize>,
+    seed: Option<u64>,
+    config: Option<PathBuf>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let mut s = setup(config)?;
+    let r = role(behaviour)?;
+    if let Some(t) = trials {
+        if t == 0 {
+            return Err(PyValueError::new_err("trials must be at least 1"));
+        }
+        s.config.posteval.selection_trials = t;
+    }
+    let len = s.layout.genome_len();
+    let [m, cols] = [genomes.shape()[0], genomes.shape()[1]];
+    if cols != len {
+        return Err(PyValueError::new_err(format!(
+            "genomes have {cols} genes; this controller ({}) needs {len}",
+            s.layout.describe()
+        )));
+    }
+    let rows: Vec<f64> = genomes.as_array().iter().copied().collect();
+    let g = genomes_from_rows(&rows, len)?;
+    let master = seed.unwrap_or(s.config.study.seed);
+    let pool = thread_pool(threads)?;
+    let n = s.config.posteval.selection_trials;
+    let scores = py.detach(|| pool.install(|| post_eval::selection_scores(&s, r, &g, master)));
+    let flat: Vec<f64> = scores.into_iter().flatten().collect();
+    PyArray1::from_vec(py, flat).reshape([m, n])
+}
+
+/// Genes of the configured controller.
+#[pyfunction]
+#[pyo3(signature = (config=None))]
+fn genome_length(config: Option<PathBuf>) -> PyResult<usize> {
+    Ok(setup(config)?.layout.genome_len())
+}
+
+/// Parses genome text (`origin` names it in errors) as `atta evaluate` reads a genome file.
+#[pyfunction]
+#[pyo3(signature = (text, origin, config=None))]
+fn parse_genome(text: &str, origin: &str, config: Option<PathBuf>) -> PyResult<Vec<f64>> {
+    let len = setup(config)?.layout.genome_len();
+    Genome::parse(text, len).map(|g| g.0).map_err(|e| {
+        PyValueError::new_err(format!("{origin} is not a valid {len}-gene genome: {e}"))
+    })
+}
+
+/// The embedded default configuration (commented TOML, as `atta config` prints it).
+#[pyfunction]
+fn default_config() -> &'static str {
+    experiment::DEFAULT_TOML
+}
+
+/// Where a study folder keeps its tables: {"runs": [(behaviour, run, generations.csv)],
+/// "scores": posteval/scores.csv, "selection": posteval/selection.csv, "seed": seed}.
+#[pyfunction]
+fn study_files<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
+    let s = study::load(&dir).map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
+    let runs: Vec<(&str, u64, PathBuf)> = study::runs(&s)
+        .into_iter()
+        .map(|r| {
+            (
+                r.role.name(),
+                r.run,
+                study::run_dir(&dir, r.role, r.run).join("generations.csv"),
+            )
+        })
+        .collect();
+    let d = PyDict::new(py);
+    d.set_item("runs", runs)?;
+    d.set_item("scores", dir.join("posteval").join("scores.csv"))?;
+    d.set_item("selection", dir.join("posteval").join("selection.csv"))?;
+    d.set_item("seed", s.config.study.seed)?;
+    Ok(d)
+}
+
+#[pymodule]
+fn _atta(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Env>()?;
+    m.add_class::<Batch>()?;
+    m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(genome_length, m)?)?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
+    m.add_function(wrap_pyfunction!(parse_genome, m)?)?;
+    m.add_function(wrap_pyfunction!(study_files, m)?)?;
+    m.add("N_INPUTS", N_INPUTS)?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
