@@ -334,7 +334,10 @@ class VecEnv(gym.vector.VectorEnv):
         return self._shape(self._batch.reset(master)), {}
 
     def step(self, actions):
-        a = np.ascontiguousarray(actions, dtype=np.float64).reshape(self.num_envs, -1)
+        a = np.ascontiguousarray(actions, dtype=np.float64)
+        if a.shape != self.action_space.shape and a.size != np.prod(self.action_space.shape):
+            raise ValueError(f"expected actions of shape {self.action_space.shape}, got {a.shape}")
+        a = a.reshape(self.num_envs, -1)
         obs, rewards, truncated, final = self._batch.step(a)
         infos: dict = {}
         if final is not None:
@@ -345,6 +348,9 @@ class VecEnv(gym.vector.VectorEnv):
 
     def close_extras(self, **kwargs) -> None:
         pass
+
+
+gym.register(id="atta/Foraging-v0", entry_point="atta:ForagingEnv")
 
 
 def genome_length(config: Optional[PathLike] = None) -> int:

@@ -1,0 +1,93 @@
+"""The evaluator against the CLI, and the study reader."""
+
+import json
+
+import numpy as np
+import pytest
+
+import atta
+from conftest import run_cli
+
+
+def scoring_genomes(behaviour, count, trials=4):
+    """The first `count` of a fixed random stream of genomes that score something."""
+    rng = np.random.default_rng(0)
+    found = []
+    for _ in range(300):
+        g = rng.uniform(-1, 1, atta.genome_length())
+        if atta.evaluate(g, behaviour, trials=trials).sum() > 0:
+            found.append(g)
+            if len(found) == count:
+                return np.array(found)
+    raise AssertionError(f"no scoring {behaviour} genome among 300 random ones")
+
+
+def cli_scores(atta_bin, path, behaviour, *extra):
+    out = run_cli(atta_bin, "evaluate", "--genome", path, "--behaviour", behaviour, *extra)
+    rows = [l.split(",") for l in out.splitlines() if l and not l.startswith(("#", "trial"))]
+    return np.array([float(f) for _, f in rows])
+
+
+@pytest.mark.parametrize("behaviour", ["dropper", "generalist"])
+def test_evaluate_equals_the_cli_bit_for_bit(atta_bin, tmp_path, behaviour):
+    g = scoring_genomes(behaviour, 1)[0]
+    path = tmp_path / "g.genome"
+    path.write_text("# test genome\n" + "\n".join(repr(float(v)) for v in g) + "\n")
+    assert np.array_equal(atta.load_genome(path), g)
+    ours = atta.evaluate(g, behaviour, trials=4)
+    theirs = cli_scores(atta_bin, path, behaviour, "--trials", 4)
+    assert ours.sum() > 0
+    assert ours.tobytes() == theirs.tobytes()
+    # Another seed through the configuration, as the CLI takes it.
+    cfg = tmp_path / "seed.toml"
+    cfg.write_text("[study]\nseed = 77\n")
+    ours = atta.evaluate(g, behaviour, trials=3, config=cfg)
+    assert ours.tobytes() == cli_scores(atta_bin, path, behaviour, "--trials", 3, "--config", cfg).tobytes()
+    assert np.array_equal(ours, atta.evaluate(g, behaviour, trials=3, seed=77))
+
+
+def test_the_batched_evaluator_equals_single_evaluations_on_any_thread_count():
+    genomes = np.vstack([scoring_genomes("dropper", 3), np.zeros((1, atta.genome_length()))])
+    one = atta.evaluate_population(genomes, "dropper", trials=3, seed=5, threads=1)
+    two = atta.evaluate_population(genomes[::-1], "dropper", trials=3, seed=5, threads=2)
+    assert one.shape == (4, 3)
+    assert np.array_equal(one, two[::-1])
+    for g, row in zip(genomes, one):
+        assert np.array_equal(atta.evaluate(g, "dropper", trials=3, seed=5), row)
+    assert one[:3].sum() > 0
+
+
+def test_evaluator_bad_input(tmp_path):
+    n = atta.genome_length()
+    with pytest.raises(ValueError, match=f"needs {n}"):
+        atta.evaluate(np.zeros(n - 1), "generalist")
+    g = np.zeros(n)
+    g[3] = np.nan
+    with pytest.raises(ValueError, match="gene 3 of genome 0 is not finite"):
+        atta.evaluate(g, "generalist")
+    with pytest.raises(ValueError, match="trials"):
+        atta.evaluate(np.zeros(n), "generalist", trials=0)
+    p = tmp_path / "short.genome"
+    p.write_text("0.5\n")
+    with pytest.raises(ValueError, match=r"short\.genome is not a valid"):
+        atta.load_genome(p)
+
+
+def test_load_study_returns_the_study_tables(atta_bin, tiny_study_config, tmp_path):
+    out = tmp_path / "study"
+    run_cli(atta_bin, "reproduce", "--config", tiny_study_config, "--out", out, "--threads", 1)
+    s = atta.load_study(out)
+    assert s.seed == 4
+    # 3 behaviours x 2 runs x 2 generations.
+    assert len(s.generations) == 12
+    assert list(s.generations.columns[:3]) == ["behaviour", "run", "generation"]
+    summary = json.loads((out / "summary.json").read_text())
+    for ev in summary["evolution"]:
+        rows = s.generations[s.generations.behaviour == ev["behaviour"]]
+        final = rows[rows.generation == rows.generation.max()].sort_values("run")
+        assert list(final.best) == ev["final_best"]
+    # Teams G1, G2 and D1+C1 .. D2+C2, 3 trials each.
+    assert len(s.scores) == 6 * 3 and set(s.scores.team) >= {"G1", "D2+C1"}
+    assert set(s.selection.behaviour) == {"dropper", "collector"}
+    with pytest.raises(ValueError, match="not a study folder"):
+        atta.load_study(tmp_path)
