@@ -1,0 +1,186 @@
+//! The documented Slurm job scripts (`scripts/slurm/*.sbatch`, shown in docs/cluster.md)
+//! under a real Slurm: the test starts a single-node cluster on this machine with
+//! `scripts/slurm-local.sh` (munged, slurmctld, slurmd as background processes, a
+//! generated slurm.conf for this host), submits the scripts with `sbatch --wait`, compares
+//! their folders byte for byte with single-process runs, and stops the daemons. It needs
+//! Debian's slurmctld, slurmd, slurm-client and munge (`.ci/run` installs them) and the
+//! `mpi` feature (`cargo test --release --features mpi --test slurm`); it fails, never
+//! skips, when Slurm cannot start.
+
+mod common;
+use common::*;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A running local cluster; stopped when dropped (also when a test fails).
+struct Cluster {
+    dir: PathBuf,
+    conf: String,
+}
+
+impl Cluster {
+    fn start(dir: &Path) -> Cluster {
+        let o = Command::new("bash")
+            .arg(repo().join("scripts/slurm-local.sh"))
+            .arg("start")
+            .arg(dir)
+            .output()
+            .unwrap_or_else(|e| panic!("cannot run scripts/slurm-local.sh: {e}"));
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "the local Slurm cluster did not start (apt-get install slurmctld slurmd slurm-client munge):\n{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let conf = stdout
+            .lines()
+            .find_map(|l| l.strip_prefix("export SLURM_CONF="))
+            .expect("slurm-local.sh prints SLURM_CONF")
+            .to_string();
+        Cluster {
+            dir: dir.to_path_buf(),
+            conf,
+        }
+    }
+
+    /// `sbatch --wait [options] SCRIPT args…` in `cwd`, with `ATTA` set to this build's
+    /// binary; asserts the job succeeded and returns its log.
+    fn sbatch(&self, cwd: &Path, options: &[&str], script: &str, args: &[&str]) -> String {
+        let log = cwd.join("job.log");
+        let mut child = Command::new("sbatch")
+            .current_dir(cwd)
+            .env("SLURM_CONF", &self.conf)
+            .env("ATTA", env!("CARGO_BIN_EXE_atta"))
+            .arg("--wait")
+            .arg(format!("--output={}", log.display()))
+            .args(options)
+            .arg(repo().join("scripts/slurm").join(script))
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("sbatch starts");
+        let deadline = Instant::now() + Duration::from_secs(300);
+        let status = loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break s;
+            }
+            if Instant::now() > deadline {
+                let _ = child.kill();
+                let _ = Command::new("scancel")
+                    .env("SLURM_CONF", &self.conf)
+                    .arg("--user=root")
+                    .status();
+                panic!("{script} did not finish within 300 s");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        };
+        let out = child.wait_with_output().unwrap();
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
+        assert!(
+            status.success(),
+            "sbatch {script} failed ({status}): {}{}\njob log:\n{text}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        text
+    }
+}
+
+impl Drop for Cluster {
+    fn drop(&mut self) {
+        let _ = Command::new("bash")
+            .arg(repo().join("scripts/slurm-local.sh"))
+            .arg("stop")
+            .arg(&self.dir)
+            .status();
+    }
+}
+
+/// The `threads` column of a run's timing.csv (total threads over all ranks).
+fn threads_logged(run: &Path) -> Vec<String> {
+    std::fs::read_to_string(run.join("timing.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(3).unwrap().to_string())
+        .collect()
+}
+
+/// The local cluster has one node with the machine's CPUs; two tasks of one CPU each
+/// give two MPI ranks.
+const TWO_RANKS: [&str; 4] = [
+    "--nodes=1",
+    "--ntasks=2",
+    "--ntasks-per-node=2",
+    "--cpus-per-task=1",
+];
+
+#[test]
+fn the_documented_job_scripts_run_under_slurm_and_equal_single_process_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let cluster = Cluster::start(&d.path().join("cluster"));
+
+    // One MPI evolution run (evolve.sbatch) against the same run in one process.
+    let run_flags = [
+        "--behaviour",
+        "dropper",
+        "--seed",
+        "7",
+        "--population",
+        "20",
+        "--generations",
+        "4",
+    ];
+    let single = d.path().join("single-run");
+    let mut args = vec!["evolve", "--threads", "1", "--out", s(&single)];
+    args.extend_from_slice(&run_flags);
+    ok(&args);
+    let slurm_run = d.path().join("slurm-run");
+    let mut job_args = vec![s(&slurm_run)];
+    job_args.extend_from_slice(&run_flags);
+    let log = cluster.sbatch(d.path(), &TWO_RANKS, "evolve.sbatch", &job_args);
+    assert!(log.contains("dropper run 1: 4 generations"), "{log}");
+    assert_same_tree(&single, &slurm_run, &["timing.csv"]);
+    assert_eq!(
+        threads_logged(&slurm_run),
+        vec!["2"; 4],
+        "two ranks evaluated"
+    );
+
+    // A small study (reproduce.sbatch) against the same study in one process.
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
+    let study_flags = ["--config", s(&cfg), "--runs", "2", "--seed", "11"];
+    let single = d.path().join("single-study");
+    let mut args = vec!["reproduce", "--threads", "1", "--out", s(&single)];
+    args.extend_from_slice(&study_flags);
+    ok(&args);
+    let slurm_study = d.path().join("slurm-study");
+    let mut job_args = vec![s(&slurm_study)];
+    job_args.extend_from_slice(&study_flags);
+    let log = cluster.sbatch(d.path(), &TWO_RANKS, "reproduce.sbatch", &job_args);
+    assert!(log.contains("study of 6 runs done"), "{log}");
+    assert_same_tree(&single, &slurm_study, &["timing.csv"]);
+    assert_eq!(
+        threads_logged(&slurm_study.join("evolution/generalist/run-2")),
+        vec!["2"; 3]
+    );
+}
+
+#[test]
+fn the_job_scripts_in_the_docs_are_the_tested_ones() {
+    let doc = std::fs::read_to_string(repo().join("docs/cluster.md")).unwrap();
+    for script in ["evolve.sbatch", "reproduce.sbatch"] {
+        let text = std::fs::read_to_string(repo().join("scripts/slurm").join(script)).unwrap();
+        assert!(
+            doc.contains(text.trim_end()),
+            "docs/cluster.md must show scripts/slurm/{script} verbatim"
+        );
+    }
+}
