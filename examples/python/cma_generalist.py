@@ -11,6 +11,7 @@ printed; `--out` writes it as a genome file for `atta evaluate` / `atta replay`.
 """
 
 import argparse
+import os
 import time
 
 import cma
@@ -31,6 +32,8 @@ def main():
     p.add_argument("--out", default=None, help="write the final mean genome here")
     a = p.parse_args()
 
+    if a.out and os.path.exists(a.out):
+        p.error(f"--out {a.out} exists; choose another file (results are never overwritten)")
     n = atta.genome_length(a.config)
     es = cma.CMAEvolutionStrategy(
         np.zeros(n), a.sigma, {"popsize": a.popsize, "seed": a.seed, "verbose": -9}
@@ -52,10 +55,12 @@ def main():
         f"CMA-ES reached a mean of {final.mean():.2f} objects in the nest over 10 fresh trials "
         f"({evaluations} evaluations in {elapsed:.1f} s)"
     )
-    if a.out:
-        with open(a.out, "w", encoding="utf-8") as fh:
+    if a.out:  # temp file + rename: never a half-written genome
+        tmp = f"{a.out}.tmp-{os.getpid()}"
+        with open(tmp, "w", encoding="utf-8") as fh:
             fh.write("# CMA-ES generalist (examples/python/cma_generalist.py)\n")
             fh.write("".join(f"{v!r}\n" for v in mean.tolist()))
+        os.replace(tmp, a.out)
 
 
 if __name__ == "__main__":

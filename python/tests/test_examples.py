@@ -25,3 +25,8 @@ def test_cma_es_example_prints_the_score_of_the_genome_it_writes(short_config, t
     again = atta.evaluate(genes, "generalist", trials=10, seed=3 + 99_991, config=short_config)
     assert f"{again.mean():.2f}" == m.group(1)
     assert np.all(np.isfinite(genes)) and genes.std() > 0
+    # A second run refuses to overwrite the genome it wrote.
+    again = subprocess.run([sys.executable, str(script), *map(str, args)],
+                           capture_output=True, text=True)
+    assert again.returncode == 2 and "exists" in again.stderr
+    assert np.array_equal(atta.load_genome(out), genes)
