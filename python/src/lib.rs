@@ -91,6 +91,11 @@ fn thread_pool(threads: Option<usize>) -> PyResult<rayon::ThreadPool> {
 struct Env {
     episode: Episode,
     obs: Vec<f64>,
+    started: bool,
+}
+
+fn not_started() -> PyErr {
+    PyRuntimeError::new_err("call reset() before step()")
 }
 
 #[pymethods]
@@ -111,7 +116,11 @@ impl Env {
         };
         let episode = episode(&s, behaviour, t)?;
         let obs = vec![0.0; episode.robots() * N_INPUTS];
-        Ok(Env { episode, obs })
+        Ok(Env {
+            episode,
+            obs,
+            started: false,
+        })
     }
 
     /// Starts episode `episode` of master seed `seed`; returns the first observation
@@ -123,6 +132,7 @@ impl Env {
         episode: u64,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         self.episode.reset(seed, episode).map_err(placement_error)?;
+        self.started = true;
         self.observation(py)
     }
 
@@ -133,6 +143,9 @@ impl Env {
         py: Python<'py>,
         actions: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray2<f64>>, f64, bool)> {
+        if !self.started {
+            return Err(not_started());
+        }
         let a = actions.as_slice()?;
         if a.len() != self.episode.robots() * 2 {
             return Err(PyValueError::new_err(format!(
@@ -230,6 +243,7 @@ struct Batch {
     final_obs: Vec<f32>,
     rewards: Vec<f64>,
     truncated: Vec<bool>,
+    started: bool,
 }
 
 #[pymethods]
@@ -263,6 +277,7 @@ impl Batch {
             final_obs: vec![0.0; n * ol],
             rewards: vec![0.0; n],
             truncated: vec![false; n],
+            started: false,
         })
     }
 
@@ -274,6 +289,7 @@ impl Batch {
         } = self;
         py.detach(|| pool.install(|| batch.reset(seed, obs, |v| v as f32)))
             .map_err(placement_error)?;
+        self.started = true;
         self.observations(py)
     }
 
@@ -290,6 +306,9 @@ impl Batch {
         Bound<'py, PyArray1<bool>>,
         Option<Bound<'py, PyArray2<f32>>>,
     )> {
+        if !self.started {
+            return Err(not_started());
+        }
         let al = self.batch.action_len();
         let shape = actions.shape();
         if shape != [self.n, al] {

@@ -171,7 +171,11 @@ def test_bad_input_is_refused_with_a_clear_error(tmp_path):
     bad.write_text("[robot]\nradiuss = 0.2\n")
     with pytest.raises(ValueError, match=r"bad\.toml.*radiuss"):
         atta.ForagingEnv(config=bad)
+    with pytest.raises(RuntimeError, match="reset"):
+        atta.ForagingEnv().step([1.0, 0.0])
     vec = atta.VecEnv(4)
+    with pytest.raises(RuntimeError, match="reset"):
+        vec.step(np.zeros((4, 2)))
     vec.reset(seed=0)
     with pytest.raises(ValueError, match=r"shape \(4, 2\)"):
         vec.step(np.zeros((3, 2)))
