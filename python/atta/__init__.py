@@ -25,6 +25,7 @@ from . import _atta
 
 __all__ = [
     "ForagingEnv",
+    "Network",
     "TeamEnv",
     "VecEnv",
     "evaluate",
@@ -351,6 +352,24 @@ class VecEnv(gym.vector.VectorEnv):
 
 
 gym.register(id="atta/Foraging-v0", entry_point="atta:ForagingEnv")
+
+
+class Network:
+    """A genome's controller: the evolved robots' network (21-8-2 tanh by default, gene
+    order in docs/formats.md) as a policy. ``net(obs)`` maps observations of shape
+    ``(..., 21)`` to actions ``(..., 2)``, so it drives :class:`ForagingEnv`,
+    :class:`TeamEnv` (per agent) and :class:`VecEnv` alike."""
+
+    def __init__(self, genes, config: Optional[PathLike] = None) -> None:
+        g = np.ascontiguousarray(genes, dtype=np.float64)
+        if g.ndim != 1:
+            raise ValueError(f"genes must be a 1-D array, got shape {g.shape}")
+        self._net = _atta.Controller(g, _path(config))
+
+    def __call__(self, obs) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float64)
+        out = self._net.forward(np.ascontiguousarray(x.reshape(-1, x.shape[-1])))
+        return out.reshape(x.shape[:-1] + (2,))
 
 
 def genome_length(config: Optional[PathLike] = None) -> int:

@@ -394,6 +394,57 @@ impl Batch {
     }
 }
 
+/// A genome's controller network (21-8-2 tanh by default), for driving the environments.
+#[pyclass(module = "atta._atta")]
+struct Controller {
+    net: evo::Network,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (genes, config=None))]
+    fn new(genes: PyReadonlyArray1<'_, f64>, config: Option<PathBuf>) -> PyResult<Controller> {
+        let s = setup(config)?;
+        let len = s.layout.genome_len();
+        let g = genes.as_array().to_vec();
+        if g.len() != len {
+            return Err(PyValueError::new_err(format!(
+                "genome has {} genes; this controller ({}) needs {len}",
+                g.len(),
+                s.layout.describe()
+            )));
+        }
+        let mut g = genomes_from_rows(&g, len)?;
+        let net = evo::Network::new(s.layout, &g.remove(0))
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Controller { net })
+    }
+
+    /// Outputs (y1, y2) for each row of inputs (rows × 21 → rows × 2).
+    fn forward<'py>(
+        &mut self,
+        py: Python<'py>,
+        inputs: PyReadonlyArray2<'py, f64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let layout = self.net.layout();
+        let rows = inputs.shape()[0];
+        if inputs.shape()[1] != layout.inputs {
+            return Err(PyValueError::new_err(format!(
+                "expected {} inputs per row, got {}",
+                layout.inputs,
+                inputs.shape()[1]
+            )));
+        }
+        let x: Vec<f64> = inputs.as_array().iter().copied().collect();
+        let mut out = vec![0.0; rows * layout.outputs];
+        for (i, o) in x.chunks(layout.inputs).zip(out.chunks_mut(layout.outputs)) {
+            self.net.forward(i, o);
+        }
+        PyArray1::from_vec(py, out).reshape([rows, layout.outputs])
+    }
+}
+
 fn genomes_from_rows(rows: &[f64], len: usize) -> PyResult<Vec<Genome>> {
     if let Some(i) = rows.iter().position(|v| !v.is_finite()) {
         return Err(PyValueError::new_err(format!(
@@ -495,6 +546,7 @@ fn study_files<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict
 fn _atta(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Env>()?;
     m.add_class::<Batch>()?;
+    m.add_class::<Controller>()?;
     m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(genome_length, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;

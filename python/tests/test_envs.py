@@ -181,3 +181,22 @@ def test_bad_input_is_refused_with_a_clear_error(tmp_path):
         vec.step(np.zeros((3, 2)))
     with pytest.raises(ValueError, match="threads"):
         atta.VecEnv(4, threads=0)
+
+
+def test_network_follows_the_documented_gene_order_and_drives_the_envs():
+    rng = np.random.default_rng(4)
+    g = rng.uniform(-1, 1, atta.genome_length())
+    net = atta.Network(g)
+    # docs/formats.md: hidden weights (hidden-major), hidden biases, output weights, biases.
+    w1, b1 = g[:168].reshape(8, 21), g[168:176]
+    w2, b2 = g[176:192].reshape(2, 8), g[192:194]
+    x = rng.uniform(0, 1, (5, 21))
+    expected = np.tanh(np.tanh(x @ w1.T + b1) @ w2.T + b2)
+    assert np.allclose(net(x), expected, rtol=0, atol=1e-12)
+    assert net(x[0]).shape == (2,) and net(x.reshape(5, 1, 21)).shape == (5, 1, 2)
+    vec = atta.VecEnv(3, team="G")
+    obs, _ = vec.reset(seed=1)
+    obs, *_ = vec.step(net(obs))
+    assert obs.shape == (3, 2, 21)
+    with pytest.raises(ValueError, match="needs 194"):
+        atta.Network(g[:10])
