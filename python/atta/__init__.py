@@ -30,6 +30,7 @@ __all__ = [
     "VecEnv",
     "evaluate",
     "evaluate_population",
+    "evaluate_episode",
     "load_genome",
     "genome_length",
     "default_config",
@@ -116,7 +117,8 @@ class ForagingEnv(gym.Env):
 
     ``config`` is a path to an atta TOML configuration (``atta config`` prints the
     defaults); ``render_mode="rgb_array"`` makes :meth:`render` return a top-down frame
-    ``render_width`` pixels wide.
+    ``render_width`` pixels wide. ``dtype=np.float64`` gives the observations unrounded
+    (as the simulator computes them and the evolved networks read them).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
@@ -127,14 +129,18 @@ class ForagingEnv(gym.Env):
         config: Optional[PathLike] = None,
         render_mode: Optional[str] = None,
         render_width: int = 600,
+        dtype=np.float32,
     ) -> None:
+        self._dtype = np.dtype(dtype)
+        if self._dtype not in (np.float32, np.float64):
+            raise ValueError(f"dtype must be float32 or float64, got {self._dtype}")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._env = _atta.Env(behaviour=behaviour, config=_path(config))
         self.behaviour = behaviour
         self.render_mode = render_mode
         self.render_width = int(render_width)
-        self.observation_space = _obs_space((_atta.N_INPUTS,))
+        self.observation_space = spaces.Box(0.0, 1.0, shape=(_atta.N_INPUTS,), dtype=self._dtype)
         self.action_space = _act_space((2,))
         self._seeding = _Seeding()
 
@@ -146,13 +152,13 @@ class ForagingEnv(gym.Env):
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
         super().reset(seed=seed)
         master, episode = self._seeding.next(seed, self.np_random)
-        obs = self._env.reset(master, episode)[0].astype(np.float32)
+        obs = self._env.reset(master, episode)[0].astype(self._dtype)
         return obs, self._info()
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         obs, reward, truncated = self._env.step(a)
-        return obs[0].astype(np.float32), float(reward), False, bool(truncated), self._info()
+        return obs[0].astype(self._dtype), float(reward), False, bool(truncated), self._info()
 
     def _info(self) -> dict:
         return {"score": self._env.score, "episode_seed": self._env.seed}
@@ -387,6 +393,20 @@ def load_genome(path: PathLike, config: Optional[PathLike] = None) -> np.ndarray
     with open(path, encoding="utf-8") as f:
         text = f.read()
     return np.asarray(_atta.parse_genome(text, os.fspath(path), _path(config)))
+
+
+def evaluate_episode(
+    genes, behaviour: str = "generalist", seed: int = 0, episode: int = 0,
+    config: Optional[PathLike] = None,
+) -> float:
+    """Fitness of the genome's network in episode ``episode`` of seed ``seed`` of
+    :class:`ForagingEnv`: the return of that episode driven by ``Network(genes)`` on
+    ``dtype=np.float64`` observations (``reset(seed=seed)`` is episode 0, each further
+    ``reset()`` the next)."""
+    g = np.ascontiguousarray(genes, dtype=np.float64)
+    if g.ndim != 1:
+        raise ValueError(f"genes must be a 1-D array, got shape {g.shape}")
+    return _atta.evaluate_episode(g, behaviour, _check_seed(seed), int(episode), _path(config))
 
 
 def evaluate_population(

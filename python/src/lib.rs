@@ -496,6 +496,35 @@ fn evaluate_batch<'py>(
     PyArray1::from_vec(py, flat).reshape([m, n])
 }
 
+/// Fitness of a genome's network in episode `episode` of master seed `seed` of the
+/// behaviour's environment (what a `ForagingEnv` episode driven by that network returns).
+#[pyfunction]
+#[pyo3(signature = (genes, behaviour, seed, episode=0, config=None))]
+fn evaluate_episode(
+    genes: PyReadonlyArray1<'_, f64>,
+    behaviour: &str,
+    seed: u64,
+    episode: u64,
+    config: Option<PathBuf>,
+) -> PyResult<f64> {
+    let s = setup(config)?;
+    let r = role(behaviour)?;
+    let len = s.layout.genome_len();
+    let g = genes.as_array().to_vec();
+    if g.len() != len {
+        return Err(PyValueError::new_err(format!(
+            "genome has {} genes; this controller ({}) needs {len}",
+            g.len(),
+            s.layout.describe()
+        )));
+    }
+    let g = genomes_from_rows(&g, len)?.remove(0);
+    let (c, n) = experiment::env::behaviour_episode_seeds(seed, r, episode);
+    s.behaviour(r)
+        .evaluate(&s.world, s.layout, &g, c, n)
+        .ok_or_else(|| PyRuntimeError::new_err("start placement failed"))
+}
+
 /// Genes of the configured controller.
 #[pyfunction]
 #[pyo3(signature = (config=None))]
@@ -549,6 +578,7 @@ fn _atta(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Controller>()?;
     m.add_function(wrap_pyfunction!(evaluate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(genome_length, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate_episode, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(parse_genome, m)?)?;
     m.add_function(wrap_pyfunction!(study_files, m)?)?;

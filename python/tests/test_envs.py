@@ -200,3 +200,22 @@ def test_network_follows_the_documented_gene_order_and_drives_the_envs():
     assert obs.shape == (3, 2, 21)
     with pytest.raises(ValueError, match="needs 194"):
         atta.Network(g[:10])
+
+
+@pytest.mark.parametrize("behaviour", atta.BEHAVIOURS)
+def test_an_episode_driven_by_a_network_returns_its_evaluation_fitness(behaviour):
+    rng = np.random.default_rng(11)
+    for k in range(40):  # a few genomes that score something in episode 0 or 1
+        g = rng.uniform(-1, 1, atta.genome_length())
+        if atta.evaluate_episode(g, behaviour, seed=8) + atta.evaluate_episode(g, behaviour, 8, 1) > 0:
+            break
+    else:
+        pytest.fail(f"no scoring {behaviour} genome among 40")
+    net, env = atta.Network(g), atta.ForagingEnv(behaviour, dtype=np.float64)
+    for episode in range(2):
+        obs, info = env.reset(seed=8) if episode == 0 else env.reset()
+        total, truncated = float(info["score"]), False
+        while not truncated:
+            obs, r, _, truncated, _ = env.step(net(obs))
+            total += r
+        assert total == atta.evaluate_episode(g, behaviour, seed=8, episode=episode)
