@@ -4,9 +4,11 @@
 
 pub mod behaviour;
 pub mod config;
+pub mod env;
 pub mod episode;
 pub mod figures;
 pub mod files;
+pub mod frame;
 pub mod post_eval;
 pub mod replay;
 pub mod run;
