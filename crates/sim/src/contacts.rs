@@ -195,7 +195,9 @@ impl World {
                 o.held_by.is_none()
                     && circles.iter().any(|&(cx, cy, rr2)| {
                         let (dx, dy) = (o.x - cx, o.y - cy);
-                        !(dx * dx + dy * dy >= rr2)
+                        let d2 = dx * dx + dy * dy;
+                        // `overlap` rejects only d2 >= rr2 (a NaN distance is not rejected).
+                        d2 < rr2 || d2.is_nan()
                     })
             })
             .map(|j| from + j)
@@ -223,7 +225,8 @@ impl World {
                     .zip(&self.dirty[from..])
                     .position(|(ob, &db)| {
                         let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                        ob.held_by.is_none() && (da || db) && !(dx * dx + dy * dy >= rr2)
+                        let d2 = dx * dx + dy * dy;
+                        ob.held_by.is_none() && (da || db) && (d2 < rr2 || d2.is_nan())
                     })
                     .map(|j| from + j)
             } {
