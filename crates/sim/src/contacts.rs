@@ -43,6 +43,14 @@ fn wall_shift(x: f64, y: f64, r: f64, lx: f64, ly: f64) -> (f64, f64) {
     (sx, sy)
 }
 
+/// Whether `overlap` would not reject circles at squared distance `d2` with squared contact
+/// distance `rr2`: it rejects exactly `d2 >= rr2`, so a NaN distance is not rejected.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // deliberate: the negation keeps NaN in
+fn not_apart(d2: f64, rr2: f64) -> bool {
+    !(d2 >= rr2)
+}
+
 /// If circles overlap, the unit normal from a to b and the penetration depth.
 #[inline]
 fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64, f64, f64)> {
@@ -195,9 +203,7 @@ impl World {
                 o.held_by.is_none()
                     && circles.iter().any(|&(cx, cy, rr2)| {
                         let (dx, dy) = (o.x - cx, o.y - cy);
-                        let d2 = dx * dx + dy * dy;
-                        // `overlap` rejects only d2 >= rr2 (a NaN distance is not rejected).
-                        d2 < rr2 || d2.is_nan()
+                        not_apart(dx * dx + dy * dy, rr2)
                     })
             })
             .map(|j| from + j)
@@ -225,8 +231,7 @@ impl World {
                     .zip(&self.dirty[from..])
                     .position(|(ob, &db)| {
                         let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                        let d2 = dx * dx + dy * dy;
-                        ob.held_by.is_none() && (da || db) && (d2 < rr2 || d2.is_nan())
+                        ob.held_by.is_none() && (da || db) && not_apart(dx * dx + dy * dy, rr2)
                     })
                     .map(|j| from + j)
             } {
