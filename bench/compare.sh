@@ -105,7 +105,7 @@ else
     awk -v a="$t0" -v b="$t1" '{ printf "%.2f %.2f\n", b - a, $1 + $2 }' "$tmp/cpu"
   }
   [ -x /usr/bin/time ] || { echo "needs /usr/bin/time (Debian package time)" >&2; exit 1; }
-  printf '%-6s %-9s %10s %10s %10s %10s %8s\n' round order "old wall" "new wall" "old CPU" "new CPU" ratio
+  printf '%-6s %-9s %10s %10s %10s %10s %13s\n' round order "old wall" "new wall" "old CPU" "new CPU" "speed-up w/c"
   for r in $(seq 1 "$rounds"); do
     if [ $((r % 2)) -eq 1 ]; then order="old new"; else order="new old"; fi
     for b in $order; do
@@ -115,12 +115,13 @@ else
     read -r ow oc <"$tmp/old.t"
     read -r nw nc <"$tmp/new.t"
     awk -v r="$r" -v ord="${order/ /-}" -v ow="$ow" -v oc="$oc" -v nw="$nw" -v nc="$nc" 'BEGIN {
-      printf "%-6s %-9s %8.2f s %8.2f s %8.2f s %8.2f s %7.3fx\n", r, ord, ow, nw, oc, nc, ow / nw }' | tee -a "$tmp/rounds"
+      printf "%-6s %-9s %8.2f s %8.2f s %8.2f s %8.2f s %.3fx/%.3fx\n", r, ord, ow, nw, oc, nc, ow / nw, oc / nc }' | tee -a "$tmp/rounds"
     if diff -r -q -x timing.csv "$tmp/old" "$tmp/new" >"$tmp/diff"; then
       echo "       outputs identical (all files but timing.csv)"
     else
       echo "       OUTPUTS DIFFER:"; sed 's/^/       /' "$tmp/diff"
     fi
   done
-  echo "median speed-up (old wall / new wall): $(awk '{ print $7 }' "$tmp/rounds" | tr -d x | median)x ($rounds rounds of the default reproduce on $threads threads)"
+  med() { awk -v k="$1" '{ split($11, v, "/"); gsub("x", "", v[k]); print v[k] }' "$tmp/rounds" | median; }
+  echo "median speed-up (old time / new time), wall / CPU: $(med 1)x / $(med 2)x ($rounds rounds of the default reproduce on $threads threads)"
 fi
