@@ -52,7 +52,14 @@ fn robots_flag_reports_one_row_per_swarm_size_at_constant_density() {
     std::fs::write(&cfg, "[posteval]\ntime = 2.0\n").unwrap();
     let cfg = cfg.to_str().unwrap();
     let out = ok(&[
-        "bench", "--config", cfg, "--robots", "1,2,12", "--episodes", "2", "--json",
+        "bench",
+        "--config",
+        cfg,
+        "--robots",
+        "1,2,12",
+        "--episodes",
+        "2",
+        "--json",
     ]);
     let v: serde_json::Value = serde_json::from_str(&out).expect("bench --json prints JSON");
     let rows = v["swarms"].as_array().expect("swarms");
@@ -74,10 +81,23 @@ fn robots_flag_reports_one_row_per_swarm_size_at_constant_density() {
     }
     assert_eq!(rows[1]["ratio_to_2_robots"].as_f64(), Some(1.0), "{out}");
     // The table: a header and one row per size.
-    let table = ok(&["bench", "--config", cfg, "--robots", "3", "--episodes", "1", "--width-per-robot", "0.8"]);
+    let table = ok(&[
+        "bench",
+        "--config",
+        cfg,
+        "--robots",
+        "3",
+        "--episodes",
+        "1",
+        "--width-per-robot",
+        "0.8",
+    ]);
     let lines: Vec<&str> = table.lines().collect();
     assert_eq!(lines.len(), 2, "{table}");
-    assert!(lines[0].contains("µs/robot-step") && lines[1].contains("7.5 × 2.4 "), "{table}");
+    assert!(
+        lines[0].contains("µs/robot-step") && lines[1].contains("7.5 × 2.4 "),
+        "{table}"
+    );
 }
 
 #[test]
@@ -88,7 +108,10 @@ fn bad_swarm_sizes_and_densities_are_refused() {
     assert!(err.contains("--width-per-robot"), "{err}");
     // One robot in a 0.5 m wide arena cannot hold a robot with an object.
     let err = fails(&["bench", "--robots", "1", "--width-per-robot", "0.5"]);
-    assert!(err.contains("--width-per-robot") && err.contains("world.width"), "{err}");
+    assert!(
+        err.contains("--width-per-robot") && err.contains("world.width"),
+        "{err}"
+    );
     let err = fails(&["bench", "--width-per-robot", "1.0"]);
     assert!(err.contains("--robots"), "{err}");
 }

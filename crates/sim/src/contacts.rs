@@ -50,6 +50,14 @@ fn wall_shift(x: f64, y: f64, r: f64, lx: f64, ly: f64) -> (f64, f64) {
     (sx, sy)
 }
 
+/// Whether `overlap` would not reject circles at squared distance `d2` with squared contact
+/// distance `rr2`: it rejects exactly `d2 >= rr2`, so a NaN distance is not rejected.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // deliberate: the negation keeps NaN in
+fn not_apart(d2: f64, rr2: f64) -> bool {
+    !(d2 >= rr2)
+}
+
 /// If circles overlap, the unit normal from a to b and the penetration depth.
 #[inline]
 fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64, f64, f64)> {
@@ -275,7 +283,7 @@ impl World {
                     if o.held_by.is_none()
                         && circles.iter().any(|&(cx, cy, rr2)| {
                             let (dx, dy) = (o.x - cx, o.y - cy);
-                            !(dx * dx + dy * dy >= rr2)
+                            not_apart(dx * dx + dy * dy, rr2)
                         })
                     {
                         best = Some(k);
@@ -291,7 +299,7 @@ impl World {
                 o.held_by.is_none()
                     && circles.iter().any(|&(cx, cy, rr2)| {
                         let (dx, dy) = (o.x - cx, o.y - cy);
-                        !(dx * dx + dy * dy >= rr2)
+                        not_apart(dx * dx + dy * dy, rr2)
                     })
             })
             .map(|j| from + j)
@@ -308,7 +316,10 @@ impl World {
             if b >= from && best.is_none_or(|k| b < k) {
                 let ob = &self.objects[b];
                 let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                if ob.held_by.is_none() && (da || self.dirty[b]) && !(dx * dx + dy * dy >= rr2) {
+                if ob.held_by.is_none()
+                    && (da || self.dirty[b])
+                    && not_apart(dx * dx + dy * dy, rr2)
+                {
                     best = Some(b);
                 }
             }
@@ -392,7 +403,7 @@ impl World {
                     .zip(&self.dirty[from..])
                     .position(|(ob, &db)| {
                         let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                        ob.held_by.is_none() && (da || db) && !(dx * dx + dy * dy >= rr2)
+                        ob.held_by.is_none() && (da || db) && not_apart(dx * dx + dy * dy, rr2)
                     })
                     .map(|j| from + j)
             } {
@@ -496,7 +507,9 @@ impl World {
             self.grid_stale = true;
             self.resolve_phases::<false>();
         }
-        self.dirty.iter_mut().for_each(|d| *d = false);
+        if self.dirty.contains(&true) {
+            self.dirty.fill(false);
+        }
     }
 
     fn resolve_phases<const GRID: bool>(&mut self) {

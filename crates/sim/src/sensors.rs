@@ -13,7 +13,7 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
-use crate::arena::{ray_to_circle, ray_to_walls};
+use crate::arena::{ray_to_circle, ray_to_walls_within};
 use crate::noise;
 use crate::world::{wrap_angle, World, QUERY_MARGIN};
 
@@ -31,6 +31,10 @@ pub const LIGHT: usize = 19;
 pub const GRASP: usize = 20;
 /// Number of LiDAR sectors (45° each).
 pub const LIDAR_SECTORS: usize = 8;
+
+/// Room reserved for IR candidates (bodies within reach of a robot's rays); more are
+/// gathered when a scene is that crowded.
+pub(crate) const IR_NEAR_MAX: usize = 16;
 
 /// Half-width of a LiDAR sector, rad (22.5°).
 const SECTOR_HALF: f64 = FRAC_PI_8;
@@ -81,18 +85,27 @@ impl World {
     ///
     /// # Panics
     /// If `robot` is not a robot index of this world.
+    #[inline]
     pub fn observe(&mut self, robot: usize) -> [f64; N_INPUTS] {
         let mut out = [0.0; N_INPUTS];
-        self.read_ir(robot, &mut out);
-        self.read_lidar(robot, &mut out);
-        self.read_ground(robot, &mut out);
+        self.observe_into(robot, &mut out);
+        out
+    }
+
+    /// As [`World::observe`], writing all 21 readings into `out` (no copy of the array).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        self.read_ir(robot, out);
+        self.read_lidar(robot, out);
+        self.read_ground(robot, out);
         out[LIGHT] = self.read_light(robot);
         out[GRASP] = if self.robots[robot].held.is_some() {
             1.0
         } else {
             0.0
         };
-        out
     }
 
     /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
@@ -151,35 +164,17 @@ impl World {
         if grid {
             self.ensure_grids();
         }
+        // Only bodies within reach of some ray can be hit: gather them once.
+        let mut near = std::mem::take(&mut self.ir_near);
+        near.clear();
+        self.ir_candidates(robot, grid, |x, y, r| near.push((x, y, r)));
         let cfg = &self.cfg;
         let me = &self.robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
-        // Only bodies within reach of some ray can be hit: gather them once.
         let reach = rr + range;
-        let mut near = [(0.0, 0.0, 0.0); 16];
-        let mut n_near = 0;
-        self.ir_candidates(robot, grid, |x, y, r| {
-            if n_near < near.len() {
-                near[n_near] = (x, y, r);
-            }
-            n_near += 1;
-        });
-        // A crowded scene (more than 16 bodies in reach): gather them all on the heap.
-        let crowded: Vec<(f64, f64, f64)> = if n_near > near.len() {
-            let mut v = Vec::with_capacity(n_near);
-            self.ir_candidates(robot, grid, |x, y, r| v.push((x, y, r)));
-            v
-        } else {
-            Vec::new()
-        };
-        let bodies = if n_near > near.len() {
-            &crowded[..]
-        } else {
-            &near[..n_near]
-        };
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -187,12 +182,12 @@ impl World {
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
             let mut best = if near_walls {
-                ray_to_walls(ox, oy, ux, uy, lx, ly)
+                ray_to_walls_within(ox, oy, ux, uy, lx, ly, range)
             } else {
                 f64::INFINITY
             };
             // The nearest hit: a minimum, so the order of the bodies does not matter.
-            for &(x, y, r) in bodies {
+            for &(x, y, r) in near.iter() {
                 if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
                     best = best.min(t);
                 }
@@ -203,6 +198,7 @@ impl World {
                 0.0
             };
         }
+        self.ir_near = near;
         let sd = self.cfg.sensors.ir_noise_sd;
         if sd > 0.0 {
             for v in &mut out[IR..IR + 7] {
@@ -296,8 +292,16 @@ impl World {
         } else {
             (0..self.robots.len()).for_each(robot_in_sectors);
         }
+        // b / cap; for a power-of-two range (the default 1 m) the product with its exact
+        // reciprocal is the same number, without the division.
+        let pow2 = cap.to_bits() & ((1 << 52) - 1) == 0 && cap.is_normal();
+        let inv = 1.0 / cap;
         for (k, b) in best.iter().enumerate() {
-            out[LIDAR + k] = b.min(cap) / cap;
+            out[LIDAR + k] = if pow2 {
+                b.min(cap) * inv
+            } else {
+                b.min(cap) / cap
+            };
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {

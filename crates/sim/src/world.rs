@@ -157,6 +157,8 @@ pub struct World {
     pub(crate) grid_stale: bool,
     /// With the grid: which contact checks of the running resolution may find something.
     pub(crate) wake: Wake,
+    /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
+    pub(crate) ir_near: Vec<(f64, f64, f64)>,
 }
 
 /// Slack added to every grid query, m: far larger than the rounding of the coordinates,
@@ -221,6 +223,7 @@ impl World {
             object_grid: Grid::default(),
             grid_stale: true,
             wake: Wake::default(),
+            ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
         }
     }
 
