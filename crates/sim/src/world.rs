@@ -395,16 +395,25 @@ impl World {
         }
     }
 
-    /// With the grid: re-link and wake what the kinematic part of a sub-step moved —
-    /// robots that drive or turn or carry (a carried object is re-placed from the heading),
-    /// and sliding objects (marked dirty).
+    /// With the grid: re-link what the kinematic part of a sub-step moved — robots that
+    /// drive or turn or carry (a carried object is re-placed from the heading) and sliding
+    /// objects (marked dirty) — and wake their checks. Nearly every robot moves in a
+    /// sub-step, so every robot's checks are woken at once (a superset, cheaper than a
+    /// neighbourhood query per robot); sliding objects wake their neighbours.
     fn wake_moved_by_kinematics(&mut self) {
-        for i in 0..self.robots.len() {
-            let r = &self.robots[i];
+        for (i, r) in self.robots.iter().enumerate() {
             if r.v != 0.0 || r.omega != 0.0 || r.held.is_some() {
-                self.robot_moved(i);
+                self.robot_grid.update(i, r.x, r.y);
+                if let Some(k) = r.held {
+                    let o = &self.objects[k];
+                    self.object_grid.update(k, o.x, o.y);
+                }
             }
         }
+        let n = self.robots.len();
+        self.wake.walls.fill(n);
+        self.wake.robots.fill(n);
+        self.wake.robot_objects.fill(n);
         for k in 0..self.objects.len() {
             if self.dirty[k] && self.objects[k].held_by.is_none() {
                 self.object_moved(k);

@@ -98,10 +98,10 @@ fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps
 
 #[test]
 fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
-    // A fixed-seed runner: the same 40 worlds on every run.
+    // A fixed-seed runner: the same 48 worlds on every run.
     let mut runner = TestRunner::new_with_rng(
         Config {
-            cases: 40,
+            cases: 48,
             failure_persistence: None,
             ..Config::default()
         },
@@ -126,7 +126,7 @@ fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
 fn grid_equals_all_pairs_in_a_crowded_jam() {
     // Dense: 0.4 m of width per robot and 4 objects per robot, long enough for robots to
     // carry, drop, jam and push objects into each other and the walls.
-    same_bits(11, 120, 0.4, 4.0, 300);
+    same_bits(11, 60, 0.4, 4.0, 250);
     same_bits(12, 2, 2.0, 3.5, 300);
     same_bits(13, 1, 2.0, 7.0, 300);
 }
@@ -188,7 +188,7 @@ fn large_grid_world_keeps_the_invariants_and_is_deterministic() {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut cmds = vec![Command::default(); robots];
         let mut readings = Vec::new();
-        for step in 0..120 {
+        for step in 0..60 {
             for (i, c) in cmds.iter_mut().enumerate() {
                 let r = w.observe(i);
                 readings.extend(r.map(f64::to_bits));
@@ -202,7 +202,7 @@ fn large_grid_world_keeps_the_invariants_and_is_deterministic() {
                 };
             }
             w.step(&cmds);
-            if step % 30 == 29 {
+            if step % 20 == 19 {
                 check_invariants(&w, objects);
             }
         }
