@@ -126,6 +126,7 @@ impl World {
             role,
             held: None,
         });
+        self.choose_broad_phase();
         Ok(self.robots.len() - 1)
     }
 
@@ -146,6 +147,7 @@ impl World {
             held_by: None,
         });
         self.dirty.push(false);
+        self.choose_broad_phase();
         Ok(self.objects.len() - 1)
     }
 

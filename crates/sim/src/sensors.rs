@@ -32,8 +32,8 @@ pub const GRASP: usize = 20;
 /// Number of LiDAR sectors (45° each).
 pub const LIDAR_SECTORS: usize = 8;
 
-/// Room reserved for IR candidates (bodies within reach of a robot's rays); more are
-/// gathered when a scene is that crowded.
+/// Bodies gathered as IR candidates before a scene counts as crowded (then every body is
+/// tested against every ray).
 pub(crate) const IR_NEAR_MAX: usize = 16;
 
 /// Half-width of a LiDAR sector, rad (22.5°).
@@ -114,67 +114,68 @@ impl World {
         sd * noise::standard_normal(&mut self.rng)
     }
 
-    /// Calls `f` with (x, y, radius) of every other robot and every object not held by
-    /// `robot` whose centre is close enough for an IR ray to reach it — scanning every
-    /// body, or only the grid's candidates (the same bodies pass the same test).
-    #[inline(always)]
-    fn ir_candidates(&self, robot: usize, grid: bool, mut f: impl FnMut(f64, f64, f64)) {
-        let me = &self.robots[robot];
-        let rr = self.cfg.robot.radius;
-        let ro = self.cfg.arena.object_radius;
-        let reach = rr + self.cfg.sensors.ir_range;
-        let mut consider = |x: f64, y: f64, r: f64| {
-            let (dx, dy) = (x - me.x, y - me.y);
-            let lim = reach + r;
-            if dx * dx + dy * dy < lim * lim {
-                f(x, y, r);
-            }
-        };
-        if grid {
-            let m = QUERY_MARGIN;
-            self.robot_grid
-                .for_each_near(me.x, me.y, reach + rr + m, |j| {
-                    if j != robot {
-                        consider(self.robots[j].x, self.robots[j].y, rr);
-                    }
-                });
-            self.object_grid
-                .for_each_near(me.x, me.y, reach + ro + m, |k| {
-                    let o = &self.objects[k];
-                    if o.held_by != Some(robot) {
-                        consider(o.x, o.y, ro);
-                    }
-                });
-        } else {
-            for (j, other) in self.robots.iter().enumerate() {
-                if j != robot {
-                    consider(other.x, other.y, rr);
-                }
-            }
-            for o in &self.objects {
-                if o.held_by != Some(robot) {
-                    consider(o.x, o.y, ro);
-                }
-            }
-        }
-    }
-
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
         if grid {
             self.ensure_grids();
         }
-        // Only bodies within reach of some ray can be hit: gather them once.
-        let mut near = std::mem::take(&mut self.ir_near);
-        near.clear();
-        self.ir_candidates(robot, grid, |x, y, r| near.push((x, y, r)));
-        let cfg = &self.cfg;
-        let me = &self.robots[robot];
+        let World {
+            cfg,
+            robots,
+            objects,
+            ir_near: near,
+            robot_grid,
+            object_grid,
+            ..
+        } = self;
+        let me = &robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
+        let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        // Only bodies within reach of some ray can be hit: gather them once (up to
+        // IR_NEAR_MAX of them; beyond that every body is tested).
         let reach = rr + range;
+        near.clear();
+        let mut n_near = 0;
+        let mut consider = |x: f64, y: f64, r: f64| {
+            let (dx, dy) = (x - me.x, y - me.y);
+            let lim = reach + r;
+            if dx * dx + dy * dy < lim * lim {
+                if n_near < IR_NEAR_MAX {
+                    near.push((x, y, r));
+                }
+                n_near += 1;
+            }
+        };
+        if grid {
+            // The grid's candidates: a superset of the bodies that pass `consider`.
+            let m = QUERY_MARGIN;
+            robot_grid.for_each_near(me.x, me.y, reach + rr + m, |j| {
+                if j != robot {
+                    consider(robots[j].x, robots[j].y, rr);
+                }
+            });
+            object_grid.for_each_near(me.x, me.y, reach + ro + m, |k| {
+                let o = &objects[k];
+                if o.held_by != Some(robot) {
+                    consider(o.x, o.y, ro);
+                }
+            });
+        } else {
+            for (j, other) in robots.iter().enumerate() {
+                if j != robot {
+                    consider(other.x, other.y, rr);
+                }
+            }
+            for o in objects.iter() {
+                if o.held_by != Some(robot) {
+                    consider(o.x, o.y, ro);
+                }
+            }
+        }
+        let overflow = n_near > IR_NEAR_MAX;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -186,10 +187,25 @@ impl World {
             } else {
                 f64::INFINITY
             };
-            // The nearest hit: a minimum, so the order of the bodies does not matter.
-            for &(x, y, r) in near.iter() {
-                if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
-                    best = best.min(t);
+            if overflow {
+                // Crowded scene: test every body.
+                for (j, other) in robots.iter().enumerate() {
+                    if j != robot {
+                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                            best = best.min(t);
+                        }
+                    }
+                }
+                for o in objects.iter().filter(|o| o.held_by != Some(robot)) {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                        best = best.min(t);
+                    }
+                }
+            } else {
+                for &(x, y, r) in near.iter() {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
+                        best = best.min(t);
+                    }
                 }
             }
             out[IR + k] = if best <= range {
@@ -198,7 +214,6 @@ impl World {
                 0.0
             };
         }
-        self.ir_near = near;
         let sd = self.cfg.sensors.ir_noise_sd;
         if sd > 0.0 {
             for v in &mut out[IR..IR + 7] {

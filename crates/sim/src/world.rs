@@ -155,6 +155,8 @@ pub struct World {
     /// The grids do not reflect the bodies (never built, bodies added, or a step ran
     /// without them): rebuilt before the next use.
     pub(crate) grid_stale: bool,
+    /// Whether the grids are in use (see `choose_broad_phase`).
+    pub(crate) grid_on: bool,
     /// With the grid: which contact checks of the running resolution may find something.
     pub(crate) wake: Wake,
     /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
@@ -222,6 +224,7 @@ impl World {
             robot_grid: Grid::default(),
             object_grid: Grid::default(),
             grid_stale: true,
+            grid_on: false,
             wake: Wake::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
         }
@@ -232,6 +235,7 @@ impl World {
     pub fn set_broad_phase(&mut self, broad_phase: BroadPhase) {
         self.broad_phase = broad_phase;
         self.grid_stale = true;
+        self.choose_broad_phase();
     }
 
     /// The broad phase chosen with [`World::set_broad_phase`].
@@ -242,11 +246,17 @@ impl World {
     /// Whether contacts, sensors and grasping use the grids now.
     #[inline]
     pub fn uses_grid(&self) -> bool {
-        match self.broad_phase {
+        self.grid_on
+    }
+
+    /// Decides `grid_on` from the broad phase and the number of bodies (after either
+    /// changed).
+    pub(crate) fn choose_broad_phase(&mut self) {
+        self.grid_on = match self.broad_phase {
             BroadPhase::Auto => self.robots.len() + self.objects.len() >= GRID_MIN_BODIES,
             BroadPhase::AllPairs => false,
             BroadPhase::Grid => true,
-        }
+        };
     }
 
     /// Largest distance from a robot's centre to the edge of its shape (with a held
@@ -268,7 +278,7 @@ impl World {
         // cells; object cells a robot–object one.
         let lidar = self.cfg.sensors.lidar_range + self.cfg.robot.radius;
         self.robot_grid = Grid::new((2.0 * ext).max(lidar), lx, ly);
-        self.object_grid = Grid::new(ext + ro, lx, ly);
+        self.object_grid = Grid::new(2.0 * (ext + ro), lx, ly);
         self.robot_grid
             .rebuild(self.robots.iter().map(|r| (r.x, r.y)));
         self.object_grid
@@ -497,28 +507,39 @@ impl World {
             let r = &self.robots[i];
             let (c, s) = r.heading;
             let mut best: Option<(f64, usize)> = None;
-            // Among the pickable objects the nearest, the lowest index on a tie.
-            let mut consider = |k: usize, o: &Object| {
-                if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
-                    return;
-                }
-                let dx = o.x - r.x;
-                let dy = o.y - r.y;
-                let d2 = dx * dx + dy * dy;
-                if d2 > pick2 || dx * c + dy * s < 0.0 {
-                    return;
-                }
-                if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
-                    best = Some((d2, k));
-                }
-            };
             if grid {
+                // Among the grid's candidates the nearest pickable object, the lowest index
+                // on a tie (what the scan in index order below finds).
                 let half = self.cfg.pick_distance + QUERY_MARGIN;
-                self.object_grid
-                    .for_each_near(r.x, r.y, half, |k| consider(k, &self.objects[k]));
+                self.object_grid.for_each_near(r.x, r.y, half, |k| {
+                    let o = &self.objects[k];
+                    if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
+                        return;
+                    }
+                    let dx = o.x - r.x;
+                    let dy = o.y - r.y;
+                    let d2 = dx * dx + dy * dy;
+                    if d2 > pick2 || dx * c + dy * s < 0.0 {
+                        return;
+                    }
+                    if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
+                        best = Some((d2, k));
+                    }
+                });
             } else {
                 for (k, o) in self.objects.iter().enumerate() {
-                    consider(k, o);
+                    if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
+                        continue;
+                    }
+                    let dx = o.x - r.x;
+                    let dy = o.y - r.y;
+                    let d2 = dx * dx + dy * dy;
+                    if d2 > pick2 || dx * c + dy * s < 0.0 {
+                        continue;
+                    }
+                    if best.is_none_or(|(b, _)| d2 < b) {
+                        best = Some((d2, k));
+                    }
                 }
             }
             if let Some((_, k)) = best {
