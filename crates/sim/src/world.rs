@@ -368,6 +368,11 @@ impl World {
                 continue;
             }
             let r = &self.robots[i];
+            // The robot's own centre must be in its pick area too: no pick across an area
+            // border (a collector in the nest cannot take an object from the cache).
+            if a.area_of(r.x) != role.pick_area() {
+                continue;
+            }
             let (c, s) = r.heading;
             let mut best: Option<(f64, usize)> = None;
             for (k, o) in self.objects.iter().enumerate() {

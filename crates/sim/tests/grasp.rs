@@ -100,6 +100,51 @@ fn picks_only_in_its_pick_area() {
     assert_eq!(w.robots()[0].held, None);
 }
 
+/// One robot of `role` at `x` facing +x, one object just within reach ahead at
+/// `x + R + RO + 0.01` (its centre across the border, in the robot's pick area); after one
+/// step, what the robot holds.
+fn held_after_reaching_across(role: Role, x: f64) -> Option<usize> {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x,
+            y: 2.0,
+            theta: 0.0,
+        },
+        role,
+    )
+    .unwrap();
+    w.add_object(x + R + RO + 0.01, 2.0).unwrap();
+    w.step(&[]);
+    w.robots()[0].held
+}
+
+#[test]
+fn collector_in_the_nest_does_not_pick_from_the_cache() {
+    // Robot centre in the nest (x < 1.5), object centre in the cache (x = 1.7 ≥ 1.5).
+    let x = 1.5 - 0.08;
+    assert!(x + R + RO + 0.01 >= 1.5);
+    assert_eq!(held_after_reaching_across(Role::Collector, x), None);
+    // Both centres in the cache: picked.
+    assert_eq!(held_after_reaching_across(Role::Collector, 1.6), Some(0));
+}
+
+#[test]
+fn dropper_on_the_slope_does_not_pick_from_the_source() {
+    // Robot centre on the slope (x < 6.5), object centre in the source.
+    let x = 6.5 - 0.08;
+    assert!(x + R + RO + 0.01 >= 6.5);
+    assert_eq!(held_after_reaching_across(Role::Dropper, x), None);
+    assert_eq!(held_after_reaching_across(Role::Dropper, 6.6), Some(0));
+}
+
+#[test]
+fn generalist_on_the_slope_does_not_pick_from_the_source() {
+    let x = 6.5 - 0.08;
+    assert_eq!(held_after_reaching_across(Role::Generalist, x), None);
+    assert_eq!(held_after_reaching_across(Role::Generalist, 6.6), Some(0));
+}
+
 #[test]
 fn picks_the_nearest_and_never_two() {
     let mut w = world();
