@@ -1,4 +1,8 @@
-//! Progress bars on stderr (indicatif hides them when stderr is not a terminal).
+//! Progress bars on stderr (indicatif hides them when stderr is not a terminal): one bar
+//! per run for `atta evolve`, and for studies an overall bar (ETA over the whole study)
+//! above one bar per phase (a run's generations, selection trials, team trials, figures).
+
+use std::sync::Mutex;
 
 use evo::GenerationStats;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -6,38 +10,15 @@ use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 /// A bar over the generations of one run.
 pub struct GenerationBar {
     bar: ProgressBar,
-    overall: Option<(ProgressBar, u64)>,
 }
 
 impl GenerationBar {
     /// A bar labelled `label` (e.g. "dropper run 1").
     pub fn new(label: impl Into<String>) -> Self {
-        Self::with_bar(label, ProgressBar::new(0))
-    }
-
-    /// A bar shown in `multi`, below the bars already there, advancing `overall` by
-    /// `per_generation` after each generation.
-    pub fn in_multi(
-        label: impl Into<String>,
-        multi: &MultiProgress,
-        overall: &StudyBar,
-        per_generation: u64,
-    ) -> Self {
-        let mut b = Self::with_bar(label, multi.add(ProgressBar::new(0)));
-        b.overall = Some((overall.bar.clone(), per_generation));
-        b
-    }
-
-    fn with_bar(label: impl Into<String>, bar: ProgressBar) -> Self {
-        bar.set_style(
-            ProgressStyle::with_template(
-                "{prefix:>16} [{bar:30.cyan/blue}] gen {pos}/{len} {msg} [{elapsed_precise}, ETA {eta}]",
-            )
-            .expect("valid template")
-            .progress_chars("=> "),
-        );
+        let bar = ProgressBar::new(0);
+        bar.set_style(phase_style("gen"));
         bar.set_prefix(label.into());
-        GenerationBar { bar, overall: None }
+        GenerationBar { bar }
     }
 
     /// Removes the bar from the terminal.
@@ -56,44 +37,94 @@ impl experiment::run::Progress for GenerationBar {
     fn generation(&mut self, s: &GenerationStats) {
         self.bar
             .set_message(format!("best {} mean {:.2}", s.best, s.mean));
-        self.bar.set_position(s.generation as u64 + 1);
-        if let Some((o, step)) = &self.overall {
-            o.inc(*step);
+        self.bar.inc(1);
+    }
+}
+
+fn phase_style(step_name: &str) -> ProgressStyle {
+    ProgressStyle::with_template(&format!(
+        "{{prefix:>22}} [{{bar:30.cyan/blue}}] {step_name} {{pos}}/{{len}} {{msg}} [{{elapsed_precise}}, ETA {{eta}}]"
+    ))
+    .expect("valid template")
+    .progress_chars("=> ")
+}
+
+/// The bars of a study: the overall bar (work in simulated robot-seconds, so its ETA is
+/// meaningful across phases) and the current phase's bar.
+pub struct StudyBars {
+    multi: MultiProgress,
+    overall: ProgressBar,
+    phase: Mutex<(ProgressBar, u64)>,
+}
+
+impl StudyBars {
+    /// The bars of a study called `name` (e.g. "study", "budget").
+    pub fn new(name: &str) -> Self {
+        let multi = MultiProgress::new();
+        let overall = multi.add(ProgressBar::new(1));
+        overall.set_style(
+            ProgressStyle::with_template(
+                "{prefix:>22} [{bar:30.green/white}] {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        overall.set_prefix(name.to_string());
+        StudyBars {
+            multi,
+            overall,
+            phase: Mutex::new((ProgressBar::hidden(), 0)),
         }
     }
-}
 
-/// Overall progress of a study, weighted by simulated time so the ETA is meaningful.
-pub struct StudyBar {
-    bar: ProgressBar,
-}
-
-impl StudyBar {
-    /// A bar of `total` work units in `multi`.
-    pub fn new(multi: &MultiProgress, total: u64) -> Self {
-        let bar = multi.add(ProgressBar::new(total));
-        bar.set_style(
-            ProgressStyle::with_template("{prefix:>16} [{bar:30.green/white}] {percent:>3}% {msg} [{elapsed_precise}, ETA {eta}]")
-                .expect("valid template")
-                .progress_chars("=> "),
-        );
-        bar.set_prefix("study");
-        StudyBar { bar }
-    }
-
-    /// Shows `msg` (e.g. "runs 3/9").
-    pub fn message(&self, msg: String) {
-        self.bar.set_message(msg);
-    }
-
-    /// Advances by `n` units (work skipped because it was already done).
-    pub fn skip(&self, n: u64) {
-        self.bar.inc(n);
-        self.bar.reset_eta();
-    }
-
-    /// Removes the bar.
+    /// Removes the bars.
     pub fn finish(&self) {
-        self.bar.finish_and_clear();
+        if let Ok(p) = self.phase.lock() {
+            p.0.finish_and_clear();
+        }
+        self.overall.finish_and_clear();
+    }
+}
+
+impl experiment::study::Progress for StudyBars {
+    fn total(&self, units: u64) {
+        self.overall.set_length(units.max(1));
+        self.overall.reset_eta();
+    }
+
+    fn phase(&self, label: &str, step_name: &str, steps: u64, weight: u64, done: u64) {
+        let Ok(mut p) = self.phase.lock() else {
+            return;
+        };
+        p.0.finish_and_clear();
+        self.multi.remove(&p.0);
+        let bar = self.multi.add(ProgressBar::new(steps));
+        bar.set_style(phase_style(step_name));
+        bar.set_prefix(label.to_string());
+        bar.set_position(done);
+        bar.reset_eta();
+        *p = (bar, weight);
+    }
+
+    fn advance(&self, n: u64) {
+        if let Ok(p) = self.phase.lock() {
+            p.0.inc(n);
+            self.overall.inc(n * p.1);
+        }
+    }
+
+    fn detail(&self, msg: &str) {
+        if let Ok(p) = self.phase.lock() {
+            p.0.set_message(msg.to_string());
+        }
+    }
+
+    fn message(&self, msg: &str) {
+        self.overall.set_message(msg.to_string());
+    }
+
+    fn skip(&self, units: u64) {
+        self.overall.inc(units);
+        self.overall.reset_eta();
     }
 }

@@ -88,10 +88,27 @@ fn tiny_study_writes_every_output_and_they_parse() {
         .as_f64()
         .unwrap();
     assert!((0.0..=1.0).contains(&p));
+    // The test is on team means: 2 generalist pairs vs 2 in-order pairs, which cannot
+    // reach p < 0.05 whatever the scores — and the summary says so.
+    let main = &summary["comparisons"][0];
+    assert_eq!(
+        (main["a"]["n"].as_u64(), main["b"]["n"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(main["a_trials_pooled"]["n"], 6);
+    assert_eq!(main["can_reach_significance"], false);
+    let ci = main["ci95"].as_array().unwrap();
+    assert!(ci[0].as_f64().unwrap() <= ci[1].as_f64().unwrap());
+    assert!(stdout.contains("unreachable with so few runs"), "{stdout}");
     let sel = std::fs::read_to_string(out.join("posteval/selection.csv")).unwrap();
     assert_eq!(sel.lines().count(), 1 + 4);
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(md.contains("| G1 |") && md.contains("Mann–Whitney"));
+    assert!(
+        md.contains("Too few runs for this test to reach p < 0.05"),
+        "{md}"
+    );
+    assert!(md.contains("Description only"), "{md}");
     for f in ["fitness", "posteval"] {
         assert!(is_png(&out.join(format!("figures/{f}.png"))), "{f}.png");
         assert!(is_svg(&out.join(format!("figures/{f}.svg"))), "{f}.svg");

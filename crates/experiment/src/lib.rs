@@ -9,6 +9,7 @@ pub mod figures;
 pub mod files;
 pub mod post_eval;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod stats;
 pub mod study;

@@ -138,20 +138,45 @@ pub fn evaluate_teams(
     teams: &[Team],
     master: u64,
 ) -> Result<Vec<TrialScore>, PlacementError> {
+    evaluate_teams_with(setup, teams, master, &|| {})
+}
+
+/// [`evaluate_teams`], calling `tick` after each trial (from the worker threads).
+pub fn evaluate_teams_with(
+    setup: &Setup,
+    teams: &[Team],
+    master: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialScore>, PlacementError> {
     let trials = setup.config.posteval.trials;
     let jobs: Vec<(usize, usize)> = (0..teams.len())
         .flat_map(|t| (0..trials).map(move |k| (t, k)))
         .collect();
     jobs.par_iter()
         .with_max_len(1)
-        .map(|&(t, k)| run_trial(setup, &teams[t], master, k, &mut |_, _| {}).map(|r| r.0))
+        .map(|&(t, k)| {
+            let r = run_trial(setup, &teams[t], master, k, &mut |_, _| {}).map(|r| r.0);
+            tick();
+            r
+        })
         .collect()
 }
 
 /// Mean single-robot fitness of each genome over `selection_trials` fresh trials of its
 /// own evolution setup (all candidates of a role face the same trials).
 pub fn selection_means(setup: &Setup, role: Role, genomes: &[Genome], master: u64) -> Vec<f64> {
-    selection_scores(setup, role, genomes, master)
+    selection_means_with(setup, role, genomes, master, &|| {})
+}
+
+/// [`selection_means`], calling `tick` after each trial (from the worker threads).
+pub fn selection_means_with(
+    setup: &Setup,
+    role: Role,
+    genomes: &[Genome],
+    master: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<f64> {
+    selection_scores_with(setup, role, genomes, master, tick)
         .iter()
         .map(|s| s.iter().sum::<f64>() / s.len() as f64)
         .collect()
@@ -172,6 +197,17 @@ pub fn selection_scores(
     genomes: &[Genome],
     master: u64,
 ) -> Vec<Vec<f64>> {
+    selection_scores_with(setup, role, genomes, master, &|| {})
+}
+
+/// [`selection_scores`], calling `tick` after each trial (from the worker threads).
+pub fn selection_scores_with(
+    setup: &Setup,
+    role: Role,
+    genomes: &[Genome],
+    master: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Vec<Vec<f64>> {
     let layout: Layout = setup.layout;
     let b = setup.behaviour(role);
     let n = setup.config.posteval.selection_trials;
@@ -189,8 +225,11 @@ pub fn selection_scores(
                 Purpose::Noise,
                 &[tag, genome_hash(&genomes[g]), t as u64],
             );
-            b.evaluate(&setup.world, layout, &genomes[g], c, noise)
-                .unwrap_or(0.0)
+            let f = b
+                .evaluate(&setup.world, layout, &genomes[g], c, noise)
+                .unwrap_or(0.0);
+            tick();
+            f
         })
         .collect();
     scores.chunks(n).map(<[f64]>::to_vec).collect()

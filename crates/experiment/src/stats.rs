@@ -1,7 +1,12 @@
 //! Descriptive statistics and the two-sample comparison used in study summaries:
 //! quartiles (linear interpolation, as numpy's default), the Mann–Whitney U test (two-sided,
 //! normal approximation with tie and continuity corrections, as SciPy's
-//! `mannwhitneyu(method="asymptotic")`) and the Vargha–Delaney A12 effect size.
+//! `mannwhitneyu(method="asymptotic")`), the Vargha–Delaney A12 effect size, a seeded
+//! percentile-bootstrap confidence interval of a difference in means, the Holm step-down
+//! correction, and the smallest p-value a test of given group sizes can reach at all.
+//!
+//! Study summaries apply these to the unit of replication (one value per team, its mean
+//! over its trials), never to pooled trials.
 
 use serde::Serialize;
 
@@ -168,6 +173,58 @@ pub fn a12_magnitude(a: f64) -> &'static str {
     }
 }
 
+/// Percentile-bootstrap confidence interval (`level`, e.g. 0.95) of mean(x) − mean(y):
+/// `resamples` times, both samples are resampled with replacement (independently) and the
+/// difference of their means is taken; the interval is the (1 ± level)/2 quantiles
+/// (linear interpolation) of those differences. Deterministic: the resampling stream is
+/// ChaCha8 seeded with `seed`, indices drawn by a fixed multiply-shift of `next_u64` (so
+/// the interval does not change with the `rand` version). Empty samples give NaN.
+pub fn bootstrap_mean_difference_ci(
+    x: &[f64],
+    y: &[f64],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> [f64; 2] {
+    use rand::{Rng, SeedableRng};
+    if x.is_empty() || y.is_empty() || resamples == 0 {
+        return [f64::NAN, f64::NAN];
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut pick = |n: usize| ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize;
+    let mut mean_of =
+        |v: &[f64]| (0..v.len()).map(|_| v[pick(v.len())]).sum::<f64>() / v.len() as f64;
+    let mut diffs: Vec<f64> = (0..resamples).map(|_| mean_of(x) - mean_of(y)).collect();
+    diffs.sort_by(f64::total_cmp);
+    let tail = (1.0 - level) / 2.0;
+    [quantile(&diffs, tail), quantile(&diffs, 1.0 - tail)]
+}
+
+/// Holm's step-down adjusted p-values, in the input order: sort ascending, multiply the
+/// i-th smallest (0-based) by (m − i), carry the running maximum, cap at 1. NaN p-values
+/// (comparisons that could not be made) stay NaN and do not count in m.
+pub fn holm(p: &[f64]) -> Vec<f64> {
+    let mut idx: Vec<usize> = (0..p.len()).filter(|&i| !p[i].is_nan()).collect();
+    idx.sort_by(|&a, &b| p[a].total_cmp(&p[b]).then(a.cmp(&b)));
+    let m = idx.len();
+    let mut out = vec![f64::NAN; p.len()];
+    let mut running: f64 = 0.0;
+    for (rank, &i) in idx.iter().enumerate() {
+        running = running.max(((m - rank) as f64 * p[i]).min(1.0));
+        out[i] = running;
+    }
+    out
+}
+
+/// The smallest two-sided p-value [`mann_whitney`] can give for groups of `m` and `n`
+/// values (complete separation, no ties). When it is ≥ 0.05 the test cannot find a
+/// significant difference whatever the data (3 vs 3 runs: 0.081).
+pub fn min_mann_whitney_p(m: usize, n: usize) -> f64 {
+    let x: Vec<f64> = (0..m).map(|i| i as f64).collect();
+    let y: Vec<f64> = (0..n).map(|i| (m + i) as f64).collect();
+    mann_whitney(&x, &y).p_value
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -240,5 +297,79 @@ mod tests {
         let d = Describe::of(&[3., 1., 4., 1., 5., 9., 2., 6.]);
         assert_eq!((d.q1, d.median, d.q3, d.iqr), (1.75, 3.5, 5.25, 3.5));
         assert_eq!((d.min, d.max, d.mean, d.n), (1.0, 9.0, 31.0 / 8.0, 8));
+    }
+
+    // Team means of two groups of ten runs (the unit of replication of a study).
+    const TEAMS_A: [f64; 10] = [4.2, 3.9, 5.1, 4.4, 4.8, 3.6, 4.0, 4.7, 5.3, 4.1];
+    const TEAMS_B: [f64; 10] = [3.1, 4.0, 2.8, 3.5, 4.6, 2.9, 3.3, 3.9, 3.0, 3.7];
+
+    #[test]
+    fn team_level_mann_whitney_and_a12_match_scipy() {
+        // scipy.stats.mannwhitneyu(TEAMS_A, TEAMS_B, alternative="two-sided",
+        // method="asymptotic", use_continuity=True) -> statistic 89.0, p 0.0035852853678737984
+        let t = mann_whitney(&TEAMS_A, &TEAMS_B);
+        assert_eq!(t.u_x, 89.0);
+        assert!(
+            (t.p_value - 0.0035852853678737984).abs() < 1e-12,
+            "{}",
+            t.p_value
+        );
+        assert_eq!(a12(&TEAMS_A, &TEAMS_B), 89.0 / 100.0);
+    }
+
+    #[test]
+    fn bootstrap_ci_matches_scipy_within_monte_carlo_error_and_is_seeded() {
+        // scipy.stats.bootstrap((TEAMS_A, TEAMS_B), lambda x, y, axis=-1: np.mean(x, axis=axis)
+        // - np.mean(y, axis=axis), n_resamples=100000, method="percentile",
+        // confidence_level=0.95, paired=False, random_state=1) -> (0.46, 1.39); the point
+        // estimate is 0.93. Different random streams: agreement within Monte Carlo error.
+        let ci = bootstrap_mean_difference_ci(&TEAMS_A, &TEAMS_B, 10_000, 0.95, 7);
+        assert!(
+            (ci[0] - 0.46).abs() < 0.04 && (ci[1] - 1.39).abs() < 0.04,
+            "{ci:?}"
+        );
+        assert_eq!(
+            ci,
+            bootstrap_mean_difference_ci(&TEAMS_A, &TEAMS_B, 10_000, 0.95, 7)
+        );
+        assert_ne!(
+            ci,
+            bootstrap_mean_difference_ci(&TEAMS_A, &TEAMS_B, 10_000, 0.95, 8)
+        );
+        // Swapping the groups mirrors the interval (up to resampling noise).
+        let m = bootstrap_mean_difference_ci(&TEAMS_B, &TEAMS_A, 10_000, 0.95, 7);
+        assert!(
+            (m[0] + 1.39).abs() < 0.04 && (m[1] + 0.46).abs() < 0.04,
+            "{m:?}"
+        );
+        assert!(bootstrap_mean_difference_ci(&[], &TEAMS_A, 10, 0.95, 1)[0].is_nan());
+    }
+
+    #[test]
+    fn holm_adjusts_step_down_in_input_order() {
+        // By hand: sorted 0.005·4 = 0.02, 0.01·3 = 0.03, 0.03·2 = 0.06, max(0.04·1, 0.06).
+        let h = holm(&[0.01, 0.04, 0.03, 0.005]);
+        let want = [0.03, 0.06, 0.06, 0.02];
+        for (a, b) in h.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{h:?}");
+        }
+        assert_eq!(holm(&[0.6, 0.7]), [1.0, 1.0]);
+        let n = holm(&[f64::NAN, 0.02]);
+        assert!(n[0].is_nan() && n[1] == 0.02);
+    }
+
+    #[test]
+    fn smallest_reachable_p_matches_scipy() {
+        // scipy.stats.mannwhitneyu(range(m), range(m, m + n), alternative="two-sided",
+        // method="asymptotic").pvalue
+        for (m, n, p) in [
+            (3, 3, 0.08085559837005224),
+            (4, 4, 0.03038282197657749),
+            (10, 10, 0.00018267179110955002),
+            (3, 9, 0.016230048574613354),
+        ] {
+            let got = min_mann_whitney_p(m, n);
+            assert!((got - p).abs() < 1e-12, "{m} vs {n}: {got}");
+        }
     }
 }

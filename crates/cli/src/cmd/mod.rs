@@ -106,6 +106,36 @@ pub fn evaluator<'a>(
     })
 }
 
+/// The evaluators of a study's runs: local threads, plus the other MPI ranks with
+/// `--mpi` (then the runs of a behaviour advance in lockstep).
+pub struct StudyEvaluators {
+    /// Threads per process (0 = all cores).
+    pub threads: usize,
+    /// Rank 0 of an MPI job.
+    pub master: Option<cluster::Master>,
+}
+
+impl experiment::study::Evaluators for StudyEvaluators {
+    fn lockstep(&self) -> bool {
+        self.master.is_some()
+    }
+
+    fn evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        spec: &RunSpec,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, experiment::study::StudyError> {
+        evaluator(setup, spec, self.threads, self.master.as_mut())
+            .map_err(|e| experiment::study::StudyError::Evaluator(format!("{e:#}")))
+    }
+
+    fn finish(&mut self) {
+        if let Some(m) = self.master.take() {
+            m.finish();
+        }
+    }
+}
+
 /// Sizes rayon's global pool (used by post-evaluation).
 pub fn global_threads(threads: usize) -> Result<()> {
     rayon::ThreadPoolBuilder::new()

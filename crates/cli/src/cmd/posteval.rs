@@ -23,9 +23,19 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
-    let setup = experiment::study::load(&a.study)?;
-    let summary = experiment::study::post_evaluate(&setup, &a.study, a.force)?;
-    print!("{}", experiment::study::summary_table(&summary));
+    use experiment::{report, study};
+    let setup = study::load(&a.study)?;
+    let bars = crate::progress::StudyBars::new("posteval");
+    let k = setup.config.study.runs;
+    study::Progress::total(&bars, study::posteval::units(&setup, k));
+    let result =
+        study::reproduce::post_evaluate(&setup, &a.study, a.force, &bars).and_then(|summary| {
+            report::reproduce::write(&setup, &a.study, &summary, &bars)?;
+            Ok(summary)
+        });
+    bars.finish();
+    let summary = result?;
+    print!("{}", report::reproduce::summary_table(&summary));
     println!(
         "wrote {}/posteval, summary.md, summary.json and figures/",
         a.study.display()

@@ -4,11 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
-use experiment::run::{Existing, RunSpec};
 use experiment::Setup;
-use sim::Role;
 
-use super::{check_mpi_flag, evaluator, global_threads, ConfigArgs};
+use super::{check_mpi_flag, global_threads, ConfigArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
@@ -89,78 +87,23 @@ fn reproduce(
     dir: &Path,
     threads: usize,
     resume: bool,
-    mut master: Option<cluster::Master>,
+    master: Option<cluster::Master>,
 ) -> Result<()> {
-    use experiment::study;
+    use experiment::{report, study};
     let start = std::time::Instant::now();
-    study::prepare(setup, dir, resume)?;
-    let runs = study::runs(setup);
-    let multi = indicatif::MultiProgress::new();
-    let weight = |r: &RunSpec| {
-        (setup.ea.population as f64 * setup.behaviour(r.role).params.eval_time) as u64
-    };
-    let total: u64 = runs
-        .iter()
-        .map(|r| weight(r) * setup.ea.generations as u64)
-        .sum();
-    let overall = progress::StudyBar::new(&multi, total);
-    // Alone, the runs go one after another. With MPI the runs of a behaviour advance in
-    // lockstep, one batch per generation for all of them, so many ranks have work; the
-    // files are the same either way.
-    let groups: Vec<Vec<RunSpec>> = match master {
-        None => runs.iter().map(|&r| vec![r]).collect(),
-        Some(_) => Role::ALL
-            .iter()
-            .map(|&role| runs.iter().filter(|r| r.role == role).copied().collect())
-            .collect(),
-    };
-    let mut started = 0;
-    for group in groups {
-        overall.message(format!("runs {started}/{}", runs.len()));
-        started += group.len();
-        let mut todo = Vec::new();
-        for spec in group {
-            let rdir = study::run_dir(dir, spec.role, spec.run);
-            if experiment::run::is_complete(&rdir, setup) {
-                overall.skip(weight(&spec) * setup.ea.generations as u64);
-                continue;
-            }
-            let done_before = experiment::run::read_generations(&rdir)
-                .map(|h| h.len())
-                .unwrap_or(0);
-            overall.skip(weight(&spec) * done_before as u64);
-            todo.push((spec, rdir));
-        }
-        let Some((first, _)) = todo.first() else {
-            continue;
-        };
-        let label = match todo.len() {
-            1 => format!("{} run {}", first.role, first.run),
-            n => format!("{} {n} runs", first.role),
-        };
-        let mut evaluator = evaluator(setup, first, threads, master.as_mut())?;
-        let mut bar = progress::GenerationBar::in_multi(label, &multi, &overall, weight(first));
-        let r = experiment::run::evolve_lockstep(
-            setup,
-            &todo,
-            evaluator.as_mut(),
-            Existing::Resume,
-            &mut bar,
-        );
-        bar.finish();
-        r?;
-    }
-    // Post-evaluation runs on this rank alone: let the workers go.
-    if let Some(m) = master.take() {
-        m.finish();
-    }
-    overall.message("post-evaluation".into());
-    let summary = study::post_evaluate(setup, dir, true)?;
-    overall.finish();
-    print!("{}", study::summary_table(&summary));
+    let bars = progress::StudyBars::new("study");
+    let mut evaluators = StudyEvaluators { threads, master };
+    let result =
+        study::reproduce::run(setup, dir, resume, &mut evaluators, &bars).and_then(|summary| {
+            report::reproduce::write(setup, dir, &summary, &bars)?;
+            Ok(summary)
+        });
+    bars.finish();
+    let summary = result?;
+    print!("{}", report::reproduce::summary_table(&summary));
     println!(
         "study of {} runs done in {:.1} s; results in {} (summary.md, summary.json, posteval/, figures/)",
-        runs.len(),
+        study::reproduce::runs(setup).len(),
         start.elapsed().as_secs_f64(),
         dir.display()
     );

@@ -1,0 +1,308 @@
+//! Studies: protocols over shared parts.
+//!
+//! A study design (`reproduce`, `budget`, …) is a small module that decides *which* runs
+//! to evolve and *which* genomes to post-evaluate together; everything else is shared
+//! and lives here or in [`posteval`]:
+//!
+//! - the study folder: [`prepare`] (refuse a used folder unless resuming, and then only
+//!   with the same configuration and manifest), [`run_dir`];
+//! - running many runs: [`RunJob`]s evolved by [`evolve_runs`] with the evaluators an
+//!   [`Evaluators`] hands out (local threads, or MPI ranks in lockstep) — resumable, and
+//!   each run's files independent of how it was evaluated;
+//! - post-evaluating one set of genomes ([`posteval::post_evaluate`]: selection trials,
+//!   team trials, per-team summaries) and comparing team means ([`posteval::Comparison`]);
+//! - progress: every phase reports through [`Progress`] (the binary draws bars; this crate
+//!   never does).
+//!
+//! Reporting (summary tables, markdown, figures) is a layer above, in [`crate::report`];
+//! nothing here depends on it.
+
+pub mod posteval;
+pub mod reproduce;
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use sim::Role;
+
+use crate::config::{ConfigFileError, Setup};
+use crate::figures::FigureError;
+use crate::files::{self, FileError};
+use crate::run::{self, Existing, RunError, RunSpec};
+
+pub use reproduce::{load, teams};
+
+/// Errors of a study.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    /// File problem.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// A run failed or is missing.
+    #[error(transparent)]
+    Run(#[from] RunError),
+    /// The study's configuration is unusable.
+    #[error(transparent)]
+    Config(#[from] ConfigFileError),
+    /// Figure problem.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// Folder already in use.
+    #[error("study folder {0} exists and is not empty; pass --resume to continue it")]
+    NotEmpty(PathBuf),
+    /// Resume with another configuration.
+    #[error("cannot resume study {0}: its {1} differs from the current settings (use the same --config, flags and options as when it was started)")]
+    Mismatch(PathBuf, &'static str),
+    /// Not a study folder.
+    #[error("{0} is not a study folder (no config.toml); create one with `atta reproduce`")]
+    NotAStudy(PathBuf),
+    /// A placement failed (cannot happen after validation).
+    #[error("post-evaluation start placement failed: {0}")]
+    Placement(#[from] sim::PlacementError),
+    /// Post-evaluation results already exist.
+    #[error("{0} already exists; pass --force to recompute the post-evaluation")]
+    PostEvalExists(PathBuf),
+    /// The study's own settings are unusable (e.g. an empty budget list).
+    #[error("{0}")]
+    Invalid(String),
+    /// An evaluator could not be made (thread pool, cluster).
+    #[error("cannot start the evaluation: {0}")]
+    Evaluator(String),
+    /// A result file of the study could not be read back.
+    #[error("cannot read {0}: {1}")]
+    BadResult(PathBuf, String),
+}
+
+/// Progress of a study, reported phase by phase (evolution of a run, selection trials,
+/// team trials, figures). Work is counted in *units* (simulated robot-seconds) so one
+/// overall bar over every phase can show a meaningful ETA. Methods take `&self` and the
+/// trait is `Sync`: post-evaluation reports from worker threads.
+pub trait Progress: Sync {
+    /// The whole study is `units` of work (called once, before any phase).
+    fn total(&self, _units: u64) {}
+    /// A phase starts: `label` (e.g. "generalist run 3"), `steps` counted in `step_name`
+    /// ("gen", "trials"), each worth `weight` units; the phase bar starts at `done` steps
+    /// (found done on resume; the overall total hears of them through [`Progress::skip`]).
+    fn phase(&self, _label: &str, _step_name: &str, _steps: u64, _weight: u64, _done: u64) {}
+    /// `n` steps of the current phase are done.
+    fn advance(&self, _n: u64) {}
+    /// A short status of the current phase (e.g. "best 5 mean 1.20").
+    fn detail(&self, _msg: &str) {}
+    /// Where the study is overall (e.g. "runs 3/30", "budget 5000: team trials").
+    fn message(&self, _msg: &str) {}
+    /// `units` of the total are already done (found on resume), without skewing the ETA.
+    fn skip(&self, _units: u64) {}
+}
+
+impl Progress for () {}
+
+/// Hands out the evaluators of runs: local threads, or (with MPI) the other ranks too.
+pub trait Evaluators {
+    /// Whether the runs of one behaviour should advance in lockstep (one batch per
+    /// generation for all of them, so many workers have work). The files are the same
+    /// either way.
+    fn lockstep(&self) -> bool;
+    /// The evaluator of `spec` under `setup`.
+    fn evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        spec: &RunSpec,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError>;
+    /// Evolution is over (post-evaluation runs on this process alone): release remote
+    /// workers, if any.
+    fn finish(&mut self) {}
+}
+
+/// Local evaluation on `threads` threads (0 = all cores).
+pub struct LocalEvaluators {
+    /// Worker threads (0 = all cores).
+    pub threads: usize,
+}
+
+impl Evaluators for LocalEvaluators {
+    fn lockstep(&self) -> bool {
+        false
+    }
+
+    fn evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        spec: &RunSpec,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+        let fitness = crate::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
+        let local = evo::LocalEvaluator::new(fitness, self.threads)
+            .map_err(|e| StudyError::Evaluator(e.to_string()))?;
+        Ok(Box::new(local))
+    }
+}
+
+/// One run of a study: what it is, where it lives and the setup it evolves under (its
+/// generation count may differ from the study's, e.g. per behaviour in `budget`).
+#[derive(Clone, Debug)]
+pub struct RunJob {
+    /// The run.
+    pub spec: RunSpec,
+    /// Its folder.
+    pub dir: PathBuf,
+    /// Its setup (generations included).
+    pub setup: Setup,
+}
+
+impl RunJob {
+    /// Work units of one generation: population × evaluation time.
+    pub fn units_per_generation(&self) -> u64 {
+        (self.setup.ea.population as f64 * self.setup.behaviour(self.spec.role).params.eval_time)
+            as u64
+    }
+
+    /// Work units of the whole run.
+    pub fn units(&self) -> u64 {
+        self.units_per_generation() * self.setup.ea.generations as u64
+    }
+
+    fn label(&self) -> String {
+        format!("{} run {}", self.spec.role, self.spec.run)
+    }
+}
+
+/// Path of run `k` (1-based) of `role` below `dir`.
+pub fn run_dir(dir: &Path, role: Role, k: u64) -> PathBuf {
+    dir.join("evolution")
+        .join(role.name())
+        .join(format!("run-{k}"))
+}
+
+/// Creates (or checks, on resume) the study folder and writes its `config.toml` and the
+/// study's manifest (`manifest_name`, e.g. `study.json`). On resume both must be
+/// byte-identical to what is found.
+pub fn prepare(
+    setup: &Setup,
+    dir: &Path,
+    resume: bool,
+    manifest_name: &str,
+    manifest: &impl Serialize,
+) -> Result<(), StudyError> {
+    let text = setup.config.to_toml();
+    let manifest = files::pretty_json(manifest);
+    if files::is_non_empty_dir(dir) {
+        if !resume {
+            return Err(StudyError::NotEmpty(dir.into()));
+        }
+        let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+        if found != text {
+            return Err(StudyError::Mismatch(dir.into(), "config.toml"));
+        }
+        let found = std::fs::read(dir.join(manifest_name)).unwrap_or_default();
+        if found != manifest {
+            return Err(StudyError::Mismatch(dir.into(), "manifest"));
+        }
+        files::remove_temp_files(dir)?;
+    }
+    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+    files::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
+    files::write_atomic(&dir.join(manifest_name), &manifest)?;
+    Ok(())
+}
+
+/// Evolves (or resumes) every job, in order; finished runs are skipped. Alone, runs go
+/// one after another; with [`Evaluators::lockstep`], consecutive runs of the same
+/// behaviour, seed and generation count advance in lockstep. Reports one phase per run
+/// (or lockstep group) to `progress`, whose total should include [`evolution_units`].
+pub fn evolve_runs(
+    jobs: &[RunJob],
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+) -> Result<(), StudyError> {
+    let mut groups: Vec<Vec<&RunJob>> = Vec::new();
+    for job in jobs {
+        let joins = evaluators.lockstep()
+            && groups.last().is_some_and(|g: &Vec<&RunJob>| {
+                let f = g[0];
+                (f.spec.role, f.spec.seed, f.setup.ea.generations)
+                    == (job.spec.role, job.spec.seed, job.setup.ea.generations)
+            });
+        match groups.last_mut() {
+            Some(g) if joins => g.push(job),
+            _ => groups.push(vec![job]),
+        }
+    }
+    let mut started = 0;
+    for group in groups {
+        progress.message(&format!("runs {}/{}", started + 1, jobs.len()));
+        started += group.len();
+        let mut todo = Vec::new();
+        for job in &group {
+            if run::is_complete(&job.dir, &job.setup) {
+                progress.skip(job.units());
+                continue;
+            }
+            let done = run::read_generations(&job.dir).map_or(0, |h| h.len());
+            progress.skip(job.units_per_generation() * done as u64);
+            todo.push(*job);
+        }
+        let Some(first) = todo.first() else {
+            continue;
+        };
+        let label = match todo.len() {
+            1 => first.label(),
+            n => format!("{} {n} runs", first.spec.role),
+        };
+        let mut bar = RunBar {
+            progress,
+            label,
+            weight: first.units_per_generation(),
+            runs: todo.len() as u64,
+        };
+        let setup = &first.setup;
+        let mut evaluator = evaluators.evaluator(setup, &first.spec)?;
+        if todo.len() == 1 {
+            run::evolve(
+                setup,
+                &first.spec,
+                &first.dir,
+                evaluator.as_mut(),
+                Existing::Resume,
+                &mut bar,
+            )?;
+        } else {
+            let runs: Vec<(RunSpec, PathBuf)> =
+                todo.iter().map(|j| (j.spec, j.dir.clone())).collect();
+            run::evolve_lockstep(setup, &runs, evaluator.as_mut(), Existing::Resume, &mut bar)?;
+        }
+    }
+    progress.message(&format!("runs {}/{}", jobs.len(), jobs.len()));
+    Ok(())
+}
+
+/// Work units of evolving every job.
+pub fn evolution_units(jobs: &[RunJob]) -> u64 {
+    jobs.iter().map(RunJob::units).sum()
+}
+
+/// A run's generations as a [`Progress`] phase (a lockstep group counts one step per run
+/// and generation).
+struct RunBar<'a> {
+    progress: &'a dyn Progress,
+    label: String,
+    weight: u64,
+    runs: u64,
+}
+
+impl run::Progress for RunBar<'_> {
+    fn start(&mut self, first: usize, total: usize) {
+        let step = if self.runs == 1 { "gen" } else { "run-gens" };
+        self.progress.phase(
+            &self.label,
+            step,
+            total as u64 * self.runs,
+            self.weight,
+            first as u64 * self.runs,
+        );
+    }
+
+    fn generation(&mut self, s: &evo::GenerationStats) {
+        self.progress.advance(1);
+        self.progress
+            .detail(&format!("best {} mean {:.2}", s.best, s.mean));
+    }
+}
