@@ -5,6 +5,8 @@
 //!   the mean over runs bold.
 //! - `posteval`: post-evaluation score distribution per team (box: quartiles, line: median,
 //!   whiskers: min–max, dots: trials).
+//! - `lines`: series of means with a shaded band (e.g. a 95 % confidence interval)
+//!   against a logarithmic x axis (the `budget` study's figures).
 
 use std::path::Path;
 use std::sync::Once;
@@ -329,6 +331,103 @@ pub fn posteval(
         size,
         |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
         |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
+    )
+}
+
+/// One series of a [`lines`] figure.
+pub struct Series {
+    /// Legend label.
+    pub name: String,
+    /// Points `[x, mean, band low, band high]`, in x order.
+    pub points: Vec<[f64; 4]>,
+}
+
+/// What a [`lines`] figure shows.
+pub struct LineChart<'a> {
+    /// File stem (`NAME.png`, `NAME.svg`).
+    pub name: &'a str,
+    /// Title.
+    pub title: &'a str,
+    /// X-axis label (the axis is logarithmic).
+    pub x_label: &'a str,
+    /// Y-axis label.
+    pub y_label: &'a str,
+    /// Upper end of the y axis.
+    pub y_max: f64,
+}
+
+fn draw_lines<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &LineChart,
+    series: &[Series],
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let xs = series.iter().flat_map(|s| s.points.iter().map(|p| p[0]));
+    let (lo, hi) = xs.fold((f64::INFINITY, 0f64), |(a, b), x| (a.min(x), b.max(x)));
+    let (lo, hi) = if lo.is_finite() && lo > 0.0 {
+        (lo / 1.25, hi * 1.25)
+    } else {
+        (1.0, 10.0)
+    };
+    let mut chart = ChartBuilder::on(root)
+        .caption(c.title, ("sans-serif", 20))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d((lo..hi).log_scale(), 0f64..c.y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc(c.x_label)
+        .y_desc(c.y_label)
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .light_line_style(WHITE)
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()?;
+    for (k, s) in series.iter().enumerate() {
+        let col = RUN_COLOURS[k % RUN_COLOURS.len()];
+        let band: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter(|p| p[2].is_finite() && p[3].is_finite())
+            .map(|p| (p[0], p[2]))
+            .chain(
+                s.points
+                    .iter()
+                    .rev()
+                    .filter(|p| p[2].is_finite() && p[3].is_finite())
+                    .map(|p| (p[0], p[3])),
+            )
+            .collect();
+        if band.len() >= 4 {
+            chart.draw_series(std::iter::once(Polygon::new(band, col.mix(0.18).filled())))?;
+        }
+        let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p[0], p[1])).collect();
+        chart
+            .draw_series(LineSeries::new(line.clone(), col.stroke_width(2)))?
+            .label(s.name.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
+        chart.draw_series(line.into_iter().map(|p| Circle::new(p, 4, col.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()
+}
+
+/// Writes `NAME.png` and `NAME.svg` into `dir`: each series as a line of means with
+/// markers and a shaded band, against a logarithmic x axis.
+pub fn lines(dir: &Path, chart: &LineChart, series: &[Series]) -> Result<(), FigureError> {
+    both(
+        dir,
+        chart.name,
+        (1000, 560),
+        |r| draw_lines(r, chart, series).map_err(|e| e.to_string()),
+        |r| draw_lines(r, chart, series).map_err(|e| e.to_string()),
     )
 }
 

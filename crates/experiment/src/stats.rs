@@ -200,6 +200,29 @@ pub fn bootstrap_mean_difference_ci(
     [quantile(&diffs, tail), quantile(&diffs, 1.0 - tail)]
 }
 
+/// Percentile-bootstrap confidence interval (`level`) of mean(x), resampled as in
+/// [`bootstrap_mean_difference_ci`] (same seeded stream and index draw). A single value
+/// gives the degenerate interval [x, x]; an empty sample NaN.
+pub fn bootstrap_mean_ci(x: &[f64], resamples: usize, level: f64, seed: u64) -> [f64; 2] {
+    use rand::{Rng, SeedableRng};
+    if x.is_empty() || resamples == 0 {
+        return [f64::NAN, f64::NAN];
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let n = x.len();
+    let mut means: Vec<f64> = (0..resamples)
+        .map(|_| {
+            (0..n)
+                .map(|_| x[((u128::from(rng.next_u64()) * n as u128) >> 64) as usize])
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let tail = (1.0 - level) / 2.0;
+    [quantile(&means, tail), quantile(&means, 1.0 - tail)]
+}
+
 /// Holm's step-down adjusted p-values, in the input order: sort ascending, multiply the
 /// i-th smallest (0-based) by (m − i), carry the running maximum, cap at 1. NaN p-values
 /// (comparisons that could not be made) stay NaN and do not count in m.
@@ -343,6 +366,18 @@ mod tests {
             "{m:?}"
         );
         assert!(bootstrap_mean_difference_ci(&[], &TEAMS_A, 10, 0.95, 1)[0].is_nan());
+    }
+
+    #[test]
+    fn bootstrap_ci_of_a_mean_matches_scipy_within_monte_carlo_error() {
+        // scipy.stats.bootstrap((TEAMS_A,), np.mean, n_resamples=100000,
+        // method="percentile", confidence_level=0.95, random_state=1) -> (4.09, 4.74)
+        let ci = bootstrap_mean_ci(&TEAMS_A, 10_000, 0.95, 3);
+        assert!(
+            (ci[0] - 4.09).abs() < 0.04 && (ci[1] - 4.74).abs() < 0.04,
+            "{ci:?}"
+        );
+        assert_eq!(bootstrap_mean_ci(&[2.5], 100, 0.95, 3), [2.5, 2.5]);
     }
 
     #[test]

@@ -3,6 +3,7 @@
 //! lives here.
 
 pub mod bench;
+pub mod budget;
 pub mod config;
 pub mod evaluate;
 pub mod evolve;

@@ -2,6 +2,7 @@
 //! study protocols ([`crate::study`]): it reads their results and never the other way
 //! round.
 
+pub mod budget;
 pub mod reproduce;
 
 use crate::study::posteval::Comparison;
@@ -71,8 +72,12 @@ pub fn unreachable_note(comparisons: &[&Comparison]) -> Option<String> {
     if too_few.is_empty() {
         return None;
     }
-    let mut v = too_few;
-    v.dedup();
+    let mut v: Vec<String> = Vec::new();
+    for t in too_few {
+        if !v.contains(&t) {
+            v.push(t);
+        }
+    }
     Some(format!(
         "† Too few runs for this test to reach p < 0.05 at all, whatever the scores: {}. Use more runs (e.g. `--runs 10`).",
         v.join("; ")

@@ -1,0 +1,696 @@
+//! The `budget` protocol: does specialisation pay off when the evaluation budget grows?
+//!
+//! For every budget B of a list, each behaviour gets K runs: the generalist spends B, the
+//! dropper F·B and the collector (1 − F)·B. A budget counts genome evaluations
+//! ([`Unit::Evaluations`]) or simulated robot-seconds ([`Unit::SimSeconds`]: an
+//! evaluation costs its behaviour's `eval_time`, so specialists get more evaluations for
+//! the same share). The population stays at `evolution.population`; a share buys
+//! ⌊share / (population × cost)⌋ generations, at least 1 ([`allocate`]).
+//!
+//! A run's generations do not depend on how many follow, so the best genome of generation
+//! g of a long run is exactly the final best of a run of g generations with the same seed.
+//! By default each run is therefore evolved once, to the largest budget, and every budget
+//! cell post-evaluates the snapshot at its generation count: cells share runs. With
+//! `independent`, every cell evolves fresh runs (run numbers (cell index)·K + k, so no two
+//! cells share a run).
+//!
+//! ```text
+//! DIR/config.toml, DIR/budget.json         configuration; plan and per-cell allocations
+//! DIR/evolution/<behaviour>/run-<k>/       shared runs (evolved to the largest budget)
+//! DIR/cells/budget-<B>/evolution/…         the runs of one cell (with `independent`)
+//! DIR/cells/budget-<B>/posteval/           selection.csv, scores.csv of the cell
+//! DIR/budget.csv                           one row per (budget, team) and (budget, run)
+//! DIR/summary.md, DIR/summary.json         per-budget tests, Holm-corrected, conclusion
+//! DIR/figures/budget.{png,svg}             team score against budget
+//! DIR/figures/budget-fitness.{png,svg}     best fitness against evaluations used
+//! ```
+//! (the last four are written by [`crate::report::budget`]).
+
+use std::path::{Path, PathBuf};
+
+use evo::Genome;
+use serde::{Deserialize, Serialize};
+use sim::{Pose, Role};
+
+use super::posteval::{self, Cell, Comparison, Genomes, TeamSummary, MAIN_COMPARISON};
+use super::{Evaluators, Progress, RunJob, StudyError};
+use crate::config::Setup;
+use crate::post_eval::TrialScore;
+use crate::run::{self, RunSpec};
+use crate::stats::Describe;
+
+/// Budgets of `atta budget` without `--budgets`, in genome evaluations (with
+/// `--unit sim-seconds` they are multiplied by the generalist's evaluation time, so the
+/// generalist gets the same evaluations in both units).
+pub const DEFAULT_BUDGETS: [u64; 5] = [1000, 2000, 5000, 10000, 20000];
+
+/// What a budget counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Unit {
+    /// Genome evaluations (one evaluation = one episode of one genome).
+    Evaluations,
+    /// Simulated robot-seconds (an evaluation costs its behaviour's `eval_time`).
+    SimSeconds,
+}
+
+impl Unit {
+    /// Name as on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Unit::Evaluations => "evaluations",
+            Unit::SimSeconds => "sim-seconds",
+        }
+    }
+
+    /// What one evaluation of `role` costs in this unit.
+    pub fn cost(self, setup: &Setup, role: Role) -> f64 {
+        match self {
+            Unit::Evaluations => 1.0,
+            Unit::SimSeconds => setup.behaviour(role).params.eval_time,
+        }
+    }
+}
+
+/// The design of a budget study.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    /// Budgets, increasing, in `unit`.
+    pub budgets: Vec<u64>,
+    /// What a budget counts.
+    pub unit: Unit,
+    /// Dropper's share F of a budget (the collector gets 1 − F).
+    pub split: f64,
+    /// Runs per behaviour and budget cell.
+    pub runs: usize,
+    /// Fresh runs per cell instead of snapshots of shared runs.
+    pub independent: bool,
+}
+
+impl Plan {
+    /// Checks the plan: budgets positive and strictly increasing, 0 < F < 1, K ≥ 1.
+    pub fn check(&self) -> Result<(), StudyError> {
+        let bad = |m: String| Err(StudyError::Invalid(m));
+        if self.budgets.is_empty() {
+            return bad("--budgets: give at least one budget".into());
+        }
+        if self.budgets[0] == 0 || self.budgets.windows(2).any(|w| w[0] >= w[1]) {
+            return bad(format!(
+                "--budgets must be positive and strictly increasing, got {:?}",
+                self.budgets
+            ));
+        }
+        if !(self.split > 0.0 && self.split < 1.0) {
+            return bad(format!(
+                "--split must be strictly between 0 and 1 (the dropper's share), got {}",
+                self.split
+            ));
+        }
+        if self.runs == 0 {
+            return bad("--runs must be at least 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// What one behaviour gets of one budget.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Allocation {
+    /// Behaviour.
+    pub behaviour: Role,
+    /// Its share of the budget, in the budget's unit.
+    pub share: f64,
+    /// Generations: ⌊share / (population × cost)⌋, at least 1.
+    pub generations: usize,
+    /// Evaluations actually used: generations × population.
+    pub evaluations: u64,
+    /// The same in the budget's unit.
+    pub used: f64,
+    /// Whether rounding made `used` differ from `share`.
+    pub rounded: bool,
+}
+
+/// What each behaviour (in [`Role::ALL`] order) gets of `budget`.
+pub fn allocate(setup: &Setup, plan: &Plan, budget: u64) -> Vec<Allocation> {
+    let pop = setup.ea.population as f64;
+    Role::ALL
+        .iter()
+        .map(|&role| {
+            let fraction = match role {
+                Role::Generalist => 1.0,
+                Role::Dropper => plan.split,
+                Role::Collector => 1.0 - plan.split,
+            };
+            let share = budget as f64 * fraction;
+            let cost = plan.unit.cost(setup, role);
+            let generations = ((share / (pop * cost) + 1e-9).floor() as usize).max(1);
+            let evaluations = (generations * setup.ea.population) as u64;
+            let used = evaluations as f64 * cost;
+            Allocation {
+                behaviour: role,
+                share,
+                generations,
+                evaluations,
+                used,
+                rounded: (used - share).abs() > 1e-9 * share.max(1.0),
+            }
+        })
+        .collect()
+}
+
+/// One line per (budget, behaviour) whose share is not a whole number of generations.
+pub fn rounding_notes(setup: &Setup, plan: &Plan) -> Vec<String> {
+    let unit = plan.unit.name();
+    let mut out = Vec::new();
+    for &b in &plan.budgets {
+        for a in allocate(setup, plan, b) {
+            if a.rounded {
+                let used = match plan.unit {
+                    Unit::Evaluations => format!("{} evaluations", a.evaluations),
+                    Unit::SimSeconds => {
+                        format!("{} evaluations = {} {unit}", a.evaluations, a.used)
+                    }
+                };
+                out.push(format!(
+                    "budget {b} {unit}: the {} share of {} {unit} buys {} generation(s) of {} ({used}, rounded {})",
+                    a.behaviour,
+                    a.share,
+                    a.generations,
+                    setup.ea.population,
+                    if a.used < a.share { "down" } else { "up to the minimum of one generation" }
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// One budget cell of `budget.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CellPlan {
+    /// Budget.
+    pub budget: u64,
+    /// Per behaviour.
+    pub allocations: Vec<Allocation>,
+}
+
+/// `budget.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BudgetManifest {
+    /// atta version.
+    pub atta_version: String,
+    /// Master seed.
+    pub seed: u64,
+    /// The design.
+    pub plan: Plan,
+    /// Allocations per budget.
+    pub cells: Vec<CellPlan>,
+}
+
+/// Folder of the cell of `budget`.
+pub fn cell_dir(dir: &Path, budget: u64) -> PathBuf {
+    dir.join("cells").join(format!("budget-{budget}"))
+}
+
+fn setup_with(setup: &Setup, generations: usize) -> Result<Setup, StudyError> {
+    let mut c = setup.config.clone();
+    c.evolution.generations = generations;
+    Ok(c.validate("budget study", None)?)
+}
+
+/// Where the runs of a cell are and which generation each behaviour's snapshot is.
+struct CellRuns {
+    /// Per behaviour (Role::ALL order): the K run folders and the generation count.
+    runs: Vec<(Role, Vec<PathBuf>, usize)>,
+}
+
+fn cell_runs(setup: &Setup, plan: &Plan, dir: &Path, ci: usize) -> CellRuns {
+    let b = plan.budgets[ci];
+    let runs = allocate(setup, plan, b)
+        .into_iter()
+        .map(|a| {
+            let base = if plan.independent {
+                cell_dir(dir, b)
+            } else {
+                dir.to_path_buf()
+            };
+            let dirs = (1..=plan.runs as u64)
+                .map(|k| super::run_dir(&base, a.behaviour, k))
+                .collect();
+            (a.behaviour, dirs, a.generations)
+        })
+        .collect();
+    CellRuns { runs }
+}
+
+/// The runs to evolve, in order.
+pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, StudyError> {
+    let seed = setup.config.study.seed;
+    let k = plan.runs as u64;
+    let mut out = Vec::new();
+    if plan.independent {
+        for (ci, &b) in plan.budgets.iter().enumerate() {
+            for a in allocate(setup, plan, b) {
+                let s = setup_with(setup, a.generations)?;
+                for r in 1..=k {
+                    out.push(RunJob {
+                        spec: RunSpec {
+                            role: a.behaviour,
+                            run: ci as u64 * k + r,
+                            seed,
+                        },
+                        dir: super::run_dir(&cell_dir(dir, b), a.behaviour, r),
+                        setup: s.clone(),
+                    });
+                }
+            }
+        }
+    } else {
+        for (i, &role) in Role::ALL.iter().enumerate() {
+            let most = plan
+                .budgets
+                .iter()
+                .map(|&b| allocate(setup, plan, b)[i].generations)
+                .max()
+                .unwrap_or(1);
+            let s = setup_with(setup, most)?;
+            for r in 1..=k {
+                out.push(RunJob {
+                    spec: RunSpec { role, run: r, seed },
+                    dir: super::run_dir(dir, role, r),
+                    setup: s.clone(),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// The manifest of a plan.
+pub fn manifest(setup: &Setup, plan: &Plan) -> BudgetManifest {
+    BudgetManifest {
+        atta_version: env!("CARGO_PKG_VERSION").into(),
+        seed: setup.config.study.seed,
+        plan: plan.clone(),
+        cells: plan
+            .budgets
+            .iter()
+            .map(|&b| CellPlan {
+                budget: b,
+                allocations: allocate(setup, plan, b),
+            })
+            .collect(),
+    }
+}
+
+/// Work units of the whole study.
+pub fn units(setup: &Setup, plan: &Plan, dir: &Path) -> Result<u64, StudyError> {
+    Ok(super::evolution_units(&jobs(setup, plan, dir)?)
+        + plan.budgets.len() as u64 * posteval::units(setup, plan.runs))
+}
+
+/// The results of one budget cell.
+#[derive(Clone, Debug, Serialize)]
+pub struct CellResult {
+    /// Budget.
+    pub budget: u64,
+    /// What each behaviour got.
+    pub allocations: Vec<Allocation>,
+    /// Best fitness of each run's snapshot, per behaviour (Role::ALL order).
+    pub snapshot_fitness: Vec<Vec<f64>>,
+    /// Best pair of the cell.
+    pub best_pair: String,
+    /// Generalist pairs vs in-order pairs, vs the best pair, vs all combinations (team
+    /// means; `p_holm` corrected across the budgets).
+    pub comparisons: Vec<Comparison>,
+    /// The cell's teams.
+    #[serde(skip)]
+    pub teams: Vec<TeamSummary>,
+}
+
+/// The answer to the study's question.
+#[derive(Clone, Debug, Serialize)]
+pub struct Conclusion {
+    /// Per budget: whether in-order pairs are significantly worse than generalist pairs
+    /// (Holm-adjusted p < 0.05 and a positive mean difference).
+    pub significantly_worse: Vec<bool>,
+    /// The smallest budget from which on (at it and every larger budget of the range)
+    /// in-order pairs are not significantly worse; `None` if they are at the largest.
+    pub smallest_budget_not_worse: Option<u64>,
+    /// Whether the test can reach p < 0.05 at all with K runs.
+    pub test_can_reach_significance: bool,
+}
+
+/// Everything a budget study found (`summary.json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct BudgetResults {
+    /// Master seed.
+    pub seed: u64,
+    /// The design.
+    pub plan: Plan,
+    /// Population size.
+    pub population: usize,
+    /// Per budget.
+    pub cells: Vec<CellResult>,
+    /// The answer.
+    pub conclusion: Conclusion,
+}
+
+fn read_genome(dir: &Path, generation: usize, len: usize) -> Result<Genome, StudyError> {
+    let path = run::best_path(dir, generation);
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| StudyError::BadResult(path.clone(), e.to_string()))?;
+    Genome::parse(&text, len).map_err(|e| StudyError::BadResult(path, e.to_string()))
+}
+
+/// The snapshot genomes of a cell (best of generation `generations − 1` of each run) and
+/// their best fitness.
+fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>), StudyError> {
+    let len = setup.layout.genome_len();
+    let mut g = Genomes::default();
+    let mut fitness = Vec::new();
+    for (role, dirs, gens) in &runs.runs {
+        let genomes = dirs
+            .iter()
+            .map(|d| read_genome(d, gens - 1, len))
+            .collect::<Result<Vec<_>, _>>()?;
+        let f = dirs
+            .iter()
+            .map(|d| {
+                let h = run::read_generations(d)?;
+                h.get(gens - 1).map(|s| s.best).ok_or_else(|| {
+                    StudyError::BadResult(
+                        d.join("generations.csv"),
+                        format!("no generation {}", gens - 1),
+                    )
+                })
+            })
+            .collect::<Result<Vec<_>, StudyError>>()?;
+        fitness.push(f);
+        match role {
+            Role::Generalist => g.generalist = genomes,
+            Role::Dropper => g.dropper = genomes,
+            Role::Collector => g.collector = genomes,
+        }
+    }
+    Ok((g, fitness))
+}
+
+/// Reads a cell's post-evaluation back from its `selection.csv` and `scores.csv` (Rust
+/// prints floats so that they parse back to the same bits).
+fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
+    let read = |name: &str| -> Result<(PathBuf, Vec<Vec<String>>), StudyError> {
+        let path = dir.join(name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| StudyError::BadResult(path.clone(), e.to_string()))?;
+        let rows = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect();
+        Ok((path, rows))
+    };
+    let num = |path: &Path, v: &str| -> Result<f64, StudyError> {
+        v.parse()
+            .map_err(|_| StudyError::BadResult(path.into(), format!("not a number: {v:?}")))
+    };
+    let (path, sel) = read("selection.csv")?;
+    let (mut d, mut c) = (Vec::new(), Vec::new());
+    let (mut bd, mut bc) = (0, 0);
+    for r in &sel {
+        if r.len() != 4 {
+            return Err(StudyError::BadResult(path, "expected 4 columns".into()));
+        }
+        let (v, best) = (num(&path, &r[2])?, r[3] == "true");
+        match r[0].as_str() {
+            "dropper" => {
+                if best {
+                    bd = d.len();
+                }
+                d.push(v);
+            }
+            _ => {
+                if best {
+                    bc = c.len();
+                }
+                c.push(v);
+            }
+        }
+    }
+    let best_pair = format!("D{}+C{}", bd + 1, bc + 1);
+    let (path, scores) = read("scores.csv")?;
+    let mut rows = Vec::new();
+    for r in &scores {
+        if r.len() != 9 {
+            return Err(StudyError::BadResult(path, "expected 9 columns".into()));
+        }
+        let f: Vec<f64> = r[2..]
+            .iter()
+            .map(|v| num(&path, v))
+            .collect::<Result<_, _>>()?;
+        rows.push(TrialScore {
+            team: r[0].clone(),
+            trial: r[1]
+                .parse()
+                .map_err(|_| StudyError::BadResult(path.clone(), "bad trial".into()))?,
+            score: f[0],
+            start_nest: Pose {
+                x: f[1],
+                y: f[2],
+                theta: f[3],
+            },
+            start_source: Pose {
+                x: f[4],
+                y: f[5],
+                theta: f[6],
+            },
+        });
+    }
+    let mut teams: Vec<TeamSummary> = Vec::new();
+    for r in &rows {
+        if teams.last().is_none_or(|t| t.team != r.team) {
+            teams.push(TeamSummary {
+                team: r.team.clone(),
+                kind: posteval::team_kind(&r.team).into(),
+                best_pair: r.team == best_pair,
+                stats: Describe::of(&[]),
+                scores: Vec::new(),
+            });
+        }
+        if let Some(t) = teams.last_mut() {
+            t.scores.push(r.score);
+        }
+    }
+    for t in &mut teams {
+        t.stats = Describe::of(&t.scores);
+    }
+    Ok(Cell {
+        dropper_selection: d,
+        collector_selection: c,
+        best_pair,
+        teams,
+        rows,
+    })
+}
+
+/// The whole budget study into `dir`: evolve (or resume) the runs, post-evaluate every
+/// cell (cells already post-evaluated are read back), test per cell, Holm across cells.
+/// The caller writes the report ([`crate::report::budget::write`]).
+pub fn run(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+    resume: bool,
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+) -> Result<BudgetResults, StudyError> {
+    plan.check()?;
+    super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))?;
+    progress.total(units(setup, plan, dir)?);
+    super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
+    evaluators.finish();
+    let seed = setup.config.study.seed;
+    let mut cells = Vec::new();
+    for (ci, &b) in plan.budgets.iter().enumerate() {
+        let runs = cell_runs(setup, plan, dir, ci);
+        let (genomes, snapshot_fitness) = snapshots(setup, &runs)?;
+        let pdir = cell_dir(dir, b).join("posteval");
+        let cell = if pdir.join("scores.csv").is_file() {
+            progress.skip(posteval::units(setup, plan.runs));
+            load_cell(&pdir)?
+        } else {
+            progress.message(&format!("budget {b}: post-evaluation"));
+            let cell =
+                posteval::post_evaluate(setup, &genomes, seed, &format!("budget {b}"), progress)?;
+            posteval::write_cell(&pdir, &cell)?;
+            cell
+        };
+        cells.push(CellResult {
+            budget: b,
+            allocations: allocate(setup, plan, b),
+            snapshot_fitness,
+            comparisons: posteval::comparisons(&cell, seed),
+            best_pair: cell.best_pair,
+            teams: cell.teams,
+        });
+    }
+    for label in cells
+        .first()
+        .map(|c| {
+            c.comparisons
+                .iter()
+                .map(|c| c.label.clone())
+                .collect::<Vec<_>>()
+        })
+        .unwrap_or_default()
+    {
+        posteval::holm_across(cells.iter_mut().map(|c| &mut c.comparisons), &label);
+    }
+    let conclusion = conclude(&cells);
+    Ok(BudgetResults {
+        seed,
+        plan: plan.clone(),
+        population: setup.ea.population,
+        cells,
+        conclusion,
+    })
+}
+
+/// The conclusion from the cells' main comparisons.
+pub fn conclude(cells: &[CellResult]) -> Conclusion {
+    let main: Vec<&Comparison> = cells
+        .iter()
+        .filter_map(|c| c.comparisons.iter().find(|x| x.label == MAIN_COMPARISON))
+        .collect();
+    let worse: Vec<bool> = main
+        .iter()
+        .map(|c| c.p_holm < 0.05 && c.mean_difference > 0.0)
+        .collect();
+    let from = worse.iter().rposition(|&w| w).map_or(0, |i| i + 1);
+    Conclusion {
+        smallest_budget_not_worse: cells.get(from).map(|c| c.budget),
+        significantly_worse: worse,
+        test_can_reach_significance: main.iter().all(|c| c.can_reach_significance),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup(population: usize) -> Setup {
+        let mut c = crate::Config::default();
+        c.evolution.population = population;
+        c.validate("test", None).unwrap()
+    }
+
+    fn plan(budgets: &[u64], unit: Unit, split: f64) -> Plan {
+        Plan {
+            budgets: budgets.to_vec(),
+            unit,
+            split,
+            runs: 2,
+            independent: false,
+        }
+    }
+
+    fn generations(s: &Setup, p: &Plan, b: u64) -> Vec<usize> {
+        allocate(s, p, b).iter().map(|a| a.generations).collect()
+    }
+
+    #[test]
+    fn evaluation_budgets_give_generations_per_behaviour() {
+        let s = setup(100);
+        let p = plan(&[1000, 2000, 5000, 10000, 20000], Unit::Evaluations, 0.5);
+        assert_eq!(generations(&s, &p, 1000), [10, 5, 5]);
+        assert_eq!(generations(&s, &p, 20000), [200, 100, 100]);
+        // F = 0.25: the dropper gets a quarter, the collector three quarters.
+        let q = plan(&[10000], Unit::Evaluations, 0.25);
+        assert_eq!(generations(&s, &q, 10000), [100, 25, 75]);
+        let a = allocate(&s, &q, 10000);
+        assert_eq!(
+            (a[1].share, a[1].evaluations, a[1].rounded),
+            (2500.0, 2500, false)
+        );
+        assert!(rounding_notes(&s, &q).is_empty());
+    }
+
+    #[test]
+    fn sim_second_budgets_give_specialists_four_times_the_evaluations() {
+        // Generalist evaluations cost 240 s, specialist ones 60 s (the defaults).
+        let s = setup(100);
+        let p = plan(&[2_400_000], Unit::SimSeconds, 0.5);
+        assert_eq!(generations(&s, &p, 2_400_000), [100, 200, 200]);
+        let a = allocate(&s, &p, 2_400_000);
+        assert_eq!((a[0].evaluations, a[1].evaluations), (10_000, 20_000));
+        assert_eq!((a[0].used, a[2].used), (2_400_000.0, 1_200_000.0));
+        assert!(a.iter().all(|a| !a.rounded));
+    }
+
+    #[test]
+    fn rounding_is_down_to_whole_generations_at_least_one_and_said() {
+        let s = setup(100);
+        let p = plan(&[1050, 150], Unit::Evaluations, 0.5);
+        // 1050 → 10 generations (1000 evaluations); 525 → 5 (500).
+        assert_eq!(generations(&s, &p, 1050), [10, 5, 5]);
+        // 150 → 1; 75 → below one generation: still 1 (rounded up to the minimum).
+        assert_eq!(generations(&s, &p, 150), [1, 1, 1]);
+        let notes = rounding_notes(&s, &p);
+        assert_eq!(notes.len(), 6, "{notes:?}");
+        assert!(notes[0].contains("budget 1050 evaluations: the generalist share of 1050 evaluations buys 10 generation(s) of 100 (1000 evaluations, rounded down)"), "{}", notes[0]);
+        assert!(
+            notes[4].contains("dropper share of 75 evaluations buys 1 generation(s)")
+                && notes[4].contains("rounded up"),
+            "{}",
+            notes[4]
+        );
+        let t = plan(&[1000], Unit::SimSeconds, 0.5);
+        assert_eq!(generations(&s, &t, 30_000), [1, 2, 2]);
+        let notes = rounding_notes(&s, &plan(&[30_000], Unit::SimSeconds, 0.5));
+        assert!(
+            notes[0].contains("(100 evaluations = 24000 sim-seconds, rounded down)"),
+            "{notes:?}"
+        );
+    }
+
+    #[test]
+    fn bad_plans_are_refused_with_the_flag_named() {
+        let bad = |p: Plan, flag: &str| {
+            let e = p.check().unwrap_err().to_string();
+            assert!(e.contains(flag), "{e}");
+        };
+        bad(plan(&[], Unit::Evaluations, 0.5), "--budgets");
+        bad(plan(&[5, 3], Unit::Evaluations, 0.5), "--budgets");
+        bad(plan(&[0, 3], Unit::Evaluations, 0.5), "--budgets");
+        bad(plan(&[5], Unit::Evaluations, 1.0), "--split");
+        bad(plan(&[5], Unit::Evaluations, f64::NAN), "--split");
+        let mut p = plan(&[5], Unit::Evaluations, 0.5);
+        p.runs = 0;
+        bad(p, "--runs");
+    }
+
+    #[test]
+    fn shared_runs_go_to_the_largest_budget_and_independent_cells_use_distinct_runs() {
+        let s = setup(10);
+        let mut p = plan(&[100, 400], Unit::Evaluations, 0.5);
+        let j = jobs(&s, &p, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 6);
+        assert_eq!(j[0].setup.ea.generations, 40);
+        assert_eq!(j[2].setup.ea.generations, 20);
+        assert_eq!(j[1].dir, Path::new("D/evolution/generalist/run-2"));
+        p.independent = true;
+        let j = jobs(&s, &p, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 12);
+        let runs: Vec<u64> = j
+            .iter()
+            .filter(|j| j.spec.role == Role::Dropper)
+            .map(|j| j.spec.run)
+            .collect();
+        assert_eq!(runs, [1, 2, 3, 4]);
+        assert_eq!(
+            j[6].dir,
+            Path::new("D/cells/budget-400/evolution/generalist/run-1")
+        );
+        assert_eq!(j[6].setup.ea.generations, 40);
+    }
+}
