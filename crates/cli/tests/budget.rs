@@ -1,0 +1,392 @@
+//! `atta budget` end to end on tiny studies: outputs, snapshots = fresh shorter runs,
+//! determinism across threads, kill and resume, bad input.
+
+mod common;
+use common::*;
+use std::path::Path;
+
+/// The tiny test configuration (population 6; evaluations of 30/20/20 s).
+fn tiny(dir: &Path) -> std::path::PathBuf {
+    config_file(dir, "tiny.toml", &tiny_config(3, 30.0))
+}
+
+fn budget(cfg: &Path, out: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "budget",
+        "--config",
+        s(cfg),
+        "--budgets",
+        "12,24,40",
+        "--runs",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args)
+}
+
+fn is_png(p: &Path) -> bool {
+    let b = std::fs::read(p).unwrap();
+    b.len() > 10_000 && b.starts_with(b"\x89PNG\r\n\x1a\n")
+}
+
+fn is_svg(p: &Path) -> bool {
+    let t = std::fs::read_to_string(p).unwrap();
+    t.len() > 5_000 && t.contains("<svg") && t.trim_end().ends_with("</svg>") && t.contains("<text")
+}
+
+#[test]
+fn tiny_budget_study_writes_every_output_and_they_parse() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let out = d.path().join("b");
+    let stdout = budget(&cfg, &out, &[]);
+    // 40 evaluations do not make whole generations of 6: said, with what is used.
+    assert!(
+        stdout.contains("note: budget 40 evaluations: the generalist share of 40 evaluations buys 6 generation(s) of 6 (36 evaluations, rounded down)"),
+        "{stdout}"
+    );
+    assert!(stdout.contains("cannot reach p < 0.05 at all"), "{stdout}");
+    // Shared runs evolved to the largest budget: 6 generalist, 3 specialist generations.
+    for (role, gens) in [("generalist", 6), ("dropper", 3), ("collector", 3)] {
+        for k in 1..=3 {
+            let r = out.join(format!("evolution/{role}/run-{k}"));
+            let g = std::fs::read_to_string(r.join("generations.csv")).unwrap();
+            assert_eq!(g.lines().count(), 1 + gens, "{}", r.display());
+        }
+    }
+    // budget.csv: per budget 9 evolution rows and 3 + 9 team rows.
+    let csv = std::fs::read_to_string(out.join("budget.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "budget,unit,record,kind,team,run,generations,evaluations,best_pair,trials,value"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3 * (9 + 12));
+    for r in &rows {
+        assert_eq!(r.len(), 11, "{r:?}");
+        let v: f64 = r[10].parse().unwrap();
+        assert!((0.0..=7.0).contains(&v), "{r:?}");
+    }
+    let teams_12: Vec<&str> = rows
+        .iter()
+        .filter(|r| r[0] == "12" && r[2] == "team")
+        .map(|r| r[4])
+        .collect();
+    assert_eq!(teams_12.len(), 12);
+    assert!(rows.iter().any(|r| r[0] == "24"
+        && r[2] == "evolution"
+        && r[3] == "dropper"
+        && r[6] == "2"
+        && r[7] == "12"));
+    assert_eq!(
+        rows.iter().filter(|r| r[8] == "true").count(),
+        3,
+        "one best pair per budget"
+    );
+    // Each cell's post-evaluation, like reproduce's.
+    for b in [12, 24, 40] {
+        let p = out.join(format!("cells/budget-{b}/posteval"));
+        let scores = std::fs::read_to_string(p.join("scores.csv")).unwrap();
+        assert_eq!(scores.lines().count(), 1 + 12 * 3);
+        let sel = std::fs::read_to_string(p.join("selection.csv")).unwrap();
+        assert_eq!(sel.lines().count(), 1 + 6);
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["cells"].as_array().unwrap().len(), 3);
+    assert_eq!(summary["plan"]["unit"], "evaluations");
+    assert_eq!(summary["cells"][2]["allocations"][0]["generations"], 6);
+    assert_eq!(summary["cells"][2]["allocations"][0]["rounded"], true);
+    let main = &summary["cells"][0]["comparisons"][0];
+    assert_eq!(
+        (main["a"]["n"].as_u64(), main["b"]["n"].as_u64()),
+        (Some(3), Some(3))
+    );
+    let holm = main["p_holm"].as_f64().unwrap();
+    assert!(holm >= main["mann_whitney"]["p_value"].as_f64().unwrap());
+    assert_eq!(summary["conclusion"]["test_can_reach_significance"], false);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap()).unwrap();
+    assert_eq!(manifest["plan"]["budgets"], serde_json::json!([12, 24, 40]));
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("Cells share runs")
+            && md.contains("Holm p")
+            && md.contains("| 40 | dropper | 20 | 3 | 18 | 18 (rounded) |"),
+        "{md}"
+    );
+    for f in ["budget", "budget-fitness"] {
+        assert!(is_png(&out.join(format!("figures/{f}.png"))), "{f}.png");
+        assert!(is_svg(&out.join(format!("figures/{f}.svg"))), "{f}.svg");
+    }
+    assert!(tree(&out, &[])
+        .keys()
+        .all(|k| !k.to_string_lossy().contains(".tmp")));
+    // A used folder is refused; resuming with other options is refused and leaves it be.
+    let before = tree(&out, &[]);
+    let err = fails(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--budgets",
+        "12,24,40",
+        "--runs",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(&out),
+    ]);
+    assert!(err.contains("--resume"), "{err}");
+    let err = fails(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--budgets",
+        "12,24",
+        "--runs",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(&out),
+        "--resume",
+    ]);
+    assert!(err.contains("manifest"), "{err}");
+    assert_eq!(before, tree(&out, &[]));
+    // Bad flags name themselves.
+    for (flag, args) in [
+        ("--split", vec!["--split", "1.5"]),
+        ("--budgets", vec!["--budgets", "20,10"]),
+        ("--runs", vec!["--runs", "0"]),
+        ("--generations", vec!["--generations", "4"]),
+    ] {
+        let mut a = vec!["budget", "--config", s(&cfg), "--out"];
+        let fresh = d.path().join(format!("bad{flag}"));
+        a.push(s(&fresh));
+        a.extend(args);
+        let err = fails(&a);
+        assert!(err.contains(flag), "{flag}: {err}");
+        assert!(!fresh.exists());
+    }
+}
+
+#[test]
+fn snapshots_equal_fresh_shorter_runs_and_a_cell_equals_reproduce() {
+    let d = tempfile::tempdir().unwrap();
+    // Generalist evaluations cost 40 s and specialist ones 20 s: in sim-seconds a budget of
+    // 480 gives every behaviour 12 evaluations = 2 generations of 6, like `reproduce
+    // --generations 2`.
+    let text = tiny_config(3, 30.0).replacen("eval_time = 30.0", "eval_time = 40.0", 1);
+    let cfg = config_file(d.path(), "sim.toml", &text);
+    let out = d.path().join("b");
+    let stdout = ok(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--unit",
+        "sim-seconds",
+        "--budgets",
+        "480,1440",
+        "--runs",
+        "2",
+        "--seed",
+        "9",
+        "--out",
+        s(&out),
+    ]);
+    assert!(!stdout.contains("note:"), "{stdout}");
+    // Runs went to 1440 s: generalist 36 evaluations = 6 generations, specialists 36 each.
+    let long = out.join("evolution/dropper/run-2");
+    assert_eq!(
+        std::fs::read_to_string(long.join("generations.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+    // A fresh 2-generation run with the same seed ends exactly with the snapshot.
+    let short = d.path().join("short");
+    ok(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        s(&cfg),
+        "--seed",
+        "9",
+        "--run",
+        "2",
+        "--generations",
+        "2",
+        "--out",
+        s(&short),
+    ]);
+    for g in 0..2 {
+        let f = format!("best/gen-{g:04}.genome");
+        assert_eq!(
+            std::fs::read(short.join(&f)).unwrap(),
+            std::fs::read(long.join(&f)).unwrap(),
+            "{f}"
+        );
+    }
+    let lines = |p: &Path, n: usize| -> Vec<String> {
+        std::fs::read_to_string(p.join("generations.csv"))
+            .unwrap()
+            .lines()
+            .take(n)
+            .map(str::to_string)
+            .collect()
+    };
+    assert_eq!(lines(&short, 3), lines(&long, 3));
+    assert_ne!(
+        std::fs::read(short.join("best/gen-0001.genome")).unwrap(),
+        std::fs::read(long.join("best/gen-0005.genome")).unwrap()
+    );
+    // The 480 s cell is the post-evaluation `reproduce` gives 2-generation runs.
+    let study = d.path().join("study");
+    ok(&[
+        "reproduce",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "9",
+        "--generations",
+        "2",
+        "--out",
+        s(&study),
+    ]);
+    for f in ["scores.csv", "selection.csv"] {
+        assert_eq!(
+            std::fs::read(out.join("cells/budget-480/posteval").join(f)).unwrap(),
+            std::fs::read(study.join("posteval").join(f)).unwrap(),
+            "{f}"
+        );
+    }
+    // With --independent every cell has fresh runs of its own length.
+    let ind = d.path().join("ind");
+    ok(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--unit",
+        "sim-seconds",
+        "--budgets",
+        "480,1440",
+        "--runs",
+        "2",
+        "--seed",
+        "9",
+        "--out",
+        s(&ind),
+        "--independent",
+    ]);
+    assert!(!ind.join("evolution").exists());
+    let c480 = ind.join("cells/budget-480/evolution/dropper/run-2");
+    assert_eq!(
+        std::fs::read_to_string(c480.join("generations.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        3
+    );
+    let c1440 = ind.join("cells/budget-1440/evolution/dropper/run-2");
+    assert_eq!(
+        std::fs::read_to_string(c1440.join("generations.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+    assert_ne!(
+        std::fs::read(c480.join("best/gen-0001.genome")).unwrap(),
+        std::fs::read(c1440.join("best/gen-0001.genome")).unwrap(),
+        "independent cells do not share runs"
+    );
+    let md = std::fs::read_to_string(ind.join("summary.md")).unwrap();
+    assert!(md.contains("own fresh runs"), "{md}");
+}
+
+#[test]
+fn same_budget_study_on_one_and_two_threads() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let (a, b) = (d.path().join("a"), d.path().join("b"));
+    budget(&cfg, &a, &["--threads", "1"]);
+    budget(&cfg, &b, &["--threads", "2"]);
+    assert_same_tree(&a, &b, &["timing.csv"]);
+    let c = d.path().join("c");
+    ok(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--budgets",
+        "12,24,40",
+        "--runs",
+        "3",
+        "--seed",
+        "6",
+        "--out",
+        s(&c),
+    ]);
+    assert_ne!(
+        std::fs::read(a.join("budget.csv")).unwrap(),
+        std::fs::read(c.join("budget.csv")).unwrap()
+    );
+}
+
+#[test]
+fn killed_budget_study_resumes_to_the_same_bytes() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let (a, b) = (d.path().join("full"), d.path().join("resumed"));
+    budget(&cfg, &a, &[]);
+    // Kill (SIGKILL) the study once some generation of a later run is checkpointed.
+    let mut child = atta()
+        .args([
+            "budget",
+            "--config",
+            s(&cfg),
+            "--budgets",
+            "12,24,40",
+            "--runs",
+            "3",
+            "--seed",
+            "5",
+            "--out",
+            s(&b),
+            "--threads",
+            "1",
+        ])
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mark = b.join("evolution/generalist/run-2/checkpoint.json");
+    for _ in 0..20_000 {
+        if mark.exists() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_micros(200));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(mark.exists(), "the study got that far");
+    assert!(
+        !b.join("summary.md").exists(),
+        "the study was interrupted before its end"
+    );
+    let out = budget(&cfg, &b, &["--resume", "--threads", "2"]);
+    assert!(out.contains("budget study of 3 budgets done"), "{out}");
+    assert_same_tree(&a, &b, &["timing.csv"]);
+    // Resuming a finished study redoes nothing: no timing log grows, the same bytes.
+    let before = tree(&a, &[]);
+    budget(&cfg, &a, &["--resume"]);
+    assert_eq!(before, tree(&a, &[]));
+}
