@@ -22,6 +22,7 @@ fn mpi_flag_without_the_feature_says_how_to_build_it() {
             "--mpi",
         ],
         vec!["reproduce", "--out", s(&out), "--mpi"],
+        vec!["budget", "--out", s(&out), "--mpi"],
     ] {
         let err = fails(&args);
         assert!(err.contains("built without MPI support"), "{err}");
@@ -151,6 +152,66 @@ mod with_mpi {
         assert_same_tree(&a, &b, &["timing.csv"]);
         let run = b.join("evolution/collector/run-2");
         assert_eq!(threads_logged(&run), vec!["3"; 3]);
+    }
+
+    #[test]
+    fn a_budget_study_over_two_ranks_equals_the_single_process_study() {
+        let d = tempfile::tempdir().unwrap();
+        let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
+        let args = |out: &Path, extra: &[&str]| {
+            let mut a: Vec<String> = [
+                "budget",
+                "--config",
+                s(&cfg),
+                "--budgets",
+                "12,24",
+                "--runs",
+                "2",
+                "--seed",
+                "4",
+                "--threads",
+                "1",
+                "--out",
+                s(out),
+            ]
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+            a.extend(extra.iter().map(|x| x.to_string()));
+            a
+        };
+        let strs = |v: &[String]| {
+            v.iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>()
+                .join("\u{1f}")
+        };
+        let (a, b, c) = (
+            d.path().join("single"),
+            d.path().join("mpi"),
+            d.path().join("mpi-ind"),
+        );
+        let single = args(&a, &[]);
+        ok(&strs(&single).split('\u{1f}').collect::<Vec<_>>());
+        let m = args(&b, &["--mpi"]);
+        let stdout = mpirun_ok(2, &strs(&m).split('\u{1f}').collect::<Vec<_>>());
+        assert!(
+            stdout.contains("budget study of 2 budgets done"),
+            "{stdout}"
+        );
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        assert_eq!(
+            threads_logged(&b.join("evolution/dropper/run-2")),
+            vec!["2"; 2]
+        );
+        // Independent cells too (runs of one behaviour and length advance in lockstep).
+        let single_ind = d.path().join("single-ind");
+        ok(&strs(&args(&single_ind, &["--independent"]))
+            .split('\u{1f}')
+            .collect::<Vec<_>>());
+        let m = args(&c, &["--independent", "--mpi"]);
+        mpirun_ok(2, &strs(&m).split('\u{1f}').collect::<Vec<_>>());
+        assert_same_tree(&single_ind, &c, &["timing.csv"]);
     }
 
     /// Pids of this test's atta processes whose MPI rank is `rank` (`marker` is an argument
