@@ -158,8 +158,8 @@ mod with_mpi {
     fn a_budget_study_over_two_ranks_equals_the_single_process_study() {
         let d = tempfile::tempdir().unwrap();
         let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
-        let args = |out: &Path, extra: &[&str]| {
-            let mut a: Vec<String> = [
+        let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+            let base = [
                 "budget",
                 "--config",
                 s(&cfg),
@@ -173,28 +173,15 @@ mod with_mpi {
                 "1",
                 "--out",
                 s(out),
-            ]
-            .iter()
-            .map(|x| x.to_string())
-            .collect();
-            a.extend(extra.iter().map(|x| x.to_string()));
-            a
+            ];
+            base.iter().chain(extra).map(|x| x.to_string()).collect()
         };
-        let strs = |v: &[String]| {
-            v.iter()
-                .map(String::as_str)
-                .collect::<Vec<_>>()
-                .join("\u{1f}")
-        };
-        let (a, b, c) = (
-            d.path().join("single"),
-            d.path().join("mpi"),
-            d.path().join("mpi-ind"),
-        );
-        let single = args(&a, &[]);
-        ok(&strs(&single).split('\u{1f}').collect::<Vec<_>>());
-        let m = args(&b, &["--mpi"]);
-        let stdout = mpirun_ok(2, &strs(&m).split('\u{1f}').collect::<Vec<_>>());
+        fn refs(v: &[String]) -> Vec<&str> {
+            v.iter().map(String::as_str).collect()
+        }
+        let (a, b) = (d.path().join("single"), d.path().join("mpi"));
+        ok(&refs(&args(&a, &[])));
+        let stdout = mpirun_ok(2, &refs(&args(&b, &["--mpi"])));
         assert!(
             stdout.contains("budget study of 2 budgets done"),
             "{stdout}"
@@ -205,13 +192,10 @@ mod with_mpi {
             vec!["2"; 2]
         );
         // Independent cells too (runs of one behaviour and length advance in lockstep).
-        let single_ind = d.path().join("single-ind");
-        ok(&strs(&args(&single_ind, &["--independent"]))
-            .split('\u{1f}')
-            .collect::<Vec<_>>());
-        let m = args(&c, &["--independent", "--mpi"]);
-        mpirun_ok(2, &strs(&m).split('\u{1f}').collect::<Vec<_>>());
-        assert_same_tree(&single_ind, &c, &["timing.csv"]);
+        let (c, e) = (d.path().join("single-ind"), d.path().join("mpi-ind"));
+        ok(&refs(&args(&c, &["--independent"])));
+        mpirun_ok(2, &refs(&args(&e, &["--independent", "--mpi"])));
+        assert_same_tree(&c, &e, &["timing.csv"]);
     }
 
     /// Pids of this test's atta processes whose MPI rank is `rank` (`marker` is an argument
