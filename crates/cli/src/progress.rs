@@ -13,9 +13,9 @@ pub struct GenerationBar {
 }
 
 impl GenerationBar {
-    /// A bar labelled `label` (e.g. "dropper run 1").
-    pub fn new(label: impl Into<String>) -> Self {
-        let bar = ProgressBar::new(0);
+    /// A bar labelled `label` (e.g. "dropper run 1") over `generations` generations.
+    pub fn new(label: impl Into<String>, generations: usize) -> Self {
+        let bar = ProgressBar::new(generations as u64);
         bar.set_style(phase_style("gen"));
         bar.set_prefix(label.into());
         GenerationBar { bar }

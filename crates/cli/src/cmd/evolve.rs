@@ -60,7 +60,7 @@ pub fn run(a: Args) -> Result<()> {
         Existing::Refuse
     };
     let mut evaluator = evaluator(&setup, &spec, a.threads, master.as_mut())?;
-    let mut bar = progress::GenerationBar::new(format!("{role} run {run}"));
+    let mut bar = progress::GenerationBar::new(format!("{role} run {run}"), setup.ea.generations);
     let result = experiment::run::evolve(
         &setup,
         &spec,

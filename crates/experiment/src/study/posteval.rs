@@ -373,6 +373,66 @@ mod tests {
         }
     }
 
+    /// Records what a study reports.
+    #[derive(Default)]
+    struct Recorder(std::sync::Mutex<Vec<(String, u64, u64)>>);
+
+    impl Progress for Recorder {
+        fn phase(&self, label: &str, _: &str, steps: u64, weight: u64, _: u64) {
+            self.0.lock().unwrap().push((label.into(), steps, weight));
+        }
+        fn advance(&self, n: u64) {
+            let mut v = self.0.lock().unwrap();
+            let last = v.len() - 1;
+            v.push((format!("advance {last}"), n, 0));
+        }
+    }
+
+    #[test]
+    fn post_evaluation_reports_a_phase_per_step_and_every_trial() {
+        let mut c = crate::Config::default();
+        c.posteval.time = 5.0;
+        c.posteval.trials = 2;
+        c.posteval.selection_trials = 3;
+        c.dropper.eval_time = 5.0;
+        c.collector.eval_time = 5.0;
+        let setup = c.validate("test", None).unwrap();
+        let g = |v: f64| Genome(vec![v; setup.layout.genome_len()]);
+        let genomes = Genomes {
+            generalist: vec![g(0.1), g(0.2)],
+            dropper: vec![g(0.3), g(0.4)],
+            collector: vec![g(0.5), g(0.6)],
+        };
+        let rec = Recorder::default();
+        let cell = post_evaluate(&setup, &genomes, 1, "budget 7", &rec).unwrap();
+        assert_eq!(cell.teams.len(), 6);
+        let log = rec.0.into_inner().unwrap();
+        let phases: Vec<&(String, u64, u64)> =
+            log.iter().filter(|e| !e.0.starts_with("advance")).collect();
+        // 2 × 2 genomes × 3 selection trials, then 6 teams × 2 trials of 2 robots × 5 s.
+        assert_eq!(
+            phases,
+            [
+                &("budget 7 selection".to_string(), 12, 5),
+                &("budget 7 teams".to_string(), 12, 10)
+            ]
+        );
+        let advanced = |k: usize| -> u64 {
+            let mut phase = 0;
+            let mut sum = 0;
+            for e in &log {
+                if !e.0.starts_with("advance") {
+                    phase += 1;
+                } else if phase == k {
+                    sum += e.1;
+                }
+            }
+            sum
+        };
+        assert_eq!((advanced(1), advanced(2)), (12, 12));
+        assert_eq!(units(&setup, 2), 12 * 5 + 12 * 10);
+    }
+
     #[test]
     fn team_kinds_follow_the_names() {
         assert_eq!(team_kind("G3"), "generalist");
