@@ -379,7 +379,7 @@ fn draw_lines<DB: DrawingBackend>(
         .configure_mesh()
         .x_desc(c.x_label)
         .y_desc(c.y_label)
-        .x_label_formatter(&|x| format!("{x:.0}"))
+        .x_label_formatter(&|x| one_two_five(*x))
         .light_line_style(WHITE)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
@@ -417,6 +417,20 @@ fn draw_lines<DB: DrawingBackend>(
         .label_font(("sans-serif", 13))
         .draw()?;
     root.present()
+}
+
+/// A log-axis tick label: only 1, 2 and 5 times a power of ten are labelled (so labels
+/// do not crowd between decades).
+fn one_two_five(x: f64) -> String {
+    if x <= 0.0 {
+        return String::new();
+    }
+    let m = x / 10f64.powf(x.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0].iter().any(|k| (m - k).abs() < 1e-6) {
+        format!("{x:.0}")
+    } else {
+        String::new()
+    }
 }
 
 /// Writes `NAME.png` and `NAME.svg` into `dir`: each series as a line of means with
