@@ -75,61 +75,112 @@ fn replayed_evaluations_score_what_evolution_recorded() {
     }
 }
 
+/// "…, fitness F" (or another field) from the header line of a best/gen-XXXX.genome.
+fn header_field(text: &str, name: &str) -> String {
+    let info = text.lines().nth(1).unwrap();
+    info.split(&format!("{name} "))
+        .nth(1)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .trim()
+        .to_string()
+}
+
 #[test]
 fn the_best_genome_of_a_generation_replays_to_its_recorded_fitness() {
-    // The header of best/gen-XXXX.genome names the individual and its fitness.
+    // The header of best/gen-XXXX.genome names the behaviour, seed, run, generation and
+    // individual: with no flags at all the replay is that evaluation (with the run's own
+    // configuration, here 20 s dropper evaluations instead of the default 60 s).
     let d = tempfile::tempdir().unwrap();
-    let run = d.path().join("run");
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 40.0));
+    let run_dir = d.path().join("run");
     ok(&[
         "evolve",
         "--behaviour",
         "dropper",
+        "--config",
+        s(&cfg),
         "--seed",
         "4",
+        "--run",
+        "2",
         "--population",
         "10",
         "--generations",
         "3",
         "--out",
-        s(&run),
+        s(&run_dir),
     ]);
     for g in 0..3 {
-        let file = run.join(format!("best/gen-{g:04}.genome"));
+        let file = run_dir.join(format!("best/gen-{g:04}.genome"));
         let text = std::fs::read_to_string(&file).unwrap();
-        let info = text.lines().nth(1).unwrap();
-        let field = |name: &str| -> String {
-            info.split(&format!("{name} "))
-                .nth(1)
-                .unwrap()
-                .split(',')
-                .next()
-                .unwrap()
-                .trim()
-                .to_string()
-        };
-        let (individual, fitness) = (field("individual"), field("fitness"));
         let page = d.path().join(format!("best{g}.html"));
-        let out = ok(&[
-            "replay",
-            "--genome",
-            s(&file),
-            "--behaviour",
-            "dropper",
-            "--seed",
-            "4",
-            "--generation",
-            &g.to_string(),
-            "--individual",
-            &individual,
-            "--out",
-            s(&page),
-        ]);
+        let o = run(&["replay", "--genome", s(&file), "--out", s(&page)]);
+        let out = String::from_utf8_lossy(&o.stdout);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert!(!err.contains("warning"), "{err}");
         assert_eq!(
             printed_score(&out),
-            fitness.parse::<f64>().unwrap(),
-            "{info}: {out}"
+            header_field(&text, "fitness").parse::<f64>().unwrap(),
+            "{text}: {out}"
+        );
+        assert!(
+            out.contains(&format!(
+                "dropper: seed 4, run 2, generation {g}, individual {}",
+                header_field(&text, "individual")
+            )),
+            "{out}"
         );
     }
+    // A flag that contradicts the header wins, with a warning.
+    let file = run_dir.join("best/gen-0002.genome");
+    let page = d.path().join("other.html");
+    let o = run(&[
+        "replay",
+        "--genome",
+        s(&file),
+        "--seed",
+        "7",
+        "--out",
+        s(&page),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: --seed 7 overrides the genome header's 4"),
+        "{err}"
+    );
+    assert!(String::from_utf8_lossy(&o.stdout).contains("dropper: seed 7, run 2, generation 2"));
+    // `evaluate` takes the behaviour from the header, and warns when told another one.
+    let o = run(&[
+        "evaluate",
+        "--genome",
+        s(&file),
+        "--config",
+        s(&cfg),
+        "--trials",
+        "2",
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("# dropper mean fitness over 2 trials"));
+    let o = run(&[
+        "evaluate",
+        "--genome",
+        s(&file),
+        "--behaviour",
+        "collector",
+        "--trials",
+        "2",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("was evolved as a dropper (its header says so); evaluating it as a collector"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -184,6 +235,8 @@ fn replayed_team_trials_score_what_post_evaluation_recorded() {
     assert_eq!(lines.count(), 401 * 2);
     let png = std::fs::read(&heat).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 5_000);
+    let svg = std::fs::read_to_string(heat.with_extension("svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("share of time"));
     // Heatmap over all trials of a team.
     let all = d.path().join("all.png");
     let out = ok(&[
@@ -197,6 +250,7 @@ fn replayed_team_trials_score_what_post_evaluation_recorded() {
     ]);
     assert!(out.contains("3 post-evaluation trials"), "{out}");
     assert!(std::fs::read(&all).unwrap().starts_with(b"\x89PNG"));
+    assert!(all.with_extension("svg").is_file());
 }
 
 #[test]
@@ -227,6 +281,62 @@ fn chromium() -> String {
     std::env::var("ATTA_CHROMIUM").unwrap_or_else(|_| "chromium".into())
 }
 
+/// Opens `url` in headless Chromium with an 800×600 window and returns the self-test
+/// report the page appends to its DOM.
+fn chromium_report(url: &str, profile: &Path) -> serde_json::Value {
+    let out = std::process::Command::new(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--enable-logging=stderr",
+            "--window-size=800,600",
+            "--virtual-time-budget=8000",
+            &format!("--user-data-dir={}", profile.display()),
+            "--dump-dom",
+            url,
+        ])
+        .output()
+        .unwrap_or_else(|e| {
+            panic!(
+                "cannot start {} (install Debian's chromium; .ci/run does): {e}",
+                chromium()
+            )
+        });
+    assert!(
+        out.status.success(),
+        "chromium failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    for line in stderr.lines() {
+        assert!(
+            !(line.contains("Uncaught") || line.contains("CONSOLE") && line.contains("rror")),
+            "console: {line}"
+        );
+    }
+    let report = dom
+        .split("<pre id=\"selftest\">")
+        .nth(1)
+        .and_then(|r| r.split("</pre>").next())
+        .unwrap_or_else(|| {
+            panic!("no self-test report in the DOM (script failed?); stderr: {stderr}")
+        });
+    let r: serde_json::Value = serde_json::from_str(&report.replace("&quot;", "\"")).unwrap();
+    assert_eq!(
+        r["errors"].as_array().unwrap().len(),
+        0,
+        "console errors: {r}"
+    );
+    r
+}
+
 #[test]
 fn the_page_plays_in_headless_chromium_without_errors() {
     let d = tempfile::tempdir().unwrap();
@@ -243,57 +353,10 @@ fn the_page_plays_in_headless_chromium_without_errors() {
         "--out",
         s(&page),
     ]);
-    let profile = d.path().join("chromium-profile");
-    let url = format!("file://{}#selftest", page.display());
-    let out = std::process::Command::new(chromium())
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            "--enable-logging=stderr",
-            "--virtual-time-budget=5000",
-            &format!("--user-data-dir={}", profile.display()),
-            "--dump-dom",
-            &url,
-        ])
-        .output()
-        .unwrap_or_else(|e| {
-            panic!(
-                "cannot start {} (install Debian's chromium; .ci/run does): {e}",
-                chromium()
-            )
-        });
-    assert!(
-        out.status.success(),
-        "chromium failed: {}",
-        String::from_utf8_lossy(&out.stderr)
+    let r = chromium_report(
+        &format!("file://{}#selftest", page.display()),
+        &d.path().join("chromium-profile"),
     );
-    let dom = String::from_utf8_lossy(&out.stdout);
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    let report = dom
-        .split("<pre id=\"selftest\">")
-        .nth(1)
-        .and_then(|r| r.split("</pre>").next())
-        .unwrap_or_else(|| {
-            panic!("no self-test report in the DOM (script failed?); stderr: {stderr}")
-        });
-    let r: serde_json::Value = serde_json::from_str(&report.replace("&quot;", "\"")).unwrap();
-    assert_eq!(
-        r["errors"].as_array().unwrap().len(),
-        0,
-        "console errors: {r}"
-    );
-    for line in stderr.lines() {
-        assert!(
-            !(line.contains("Uncaught") || line.contains("CONSOLE") && line.contains("rror")),
-            "console: {line}"
-        );
-    }
     let (coloured, total) = (
         r["coloured_pixels"].as_f64().unwrap(),
         r["total_pixels"].as_f64().unwrap(),
@@ -301,11 +364,162 @@ fn the_page_plays_in_headless_chromium_without_errors() {
     assert!(coloured / total > 0.5, "canvas mostly blank: {r}");
     assert!(r["distinct_colours"].as_u64().unwrap() > 10, "{r}");
     assert_eq!(r["frames"], 401);
+    // The page fits the small window: the canvas inside it, the controls visible below
+    // the canvas (not cropped or pushed out of view).
+    let f = |v: &serde_json::Value, i: usize| v[i].as_f64().unwrap();
+    let (win_w, win_h) = (f(&r["window"], 0), f(&r["window"], 1));
+    assert!(win_w <= 800.0, "{r}");
+    assert!(
+        f(&r["canvas"], 2) <= win_w && f(&r["canvas"], 3) <= win_h,
+        "{r}"
+    );
+    assert!(
+        f(&r["canvas"], 2) - f(&r["canvas"], 0) > 0.6 * win_w,
+        "canvas too small: {r}"
+    );
+    assert!(f(&r["controls"], 1) >= f(&r["canvas"], 3) - 1.0, "{r}");
+    assert!(f(&r["play_button"], 3) <= win_h, "play button hidden: {r}");
+    // Keyboard: space plays (the clock advances) and pauses, arrows step one frame, +/−
+    // change the speed.
+    assert_eq!(r["playing_at_load"], false, "{r}");
     assert_eq!(r["t0"], 0.0);
+    assert_eq!(r["playing_after_space"], true, "{r}");
+    assert_eq!(r["playing_after_second_space"], false, "{r}");
     assert!(
         r["t1"].as_f64().unwrap() > 0.5,
-        "time did not advance after play: {r}"
+        "time did not advance after space: {r}"
     );
+    assert_eq!(r["step_right"], 1, "{r}");
+    assert_eq!(r["step_left"], -1, "{r}");
+    assert_eq!(f(&r["speed_up"], 0), 1.0, "{r}");
+    assert_eq!(f(&r["speed_up"], 1), 2.0, "{r}");
+    assert_eq!(r["speed_down"], 0.5, "{r}");
+    // The sensor panel of the clicked robot shows its 2 motor outputs and 21 inputs of
+    // the current frame.
+    assert_eq!(r["selected"], 1, "{r}");
+    let panel = r["panel"].as_array().unwrap();
+    assert_eq!(panel.len(), 23, "{r}");
+    assert_eq!(r["panel"], r["expected_panel"], "{r}");
+    assert!(
+        panel
+            .iter()
+            .all(|v| v.as_str().unwrap().parse::<f64>().is_ok()),
+        "{r}"
+    );
+}
+
+#[test]
+fn the_page_autoplays_with_the_flag_and_with_hash_play() {
+    let d = tempfile::tempdir().unwrap();
+    let g = config_file(d.path(), "z.genome", &"0.1\n".repeat(194));
+    let page = d.path().join("auto.html");
+    let plain = d.path().join("plain.html");
+    for (p, extra) in [(&page, Some("--autoplay")), (&plain, None)] {
+        let mut args = vec![
+            "replay",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "collector",
+            "--out",
+            s(p),
+        ];
+        args.extend(extra);
+        ok(&args);
+    }
+    let profile = d.path().join("chromium-profile");
+    for url in [
+        format!("file://{}#selftest", page.display()),
+        format!("file://{}#selftest&play", plain.display()),
+    ] {
+        let r = chromium_report(&url, &profile);
+        assert_eq!(r["playing_at_load"], true, "{url}: {r}");
+        assert!(r["t_autoplay"].as_f64().unwrap() > 0.5, "{url}: {r}");
+    }
+}
+
+#[test]
+fn the_gif_has_one_frame_per_half_second_and_is_deterministic() {
+    let d = tempfile::tempdir().unwrap();
+    let st = study(d.path());
+    let gif_a = d.path().join("a.gif");
+    let gif_b = d.path().join("b.gif");
+    for gif in [&gif_a, &gif_b] {
+        let out = ok(&[
+            "replay",
+            "--study",
+            s(&st),
+            "--team",
+            "G1",
+            "--trial",
+            "2",
+            "--gif",
+            s(gif),
+            "--video-width",
+            "480",
+        ]);
+        assert!(out.contains("(81 frames)"), "{out}");
+    }
+    // 40 s at 10× real time and 20 frames/s: one frame per 0.5 s of simulation, 80
+    // intervals, 81 frames; 5 cs each; 480 px wide with the arena's 7.5 : 4 aspect.
+    let bytes = std::fs::read(&gif_a).unwrap();
+    assert_eq!(
+        bytes,
+        std::fs::read(&gif_b).unwrap(),
+        "GIF not deterministic"
+    );
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = opts.read_info(bytes.as_slice()).unwrap();
+    assert_eq!(dec.width(), 480);
+    let h = dec.height();
+    assert!((280..=300).contains(&h), "height {h}");
+    let mut frames = 0;
+    let mut first: Option<Vec<u8>> = None;
+    let mut changed = false;
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert_eq!(f.delay, 5);
+        match &first {
+            None => first = Some(f.buffer.to_vec()),
+            Some(b) => changed |= b.as_slice() != &*f.buffer,
+        }
+        frames += 1;
+    }
+    assert_eq!(frames, 81);
+    assert!(changed, "all frames look the same");
+}
+
+#[test]
+fn mp4_export_uses_ffmpeg_and_says_so_when_it_is_missing() {
+    let d = tempfile::tempdir().unwrap();
+    let g = config_file(d.path(), "z.genome", &"0.1\n".repeat(194));
+    let mp4 = d.path().join("v.mp4");
+    let args = [
+        "replay",
+        "--genome",
+        s(&g),
+        "--behaviour",
+        "collector",
+        "--mp4",
+        s(&mp4),
+        "--video-speed",
+        "20",
+    ];
+    let out = ok(&args);
+    assert!(out.contains("(61 frames)"), "{out}");
+    let bytes = std::fs::read(&mp4).unwrap();
+    assert_eq!(&bytes[4..8], b"ftyp", "not an MP4");
+    // Without ffmpeg on the PATH: a clear error, nothing written.
+    std::fs::remove_file(&mp4).unwrap();
+    let o = atta()
+        .args(args)
+        .env("PATH", d.path().join("empty"))
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--mp4 needs ffmpeg on the PATH"), "{err}");
+    assert!(!mp4.exists());
 }
 
 #[test]
@@ -397,13 +611,115 @@ fn bad_replay_input_is_refused_and_nothing_is_written() {
             "--team",
             "C1",
             "--out",
-            s(&page),
+            s(&d.path().join("never.png")),
         ],
         "is not in this study",
     );
-    // Missing the behaviour for a genome replay is a usage error (exit 2).
+    // A genome without an atta header needs --behaviour.
     let g = config_file(d.path(), "ok.genome", &"0.1\n".repeat(194));
-    let o = run(&["replay", "--genome", s(&g), "--out", s(&page)]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(!page.exists());
+    check(
+        &["replay", "--genome", s(&g), "--out", s(&page)],
+        "has no atta header naming its behaviour; give --behaviour",
+    );
+    // Output names must say what they hold.
+    let png = d.path().join("x.png");
+    for (flag, path, expect) in [
+        ("--out", &png, "must end in .html"),
+        ("--gif", &page, "must end in .gif"),
+        ("--mp4", &page, "must end in .mp4"),
+    ] {
+        let err = fails(&[
+            "replay",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "dropper",
+            flag,
+            s(path),
+        ]);
+        assert!(err.contains(expect), "{flag}: {err}");
+    }
+    assert!(!png.exists() && !page.exists());
+    check(
+        &[
+            "heatmap",
+            "--study",
+            s(&st),
+            "--team",
+            "G1",
+            "--out",
+            s(&page),
+        ],
+        "must end in .png or .svg",
+    );
+    // Flags that would be ignored are usage errors (exit 2), naming the flag.
+    for args in [
+        vec![
+            "replay",
+            "--study",
+            s(&st),
+            "--team",
+            "G1",
+            "--trial",
+            "0",
+            "--seed",
+            "7",
+            "--out",
+        ],
+        vec![
+            "replay",
+            "--study",
+            s(&st),
+            "--team",
+            "G1",
+            "--trial",
+            "0",
+            "--generation",
+            "3",
+            "--out",
+        ],
+        vec![
+            "replay",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "dropper",
+            "--population",
+            "5",
+            "--out",
+        ],
+        vec![
+            "replay",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "dropper",
+            "--fps",
+            "5",
+            "--out",
+        ],
+        vec![
+            "evaluate",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "dropper",
+            "--generations",
+            "5",
+            "--out",
+        ],
+    ] {
+        let mut args = args.clone();
+        args.push(s(&page));
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        let flag = args
+            .iter()
+            .rev()
+            .find(|a| a.starts_with("--") && **a != "--out")
+            .unwrap();
+        assert!(err.contains(flag), "{args:?}: {err}");
+        assert!(!page.exists());
+    }
 }

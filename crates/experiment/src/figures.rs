@@ -1,17 +1,27 @@
-//! Figures of a study, drawn with plotters as PNG and SVG with an embedded font (DejaVu
-//! Sans), so they render on machines without system fonts.
+//! Figures of a study, drawn with plotters as SVG; the PNG is rendered from that SVG with
+//! resvg (at twice the size) and the embedded DejaVu Sans font, so both look the same and
+//! render on machines without system fonts. Every figure goes through [`both`], so a new
+//! figure gets that for free. Axes that count things (generations, objects) get integer
+//! ticks only ([`integer_ticks`]).
 //!
 //! - `fitness`: best fitness per generation, one panel per behaviour, each run dashed and
 //!   the mean over runs bold.
 //! - `posteval`: post-evaluation score distribution per team (box: quartiles, line: median,
-//!   whiskers: min–max, dots: trials).
+//!   diamond: mean, whiskers: min–max, dots: trials).
+//! - `heatmap`: occupancy of the arena per role, at equal scale in x and y, with a colour
+//!   bar.
+//!
+//! This module only draws: it never reads results files.
 
 use std::path::Path;
-use std::sync::Once;
+use std::sync::{Once, OnceLock};
 
+use plotters::coord::types::RangedCoordf64;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
+use resvg::{tiny_skia, usvg};
 
 use crate::files::{self, FileError};
 
@@ -27,6 +37,86 @@ fn register_font() {
         );
         let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
     });
+}
+
+/// Pixel scale of PNGs relative to the SVG's size.
+pub const PNG_ZOOM: f32 = 2.0;
+
+/// SVG parsing options with the embedded DejaVu Sans as every sans-serif font.
+fn svg_options() -> &'static usvg::Options<'static> {
+    static OPTIONS: OnceLock<usvg::Options<'static>> = OnceLock::new();
+    OPTIONS.get_or_init(|| {
+        let mut o = usvg::Options::default();
+        let db = o.fontdb_mut();
+        db.load_font_data(dejavu::sans::regular().to_vec());
+        db.load_font_data(dejavu::sans::bold().to_vec());
+        db.set_sans_serif_family("DejaVu Sans");
+        o.font_family = "DejaVu Sans".into();
+        o
+    })
+}
+
+/// Renders SVG text to pixels at `zoom` × its size (deterministic: same SVG, same pixels).
+pub fn rasterize(svg: &str, zoom: f32) -> Result<tiny_skia::Pixmap, String> {
+    let tree = usvg::Tree::from_str(svg, svg_options()).map_err(|e| e.to_string())?;
+    let size = tree
+        .size()
+        .to_int_size()
+        .scale_by(zoom)
+        .ok_or("empty figure")?;
+    let mut pixmap =
+        tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("figure too large")?;
+    pixmap.fill(tiny_skia::Color::WHITE);
+    resvg::render(
+        &tree,
+        tiny_skia::Transform::from_scale(zoom, zoom),
+        &mut pixmap.as_mut(),
+    );
+    Ok(pixmap)
+}
+
+/// Integer tick positions from 0 to `max` (inclusive): a step of 1, 2, 5, 10, 20, 50,
+/// 100, … (the steps plotters chooses) giving at most `most` + 1 ticks.
+pub fn integer_ticks(max: usize, most: usize) -> Vec<f64> {
+    let most = most.max(1);
+    let step = (0..19u32)
+        .flat_map(|e| {
+            let p = 10usize.pow(e);
+            [p, 2 * p, 5 * p]
+        })
+        .find(|&step| max / step <= most)
+        .unwrap_or(max.max(1));
+    (0..=max).step_by(step).map(|t| t as f64).collect()
+}
+
+/// An integer axis label: the number, or nothing between integers.
+fn integer_label(v: &f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("{v:.0}")
+    } else {
+        String::new()
+    }
+}
+
+/// How many labels to ask plotters for on an axis from 0 to `max` so that it picks the
+/// step of `ticks` (it takes the smallest 1-2-5 step with at most that many labels).
+fn label_count(max: f64, ticks: &[f64]) -> usize {
+    let step = ticks.get(1).map_or(1.0, |t| t - ticks[0]);
+    (max / step).floor() as usize + 1
+}
+
+/// Light horizontal grid lines at `ticks` across the chart's x range.
+fn y_grid<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    ticks: &[f64],
+) -> DrawResult<DB> {
+    let (x0, x1) = (chart.x_range().start, chart.x_range().end);
+    chart.draw_series(
+        ticks
+            .iter()
+            .map(|&y| PathElement::new(vec![(x0, y), (x1, y)], BLACK.mix(0.12).stroke_width(1))),
+    )?;
+    Ok(())
 }
 
 /// A figure that could not be drawn or written.
@@ -86,6 +176,16 @@ const GROUP_COLOURS: [RGBColor; 3] = [
 
 type DrawResult<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
 
+/// Colour of run `k` of `runs`: the cycling palette for up to six runs, one grey for more
+/// (the legend then has one entry, in that grey).
+fn run_colour(k: usize, runs: usize) -> RGBColor {
+    if runs > RUN_COLOURS.len() {
+        RGBColor(140, 140, 140)
+    } else {
+        RUN_COLOURS[k % RUN_COLOURS.len()]
+    }
+}
+
 fn draw_fitness<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     panels: &[FitnessPanel],
@@ -94,33 +194,43 @@ fn draw_fitness<DB: DrawingBackend>(
     let areas = root.split_evenly((1, panels.len().max(1)));
     for (area, p) in areas.iter().zip(panels) {
         let gens = p.runs.iter().map(Vec::len).max().unwrap_or(1).max(2);
+        let x_ticks = integer_ticks(gens - 1, 10);
+        let y_ticks = integer_ticks(p.y_top.max(0.0).round() as usize, 10);
         let mut chart = ChartBuilder::on(area)
             .caption(&p.title, ("sans-serif", 20))
             .margin(12)
             .x_label_area_size(40)
             .y_label_area_size(50)
             .build_cartesian_2d(0f64..(gens - 1) as f64, 0f64..p.y_max)?;
+        let y_top = p.y_top;
         chart
             .configure_mesh()
             .x_desc("generation")
             .y_desc(p.y_label.as_str())
-            .x_label_formatter(&|x| format!("{x:.0}"))
+            .x_labels(x_ticks.len())
+            .y_labels(label_count(p.y_max, &y_ticks))
+            .x_label_formatter(&integer_label)
             .y_label_formatter(&|y| {
-                if *y <= p.y_top + 1e-9 {
-                    format!("{y:.0}")
+                if *y <= y_top + 1e-9 {
+                    integer_label(y)
                 } else {
                     String::new()
                 }
             })
-            .y_labels(p.y_max.ceil() as usize + 1)
-            .light_line_style(WHITE)
+            .disable_y_mesh()
+            .set_tick_mark_size(LabelAreaPosition::Left, 0)
+            .light_line_style(TRANSPARENT)
+            .bold_line_style(BLACK.mix(0.12))
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 15))
             .draw()?;
-        // One legend entry per run for a few runs; one for all of them beyond that.
-        let many = p.runs.len() > RUN_COLOURS.len();
+        // Grid lines only where there are labels (none in the legend's headroom).
+        y_grid(&mut chart, &y_ticks)?;
+        // One legend entry per run for a few runs; one (grey, like the runs) beyond that.
+        let n = p.runs.len();
+        let many = n > RUN_COLOURS.len();
         for (k, run) in p.runs.iter().enumerate() {
-            let c = RUN_COLOURS[k % RUN_COLOURS.len()];
+            let c = run_colour(k, n);
             let series = chart.draw_series(DashedLineSeries::new(
                 run.iter().enumerate().map(|(g, &f)| (g as f64, f)),
                 6,
@@ -129,12 +239,16 @@ fn draw_fitness<DB: DrawingBackend>(
             ))?;
             if !many || k == 0 {
                 let label = if many {
-                    format!("each of {} runs", p.runs.len())
+                    format!("each of {n} runs")
                 } else {
                     format!("run {}", k + 1)
                 };
+                // Dashed in the legend too: 6 px dashes, 4 px gaps.
                 series.label(label).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(1))
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (6, 0)], c.stroke_width(1))
+                        + PathElement::new(vec![(10, 0), (16, 0)], c.stroke_width(1))
+                        + PathElement::new(vec![(20, 0), (24, 0)], c.stroke_width(1))
                 });
             }
         }
@@ -146,12 +260,13 @@ fn draw_fitness<DB: DrawingBackend>(
             .collect();
         chart
             .draw_series(LineSeries::new(mean, BLACK.stroke_width(3)))?
-            .label("mean of runs")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(3)));
+            .label(format!("mean of {n} runs"))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
         chart
             .configure_series_labels()
             .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.8))
+            .legend_area_size(30)
+            .background_style(WHITE.mix(0.9))
             .border_style(BLACK.mix(0.3))
             .label_font(("sans-serif", 13))
             .draw()?;
@@ -168,9 +283,21 @@ fn draw_posteval<DB: DrawingBackend>(
     let y_max = y_top + 2.0;
     root.fill(&WHITE)?;
     let n = teams.len().max(1);
+    let (w, h) = root.dim_in_pixel();
+    // What the marks mean, under the plot.
+    root.draw(&Text::new(
+        "box: quartiles Q1–Q3 · line: median · diamond: mean · whiskers: min–max · dots: trials",
+        (w as i32 - 15, h as i32 - 8),
+        ("sans-serif", 13)
+            .into_font()
+            .color(&BLACK.mix(0.75))
+            .pos(Pos::new(HPos::Right, VPos::Bottom)),
+    ))?;
+    let y_ticks = integer_ticks(y_top.max(0.0).round() as usize, 10);
     let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 20))
         .margin(15)
+        .margin_bottom(28)
         .x_label_area_size(45)
         .y_label_area_size(55)
         .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..y_max)?;
@@ -178,6 +305,7 @@ fn draw_posteval<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_labels(n)
+        .y_labels(label_count(y_max, &y_ticks))
         .x_label_formatter(&|x| {
             let i = x.round();
             if (x - i).abs() < 1e-6 && i >= 0.0 {
@@ -187,20 +315,22 @@ fn draw_posteval<DB: DrawingBackend>(
             }
         })
         .disable_x_mesh()
+        .disable_y_mesh()
+        .set_tick_mark_size(LabelAreaPosition::Left, 0)
         .y_label_formatter(&|y| {
             if *y <= y_top + 1e-9 {
-                format!("{y:.0}")
+                integer_label(y)
             } else {
                 String::new()
             }
         })
-        .y_labels(y_max.ceil() as usize + 1)
-        .light_line_style(WHITE)
+        .light_line_style(TRANSPARENT)
         .x_desc("team")
         .y_desc("objects in the nest after the trial")
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
         .draw()?;
+    y_grid(&mut chart, &y_ticks)?;
     for (i, t) in teams.iter().enumerate() {
         let c = GROUP_COLOURS[t.group.min(2)];
         let d = crate::stats::Describe::of(&t.scores);
@@ -232,14 +362,28 @@ fn draw_posteval<DB: DrawingBackend>(
         }
         // Trials as dots, spread deterministically across the box width (not for pooled
         // groups of hundreds of trials).
-        if t.scores.len() > 200 {
-            continue;
+        if t.scores.len() <= 200 {
+            let k = t.scores.len().max(1) as f64;
+            chart.draw_series(t.scores.iter().enumerate().map(|(j, &s)| {
+                let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
+                Circle::new((x + off, s), 3, BLACK.mix(0.6).filled())
+            }))?;
         }
-        let k = t.scores.len().max(1) as f64;
-        chart.draw_series(t.scores.iter().enumerate().map(|(j, &s)| {
-            let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
-            Circle::new((x + off, s), 3, BLACK.mix(0.6).filled())
-        }))?;
+        // The mean (the summary compares means): a white diamond outlined in black.
+        let mean = t.scores.iter().sum::<f64>() / t.scores.len().max(1) as f64;
+        let diamond = vec![(0, -7), (7, 0), (0, 7), (-7, 0)];
+        chart.draw_series(std::iter::once(
+            EmptyElement::at((x, mean))
+                + Polygon::new(diamond.clone(), WHITE.filled())
+                + PathElement::new(
+                    diamond
+                        .iter()
+                        .chain(&diamond[..1])
+                        .copied()
+                        .collect::<Vec<_>>(),
+                    BLACK.stroke_width(2),
+                ),
+        ))?;
     }
     for (g, label) in [
         "generalist pairs",
@@ -265,41 +409,58 @@ fn draw_posteval<DB: DrawingBackend>(
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
+        .background_style(WHITE.mix(0.9))
         .border_style(BLACK.mix(0.3))
         .label_font(("sans-serif", 13))
         .draw()?;
     root.present()
 }
 
-/// Draws with `draw` into `dir/name.png` and `dir/name.svg` (each written atomically).
+/// Draws with `draw_svg` into `dir/name.svg`, and renders that SVG (at [`PNG_ZOOM`] × the
+/// size) into `dir/name.png`; each written atomically. `_draw_png` is not called: it is
+/// kept so figures written against the earlier two-backend helper still compile.
 fn both(
     dir: &Path,
     name: &str,
     size: (u32, u32),
-    draw_png: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
+    _draw_png: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), String>,
     draw_svg: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), FigureError> {
+    svg_and_png(&dir.join(format!("{name}.svg")), size, draw_svg)
+}
+
+/// Draws with `draw` into the SVG file `svg_path` and renders it into the PNG next to it
+/// (same name, `.png`); both written atomically.
+fn svg_and_png(
+    svg_path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
+) -> Result<(), FigureError> {
     register_font();
+    let dir = svg_path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+    let name = svg_path
+        .file_stem()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "figure".into());
     let err = |message: String| FigureError::Draw {
-        name: name.to_string(),
+        name: name.clone(),
         message,
     };
-    let tmp_png = dir.join(format!(".{name}.tmp.png"));
-    {
-        let root = BitMapBackend::new(&tmp_png, size).into_drawing_area();
-        draw_png(&root).map_err(err)?;
-    }
-    let png = dir.join(format!("{name}.png"));
-    std::fs::rename(&tmp_png, &png)
-        .map_err(|e| FileError::new("cannot rename into place", &png, e))?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        draw_svg(&root).map_err(err)?;
+        draw(&root).map_err(err)?;
     }
-    files::write_atomic(&dir.join(format!("{name}.svg")), svg.as_bytes())?;
+    let png = rasterize(&svg, PNG_ZOOM)
+        .map_err(err)?
+        .encode_png()
+        .map_err(|e| err(e.to_string()))?;
+    files::write_atomic(&svg_path.with_extension("png"), &png)?;
+    files::write_atomic(svg_path, svg.as_bytes())?;
     Ok(())
 }
 
@@ -353,6 +514,33 @@ pub struct ArenaOutline {
 /// Heatmap cell size, m.
 const CELL: f64 = 0.1;
 
+/// Heatmap plot scale, px per m (equal in x and y).
+const HEATMAP_PX_PER_M: f64 = 100.0;
+/// Heatmap layout, px: margin, axis label areas, title height, colour-bar column width.
+const HM_MARGIN: u32 = 10;
+const HM_X_LABELS: u32 = 35;
+const HM_Y_LABELS: u32 = 45;
+const HM_TITLE: u32 = 30;
+const HM_BAR: u32 = 150;
+
+/// Plot size of a heatmap panel, px: the arena at [`HEATMAP_PX_PER_M`] in both directions.
+fn heatmap_plot_px(arena: &ArenaOutline) -> (u32, u32) {
+    (
+        (arena.length * HEATMAP_PX_PER_M).round() as u32,
+        (arena.width * HEATMAP_PX_PER_M).round() as u32,
+    )
+}
+
+/// Heatmap colour of a cell at `v` ∈ [0, 1] of the colour scale (white → orange → dark red).
+fn heat_colour(v: f64) -> RGBColor {
+    let v = v.clamp(0.0, 1.0);
+    RGBColor(
+        (255.0 * (1.0 - 0.45 * v * v)) as u8,
+        (255.0 * (1.0 - 0.85 * v)) as u8,
+        (255.0 * (1.0 - v)) as u8,
+    )
+}
+
 fn draw_heatmap<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
     arena: &ArenaOutline,
@@ -364,6 +552,7 @@ fn draw_heatmap<DB: DrawingBackend>(
         (arena.length / CELL).ceil() as usize,
         (arena.width / CELL).ceil() as usize,
     );
+    let (plot_w, _) = heatmap_plot_px(arena);
     for (area, p) in areas.iter().zip(panels) {
         let mut grid = vec![0usize; nx * ny];
         for &(x, y) in &p.positions {
@@ -373,19 +562,21 @@ fn draw_heatmap<DB: DrawingBackend>(
         }
         let total = p.positions.len().max(1) as f64;
         let max = grid.iter().copied().max().unwrap_or(0).max(1) as f64;
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!(
-                    "{} — share of time per {:.0} cm cell (darkest = {:.2} %)",
-                    p.title,
-                    CELL * 100.0,
-                    100.0 * max / total
-                ),
-                ("sans-serif", 17),
-            )
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(45)
+        let (title, rest) = area.split_vertically(HM_TITLE);
+        title.draw(&Text::new(
+            format!(
+                "{} — share of time per {:.0} cm cell (square-root colour scale)",
+                p.title,
+                CELL * 100.0
+            ),
+            (HM_MARGIN as i32 + HM_Y_LABELS as i32, 8),
+            ("sans-serif", 17),
+        ))?;
+        let (plot_area, bar_area) = rest.split_horizontally(plot_w + 2 * HM_MARGIN + HM_Y_LABELS);
+        let mut chart = ChartBuilder::on(&plot_area)
+            .margin(HM_MARGIN)
+            .x_label_area_size(HM_X_LABELS)
+            .y_label_area_size(HM_Y_LABELS)
             .build_cartesian_2d(0f64..arena.length, 0f64..arena.width)?;
         chart
             .configure_mesh()
@@ -401,15 +592,9 @@ fn draw_heatmap<DB: DrawingBackend>(
                 .map(|(k, &c)| {
                     let (i, j) = ((k % nx) as f64, (k / nx) as f64);
                     // Square-root scale so rarely visited cells stay visible.
-                    let v = (c as f64 / max).sqrt();
-                    let colour = RGBColor(
-                        255,
-                        (255.0 * (1.0 - 0.85 * v)) as u8,
-                        (255.0 * (1.0 - v)) as u8,
-                    );
                     Rectangle::new(
                         [(i * CELL, j * CELL), ((i + 1.0) * CELL, (j + 1.0) * CELL)],
-                        colour.filled(),
+                        heat_colour((c as f64 / max).sqrt()).filled(),
                     )
                 }),
         )?;
@@ -429,31 +614,53 @@ fn draw_heatmap<DB: DrawingBackend>(
             (0.05, arena.width - 0.05),
             ("sans-serif", 13),
         )))?;
+        // Colour bar: the square-root scale, labelled in % of the time.
+        let share = |v: f64| 100.0 * max * v * v / total;
+        let mut bar = ChartBuilder::on(&bar_area)
+            .margin(HM_MARGIN)
+            .margin_left(5)
+            .x_label_area_size(HM_X_LABELS)
+            .y_label_area_size(0)
+            .right_y_label_area_size(60)
+            .build_cartesian_2d(0f64..1.0, 0f64..1.0)?
+            .set_secondary_coord(0f64..1.0, 0f64..1.0);
+        bar.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .disable_y_axis()
+            .draw()?;
+        bar.configure_secondary_axes()
+            .y_labels(6)
+            .y_label_formatter(&|v| format!("{:.2} %", share(*v)))
+            .label_style(("sans-serif", 12))
+            .draw()?;
+        let steps = 100;
+        bar.draw_series((0..steps).map(|k| {
+            let (a, b) = (k as f64 / steps as f64, (k + 1) as f64 / steps as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], heat_colour((a + b) / 2.0).filled())
+        }))?;
+        bar.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, 0.0), (1.0, 1.0)],
+            BLACK.mix(0.5).stroke_width(1),
+        )))?;
     }
     root.present()
 }
 
-/// Writes an occupancy heatmap PNG (one panel per role) to `path`, atomically.
+/// Pixel size of a heatmap figure with `panels` panels: equal px per m in x and y.
+pub fn heatmap_size(arena: &ArenaOutline, panels: usize) -> (u32, u32) {
+    let (pw, ph) = heatmap_plot_px(arena);
+    (
+        pw + 2 * HM_MARGIN + HM_Y_LABELS + HM_BAR,
+        (ph + 2 * HM_MARGIN + HM_X_LABELS + HM_TITLE) * panels.max(1) as u32,
+    )
+}
+
+/// Writes an occupancy heatmap (one panel per role) as SVG and PNG: `path` names either
+/// (`.png` or `.svg`), the other goes next to it with the other extension. Both atomically.
 pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Result<(), FigureError> {
-    register_font();
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "heatmap".into());
-    let tmp = dir.join(format!(".{name}.tmp.png"));
-    let h = 330 * panels.len().max(1) as u32;
-    {
-        let root = BitMapBackend::new(&tmp, (800, h)).into_drawing_area();
-        draw_heatmap(&root, arena, panels).map_err(|e| FigureError::Draw {
-            name: name.clone(),
-            message: e.to_string(),
-        })?;
-    }
-    std::fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))?;
-    Ok(())
+    let size = heatmap_size(arena, panels.len());
+    svg_and_png(&path.with_extension("svg"), size, |r| {
+        draw_heatmap(r, arena, panels).map_err(|e| e.to_string())
+    })
 }

@@ -2,11 +2,18 @@
 //! and writing it as a self-contained HTML player, a trajectory CSV and occupancy heatmaps.
 //!
 //! The page inlines its data (JSON) and its player (`replay/player.js`, included at build
-//! time); it loads nothing from the network and works from `file://`.
+//! time); it loads nothing from the network and works from `file://`. Videos (GIF, MP4)
+//! are drawn from the same recording by [`video`].
+//!
+//! A recording never changes what it records: the robots' motor outputs are recomputed
+//! from the recorded readings with a copy of their networks, and the IR hits are the
+//! noise-free geometry ([`sim::World::ir_hits`]), which draws no noise.
+
+pub mod video;
 
 use std::path::Path;
 
-use evo::{EvalKey, Genome};
+use evo::{EvalKey, Genome, Layout, Network};
 use serde::Serialize;
 use sim::{Area, Role, World};
 
@@ -49,6 +56,59 @@ pub enum ReplayError {
     /// Heatmap drawing problem.
     #[error(transparent)]
     Figure(#[from] crate::figures::FigureError),
+    /// Video export problem.
+    #[error(transparent)]
+    Video(#[from] video::VideoError),
+}
+
+/// What atta writes in the header of a `best/gen-XXXX.genome` file: which evaluation
+/// produced the genome and the fitness it got there.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GenomeHeader {
+    /// Behaviour the genome was evolved for.
+    pub role: Role,
+    /// Run number.
+    pub run: u64,
+    /// Master seed.
+    pub seed: u64,
+    /// Generation.
+    pub generation: u64,
+    /// Individual index in that generation.
+    pub individual: u64,
+    /// Recorded fitness.
+    pub fitness: f64,
+}
+
+impl GenomeHeader {
+    /// Reads the header from genome text: the `#` line
+    /// `<behaviour> run R, seed S, generation G, individual I, fitness F`; `None` if the
+    /// text has no such line (a hand-written genome).
+    pub fn parse(text: &str) -> Option<GenomeHeader> {
+        text.lines()
+            .filter_map(|l| l.trim().strip_prefix('#'))
+            .find_map(|l| Self::parse_line(l.trim()))
+    }
+
+    fn parse_line(line: &str) -> Option<GenomeHeader> {
+        let (role, rest) = line.split_once(' ')?;
+        let role = Role::ALL.into_iter().find(|r| r.name() == role)?;
+        let mut fields = rest.split(", ");
+        let mut field =
+            |name: &str| -> Option<&str> { fields.next()?.strip_prefix(name)?.strip_prefix(' ') };
+        let run = field("run")?.parse().ok()?;
+        let seed = field("seed")?.parse().ok()?;
+        let generation = field("generation")?.parse().ok()?;
+        let individual = field("individual")?.parse().ok()?;
+        let fitness = field("fitness")?.parse().ok()?;
+        Some(GenomeHeader {
+            role,
+            run,
+            seed,
+            generation,
+            individual,
+            fitness,
+        })
+    }
 }
 
 /// Static description of the arena for the player.
@@ -89,6 +149,12 @@ pub struct Frame {
     pub counts: [usize; 4],
     /// Per robot, the 21 readings it acts on in this frame (empty in the last frame).
     pub sensors: Vec<Vec<f64>>,
+    /// Per robot, the network outputs (y₁ linear, y₂ angular) computed from `sensors`
+    /// (empty in the last frame).
+    pub motors: Vec<[f64; 2]>,
+    /// Per robot and IR ray, the noise-free hit distance from the body edge, m, or `None`
+    /// when nothing is within range.
+    pub ir_hits: Vec<[Option<f64>; 7]>,
 }
 
 /// A recorded trial.
@@ -135,17 +201,45 @@ impl Recording {
             score: 0.0,
         }
     }
+}
+
+/// Builds a [`Recording`] from the observer calls of an episode.
+struct Recorder {
+    rec: Recording,
+    /// Copies of the robots' networks, to recompute their motor outputs.
+    nets: Vec<Network>,
+}
+
+impl Recorder {
+    fn new(rec: Recording, layout: Layout, genomes: &[&Genome]) -> Self {
+        let nets = genomes
+            .iter()
+            .map(|g| Network::new(layout, g).expect("genome length checked when loaded"))
+            .collect();
+        Recorder { rec, nets }
+    }
 
     /// Adds the state of `w`; `readings` are what the robots acted on in the step that led
-    /// here, so they belong to the previous frame.
+    /// here, so they (and the motor outputs computed from them) belong to the previous
+    /// frame.
     fn push(&mut self, w: &World, readings: &Readings) {
-        if self.roles.is_empty() {
-            self.roles = w.robots().iter().map(|r| r.role).collect();
+        let rec = &mut self.rec;
+        if rec.roles.is_empty() {
+            rec.roles = w.robots().iter().map(|r| r.role).collect();
         }
-        if let Some(last) = self.frames.last_mut() {
+        if let Some(last) = rec.frames.last_mut() {
             last.sensors = readings.iter().map(|r| r.to_vec()).collect();
+            last.motors = readings
+                .iter()
+                .zip(&mut self.nets)
+                .map(|(r, net)| {
+                    let mut out = [0.0; 2];
+                    net.forward(r, &mut out);
+                    out
+                })
+                .collect();
         }
-        self.frames.push(Frame {
+        rec.frames.push(Frame {
             // Rounded to the nanosecond: steps × period in floating point is not exact.
             t: (w.time() * 1e9).round() / 1e9,
             robots: w
@@ -156,6 +250,8 @@ impl Recording {
             objects: w.objects().iter().map(|o| (o.x, o.y)).collect(),
             counts: w.objects_per_area(),
             sensors: Vec::new(),
+            motors: Vec::new(),
+            ir_hits: (0..w.robots().len()).map(|i| w.ir_hits(i)).collect(),
         });
     }
 }
@@ -176,12 +272,13 @@ pub fn record_evaluation(
         "{role}: seed {master}, run {}, generation {}, individual {} ({} s, fitness = objects in the {})",
         key.run, key.generation, key.individual, b.params.eval_time, b.params.fitness_area
     );
-    let mut rec = Recording::new(setup, title, b.params.fitness_area);
-    let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, r| {
-        rec.push(w, r)
+    let rec = Recording::new(setup, title, b.params.fitness_area);
+    let mut r = Recorder::new(rec, setup.layout, &[genome]);
+    let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
+        r.push(w, x)
     })?;
-    rec.score = score;
-    Ok(rec)
+    r.rec.score = score;
+    Ok(r.rec)
 }
 
 /// Finds a team of a study by name.
@@ -225,10 +322,11 @@ pub fn record_team_trial(
         "team {}: post-evaluation trial {trial}, seed {master} ({} s, score = objects in the nest)",
         team.name, setup.config.posteval.time
     );
-    let mut rec = Recording::new(setup, title, Area::Nest);
-    let (score, _) = post_eval::run_trial(setup, team, master, trial, &mut |w, r| rec.push(w, r))?;
-    rec.score = score.score;
-    Ok(rec)
+    let rec = Recording::new(setup, title, Area::Nest);
+    let mut r = Recorder::new(rec, setup.layout, &[&team.nest.1, &team.source.1]);
+    let (score, _) = post_eval::run_trial(setup, team, master, trial, &mut |w, x| r.push(w, x))?;
+    r.rec.score = score.score;
+    Ok(r.rec)
 }
 
 /// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep
@@ -245,6 +343,8 @@ fn page_json(rec: &Recording) -> String {
                 "o": f.objects.iter().map(|&(x, y)| [r4(x), r4(y)]).collect::<Vec<_>>(),
                 "n": f.counts,
                 "s": f.sensors.iter().map(|s| s.iter().map(|&v| r4(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                "m": f.motors.iter().map(|m| [r4(m[0]), r4(m[1])]).collect::<Vec<_>>(),
+                "h": f.ir_hits.iter().map(|h| h.map(|d| d.map_or(-1.0, r4))).collect::<Vec<_>>(),
             })
         })
         .collect();
@@ -263,8 +363,20 @@ fn page_json(rec: &Recording) -> String {
         .replace("</", "<\\/")
 }
 
+/// Options of the replay page.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PageOptions {
+    /// Start playing when the page opens (also with `#play` in the address).
+    pub autoplay: bool,
+}
+
 /// The self-contained HTML page of a recording.
 pub fn html(rec: &Recording) -> String {
+    html_with(rec, PageOptions::default())
+}
+
+/// The self-contained HTML page of a recording, with options.
+pub fn html_with(rec: &Recording, opts: PageOptions) -> String {
     let esc = rec
         .title
         .replace('&', "&amp;")
@@ -275,35 +387,66 @@ pub fn html(rec: &Recording) -> String {
 <html lang="en">
 <head>
 <meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
 <title>atta replay: {esc}</title>
 <style>
-body {{ font-family: sans-serif; margin: 12px; background: #fafafa; color: #222; }}
-#arena {{ border: 1px solid #888; background: #fff; display: block; }}
-#controls {{ margin: 8px 0; display: flex; gap: 10px; align-items: center; flex-wrap: wrap; }}
-#slider {{ width: 480px; }}
-#counts span {{ margin-right: 14px; }}
+html, body {{ margin: 0; height: 100%; }}
+body {{ font-family: sans-serif; background: #fafafa; color: #222; font-size: 14px; }}
+#page {{ display: flex; flex-direction: column; height: 100%; box-sizing: border-box; padding: 6px 10px; }}
+h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
+#main {{ display: flex; flex: 1 1 auto; min-height: 0; gap: 10px; }}
+#view {{ flex: 1 1 auto; min-width: 0; min-height: 0; display: flex; flex-direction: column; }}
+#stage {{ flex: 1 1 auto; min-height: 120px; position: relative; }}
+#arena {{ position: absolute; left: 0; top: 0; border: 1px solid #888; background: #fff; cursor: crosshair; }}
+#controls {{ margin: 6px 0 2px 0; display: flex; gap: 10px; align-items: center; flex-wrap: wrap; }}
+#slider {{ flex: 1 1 200px; min-width: 120px; }}
+#counts {{ min-height: 2.8em; }}
+#counts span {{ margin-right: 12px; }}
+#panel {{ flex: 0 0 250px; overflow-y: auto; font-size: 12px; }}
+#panel table {{ border-collapse: collapse; width: 100%; }}
+#panel td {{ padding: 1px 4px; border-bottom: 1px solid #eee; }}
+#panel td.v {{ text-align: right; font-family: monospace; }}
+#panel th {{ text-align: left; padding: 4px 4px 2px 4px; }}
 .mono {{ font-family: monospace; }}
+.keys {{ color: #666; font-size: 12px; }}
+@media (max-width: 899px) {{
+  #page {{ height: auto; }}
+  #main {{ flex-direction: column; }}
+  #view {{ flex: none; }}
+  #panel {{ flex: none; }}
+}}
 </style>
 </head>
 <body>
-<h3>{esc}</h3>
-<canvas id="arena" width="1125" height="600"></canvas>
+<div id="page">
+<h1>{esc}</h1>
+<div id="main">
+<div id="view">
+<div id="stage"><canvas id="arena" width="900" height="480"></canvas></div>
 <div id="controls">
-<button id="play">play</button>
-<input id="slider" type="range" min="0" max="0" value="0">
+<button id="play" title="space">play</button>
+<input id="slider" type="range" min="0" max="0" value="0" aria-label="time">
 <span>t = <span id="time" class="mono">0.0</span> s</span>
 <label>speed <select id="speed"><option>0.5</option><option selected>1</option><option>2</option><option>5</option><option>10</option><option>30</option></select>×</label>
 <label><input id="rays" type="checkbox" checked> sensor rays</label>
+<label><input id="trails" type="checkbox" checked> trails</label>
+<span class="keys">space play/pause · ←/→ one step · +/− speed · click a robot</span>
 </div>
 <div id="counts"></div>
+</div>
+<div id="panel"></div>
+</div>
+</div>
 <script type="application/json" id="atta-data">{data}</script>
 <script>
+const ATTA_AUTOPLAY = {autoplay};
 {js}
 </script>
 </body>
 </html>
 "#,
         data = page_json(rec),
+        autoplay = opts.autoplay,
         js = PLAYER_JS
     )
 }
@@ -330,9 +473,18 @@ pub fn csv(rec: &Recording) -> String {
 
 /// Writes the page and, next to it, the CSV (same name, `.csv`).
 pub fn write(rec: &Recording, html_path: &Path) -> Result<std::path::PathBuf, ReplayError> {
+    write_with(rec, html_path, PageOptions::default())
+}
+
+/// As [`write`], with page options.
+pub fn write_with(
+    rec: &Recording,
+    html_path: &Path,
+    opts: PageOptions,
+) -> Result<std::path::PathBuf, ReplayError> {
     let csv_path = html_path.with_extension("csv");
     files::write_atomic(&csv_path, csv(rec).as_bytes())?;
-    files::write_atomic(html_path, html(rec).as_bytes())?;
+    files::write_atomic(html_path, html_with(rec, opts).as_bytes())?;
     Ok(csv_path)
 }
 

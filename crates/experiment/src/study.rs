@@ -441,7 +441,7 @@ fn kind_group(kind: &str) -> usize {
 }
 
 /// Pooled trial scores of the generalist pairs, the in-order pairs, the best pair and the
-/// other combinations: (label, colour group, scores).
+/// other combinations (without the best pair): (label, colour group, scores).
 fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
     let pool = |f: &dyn Fn(&TeamSummary) -> bool| -> (usize, Vec<f64>) {
         let teams: Vec<&TeamSummary> = s.teams.iter().filter(|t| f(t)).collect();
@@ -458,9 +458,16 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
         let (n, scores) = pool(&|t| t.kind == kind);
         out.push((format!("{label} ({n} teams)"), kind_group(kind), scores));
     }
+    // The best pair in the colour of what it is (a same-run pair or another combination),
+    // and not counted again among the other combinations.
     let (_, best) = pool(&|t| t.best_pair);
-    out.push((format!("{}*", s.best_pair), 1, best));
-    let (n, other) = pool(&|t| t.kind == "combination");
+    let best_group = s
+        .teams
+        .iter()
+        .find(|t| t.best_pair)
+        .map_or(2, |t| kind_group(&t.kind));
+    out.push((format!("{}*", s.best_pair), best_group, best));
+    let (n, other) = pool(&|t| t.kind == "combination" && !t.best_pair);
     if n > 0 {
         out.push((format!("other Di+Cj ({n} teams)"), 2, other));
     }
@@ -678,15 +685,18 @@ mod tests {
             "{large}"
         );
         assert!(
-            large.contains("other Di+Cj (90 teams)") && large.contains("D2+C1*"),
+            large.contains("other Di+Cj (89 teams)") && large.contains("D2+C1*"),
             "{large}"
         );
         assert!(large.lines().count() < 12, "{large}");
+        // The best pair (D2+C1, another combination) is coloured as one and not counted
+        // again among the other combinations.
         let groups = pooled_groups(&s);
         assert_eq!(
             groups.iter().map(|g| g.2.len()).collect::<Vec<_>>(),
-            [20, 10, 1, 90]
+            [20, 10, 1, 89]
         );
+        assert_eq!(groups.iter().map(|g| g.1).collect::<Vec<_>>(), [0, 1, 2, 2]);
     }
 
     #[test]

@@ -97,6 +97,44 @@ impl World {
         out
     }
 
+    /// Noise-free IR hit distances of robot `robot`: per ray, the distance from the body
+    /// edge to the first wall, robot or object it hits within `ir_range`, or `None`.
+    /// Exactly what the IR readings are computed from before noise (for replays; it does
+    /// not touch the noise stream).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn ir_hits(&self, robot: usize) -> [Option<f64>; 7] {
+        let cfg = &self.cfg;
+        let me = &self.robots[robot];
+        let (c, s) = me.heading;
+        let rr = cfg.robot.radius;
+        let ro = cfg.arena.object_radius;
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        let mut hits = [None; 7];
+        for (k, d) in cfg.ir_dirs.iter().enumerate() {
+            let ux = c * d[0] - s * d[1];
+            let uy = s * d[0] + c * d[1];
+            let ox = me.x + rr * ux;
+            let oy = me.y + rr * uy;
+            let mut best = ray_to_walls(ox, oy, ux, uy, lx, ly);
+            for (j, other) in self.robots.iter().enumerate() {
+                if j != robot {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                        best = best.min(t);
+                    }
+                }
+            }
+            for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                    best = best.min(t);
+                }
+            }
+            hits[k] = (best <= cfg.sensors.ir_range).then_some(best);
+        }
+        hits
+    }
+
     fn gauss(&mut self, sd: f64) -> f64 {
         if sd > 0.0 {
             let z: f64 = self.rng.sample(StandardNormal);

@@ -4,7 +4,7 @@ mod common;
 use common::*;
 use rand::SeedableRng;
 use sim::sensors::{GRASP, GROUND, IR, LIDAR, LIGHT};
-use sim::{Pose, Role, World, WorldConfig};
+use sim::{Pose, Role, SensorParams, World, WorldConfig};
 use std::f64::consts::PI;
 
 #[test]
@@ -311,4 +311,47 @@ fn grasp_flag_is_one_while_carrying() {
     w2.place_robot(sim::Area::Nest, Role::Collector, &mut rng)
         .unwrap();
     assert_eq!(w2.observe(0)[GRASP], 0.0);
+}
+
+#[test]
+fn ir_hits_are_the_distances_behind_noiseless_ir_readings() {
+    // Geometry: the object on the −3° ray with its edge 0.1 m from the body edge.
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 5.0,
+            y: 2.0,
+            theta: 0.3,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let a = 0.3 + (-3.0f64).to_radians();
+    let d = R + 0.1 + RO;
+    w.add_object(5.0 + d * a.cos(), 2.0 + d * a.sin()).unwrap();
+    let hits = w.ir_hits(0);
+    assert!((hits[3].unwrap() - 0.1).abs() < 1e-9, "{hits:?}");
+    assert_eq!(hits[0], None);
+    // Crowded random scenes: every ray's reading is exp(−decay·d) of its hit, or 0.
+    let decay = SensorParams::default().ir_decay;
+    for seed in 0..20u64 {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut w = world();
+        w.place_objects(sim::Area::Cache, 7, &mut rng).unwrap();
+        for _ in 0..3 {
+            w.place_robot(sim::Area::Cache, Role::Collector, &mut rng)
+                .unwrap();
+        }
+        for i in 0..3 {
+            let hits = w.ir_hits(i);
+            let s = w.observe(i);
+            for k in 0..7 {
+                let expect = hits[k].map_or(0.0, |d| (-decay * d).exp());
+                assert!(
+                    (s[IR + k] - expect).abs() < 1e-12,
+                    "seed {seed} robot {i} ray {k}"
+                );
+            }
+        }
+    }
 }

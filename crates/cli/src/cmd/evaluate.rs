@@ -2,10 +2,11 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
+use experiment::replay::GenomeHeader;
 use sim::Role;
 
-use super::{load_genome, Behaviour, ConfigArgs};
+use super::{load_genome, Behaviour, EvalConfigArgs};
 
 /// Evaluate a genome file in its behaviour's single-robot setup over fresh trials.
 #[derive(clap::Args)]
@@ -13,14 +14,14 @@ pub struct Args {
     /// Genome file (text, one weight per line; see docs/formats.md).
     #[arg(long)]
     genome: PathBuf,
-    /// Behaviour whose setup to use.
+    /// Behaviour whose setup to use (default: the one the genome file's header names).
     #[arg(long, value_enum)]
-    behaviour: Behaviour,
+    behaviour: Option<Behaviour>,
     /// Number of trials (default: `posteval.selection_trials`).
     #[arg(long)]
     trials: Option<usize>,
     #[command(flatten)]
-    cfg: ConfigArgs,
+    cfg: EvalConfigArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -31,8 +32,27 @@ pub fn run(a: Args) -> Result<()> {
         }
         setup.config.posteval.selection_trials = t;
     }
+    let text = std::fs::read_to_string(&a.genome)
+        .with_context(|| format!("cannot read genome file {}", a.genome.display()))?;
+    let header = GenomeHeader::parse(&text);
     let g = load_genome(&a.genome, &setup)?;
-    let role: Role = a.behaviour.into();
+    let role: Role = match (a.behaviour.map(Role::from), header.as_ref().map(|h| h.role)) {
+        (Some(b), Some(h)) => {
+            if b != h {
+                eprintln!(
+                    "warning: {} was evolved as a {h} (its header says so); evaluating it as a {b}",
+                    a.genome.display()
+                );
+            }
+            b
+        }
+        (Some(b), None) => b,
+        (None, Some(h)) => h,
+        (None, None) => bail!(
+            "--genome {}: the file has no atta header naming its behaviour; give --behaviour",
+            a.genome.display()
+        ),
+    };
     let scores =
         experiment::post_eval::selection_scores(&setup, role, &[g], setup.config.study.seed);
     let scores = &scores[0];

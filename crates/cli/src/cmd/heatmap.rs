@@ -13,13 +13,14 @@ pub struct Args {
     /// Team name (G1, D1+C2, …).
     #[arg(long)]
     team: String,
-    /// Output PNG.
+    /// Output figure, H.png or H.svg: both are written, next to each other.
     #[arg(long)]
     out: PathBuf,
 }
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
+    super::replay::require_extension("--out", &a.out, &["png", "svg"])?;
     let setup = experiment::study::load(&a.study)?;
     let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
     let recs = (0..setup.config.posteval.trials)
@@ -27,6 +28,10 @@ pub fn run(a: Args) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let what = format!("team {}, {} post-evaluation trials", a.team, recs.len());
     replay::write_heatmap(&recs, &a.out, &what)?;
-    println!("wrote {} ({what})", a.out.display());
+    println!(
+        "wrote {} and {} ({what})",
+        a.out.with_extension("png").display(),
+        a.out.with_extension("svg").display()
+    );
     Ok(())
 }

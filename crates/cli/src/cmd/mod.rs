@@ -56,6 +56,32 @@ pub struct ConfigArgs {
     pub generations: Option<usize>,
 }
 
+/// Options of the commands that evaluate a given genome (`evaluate`, `replay --genome`):
+/// a configuration and a seed, but no population or generation count (they would be
+/// ignored).
+#[derive(Args, Clone, Debug)]
+pub struct EvalConfigArgs {
+    /// Configuration file (TOML; default: the embedded defaults, see `atta config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Master seed (overrides `study.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl EvalConfigArgs {
+    /// Loads the file (or defaults), applies the seed, validates once.
+    pub fn setup(&self) -> Result<Setup> {
+        ConfigArgs {
+            config: self.config.clone(),
+            seed: self.seed,
+            population: None,
+            generations: None,
+        }
+        .setup()
+    }
+}
+
 impl ConfigArgs {
     /// Loads the file (or defaults), applies the flags, validates once.
     pub fn setup(&self) -> Result<Setup> {

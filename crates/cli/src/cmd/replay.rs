@@ -1,65 +1,208 @@
-//! `atta replay`: re-simulate an evaluation or a post-evaluation trial as an HTML player.
+//! `atta replay`: re-simulate an evaluation or a post-evaluation trial as an HTML player,
+//! a GIF or an MP4.
+//!
+//! With `--genome`, the evaluation to replay comes from the genome file's header
+//! (behaviour, seed, run, generation, individual) and, for a genome inside a run folder's
+//! `best/`, the configuration from that run's `config.toml`; flags override both, with a
+//! warning when they contradict the header.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
+use experiment::replay::{self, video::VideoOptions, GenomeHeader, PageOptions};
 use sim::Role;
 
-use super::{load_genome, Behaviour, ConfigArgs};
+use super::{load_genome, Behaviour, EvalConfigArgs};
 
 /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained HTML
-/// player (plus the trajectory as CSV next to it).
+/// player (plus the trajectory as CSV next to it), and/or a GIF or MP4 video.
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["genome", "study"])))]
+#[command(group(clap::ArgGroup::new("output").required(true).multiple(true).args(["out", "gif", "mp4"])))]
+#[command(group(clap::ArgGroup::new("video").multiple(true).args(["gif", "mp4"])))]
 pub struct Args {
-    /// Genome file: replay one single-robot evaluation in its behaviour's setup.
-    #[arg(long, requires = "behaviour")]
+    /// Genome file: replay one single-robot evaluation in its behaviour's setup. The
+    /// evaluation (behaviour, seed, run, generation, individual) is read from the file's
+    /// header, as atta writes it in best/gen-XXXX.genome; the flags below override it.
+    #[arg(long)]
     genome: Option<PathBuf>,
-    /// Behaviour whose setup to use (with --genome).
+    /// Behaviour whose setup to use (with --genome; default: the genome header's).
     #[arg(long, value_enum)]
     behaviour: Option<Behaviour>,
-    /// Run number of the evaluation to replay (with --genome).
-    #[arg(long, default_value_t = 1)]
-    run: u64,
-    /// Generation of the evaluation to replay (with --genome).
-    #[arg(long, default_value_t = 0)]
-    generation: u64,
-    /// Individual index of the evaluation to replay (with --genome).
-    #[arg(long, default_value_t = 0)]
-    individual: u64,
+    /// Run number of the evaluation to replay (with --genome; default: the header's, else 1).
+    #[arg(long, requires = "genome")]
+    run: Option<u64>,
+    /// Generation of the evaluation to replay (with --genome; default: the header's, else 0).
+    #[arg(long, requires = "genome")]
+    generation: Option<u64>,
+    /// Individual index of the evaluation to replay (with --genome; default: the header's,
+    /// else 0).
+    #[arg(long, requires = "genome")]
+    individual: Option<u64>,
     #[command(flatten)]
-    cfg: ConfigArgs,
-    /// Study folder: replay a post-evaluation trial exactly as it was scored.
-    #[arg(long, requires_all = ["team", "trial"], conflicts_with_all = ["genome", "config"])]
+    cfg: EvalConfigArgs,
+    /// Study folder: replay a post-evaluation trial exactly as it was scored (the study's
+    /// own configuration and seed).
+    #[arg(long, requires_all = ["team", "trial"], conflicts_with_all = ["genome", "config", "seed", "behaviour", "run", "generation", "individual"])]
     study: Option<PathBuf>,
     /// Team name in the study (G1, D1+C2, …).
-    #[arg(long)]
+    #[arg(long, requires = "study")]
     team: Option<String>,
     /// Trial index (0-based).
-    #[arg(long)]
+    #[arg(long, requires = "study")]
     trial: Option<usize>,
-    /// Output page (HTML); the trajectory CSV goes next to it with `.csv`.
+    /// Output page (must end in .html); the trajectory CSV goes next to it with `.csv`.
     #[arg(long)]
-    out: PathBuf,
-    /// Also write an occupancy heatmap of the robots (PNG).
+    out: Option<PathBuf>,
+    /// Start playing when the page opens (also: add #play to the page's address).
+    #[arg(long, requires = "out")]
+    autoplay: bool,
+    /// Also write an occupancy heatmap of the robots (H.png and H.svg).
     #[arg(long)]
     heatmap: Option<PathBuf>,
+    /// Write the replay as an animated GIF (must end in .gif).
+    #[arg(long)]
+    gif: Option<PathBuf>,
+    /// Write the replay as an MP4 video (must end in .mp4; needs ffmpeg on the PATH).
+    #[arg(long)]
+    mp4: Option<PathBuf>,
+    /// Video playback speed, × real time (with --gif/--mp4; default 10).
+    #[arg(long, requires = "video")]
+    video_speed: Option<f64>,
+    /// Video frames per second (with --gif/--mp4; default 20).
+    #[arg(long, requires = "video")]
+    fps: Option<u32>,
+    /// Video width in pixels (with --gif/--mp4; default 960).
+    #[arg(long, requires = "video")]
+    video_width: Option<u32>,
+}
+
+/// Refuses an output path whose extension is not `ext` (so `--out x.png` does not write
+/// HTML into a PNG).
+pub fn require_extension(flag: &str, path: &Path, ext: &[&str]) -> Result<()> {
+    let got = path
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    if !got.as_deref().is_some_and(|g| ext.contains(&g)) {
+        bail!(
+            "{flag} {}: the file name must end in .{} (it is written as {})",
+            path.display(),
+            ext.join(" or ."),
+            ext[0].to_uppercase()
+        );
+    }
+    Ok(())
+}
+
+/// Prints a warning (stderr) when a flag overrides a different value from the header.
+fn overridden<T: PartialEq + std::fmt::Display>(
+    flag: &str,
+    given: Option<T>,
+    header: Option<T>,
+    fallback: T,
+) -> T {
+    match (given, header) {
+        (Some(g), Some(h)) => {
+            if g != h {
+                eprintln!(
+                    "warning: {flag} {g} overrides the genome header's {h}; the replay is not the recorded evaluation"
+                );
+            }
+            g
+        }
+        (Some(g), None) => g,
+        (None, Some(h)) => h,
+        (None, None) => fallback,
+    }
+}
+
+/// The run folder's configuration for a genome in `<run>/best/`, if there is one.
+pub fn run_config_of(genome: &Path) -> Option<PathBuf> {
+    let best = genome.parent()?;
+    if best.file_name()? != "best" {
+        return None;
+    }
+    let cfg = best.parent()?.join("config.toml");
+    cfg.is_file().then_some(cfg)
 }
 
 pub fn run(a: Args) -> Result<()> {
-    use experiment::replay;
+    if let Some(out) = &a.out {
+        require_extension("--out", out, &["html", "htm"])?;
+    }
+    if let Some(h) = &a.heatmap {
+        require_extension("--heatmap", h, &["png", "svg"])?;
+    }
+    if let Some(g) = &a.gif {
+        require_extension("--gif", g, &["gif"])?;
+    }
+    if let Some(m) = &a.mp4 {
+        require_extension("--mp4", m, &["mp4"])?;
+    }
+    let d = VideoOptions::default();
+    let video = VideoOptions {
+        speed: a.video_speed.unwrap_or(d.speed),
+        fps: a.fps.unwrap_or(d.fps),
+        width: a.video_width.unwrap_or(d.width),
+    };
+    video.check()?;
     let rec = match (a.genome, a.study) {
         (Some(path), None) => {
-            let setup = a.cfg.setup()?;
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read genome file {}", path.display()))?;
+            let header = GenomeHeader::parse(&text);
+            let mut cfg = a.cfg.clone();
+            if cfg.config.is_none() {
+                if let Some(c) = run_config_of(&path) {
+                    eprintln!("using the run's configuration {}", c.display());
+                    cfg.config = Some(c);
+                }
+            }
+            let setup = cfg.setup()?;
             let g = load_genome(&path, &setup)?;
-            let role: Role = a.behaviour.context("--genome needs --behaviour")?.into();
+            let h = header.as_ref();
+            let role: Role = match (a.behaviour.map(Role::from), h.map(|h| h.role)) {
+                (Some(b), Some(hr)) => {
+                    if b != hr {
+                        eprintln!(
+                            "warning: --behaviour {b} overrides the genome header's {hr}; the replay is not the recorded evaluation"
+                        );
+                    }
+                    b
+                }
+                (Some(b), None) => b,
+                (None, Some(hr)) => hr,
+                (None, None) => bail!(
+                    "--genome {}: the file has no atta header naming its behaviour; give --behaviour",
+                    path.display()
+                ),
+            };
+            let seed = overridden(
+                "--seed",
+                a.cfg.seed,
+                h.map(|h| h.seed),
+                setup.config.study.seed,
+            );
             let key = evo::EvalKey {
-                run: a.run,
-                generation: a.generation,
-                individual: a.individual,
+                run: overridden("--run", a.run, h.map(|h| h.run), 1),
+                generation: overridden("--generation", a.generation, h.map(|h| h.generation), 0),
+                individual: overridden("--individual", a.individual, h.map(|h| h.individual), 0),
                 trial: 0,
             };
-            replay::record_evaluation(&setup, role, &g, setup.config.study.seed, key)?
+            let rec = replay::record_evaluation(&setup, role, &g, seed, key)?;
+            if let Some(h) = h {
+                let same = h.role == role
+                    && h.seed == seed
+                    && (h.run, h.generation, h.individual)
+                        == (key.run, key.generation, key.individual);
+                if same && rec.score != h.fitness {
+                    eprintln!(
+                        "warning: the replay scored {} but the genome header records fitness {}; was the run made with another configuration? (give it with --config)",
+                        rec.score, h.fitness
+                    );
+                }
+            }
+            rec
         }
         (None, Some(dir)) => {
             let setup = experiment::study::load(&dir)?;
@@ -69,22 +212,41 @@ pub fn run(a: Args) -> Result<()> {
             let t = replay::find_team(experiment::study::teams(&setup, &dir)?, &name)?;
             replay::record_team_trial(&setup, &t, trial)?
         }
-        _ => bail!("give either --genome (with --behaviour) or --study (with --team and --trial)"),
+        _ => bail!("give either --genome or --study (with --team and --trial)"),
     };
-    let csv = replay::write(&rec, &a.out)?;
+    let mut wrote = Vec::new();
+    if let Some(out) = &a.out {
+        let csv = replay::write_with(
+            &rec,
+            out,
+            PageOptions {
+                autoplay: a.autoplay,
+            },
+        )?;
+        wrote.push(format!("{} ({} frames)", out.display(), rec.frames.len()));
+        wrote.push(csv.display().to_string());
+    }
     if let Some(h) = &a.heatmap {
         replay::write_heatmap(std::slice::from_ref(&rec), h, "this trial")?;
+        wrote.push(format!(
+            "{} and {}",
+            h.with_extension("png").display(),
+            h.with_extension("svg").display()
+        ));
+    }
+    if let Some(g) = &a.gif {
+        let n = replay::video::write_gif(&rec, g, &video)?;
+        wrote.push(format!("{} ({n} frames)", g.display()));
+    }
+    if let Some(m) = &a.mp4 {
+        let n = replay::video::write_mp4(&rec, m, &video)?;
+        wrote.push(format!("{} ({n} frames)", m.display()));
     }
     println!(
-        "{}: score {}; wrote {} ({} frames) and {}{}",
+        "{}: score {}; wrote {}",
         rec.title,
         rec.score,
-        a.out.display(),
-        rec.frames.len(),
-        csv.display(),
-        a.heatmap
-            .map(|h| format!(" and {}", h.display()))
-            .unwrap_or_default()
+        wrote.join(", ")
     );
     Ok(())
 }

@@ -1,11 +1,15 @@
 // atta replay player: draws a recorded trial on a canvas, top-down, with play / pause,
-// a time slider, a speed control, optional sensor rays and live object counts.
+// a time slider, a speed control, keyboard controls, optional sensor rays and trails, live
+// object counts and a panel with the selected robot's 21 inputs and 2 motor outputs.
 // The data is the JSON in <script id="atta-data">; nothing is loaded from the network.
+// The canvas follows the window size. Every layer (trails, LiDAR wedges, IR rays,
+// objects, robots of one colour, headings) is one path, so large teams stay cheap.
 "use strict";
 
-// Self-test hook for the headless browser test (page opened with #selftest): collect
-// errors from the start, report after pressing play (see the end of this file).
-const selftest = location.hash === "#selftest";
+// Words after # in the address: "play" starts playing, "selftest" runs the self-test used
+// by the headless browser test (see the end of this file).
+const hashWords = new Set(location.hash.replace(/^#/, "").split(/[&,+]/).filter((w) => w));
+const selftest = hashWords.has("selftest");
 const errors = [];
 if (selftest) {
   window.addEventListener("error", (e) => errors.push(String(e.message)));
@@ -15,104 +19,195 @@ if (selftest) {
 
 const data = JSON.parse(document.getElementById("atta-data").textContent);
 const canvas = document.getElementById("arena");
+const stage = document.getElementById("stage");
 const ctx = canvas.getContext("2d");
 const slider = document.getElementById("slider");
 const playButton = document.getElementById("play");
 const timeLabel = document.getElementById("time");
 const speedSelect = document.getElementById("speed");
 const raysBox = document.getElementById("rays");
+const trailsBox = document.getElementById("trails");
 const countsBox = document.getElementById("counts");
+const panel = document.getElementById("panel");
 
 const A = data.arena;
 const AREAS = ["nest", "cache", "slope", "source"];
 const AREA_COLOURS = ["#dce8fb", "#fbf0d0", "#efe2d6", "#dcf2dc"];
 const ROLE_COLOURS = { generalist: "#1f77b4", dropper: "#ff7f0e", collector: "#2ca02c" };
-const MARGIN = 30;
-const scale = Math.min((canvas.width - 2 * MARGIN) / A.length, (canvas.height - 2 * MARGIN) / A.width);
+const INPUT_NAMES = [
+  "IR −65.5°", "IR −38°", "IR −20°", "IR −3°", "IR +14.3°", "IR +34°", "IR +65.3°",
+  "LiDAR 0° front", "LiDAR 45°", "LiDAR 90° left", "LiDAR 135°", "LiDAR 180° back",
+  "LiDAR 225°", "LiDAR 270° right", "LiDAR 315°",
+  "ground front-left", "ground front-right", "ground side-left", "ground side-right",
+  "light direction", "grasp",
+];
+A.ir_angles_deg.forEach((d, k) => { INPUT_NAMES[k] = "IR " + (d > 0 ? "+" : "") + d + "°"; });
+const TRAIL_FRAMES = Math.round(20 / data.dt); // the last 20 s
+const MARGIN = 24;
 
-// World (m, y up) to canvas (px, y down).
-const px = (x) => MARGIN + x * scale;
-const py = (y) => canvas.height - MARGIN - y * scale;
-
+let scale = 1;
+let cssWidth = canvas.width;
+let cssHeight = canvas.height;
 let frame = 0;
 let playing = false;
 let lastTick = null;
 let carry = 0; // fractional frames not yet shown
+let selected = 0;
 
-function circle(x, y, r, fill, stroke) {
-  ctx.beginPath();
-  ctx.arc(px(x), py(y), r * scale, 0, 2 * Math.PI);
-  if (fill) { ctx.fillStyle = fill; ctx.fill(); }
-  if (stroke) { ctx.strokeStyle = stroke; ctx.lineWidth = 1.5; ctx.stroke(); }
+// World (m, y up) to canvas (CSS px, y down).
+const px = (x) => MARGIN + x * scale;
+const py = (y) => MARGIN + (A.width - y) * scale;
+
+// Sizes the canvas to the space the page leaves it, keeping the arena's aspect ratio.
+// In a narrow window the panel goes below the view (scroll down to it), and the view
+// (canvas, controls, counts) takes the window's height.
+function layout() {
+  const view = document.getElementById("view");
+  const narrow = window.matchMedia("(max-width: 899px)").matches;
+  view.style.height = narrow ? Math.max(240, window.innerHeight - view.getBoundingClientRect().top - window.scrollY - 6) + "px" : "";
+  const w = Math.max(160, stage.clientWidth);
+  const h = Math.max(100, stage.clientHeight);
+  scale = Math.max(1, Math.min((w - 2 * MARGIN - 2) / A.length, (h - 2 * MARGIN - 2) / A.width));
+  cssWidth = Math.floor(A.length * scale + 2 * MARGIN);
+  cssHeight = Math.floor(A.width * scale + 2 * MARGIN);
+  const dpr = window.devicePixelRatio || 1;
+  canvas.style.width = cssWidth + "px";
+  canvas.style.height = cssHeight + "px";
+  canvas.width = Math.round(cssWidth * dpr);
+  canvas.height = Math.round(cssHeight * dpr);
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+}
+
+function addCircle(path, x, y, r) {
+  path.moveTo(px(x) + r * scale, py(y));
+  path.arc(px(x), py(y), r * scale, 0, 2 * Math.PI);
+}
+
+function fillStroke(path, fill, stroke, width) {
+  if (fill) { ctx.fillStyle = fill; ctx.fill(path); }
+  if (stroke) { ctx.strokeStyle = stroke; ctx.lineWidth = width || 1; ctx.stroke(path); }
 }
 
 function drawArena() {
   ctx.fillStyle = "#ffffff";
-  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.fillRect(0, 0, cssWidth, cssHeight);
   const xs = [0, A.borders[0], A.borders[1], A.borders[2], A.length];
+  const labelSize = Math.max(11, Math.min(15, scale * 0.12));
+  ctx.font = labelSize + "px sans-serif";
   for (let k = 0; k < 4; k++) {
     ctx.fillStyle = AREA_COLOURS[k];
     ctx.fillRect(px(xs[k]), py(A.width), (xs[k + 1] - xs[k]) * scale, A.width * scale);
     ctx.fillStyle = "#555";
-    ctx.font = "14px sans-serif";
-    ctx.fillText(AREAS[k] + (k === 2 ? " (downhill ←)" : ""), px(xs[k]) + 6, py(A.width) + 18);
+    ctx.fillText(AREAS[k] + (k === 2 ? " (downhill ←)" : ""), px(xs[k]) + 5, py(A.width) + labelSize + 3);
   }
   ctx.strokeStyle = "#333";
   ctx.lineWidth = 3;
   ctx.strokeRect(px(0), py(A.width), A.length * scale, A.width * scale);
-  for (const [x, y] of A.lights) {
-    circle(x, y, 0.06, "#ffd400", "#b08d00");
-  }
+  const lights = new Path2D();
+  for (const [x, y] of A.lights) addCircle(lights, x, y, 0.06);
+  fillStroke(lights, "#ffd400", "#b08d00", 1.5);
 }
 
-function drawRays(r, sensors) {
-  const [x, y, th] = r;
-  ctx.lineWidth = 1;
-  // LiDAR: one translucent wedge per 45° sector, out to the measured range.
-  for (let k = 0; k < 8; k++) {
-    const range = sensors[7 + k] * A.lidar_range;
-    const mid = th + k * Math.PI / 4;
-    ctx.beginPath();
-    ctx.moveTo(px(x), py(y));
-    ctx.arc(px(x), py(y), range * scale, -(mid + Math.PI / 8), -(mid - Math.PI / 8));
-    ctx.closePath();
-    ctx.fillStyle = "rgba(120, 60, 200, 0.07)";
-    ctx.fill();
-  }
-  // IR: a line per ray, red up to the sensed distance, grey when nothing is sensed.
-  for (let k = 0; k < 7; k++) {
-    const a = th + A.ir_angles_deg[k] * Math.PI / 180;
-    const v = sensors[k];
-    const d = v > 0.02 ? Math.min(A.ir_range, -Math.log(v) / A.ir_decay) : A.ir_range;
-    const ox = x + A.robot_radius * Math.cos(a);
-    const oy = y + A.robot_radius * Math.sin(a);
-    ctx.strokeStyle = v > 0.02 ? "rgba(220, 0, 0, 0.9)" : "rgba(0, 0, 0, 0.2)";
-    ctx.beginPath();
-    ctx.moveTo(px(ox), py(oy));
-    ctx.lineTo(px(ox + d * Math.cos(a)), py(oy + d * Math.sin(a)));
-    ctx.stroke();
-  }
+function drawTrails() {
+  const from = Math.max(0, frame - TRAIL_FRAMES);
+  const byColour = new Map();
+  data.roles.forEach((role, i) => {
+    const c = ROLE_COLOURS[role] || "#777";
+    if (!byColour.has(c)) byColour.set(c, new Path2D());
+    const p = byColour.get(c);
+    for (let k = from; k <= frame; k++) {
+      const [x, y] = data.frames[k].r[i];
+      if (k === from) p.moveTo(px(x), py(y)); else p.lineTo(px(x), py(y));
+    }
+  });
+  ctx.globalAlpha = 0.45;
+  for (const [c, p] of byColour) fillStroke(p, null, c, 1.5);
+  ctx.globalAlpha = 1;
+}
+
+// LiDAR wedges (clipped to the arena) and IR rays of every robot: three paths in all.
+function drawSensors(f) {
+  const wedges = new Path2D();
+  const hitRays = new Path2D();
+  const freeRays = new Path2D();
+  f.r.forEach(([x, y, th], i) => {
+    if (!(f.s.length > i)) return;
+    const s = f.s[i];
+    for (let k = 0; k < 8; k++) {
+      const range = s[7 + k] * A.lidar_range;
+      const mid = th + k * Math.PI / 4;
+      wedges.moveTo(px(x), py(y));
+      wedges.arc(px(x), py(y), range * scale, -(mid + Math.PI / 8), -(mid - Math.PI / 8));
+      wedges.closePath();
+    }
+    // IR: red up to a true (noise-free) hit, grey over the full range when nothing is hit.
+    const hits = f.h[i];
+    for (let k = 0; k < 7; k++) {
+      const a = th + A.ir_angles_deg[k] * Math.PI / 180;
+      const hit = hits[k] >= 0;
+      const d = hit ? hits[k] : A.ir_range;
+      const ox = x + A.robot_radius * Math.cos(a);
+      const oy = y + A.robot_radius * Math.sin(a);
+      const p = hit ? hitRays : freeRays;
+      p.moveTo(px(ox), py(oy));
+      p.lineTo(px(ox + d * Math.cos(a)), py(oy + d * Math.sin(a)));
+    }
+  });
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(px(0), py(A.width), A.length * scale, A.width * scale);
+  ctx.clip();
+  fillStroke(wedges, "rgba(120, 60, 200, 0.08)", "rgba(120, 60, 200, 0.25)", 0.5);
+  ctx.restore();
+  fillStroke(freeRays, null, "rgba(0, 0, 0, 0.25)", 1);
+  fillStroke(hitRays, null, "rgba(220, 0, 0, 0.95)", 1.5);
 }
 
 function draw() {
   const f = data.frames[frame];
   drawArena();
+  if (trailsBox.checked) drawTrails();
+  if (raysBox.checked) drawSensors(f);
   const carried = new Set(f.r.map((r) => r[3]).filter((c) => c >= 0));
-  f.o.forEach(([x, y], k) => circle(x, y, A.object_radius, carried.has(k) ? "#8b4513" : "#c48a4a", "#5a3210"));
-  f.r.forEach((r, i) => {
-    const [x, y, th] = r;
-    if (raysBox.checked && f.s.length > i) drawRays(r, f.s[i]);
-    circle(x, y, A.robot_radius, ROLE_COLOURS[data.roles[i]] || "#777", "#222");
-    ctx.strokeStyle = "#fff";
-    ctx.lineWidth = 3;
-    ctx.beginPath();
-    ctx.moveTo(px(x), py(y));
-    ctx.lineTo(px(x + A.robot_radius * Math.cos(th)), py(y + A.robot_radius * Math.sin(th)));
-    ctx.stroke();
-    ctx.fillStyle = "#fff";
-    ctx.font = "bold 12px sans-serif";
-    ctx.fillText(String(i), px(x) - 4, py(y) + 4);
+  const free = new Path2D();
+  const held = new Path2D();
+  f.o.forEach(([x, y], k) => addCircle(carried.has(k) ? held : free, x, y, A.object_radius));
+  fillStroke(free, "#c48a4a", "#5a3210", 1.5);
+  fillStroke(held, "#8b4513", "#5a3210", 1.5);
+  const bodies = new Map();
+  const headings = new Path2D();
+  f.r.forEach(([x, y, th], i) => {
+    const c = ROLE_COLOURS[data.roles[i]] || "#777";
+    if (!bodies.has(c)) bodies.set(c, new Path2D());
+    addCircle(bodies.get(c), x, y, A.robot_radius);
+    headings.moveTo(px(x + 0.35 * A.robot_radius * Math.cos(th)), py(y + 0.35 * A.robot_radius * Math.sin(th)));
+    headings.lineTo(px(x + A.robot_radius * Math.cos(th)), py(y + A.robot_radius * Math.sin(th)));
   });
+  for (const [c, p] of bodies) fillStroke(p, c, "#222", 1.5);
+  fillStroke(headings, null, "#fff", 3);
+  // Robot numbers: white with a dark outline, sized to the body, never below 11 px.
+  const size = Math.max(11, Math.round(A.robot_radius * scale * 0.9));
+  ctx.font = "bold " + size + "px sans-serif";
+  ctx.textAlign = "center";
+  ctx.textBaseline = "middle";
+  ctx.lineWidth = 3;
+  ctx.strokeStyle = "#111";
+  ctx.fillStyle = "#fff";
+  f.r.forEach(([x, y], i) => {
+    ctx.strokeText(String(i), px(x), py(y));
+    ctx.fillText(String(i), px(x), py(y));
+  });
+  const [sx, sy] = f.r[selected];
+  ctx.beginPath();
+  ctx.arc(px(sx), py(sy), A.robot_radius * scale + 4, 0, 2 * Math.PI);
+  ctx.strokeStyle = "#000";
+  ctx.lineWidth = 1;
+  ctx.setLineDash([4, 3]);
+  ctx.stroke();
+  ctx.setLineDash([]);
+  ctx.textAlign = "start";
+  ctx.textBaseline = "alphabetic";
+
   timeLabel.textContent = f.t.toFixed(1);
   slider.value = frame;
   const parts = AREAS.map((name, k) => `<span>${name}: <b>${f.n[k]}</b></span>`);
@@ -120,6 +215,29 @@ function draw() {
   countsBox.innerHTML = parts.join("") +
     `<span>score (objects in ${AREAS[data.score_area]}): <b>${f.n[data.score_area]}</b> (final ${data.score})</span>` +
     `<br><small>${roles}</small>`;
+  drawPanel(f);
+}
+
+// The selected robot's inputs and motor outputs in this frame (the last frame has none:
+// nothing acts on it).
+function drawPanel(f) {
+  const i = selected;
+  const [x, y, th, c] = f.r[i];
+  const fmt = (v) => v.toFixed(4);
+  let rows = `<tr><th colspan="2">robot ${i} (${data.roles[i]}) at t = ${f.t.toFixed(1)} s</th></tr>` +
+    `<tr><td>pose x, y (m), θ (°)</td><td class="v">${x.toFixed(2)}, ${y.toFixed(2)}, ${(th * 180 / Math.PI).toFixed(0)}</td></tr>` +
+    `<tr><td>carrying</td><td class="v">${c >= 0 ? "object " + c : "nothing"}</td></tr>`;
+  rows += `<tr><th colspan="2">motor outputs</th></tr>`;
+  const m = f.m.length > i ? f.m[i] : null;
+  ["y₁ linear (v = v_max·max(0, y₁))", "y₂ angular (ω = ω_max·y₂)"].forEach((name, k) => {
+    rows += `<tr class="output"><td>${name}</td><td class="v">${m ? fmt(m[k]) : "–"}</td></tr>`;
+  });
+  rows += `<tr><th colspan="2">inputs</th></tr>`;
+  const s = f.s.length > i ? f.s[i] : null;
+  INPUT_NAMES.forEach((name, k) => {
+    rows += `<tr class="input"><td>s${k + 1} ${name}</td><td class="v">${s ? fmt(s[k]) : "–"}</td></tr>`;
+  });
+  panel.innerHTML = `<table>${rows}</table>`;
 }
 
 // Playback runs on a 30 ms timer (not requestAnimationFrame, which headless browsers
@@ -144,20 +262,61 @@ function tick() {
 
 function setPlaying(on) {
   if (on && frame >= data.frames.length - 1) frame = 0;
+  const was = playing;
   playing = on;
   playButton.textContent = on ? "pause" : "play";
   lastTick = null;
   carry = 0;
-  if (on) tick();
+  if (on && !was) tick();
+}
+
+function step(by) {
+  setPlaying(false);
+  frame = Math.max(0, Math.min(data.frames.length - 1, frame + by));
+  draw();
+}
+
+function changeSpeed(by) {
+  const i = Math.max(0, Math.min(speedSelect.options.length - 1, speedSelect.selectedIndex + by));
+  speedSelect.selectedIndex = i;
 }
 
 playButton.addEventListener("click", () => setPlaying(!playing));
 slider.max = data.frames.length - 1;
 slider.addEventListener("input", () => { frame = Number(slider.value); draw(); });
 raysBox.addEventListener("change", draw);
+trailsBox.addEventListener("change", draw);
+document.addEventListener("keydown", (e) => {
+  if (e.ctrlKey || e.metaKey || e.altKey) return;
+  if (e.key === " " || e.key === "Spacebar") setPlaying(!playing);
+  else if (e.key === "ArrowRight") step(e.shiftKey ? 10 : 1);
+  else if (e.key === "ArrowLeft") step(e.shiftKey ? -10 : -1);
+  else if (e.key === "+" || e.key === "=") changeSpeed(1);
+  else if (e.key === "-" || e.key === "_") changeSpeed(-1);
+  else return;
+  e.preventDefault();
+});
+canvas.addEventListener("click", (e) => {
+  const r = canvas.getBoundingClientRect();
+  const mx = e.clientX - r.left;
+  const my = e.clientY - r.top;
+  let best = Infinity;
+  data.frames[frame].r.forEach(([x, y], i) => {
+    const d = Math.hypot(px(x) - mx, py(y) - my);
+    if (d < best) { best = d; selected = i; }
+  });
+  draw();
+});
+window.addEventListener("resize", () => { layout(); draw(); });
+layout();
 draw();
+// Once the counts and the panel have their content, size the canvas again.
+layout();
+draw();
+if (ATTA_AUTOPLAY || hashWords.has("play")) setPlaying(true);
 
 if (selftest) {
+  const dpr = window.devicePixelRatio || 1;
   const pixels = ctx.getImageData(0, 0, canvas.width, canvas.height).data;
   // Drawn pixels: opaque and not white (an untouched canvas is transparent).
   let coloured = 0;
@@ -169,15 +328,56 @@ if (selftest) {
       if (colours.size < 1000) colours.add((pixels[i] << 16) | (pixels[i + 1] << 8) | pixels[i + 2]);
     }
   }
-  const t0 = Number(timeLabel.textContent);
-  playButton.click();
-  setTimeout(() => {
-    const report = document.createElement("pre");
-    report.id = "selftest";
-    report.textContent = JSON.stringify({
-      coloured_pixels: coloured, distinct_colours: colours.size, total_pixels: pixels.length / 4,
-      t0, t1: Number(timeLabel.textContent), frames: data.frames.length, errors,
-    });
-    document.body.appendChild(report);
-  }, 1500);
+  const box = (el) => { const r = el.getBoundingClientRect(); return [r.left, r.top, r.right, r.bottom]; };
+  const report = {
+    coloured_pixels: coloured, distinct_colours: colours.size, total_pixels: pixels.length / 4,
+    window: [window.innerWidth, window.innerHeight], dpr,
+    canvas: box(canvas), controls: box(document.getElementById("controls")), play_button: box(playButton),
+    playing_at_load: playing, frames: data.frames.length, dt: data.dt, errors,
+  };
+  const key = (k) => document.dispatchEvent(new KeyboardEvent("keydown", { key: k, bubbles: true }));
+  const now = () => Number(timeLabel.textContent);
+  // The sensor panel shows the selected robot's readings and outputs of this frame.
+  const panelValues = () => Array.from(panel.querySelectorAll("tr.input td.v, tr.output td.v")).map((td) => td.textContent);
+  const wait = (ms) => new Promise((r) => setTimeout(r, ms));
+  (async () => {
+    if (playing) {
+      await wait(1000);
+      report.t_autoplay = now();
+      setPlaying(false);
+    }
+    frame = 0; draw();
+    report.t0 = now();
+    key(" ");
+    report.playing_after_space = playing;
+    await wait(1500);
+    key(" ");
+    report.playing_after_second_space = playing;
+    report.t1 = now();
+    const before = frame;
+    key("ArrowRight");
+    report.step_right = frame - before;
+    key("ArrowLeft"); key("ArrowLeft");
+    report.step_left = frame - before;
+    const speed0 = Number(speedSelect.value);
+    key("+");
+    report.speed_up = [speed0, Number(speedSelect.value)];
+    key("-"); key("-");
+    report.speed_down = Number(speedSelect.value);
+    // Select the last robot by clicking on it, step to a frame, compare the panel with the data.
+    frame = Math.min(25, data.frames.length - 2); draw();
+    const last = data.frames[frame].r.length - 1;
+    const [x, y] = data.frames[frame].r[last];
+    const r = canvas.getBoundingClientRect();
+    canvas.dispatchEvent(new MouseEvent("click", { clientX: r.left + px(x), clientY: r.top + py(y), bubbles: true }));
+    report.selected = selected;
+    report.panel = panelValues();
+    // Document order: the 2 outputs, then the 21 inputs.
+    report.expected_panel = data.frames[frame].m[last].map((v) => v.toFixed(4))
+      .concat(data.frames[frame].s[last].map((v) => v.toFixed(4)));
+    const pre = document.createElement("pre");
+    pre.id = "selftest";
+    pre.textContent = JSON.stringify(report);
+    document.body.appendChild(pre);
+  })();
 }
