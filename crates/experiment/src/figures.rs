@@ -664,3 +664,190 @@ pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Resul
         draw_heatmap(r, arena, panels).map_err(|e| e.to_string())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The text of every `<text>` element of an SVG, in order.
+    fn texts(svg: &str) -> Vec<String> {
+        svg.split("<text")
+            .skip(1)
+            .map(|t| {
+                let body = &t[t.find('>').unwrap() + 1..];
+                body[..body.find("</text>").unwrap()].trim().to_string()
+            })
+            .collect()
+    }
+
+    /// (width, height) of a PNG from its IHDR chunk.
+    fn png_size(png: &[u8]) -> (u32, u32) {
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"));
+        let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+        (be(&png[16..20]), be(&png[20..24]))
+    }
+
+    fn panel(runs: usize, gens: usize) -> FitnessPanel {
+        FitnessPanel {
+            title: "dropper".into(),
+            y_label: "best fitness (objects in cache)".into(),
+            runs: (0..runs)
+                .map(|r| (0..gens).map(|g| ((g + r) % 8) as f64).collect())
+                .collect(),
+            y_max: 9.0,
+            y_top: 7.0,
+        }
+    }
+
+    #[test]
+    fn integer_ticks_use_whole_steps() {
+        assert_eq!(integer_ticks(2, 10), [0.0, 1.0, 2.0]);
+        assert_eq!(
+            integer_ticks(7, 10),
+            (0..=7).map(f64::from).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            integer_ticks(99, 10),
+            (0..=9).map(|k| 10.0 * k as f64).collect::<Vec<_>>()
+        );
+        assert_eq!(
+            integer_ticks(30, 10),
+            [0.0, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0]
+        );
+        assert_eq!(integer_ticks(0, 10), [0.0]);
+    }
+
+    #[test]
+    fn three_generations_are_labelled_0_1_2_and_objects_0_to_7() {
+        // Regression: `--generations 3` gave x labels "0 0 0 1 1 1 1 2 2 2 2 2".
+        let d = tempfile::tempdir().unwrap();
+        fitness(d.path(), &[panel(3, 3)]).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("fitness.svg")).unwrap();
+        let t = texts(&svg);
+        let numbers: Vec<&str> = t
+            .iter()
+            .map(String::as_str)
+            .filter(|s| s.parse::<f64>().is_ok())
+            .collect();
+        // y: 0..=7 (nothing in the legend's headroom above 7), then x: 0, 1, 2.
+        assert_eq!(
+            numbers,
+            ["0", "1", "2", "3", "4", "5", "6", "7", "0", "1", "2"],
+            "{t:?}"
+        );
+        for label in ["run 1", "run 2", "run 3", "mean of 3 runs", "generation"] {
+            assert!(t.iter().any(|s| s == label), "{label} missing: {t:?}");
+        }
+    }
+
+    #[test]
+    fn the_png_is_rendered_from_the_svg_at_twice_its_size() {
+        let d = tempfile::tempdir().unwrap();
+        fitness(d.path(), &[panel(2, 5), panel(2, 5)]).unwrap();
+        let png = std::fs::read(d.path().join("fitness.png")).unwrap();
+        assert_eq!(png_size(&png), (2 * 2 * 520, 2 * 460));
+        // Deterministic: the same figure gives the same bytes.
+        let e = tempfile::tempdir().unwrap();
+        fitness(e.path(), &[panel(2, 5), panel(2, 5)]).unwrap();
+        assert_eq!(png, std::fs::read(e.path().join("fitness.png")).unwrap());
+        // Text is drawn: the PNG is not just lines (a font failure would leave no text).
+        let with_text = rasterize(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="60" height="20"><text x="2" y="15" font-family="sans-serif" font-size="14">mean</text></svg>"#,
+            1.0,
+        )
+        .unwrap();
+        assert!(
+            with_text.data().chunks(4).filter(|p| p[0] < 128).count() > 30,
+            "no text rendered"
+        );
+    }
+
+    #[test]
+    fn legend_and_runs_share_colours_beyond_six_runs() {
+        let d = tempfile::tempdir().unwrap();
+        fitness(d.path(), &[panel(8, 4)]).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("fitness.svg")).unwrap();
+        let t = texts(&svg);
+        assert!(t.iter().any(|s| s == "each of 8 runs"), "{t:?}");
+        assert!(!t.iter().any(|s| s == "run 1"));
+        // None of the cycling colours: every run (and its legend entry) is grey.
+        for c in &RUN_COLOURS[1..] {
+            let hex = format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+            assert!(!svg.contains(&hex), "{hex} drawn with 8 runs");
+        }
+        assert!(svg.contains("#8C8C8C"));
+    }
+
+    #[test]
+    fn post_evaluation_boxes_show_the_mean_and_say_what_they_are() {
+        let d = tempfile::tempdir().unwrap();
+        let teams: Vec<TeamScores> = (0..4)
+            .map(|i| TeamScores {
+                name: format!("G{i}"),
+                scores: vec![1.0, 2.0, 6.0],
+                group: i % 3,
+            })
+            .collect();
+        posteval(d.path(), &teams, "title", 7.0).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("posteval.svg")).unwrap();
+        // One diamond (a polygon) per team, at the mean 3, not the median 2.
+        assert_eq!(svg.matches("<polygon").count(), 4);
+        let t = texts(&svg);
+        assert!(
+            t.iter()
+                .any(|s| s.contains("whiskers: min–max") && s.contains("diamond: mean")),
+            "{t:?}"
+        );
+    }
+
+    #[test]
+    fn heatmap_cells_are_square_and_svg_comes_with_the_png() {
+        let d = tempfile::tempdir().unwrap();
+        let arena = ArenaOutline {
+            length: 7.5,
+            width: 4.0,
+            borders: [1.5, 2.5, 6.5],
+        };
+        let positions: Vec<(f64, f64)> = (0..500)
+            .map(|k| {
+                (
+                    0.1 + 7.3 * (k as f64 / 500.0),
+                    0.2 + 3.5 * ((k * 7 % 500) as f64 / 500.0),
+                )
+            })
+            .collect();
+        let panels = [Occupancy {
+            title: "generalist".into(),
+            positions,
+        }];
+        let path = d.path().join("h.png");
+        heatmap(&path, &arena, &panels).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("h.svg")).unwrap();
+        let cells: Vec<(f64, f64)> = svg
+            .split("<rect")
+            .skip(1)
+            .filter(|r| r.contains("stroke=\"none\"") && !r.contains("#FFFFFF"))
+            .map(|r| {
+                let attr = |name: &str| -> f64 {
+                    let a = &r[r.find(&format!(" {name}=\"")).unwrap() + name.len() + 3..];
+                    a[..a.find('"').unwrap()].parse().unwrap()
+                };
+                (attr("width"), attr("height"))
+            })
+            .collect();
+        // 10 cm cells at 100 px/m (the colour bar's slices are wider than high).
+        let square = cells.iter().filter(|(w, h)| w == h).count();
+        assert!(square > 100, "{} of {} cells square", square, cells.len());
+        assert!(cells
+            .iter()
+            .filter(|(w, _)| *w == 10.0)
+            .all(|(_, h)| *h == 10.0));
+        let png = std::fs::read(&path).unwrap();
+        let (w, h) = heatmap_size(&arena, 1);
+        assert_eq!(png_size(&png), (2 * w, 2 * h));
+        assert!(
+            texts(&svg).iter().any(|s| s.ends_with('%')),
+            "colour bar has no scale"
+        );
+    }
+}

@@ -526,3 +526,34 @@ pub fn write_heatmap(recs: &[Recording], path: &Path, what: &str) -> Result<(), 
     crate::figures::heatmap(path, &outline, &panels)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_header_atta_writes_is_read_back() {
+        // The header as `run::RunState::absorb` writes it (through `Genome::to_text`).
+        let text = Genome(vec![0.5; 3]).to_text(
+            "atta genome\ngeneralist run 3, seed 17, generation 99, individual 81, fitness 4\n21-8-2 tanh network",
+        );
+        assert_eq!(
+            GenomeHeader::parse(&text),
+            Some(GenomeHeader {
+                role: Role::Generalist,
+                run: 3,
+                seed: 17,
+                generation: 99,
+                individual: 81,
+                fitness: 4.0,
+            })
+        );
+        // Hand-written genomes and other comments have no header.
+        assert_eq!(GenomeHeader::parse("0.1\n0.2\n"), None);
+        assert_eq!(GenomeHeader::parse("# my favourite dropper\n0.1\n"), None);
+        assert_eq!(
+            GenomeHeader::parse("# dropper run x, seed 1, generation 0, individual 0, fitness 1\n"),
+            None
+        );
+    }
+}

@@ -334,6 +334,7 @@ fn ir_hits_are_the_distances_behind_noiseless_ir_readings() {
     assert_eq!(hits[0], None);
     // Crowded random scenes: every ray's reading is exp(−decay·d) of its hit, or 0.
     let decay = SensorParams::default().ir_decay;
+    let mut seen = 0;
     for seed in 0..20u64 {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
         let mut w = world();
@@ -345,6 +346,7 @@ fn ir_hits_are_the_distances_behind_noiseless_ir_readings() {
         for i in 0..3 {
             let hits = w.ir_hits(i);
             let s = w.observe(i);
+            seen += hits.iter().flatten().count();
             for k in 0..7 {
                 let expect = hits[k].map_or(0.0, |d| (-decay * d).exp());
                 assert!(
