@@ -1,7 +1,7 @@
 //! `atta bench`: simulator throughput on one thread.
 //!
 //! Episodes use random 21-8-2 controllers (genes uniform in [−0.5, 0.5], a fresh one per
-//! episode from a fixed seed) in the SPEC setups: a generalist 240 s episode with 7 objects
+//! episode from a fixed seed) in the study's setups: a generalist 240 s episode with 7 objects
 //! in the source, and a 2-robot 300 s post-evaluation trial.
 
 use std::time::Instant;

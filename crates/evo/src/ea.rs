@@ -1,4 +1,4 @@
-//! The evolutionary algorithm of SPEC §5: uniform initialisation, tournament selection,
+//! The evolutionary algorithm of the study (docs/model.md): uniform initialisation, tournament selection,
 //! elitism, Gaussian per-gene mutation, no crossover.
 //!
 //! The EA is a pure function of (population, fitnesses, RNG): IO and evaluation live

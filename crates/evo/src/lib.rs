@@ -1,4 +1,4 @@
-//! `evo`: genomes, the neural controller, the evolutionary algorithm (SPEC §4–5) and the
+//! `evo`: genomes, the neural controller, the evolutionary algorithm (docs/model.md) and the
 //! [`Evaluator`] abstraction that hides whether fitness is computed on local threads or on
 //! a cluster ([`distributed`]: batching and the worker loop over any message transport).
 //!

@@ -1,5 +1,5 @@
 //! The controller: a fully connected feed-forward network with one hidden layer, tanh on
-//! hidden and output units, with biases (SPEC §4).
+//! hidden and output units, with biases (docs/model.md).
 //!
 //! Genome order: hidden weights row by row (`hidden × inputs`, row h holds the weights
 //! into hidden unit h), hidden biases (`hidden`), output weights row by row
@@ -20,7 +20,7 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The SPEC controller: 21 → 8 → 2.
+    /// The study's controller: 21 → 8 → 2.
     pub const SPEC: Layout = Layout {
         inputs: 21,
         hidden: 8,
@@ -129,7 +129,7 @@ impl Network {
         assert_eq!(input.len(), inputs);
         assert_eq!(out.len(), outputs);
         if hidden == 8 && outputs == 2 {
-            // The SPEC layout, with sizes known at compile time (same arithmetic).
+            // The study's layout, with sizes known at compile time (same arithmetic).
             return self.forward_fixed::<8, 2>(input, out);
         }
         let acc = &mut self.hidden;

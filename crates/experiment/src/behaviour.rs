@@ -1,5 +1,5 @@
 //! Behaviours (generalist, dropper, collector): their start conditions, episode length and
-//! fitness (SPEC §5), and the fitness function evolution uses.
+//! fitness (docs/model.md), and the fitness function evolution uses.
 
 use evo::seed::{self, Purpose};
 use evo::{EvalKey, FitnessFn, Genome, Layout, Network};

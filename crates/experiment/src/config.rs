@@ -1,7 +1,7 @@
 //! The configuration file: parsing, defaults, validation.
 //!
 //! A TOML file is parsed with `deny_unknown_fields` into plain structs whose missing keys
-//! take the SPEC defaults ([`DEFAULT_TOML`], printed by `atta config`), then validated once
+//! take the study's defaults ([`DEFAULT_TOML`], printed by `atta config`), then validated once
 //! into a [`Setup`], the only thing the rest of atta runs on. Every error names the file,
 //! the key and, where it can, the line.
 
@@ -43,7 +43,7 @@ impl Default for StudyParams {
     }
 }
 
-/// `[generalist]`, `[dropper]`, `[collector]`: one behaviour's evolution setup (SPEC §5).
+/// `[generalist]`, `[dropper]`, `[collector]`: one behaviour's evolution setup (docs/model.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BehaviourParams {
@@ -60,7 +60,7 @@ pub struct BehaviourParams {
 }
 
 impl BehaviourParams {
-    /// SPEC §5 defaults for `role`.
+    /// The study's defaults for `role`.
     pub fn spec(role: Role) -> Self {
         match role {
             Role::Generalist => BehaviourParams {
@@ -88,7 +88,7 @@ impl BehaviourParams {
     }
 }
 
-/// Per-section defaults for serde (a missing `[dropper]` table takes the dropper's SPEC).
+/// Per-section defaults for serde (a missing `[dropper]` table takes the dropper's defaults).
 fn generalist_default() -> BehaviourParams {
     BehaviourParams::spec(Role::Generalist)
 }
@@ -99,7 +99,7 @@ fn collector_default() -> BehaviourParams {
     BehaviourParams::spec(Role::Collector)
 }
 
-/// `[posteval]` (SPEC §6).
+/// `[posteval]` (docs/model.md).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct PostEvalParams {
@@ -433,7 +433,7 @@ pub struct Setup {
 }
 
 impl Setup {
-    /// The SPEC defaults.
+    /// The study's defaults.
     pub fn spec_default() -> Setup {
         Config::default()
             .validate("defaults", None)

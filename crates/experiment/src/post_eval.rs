@@ -1,4 +1,4 @@
-//! Team post-evaluation (SPEC §6): pairs of evolved robots foraging together.
+//! Team post-evaluation (docs/model.md): pairs of evolved robots foraging together.
 //!
 //! Every trial starts one robot (generalist or collector) at a random pose in the nest and
 //! the other (generalist or dropper) in the source, with the objects in the source. Start

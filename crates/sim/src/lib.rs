@@ -1,4 +1,4 @@
-//! `sim`: the atta foraging world (SPEC §2–3).
+//! `sim`: the atta foraging world (docs/model.md).
 //!
 //! A 2D, kinematic, deterministic simulation of the leafcutter-ant foraging arena: four
 //! areas along x (nest, cache, slope, source), lights behind the nest wall, cylindrical

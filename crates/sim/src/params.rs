@@ -1,6 +1,6 @@
 //! Parameters of the world, the robots and their sensors, and their validation.
 //!
-//! The `*Params` structs are plain data with the SPEC defaults; they are what a
+//! The `*Params` structs are plain data with the study's defaults; they are what a
 //! configuration file deserialises into. [`WorldConfig::new`] validates them once and
 //! precomputes the derived quantities the simulator needs, so the simulator never sees an
 //! unvalidated number. This module never does IO.
@@ -356,14 +356,14 @@ impl WorldConfig {
         })
     }
 
-    /// The SPEC defaults, validated.
+    /// The study's defaults, validated.
     pub fn spec_default() -> Self {
         Self::new(
             ArenaParams::default(),
             RobotParams::default(),
             SensorParams::default(),
         )
-        .expect("the SPEC defaults are valid")
+        .expect("the study's defaults are valid")
     }
 
     /// Arena parameters.

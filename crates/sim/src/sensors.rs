@@ -1,4 +1,4 @@
-//! The 21 sensor inputs of a robot, in SPEC order, with their noise models.
+//! The 21 sensor inputs of a robot, in the documented order, with their noise models.
 //!
 //! | index | inputs | sensor |
 //! |---|---|---|
@@ -79,7 +79,7 @@ fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
 }
 
 impl World {
-    /// The 21 sensor readings of robot `robot`, in SPEC order (see the module docs).
+    /// The 21 sensor readings of robot `robot`, in the documented order (see the module docs).
     ///
     /// # Panics
     /// If `robot` is not a robot index of this world.

@@ -3,7 +3,7 @@
 
 use sim::{ArenaParams, RobotParams, SensorParams, World, WorldConfig};
 
-/// SPEC defaults with all noise switched off.
+/// The study's defaults with all noise switched off.
 pub fn noiseless() -> WorldConfig {
     WorldConfig::new(
         ArenaParams::default(),
