@@ -356,4 +356,5 @@ fn ir_hits_are_the_distances_behind_noiseless_ir_readings() {
             }
         }
     }
+    assert!(seen > 20, "the scenes should have IR hits ({seen})");
 }
