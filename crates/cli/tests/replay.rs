@@ -723,3 +723,31 @@ fn bad_replay_input_is_refused_and_nothing_is_written() {
         assert!(!page.exists());
     }
 }
+
+#[test]
+fn replay_outputs_are_byte_identical_between_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let g = config_file(d.path(), "z.genome", &"0.05\n".repeat(194));
+    let mut outputs = Vec::new();
+    for k in 0..2 {
+        let dir = d.path().join(format!("o{k}"));
+        std::fs::create_dir(&dir).unwrap();
+        ok(&[
+            "replay",
+            "--genome",
+            s(&g),
+            "--behaviour",
+            "dropper",
+            "--seed",
+            "3",
+            "--out",
+            s(&dir.join("p.html")),
+            "--heatmap",
+            s(&dir.join("h.png")),
+        ]);
+        outputs.push(dir);
+    }
+    assert_same_tree(&outputs[0], &outputs[1], &[]);
+    let names: Vec<_> = tree(&outputs[0], &[]).into_keys().collect();
+    assert_eq!(names.len(), 4, "{names:?}");
+}
