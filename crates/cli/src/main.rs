@@ -31,7 +31,7 @@ enum Command {
     /// and figures).
     Posteval(cmd::posteval::Args),
     /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained
-    /// HTML player (plus the trajectory as CSV next to it).
+    /// HTML player (plus the trajectory as CSV next to it), a GIF or an MP4 video.
     Replay(cmd::replay::Args),
     /// Occupancy heatmap of a study team's robots over all its post-evaluation trials.
     Heatmap(cmd::heatmap::Args),
