@@ -2,7 +2,8 @@
 //! PATH). Each video frame is drawn as SVG (arena, areas, lights, trails, objects, robots
 //! with their numbers, time and counts) and rendered with the figures' rasteriser, so the
 //! frames of a recording are the same pixels on every machine; the GIF uses a fixed
-//! 256-colour palette (the drawing colours first), so it is byte-identical too.
+//! 255-colour palette (the drawing colours first; each frame after the first keeps the
+//! previous one and only redraws the pixels that changed), so it is byte-identical too.
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -265,7 +266,8 @@ const DRAWING_COLOURS: [u32; 16] = [
 ];
 
 /// The fixed GIF palette: the drawing colours, the collector green, then a 6 × 6 × 6
-/// colour cube and greys for the anti-aliased edges (256 colours).
+/// colour cube and greys for the anti-aliased edges (255 colours), and the transparent
+/// index.
 fn palette() -> Vec<[u8; 3]> {
     let mut p: Vec<[u8; 3]> = DRAWING_COLOURS
         .iter()
@@ -280,13 +282,19 @@ fn palette() -> Vec<[u8; 3]> {
         }
     }
     let mut k = 1u32;
-    while p.len() < 256 {
+    while p.len() < usize::from(TRANSPARENT) {
         let v = (k * 255 / 24) as u8;
         p.push([v, v, v]);
         k += 1;
     }
+    // The last entry is the "unchanged since the previous frame" index.
+    p.push([0, 0, 0]);
     p
 }
+
+/// Palette index of pixels that did not change since the previous frame (drawn
+/// transparent over it, which keeps GIFs small).
+const TRANSPARENT: u8 = 255;
 
 /// Maps colours to their nearest palette entry (squared RGB distance, ties to the lower
 /// index), remembering each colour seen.
@@ -312,7 +320,7 @@ impl Quantizer {
                     .sum::<i32>()
             };
             let mut best = 0;
-            for (i, p) in palette.iter().enumerate() {
+            for (i, p) in palette[..usize::from(TRANSPARENT)].iter().enumerate() {
                 if d(p) < d(&palette[best]) {
                     best = i;
                 }
@@ -338,13 +346,28 @@ pub fn write_gif(rec: &Recording, path: &Path, opts: &VideoOptions) -> Result<us
         let mut enc = gif::Encoder::new(&mut bytes, gw, gh, &flat).map_err(gif_err)?;
         enc.set_repeat(gif::Repeat::Infinite).map_err(gif_err)?;
         let delay = (100 / opts.fps).max(1) as u16;
+        // Each frame after the first is drawn over the previous one: unchanged pixels are
+        // transparent, which compresses to almost nothing.
+        let mut previous: Vec<u8> = Vec::new();
         render(rec, opts, |rgb| {
             let indices: Vec<u8> = rgb
                 .chunks_exact(3)
-                .map(|p| q.index([p[0], p[1], p[2]]))
+                .enumerate()
+                .map(|(i, p)| {
+                    if previous.get(3 * i..3 * i + 3) == Some(p) {
+                        TRANSPARENT
+                    } else {
+                        q.index([p[0], p[1], p[2]])
+                    }
+                })
                 .collect();
-            let mut frame = gif::Frame::from_indexed_pixels(gw, gh, indices, None);
+            let first = previous.is_empty();
+            let mut frame =
+                gif::Frame::from_indexed_pixels(gw, gh, indices, (!first).then_some(TRANSPARENT));
             frame.delay = delay;
+            frame.dispose = gif::DisposalMethod::Keep;
+            previous.clear();
+            previous.extend_from_slice(rgb);
             enc.write_frame(&frame).map_err(gif_err)
         })?
     };
