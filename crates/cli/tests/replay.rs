@@ -181,6 +181,7 @@ fn the_best_genome_of_a_generation_replays_to_its_recorded_fitness() {
         err.contains("was evolved as a dropper (its header says so); evaluating it as a collector"),
         "{err}"
     );
+    assert!(err.contains("using the run's configuration"), "{err}");
 }
 
 #[test]

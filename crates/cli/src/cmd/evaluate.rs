@@ -1,4 +1,6 @@
-//! `atta evaluate`: score a genome file in its behaviour's single-robot setup.
+//! `atta evaluate`: score a genome file in its behaviour's single-robot setup. The
+//! behaviour defaults to the one the genome's header names, the configuration to the run
+//! folder's for a genome in `<run>/best/` (as for `atta replay --genome`).
 
 use std::path::PathBuf;
 
@@ -25,7 +27,15 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let mut setup = a.cfg.setup()?;
+    // A genome inside a run folder is evaluated with that run's configuration.
+    let mut cfg = a.cfg.clone();
+    if cfg.config.is_none() {
+        if let Some(c) = super::replay::run_config_of(&a.genome) {
+            eprintln!("using the run's configuration {}", c.display());
+            cfg.config = Some(c);
+        }
+    }
+    let mut setup = cfg.setup()?;
     if let Some(t) = a.trials {
         if t == 0 {
             bail!("--trials must be at least 1");
