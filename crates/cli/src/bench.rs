@@ -1,7 +1,7 @@
 //! `atta bench`: simulator throughput on one thread.
 //!
 //! Episodes use random 21-8-2 controllers (genes uniform in [−0.5, 0.5], from a fixed
-//! seed, one of 64 per episode in turn) in the default setups: a generalist 240 s episode
+//! seed, one of 64 per episode in turn) in the study's setups: a generalist 240 s episode
 //! with 7 objects in the source, and a 2-robot 300 s post-evaluation trial. Each case
 //! reports wall time and the process's CPU time (user + system, from `getrusage`).
 

@@ -1,12 +1,12 @@
 //! The controller: a fully connected feed-forward network with one hidden layer, tanh on
-//! hidden and output units, with biases (SPEC §4).
+//! hidden and output units, with biases (docs/model.md).
 //!
 //! Genome order: hidden weights row by row (`hidden × inputs`, row h holds the weights
 //! into hidden unit h), hidden biases (`hidden`), output weights row by row
 //! (`outputs × hidden`), output biases (`outputs`). For 21-8-2 that is
 //! 168 + 8 + 16 + 2 = 194 genes.
 //!
-//! Speed: the SPEC layout runs with compile-time sizes; on x86-64 Linux (glibc) CPUs with
+//! Speed: the study's 21-8-2 layout runs with compile-time sizes; on x86-64 Linux (glibc) CPUs with
 //! FMA and AVX2 it runs in a copy compiled for those features (chosen at run time, the
 //! shipped build stays generic), whose `exp` is glibc's own algorithm written out inline
 //! (see [`glibc_exp`]) — the same results as calling glibc, without the call.
@@ -25,7 +25,7 @@ pub struct Layout {
 }
 
 impl Layout {
-    /// The SPEC controller: 21 → 8 → 2.
+    /// The study's controller: 21 → 8 → 2.
     pub const SPEC: Layout = Layout {
         inputs: 21,
         hidden: 8,
@@ -269,7 +269,7 @@ impl Network {
         assert_eq!(input.len(), inputs);
         assert_eq!(out.len(), outputs);
         if hidden == 8 && outputs == 2 {
-            // The SPEC layout, with sizes known at compile time (same arithmetic).
+            // The study's layout, with sizes known at compile time (same arithmetic).
             #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
             if glibc_exp::available() {
                 // SAFETY: the CPU has FMA and AVX2.
@@ -298,7 +298,7 @@ impl Network {
         }
     }
 
-    /// The SPEC layout compiled for FMA and AVX2: wider vectors for the sums (Rust never
+    /// The study's layout compiled for FMA and AVX2: wider vectors for the sums (Rust never
     /// fuses a multiply and an add by itself, so the sums are the same) and the inline
     /// glibc `exp`.
     ///
