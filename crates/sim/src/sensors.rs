@@ -1,4 +1,4 @@
-//! The 21 sensor inputs of a robot, in SPEC order, with their noise models.
+//! The 21 sensor inputs of a robot, in the documented order, with their noise models.
 //!
 //! | index | inputs | sensor |
 //! |---|---|---|
@@ -81,7 +81,7 @@ fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
 }
 
 impl World {
-    /// The 21 sensor readings of robot `robot`, in SPEC order (see the module docs).
+    /// The 21 sensor readings of robot `robot`, in the documented order (see the module docs).
     ///
     /// # Panics
     /// If `robot` is not a robot index of this world.
@@ -106,6 +106,44 @@ impl World {
         } else {
             0.0
         };
+    }
+
+    /// Noise-free IR hit distances of robot `robot`: per ray, the distance from the body
+    /// edge to the first wall, robot or object it hits within `ir_range`, or `None`.
+    /// Exactly what the IR readings are computed from before noise (for replays; it does
+    /// not touch the noise stream).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn ir_hits(&self, robot: usize) -> [Option<f64>; 7] {
+        let cfg = &self.cfg;
+        let me = &self.robots[robot];
+        let (c, s) = me.heading;
+        let rr = cfg.robot.radius;
+        let ro = cfg.arena.object_radius;
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        let mut hits = [None; 7];
+        for (k, d) in cfg.ir_dirs.iter().enumerate() {
+            let ux = c * d[0] - s * d[1];
+            let uy = s * d[0] + c * d[1];
+            let ox = me.x + rr * ux;
+            let oy = me.y + rr * uy;
+            let mut best = ray_to_walls_within(ox, oy, ux, uy, lx, ly, cfg.sensors.ir_range);
+            for (j, other) in self.robots.iter().enumerate() {
+                if j != robot {
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                        best = best.min(t);
+                    }
+                }
+            }
+            for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                    best = best.min(t);
+                }
+            }
+            hits[k] = (best <= cfg.sensors.ir_range).then_some(best);
+        }
+        hits
     }
 
     /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).

@@ -3,6 +3,7 @@
 //! lives here.
 
 pub mod bench;
+pub mod budget;
 pub mod config;
 pub mod evaluate;
 pub mod evolve;
@@ -56,6 +57,32 @@ pub struct ConfigArgs {
     pub generations: Option<usize>,
 }
 
+/// Options of the commands that evaluate a given genome (`evaluate`, `replay --genome`):
+/// a configuration and a seed, but no population or generation count (they would be
+/// ignored).
+#[derive(Args, Clone, Debug)]
+pub struct EvalConfigArgs {
+    /// Configuration file (TOML; default: the embedded defaults, see `atta config`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Master seed (overrides `study.seed`).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+impl EvalConfigArgs {
+    /// Loads the file (or defaults), applies the seed, validates once.
+    pub fn setup(&self) -> Result<Setup> {
+        ConfigArgs {
+            config: self.config.clone(),
+            seed: self.seed,
+            population: None,
+            generations: None,
+        }
+        .setup()
+    }
+}
+
 impl ConfigArgs {
     /// Loads the file (or defaults), applies the flags, validates once.
     pub fn setup(&self) -> Result<Setup> {
@@ -104,6 +131,36 @@ pub fn evaluator<'a>(
         Some(m) => m.evaluator(local, spec),
         None => Box::new(local),
     })
+}
+
+/// The evaluators of a study's runs: local threads, plus the other MPI ranks with
+/// `--mpi` (then the runs of a behaviour advance in lockstep).
+pub struct StudyEvaluators {
+    /// Threads per process (0 = all cores).
+    pub threads: usize,
+    /// Rank 0 of an MPI job.
+    pub master: Option<cluster::Master>,
+}
+
+impl experiment::study::Evaluators for StudyEvaluators {
+    fn lockstep(&self) -> bool {
+        self.master.is_some()
+    }
+
+    fn evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        spec: &RunSpec,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, experiment::study::StudyError> {
+        evaluator(setup, spec, self.threads, self.master.as_mut())
+            .map_err(|e| experiment::study::StudyError::Evaluator(format!("{e:#}")))
+    }
+
+    fn finish(&mut self) {
+        if let Some(m) = self.master.take() {
+            m.finish();
+        }
+    }
 }
 
 /// Sizes rayon's global pool (used by post-evaluation).
