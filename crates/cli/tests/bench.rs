@@ -104,7 +104,7 @@ fn robots_flag_reports_one_row_per_swarm_size_at_constant_density() {
 fn bad_swarm_sizes_and_densities_are_refused() {
     let err = fails(&["bench", "--robots", "0"]);
     assert!(err.contains("--robots"), "{err}");
-    let err = fails(&["bench", "--robots", "2", "--width-per-robot", "-1"]);
+    let err = fails(&["bench", "--robots", "2", "--width-per-robot=-1"]);
     assert!(err.contains("--width-per-robot"), "{err}");
     // One robot in a 0.5 m wide arena cannot hold a robot with an object.
     let err = fails(&["bench", "--robots", "1", "--width-per-robot", "0.5"]);

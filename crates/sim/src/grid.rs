@@ -166,7 +166,7 @@ impl Active {
     pub(crate) fn fill(&mut self, n: usize) {
         self.words.clear();
         self.words.resize(n.div_ceil(64), u64::MAX);
-        if n % 64 != 0 {
+        if !n.is_multiple_of(64) {
             *self.words.last_mut().expect("n > 0") = (1u64 << (n % 64)) - 1;
         }
     }
