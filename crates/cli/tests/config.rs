@@ -61,7 +61,7 @@ fn out_of_range_values_name_the_key_and_line() {
     let err = evolve_with("[evolution]\npopulation = 1\n");
     assert!(
         err.contains("evolution.population")
-            && err.contains("at least 2")
+            && err.contains("must be in 2..=100000, got 1")
             && err.contains("line 2"),
         "{err}"
     );

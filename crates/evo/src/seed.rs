@@ -43,7 +43,16 @@ pub fn derive(master: u64, purpose: Purpose, indices: &[u64]) -> u64 {
 /// Stable 64-bit FNV-1a hash of a byte sequence (names, genomes and configurations that
 /// identify a stream or a setup; independent of platform and Rust version).
 pub fn fnv1a(bytes: impl IntoIterator<Item = u8>) -> u64 {
-    bytes.into_iter().fold(0xcbf2_9ce4_8422_2325, |h, b| {
+    fnv1a_extend(FNV1A_START, bytes)
+}
+
+/// The FNV-1a hash of no bytes (the start of a streamed hash).
+pub const FNV1A_START: u64 = 0xcbf2_9ce4_8422_2325;
+
+/// Continues an FNV-1a hash `h` with more bytes: `fnv1a_extend(fnv1a(a), b) == fnv1a(a ++ b)`
+/// (for files that grow by appending).
+pub fn fnv1a_extend(h: u64, bytes: impl IntoIterator<Item = u8>) -> u64 {
+    bytes.into_iter().fold(h, |h, b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
     })
 }

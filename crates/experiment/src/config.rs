@@ -88,7 +88,8 @@ impl BehaviourParams {
     }
 }
 
-/// Per-section defaults for serde (a missing `[dropper]` table takes the dropper's SPEC).
+/// Per-section defaults for serde (a missing `[dropper]` table takes the dropper's
+/// defaults; a partial one fills its missing keys from them).
 fn generalist_default() -> BehaviourParams {
     BehaviourParams::spec(Role::Generalist)
 }
@@ -97,6 +98,39 @@ fn dropper_default() -> BehaviourParams {
 }
 fn collector_default() -> BehaviourParams {
     BehaviourParams::spec(Role::Collector)
+}
+
+/// A behaviour section as written: every key optional.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct BehaviourSection {
+    eval_time: Option<f64>,
+    robot_start: Option<Vec<Area>>,
+    objects: Option<usize>,
+    object_start: Option<Area>,
+    fitness_area: Option<Area>,
+}
+
+impl BehaviourSection {
+    fn over(self, d: BehaviourParams) -> BehaviourParams {
+        BehaviourParams {
+            eval_time: self.eval_time.unwrap_or(d.eval_time),
+            robot_start: self.robot_start.unwrap_or(d.robot_start),
+            objects: self.objects.unwrap_or(d.objects),
+            object_start: self.object_start.unwrap_or(d.object_start),
+            fitness_area: self.fitness_area.unwrap_or(d.fitness_area),
+        }
+    }
+}
+
+fn generalist_section<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BehaviourParams, D::Error> {
+    Ok(BehaviourSection::deserialize(d)?.over(generalist_default()))
+}
+fn dropper_section<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BehaviourParams, D::Error> {
+    Ok(BehaviourSection::deserialize(d)?.over(dropper_default()))
+}
+fn collector_section<'de, D: serde::Deserializer<'de>>(d: D) -> Result<BehaviourParams, D::Error> {
+    Ok(BehaviourSection::deserialize(d)?.over(collector_default()))
 }
 
 /// `[posteval]` (SPEC §6).
@@ -147,13 +181,13 @@ pub struct Config {
     #[serde(default)]
     pub study: StudyParams,
     /// `[generalist]`.
-    #[serde(default = "generalist_default")]
+    #[serde(default = "generalist_default", deserialize_with = "generalist_section")]
     pub generalist: BehaviourParams,
     /// `[dropper]`.
-    #[serde(default = "dropper_default")]
+    #[serde(default = "dropper_default", deserialize_with = "dropper_section")]
     pub dropper: BehaviourParams,
     /// `[collector]`.
-    #[serde(default = "collector_default")]
+    #[serde(default = "collector_default", deserialize_with = "collector_section")]
     pub collector: BehaviourParams,
     /// `[posteval]`.
     #[serde(default)]
@@ -175,6 +209,44 @@ impl Default for Config {
             posteval: PostEvalParams::default(),
         }
     }
+}
+
+/// The keys whose values differ between two configurations, as `section.key: A in the
+/// first, B in the second` lines (sorted by key), for messages about a folder's
+/// configuration against the current one.
+pub fn differences(folder: &Config, now: &Config) -> Vec<String> {
+    fn walk(prefix: &str, a: &toml::Value, b: &toml::Value, out: &mut Vec<String>) {
+        match (a, b) {
+            (toml::Value::Table(ta), toml::Value::Table(tb)) => {
+                let mut keys: Vec<&String> = ta.keys().chain(tb.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                for k in keys {
+                    let name = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    match (ta.get(k), tb.get(k)) {
+                        (Some(x), Some(y)) => walk(&name, x, y, out),
+                        (x, y) => out.push(format!(
+                            "{name} = {} in the folder, {} now",
+                            x.map_or("(unset)".into(), ToString::to_string),
+                            y.map_or("(unset)".into(), ToString::to_string)
+                        )),
+                    }
+                }
+            }
+            _ if a != b => out.push(format!("{prefix} = {a} in the folder, {b} now")),
+            _ => {}
+        }
+    }
+    let (Ok(a), Ok(b)) = (toml::Value::try_from(folder), toml::Value::try_from(now)) else {
+        return vec!["(cannot compare)".into()];
+    };
+    let mut out = Vec::new();
+    walk("", &a, &b, &mut out);
+    out
 }
 
 /// A configuration that cannot be used.
@@ -215,11 +287,21 @@ pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
     let (section, key) = dotted.split_once('.')?;
     let key = key.split('[').next()?;
     let mut in_section = false;
+    let mut top_level = true;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
         if line.starts_with('[') {
             in_section = line.trim_start_matches('[').trim_end_matches(']').trim() == section;
+            top_level = false;
             continue;
+        }
+        // `section.key = …` before any table header.
+        if top_level {
+            if let Some(rest) = line.strip_prefix(dotted.split('[').next()?) {
+                if rest.trim_start().starts_with('=') {
+                    return Some(i + 1);
+                }
+            }
         }
         if in_section {
             if let Some(rest) = line.strip_prefix(key) {
@@ -295,25 +377,43 @@ impl Config {
         let world = WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
             .map_err(|e| invalid(&e.key, e.message))?;
         let c = &self.controller;
-        if c.hidden == 0 || c.hidden > 1024 {
+        if !(limits::HIDDEN.0..=limits::HIDDEN.1).contains(&c.hidden) {
             return Err(invalid(
                 "controller.hidden",
-                format!("must be in 1..=1024, got {}", c.hidden),
+                format!(
+                    "must be in {}..={}, got {}",
+                    limits::HIDDEN.0,
+                    limits::HIDDEN.1,
+                    c.hidden
+                ),
             ));
         }
+        // Control steps of one evaluation, checked before any is simulated.
+        let check_steps = |key: &str, seconds: f64| {
+            let steps = seconds / world.robot().control_period;
+            if steps.is_finite() && steps <= limits::STEPS as f64 {
+                Ok(())
+            } else {
+                Err(invalid(
+                    key,
+                    format!(
+                        "{seconds} s at robot.control_period = {} s is {steps:.3e} control steps; at most {} are allowed per evaluation",
+                        world.robot().control_period,
+                        limits::STEPS
+                    ),
+                ))
+            }
+        };
         let e = &self.evolution;
-        if e.population < 2 {
-            return Err(invalid(
-                "evolution.population",
-                format!("must be at least 2, got {}", e.population),
-            ));
-        }
-        if e.generations == 0 {
-            return Err(invalid(
-                "evolution.generations",
-                "must be at least 1, got 0".into(),
-            ));
-        }
+        let within = |key: &str, v: usize, (lo, hi): (usize, usize)| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(invalid(key, format!("must be in {lo}..={hi}, got {v}")))
+            }
+        };
+        within("evolution.population", e.population, limits::POPULATION)?;
+        within("evolution.generations", e.generations, limits::GENERATIONS)?;
         if !(e.init_range.is_finite() && e.init_range >= 0.0) {
             return Err(invalid(
                 "evolution.init_range",
@@ -350,9 +450,7 @@ impl Config {
                 format!("must be finite and ≥ 0, got {}", e.mutation_sd),
             ));
         }
-        if self.study.runs == 0 {
-            return Err(invalid("study.runs", "must be at least 1, got 0".into()));
-        }
+        within("study.runs", self.study.runs, limits::RUNS)?;
         for role in Role::ALL {
             let b = self.behaviour(role);
             let key = |k: &str| format!("{}.{k}", role.name());
@@ -368,6 +466,8 @@ impl Config {
                     "is shorter than one control period".into(),
                 ));
             }
+            check_steps(&key("eval_time"), b.eval_time)?;
+            within(&key("objects"), b.objects, limits::OBJECTS)?;
             if b.robot_start.is_empty() {
                 return Err(invalid(
                     &key("robot_start"),
@@ -390,15 +490,10 @@ impl Config {
                 format!("must be a finite time > 0 s, got {}", p.time),
             ));
         }
-        if p.trials == 0 {
-            return Err(invalid("posteval.trials", "must be at least 1".into()));
-        }
-        if p.selection_trials == 0 {
-            return Err(invalid(
-                "posteval.selection_trials",
-                "must be at least 1".into(),
-            ));
-        }
+        check_steps("posteval.time", p.time)?;
+        within("posteval.trials", p.trials, limits::TRIALS)?;
+        within("posteval.selection_trials", p.selection_trials, limits::TRIALS)?;
+        within("posteval.objects", p.objects, limits::OBJECTS)?;
         let probe = crate::post_eval::TeamStart::probe(&world, p.objects);
         if let Err(err) = probe {
             return Err(invalid(
@@ -417,6 +512,28 @@ impl Config {
             ea: e.clone(),
         })
     }
+}
+
+/// Limits on sizes and counts, checked by [`Config::validate`] before anything is
+/// allocated or written (inclusive ranges). They keep every run within memory and time
+/// a workstation or a cluster job can give, far above the study's values.
+pub mod limits {
+    /// `evolution.population`.
+    pub const POPULATION: (usize, usize) = (2, 100_000);
+    /// `evolution.generations`.
+    pub const GENERATIONS: (usize, usize) = (1, 1_000_000);
+    /// `study.runs` (per behaviour).
+    pub const RUNS: (usize, usize) = (1, 10_000);
+    /// `posteval.trials`, `posteval.selection_trials`.
+    pub const TRIALS: (usize, usize) = (1, 100_000);
+    /// Objects of a behaviour and of the post-evaluation.
+    pub const OBJECTS: (usize, usize) = (0, 1_000);
+    /// `controller.hidden`.
+    pub const HIDDEN: (usize, usize) = (1, 1024);
+    /// Control steps of one evaluation or trial (time / control period).
+    pub const STEPS: u64 = 10_000_000;
+    /// Worker threads (`--threads`; 0 = all cores).
+    pub const THREADS: usize = 1024;
 }
 
 /// A validated configuration: what runs, evaluations and studies are built from.

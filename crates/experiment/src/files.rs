@@ -1,12 +1,28 @@
-//! Writing results safely: atomic file replacement and output-folder guards.
+//! Writing results safely: atomic, durable file replacement, append-only logs sealed by
+//! the checkpoint, folder locks and output-folder guards. All file operations of a run or
+//! study go through here.
 //!
-//! Every result file is written to a hidden temporary file in the same folder and renamed
-//! over the target, so a reader (or a crash at any moment) sees either the old or the new
-//! complete file, never a partial one.
+//! Every result file is written to a hidden temporary file in the same folder, flushed to
+//! disk, renamed over the target, and the folder is flushed too, so a reader (or a crash
+//! or power loss at any moment) sees either the old or the new complete file, never a
+//! partial or empty one.
+//!
+//! Test hook: with the environment variable `ATTA_FAILPOINT=N` the process stops (exit
+//! code [`FAILPOINT_EXIT`], no clean-up, like `kill -9`) just before its N-th file
+//! operation (each create, write, fsync, rename, truncate, unlink). The test suite uses it
+//! to interrupt runs and studies at every file operation in turn.
 
 use std::fs;
-use std::io::Write;
+use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
+/// Exit code of a process stopped by `ATTA_FAILPOINT`.
+pub const FAILPOINT_EXIT: i32 = 86;
+
+/// Name of the lock file in a locked run or study folder.
+pub const LOCK_FILE: &str = ".atta.lock";
 
 /// A file-system operation that failed, with the path it was about.
 #[derive(Debug, thiserror::Error)]
@@ -32,6 +48,47 @@ impl FileError {
     }
 }
 
+/// Problems with a run or study folder as a whole.
+#[derive(Debug, thiserror::Error)]
+pub enum FolderError {
+    /// File-system problem.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// Another process holds the folder's lock.
+    #[error("{dir} is in use by another atta process ({holder}); wait for it to finish or stop it first")]
+    Busy {
+        /// The folder.
+        dir: PathBuf,
+        /// Who holds it (from the lock file).
+        holder: String,
+    },
+    /// `--force` on a folder atta did not make.
+    #[error("refusing to delete {dir}: it is not an atta run or study folder ({why})")]
+    NotAtta {
+        /// The folder.
+        dir: PathBuf,
+        /// Why it does not look like one.
+        why: String,
+    },
+}
+
+/// Stops the process before the N-th file operation when `ATTA_FAILPOINT=N` is set (a
+/// test hook, see the module docs).
+fn failpoint() {
+    static LIMIT: OnceLock<Option<u64>> = OnceLock::new();
+    static COUNT: AtomicU64 = AtomicU64::new(0);
+    let limit = LIMIT.get_or_init(|| {
+        std::env::var("ATTA_FAILPOINT")
+            .ok()
+            .and_then(|v| v.trim().parse().ok())
+    });
+    if let Some(n) = *limit {
+        if COUNT.fetch_add(1, Ordering::SeqCst) + 1 == n {
+            std::process::exit(FAILPOINT_EXIT);
+        }
+    }
+}
+
 /// Temporary name used while writing `path`.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -41,35 +98,74 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp"))
 }
 
-/// Writes `bytes` to `path` atomically (temp file, rename): a crash or kill at any moment
-/// leaves either the old or the new complete file.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    write_atomic_impl(path, bytes, false)
+/// Whether `name` is one of atta's temporary files (`.NAME.tmp`, `.NAME.tmp.png`).
+pub fn is_temp_name(name: &str) -> bool {
+    name.starts_with('.') && (name.ends_with(".tmp") || name.contains(".tmp."))
 }
 
-/// As [`write_atomic`], and flushed to disk before the rename, so the new content also
-/// survives a power loss (used for checkpoints).
-pub fn write_durable(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
-    write_atomic_impl(path, bytes, true)
+/// Flushes a folder's entries (new names, renames) to disk.
+pub fn sync_dir(dir: &Path) -> Result<(), FileError> {
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    failpoint();
+    fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(|e| FileError::new("cannot sync folder", dir, e))
 }
 
-fn write_atomic_impl(path: &Path, bytes: &[u8], sync: bool) -> Result<(), FileError> {
-    if let Some(parent) = path.parent() {
-        if !parent.as_os_str().is_empty() {
-            fs::create_dir_all(parent)
-                .map_err(|e| FileError::new("cannot create folder", parent, e))?;
-        }
+/// Creates `dir` (and missing parents) if needed, durably.
+pub fn ensure_dir(dir: &Path) -> Result<(), FileError> {
+    if dir.as_os_str().is_empty() || dir.is_dir() {
+        return Ok(());
     }
+    if let Some(parent) = dir.parent() {
+        ensure_dir(parent)?;
+    }
+    failpoint();
+    match fs::create_dir(dir) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.is_dir() => return Ok(()),
+        Err(e) => return Err(FileError::new("cannot create folder", dir, e)),
+    }
+    sync_dir(dir.parent().unwrap_or(Path::new(".")))
+}
+
+/// Writes `bytes` to `path` atomically and durably: temporary file, fsync, rename, fsync
+/// of the folder. A crash, kill or power loss at any moment leaves either the old or the
+/// new complete file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let parent = path.parent().unwrap_or(Path::new(""));
+    ensure_dir(parent)?;
     let tmp = temp_path(path);
+    failpoint();
     let mut f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
+    failpoint();
     f.write_all(bytes)
         .map_err(|e| FileError::new("cannot write", &tmp, e))?;
-    if sync {
-        f.sync_all()
-            .map_err(|e| FileError::new("cannot sync", &tmp, e))?;
-    }
+    failpoint();
+    f.sync_all()
+        .map_err(|e| FileError::new("cannot sync", &tmp, e))?;
     drop(f);
-    fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))
+    rename_into_place(&tmp, path)
+}
+
+/// Renames a complete, synced temporary file `tmp` over `path` and syncs the folder.
+pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
+    failpoint();
+    fs::rename(tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))?;
+    sync_dir(path.parent().unwrap_or(Path::new("")))
+}
+
+/// Flushes an existing file's content to disk (for files written by other libraries
+/// before [`rename_into_place`]).
+pub fn sync_file(path: &Path) -> Result<(), FileError> {
+    failpoint();
+    fs::File::open(path)
+        .and_then(|f| f.sync_all())
+        .map_err(|e| FileError::new("cannot sync", path, e))
 }
 
 /// `v` as pretty-printed JSON with a final newline (the form of every JSON result file).
@@ -79,17 +175,53 @@ pub fn pretty_json<T: serde::Serialize>(v: &T) -> Vec<u8> {
     s
 }
 
-/// Appends a line to `path` (for logs that may differ between reruns, like timings).
-pub fn append_line(path: &Path, line: &str) -> Result<(), FileError> {
+/// Appends `bytes` to `path` (created if missing) and flushes them to disk. An append is
+/// not atomic: a file grown this way is trusted only up to the length a checkpoint
+/// sealed (see [`Seal`]), or is a log that may differ between reruns (timings).
+pub fn append(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let new = !path.exists();
+    failpoint();
     let mut f = fs::OpenOptions::new()
         .create(true)
         .append(true)
         .open(path)
         .map_err(|e| FileError::new("cannot open", path, e))?;
-    writeln!(f, "{line}").map_err(|e| FileError::new("cannot write", path, e))
+    failpoint();
+    f.write_all(bytes)
+        .map_err(|e| FileError::new("cannot write", path, e))?;
+    failpoint();
+    f.sync_data()
+        .map_err(|e| FileError::new("cannot sync", path, e))?;
+    if new {
+        sync_dir(path.parent().unwrap_or(Path::new("")))?;
+    }
+    Ok(())
 }
 
-/// Removes temporary files left by an interrupted [`write_atomic`] below `dir`.
+/// Cuts `path` to its first `len` bytes, durably.
+pub fn truncate(path: &Path, len: u64) -> Result<(), FileError> {
+    failpoint();
+    let f = fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .map_err(|e| FileError::new("cannot open", path, e))?;
+    f.set_len(len)
+        .and_then(|()| f.sync_all())
+        .map_err(|e| FileError::new("cannot truncate", path, e))
+}
+
+/// Removes a file (missing is fine).
+pub fn remove_file(path: &Path) -> Result<(), FileError> {
+    failpoint();
+    match fs::remove_file(path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(FileError::new("cannot remove", path, e)),
+    }
+}
+
+/// Removes temporary files left by an interrupted [`write_atomic`] below `dir`. Symbolic
+/// links are never followed (a link to a folder elsewhere is left alone).
 pub fn remove_temp_files(dir: &Path) -> Result<(), FileError> {
     let Ok(entries) = fs::read_dir(dir) else {
         return Ok(());
@@ -97,20 +229,155 @@ pub fn remove_temp_files(dir: &Path) -> Result<(), FileError> {
     for e in entries.flatten() {
         let p = e.path();
         let name = e.file_name().to_string_lossy().into_owned();
-        if p.is_dir() {
+        let Ok(kind) = e.file_type() else { continue };
+        if kind.is_dir() {
             remove_temp_files(&p)?;
-        } else if name.starts_with('.') && name.ends_with(".tmp") {
-            fs::remove_file(&p).map_err(|err| FileError::new("cannot remove", &p, err))?;
+        } else if kind.is_file() && is_temp_name(&name) {
+            remove_file(&p)?;
         }
     }
     Ok(())
 }
 
-/// Whether `dir` exists and holds anything.
+/// Names in `dir` (not recursive), without the lock file; empty if `dir` does not exist.
+pub fn entries(dir: &Path) -> Vec<String> {
+    let Ok(rd) = fs::read_dir(dir) else {
+        return Vec::new();
+    };
+    let mut names: Vec<String> = rd
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != LOCK_FILE)
+        .collect();
+    names.sort();
+    names
+}
+
+/// Whether `dir` exists and holds anything (apart from a lock file).
 pub fn is_non_empty_dir(dir: &Path) -> bool {
-    fs::read_dir(dir)
-        .map(|mut d| d.next().is_some())
-        .unwrap_or(false)
+    !entries(dir).is_empty()
+}
+
+/// An exclusive lock on a run or study folder, held while this value lives (an OS file
+/// lock on `DIR/.atta.lock`, which names the holder; the kernel releases it when the
+/// process ends, however it ends). Dropping it removes the lock file.
+#[derive(Debug)]
+pub struct FolderLock {
+    file: fs::File,
+    path: PathBuf,
+}
+
+impl FolderLock {
+    /// Locks `dir` (created if missing) or fails with [`FolderError::Busy`] naming the
+    /// holder.
+    pub fn acquire(dir: &Path) -> Result<FolderLock, FolderError> {
+        use std::os::unix::fs::MetadataExt;
+        ensure_dir(dir)?;
+        let path = dir.join(LOCK_FILE);
+        loop {
+            failpoint();
+            let mut file = fs::OpenOptions::new()
+                .read(true)
+                .write(true)
+                .create(true)
+                .truncate(false)
+                .open(&path)
+                .map_err(|e| FileError::new("cannot create lock file", &path, e))?;
+            match file.try_lock() {
+                Ok(()) => {}
+                Err(fs::TryLockError::WouldBlock) => {
+                    let mut holder = String::new();
+                    let _ = file.read_to_string(&mut holder);
+                    let holder = holder.trim();
+                    return Err(FolderError::Busy {
+                        dir: dir.to_path_buf(),
+                        holder: if holder.is_empty() {
+                            "holder unknown".into()
+                        } else {
+                            holder.to_string()
+                        },
+                    });
+                }
+                Err(fs::TryLockError::Error(e)) => {
+                    return Err(FileError::new("cannot lock", &path, e).into())
+                }
+            }
+            // The previous holder may have removed the file between our open and lock:
+            // then we hold a lock on a file nobody else sees; try again.
+            let ours = file.metadata().ok();
+            let current = fs::metadata(&path).ok();
+            let same = matches!((ours, current), (Some(a), Some(b)) if a.ino() == b.ino() && a.dev() == b.dev());
+            if !same {
+                continue;
+            }
+            let me = format!("pid {} on {}\n", std::process::id(), host_name());
+            file.set_len(0)
+                .and_then(|()| file.rewind())
+                .and_then(|()| file.write_all(me.as_bytes()))
+                .map_err(|e| FileError::new("cannot write", &path, e))?;
+            return Ok(FolderLock { file, path });
+        }
+    }
+
+    /// The folder this lock is on.
+    pub fn dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new(""))
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        // Remove the name while still holding the lock, then release it by closing.
+        failpoint();
+        let _ = fs::remove_file(&self.path);
+        let _ = self.file.unlock();
+    }
+}
+
+/// Deletes the atta folder `dir` so it can be made anew (`--force`): locks it, checks with
+/// `is_atta` that atta made it (else [`FolderError::NotAtta`], nothing touched), moves it
+/// aside to a hidden sibling (`.NAME.atta-old`), then deletes that. Killed before the move
+/// the folder is untouched; after it, the old content is whole under the hidden name until
+/// it is deleted (a later `--force` of the same folder removes a left-over one).
+pub fn replace_folder(
+    dir: &Path,
+    is_atta: impl FnOnce(&Path) -> Result<(), String>,
+) -> Result<(), FolderError> {
+    if !dir.exists() {
+        return Ok(());
+    }
+    let canonical = fs::canonicalize(dir).map_err(|e| FileError::new("cannot resolve", dir, e))?;
+    let (Some(parent), Some(name)) = (canonical.parent(), canonical.file_name()) else {
+        return Err(FolderError::NotAtta {
+            dir: dir.into(),
+            why: "it is a file-system root".into(),
+        });
+    };
+    if !canonical.is_dir() {
+        return Err(FolderError::NotAtta {
+            dir: dir.into(),
+            why: "it is not a folder".into(),
+        });
+    }
+    is_atta(&canonical).map_err(|why| FolderError::NotAtta {
+        dir: dir.into(),
+        why,
+    })?;
+    let mut lock = FolderLock::acquire(&canonical)?;
+    let aside = parent.join(format!(".{}.atta-old", name.to_string_lossy()));
+    if aside.exists() {
+        failpoint();
+        fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
+    }
+    failpoint();
+    fs::rename(&canonical, &aside).map_err(|e| FileError::new("cannot move aside", dir, e))?;
+    sync_dir(parent)?;
+    // The lock file moved with the folder: release it there.
+    lock.path = aside.join(LOCK_FILE);
+    drop(lock);
+    failpoint();
+    fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
+    Ok(sync_dir(parent)?)
 }
 
 /// The host name, for timing logs.
@@ -121,6 +388,56 @@ pub fn host_name() -> String {
         .map(|s| s.trim().to_string())
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "unknown".into())
+}
+
+/// Size and FNV-1a hash of a file's content (or of a prefix of an append-only file, or of
+/// several files one after another): what a checkpoint records of the files it covers, so
+/// a resume can tell that they are still what was committed. Extending a seal with more
+/// bytes costs only those bytes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Seal {
+    /// Length in bytes.
+    pub bytes: u64,
+    /// 64-bit FNV-1a of the content, as 16 hex digits.
+    #[serde(with = "hex64")]
+    pub fnv1a: u64,
+}
+
+impl Default for Seal {
+    fn default() -> Self {
+        Seal {
+            bytes: 0,
+            fnv1a: evo::seed::FNV1A_START,
+        }
+    }
+}
+
+impl Seal {
+    /// The seal of `bytes`.
+    pub fn of(bytes: &[u8]) -> Seal {
+        let mut s = Seal::default();
+        s.extend(bytes);
+        s
+    }
+
+    /// Extends the seal by `bytes` appended to the content.
+    pub fn extend(&mut self, bytes: &[u8]) {
+        self.bytes += bytes.len() as u64;
+        self.fnv1a = evo::seed::fnv1a_extend(self.fnv1a, bytes.iter().copied());
+    }
+}
+
+mod hex64 {
+    pub fn serialize<S: serde::Serializer>(v: &u64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{v:016x}"))
+    }
+    pub fn deserialize<'de, D: serde::Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+        let s: String = serde::Deserialize::deserialize(d)?;
+        if s.len() != 16 {
+            return Err(serde::de::Error::custom("expected 16 hex digits"));
+        }
+        u64::from_str_radix(&s, 16).map_err(serde::de::Error::custom)
+    }
 }
 
 #[cfg(test)]
@@ -134,14 +451,63 @@ mod tests {
         write_atomic(&p, b"one").unwrap();
         write_atomic(&p, b"two").unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "two");
-        let names: Vec<_> = fs::read_dir(d.path().join("sub"))
-            .unwrap()
-            .flatten()
-            .map(|e| e.file_name())
-            .collect();
-        assert_eq!(names, vec![std::ffi::OsString::from("x.txt")]);
+        assert_eq!(entries(&d.path().join("sub")), vec!["x.txt".to_string()]);
         fs::write(d.path().join("sub/.y.tmp"), b"partial").unwrap();
         remove_temp_files(d.path()).unwrap();
         assert!(!d.path().join("sub/.y.tmp").exists());
+    }
+
+    #[test]
+    fn cleaning_temp_files_never_follows_a_symlink_out_of_the_folder() {
+        let d = tempfile::tempdir().unwrap();
+        let outside = d.path().join("outside");
+        fs::create_dir_all(&outside).unwrap();
+        fs::write(outside.join(".precious.tmp"), b"keep").unwrap();
+        let run = d.path().join("run");
+        fs::create_dir_all(&run).unwrap();
+        std::os::unix::fs::symlink(&outside, run.join("link")).unwrap();
+        std::os::unix::fs::symlink(outside.join(".precious.tmp"), run.join(".l.tmp")).unwrap();
+        remove_temp_files(&run).unwrap();
+        assert_eq!(fs::read(outside.join(".precious.tmp")).unwrap(), b"keep");
+    }
+
+    #[test]
+    fn a_second_lock_on_a_folder_is_refused_naming_the_holder_and_freed_on_drop() {
+        let d = tempfile::tempdir().unwrap();
+        let first = FolderLock::acquire(d.path()).unwrap();
+        let err = FolderLock::acquire(d.path()).unwrap_err().to_string();
+        assert!(
+            err.contains("in use by another atta process")
+                && err.contains(&format!("pid {}", std::process::id())),
+            "{err}"
+        );
+        drop(first);
+        assert!(!d.path().join(LOCK_FILE).exists());
+        let again = FolderLock::acquire(d.path()).unwrap();
+        assert_eq!(again.dir(), d.path());
+    }
+
+    #[test]
+    fn replace_folder_refuses_foreign_folders_and_leaves_them_whole() {
+        let d = tempfile::tempdir().unwrap();
+        let thesis = d.path().join("thesis");
+        fs::create_dir_all(&thesis).unwrap();
+        fs::write(thesis.join("chapter1.tex"), b"\\chapter{One}").unwrap();
+        let err = replace_folder(&thesis, |_| Err("no manifest.json".into())).unwrap_err();
+        assert!(err.to_string().contains("not an atta run or study folder"), "{err}");
+        assert_eq!(fs::read(thesis.join("chapter1.tex")).unwrap(), b"\\chapter{One}");
+        replace_folder(&thesis, |_| Ok(())).unwrap();
+        assert!(!thesis.exists());
+        assert!(entries(d.path()).is_empty(), "{:?}", entries(d.path()));
+    }
+
+    #[test]
+    fn seals_extend_like_hashing_the_whole() {
+        let mut s = Seal::of(b"generation,best\n");
+        s.extend(b"0,1.5\n");
+        assert_eq!(s, Seal::of(b"generation,best\n0,1.5\n"));
+        assert_ne!(s, Seal::of(b"generation,best\n0,1.6\n"));
+        let json = serde_json::to_string(&s).unwrap();
+        assert_eq!(serde_json::from_str::<Seal>(&json).unwrap(), s);
     }
 }

@@ -8,17 +8,24 @@
 //! |---|---|
 //! | `config.toml` | the full resolved configuration |
 //! | `manifest.json` | format, atta version, behaviour, seed, run, genome layout |
-//! | `generations.csv` | `generation,best,mean,median,worst,evaluations` |
+//! | `generations.csv` | `generation,best,mean,median,worst,evaluations` (append-only) |
 //! | `best/gen-XXXX.genome` | best genome of each generation (text, see `evo::genome`) |
 //! | `population.json` | the last evaluated generation: genomes and fitnesses |
-//! | `checkpoint.json` | the population to evaluate next and the history so far |
+//! | `checkpoint.json` | the commit record: next population, `population.json`'s content, seals of `generations.csv` and the best genomes |
 //! | `timing.csv` | wall time per generation, threads, host (differs between reruns) |
+//! | `.atta.lock` | while a process writes the folder: its lock, naming the holder |
 //!
-//! Each generation writes its files in that order, each atomically, and the checkpoint
-//! last; a run killed at any moment resumes from the last checkpoint and rewrites the same
-//! bytes. A generation's files are written on another thread while the next generation is
-//! evaluated (they do not influence it), so this serial work stays off the critical path;
-//! runs advanced in lockstep write their files in parallel.
+//! A run starts by writing `config.toml`, the header of `generations.csv` and
+//! `timing.csv`, and `manifest.json` last: a folder without a manifest counts as empty.
+//! Each generation then writes its files in the table's order, each durably (atomic
+//! replacement or an fsynced append), and the checkpoint last: a generation counts once
+//! its checkpoint is in place. A run killed at any moment resumes from the last
+//! checkpoint: it checks the sealed files, drops what was written after the commit
+//! (rows, best genomes), rebuilds `population.json` from the checkpoint, and rewrites the
+//! same bytes. A generation's bookkeeping does not grow with the run (rows are appended,
+//! seals extended). A generation's files are written on another thread while the next
+//! generation is evaluated (they do not influence it), so this serial work stays off the
+//! critical path; runs advanced in lockstep write their files in parallel.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -31,10 +38,10 @@ use sim::Role;
 
 use crate::behaviour::role_index;
 use crate::config::{Config, Setup};
-use crate::files::{self, FileError};
+use crate::files::{self, FileError, FolderError, FolderLock, Seal};
 
 /// Version of the run-folder format.
-pub const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 2;
 
 /// What identifies a run: behaviour, run number (1-based) and master seed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,6 +72,33 @@ pub enum RunError {
     /// File-system problem.
     #[error(transparent)]
     File(#[from] FileError),
+    /// The folder is locked by another process, or `--force` met a foreign folder.
+    #[error(transparent)]
+    Folder(#[from] FolderError),
+    /// `--resume` on a folder that holds files but no run.
+    #[error("cannot resume {dir}: it is not an atta run folder (no manifest.json; it holds {found})")]
+    NotARun {
+        /// The folder.
+        dir: PathBuf,
+        /// Some of the names it holds.
+        found: String,
+    },
+    /// A file the checkpoint committed is not what was committed.
+    #[error("{path} was changed after the run wrote it: {what}; restore it or delete the run folder to redo the run")]
+    Changed {
+        /// The file (or folder of best genomes).
+        path: PathBuf,
+        /// What differs.
+        what: String,
+    },
+    /// A study needs a finished run that is not.
+    #[error("run folder {dir} is not a finished run: {why}")]
+    Unfinished {
+        /// The folder.
+        dir: PathBuf,
+        /// Why.
+        why: String,
+    },
     /// The folder is not empty and neither resume nor overwrite was asked for.
     #[error("output folder {0} exists and is not empty; pass --resume to continue it or --force to overwrite it")]
     NotEmpty(PathBuf),
@@ -128,8 +162,14 @@ pub struct Manifest {
     pub generations: usize,
 }
 
-/// `checkpoint.json`.
+/// `checkpoint.json`: the commit record of a run. A generation counts as done once its
+/// checkpoint is in place; the checkpoint holds what is needed to go on (the next
+/// population), what `population.json` must hold, and seals (length and hash) of the
+/// append-only `generations.csv` and of the best genome files, so a resume checks the
+/// files it trusts and drops what was written after the commit. Its size does not grow
+/// with the number of generations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Checkpoint {
     /// Run-folder format version.
     pub format: u32,
@@ -137,8 +177,12 @@ pub struct Checkpoint {
     pub next_generation: usize,
     /// Genomes of generation `next_generation`.
     pub population: Vec<Genome>,
-    /// Statistics of generations 0..next_generation.
-    pub history: Vec<GenerationStats>,
+    /// Generation `next_generation - 1` as evaluated (the content of `population.json`).
+    pub evaluated: PopulationFile,
+    /// `generations.csv` up to the row of generation `next_generation - 1`.
+    pub generations_csv: Seal,
+    /// `best/gen-0000.genome` … `best/gen-(next_generation - 1).genome`, one after another.
+    pub best_genomes: Seal,
 }
 
 /// `population.json`.
@@ -211,26 +255,32 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, RunError> {
     })
 }
 
+/// Header of `generations.csv`.
+pub const GENERATIONS_HEADER: &str = "generation,best,mean,median,worst,evaluations\n";
+
+/// The `generations.csv` row of one generation.
+pub fn generations_row(h: &GenerationStats) -> String {
+    format!(
+        "{},{},{},{},{},{}\n",
+        h.generation, h.best, h.mean, h.median, h.worst, h.evaluations
+    )
+}
+
 /// `generations.csv` for a history.
 pub fn generations_csv(history: &[GenerationStats]) -> String {
-    let mut s = String::from("generation,best,mean,median,worst,evaluations\n");
+    let mut s = String::from(GENERATIONS_HEADER);
     for h in history {
-        s.push_str(&format!(
-            "{},{},{},{},{},{}\n",
-            h.generation, h.best, h.mean, h.median, h.worst, h.evaluations
-        ));
+        s.push_str(&generations_row(h));
     }
     s
 }
 
-/// Reads a run folder's `generations.csv`.
-pub fn read_generations(dir: &Path) -> Result<Vec<GenerationStats>, RunError> {
-    let path = dir.join("generations.csv");
+fn parse_generations(path: &Path, bytes: &[u8]) -> Result<Vec<GenerationStats>, RunError> {
     let bad = |why: String| RunError::BadCheckpoint {
-        path: path.clone(),
+        path: path.to_path_buf(),
         why,
     };
-    let mut r = csv::Reader::from_path(&path).map_err(|e| bad(e.to_string()))?;
+    let mut r = csv::Reader::from_reader(bytes);
     let mut out = Vec::new();
     for rec in r.deserialize() {
         out.push(rec.map_err(|e: csv::Error| bad(e.to_string()))?);
@@ -238,25 +288,297 @@ pub fn read_generations(dir: &Path) -> Result<Vec<GenerationStats>, RunError> {
     Ok(out)
 }
 
-/// The best genome of the last generation of a finished run folder.
-pub fn final_best(dir: &Path, setup: &Setup) -> Result<Genome, RunError> {
-    let g = setup.ea.generations - 1;
-    let path = best_path(dir, g);
-    let text = std::fs::read_to_string(&path).map_err(|e| RunError::BadCheckpoint {
+/// Reads a run folder's `generations.csv` as it is (unchecked; for progress displays —
+/// results come from [`verify`]).
+pub fn read_generations(dir: &Path) -> Result<Vec<GenerationStats>, RunError> {
+    let path = dir.join("generations.csv");
+    let bytes = std::fs::read(&path).map_err(|e| RunError::BadCheckpoint {
         path: path.clone(),
         why: e.to_string(),
     })?;
-    Genome::parse(&text, setup.layout.genome_len()).map_err(|e| RunError::BadCheckpoint {
-        path,
-        why: e.to_string(),
-    })
+    parse_generations(&path, &bytes)
 }
 
-/// Whether the run folder holds a finished run of `setup`.
+/// The best genome of the last generation of a finished run folder (unchecked; see
+/// [`verify`]).
+pub fn final_best(dir: &Path, setup: &Setup) -> Result<Genome, RunError> {
+    let g = setup.ea.generations - 1;
+    read_best(dir, g, setup.layout.genome_len()).map(|(genome, _)| genome)
+}
+
+/// Reads `best/gen-g.genome`: the genome and the file's bytes.
+fn read_best(dir: &Path, g: usize, len: usize) -> Result<(Genome, Vec<u8>), RunError> {
+    let path = best_path(dir, g);
+    let bytes = std::fs::read(&path).map_err(|e| RunError::BadCheckpoint {
+        path: path.clone(),
+        why: e.to_string(),
+    })?;
+    let genome = std::str::from_utf8(&bytes)
+        .map_err(|e| e.to_string())
+        .and_then(|t| Genome::parse(t, len).map_err(|e| e.to_string()))
+        .map_err(|why| RunError::BadCheckpoint { path, why })?;
+    Ok((genome, bytes))
+}
+
+/// Whether the run folder holds a finished run of `setup` (by its checkpoint alone; see
+/// [`verify`] for a checked read).
 pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
     read_json::<Checkpoint>(&dir.join("checkpoint.json"))
         .map(|c| c.next_generation >= setup.ea.generations)
         .unwrap_or(false)
+}
+
+/// Names a run folder may hold before its `manifest.json` is in place (the start-up
+/// window): such a folder counts as empty.
+const STARTUP_NAMES: [&str; 3] = ["config.toml", "generations.csv", "timing.csv"];
+
+/// Whether the names of a folder are only what an interrupted start-up leaves behind.
+fn only_startup_leftovers(names: &[String]) -> bool {
+    names
+        .iter()
+        .all(|n| STARTUP_NAMES.contains(&n.as_str()) || files::is_temp_name(n))
+}
+
+/// Whether `dir` is a folder atta made (a run, a study, or the left-over of an
+/// interrupted start-up of either): what `--force` may delete.
+pub fn check_atta_folder(dir: &Path) -> Result<(), String> {
+    let names = files::entries(dir);
+    if names.is_empty() || only_startup_leftovers(&names) {
+        return Ok(());
+    }
+    if read_json::<Manifest>(&dir.join("manifest.json")).is_ok() {
+        return Ok(());
+    }
+    if read_json::<crate::study::StudyManifest>(&dir.join("study.json")).is_ok() {
+        return Ok(());
+    }
+    let shown: Vec<&str> = names.iter().take(3).map(String::as_str).collect();
+    Err(format!(
+        "no valid manifest.json or study.json; it holds {}{}",
+        shown.join(", "),
+        if names.len() > 3 { ", …" } else { "" }
+    ))
+}
+
+/// What a checkpoint commits, checked against the folder.
+struct Committed {
+    next_generation: usize,
+    population: Vec<Genome>,
+    /// `None` before the first generation.
+    evaluated: Option<PopulationFile>,
+    history: Vec<GenerationStats>,
+    generations_seal: Seal,
+    best_seal: Seal,
+    /// Bytes of `generations.csv` beyond the sealed length (written after the commit).
+    generations_extra: bool,
+}
+
+/// Checks the folder against checkpoint `c` (read-only): the sealed prefix of
+/// `generations.csv` and every committed best genome.
+fn check_committed(dir: &Path, setup: &Setup, c: Checkpoint) -> Result<Committed, RunError> {
+    let cp_path = dir.join("checkpoint.json");
+    let len = setup.layout.genome_len();
+    if c.format != FORMAT
+        || c.next_generation == 0
+        || c.population.len() != setup.ea.population
+        || c.population.iter().any(|g| g.len() != len)
+        || c.evaluated.generation + 1 != c.next_generation
+        || c.evaluated.individuals.len() != setup.ea.population
+        || c.evaluated.individuals.iter().any(|i| i.genome.len() != len)
+    {
+        return Err(RunError::BadCheckpoint {
+            path: cp_path,
+            why: "inconsistent with the configuration".into(),
+        });
+    }
+    let changed = |path: PathBuf, what: String| RunError::Changed { path, what };
+    let gpath = dir.join("generations.csv");
+    let bytes = std::fs::read(&gpath).map_err(|e| RunError::BadCheckpoint {
+        path: gpath.clone(),
+        why: e.to_string(),
+    })?;
+    let sealed = c.generations_csv.bytes as usize;
+    if bytes.len() < sealed || Seal::of(&bytes[..sealed]) != c.generations_csv {
+        return Err(changed(
+            gpath,
+            format!(
+                "its first {sealed} bytes are not the {} rows checkpoint.json committed",
+                c.next_generation
+            ),
+        ));
+    }
+    let history = parse_generations(&gpath, &bytes[..sealed])?;
+    if history.len() != c.next_generation
+        || history.iter().enumerate().any(|(g, h)| h.generation != g)
+    {
+        return Err(RunError::BadCheckpoint {
+            path: cp_path,
+            why: "its generations.csv seal does not cover one row per generation".into(),
+        });
+    }
+    let mut best = Seal::default();
+    for g in 0..c.next_generation {
+        let (_, b) = read_best(dir, g, len)?;
+        best.extend(&b);
+    }
+    if best != c.best_genomes {
+        return Err(changed(
+            dir.join("best"),
+            format!(
+                "gen-0000.genome … gen-{:04}.genome are not the files checkpoint.json committed",
+                c.next_generation - 1
+            ),
+        ));
+    }
+    Ok(Committed {
+        next_generation: c.next_generation,
+        population: c.population,
+        evaluated: Some(c.evaluated),
+        history,
+        generations_seal: c.generations_csv,
+        best_seal: c.best_genomes,
+        generations_extra: bytes.len() > sealed,
+    })
+}
+
+/// The start of a run (nothing committed yet).
+fn fresh(setup: &Setup, spec: &RunSpec) -> Committed {
+    let r = role_index(spec.role);
+    let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
+    Committed {
+        next_generation: 0,
+        population: ea::initial_population(&setup.ea, setup.layout.genome_len(), &mut rng),
+        evaluated: None,
+        history: Vec::new(),
+        generations_seal: Seal::of(GENERATIONS_HEADER.as_bytes()),
+        best_seal: Seal::default(),
+        generations_extra: false,
+    }
+}
+
+/// Best-genome files of generations `from` and later (written after the last commit).
+fn stray_best_files(dir: &Path, from: usize) -> Vec<PathBuf> {
+    files::entries(&dir.join("best"))
+        .into_iter()
+        .filter(|n| {
+            n.strip_prefix("gen-")
+                .and_then(|r| r.strip_suffix(".genome"))
+                .and_then(|g| g.parse::<usize>().ok())
+                .is_some_and(|g| g >= from)
+        })
+        .map(|n| dir.join("best").join(n))
+        .collect()
+}
+
+/// Checks that the folder's manifest is this run's and its configuration this one's
+/// (apart from the generation count when `extendable`).
+fn check_identity(
+    setup: &Setup,
+    spec: &RunSpec,
+    dir: &Path,
+    extendable: bool,
+) -> Result<(), RunError> {
+    let m: Manifest = read_json(&dir.join("manifest.json"))?;
+    if (m.behaviour, m.run, m.seed) != (spec.role, spec.run, spec.seed) {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: format!(
+                "it holds {} run {} with seed {}, not {} run {} with seed {}",
+                m.behaviour, m.run, m.seed, spec.role, spec.run, spec.seed
+            ),
+        });
+    }
+    let cpath = dir.join("config.toml");
+    let found = std::fs::read_to_string(&cpath).map_err(|e| RunError::BadCheckpoint {
+        path: cpath.clone(),
+        why: e.to_string(),
+    })?;
+    let mut c = Config::from_toml(&found, &cpath.display().to_string()).map_err(|e| {
+        RunError::BadCheckpoint {
+            path: cpath.clone(),
+            why: e.to_string(),
+        }
+    })?;
+    if extendable {
+        c.evolution.generations = setup.config.evolution.generations;
+    }
+    let diffs = crate::config::differences(&c, &setup.config);
+    if !diffs.is_empty() {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: format!(
+                "its config.toml differs from the current configuration: {}{}",
+                diffs.join("; "),
+                if extendable {
+                    " (a resumed run keeps its configuration; only --generations may grow)"
+                } else {
+                    ""
+                }
+            ),
+        });
+    }
+    let expected = manifest(setup, spec);
+    if !extendable && m != expected {
+        return Err(RunError::Mismatch {
+            dir: dir.into(),
+            why: "its manifest.json does not match its configuration".into(),
+        });
+    }
+    Ok(())
+}
+
+/// A finished run, read and checked.
+#[derive(Clone, Debug)]
+pub struct Finished {
+    /// Per-generation statistics (from the sealed `generations.csv`).
+    pub history: Vec<GenerationStats>,
+    /// Best genome of the last generation.
+    pub best: Genome,
+}
+
+/// Reads the finished run `spec` of `setup` from `dir` after checking it as a resume
+/// would (read-only): its manifest is this run's, its configuration is `setup`'s, its
+/// checkpoint is final, and `generations.csv`, the best genomes and `population.json`
+/// are what the checkpoint committed. Studies read their runs through this.
+pub fn verify(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, RunError> {
+    if !dir.join("manifest.json").exists() {
+        return Err(RunError::Unfinished {
+            dir: dir.into(),
+            why: "it has no manifest.json".into(),
+        });
+    }
+    check_identity(setup, spec, dir, false)?;
+    let cp_path = dir.join("checkpoint.json");
+    if !cp_path.exists() {
+        return Err(RunError::Unfinished {
+            dir: dir.into(),
+            why: "no generation is done".into(),
+        });
+    }
+    let c: Checkpoint = read_json(&cp_path)?;
+    if c.next_generation != setup.ea.generations {
+        return Err(RunError::Unfinished {
+            dir: dir.into(),
+            why: format!(
+                "{} of {} generations are done",
+                c.next_generation, setup.ea.generations
+            ),
+        });
+    }
+    let committed = check_committed(dir, setup, c)?;
+    let ppath = dir.join("population.json");
+    let expected = committed.evaluated.as_ref().map(files::pretty_json);
+    if std::fs::read(&ppath).ok() != expected {
+        return Err(RunError::Changed {
+            path: ppath,
+            what: "it is not the population checkpoint.json committed".into(),
+        });
+    }
+    let best = final_best(dir, setup)?;
+    Ok(Finished {
+        history: committed.history,
+        best,
+    })
 }
 
 /// A run in progress, advanced one generation at a time: [`RunState::tasks`] gives the
@@ -265,6 +587,8 @@ pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
 /// is this loop (writing each generation's files while the next one is evaluated); a
 /// caller may also advance several runs in lockstep ([`evolve_lockstep`]) and evaluate
 /// their generations as one batch — each run's files are the same either way.
+///
+/// The state holds the folder's lock ([`FolderLock`]) until it is finished or dropped.
 pub struct RunState<'a> {
     setup: &'a Setup,
     spec: RunSpec,
@@ -273,67 +597,114 @@ pub struct RunState<'a> {
     generation: usize,
     population: Vec<Genome>,
     history: Vec<GenerationStats>,
+    generations_seal: Seal,
+    best_seal: Seal,
     timing: PathBuf,
     host: String,
+    _lock: FolderLock,
 }
 
 impl<'a> RunState<'a> {
     /// Opens (or, with [`Existing::Resume`], resumes) the run `spec` in folder `dir`:
-    /// checks the folder, writes `config.toml`, `manifest.json`, `generations.csv` and the
-    /// header of `timing.csv`, and loads the checkpoint or makes the initial population.
+    /// locks the folder, checks it, and either starts the run (writes `config.toml`,
+    /// `generations.csv` with its header, the header of `timing.csv`, and `manifest.json`
+    /// last: a folder without a manifest counts as empty) or resumes it from its checkpoint
+    /// after checking what the checkpoint committed (and dropping what was written after
+    /// it, rebuilding `population.json` from it).
     pub fn open(
         setup: &'a Setup,
         spec: &RunSpec,
         dir: &Path,
         existing: Existing,
     ) -> Result<Self, RunError> {
-        let config_text = setup.config.to_toml();
-        let man = manifest(setup, spec);
-        let mut checkpoint = None;
-        if files::is_non_empty_dir(dir) {
-            match existing {
-                Existing::Refuse => return Err(RunError::NotEmpty(dir.into())),
-                Existing::Overwrite => {
-                    std::fs::remove_dir_all(dir)
-                        .map_err(|e| FileError::new("cannot remove", dir, e))?;
-                }
-                Existing::Resume => checkpoint = resumable(setup, spec, &man, dir)?,
+        if existing == Existing::Overwrite && files::is_non_empty_dir(dir) {
+            files::replace_folder(dir, check_atta_folder)?;
+        }
+        let lock = FolderLock::acquire(dir)?;
+        let names = files::entries(dir);
+        let started = dir.join("manifest.json").is_file();
+        if !started && !names.is_empty() {
+            if !only_startup_leftovers(&names) {
+                return Err(match existing {
+                    Existing::Resume => RunError::NotARun {
+                        dir: dir.into(),
+                        found: names.into_iter().take(3).collect::<Vec<_>>().join(", "),
+                    },
+                    _ => RunError::NotEmpty(dir.into()),
+                });
+            }
+            // An interrupted start-up: the folder counts as empty.
+            for n in &names {
+                files::remove_file(&dir.join(n))?;
             }
         }
-        std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
-        files::write_atomic(&dir.join("config.toml"), config_text.as_bytes())?;
-        files::write_atomic(&dir.join("manifest.json"), &files::pretty_json(&man))?;
-
-        let (generation, population, history) = match checkpoint {
-            Some(c) => (c.next_generation, c.population, c.history),
-            None => {
-                let r = role_index(spec.role);
-                let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
-                (
-                    0,
-                    ea::initial_population(&setup.ea, setup.layout.genome_len(), &mut rng),
-                    Vec::new(),
-                )
+        let committed = if started {
+            match existing {
+                Existing::Resume => {
+                    check_identity(setup, spec, dir, true)?;
+                    files::remove_temp_files(dir)?;
+                    let cp_path = dir.join("checkpoint.json");
+                    if cp_path.exists() {
+                        let c = check_committed(dir, setup, read_json(&cp_path)?)?;
+                        if c.next_generation > setup.ea.generations {
+                            return Err(RunError::Mismatch {
+                                dir: dir.into(),
+                                why: format!(
+                                    "it already has {} generations, more than the {} asked for",
+                                    c.next_generation, setup.ea.generations
+                                ),
+                            });
+                        }
+                        c
+                    } else {
+                        fresh(setup, spec)
+                    }
+                }
+                _ => return Err(RunError::NotEmpty(dir.into())),
             }
+        } else {
+            fresh(setup, spec)
         };
-        files::write_atomic(
-            &dir.join("generations.csv"),
-            generations_csv(&history).as_bytes(),
-        )?;
+
+        let config_text = setup.config.to_toml();
+        let man = files::pretty_json(&manifest(setup, spec));
+        write_if_changed(&dir.join("config.toml"), config_text.as_bytes())?;
+        // Drop what was written after the last commit; rebuild what the commit holds.
+        let gpath = dir.join("generations.csv");
+        if committed.evaluated.is_none() {
+            write_if_changed(&gpath, GENERATIONS_HEADER.as_bytes())?;
+        } else if committed.generations_extra {
+            files::truncate(&gpath, committed.generations_seal.bytes)?;
+        }
+        for stray in stray_best_files(dir, committed.next_generation) {
+            files::remove_file(&stray)?;
+        }
+        let ppath = dir.join("population.json");
+        match &committed.evaluated {
+            Some(p) => write_if_changed(&ppath, &files::pretty_json(p))?,
+            None => files::remove_file(&ppath)?,
+        }
         let timing = dir.join("timing.csv");
         if !timing.exists() {
-            files::append_line(&timing, "generation,wall_s,evaluations,threads,host")?;
+            files::append(
+                &timing,
+                b"generation,wall_s,evaluations,threads,host\n",
+            )?;
         }
+        write_if_changed(&dir.join("manifest.json"), &man)?;
         Ok(RunState {
             setup,
             spec: *spec,
             dir: dir.to_path_buf(),
-            first: generation,
-            generation,
-            population,
-            history,
+            first: committed.next_generation,
+            generation: committed.next_generation,
+            population: committed.population,
+            history: committed.history,
+            generations_seal: committed.generations_seal,
+            best_seal: committed.best_seal,
             timing,
             host: files::host_name(),
+            _lock: lock,
         })
     }
 
@@ -381,7 +752,8 @@ impl<'a> RunState<'a> {
     /// breeds the next generation (the state moves on to it) and returns that
     /// generation's files, to be written with [`GenerationFiles::write`] — possibly while
     /// the next generation is being evaluated. `started` (when the generation's evaluation
-    /// began) and `parallelism` go to `timing.csv`.
+    /// began) and `parallelism` go to `timing.csv`. The work does not grow with the
+    /// number of generations done.
     pub fn absorb(
         &mut self,
         fitness: &[f64],
@@ -410,6 +782,9 @@ impl<'a> RunState<'a> {
             setup.layout.describe()
         );
         let best_text = self.population[best].to_text(&header);
+        let row = generations_row(&stats);
+        self.generations_seal.extend(row.as_bytes());
+        self.best_seal.extend(best_text.as_bytes());
         self.history.push(stats.clone());
         let mut rng = seed::rng(
             spec.seed,
@@ -419,24 +794,28 @@ impl<'a> RunState<'a> {
         let next = ea::breed(&self.population, fitness, &setup.ea, &mut rng);
         let evaluated = std::mem::replace(&mut self.population, next);
         self.generation += 1;
+        let population = PopulationFile {
+            generation,
+            individuals: evaluated
+                .into_iter()
+                .zip(fitness)
+                .map(|(genome, &fitness)| Individual { fitness, genome })
+                .collect(),
+        };
         Ok(GenerationFiles {
             dir: self.dir.clone(),
+            generation,
             best_text,
-            generations_csv: generations_csv(&self.history),
-            population: PopulationFile {
-                generation,
-                individuals: evaluated
-                    .into_iter()
-                    .zip(fitness)
-                    .map(|(genome, &fitness)| Individual { fitness, genome })
-                    .collect(),
-            },
-            checkpoint: Checkpoint {
+            generations_row: row,
+            population: files::pretty_json(&population),
+            checkpoint: files::pretty_json(&Checkpoint {
                 format: FORMAT,
                 next_generation: self.generation,
                 population: self.population.clone(),
-                history: self.history.clone(),
-            },
+                evaluated: population,
+                generations_csv: self.generations_seal,
+                best_genomes: self.best_seal,
+            }),
             timing: self.timing.clone(),
             timing_line: format!(",{},{},{}", fitness.len(), parallelism, self.host),
             started,
@@ -444,7 +823,7 @@ impl<'a> RunState<'a> {
         })
     }
 
-    /// The outcome, read back from the run folder.
+    /// The outcome, read back from the run folder (and the folder's lock released).
     pub fn finish(self) -> Result<RunResult, RunError> {
         let best = final_best(&self.dir, self.setup)?;
         Ok(RunResult {
@@ -455,16 +834,26 @@ impl<'a> RunState<'a> {
     }
 }
 
+/// Writes `bytes` to `path` atomically unless it already holds exactly them.
+fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    if std::fs::read(path).is_ok_and(|old| old == bytes) {
+        return Ok(());
+    }
+    files::write_atomic(path, bytes)
+}
+
 /// The files of one evaluated generation, made by [`RunState::absorb`] and not written
-/// yet. [`GenerationFiles::write`] writes `best/gen-XXXX.genome`, `generations.csv`,
-/// `population.json`, then the checkpoint (fsynced, last), then appends to `timing.csv`.
+/// yet. [`GenerationFiles::write`] writes `best/gen-XXXX.genome`, appends the row to
+/// `generations.csv`, writes `population.json`, then the checkpoint (the commit), then
+/// appends to `timing.csv`; each write is durable.
 #[must_use = "a generation's files must be written"]
 pub struct GenerationFiles {
     dir: PathBuf,
+    generation: usize,
     best_text: String,
-    generations_csv: String,
-    population: PopulationFile,
-    checkpoint: Checkpoint,
+    generations_row: String,
+    population: Vec<u8>,
+    checkpoint: Vec<u8>,
     timing: PathBuf,
     /// `timing.csv` line after the generation and wall time.
     timing_line: String,
@@ -478,30 +867,25 @@ impl GenerationFiles {
         &self.stats
     }
 
-    /// Writes the files in order (each atomically, the checkpoint last and durable) and
-    /// returns the generation's statistics.
+    /// Writes the files in order (the checkpoint, the commit, last) and returns the
+    /// generation's statistics.
     pub fn write(self) -> Result<GenerationStats, RunError> {
-        let (dir, g) = (&self.dir, self.population.generation);
+        let (dir, g) = (&self.dir, self.generation);
         files::write_atomic(&best_path(dir, g), self.best_text.as_bytes())?;
-        files::write_atomic(
+        files::append(
             &dir.join("generations.csv"),
-            self.generations_csv.as_bytes(),
+            self.generations_row.as_bytes(),
         )?;
-        files::write_atomic(
-            &dir.join("population.json"),
-            &files::pretty_json(&self.population),
-        )?;
-        files::write_durable(
-            &dir.join("checkpoint.json"),
-            &files::pretty_json(&self.checkpoint),
-        )?;
-        files::append_line(
+        files::write_atomic(&dir.join("population.json"), &self.population)?;
+        files::write_atomic(&dir.join("checkpoint.json"), &self.checkpoint)?;
+        files::append(
             &self.timing,
-            &format!(
-                "{g},{:.6}{}",
+            format!(
+                "{g},{:.6}{}\n",
                 self.started.elapsed().as_secs_f64(),
                 self.timing_line
-            ),
+            )
+            .as_bytes(),
         )?;
         Ok(self.stats)
     }
@@ -566,69 +950,6 @@ fn write_all(pending: Vec<GenerationFiles>) -> Result<Vec<GenerationStats>, RunE
         }
     });
     results.into_iter().flatten().collect()
-}
-
-/// The checkpoint to resume `dir` from (`None`: none written yet), after checking that the
-/// folder holds this run with a compatible configuration. Removes left-over temporary
-/// files.
-fn resumable(
-    setup: &Setup,
-    spec: &RunSpec,
-    man: &Manifest,
-    dir: &Path,
-) -> Result<Option<Checkpoint>, RunError> {
-    let m: Manifest = read_json(&dir.join("manifest.json"))?;
-    if (m.behaviour, m.run, m.seed) != (man.behaviour, man.run, man.seed) {
-        return Err(RunError::Mismatch {
-            dir: dir.into(),
-            why: format!(
-                "it holds {} run {} with seed {}, not {} run {} with seed {}",
-                m.behaviour, m.run, m.seed, spec.role, spec.run, spec.seed
-            ),
-        });
-    }
-    // The run may be extended: everything but the generation count must match.
-    let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
-    let same = Config::from_toml(&found, "config.toml")
-        .ok()
-        .is_some_and(|mut c| {
-            c.evolution.generations = setup.config.evolution.generations;
-            c == setup.config
-        });
-    if !same {
-        return Err(RunError::Mismatch {
-            dir: dir.into(),
-            why: "its config.toml differs from the current configuration (use the same --config and flags; only --generations may grow)".into(),
-        });
-    }
-    files::remove_temp_files(dir)?;
-    let cp_path = dir.join("checkpoint.json");
-    if !cp_path.exists() {
-        return Ok(None);
-    }
-    let c: Checkpoint = read_json(&cp_path)?;
-    if c.format != FORMAT
-        || c.population.len() != setup.ea.population
-        || c.population
-            .iter()
-            .any(|g| g.len() != setup.layout.genome_len())
-        || c.history.len() != c.next_generation
-    {
-        return Err(RunError::BadCheckpoint {
-            path: cp_path,
-            why: "inconsistent with the configuration".into(),
-        });
-    }
-    if c.next_generation > setup.ea.generations {
-        return Err(RunError::Mismatch {
-            dir: dir.into(),
-            why: format!(
-                "it already has {} generations, more than the {} asked for",
-                c.next_generation, setup.ea.generations
-            ),
-        });
-    }
-    Ok(Some(c))
 }
 
 /// Runs (or resumes) the evolution `spec` in folder `dir`.

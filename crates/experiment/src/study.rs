@@ -20,7 +20,7 @@ use sim::Role;
 
 use crate::config::{Config, ConfigFileError, Setup};
 use crate::figures::{self, FigureError, FitnessPanel, TeamScores};
-use crate::files::{self, FileError};
+use crate::files::{self, FileError, FolderLock};
 use crate::post_eval::{self, Team, TrialScore};
 use crate::run::{self, RunError, RunSpec};
 use crate::stats::{self, Describe, MannWhitney};
@@ -44,10 +44,13 @@ pub enum StudyError {
     #[error("study folder {0} exists and is not empty; pass --resume to continue it")]
     NotEmpty(PathBuf),
     /// Resume with another configuration.
-    #[error("cannot resume study {0}: its config.toml differs from the current configuration (same --config, --seed and --runs needed)")]
-    Mismatch(PathBuf),
+    #[error("cannot resume study {0}: its config.toml differs from the current configuration: {1} (a resumed study keeps its configuration)")]
+    Mismatch(PathBuf, String),
+    /// The folder is locked by another process.
+    #[error(transparent)]
+    Folder(#[from] files::FolderError),
     /// Not a study folder.
-    #[error("{0} is not a study folder (no config.toml); create one with `atta reproduce`")]
+    #[error("{0} is not a study folder (no config.toml and study.json); create one with `atta reproduce`")]
     NotAStudy(PathBuf),
     /// A placement failed (cannot happen after validation).
     #[error("post-evaluation start placement failed: {0}")]
@@ -86,28 +89,71 @@ pub fn runs(setup: &Setup) -> Vec<RunSpec> {
         .collect()
 }
 
-/// Creates (or checks, on resume) the study folder and writes its config and manifest.
-pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<(), StudyError> {
+/// Names a study folder may hold before its `study.json` is in place (the start-up
+/// window): such a folder counts as empty.
+fn only_startup_leftovers(names: &[String]) -> bool {
+    names
+        .iter()
+        .all(|n| n == "config.toml" || files::is_temp_name(n))
+}
+
+/// Locks the study folder `dir`, creates it (or checks it, on resume) and writes its
+/// config and `study.json` (last: a folder without it counts as empty). The returned lock
+/// must be held while the study is written; a second writer gets an error naming the
+/// holder.
+pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<FolderLock, StudyError> {
     let text = setup.config.to_toml();
-    if files::is_non_empty_dir(dir) {
+    let lock = FolderLock::acquire(dir)?;
+    let names = files::entries(dir);
+    if dir.join("study.json").is_file() {
         if !resume {
             return Err(StudyError::NotEmpty(dir.into()));
         }
-        let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
-        if found != text {
-            return Err(StudyError::Mismatch(dir.into()));
+        let path = dir.join("config.toml");
+        let found = std::fs::read_to_string(&path)
+            .map_err(|e| FileError::new("cannot read", &path, e))?;
+        let found = Config::from_toml(&found, &path.display().to_string())?;
+        let diffs = crate::config::differences(&found, &setup.config);
+        if !diffs.is_empty() {
+            return Err(StudyError::Mismatch(dir.into(), diffs.join("; ")));
         }
         files::remove_temp_files(dir)?;
+    } else if !names.is_empty() {
+        if !only_startup_leftovers(&names) {
+            return Err(if resume {
+                StudyError::NotAStudy(dir.into())
+            } else {
+                StudyError::NotEmpty(dir.into())
+            });
+        }
+        // An interrupted start-up: the folder counts as empty.
+        for n in &names {
+            files::remove_file(&dir.join(n))?;
+        }
     }
-    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
-    files::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
     let m = StudyManifest {
         atta_version: env!("CARGO_PKG_VERSION").into(),
         seed: setup.config.study.seed,
         runs: setup.config.study.runs,
     };
-    files::write_atomic(&dir.join("study.json"), &files::pretty_json(&m))?;
-    Ok(())
+    for (name, bytes) in [
+        ("config.toml", text.into_bytes()),
+        ("study.json", files::pretty_json(&m)),
+    ] {
+        let path = dir.join(name);
+        if std::fs::read(&path).ok().as_ref() != Some(&bytes) {
+            files::write_atomic(&path, &bytes)?;
+        }
+    }
+    Ok(lock)
+}
+
+/// Locks an existing study folder for writing (post-evaluation).
+pub fn lock(dir: &Path) -> Result<FolderLock, StudyError> {
+    if !dir.join("config.toml").is_file() {
+        return Err(StudyError::NotAStudy(dir.into()));
+    }
+    Ok(FolderLock::acquire(dir)?)
 }
 
 /// Loads the setup of an existing study folder.
@@ -219,10 +265,27 @@ pub struct Summary {
     pub comparisons: Vec<Comparison>,
 }
 
-fn final_genomes(setup: &Setup, dir: &Path, role: Role) -> Result<Vec<Genome>, StudyError> {
+/// The finished runs of `role`, each checked ([`run::verify`]: its manifest, its
+/// configuration and the files its checkpoint committed).
+pub fn finished_runs(
+    setup: &Setup,
+    dir: &Path,
+    role: Role,
+) -> Result<Vec<run::Finished>, StudyError> {
+    let seed = setup.config.study.seed;
     (1..=setup.config.study.runs as u64)
-        .map(|k| Ok(run::final_best(&run_dir(dir, role, k), setup)?))
+        .map(|k| {
+            let spec = RunSpec { role, run: k, seed };
+            Ok(run::verify(&run_dir(dir, role, k), setup, &spec)?)
+        })
         .collect()
+}
+
+fn final_genomes(setup: &Setup, dir: &Path, role: Role) -> Result<Vec<Genome>, StudyError> {
+    Ok(finished_runs(setup, dir, role)?
+        .into_iter()
+        .map(|f| f.best)
+        .collect())
 }
 
 fn scores_csv(rows: &[TrialScore]) -> String {
@@ -333,14 +396,10 @@ pub fn post_evaluate(setup: &Setup, dir: &Path, force: bool) -> Result<Summary, 
     let mut evolution = Vec::new();
     let mut panels = Vec::new();
     for role in Role::ALL {
-        let histories: Vec<Vec<f64>> = (1..=k as u64)
-            .map(|r| {
-                Ok(run::read_generations(&run_dir(dir, role, r))?
-                    .iter()
-                    .map(|s| s.best)
-                    .collect())
-            })
-            .collect::<Result<_, StudyError>>()?;
+        let histories: Vec<Vec<f64>> = finished_runs(setup, dir, role)?
+            .iter()
+            .map(|f| f.history.iter().map(|s| s.best).collect())
+            .collect();
         let gens = histories.iter().map(Vec::len).min().unwrap_or(0);
         let per_generation = (0..gens)
             .map(|g| {

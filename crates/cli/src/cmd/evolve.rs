@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use experiment::run::{Existing, RunSpec};
 use sim::Role;
 
-use super::{check_mpi_flag, evaluator, Behaviour, ConfigArgs};
+use super::{check_mpi_flag, check_threads, evaluator, Behaviour, ConfigArgs};
 use crate::{cluster, progress};
 
 /// Evolve controllers for one behaviour (one run) into a run folder.
@@ -29,7 +29,7 @@ pub struct Args {
     /// Continue an interrupted run from its last checkpoint.
     #[arg(long, conflicts_with = "force")]
     resume: bool,
-    /// Delete an existing output folder and start over.
+    /// Delete an existing run or study folder and start over (anything else is refused).
     #[arg(long)]
     force: bool,
     /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
@@ -39,7 +39,13 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     check_mpi_flag(a.mpi)?;
-    let setup = a.cfg.setup()?;
+    check_threads(a.threads)?;
+    // A resumed run keeps the configuration of its folder (only --generations may grow).
+    let setup = if a.resume && a.out.join("manifest.json").is_file() {
+        a.cfg.setup_resumed(&a.out.join("config.toml"), true)?
+    } else {
+        a.cfg.setup()?
+    };
     let mut master = match cluster::join(a.mpi, &setup, a.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),

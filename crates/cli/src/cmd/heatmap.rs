@@ -16,10 +16,14 @@ pub struct Args {
     /// Output PNG.
     #[arg(long)]
     out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
+    super::check_output_file(&a.out, "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
     let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
     let recs = (0..setup.config.posteval.trials)

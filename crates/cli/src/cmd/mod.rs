@@ -57,26 +57,140 @@ pub struct ConfigArgs {
 }
 
 impl ConfigArgs {
-    /// Loads the file (or defaults), applies the flags, validates once.
+    /// Loads the file (or defaults), applies the flags, validates once. A bad value given
+    /// by a flag is blamed on the flag, not on the file.
     pub fn setup(&self) -> Result<Setup> {
-        let (mut cfg, text, origin) = match &self.config {
+        let (cfg, text, origin) = match &self.config {
             Some(p) => {
                 let (c, t) = Config::load(p)?;
                 (c, Some(t), p.display().to_string())
             }
             None => (Config::default(), None, "embedded defaults".to_string()),
         };
+        self.finish(cfg, &origin, text.as_deref())
+    }
+
+    /// The setup of a run or study being resumed: its configuration comes from the
+    /// folder (`folder_config`, the folder's `config.toml`); `--config`, `--seed` and
+    /// `--population` must agree with it, and `--generations` too unless `extendable` (a
+    /// run may be extended). A contradiction is an error naming the keys and both values.
+    pub fn setup_resumed(&self, folder_config: &Path, extendable: bool) -> Result<Setup> {
+        let (folder, text) = Config::load(folder_config)?;
+        let mut cfg = folder.clone();
+        let mut conflicts = Vec::new();
+        if let Some(p) = &self.config {
+            let (mut given, _) = Config::load(p)?;
+            if extendable {
+                cfg.evolution.generations = given.evolution.generations;
+                given.evolution.generations = folder.evolution.generations;
+            }
+            for d in experiment::config::differences(&folder, &given) {
+                conflicts.push(format!("--config {}: {d}", p.display()));
+            }
+        }
+        let mut flag = |name: &str, key: &str, given: Option<String>, found: String| {
+            if let Some(v) = given {
+                if v != found {
+                    conflicts.push(format!("{name} {v} but the folder has {key} = {found}"));
+                }
+            }
+        };
+        flag(
+            "--seed",
+            "study.seed",
+            self.seed.map(|v| v.to_string()),
+            folder.study.seed.to_string(),
+        );
+        flag(
+            "--population",
+            "evolution.population",
+            self.population.map(|v| v.to_string()),
+            folder.evolution.population.to_string(),
+        );
+        if !extendable {
+            flag(
+                "--generations",
+                "evolution.generations",
+                self.generations.map(|v| v.to_string()),
+                folder.evolution.generations.to_string(),
+            );
+        }
+        if !conflicts.is_empty() {
+            bail!(
+                "a resumed folder keeps its configuration ({}); these contradict it: {}",
+                folder_config.display(),
+                conflicts.join("; ")
+            );
+        }
+        let mut args = self.clone();
+        args.seed = None;
+        args.population = None;
+        if !extendable {
+            args.generations = None;
+        }
+        args.finish(cfg, &folder_config.display().to_string(), Some(&text))
+    }
+
+    /// Applies the flags to `cfg` (from `origin`) and validates.
+    fn finish(&self, mut cfg: Config, origin: &str, text: Option<&str>) -> Result<Setup> {
+        let mut flags: Vec<(&str, &str, String)> = Vec::new();
         if let Some(s) = self.seed {
             cfg.study.seed = s;
+            flags.push(("study.seed", "--seed", s.to_string()));
         }
         if let Some(p) = self.population {
             cfg.evolution.population = p;
+            flags.push(("evolution.population", "--population", p.to_string()));
         }
         if let Some(g) = self.generations {
             cfg.evolution.generations = g;
+            flags.push(("evolution.generations", "--generations", g.to_string()));
         }
-        Ok(cfg.validate(&origin, text.as_deref())?)
+        validate_blaming_flags(&cfg, origin, text, &flags)
     }
+}
+
+/// Validates `cfg`; an invalid key that a flag set is reported as that flag's error
+/// (`flags`: key, flag, value).
+pub fn validate_blaming_flags(
+    cfg: &Config,
+    origin: &str,
+    text: Option<&str>,
+    flags: &[(&str, &str, String)],
+) -> Result<Setup> {
+    match cfg.validate(origin, text) {
+        Ok(s) => Ok(s),
+        Err(experiment::config::ConfigFileError::Invalid { key, message, .. })
+            if flags.iter().any(|(k, _, _)| *k == key) =>
+        {
+            let (_, flag, value) = flags.iter().find(|(k, _, _)| *k == key).expect("found");
+            bail!("{flag} {value}: {message}")
+        }
+        Err(e) => Err(e.into()),
+    }
+}
+
+/// Refuses a `--threads` value above [`experiment::config::limits::THREADS`].
+pub fn check_threads(threads: usize) -> Result<()> {
+    let max = experiment::config::limits::THREADS;
+    if threads > max {
+        bail!("--threads {threads}: must be in 0..={max} (0 = all cores)");
+    }
+    Ok(())
+}
+
+/// Refuses to write `out` when it is a folder, or an existing file unless `force`.
+pub fn check_output_file(out: &Path, flag: &str, force: bool) -> Result<()> {
+    if out.is_dir() {
+        bail!("{flag} {}: is a folder; give a file name", out.display());
+    }
+    if out.exists() && !force {
+        bail!(
+            "{flag} {}: the file exists; pass --force to overwrite it",
+            out.display()
+        );
+    }
+    Ok(())
 }
 
 /// Refuses `--mpi` in a build without the `mpi` feature.
@@ -108,6 +222,7 @@ pub fn evaluator<'a>(
 
 /// Sizes rayon's global pool (used by post-evaluation).
 pub fn global_threads(threads: usize) -> Result<()> {
+    check_threads(threads)?;
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global()

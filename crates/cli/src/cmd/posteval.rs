@@ -23,6 +23,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
+    let _lock = experiment::study::lock(&a.study)?;
     let setup = experiment::study::load(&a.study)?;
     let summary = experiment::study::post_evaluate(&setup, &a.study, a.force)?;
     print!("{}", experiment::study::summary_table(&summary));

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use sim::Role;
 
-use super::{load_genome, Behaviour, ConfigArgs};
+use super::{check_output_file, load_genome, Behaviour, ConfigArgs};
 
 /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained HTML
 /// player (plus the trajectory as CSV next to it).
@@ -44,10 +44,18 @@ pub struct Args {
     /// Also write an occupancy heatmap of the robots (PNG).
     #[arg(long)]
     heatmap: Option<PathBuf>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
+    check_output_file(&a.out, "--out", a.force)?;
+    check_output_file(&a.out.with_extension("csv"), "--out (its trajectory CSV)", a.force)?;
+    if let Some(h) = &a.heatmap {
+        check_output_file(h, "--heatmap", a.force)?;
+    }
     let rec = match (a.genome, a.study) {
         (Some(path), None) => {
             let setup = a.cfg.setup()?;

@@ -8,7 +8,9 @@ use experiment::run::{Existing, RunSpec};
 use experiment::Setup;
 use sim::Role;
 
-use super::{check_mpi_flag, evaluator, global_threads, ConfigArgs};
+use super::{
+    check_mpi_flag, check_threads, evaluator, global_threads, validate_blaming_flags, ConfigArgs,
+};
 use crate::{cluster, progress};
 
 /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
@@ -36,14 +38,39 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     check_mpi_flag(a.mpi)?;
-    let mut setup = a.cfg.setup()?;
-    if let Some(k) = a.runs {
-        if k == 0 {
-            bail!("--runs must be at least 1");
+    check_threads(a.threads)?;
+    let resumed = a
+        .out
+        .as_ref()
+        .filter(|d| a.resume && d.join("study.json").is_file());
+    let setup = match resumed {
+        // A resumed study keeps the configuration of its folder.
+        Some(d) => {
+            let setup = a.cfg.setup_resumed(&d.join("config.toml"), false)?;
+            if let Some(k) = a.runs.filter(|&k| k != setup.config.study.runs) {
+                bail!(
+                    "a resumed folder keeps its configuration ({}); these contradict it: --runs {k} but the folder has study.runs = {}",
+                    d.join("config.toml").display(),
+                    setup.config.study.runs
+                );
+            }
+            setup
         }
-        setup.config.study.runs = k;
-        setup = setup.config.validate("command line", None)?;
-    }
+        None => {
+            let mut setup = a.cfg.setup()?;
+            if let Some(k) = a.runs {
+                let mut cfg = setup.config.clone();
+                cfg.study.runs = k;
+                setup = validate_blaming_flags(
+                    &cfg,
+                    "command line",
+                    None,
+                    &[("study.runs", "--runs", k.to_string())],
+                )?;
+            }
+            setup
+        }
+    };
     let master = match cluster::join(a.mpi, &setup, a.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),
@@ -93,7 +120,7 @@ fn reproduce(
 ) -> Result<()> {
     use experiment::study;
     let start = std::time::Instant::now();
-    study::prepare(setup, dir, resume)?;
+    let _lock = study::prepare(setup, dir, resume)?;
     let runs = study::runs(setup);
     let multi = indicatif::MultiProgress::new();
     let weight = |r: &RunSpec| {
