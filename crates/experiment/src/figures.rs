@@ -281,7 +281,7 @@ fn both(
     draw_svg: impl FnOnce(&DrawingArea<SVGBackend, Shift>) -> Result<(), String>,
 ) -> Result<(), FigureError> {
     register_font();
-    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
+    files::ensure_dir(dir)?;
     let err = |message: String| FigureError::Draw {
         name: name.to_string(),
         message,
@@ -292,8 +292,8 @@ fn both(
         draw_png(&root).map_err(err)?;
     }
     let png = dir.join(format!("{name}.png"));
-    std::fs::rename(&tmp_png, &png)
-        .map_err(|e| FileError::new("cannot rename into place", &png, e))?;
+    files::sync_file(&tmp_png)?;
+    files::rename_into_place(&tmp_png, &png)?;
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
@@ -454,6 +454,7 @@ pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Resul
             message: e.to_string(),
         })?;
     }
-    std::fs::rename(&tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))?;
+    files::sync_file(&tmp)?;
+    files::rename_into_place(&tmp, path)?;
     Ok(())
 }

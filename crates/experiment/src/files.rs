@@ -10,7 +10,8 @@
 //! Test hook: with the environment variable `ATTA_FAILPOINT=N` the process stops (exit
 //! code [`FAILPOINT_EXIT`], no clean-up, like `kill -9`) just before its N-th file
 //! operation (each create, write, fsync, rename, truncate, unlink). The test suite uses it
-//! to interrupt runs and studies at every file operation in turn.
+//! to interrupt runs and studies at every file operation in turn, with `ATTA_NO_FSYNC=1`
+//! (fsyncs still count as operations but are skipped: they matter only on a power loss).
 
 use std::fs;
 use std::io::{Read, Seek, Write};
@@ -89,6 +90,25 @@ fn failpoint() {
     }
 }
 
+/// Whether fsyncs are skipped (`ATTA_NO_FSYNC=1`, a test hook: a flush only matters on a
+/// power loss, which a test cannot cause, and skipping it keeps the kill-point harness
+/// fast; the operation still counts as a kill point).
+fn skip_sync() -> bool {
+    static SKIP: OnceLock<bool> = OnceLock::new();
+    *SKIP.get_or_init(|| std::env::var_os("ATTA_NO_FSYNC").is_some_and(|v| v == "1"))
+}
+
+/// Flushes `f` to disk (see [`skip_sync`]).
+fn sync(f: &fs::File, data_only: bool) -> std::io::Result<()> {
+    if skip_sync() {
+        Ok(())
+    } else if data_only {
+        f.sync_data()
+    } else {
+        f.sync_all()
+    }
+}
+
 /// Temporary name used while writing `path`.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -112,7 +132,7 @@ pub fn sync_dir(dir: &Path) -> Result<(), FileError> {
     };
     failpoint();
     fs::File::open(dir)
-        .and_then(|d| d.sync_all())
+        .and_then(|d| sync(&d, false))
         .map_err(|e| FileError::new("cannot sync folder", dir, e))
 }
 
@@ -146,8 +166,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     f.write_all(bytes)
         .map_err(|e| FileError::new("cannot write", &tmp, e))?;
     failpoint();
-    f.sync_all()
-        .map_err(|e| FileError::new("cannot sync", &tmp, e))?;
+    sync(&f, false).map_err(|e| FileError::new("cannot sync", &tmp, e))?;
     drop(f);
     rename_into_place(&tmp, path)
 }
@@ -164,7 +183,7 @@ pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
 pub fn sync_file(path: &Path) -> Result<(), FileError> {
     failpoint();
     fs::File::open(path)
-        .and_then(|f| f.sync_all())
+        .and_then(|f| sync(&f, false))
         .map_err(|e| FileError::new("cannot sync", path, e))
 }
 
@@ -190,8 +209,7 @@ pub fn append(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     f.write_all(bytes)
         .map_err(|e| FileError::new("cannot write", path, e))?;
     failpoint();
-    f.sync_data()
-        .map_err(|e| FileError::new("cannot sync", path, e))?;
+    sync(&f, true).map_err(|e| FileError::new("cannot sync", path, e))?;
     if new {
         sync_dir(path.parent().unwrap_or(Path::new("")))?;
     }
@@ -206,7 +224,7 @@ pub fn truncate(path: &Path, len: u64) -> Result<(), FileError> {
         .open(path)
         .map_err(|e| FileError::new("cannot open", path, e))?;
     f.set_len(len)
-        .and_then(|()| f.sync_all())
+        .and_then(|()| sync(&f, false))
         .map_err(|e| FileError::new("cannot truncate", path, e))
 }
 

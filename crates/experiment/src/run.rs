@@ -581,6 +581,17 @@ pub fn verify(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, Run
     })
 }
 
+/// As [`verify`], holding the run folder's lock meanwhile (so no other process writes
+/// it, and a lock file left by a killed process is cleared): how a study resumes a
+/// finished run.
+pub fn verify_locked(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, RunError> {
+    if !dir.join("manifest.json").exists() {
+        return verify(dir, setup, spec);
+    }
+    let _lock = FolderLock::acquire(dir)?;
+    verify(dir, setup, spec)
+}
+
 /// A run in progress, advanced one generation at a time: [`RunState::tasks`] gives the
 /// next generation's evaluations, [`RunState::absorb`] takes their fitnesses, breeds the
 /// next generation and returns the generation's [`GenerationFiles`] to write. [`evolve`]

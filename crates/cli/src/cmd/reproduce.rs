@@ -149,6 +149,8 @@ fn reproduce(
         for spec in group {
             let rdir = study::run_dir(dir, spec.role, spec.run);
             if experiment::run::is_complete(&rdir, setup) {
+                // Checked like a resumed run: its manifest, configuration and files.
+                experiment::run::verify_locked(&rdir, setup, &spec)?;
                 overall.skip(weight(&spec) * setup.ea.generations as u64);
                 continue;
             }

@@ -1,0 +1,156 @@
+//! Kill-point harness: `atta evolve` and `atta reproduce` are stopped before each of their
+//! file operations in turn (each create, write, fsync, rename, truncate and unlink; the
+//! `ATTA_FAILPOINT` hook of `experiment::files`, which exits like `kill -9`: no clean-up),
+//! then resumed (some resumes are stopped again), and every file is compared with an
+//! uninterrupted run.
+
+mod common;
+use common::*;
+
+use std::path::Path;
+
+fn refs(v: &[String]) -> Vec<&str> {
+    v.iter().map(String::as_str).collect()
+}
+
+/// Exit code of a process stopped at a kill point (`experiment::files::FAILPOINT_EXIT`).
+const KILLED: i32 = 86;
+
+/// Runs atta with `args`, stopped before file operation `n` (none if `n` is 0); returns
+/// whether it was stopped (it must otherwise succeed).
+fn run_until(args: &[&str], n: usize) -> bool {
+    let mut cmd = atta();
+    cmd.args(args).env("ATTA_NO_FSYNC", "1");
+    if n > 0 {
+        cmd.env("ATTA_FAILPOINT", n.to_string());
+    }
+    let o = cmd.output().expect("atta starts");
+    match o.status.code() {
+        Some(KILLED) => true,
+        Some(0) => false,
+        other => panic!(
+            "atta {args:?} with kill point {n}: exit {other:?}: {}{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        ),
+    }
+}
+
+/// Every kill point of `start` in turn: stop it there, resume (every third resume is
+/// itself stopped at the same kill point and resumed again), and compare `out` with
+/// `clean`. Returns the number of kill points.
+fn every_kill_point(start: &[&str], resume: &[&str], out: &Path, clean: &Path) -> usize {
+    let mut n = 1;
+    while run_until(start, n) {
+        if n % 3 == 0 {
+            run_until(resume, n);
+        }
+        assert!(!run_until(resume, 0));
+        assert_same_tree(out, clean, &["timing.csv"]);
+        std::fs::remove_dir_all(out).unwrap();
+        n += 1;
+    }
+    // The last `n` was beyond the run's operations: it ran to the end, like `clean`.
+    assert_same_tree(out, clean, &["timing.csv"]);
+    std::fs::remove_dir_all(out).unwrap();
+    n - 1
+}
+
+#[test]
+fn evolve_stopped_at_every_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(
+        d.path(),
+        "tiny.toml",
+        r#"
+[evolution]
+population = 4
+generations = 3
+
+[dropper]
+eval_time = 5.0
+"#,
+    );
+    let (out, clean) = (d.path().join("run"), d.path().join("clean-run"));
+    let base = [
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        s(&cfg),
+        "--threads",
+        "1",
+        "--out",
+    ];
+    let with = |dir: &Path, extra: &[&'static str]| -> Vec<String> {
+        let mut v: Vec<String> = base.iter().map(|x| x.to_string()).collect();
+        v.push(s(dir).to_string());
+        v.extend(extra.iter().map(|x| x.to_string()));
+        v
+    };
+    assert!(!run_until(&refs(&with(&clean, &[])), 0));
+    let points = every_kill_point(
+        &refs(&with(&out, &[])),
+        &refs(&with(&out, &["--resume"])),
+        &out,
+        &clean,
+    );
+    eprintln!("evolve: {points} kill points");
+    // 3 generations of 4 individuals: start-up, 3 × (genome, row, population,
+    // checkpoint, timing), the lock.
+    assert!(points >= 80, "evolve: only {points} kill points");
+}
+
+#[test]
+fn reproduce_stopped_at_every_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+
+    let study_cfg = config_file(
+        d.path(),
+        "study.toml",
+        r#"
+[evolution]
+population = 4
+generations = 2
+
+[study]
+runs = 1
+
+[generalist]
+eval_time = 5.0
+
+[dropper]
+eval_time = 5.0
+
+[collector]
+eval_time = 5.0
+
+[posteval]
+time = 5.0
+trials = 2
+selection_trials = 1
+"#,
+    );
+    let (sout, sclean) = (d.path().join("study"), d.path().join("clean-study"));
+    let study = |dir: &Path, resume: bool| -> Vec<String> {
+        let mut v: Vec<String> = ["reproduce", "--config", s(&study_cfg), "--threads", "1"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+        v.extend(["--out".to_string(), s(dir).to_string()]);
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    assert!(!run_until(&refs(&study(&sclean, false)), 0));
+    let study_points = every_kill_point(
+        &refs(&study(&sout, false)),
+        &refs(&study(&sout, true)),
+        &sout,
+        &sclean,
+    );
+    eprintln!("reproduce: {study_points} kill points");
+    // Three runs of 2 generations, post-evaluation, summary and figures.
+    assert!(study_points >= 220, "reproduce: only {study_points} kill points");
+}
