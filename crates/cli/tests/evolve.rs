@@ -86,6 +86,7 @@ fn killed_with_sigkill_then_resumed_equals_uninterrupted() {
         "--threads",
         "1",
     ];
+    let mut interrupted = false;
     for attempt in 0..3 {
         let _ = std::fs::remove_dir_all(&a);
         let mut child = atta()
@@ -116,9 +117,15 @@ fn killed_with_sigkill_then_resumed_equals_uninterrupted() {
         child.kill().unwrap(); // SIGKILL on Unix
         let status = child.wait().unwrap();
         if !status.success() {
-            break; // really interrupted
+            interrupted = true;
+            break;
         }
     }
+    assert!(interrupted, "the run finished before it could be killed");
+    let done = std::fs::read_to_string(a.join("generations.csv"))
+        .map(|t| t.lines().count().saturating_sub(1))
+        .unwrap_or(0);
+    assert!(done < 30, "killed after all {done} generations");
     ok(&[
         &[
             "evolve",
@@ -173,7 +180,34 @@ fn a_non_empty_output_folder_is_refused_and_left_untouched() {
         "keep me"
     );
     assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
-    // --force replaces it.
+    // --force refuses it too: it is not an atta folder.
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--out",
+        s(&out),
+        "--population",
+        "4",
+        "--generations",
+        "1",
+        "--force",
+    ]);
+    assert!(err.contains("not an atta run or study folder"), "{err}");
+    assert_eq!(std::fs::read_dir(&out).unwrap().count(), 1);
+    // An atta run folder is replaced by --force.
+    std::fs::remove_file(out.join("precious.txt")).unwrap();
+    ok(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--out",
+        s(&out),
+        "--population",
+        "4",
+        "--generations",
+        "2",
+    ]);
     ok(&[
         "evolve",
         "--behaviour",
@@ -186,8 +220,8 @@ fn a_non_empty_output_folder_is_refused_and_left_untouched() {
         "1",
         "--force",
     ]);
-    assert!(!out.join("precious.txt").exists());
-    assert!(out.join("generations.csv").exists());
+    assert!(!out.join("best/gen-0001.genome").exists());
+    assert!(out.join("best/gen-0000.genome").exists());
 }
 
 #[test]
@@ -209,7 +243,10 @@ fn resume_refuses_a_folder_of_another_run() {
         "2",
         "--resume",
     ]);
-    assert!(err.contains("seed 7") && err.contains("seed 8"), "{err}");
+    assert!(
+        err.contains("--seed 8") && err.contains("study.seed = 7"),
+        "{err}"
+    );
     let err = fails(&[
         "evolve",
         "--behaviour",
@@ -224,7 +261,28 @@ fn resume_refuses_a_folder_of_another_run() {
         "2",
         "--resume",
     ]);
-    assert!(err.contains("config.toml differs"), "{err}");
+    assert!(
+        err.contains("--population 7") && err.contains("evolution.population = 6"),
+        "{err}"
+    );
+    // A --config that differs from the folder's: the key and both values are named.
+    let cfg = config_file(d.path(), "other.toml", "[dropper]\neval_time = 5.0\n");
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--seed",
+        "7",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+        "--resume",
+    ]);
+    assert!(
+        err.contains("dropper.eval_time = 60.0 in the folder, 5.0 now"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -294,4 +352,38 @@ fn the_saved_best_genome_scores_what_evolution_recorded() {
         .fold(f64::MIN, f64::max);
     let text = std::fs::read_to_string(out.join("best/gen-0002.genome")).unwrap();
     assert!(text.contains(&format!("fitness {best_f}")), "{text}");
+    // Re-evaluate the saved genome (replay runs the evaluation's code path) with the
+    // evaluation's key, read from the file's header.
+    let individual = text
+        .split("individual ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .expect("individual in header")
+        .to_string();
+    let page = d.path().join("best.html");
+    let printed = ok(&[
+        "replay",
+        "--genome",
+        s(&out.join("best/gen-0002.genome")),
+        "--behaviour",
+        "collector",
+        "--seed",
+        "2",
+        "--run",
+        "1",
+        "--generation",
+        "2",
+        "--individual",
+        &individual,
+        "--out",
+        s(&page),
+    ]);
+    let score: f64 = printed
+        .split(": score ")
+        .nth(1)
+        .and_then(|r| r.split(';').next())
+        .expect("score printed")
+        .parse()
+        .unwrap();
+    assert_eq!(score, best_f, "{printed}");
 }

@@ -150,6 +150,7 @@ fn replayed_team_trials_score_what_post_evaluation_recorded() {
             f[1],
             "--out",
             s(&page),
+            "--force",
         ]);
         assert_eq!(
             printed_score(&out),

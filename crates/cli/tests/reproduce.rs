@@ -184,7 +184,8 @@ fn interrupted_study_resumes_without_redoing_finished_runs() {
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
     child.kill().unwrap();
-    child.wait().unwrap();
+    assert!(!child.wait().unwrap().success(), "the study was meant to be killed");
+    assert!(first.exists() && !b.join("summary.json").exists());
     let out = reproduce(&cfg, &b, &["--resume"]);
     assert!(out.contains("study of 6 runs done"), "{out}");
     assert_same_tree(&a, &b, &["timing.csv"]);

@@ -73,17 +73,21 @@ impl ConfigArgs {
     /// The setup of a run or study being resumed: its configuration comes from the
     /// folder (`folder_config`, the folder's `config.toml`); `--config`, `--seed` and
     /// `--population` must agree with it, and `--generations` too unless `extendable` (a
-    /// run may be extended). A contradiction is an error naming the keys and both values.
+    /// run may be extended, by the flag only). A contradiction is an error naming the keys
+    /// and both values. Keys a flag sets are compared only when the flag is given (the
+    /// folder may have been made with it).
     pub fn setup_resumed(&self, folder_config: &Path, extendable: bool) -> Result<Setup> {
         let (folder, text) = Config::load(folder_config)?;
-        let mut cfg = folder.clone();
+        let cfg = folder.clone();
         let mut conflicts = Vec::new();
         if let Some(p) = &self.config {
+            // Keys that flags set (and may have set when the folder was made) are compared
+            // only through the flags.
             let (mut given, _) = Config::load(p)?;
-            if extendable {
-                cfg.evolution.generations = given.evolution.generations;
-                given.evolution.generations = folder.evolution.generations;
-            }
+            given.study.seed = folder.study.seed;
+            given.study.runs = folder.study.runs;
+            given.evolution.population = folder.evolution.population;
+            given.evolution.generations = folder.evolution.generations;
             for d in experiment::config::differences(&folder, &given) {
                 conflicts.push(format!("--config {}: {d}", p.display()));
             }
