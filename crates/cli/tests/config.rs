@@ -215,3 +215,94 @@ fn printed_default_config_is_complete_and_loads() {
     ]);
     assert_same_tree(&a, &b, &["timing.csv"]);
 }
+
+/// Runs `evolve` (or the given command) with `args`; checks one error line and nothing
+/// written, returns stderr.
+fn refused(args: &[&str]) -> String {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    let mut v = args.to_vec();
+    v.extend_from_slice(&["--out", s(&out)]);
+    let err = fails(&v);
+    assert!(!out.exists(), "nothing may be written on bad input: {v:?}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one error line, got: {err}");
+    err
+}
+
+#[test]
+fn sizes_and_counts_are_limited_before_anything_is_allocated_or_written() {
+    let ev = ["evolve", "--behaviour", "dropper"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--population", "1000000000000"], "--population 1000000000000: must be in 2..=100000"),
+        (vec!["--population", "10000000"], "--population 10000000: must be in 2..=100000"),
+        (vec!["--generations", "0"], "--generations 0: must be in 1..=1000000"),
+        (vec!["--generations", "100000000"], "--generations 100000000: must be in 1..=1000000"),
+        (vec!["--threads", "100000"], "--threads 100000: must be in 0..=1024"),
+    ];
+    for (extra, want) in &cases {
+        let err = refused(&[&ev[..], &extra[..]].concat());
+        assert!(err.contains(want), "{extra:?}: {err}");
+    }
+    let err = refused(&["reproduce", "--runs", "1000000000000"]);
+    assert!(err.contains("--runs 1000000000000: must be in 1..=10000"), "{err}");
+    let err = refused(&["reproduce", "--threads", "100000"]);
+    assert!(err.contains("--threads 100000"), "{err}");
+    // In the file: control steps per evaluation, objects, trials, hidden units, runs.
+    for (text, want) in [
+        ("[robot]\ncontrol_period = 1e-300\n", "control steps; at most 10000000"),
+        ("[dropper]\neval_time = 1e15\n", "line 2: dropper.eval_time: 1000000000000000.0 s"),
+        ("[posteval]\ntime = 1e12\n", "posteval.time"),
+        ("[dropper]\nobjects = 100000\n", "dropper.objects: must be in 0..=1000"),
+        ("[posteval]\ntrials = 1000000000\n", "posteval.trials: must be in 1..=100000"),
+        ("[posteval]\nselection_trials = 0\n", "posteval.selection_trials: must be in 1..=100000"),
+        ("[controller]\nhidden = 100000\n", "controller.hidden: must be in 1..=1024"),
+        ("[study]\nruns = 100000\n", "line 2: study.runs: must be in 1..=10000"),
+    ] {
+        let err = evolve_with(text);
+        assert!(err.contains(want), "{text:?}: {err}");
+    }
+}
+
+#[test]
+fn a_bad_flag_value_is_blamed_on_the_flag_not_the_file() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "p20.toml", "[evolution]\npopulation = 20\n");
+    let err = refused(&["evolve", "--behaviour", "dropper", "--config", s(&cfg), "--population", "1"]);
+    assert!(err.starts_with("error: --population 1: must be in 2..=100000, got 1"), "{err}");
+    assert!(!err.contains("p20.toml"), "{err}");
+    // The file's own bad value is still the file's.
+    let err = evolve_with("[evolution]\npopulation = 1\n");
+    assert!(err.contains("bad.toml, line 2"), "{err}");
+}
+
+#[test]
+fn a_dotted_top_level_key_keeps_its_line_number() {
+    let err = evolve_with("# comment\nevolution.population = 1\n");
+    assert!(err.contains("bad.toml, line 2: evolution.population"), "{err}");
+}
+
+#[test]
+fn a_partial_behaviour_section_keeps_the_defaults_of_its_missing_keys() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "part.toml", "[dropper]\neval_time = 5.0\n");
+    let out = d.path().join("run");
+    ok(&[
+        "evolve", "--behaviour", "dropper", "--config", s(&cfg), "--population", "4",
+        "--generations", "1", "--threads", "1", "--out", s(&out),
+    ]);
+    let resolved = std::fs::read_to_string(out.join("config.toml")).unwrap();
+    let dropper = resolved
+        .split("[dropper]\n")
+        .nth(1)
+        .and_then(|r| r.split("\n\n").next())
+        .unwrap();
+    // eval_time from the file, the rest the dropper's own defaults (not another
+    // behaviour's).
+    assert_eq!(
+        dropper,
+        "eval_time = 5.0\nrobot_start = [\"source\"]\nobjects = 7\nobject_start = \"source\"\nfitness_area = \"cache\""
+    );
+    // A misspelled key in a partial section is still refused.
+    let err = evolve_with("[dropper]\neval_tme = 5.0\n");
+    assert!(err.contains("eval_tme"), "{err}");
+}

@@ -397,7 +397,7 @@ impl Config {
                 Err(invalid(
                     key,
                     format!(
-                        "{seconds} s at robot.control_period = {} s is {steps:.3e} control steps; at most {} are allowed per evaluation",
+                        "{seconds:?} s at robot.control_period = {:?} s is {steps:.3e} control steps; at most {} are allowed per evaluation",
                         world.robot().control_period,
                         limits::STEPS
                     ),
