@@ -4,6 +4,7 @@
 mod bench;
 mod cluster;
 mod cmd;
+mod interrupt;
 mod progress;
 
 use std::process::ExitCode;
@@ -42,7 +43,10 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let result = match Cli::parse().command {
+    let cli = Cli::parse();
+    let args: Vec<String> = std::env::args().collect();
+    interrupt::install(interrupt::resume_command(&args));
+    let result = match cli.command {
         Command::Evolve(a) => cmd::evolve::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),

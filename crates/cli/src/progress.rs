@@ -1,7 +1,27 @@
 //! Progress bars on stderr (indicatif hides them when stderr is not a terminal).
 
+use std::sync::Mutex;
+
 use evo::GenerationStats;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
+
+/// Every bar made, so an interrupted process can clear them ([`clear_all`]).
+static BARS: Mutex<Vec<ProgressBar>> = Mutex::new(Vec::new());
+
+fn register(bar: &ProgressBar) {
+    if let Ok(mut bars) = BARS.lock() {
+        bars.push(bar.clone());
+    }
+}
+
+/// Clears every bar from the terminal (on SIGINT/SIGTERM, before the last message).
+pub fn clear_all() {
+    if let Ok(bars) = BARS.lock() {
+        for b in bars.iter() {
+            b.finish_and_clear();
+        }
+    }
+}
 
 /// A bar over the generations of one run.
 pub struct GenerationBar {
@@ -37,6 +57,7 @@ impl GenerationBar {
             .progress_chars("=> "),
         );
         bar.set_prefix(label.into());
+        register(&bar);
         GenerationBar { bar, overall: None }
     }
 
@@ -78,6 +99,7 @@ impl StudyBar {
                 .progress_chars("=> "),
         );
         bar.set_prefix("study");
+        register(&bar);
         StudyBar { bar }
     }
 

@@ -16,7 +16,8 @@
 use std::fs;
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::OnceLock;
 
 /// Exit code of a process stopped by `ATTA_FAILPOINT`.
@@ -109,6 +110,54 @@ fn sync(f: &fs::File, data_only: bool) -> std::io::Result<()> {
     }
 }
 
+static IN_FLIGHT: AtomicU64 = AtomicU64::new(0);
+static STOPPING: AtomicBool = AtomicBool::new(false);
+thread_local! {
+    static DEPTH: Cell<u32> = const { Cell::new(0) };
+}
+
+/// A file operation in flight (see [`stop_writes`]).
+struct InFlight;
+
+/// Marks a file operation as in flight; once [`stop_writes`] was called, a new (not
+/// nested) operation waits forever instead (the process is about to exit).
+fn in_flight() -> InFlight {
+    if DEPTH.get() == 0 {
+        loop {
+            IN_FLIGHT.fetch_add(1, Ordering::SeqCst);
+            if !STOPPING.load(Ordering::SeqCst) {
+                break;
+            }
+            IN_FLIGHT.fetch_sub(1, Ordering::SeqCst);
+            loop {
+                std::thread::park();
+            }
+        }
+    }
+    DEPTH.set(DEPTH.get() + 1);
+    InFlight
+}
+
+impl Drop for InFlight {
+    fn drop(&mut self) {
+        DEPTH.set(DEPTH.get() - 1);
+        if DEPTH.get() == 0 {
+            IN_FLIGHT.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+}
+
+/// Lets the file operations in flight (a whole atomic write, append, …) finish and holds
+/// back any new one, so the process can exit on a signal without leaving a half-done
+/// operation. Returns once none is in flight (or after `patience`).
+pub fn stop_writes(patience: std::time::Duration) {
+    STOPPING.store(true, Ordering::SeqCst);
+    let start = std::time::Instant::now();
+    while IN_FLIGHT.load(Ordering::SeqCst) > 0 && start.elapsed() < patience {
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+}
+
 /// Temporary name used while writing `path`.
 fn temp_path(path: &Path) -> PathBuf {
     let name = path
@@ -125,6 +174,7 @@ pub fn is_temp_name(name: &str) -> bool {
 
 /// Flushes a folder's entries (new names, renames) to disk.
 pub fn sync_dir(dir: &Path) -> Result<(), FileError> {
+    let _op = in_flight();
     let dir = if dir.as_os_str().is_empty() {
         Path::new(".")
     } else {
@@ -138,6 +188,7 @@ pub fn sync_dir(dir: &Path) -> Result<(), FileError> {
 
 /// Creates `dir` (and missing parents) if needed, durably.
 pub fn ensure_dir(dir: &Path) -> Result<(), FileError> {
+    let _op = in_flight();
     if dir.as_os_str().is_empty() || dir.is_dir() {
         return Ok(());
     }
@@ -157,6 +208,7 @@ pub fn ensure_dir(dir: &Path) -> Result<(), FileError> {
 /// of the folder. A crash, kill or power loss at any moment leaves either the old or the
 /// new complete file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let _op = in_flight();
     let parent = path.parent().unwrap_or(Path::new(""));
     ensure_dir(parent)?;
     let tmp = temp_path(path);
@@ -173,6 +225,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 
 /// Renames a complete, synced temporary file `tmp` over `path` and syncs the folder.
 pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
+    let _op = in_flight();
     failpoint();
     fs::rename(tmp, path).map_err(|e| FileError::new("cannot rename into place", path, e))?;
     sync_dir(path.parent().unwrap_or(Path::new("")))
@@ -181,6 +234,7 @@ pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
 /// Flushes an existing file's content to disk (for files written by other libraries
 /// before [`rename_into_place`]).
 pub fn sync_file(path: &Path) -> Result<(), FileError> {
+    let _op = in_flight();
     failpoint();
     fs::File::open(path)
         .and_then(|f| sync(&f, false))
@@ -198,6 +252,7 @@ pub fn pretty_json<T: serde::Serialize>(v: &T) -> Vec<u8> {
 /// not atomic: a file grown this way is trusted only up to the length a checkpoint
 /// sealed (see [`Seal`]), or is a log that may differ between reruns (timings).
 pub fn append(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
+    let _op = in_flight();
     let new = !path.exists();
     failpoint();
     let mut f = fs::OpenOptions::new()
@@ -218,6 +273,7 @@ pub fn append(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 
 /// Cuts `path` to its first `len` bytes, durably.
 pub fn truncate(path: &Path, len: u64) -> Result<(), FileError> {
+    let _op = in_flight();
     failpoint();
     let f = fs::OpenOptions::new()
         .write(true)
@@ -230,6 +286,7 @@ pub fn truncate(path: &Path, len: u64) -> Result<(), FileError> {
 
 /// Removes a file (missing is fine).
 pub fn remove_file(path: &Path) -> Result<(), FileError> {
+    let _op = in_flight();
     failpoint();
     match fs::remove_file(path) {
         Ok(()) => Ok(()),
@@ -289,6 +346,7 @@ impl FolderLock {
     /// Locks `dir` (created if missing) or fails with [`FolderError::Busy`] naming the
     /// holder.
     pub fn acquire(dir: &Path) -> Result<FolderLock, FolderError> {
+        let _op = in_flight();
         use std::os::unix::fs::MetadataExt;
         ensure_dir(dir)?;
         let path = dir.join(LOCK_FILE);
@@ -345,6 +403,7 @@ impl FolderLock {
 
 impl Drop for FolderLock {
     fn drop(&mut self) {
+        let _op = in_flight();
         // Remove the name while still holding the lock, then release it by closing.
         failpoint();
         let _ = fs::remove_file(&self.path);
@@ -361,6 +420,7 @@ pub fn replace_folder(
     dir: &Path,
     is_atta: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), FolderError> {
+    let _op = in_flight();
     if !dir.exists() {
         return Ok(());
     }
