@@ -49,8 +49,7 @@ pub fn resume_command(args: &[String]) -> Option<String> {
 /// `a` quoted for a POSIX shell when it needs to be.
 fn shell_quote(a: &str) -> String {
     if !a.is_empty()
-        && a
-            .chars()
+        && a.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
     {
         a.to_string()

@@ -57,14 +57,28 @@ fn a_folder_killed_before_its_manifest_counts_as_empty() {
     std::fs::create_dir_all(&st).unwrap();
     std::fs::write(st.join("config.toml"), "garbage from a killed start").unwrap();
     let scfg = config_file(d.path(), "study.toml", &tiny_config(1, 5.0));
-    ok(&["reproduce", "--config", s(&scfg), "--runs", "1", "--threads", "1", "--out", s(&st), "--resume"]);
+    ok(&[
+        "reproduce",
+        "--config",
+        s(&scfg),
+        "--runs",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        s(&st),
+        "--resume",
+    ]);
     assert!(st.join("summary.json").is_file());
     // A folder with other files and no manifest is not taken for a run.
     let other = d.path().join("other");
     std::fs::create_dir_all(&other).unwrap();
     std::fs::write(other.join("notes.txt"), "mine").unwrap();
     let err = fails(&evolve_args(&cfg, &other, &["--resume"]));
-    assert!(err.contains("not an atta run folder") && err.contains("notes.txt"), "{err}");
+    assert!(
+        err.contains("not an atta run folder") && err.contains("notes.txt"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -73,8 +87,19 @@ fn a_second_writer_is_refused_naming_the_holder() {
     let out = d.path().join("run");
     let mut child = atta()
         .args([
-            "evolve", "--behaviour", "generalist", "--seed", "3", "--population", "4",
-            "--generations", "100000", "--threads", "1", "--out", s(&out),
+            "evolve",
+            "--behaviour",
+            "generalist",
+            "--seed",
+            "3",
+            "--population",
+            "4",
+            "--generations",
+            "100000",
+            "--threads",
+            "1",
+            "--out",
+            s(&out),
         ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
@@ -89,23 +114,56 @@ fn a_second_writer_is_refused_naming_the_holder() {
         std::thread::sleep(std::time::Duration::from_millis(1));
     }
     let err = fails(&[
-        "evolve", "--behaviour", "generalist", "--seed", "3", "--population", "4",
-        "--generations", "100000", "--threads", "1", "--out", s(&out), "--resume",
+        "evolve",
+        "--behaviour",
+        "generalist",
+        "--seed",
+        "3",
+        "--population",
+        "4",
+        "--generations",
+        "100000",
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+        "--resume",
     ]);
     child.kill().unwrap();
     let status = child.wait().unwrap();
-    assert!(!status.success(), "the first writer was meant to be still running");
-    assert!(err.contains("in use by another atta process") && err.contains(&holder), "{err}");
+    assert!(
+        !status.success(),
+        "the first writer was meant to be still running"
+    );
+    assert!(
+        err.contains("in use by another atta process") && err.contains(&holder),
+        "{err}"
+    );
     // The killed holder left its lock file, but the kernel released the lock: the next
     // writer gets in (here it stops at once: asking for 1 generation finishes the run or
     // finds more done already).
     let o = run(&[
-        "evolve", "--behaviour", "generalist", "--seed", "3", "--population", "4",
-        "--generations", "1", "--threads", "1", "--out", s(&out), "--resume",
+        "evolve",
+        "--behaviour",
+        "generalist",
+        "--seed",
+        "3",
+        "--population",
+        "4",
+        "--generations",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+        "--resume",
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("in use"), "{err}");
-    assert!(o.status.success() || err.contains("more than the 1 asked for"), "{err}");
+    assert!(
+        o.status.success() || err.contains("more than the 1 asked for"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -131,9 +189,16 @@ fn resume_checks_what_the_checkpoint_committed() {
     assert!(err.contains("gen-0000.genome"), "{err}");
     // A valid genome of another generation put in its place: the seal tells.
     let r = copy("swapped");
-    std::fs::copy(r.join("best/gen-0002.genome"), r.join("best/gen-0000.genome")).unwrap();
+    std::fs::copy(
+        r.join("best/gen-0002.genome"),
+        r.join("best/gen-0000.genome"),
+    )
+    .unwrap();
     let err = fails(&evolve_args(&cfg, &r, &["--resume"]));
-    assert!(err.contains("not the files checkpoint.json committed"), "{err}");
+    assert!(
+        err.contains("not the files checkpoint.json committed"),
+        "{err}"
+    );
     // generations.csv edited: refused.
     let r = copy("edited");
     let text = std::fs::read_to_string(r.join("generations.csv")).unwrap();
@@ -165,11 +230,18 @@ fn stopping_early_after_a_kill_leaves_exactly_the_files_of_a_clean_run() {
     // row and its population.json are there, the checkpoint is generation 2's.
     let k = d.path().join("killed");
     ok(&evolve_args(&cfg, &k, &[]));
-    std::fs::copy(four.join("best/gen-0003.genome"), k.join("best/gen-0003.genome")).unwrap();
+    std::fs::copy(
+        four.join("best/gen-0003.genome"),
+        k.join("best/gen-0003.genome"),
+    )
+    .unwrap();
     std::fs::copy(four.join("population.json"), k.join("population.json")).unwrap();
     let rows = std::fs::read_to_string(four.join("generations.csv")).unwrap();
     let last = rows.lines().last().unwrap();
-    let mut f = std::fs::OpenOptions::new().append(true).open(k.join("generations.csv")).unwrap();
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(k.join("generations.csv"))
+        .unwrap();
     std::io::Write::write_all(&mut f, format!("{last}\n").as_bytes()).unwrap();
     drop(f);
     // Resume with exactly the generations done.
@@ -186,14 +258,29 @@ fn force_deletes_only_atta_folders() {
     std::fs::create_dir_all(&thesis).unwrap();
     std::fs::write(thesis.join("chapter1.tex"), "\\chapter{One}").unwrap();
     let err = fails(&evolve_args(&cfg, &thesis, &["--force"]));
-    assert!(err.contains("not an atta run or study folder") && err.contains("chapter1.tex"), "{err}");
-    assert_eq!(std::fs::read_to_string(thesis.join("chapter1.tex")).unwrap(), "\\chapter{One}");
+    assert!(
+        err.contains("not an atta run or study folder") && err.contains("chapter1.tex"),
+        "{err}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(thesis.join("chapter1.tex")).unwrap(),
+        "\\chapter{One}"
+    );
     // `--out .. --force` from inside a run folder: the parent is not an atta folder.
     let run = d.path().join("run");
     ok(&evolve_args(&cfg, &run, &[]));
     let o = atta()
         .current_dir(&run)
-        .args(["evolve", "--behaviour", "dropper", "--config", s(&cfg), "--out", "..", "--force"])
+        .args([
+            "evolve",
+            "--behaviour",
+            "dropper",
+            "--config",
+            s(&cfg),
+            "--out",
+            "..",
+            "--force",
+        ])
         .output()
         .unwrap();
     assert!(!o.status.success());
@@ -221,8 +308,15 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
     let genome = run.join("best/gen-0000.genome");
     let replay = |out: &Path, extra: &[&str]| {
         let mut v = vec![
-            "replay", "--genome", s(&genome), "--behaviour", "dropper", "--config", s(&cfg),
-            "--out", s(out),
+            "replay",
+            "--genome",
+            s(&genome),
+            "--behaviour",
+            "dropper",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(out),
         ];
         v.extend_from_slice(extra);
         run_atta(&v)
@@ -230,7 +324,10 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
     // Onto a run's config.toml: refused, the file unchanged.
     let before = std::fs::read(run.join("config.toml")).unwrap();
     let (okay, err) = replay(&run.join("config.toml"), &[]);
-    assert!(!okay && err.contains("exists") && err.contains("--force"), "{err}");
+    assert!(
+        !okay && err.contains("exists") && err.contains("--force"),
+        "{err}"
+    );
     assert_eq!(std::fs::read(run.join("config.toml")).unwrap(), before);
     // A folder: refused even with --force.
     let (okay, err) = replay(&run, &["--force"]);
@@ -244,26 +341,63 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
     // heatmap: the same refusals.
     let st = d.path().join("st");
     let scfg = config_file(d.path(), "study.toml", &tiny_config(1, 5.0));
-    ok(&["reproduce", "--config", s(&scfg), "--runs", "1", "--threads", "1", "--out", s(&st)]);
+    ok(&[
+        "reproduce",
+        "--config",
+        s(&scfg),
+        "--runs",
+        "1",
+        "--threads",
+        "1",
+        "--out",
+        s(&st),
+    ]);
     let summary = st.join("summary.md");
     let before = std::fs::read(&summary).unwrap();
-    let err = fails(&["heatmap", "--study", s(&st), "--team", "G1", "--out", s(&summary)]);
+    let err = fails(&[
+        "heatmap",
+        "--study",
+        s(&st),
+        "--team",
+        "G1",
+        "--out",
+        s(&summary),
+    ]);
     assert!(err.contains("exists"), "{err}");
     assert_eq!(std::fs::read(&summary).unwrap(), before);
-    let err = fails(&["heatmap", "--study", s(&st), "--team", "G1", "--out", s(&st)]);
+    let err = fails(&[
+        "heatmap",
+        "--study",
+        s(&st),
+        "--team",
+        "G1",
+        "--out",
+        s(&st),
+    ]);
     assert!(err.contains("is a folder"), "{err}");
 }
 
 fn run_atta(args: &[&str]) -> (bool, String) {
     let o = run(args);
-    (o.status.success(), String::from_utf8_lossy(&o.stderr).into_owned())
+    (
+        o.status.success(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }
 
 #[test]
 fn a_resumed_run_keeps_its_configuration_and_names_contradicting_flags() {
     let d = tempfile::tempdir().unwrap();
     let out = d.path().join("run");
-    let base = ["evolve", "--behaviour", "dropper", "--threads", "1", "--out", s(&out)];
+    let base = [
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--threads",
+        "1",
+        "--out",
+        s(&out),
+    ];
     let with = |extra: &[&'static str]| [&base[..], extra].concat();
     ok(&with(&["--population", "4", "--generations", "2"]));
     // --population that contradicts the folder: named, with both values.
@@ -282,16 +416,44 @@ fn a_resumed_run_keeps_its_configuration_and_names_contradicting_flags() {
     let st = d.path().join("st");
     let scfg = config_file(d.path(), "study.toml", &tiny_config(1, 5.0));
     let study = |extra: &[&'static str]| {
-        [&["reproduce", "--config", s(&scfg), "--threads", "1", "--out", s(&st)][..], extra].concat()
+        [
+            &[
+                "reproduce",
+                "--config",
+                s(&scfg),
+                "--threads",
+                "1",
+                "--out",
+                s(&st),
+            ][..],
+            extra,
+        ]
+        .concat()
     };
     ok(&study(&["--runs", "1"]));
     let err = fails(&study(&["--resume", "--runs", "2"]));
-    assert!(err.contains("--runs 2") && err.contains("study.runs = 1"), "{err}");
+    assert!(
+        err.contains("--runs 2") && err.contains("study.runs = 1"),
+        "{err}"
+    );
     let err = fails(&study(&["--resume", "--seed", "9"]));
-    assert!(err.contains("--seed 9") && err.contains("study.seed = 1"), "{err}");
+    assert!(
+        err.contains("--seed 9") && err.contains("study.seed = 1"),
+        "{err}"
+    );
     let other = config_file(d.path(), "other.toml", &tiny_config(1, 6.0));
-    let err = fails(&["reproduce", "--config", s(&other), "--out", s(&st), "--resume"]);
-    assert!(err.contains("posteval.time = 5.0 in the folder, 6.0 now"), "{err}");
+    let err = fails(&[
+        "reproduce",
+        "--config",
+        s(&other),
+        "--out",
+        s(&st),
+        "--resume",
+    ]);
+    assert!(
+        err.contains("posteval.time = 5.0 in the folder, 6.0 now"),
+        "{err}"
+    );
     ok(&study(&["--resume"]));
 }
 
@@ -301,10 +463,33 @@ fn a_finished_study_checks_its_runs_before_post_evaluating_them() {
     let scfg = config_file(d.path(), "study.toml", &tiny_config(1, 5.0));
     let make = |name: &str, seed: &str| {
         let st = d.path().join(name);
-        ok(&["reproduce", "--config", s(&scfg), "--runs", "1", "--seed", seed, "--threads", "1", "--out", s(&st)]);
+        ok(&[
+            "reproduce",
+            "--config",
+            s(&scfg),
+            "--runs",
+            "1",
+            "--seed",
+            seed,
+            "--threads",
+            "1",
+            "--out",
+            s(&st),
+        ]);
         st
     };
-    let resume = |st: &Path| fails(&["reproduce", "--config", s(&scfg), "--out", s(st), "--resume", "--threads", "1"]);
+    let resume = |st: &Path| {
+        fails(&[
+            "reproduce",
+            "--config",
+            s(&scfg),
+            "--out",
+            s(st),
+            "--resume",
+            "--threads",
+            "1",
+        ])
+    };
     let (a, b) = (make("a", "1"), make("b", "2"));
     let run = |st: &Path| st.join("evolution/dropper/run-1");
     // A run of another seed copied in.
@@ -313,14 +498,21 @@ fn a_finished_study_checks_its_runs_before_post_evaluating_them() {
     let err = resume(&a);
     assert!(err.contains("seed 2") && err.contains("seed 1"), "{err}");
     // A run's manifest.json or config.toml deleted or garbled.
-    for (file, text) in [("manifest.json", None), ("config.toml", None), ("config.toml", Some("[evolution]\npopulation = 5\n"))] {
+    for (file, text) in [
+        ("manifest.json", None),
+        ("config.toml", None),
+        ("config.toml", Some("[evolution]\npopulation = 5\n")),
+    ] {
         let st = make("c", "1");
         match text {
             None => std::fs::remove_file(run(&st).join(file)).unwrap(),
             Some(t) => std::fs::write(run(&st).join(file), t).unwrap(),
         }
         let err = resume(&st);
-        assert!(err.contains(file) || err.contains("not a finished run") || err.contains("differs"), "{file}: {err}");
+        assert!(
+            err.contains(file) || err.contains("not a finished run") || err.contains("differs"),
+            "{file}: {err}"
+        );
         let err = fails(&["posteval", "--study", s(&st), "--force"]);
         assert!(err.contains("run-1"), "{err}");
         std::fs::remove_dir_all(&st).unwrap();

@@ -152,5 +152,8 @@ selection_trials = 1
     );
     eprintln!("reproduce: {study_points} kill points");
     // Three runs of 2 generations, post-evaluation, summary and figures.
-    assert!(study_points >= 220, "reproduce: only {study_points} kill points");
+    assert!(
+        study_points >= 220,
+        "reproduce: only {study_points} kill points"
+    );
 }

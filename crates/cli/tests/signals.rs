@@ -9,8 +9,19 @@ use std::path::Path;
 fn interrupt(out: &Path, signal: &str) -> (i32, String) {
     let mut child = atta()
         .args([
-            "evolve", "--behaviour", "dropper", "--seed", "4", "--population", "8",
-            "--generations", "400", "--threads", "1", "--out", s(out),
+            "evolve",
+            "--behaviour",
+            "dropper",
+            "--seed",
+            "4",
+            "--population",
+            "8",
+            "--generations",
+            "400",
+            "--threads",
+            "1",
+            "--out",
+            s(out),
         ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::piped())
@@ -46,9 +57,16 @@ fn sigint_and_sigterm_stop_cleanly_and_say_how_to_continue() {
             .lines()
             .find_map(|l| l.strip_prefix("interrupted; continue with: "))
             .unwrap_or_else(|| panic!("no resume hint: {err}"));
-        assert!(cmd.starts_with("atta evolve ") && cmd.ends_with(" --resume"), "{cmd}");
+        assert!(
+            cmd.starts_with("atta evolve ") && cmd.ends_with(" --resume"),
+            "{cmd}"
+        );
         assert!(!out.join("summary.json").exists());
-        let done = std::fs::read_to_string(out.join("generations.csv")).unwrap().lines().count() - 1;
+        let done = std::fs::read_to_string(out.join("generations.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            - 1;
         assert!(done < 400, "{signal}: the run was not interrupted");
         // No temporary file is left by the interrupted write.
         let leftovers: Vec<_> = tree(&out, &[])
@@ -64,8 +82,19 @@ fn sigint_and_sigterm_stop_cleanly_and_say_how_to_continue() {
         ok(&args);
         let clean = d.path().join(format!("clean{signal}"));
         ok(&[
-            "evolve", "--behaviour", "dropper", "--seed", "4", "--population", "8",
-            "--generations", &shorter, "--threads", "1", "--out", s(&clean),
+            "evolve",
+            "--behaviour",
+            "dropper",
+            "--seed",
+            "4",
+            "--population",
+            "8",
+            "--generations",
+            &shorter,
+            "--threads",
+            "1",
+            "--out",
+            s(&clean),
         ]);
         assert_same_tree(&out, &clean, &["timing.csv"]);
     }

@@ -52,9 +52,9 @@ pub const FNV1A_START: u64 = 0xcbf2_9ce4_8422_2325;
 /// Continues an FNV-1a hash `h` with more bytes: `fnv1a_extend(fnv1a(a), b) == fnv1a(a ++ b)`
 /// (for files that grow by appending).
 pub fn fnv1a_extend(h: u64, bytes: impl IntoIterator<Item = u8>) -> u64 {
-    bytes.into_iter().fold(h, |h, b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    bytes
+        .into_iter()
+        .fold(h, |h, b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
 }
 
 /// A ChaCha8 RNG for the stream (`purpose`, `indices`) under `master`.

@@ -181,7 +181,10 @@ pub struct Config {
     #[serde(default)]
     pub study: StudyParams,
     /// `[generalist]`.
-    #[serde(default = "generalist_default", deserialize_with = "generalist_section")]
+    #[serde(
+        default = "generalist_default",
+        deserialize_with = "generalist_section"
+    )]
     pub generalist: BehaviourParams,
     /// `[dropper]`.
     #[serde(default = "dropper_default", deserialize_with = "dropper_section")]
@@ -492,7 +495,11 @@ impl Config {
         }
         check_steps("posteval.time", p.time)?;
         within("posteval.trials", p.trials, limits::TRIALS)?;
-        within("posteval.selection_trials", p.selection_trials, limits::TRIALS)?;
+        within(
+            "posteval.selection_trials",
+            p.selection_trials,
+            limits::TRIALS,
+        )?;
         within("posteval.objects", p.objects, limits::OBJECTS)?;
         let probe = crate::post_eval::TeamStart::probe(&world, p.objects);
         if let Err(err) = probe {

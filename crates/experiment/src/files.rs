@@ -13,10 +13,10 @@
 //! to interrupt runs and studies at every file operation in turn, with `ATTA_NO_FSYNC=1`
 //! (fsyncs still count as operations but are skipped: they matter only on a power loss).
 
+use std::cell::Cell;
 use std::fs;
 use std::io::{Read, Seek, Write};
 use std::path::{Path, PathBuf};
-use std::cell::Cell;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::OnceLock;
 
@@ -572,8 +572,14 @@ mod tests {
         fs::create_dir_all(&thesis).unwrap();
         fs::write(thesis.join("chapter1.tex"), b"\\chapter{One}").unwrap();
         let err = replace_folder(&thesis, |_| Err("no manifest.json".into())).unwrap_err();
-        assert!(err.to_string().contains("not an atta run or study folder"), "{err}");
-        assert_eq!(fs::read(thesis.join("chapter1.tex")).unwrap(), b"\\chapter{One}");
+        assert!(
+            err.to_string().contains("not an atta run or study folder"),
+            "{err}"
+        );
+        assert_eq!(
+            fs::read(thesis.join("chapter1.tex")).unwrap(),
+            b"\\chapter{One}"
+        );
         replace_folder(&thesis, |_| Ok(())).unwrap();
         assert!(!thesis.exists());
         assert!(entries(d.path()).is_empty(), "{:?}", entries(d.path()));

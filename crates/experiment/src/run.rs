@@ -76,7 +76,9 @@ pub enum RunError {
     #[error(transparent)]
     Folder(#[from] FolderError),
     /// `--resume` on a folder that holds files but no run.
-    #[error("cannot resume {dir}: it is not an atta run folder (no manifest.json; it holds {found})")]
+    #[error(
+        "cannot resume {dir}: it is not an atta run folder (no manifest.json; it holds {found})"
+    )]
     NotARun {
         /// The folder.
         dir: PathBuf,
@@ -384,7 +386,10 @@ fn check_committed(dir: &Path, setup: &Setup, c: Checkpoint) -> Result<Committed
         || c.population.iter().any(|g| g.len() != len)
         || c.evaluated.generation + 1 != c.next_generation
         || c.evaluated.individuals.len() != setup.ea.population
-        || c.evaluated.individuals.iter().any(|i| i.genome.len() != len)
+        || c.evaluated
+            .individuals
+            .iter()
+            .any(|i| i.genome.len() != len)
     {
         return Err(RunError::BadCheckpoint {
             path: cp_path,
@@ -697,10 +702,7 @@ impl<'a> RunState<'a> {
         }
         let timing = dir.join("timing.csv");
         if !timing.exists() {
-            files::append(
-                &timing,
-                b"generation,wall_s,evaluations,threads,host\n",
-            )?;
+            files::append(&timing, b"generation,wall_s,evaluations,threads,host\n")?;
         }
         write_if_changed(&dir.join("manifest.json"), &man)?;
         Ok(RunState {

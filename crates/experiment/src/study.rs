@@ -110,8 +110,8 @@ pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<FolderLock, St
             return Err(StudyError::NotEmpty(dir.into()));
         }
         let path = dir.join("config.toml");
-        let found = std::fs::read_to_string(&path)
-            .map_err(|e| FileError::new("cannot read", &path, e))?;
+        let found =
+            std::fs::read_to_string(&path).map_err(|e| FileError::new("cannot read", &path, e))?;
         let found = Config::from_toml(&found, &path.display().to_string())?;
         let diffs = crate::config::differences(&found, &setup.config);
         if !diffs.is_empty() {

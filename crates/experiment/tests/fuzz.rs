@@ -16,15 +16,42 @@ use sim::Role;
 
 /// Interesting tokens to splice in.
 const TOKENS: &[&str] = &[
-    "0", "-1", "1e308", "-1e308", "1e-300", "nan", "inf", "18446744073709551616", "\"", "[",
-    "]", "{", "}", "=", ",", ".", "\n", "[dropper]\n", "eval_time = ", "population = ",
-    "\u{0}", "é", "null", "true", "\"next_generation\": ", "99999999999",
+    "0",
+    "-1",
+    "1e308",
+    "-1e308",
+    "1e-300",
+    "nan",
+    "inf",
+    "18446744073709551616",
+    "\"",
+    "[",
+    "]",
+    "{",
+    "}",
+    "=",
+    ",",
+    ".",
+    "\n",
+    "[dropper]\n",
+    "eval_time = ",
+    "population = ",
+    "\u{0}",
+    "é",
+    "null",
+    "true",
+    "\"next_generation\": ",
+    "99999999999",
 ];
 
 fn mutate(rng: &mut ChaCha8Rng, seed: &[u8]) -> Vec<u8> {
     let mut b = seed.to_vec();
     for _ in 0..rng.random_range(1..6) {
-        let at = if b.is_empty() { 0 } else { rng.random_range(0..b.len()) };
+        let at = if b.is_empty() {
+            0
+        } else {
+            rng.random_range(0..b.len())
+        };
         match rng.random_range(0..6) {
             0 if !b.is_empty() => b[at] ^= 1 << rng.random_range(0..8),
             1 => b.insert(at, rng.next_u64() as u8),
@@ -133,7 +160,10 @@ fn the_checkpoint_and_manifest_readers_never_panic() {
             }
         });
         std::fs::write(&path, &valid).unwrap();
-        assert!(refused > iterations / 2, "{name}: only {refused} mutations refused");
+        assert!(
+            refused > iterations / 2,
+            "{name}: only {refused} mutations refused"
+        );
     }
     // The untouched folder still checks out.
     assert!(run::verify(&dir, &setup, &spec()).is_ok());

@@ -85,7 +85,11 @@ fn check(w: &World) -> Result<(), TestCaseError> {
             // Robot–object pairs and pairs with a held object get the solver's bound.
             let robot_object = (ar - br).abs() > 1e-12;
             let held_object = ar == ro && br == ro && (ao.is_some() || bo.is_some());
-            let tol = if robot_object || held_object { CONTACT_BOUND } else { TOL };
+            let tol = if robot_object || held_object {
+                CONTACT_BOUND
+            } else {
+                TOL
+            };
             prop_assert!(
                 d >= ar + br - tol,
                 "overlap {} between {:?} and {:?}",
@@ -251,8 +255,11 @@ fn the_robot_object_bound_is_needed_seed_1486_overlaps_by_about_a_centimetre() {
     use rand::RngExt;
     let seed = 1486;
     let robots = 1 + (seed % 3) as usize;
-    let (mut w, mut rng) =
-        build_rng(seed, robots, &[Role::Generalist, Role::Dropper, Role::Collector]);
+    let (mut w, mut rng) = build_rng(
+        seed,
+        robots,
+        &[Role::Generalist, Role::Dropper, Role::Collector],
+    );
     let (n, hold) = (rng.random_range(1..40usize), rng.random_range(5..40usize));
     let (rr, ro) = (w.config().robot().radius, w.config().arena().object_radius);
     let mut worst = 0.0f64;
@@ -274,5 +281,8 @@ fn the_robot_object_bound_is_needed_seed_1486_overlaps_by_about_a_centimetre() {
             }
         }
     }
-    assert!(worst > 1e-3 && worst <= CONTACT_BOUND, "worst overlap {worst:e}");
+    assert!(
+        worst > 1e-3 && worst <= CONTACT_BOUND,
+        "worst overlap {worst:e}"
+    );
 }

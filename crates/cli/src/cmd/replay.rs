@@ -52,7 +52,11 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
     check_output_file(&a.out, "--out", a.force)?;
-    check_output_file(&a.out.with_extension("csv"), "--out (its trajectory CSV)", a.force)?;
+    check_output_file(
+        &a.out.with_extension("csv"),
+        "--out (its trajectory CSV)",
+        a.force,
+    )?;
     if let Some(h) = &a.heatmap {
         check_output_file(h, "--heatmap", a.force)?;
     }
