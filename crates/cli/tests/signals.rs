@@ -7,7 +7,7 @@ use common::*;
 use std::path::Path;
 
 fn interrupt(out: &Path, signal: &str) -> (i32, String) {
-    let mut child = atta()
+    let child = atta()
         .args([
             "evolve",
             "--behaviour",

@@ -123,11 +123,8 @@ struct InFlight;
 /// nested) operation waits forever instead (the process is about to exit).
 fn in_flight() -> InFlight {
     if DEPTH.get() == 0 {
-        loop {
-            IN_FLIGHT.fetch_add(1, Ordering::SeqCst);
-            if !STOPPING.load(Ordering::SeqCst) {
-                break;
-            }
+        IN_FLIGHT.fetch_add(1, Ordering::SeqCst);
+        if STOPPING.load(Ordering::SeqCst) {
             IN_FLIGHT.fetch_sub(1, Ordering::SeqCst);
             loop {
                 std::thread::park();
