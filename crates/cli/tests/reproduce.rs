@@ -217,5 +217,8 @@ fn interrupted_study_resumes_without_redoing_finished_runs() {
         s(&b),
         "--resume",
     ]);
-    assert!(err.contains("differs"), "{err}");
+    assert!(
+        err.contains("--seed 12 but the folder has study.seed = 11"),
+        "{err}"
+    );
 }

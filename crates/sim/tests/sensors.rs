@@ -305,10 +305,109 @@ fn grasp_flag_is_one_while_carrying() {
     assert_eq!(w.observe(0)[GRASP], 0.0);
     w.step(&[]);
     assert_eq!(w.observe(0)[GRASP], 1.0);
-    // Seeds differ → a different noise stream, same physics.
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-    let mut w2 = World::new(noiseless(), 2);
-    w2.place_robot(sim::Area::Nest, Role::Collector, &mut rng)
+}
+
+#[test]
+fn another_noise_seed_changes_the_readings_but_not_the_physics() {
+    // Two noisy worlds, same placement and commands, different noise seeds.
+    let make = |noise_seed: u64| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        let mut w = World::new(WorldConfig::spec_default(), noise_seed);
+        w.place_objects(sim::Area::Source, 7, &mut rng).unwrap();
+        w.place_robot(sim::Area::Source, Role::Dropper, &mut rng)
+            .unwrap();
+        w
+    };
+    let (mut a, mut b) = (make(1), make(2));
+    let mut readings_differ = 0;
+    for k in 0..300 {
+        let (ra, rb) = (a.observe(0), b.observe(0));
+        if ra.iter().zip(&rb).any(|(x, y)| x.to_bits() != y.to_bits()) {
+            readings_differ += 1;
+        }
+        // Commands that do not depend on the readings, so the physics may be compared.
+        let cmd = [sim::Command {
+            linear: 0.8,
+            angular: if k % 60 < 30 { 0.6 } else { -0.4 },
+        }];
+        a.step(&cmd);
+        b.step(&cmd);
+    }
+    assert!(
+        readings_differ > 250,
+        "only {readings_differ} of 300 readings differ"
+    );
+    assert_eq!(format!("{:?}", a.robots()), format!("{:?}", b.robots()));
+    assert_eq!(format!("{:?}", a.objects()), format!("{:?}", b.objects()));
+}
+
+#[test]
+fn light_quantisation_switches_at_45_and_135_degrees() {
+    // At y = 2 the three lights (x = −0.1, y = 0.5, 2, 3.5) pull straight towards −x, so the
+    // bearing is β = π − θ. Just inside and just outside each boundary.
+    let eps = 1e-3;
+    let q = PI / 4.0;
+    let cases = [
+        (q - eps, 0.2), // front, |β| ≤ 45°
+        (-(q - eps), 0.2),
+        (q + eps, 0.6),          // left
+        (-(q + eps), 0.4),       // right
+        (3.0 * q - eps, 0.6),    // still left
+        (-(3.0 * q - eps), 0.4), // still right
+        (3.0 * q + eps, 0.8),    // back, |β| ≥ 135°
+        (-(3.0 * q + eps), 0.8),
+    ];
+    let mut w = world();
+    for (i, (beta, _)) in cases.iter().enumerate() {
+        w.add_robot(
+            Pose {
+                x: 1.0 + 0.5 * i as f64,
+                y: 2.0,
+                theta: PI - beta,
+            },
+            Role::Dropper,
+        )
         .unwrap();
-    assert_eq!(w2.observe(0)[GRASP], 0.0);
+    }
+    for (i, (beta, code)) in cases.iter().enumerate() {
+        assert_eq!(w.observe(i)[LIGHT], *code, "β = {}°", beta.to_degrees());
+    }
+}
+
+#[test]
+fn ir_ignores_the_robots_own_held_object_and_sees_another_robots() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 7.2,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    // In the source (where a dropper picks up), just ahead of it.
+    w.add_object(7.2 - (R + RO + 0.01), 2.0).unwrap();
+    // Free, just ahead: the front rays see it.
+    assert!(w.observe(0)[IR + 3] > 0.5);
+    w.step(&[]);
+    assert_eq!(w.observe(0)[GRASP], 1.0);
+    // Held: invisible to its own robot.
+    assert_eq!(&w.observe(0)[IR..IR + 7], &[0.0; 7]);
+    // Another robot facing the held object 0.05 m from its edge sees it (a physical body).
+    let held_x = w.objects()[0].x;
+    w.add_robot(
+        Pose {
+            x: held_x - RO - 0.05 - R,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Collector,
+    )
+    .unwrap();
+    let front = w.observe(1)[IR + 3];
+    assert!(
+        (front - (-27.2f64 * 0.05).exp()).abs() < 0.02,
+        "front IR of the other robot {front}"
+    );
 }
