@@ -11,7 +11,7 @@
 //! | `generations.csv` | `generation,best,mean,median,worst,evaluations` (append-only) |
 //! | `best/gen-XXXX.genome` | best genome of each generation (text, see `evo::genome`) |
 //! | `population.json` | the last evaluated generation: genomes and fitnesses |
-//! | `checkpoint.json` | the commit record: next population, `population.json`'s content, seals of `generations.csv` and the best genomes |
+//! | `checkpoint.json` | the commit record: the last evaluated generation (`population.json`'s content; the next population is bred from it), seals of `generations.csv` and the best genomes |
 //! | `timing.csv` | wall time per generation, threads, host (differs between reruns) |
 //! | `.atta.lock` | while a process writes the folder: its lock, naming the holder |
 //!
@@ -165,20 +165,19 @@ pub struct Manifest {
 }
 
 /// `checkpoint.json`: the commit record of a run. A generation counts as done once its
-/// checkpoint is in place; the checkpoint holds what is needed to go on (the next
-/// population), what `population.json` must hold, and seals (length and hash) of the
-/// append-only `generations.csv` and of the best genome files, so a resume checks the
-/// files it trusts and drops what was written after the commit. Its size does not grow
-/// with the number of generations.
+/// checkpoint is in place; the checkpoint holds the last evaluated generation (what
+/// `population.json` must hold, and what the next population is bred from, with the
+/// generation's own random stream) and seals (length and hash) of the append-only
+/// `generations.csv` and of the best genome files, so a resume checks the files it trusts
+/// and drops what was written after the commit. Its size does not grow with the number
+/// of generations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Checkpoint {
     /// Run-folder format version.
     pub format: u32,
-    /// The generation `population` belongs to (not evaluated yet).
+    /// The generation evaluated next (= generations done).
     pub next_generation: usize,
-    /// Genomes of generation `next_generation`.
-    pub population: Vec<Genome>,
     /// Generation `next_generation - 1` as evaluated (the content of `population.json`).
     pub evaluated: PopulationFile,
     /// `generations.csv` up to the row of generation `next_generation - 1`.
@@ -377,13 +376,16 @@ struct Committed {
 
 /// Checks the folder against checkpoint `c` (read-only): the sealed prefix of
 /// `generations.csv` and every committed best genome.
-fn check_committed(dir: &Path, setup: &Setup, c: Checkpoint) -> Result<Committed, RunError> {
+fn check_committed(
+    dir: &Path,
+    setup: &Setup,
+    spec: &RunSpec,
+    c: Checkpoint,
+) -> Result<Committed, RunError> {
     let cp_path = dir.join("checkpoint.json");
     let len = setup.layout.genome_len();
     if c.format != FORMAT
         || c.next_generation == 0
-        || c.population.len() != setup.ea.population
-        || c.population.iter().any(|g| g.len() != len)
         || c.evaluated.generation + 1 != c.next_generation
         || c.evaluated.individuals.len() != setup.ea.population
         || c.evaluated
@@ -435,15 +437,40 @@ fn check_committed(dir: &Path, setup: &Setup, c: Checkpoint) -> Result<Committed
             ),
         ));
     }
+    let genomes: Vec<Genome> = c
+        .evaluated
+        .individuals
+        .iter()
+        .map(|i| i.genome.clone())
+        .collect();
+    let fitness: Vec<f64> = c.evaluated.individuals.iter().map(|i| i.fitness).collect();
+    let population = breed(setup, spec, c.evaluated.generation, &genomes, &fitness);
     Ok(Committed {
         next_generation: c.next_generation,
-        population: c.population,
+        population,
         evaluated: Some(c.evaluated),
         history,
         generations_seal: c.generations_csv,
         best_seal: c.best_genomes,
         generations_extra: bytes.len() > sealed,
     })
+}
+
+/// The population of generation `generation + 1`, bred from generation `generation`
+/// (its genomes and fitnesses) with that step's own random stream.
+fn breed(
+    setup: &Setup,
+    spec: &RunSpec,
+    generation: usize,
+    population: &[Genome],
+    fitness: &[f64],
+) -> Vec<Genome> {
+    let mut rng = seed::rng(
+        spec.seed,
+        Purpose::Breed,
+        &[role_index(spec.role), spec.run, generation as u64 + 1],
+    );
+    ea::breed(population, fitness, &setup.ea, &mut rng)
 }
 
 /// The start of a run (nothing committed yet).
@@ -570,7 +597,7 @@ pub fn verify(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, Run
             ),
         });
     }
-    let committed = check_committed(dir, setup, c)?;
+    let committed = check_committed(dir, setup, spec, c)?;
     let ppath = dir.join("population.json");
     let expected = committed.evaluated.as_ref().map(files::pretty_json);
     if std::fs::read(&ppath).ok() != expected {
@@ -661,7 +688,7 @@ impl<'a> RunState<'a> {
                     files::remove_temp_files(dir)?;
                     let cp_path = dir.join("checkpoint.json");
                     if cp_path.exists() {
-                        let c = check_committed(dir, setup, read_json(&cp_path)?)?;
+                        let c = check_committed(dir, setup, spec, read_json(&cp_path)?)?;
                         if c.next_generation > setup.ea.generations {
                             return Err(RunError::Mismatch {
                                 dir: dir.into(),
@@ -799,12 +826,7 @@ impl<'a> RunState<'a> {
         self.generations_seal.extend(row.as_bytes());
         self.best_seal.extend(best_text.as_bytes());
         self.history.push(stats.clone());
-        let mut rng = seed::rng(
-            spec.seed,
-            Purpose::Breed,
-            &[role_index(spec.role), spec.run, generation as u64 + 1],
-        );
-        let next = ea::breed(&self.population, fitness, &setup.ea, &mut rng);
+        let next = breed(setup, &spec, generation, &self.population, fitness);
         let evaluated = std::mem::replace(&mut self.population, next);
         self.generation += 1;
         let population = PopulationFile {
@@ -824,7 +846,6 @@ impl<'a> RunState<'a> {
             checkpoint: files::pretty_json(&Checkpoint {
                 format: FORMAT,
                 next_generation: self.generation,
-                population: self.population.clone(),
                 evaluated: population,
                 generations_csv: self.generations_seal,
                 best_genomes: self.best_seal,
