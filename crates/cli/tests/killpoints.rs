@@ -157,3 +157,57 @@ selection_trials = 1
         "reproduce: only {study_points} kill points"
     );
 }
+
+#[test]
+fn force_stopped_at_every_file_operation_never_loses_the_old_folder_half_way() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(
+        d.path(),
+        "tiny.toml",
+        "[evolution]\npopulation = 4\ngenerations = 2\n\n[dropper]\neval_time = 5.0\n",
+    );
+    let args = |out: &Path, seed: &str, force: bool| -> Vec<String> {
+        let mut v: Vec<String> = ["evolve", "--behaviour", "dropper", "--threads", "1"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+        v.extend(["--config", s(&cfg), "--seed", seed, "--out", s(out)].map(String::from));
+        if force {
+            v.push("--force".into());
+        }
+        v
+    };
+    let (old, new) = (d.path().join("old"), d.path().join("new"));
+    assert!(!run_until(&refs(&args(&old, "1", false)), 0));
+    assert!(!run_until(&refs(&args(&new, "2", false)), 0));
+    let run = d.path().join("run");
+    let aside = d.path().join(".run.atta-old");
+    let skip = ["timing.csv", ".atta.lock"];
+    let mut n = 1;
+    loop {
+        let _ = std::fs::remove_dir_all(&run);
+        let _ = std::fs::remove_dir_all(&aside);
+        assert!(!run_until(&refs(&args(&run, "1", false)), 0));
+        // Replace it by a run of another seed, stopped before operation n.
+        if !run_until(&refs(&args(&run, "2", true)), n) {
+            break;
+        }
+        // The old run is whole, in place or moved aside, or already deleted (then the
+        // new run has started in its place).
+        let whole = |p: &Path| p.is_dir() && tree(p, &skip) == tree(&old, &skip);
+        assert!(
+            whole(&run) || whole(&aside) || !aside.exists(),
+            "kill point {n}: the old run is damaged"
+        );
+        // Forcing again finishes the replacement; nothing is left beside it.
+        assert!(!run_until(&refs(&args(&run, "2", true)), 0));
+        assert_same_tree(&run, &new, &["timing.csv"]);
+        assert!(!aside.exists(), "kill point {n}: {} left", aside.display());
+        n += 1;
+        if n > 40 {
+            break; // well into the new run, covered by the evolve harness
+        }
+    }
+    eprintln!("--force: {} kill points", n - 1);
+    assert!(n > 10, "only {n} kill points");
+}

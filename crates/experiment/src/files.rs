@@ -419,6 +419,15 @@ pub fn replace_folder(
 ) -> Result<(), FolderError> {
     let _op = in_flight();
     if !dir.exists() {
+        // A left-over of a `--force` killed after its move.
+        if let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) {
+            let aside = parent.join(format!(".{}.atta-old", name.to_string_lossy()));
+            if aside.is_dir() {
+                failpoint();
+                fs::remove_dir_all(&aside)
+                    .map_err(|e| FileError::new("cannot remove", &aside, e))?;
+            }
+        }
         return Ok(());
     }
     let canonical = fs::canonicalize(dir).map_err(|e| FileError::new("cannot resolve", dir, e))?;
@@ -440,6 +449,14 @@ pub fn replace_folder(
     })?;
     let mut lock = FolderLock::acquire(&canonical)?;
     let aside = parent.join(format!(".{}.atta-old", name.to_string_lossy()));
+    if entries(&canonical).is_empty() {
+        // Nothing to delete (and an empty folder, e.g. `.`, stays where it is).
+        if aside.is_dir() {
+            failpoint();
+            fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
+        }
+        return Ok(());
+    }
     if aside.exists() {
         failpoint();
         fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;

@@ -660,7 +660,7 @@ impl<'a> RunState<'a> {
         dir: &Path,
         existing: Existing,
     ) -> Result<Self, RunError> {
-        if existing == Existing::Overwrite && files::is_non_empty_dir(dir) {
+        if existing == Existing::Overwrite {
             files::replace_folder(dir, check_atta_folder)?;
         }
         let lock = FolderLock::acquire(dir)?;
