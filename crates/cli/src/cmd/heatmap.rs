@@ -13,7 +13,7 @@ pub struct Args {
     /// Team name (G1, D1+C2, …).
     #[arg(long)]
     team: String,
-    /// Output PNG.
+    /// Output figure, H.png or H.svg: both are written, next to each other.
     #[arg(long)]
     out: PathBuf,
     /// Overwrite an existing output file.
@@ -23,7 +23,9 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
-    super::check_output_file(&a.out, "--out", a.force)?;
+    super::replay::require_extension("--out", &a.out, &["png", "svg"])?;
+    super::check_output_file(&a.out.with_extension("png"), "--out", a.force)?;
+    super::check_output_file(&a.out.with_extension("svg"), "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
     let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
     let recs = (0..setup.config.posteval.trials)
@@ -31,6 +33,10 @@ pub fn run(a: Args) -> Result<()> {
         .collect::<Result<Vec<_>, _>>()?;
     let what = format!("team {}, {} post-evaluation trials", a.team, recs.len());
     replay::write_heatmap(&recs, &a.out, &what)?;
-    println!("wrote {} ({what})", a.out.display());
+    println!(
+        "wrote {} and {} ({what})",
+        a.out.with_extension("png").display(),
+        a.out.with_extension("svg").display()
+    );
     Ok(())
 }
