@@ -323,14 +323,27 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
     };
     // Onto a run's config.toml: refused, the file unchanged.
     let before = std::fs::read(run.join("config.toml")).unwrap();
-    let (okay, err) = replay(&run.join("config.toml"), &[]);
+    let (okay, _) = replay(&run.join("config.toml"), &[]);
+    assert!(!okay);
+    assert_eq!(std::fs::read(run.join("config.toml")).unwrap(), before);
+    // Onto an existing page (or its CSV): refused without --force, the files unchanged.
+    let mine = d.path().join("mine.html");
+    std::fs::write(&mine, "my page").unwrap();
+    let (okay, err) = replay(&mine, &[]);
     assert!(
         !okay && err.contains("exists") && err.contains("--force"),
         "{err}"
     );
-    assert_eq!(std::fs::read(run.join("config.toml")).unwrap(), before);
+    assert_eq!(std::fs::read(&mine).unwrap(), b"my page");
+    std::fs::remove_file(&mine).unwrap();
+    std::fs::write(d.path().join("mine.csv"), "my data").unwrap();
+    let (okay, err) = replay(&mine, &[]);
+    assert!(!okay && err.contains("trajectory CSV"), "{err}");
+    assert!(!mine.exists());
     // A folder: refused even with --force.
-    let (okay, err) = replay(&run, &["--force"]);
+    let folder = d.path().join("folder.html");
+    std::fs::create_dir_all(&folder).unwrap();
+    let (okay, err) = replay(&folder, &["--force"]);
     assert!(!okay && err.contains("is a folder"), "{err}");
     // A new file is fine; writing it again needs --force.
     let page = d.path().join("page.html");
@@ -352,8 +365,8 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
         "--out",
         s(&st),
     ]);
-    let summary = st.join("summary.md");
-    let before = std::fs::read(&summary).unwrap();
+    let fig = st.join("figures/fitness.png");
+    let before = std::fs::read(&fig).unwrap();
     let err = fails(&[
         "heatmap",
         "--study",
@@ -361,10 +374,12 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
         "--team",
         "G1",
         "--out",
-        s(&summary),
+        s(&fig),
     ]);
     assert!(err.contains("exists"), "{err}");
-    assert_eq!(std::fs::read(&summary).unwrap(), before);
+    assert_eq!(std::fs::read(&fig).unwrap(), before);
+    let folder = d.path().join("folder.png");
+    std::fs::create_dir_all(&folder).unwrap();
     let err = fails(&[
         "heatmap",
         "--study",
@@ -372,7 +387,8 @@ fn replay_and_heatmap_refuse_to_overwrite_files_and_folders() {
         "--team",
         "G1",
         "--out",
-        s(&st),
+        s(&folder),
+        "--force",
     ]);
     assert!(err.contains("is a folder"), "{err}");
 }
