@@ -22,6 +22,7 @@ fn mpi_flag_without_the_feature_says_how_to_build_it() {
             "--mpi",
         ],
         vec!["reproduce", "--out", s(&out), "--mpi"],
+        vec!["budget", "--out", s(&out), "--mpi"],
     ] {
         let err = fails(&args);
         assert!(err.contains("built without MPI support"), "{err}");
@@ -151,6 +152,50 @@ mod with_mpi {
         assert_same_tree(&a, &b, &["timing.csv"]);
         let run = b.join("evolution/collector/run-2");
         assert_eq!(threads_logged(&run), vec!["3"; 3]);
+    }
+
+    #[test]
+    fn a_budget_study_over_two_ranks_equals_the_single_process_study() {
+        let d = tempfile::tempdir().unwrap();
+        let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
+        let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+            let base = [
+                "budget",
+                "--config",
+                s(&cfg),
+                "--budgets",
+                "12,24",
+                "--runs",
+                "2",
+                "--seed",
+                "4",
+                "--threads",
+                "1",
+                "--out",
+                s(out),
+            ];
+            base.iter().chain(extra).map(|x| x.to_string()).collect()
+        };
+        fn refs(v: &[String]) -> Vec<&str> {
+            v.iter().map(String::as_str).collect()
+        }
+        let (a, b) = (d.path().join("single"), d.path().join("mpi"));
+        ok(&refs(&args(&a, &[])));
+        let stdout = mpirun_ok(2, &refs(&args(&b, &["--mpi"])));
+        assert!(
+            stdout.contains("budget study of 2 budgets done"),
+            "{stdout}"
+        );
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        assert_eq!(
+            threads_logged(&b.join("evolution/dropper/run-2")),
+            vec!["2"; 2]
+        );
+        // Independent cells too (runs of one behaviour and length advance in lockstep).
+        let (c, e) = (d.path().join("single-ind"), d.path().join("mpi-ind"));
+        ok(&refs(&args(&c, &["--independent"])));
+        mpirun_ok(2, &refs(&args(&e, &["--independent", "--mpi"])));
+        assert_same_tree(&c, &e, &["timing.csv"]);
     }
 
     /// Pids of this test's atta processes whose MPI rank is `rank` (`marker` is an argument

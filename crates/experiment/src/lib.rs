@@ -11,6 +11,7 @@ pub mod files;
 pub mod frame;
 pub mod post_eval;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod stats;
 pub mod study;

@@ -350,12 +350,15 @@ pub fn check_atta_folder(dir: &Path) -> Result<(), String> {
     if read_json::<Manifest>(&dir.join("manifest.json")).is_ok() {
         return Ok(());
     }
-    if read_json::<crate::study::StudyManifest>(&dir.join("study.json")).is_ok() {
-        return Ok(());
+    // A study folder: its manifest (`study.json`, `budget.json`) is a JSON object.
+    for name in ["study.json", "budget.json"] {
+        if read_json::<serde_json::Map<String, serde_json::Value>>(&dir.join(name)).is_ok() {
+            return Ok(());
+        }
     }
     let shown: Vec<&str> = names.iter().take(3).map(String::as_str).collect();
     Err(format!(
-        "no valid manifest.json or study.json; it holds {}{}",
+        "no valid manifest.json, study.json or budget.json; it holds {}{}",
         shown.join(", "),
         if names.len() > 3 { ", …" } else { "" }
     ))
