@@ -7,6 +7,24 @@ use std::sync::Mutex;
 use evo::GenerationStats;
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
 
+/// Every bar made, so an interrupted process can clear them ([`clear_all`]).
+static BARS: Mutex<Vec<ProgressBar>> = Mutex::new(Vec::new());
+
+fn register(bar: &ProgressBar) {
+    if let Ok(mut bars) = BARS.lock() {
+        bars.push(bar.clone());
+    }
+}
+
+/// Clears every bar from the terminal (on SIGINT/SIGTERM, before the last message).
+pub fn clear_all() {
+    if let Ok(bars) = BARS.lock() {
+        for b in bars.iter() {
+            b.finish_and_clear();
+        }
+    }
+}
+
 /// A bar over the generations of one run.
 pub struct GenerationBar {
     bar: ProgressBar,
@@ -18,6 +36,7 @@ impl GenerationBar {
         let bar = ProgressBar::new(generations as u64);
         bar.set_style(phase_style("gen"));
         bar.set_prefix(label.into());
+        register(&bar);
         GenerationBar { bar }
     }
 
@@ -70,6 +89,7 @@ impl StudyBars {
             .progress_chars("=> "),
         );
         overall.set_prefix(name.to_string());
+        register(&overall);
         StudyBars {
             multi,
             overall,
@@ -103,6 +123,7 @@ impl experiment::study::Progress for StudyBars {
         bar.set_prefix(label.to_string());
         bar.set_position(done);
         bar.reset_eta();
+        register(&bar);
         *p = (bar, weight);
     }
 

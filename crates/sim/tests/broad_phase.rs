@@ -169,8 +169,13 @@ fn check_invariants(w: &World, objects: usize) {
                 continue;
             }
             let d = (ax - bx).hypot(ay - by);
+            // The documented bounds (docs/model.md): 1e-6 m between two robots or two
+            // free objects; a robot and an object (or a held and another object) up to
+            // the contact solver's 1.5e-2 m.
+            let same_kind = ar == br && (ar == rr || (ao.is_none() && bo.is_none()));
+            let tol = if same_kind { TOL } else { 1.5e-2 };
             assert!(
-                d >= ar + br - TOL,
+                d >= ar + br - tol,
                 "overlap {} at ({ax}, {ay})",
                 ar + br - d
             );

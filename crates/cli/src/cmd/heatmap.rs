@@ -16,11 +16,16 @@ pub struct Args {
     /// Output figure, H.png or H.svg: both are written, next to each other.
     #[arg(long)]
     out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    force: bool,
 }
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::replay;
     super::replay::require_extension("--out", &a.out, &["png", "svg"])?;
+    super::check_output_file(&a.out.with_extension("png"), "--out", a.force)?;
+    super::check_output_file(&a.out.with_extension("svg"), "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
     let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
     let recs = (0..setup.config.posteval.trials)

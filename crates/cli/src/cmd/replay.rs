@@ -12,7 +12,7 @@ use anyhow::{bail, Context, Result};
 use experiment::replay::{self, video::VideoOptions, GenomeHeader, PageOptions};
 use sim::Role;
 
-use super::{load_genome, Behaviour, EvalConfigArgs};
+use super::{check_output_file, load_genome, Behaviour, EvalConfigArgs};
 
 /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained HTML
 /// player (plus the trajectory as CSV next to it), and/or a GIF or MP4 video.
@@ -75,6 +75,9 @@ pub struct Args {
     /// Video width in pixels (with --gif/--mp4; default 960).
     #[arg(long, requires = "video")]
     video_width: Option<u32>,
+    /// Overwrite existing output files.
+    #[arg(long)]
+    force: bool,
 }
 
 /// Refuses an output path whose extension is not `ext` (so `--out x.png` does not write
@@ -138,6 +141,24 @@ pub fn run(a: Args) -> Result<()> {
     }
     if let Some(m) = &a.mp4 {
         require_extension("--mp4", m, &["mp4"])?;
+    }
+    // Existing files (and folders) are refused before any work, unless --force.
+    if let Some(out) = &a.out {
+        check_output_file(out, "--out", a.force)?;
+        check_output_file(
+            &out.with_extension("csv"),
+            "--out (its trajectory CSV)",
+            a.force,
+        )?;
+    }
+    if let Some(h) = &a.heatmap {
+        check_output_file(&h.with_extension("png"), "--heatmap", a.force)?;
+        check_output_file(&h.with_extension("svg"), "--heatmap", a.force)?;
+    }
+    for (flag, p) in [("--gif", &a.gif), ("--mp4", &a.mp4)] {
+        if let Some(p) = p {
+            check_output_file(p, flag, a.force)?;
+        }
     }
     let d = VideoOptions::default();
     let video = VideoOptions {

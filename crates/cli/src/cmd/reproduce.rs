@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use experiment::Setup;
 
-use super::{check_mpi_flag, global_threads, ConfigArgs, StudyEvaluators};
+use super::{
+    check_mpi_flag, check_threads, global_threads, validate_blaming_flags, ConfigArgs,
+    StudyEvaluators,
+};
 use crate::{cluster, progress};
 
 /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
@@ -34,14 +37,39 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     check_mpi_flag(a.mpi)?;
-    let mut setup = a.cfg.setup()?;
-    if let Some(k) = a.runs {
-        if k == 0 {
-            bail!("--runs must be at least 1");
+    check_threads(a.threads)?;
+    let resumed = a
+        .out
+        .as_ref()
+        .filter(|d| a.resume && d.join("study.json").is_file());
+    let setup = match resumed {
+        // A resumed study keeps the configuration of its folder.
+        Some(d) => {
+            let setup = a.cfg.setup_resumed(&d.join("config.toml"), false)?;
+            if let Some(k) = a.runs.filter(|&k| k != setup.config.study.runs) {
+                bail!(
+                    "a resumed folder keeps its configuration ({}); these contradict it: --runs {k} but the folder has study.runs = {}",
+                    d.join("config.toml").display(),
+                    setup.config.study.runs
+                );
+            }
+            setup
         }
-        setup.config.study.runs = k;
-        setup = setup.config.validate("command line", None)?;
-    }
+        None => {
+            let mut setup = a.cfg.setup()?;
+            if let Some(k) = a.runs {
+                let mut cfg = setup.config.clone();
+                cfg.study.runs = k;
+                setup = validate_blaming_flags(
+                    &cfg,
+                    "command line",
+                    None,
+                    &[("study.runs", "--runs", k.to_string())],
+                )?;
+            }
+            setup
+        }
+    };
     let master = match cluster::join(a.mpi, &setup, a.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),

@@ -505,7 +505,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
-    super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))?;
+    let _lock = super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
     evaluators.finish();

@@ -28,7 +28,7 @@ use sim::Role;
 
 use crate::config::{ConfigFileError, Setup};
 use crate::figures::FigureError;
-use crate::files::{self, FileError};
+use crate::files::{self, FileError, FolderLock};
 use crate::run::{self, Existing, RunError, RunSpec};
 
 pub use reproduce::{load, runs, teams};
@@ -54,6 +54,12 @@ pub enum StudyError {
     /// Resume with another configuration.
     #[error("cannot resume study {0}: its {1} differs from the current settings (use the same --config, flags and options as when it was started)")]
     Mismatch(PathBuf, &'static str),
+    /// Resume with another configuration, by key.
+    #[error("cannot resume study {0}: its config.toml differs from the current configuration: {1} (a resumed study keeps its configuration)")]
+    Differs(PathBuf, String),
+    /// The folder is locked by another process.
+    #[error(transparent)]
+    Folder(#[from] files::FolderError),
     /// Not a study folder.
     #[error("{0} is not a study folder (no config.toml); create one with `atta reproduce`")]
     NotAStudy(PathBuf),
@@ -173,23 +179,42 @@ pub fn run_dir(dir: &Path, role: Role, k: u64) -> PathBuf {
         .join(format!("run-{k}"))
 }
 
-/// Creates (or checks, on resume) the study folder and writes its `config.toml` and the
-/// study's manifest (`manifest_name`, e.g. `study.json`). On resume both must be
-/// byte-identical to what is found.
+/// Names a study folder may hold before its manifest is in place (the start-up window):
+/// such a folder counts as empty.
+fn only_startup_leftovers(names: &[String]) -> bool {
+    names
+        .iter()
+        .all(|n| n == "config.toml" || files::is_temp_name(n))
+}
+
+/// Locks the study folder `dir`, creates it (or checks it, on resume) and writes its
+/// `config.toml` and the study's manifest (`manifest_name`, e.g. `study.json`; written
+/// last: a folder without it counts as empty). On resume both must be what is found
+/// (configuration differences are named by key). The returned lock must be held while the
+/// study is written; a second writer gets an error naming the holder.
 pub fn prepare(
     setup: &Setup,
     dir: &Path,
     resume: bool,
     manifest_name: &str,
     manifest: &impl Serialize,
-) -> Result<(), StudyError> {
+) -> Result<FolderLock, StudyError> {
     let text = setup.config.to_toml();
     let manifest = files::pretty_json(manifest);
-    if files::is_non_empty_dir(dir) {
+    let lock = FolderLock::acquire(dir)?;
+    let names = files::entries(dir);
+    if dir.join(manifest_name).is_file() {
         if !resume {
             return Err(StudyError::NotEmpty(dir.into()));
         }
-        let found = std::fs::read_to_string(dir.join("config.toml")).unwrap_or_default();
+        let path = dir.join("config.toml");
+        let found =
+            std::fs::read_to_string(&path).map_err(|e| FileError::new("cannot read", &path, e))?;
+        let parsed = crate::Config::from_toml(&found, &path.display().to_string())?;
+        let diffs = crate::config::differences(&parsed, &setup.config);
+        if !diffs.is_empty() {
+            return Err(StudyError::Differs(dir.into(), diffs.join("; ")));
+        }
         if found != text {
             return Err(StudyError::Mismatch(dir.into(), "config.toml"));
         }
@@ -198,11 +223,54 @@ pub fn prepare(
             return Err(StudyError::Mismatch(dir.into(), "manifest"));
         }
         files::remove_temp_files(dir)?;
+    } else if !names.is_empty() {
+        if !only_startup_leftovers(&names) {
+            return Err(if resume {
+                StudyError::NotAStudy(dir.into())
+            } else {
+                StudyError::NotEmpty(dir.into())
+            });
+        }
+        // An interrupted start-up: the folder counts as empty.
+        for n in &names {
+            files::remove_file(&dir.join(n))?;
+        }
     }
-    std::fs::create_dir_all(dir).map_err(|e| FileError::new("cannot create folder", dir, e))?;
-    files::write_atomic(&dir.join("config.toml"), text.as_bytes())?;
-    files::write_atomic(&dir.join(manifest_name), &manifest)?;
-    Ok(())
+    for (name, bytes) in [
+        ("config.toml", text.into_bytes()),
+        (manifest_name, manifest),
+    ] {
+        let path = dir.join(name);
+        if std::fs::read(&path).ok().as_ref() != Some(&bytes) {
+            files::write_atomic(&path, &bytes)?;
+        }
+    }
+    Ok(lock)
+}
+
+/// Locks an existing study folder for writing (post-evaluation).
+pub fn lock(dir: &Path) -> Result<FolderLock, StudyError> {
+    if !dir.join("config.toml").is_file() {
+        return Err(StudyError::NotAStudy(dir.into()));
+    }
+    Ok(FolderLock::acquire(dir)?)
+}
+
+/// The finished runs of `role` (1..=runs of `setup`) below study `dir`, each checked
+/// ([`run::verify`]: its manifest, its configuration and the files its checkpoint
+/// committed).
+pub fn finished_runs(
+    setup: &Setup,
+    dir: &Path,
+    role: Role,
+) -> Result<Vec<run::Finished>, StudyError> {
+    let seed = setup.config.study.seed;
+    (1..=setup.config.study.runs as u64)
+        .map(|k| {
+            let spec = RunSpec { role, run: k, seed };
+            Ok(run::verify(&run_dir(dir, role, k), setup, &spec)?)
+        })
+        .collect()
 }
 
 /// Evolves (or resumes) every job, in order; finished runs are skipped. Alone, runs go
@@ -234,6 +302,8 @@ pub fn evolve_runs(
         let mut todo = Vec::new();
         for job in &group {
             if run::is_complete(&job.dir, &job.setup) {
+                // Checked like a resumed run: its manifest, configuration and files.
+                run::verify_locked(&job.dir, &job.setup, &job.spec)?;
                 progress.skip(job.units());
                 continue;
             }

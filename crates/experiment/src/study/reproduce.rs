@@ -23,7 +23,7 @@ use super::posteval::{self, Comparison, Genomes, TeamSummary};
 use super::{Evaluators, Progress, RunJob, StudyError};
 use crate::config::{Config, Setup};
 use crate::post_eval::Team;
-use crate::run::{self, RunSpec};
+use crate::run::RunSpec;
 
 /// `study.json`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -59,8 +59,13 @@ pub fn jobs(setup: &Setup, dir: &Path) -> Vec<RunJob> {
         .collect()
 }
 
-/// Creates (or checks, on resume) the study folder and writes its config and manifest.
-pub fn prepare(setup: &Setup, dir: &Path, resume: bool) -> Result<(), StudyError> {
+/// Locks, creates (or checks, on resume) the study folder and writes its config and
+/// manifest (see [`super::prepare`]); the lock is held while it lives.
+pub fn prepare(
+    setup: &Setup,
+    dir: &Path,
+    resume: bool,
+) -> Result<crate::files::FolderLock, StudyError> {
     let m = StudyManifest {
         atta_version: env!("CARGO_PKG_VERSION").into(),
         seed: setup.config.study.seed,
@@ -83,7 +88,7 @@ pub fn run(
     evaluators: &mut dyn Evaluators,
     progress: &dyn Progress,
 ) -> Result<Summary, StudyError> {
-    prepare(setup, dir, resume)?;
+    let _lock = prepare(setup, dir, resume)?;
     progress.total(units(setup, dir));
     super::evolve_runs(&jobs(setup, dir), evaluators, progress)?;
     evaluators.finish();
@@ -100,10 +105,12 @@ pub fn load(dir: &Path) -> Result<Setup, StudyError> {
     Ok(cfg.validate(&path.display().to_string(), Some(&text))?)
 }
 
+/// The final best genomes of `role`'s runs, each run checked ([`super::finished_runs`]).
 fn final_genomes(setup: &Setup, dir: &Path, role: Role) -> Result<Vec<Genome>, StudyError> {
-    (1..=setup.config.study.runs as u64)
-        .map(|k| Ok(run::final_best(&super::run_dir(dir, role, k), setup)?))
-        .collect()
+    Ok(super::finished_runs(setup, dir, role)?
+        .into_iter()
+        .map(|f| f.best)
+        .collect())
 }
 
 /// The final best genomes of a study's runs.
@@ -206,16 +213,13 @@ pub fn evolution_summary(role: Role, histories: Vec<Vec<f64>>) -> EvolutionSumma
     }
 }
 
-/// Best fitness per generation of runs 1..=k of `role` below `dir`.
-pub fn histories(dir: &Path, role: Role, k: usize) -> Result<Vec<Vec<f64>>, StudyError> {
-    (1..=k as u64)
-        .map(|r| {
-            Ok(run::read_generations(&super::run_dir(dir, role, r))?
-                .iter()
-                .map(|s| s.best)
-                .collect())
-        })
-        .collect()
+/// Best fitness per generation of the runs of `role` below `dir`, from each run's checked
+/// (sealed) `generations.csv` ([`super::finished_runs`]).
+pub fn histories(setup: &Setup, dir: &Path, role: Role) -> Result<Vec<Vec<f64>>, StudyError> {
+    Ok(super::finished_runs(setup, dir, role)?
+        .iter()
+        .map(|f| f.history.iter().map(|s| s.best).collect())
+        .collect())
 }
 
 /// Post-evaluates a study whose runs are finished, writes `posteval/` and returns the
@@ -238,7 +242,7 @@ pub fn post_evaluate(
     let comparisons = posteval::comparisons(&cell, seed);
     let evolution = Role::ALL
         .iter()
-        .map(|&role| Ok(evolution_summary(role, histories(dir, role, k)?)))
+        .map(|&role| Ok(evolution_summary(role, histories(setup, dir, role)?)))
         .collect::<Result<_, StudyError>>()?;
     Ok(Summary {
         seed,
