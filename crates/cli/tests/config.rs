@@ -36,6 +36,22 @@ fn unknown_key_is_named_with_its_line() {
 }
 
 #[test]
+fn unknown_key_or_section_names_the_closest_valid_one() {
+    let err = evolve_with("[world]\nlength = 7.5\nslide_acel = 0.2\n");
+    assert!(err.contains("did you mean `slide_accel`?"), "{err}");
+    let err = evolve_with("[robot]\ngrasp_rech = 0.02\n");
+    assert!(err.contains("did you mean `grasp_reach`?"), "{err}");
+    let err = evolve_with("[wrold]\nlength = 7.5\n");
+    assert!(err.contains("did you mean `world`?"), "{err}");
+    // Nothing close: no guess.
+    let err = evolve_with("[robot]\nxyzzy_plugh = 1\n");
+    assert!(
+        err.contains("xyzzy_plugh") && !err.contains("did you mean"),
+        "{err}"
+    );
+}
+
+#[test]
 fn unknown_section_is_an_error() {
     let err = evolve_with("[wrold]\nlength = 7.5\n");
     assert!(err.contains("wrold"), "{err}");

@@ -246,9 +246,11 @@ impl Config {
                     format!("line {line}, column {col}: ")
                 })
                 .unwrap_or_default();
+            let message = e.message().trim_end().replace('\n', "; ");
+            let hint = crate::overrides::unknown_field_hint(&message);
             ConfigFileError::Parse {
                 origin: origin.to_string(),
-                message: format!("{at}{}", e.message().trim_end().replace('\n', "; ")),
+                message: format!("{at}{message}{hint}"),
             }
         })
     }

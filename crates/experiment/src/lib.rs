@@ -7,6 +7,7 @@ pub mod config;
 pub mod episode;
 pub mod figures;
 pub mod files;
+pub mod overrides;
 pub mod post_eval;
 pub mod replay;
 pub mod run;
