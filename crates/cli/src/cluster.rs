@@ -6,7 +6,10 @@
 //! in `evo::distributed`; this module only moves their words with rsmpi (Open MPI) and maps
 //! a batch's [`evo::distributed::FitnessId`] (behaviour index, master seed) back to the
 //! behaviour's fitness function, which every rank builds from the same `Setup` (same argv,
-//! same configuration file — checked by a fingerprint in the workers' hello).
+//! same configuration file — checked by a fingerprint in the workers' hello). A sweep has
+//! one setup per cell: every rank builds all of them, and the function id is
+//! `3 × (index of the cell's world and behaviours) + behaviour index`; cells that differ
+//! only in evolution, study or post-evaluation keys share their fitness functions.
 //!
 //! Without `--mpi` nothing here touches MPI ([`join`] returns [`Node::Alone`]); without the
 //! feature [`Master`] cannot exist and [`join`] refuses `--mpi`.
@@ -36,16 +39,48 @@ pub enum Node {
 /// returns the [`Master`]; on other ranks serves batches until rank 0 stops them and
 /// returns [`Node::Worker`] (a worker that fails prints its error and aborts the job).
 pub fn join(mpi: bool, setup: &Setup, threads: usize) -> Result<Node> {
+    join_cells(mpi, std::slice::from_ref(setup), threads)
+}
+
+/// [`join`] for a job whose runs use any of several setups (the cells of a sweep).
+pub fn join_cells(mpi: bool, setups: &[Setup], threads: usize) -> Result<Node> {
     if !mpi {
         return Ok(Node::Alone);
     }
-    imp::join(setup, threads)
+    imp::join(setups, threads)
 }
 
-/// The configuration fingerprint every rank must share.
+/// The configuration fingerprint every rank must share (of one setup: its configuration;
+/// of several: all of them, in order).
 #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
-fn fingerprint(setup: &Setup) -> u64 {
-    evo::distributed::fingerprint(setup.config.to_toml().as_bytes())
+fn fingerprint(setups: &[Setup]) -> u64 {
+    let text: String = setups.iter().map(|s| s.config.to_toml()).collect();
+    evo::distributed::fingerprint(text.as_bytes())
+}
+
+/// What a run's fitness functions depend on: the configuration without the evolution,
+/// study and post-evaluation keys (the master seed travels in the batch).
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn fitness_key(setup: &Setup) -> String {
+    let mut c = setup.config.clone();
+    c.evolution = Default::default();
+    c.study = Default::default();
+    c.posteval = Default::default();
+    c.to_toml()
+}
+
+/// The distinct fitness keys of `setups`, in first-seen order: a cell's index in the
+/// function id is the position of its key here.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn fitness_keys(setups: &[Setup]) -> Vec<String> {
+    let mut keys: Vec<String> = Vec::new();
+    for s in setups {
+        let k = fitness_key(s);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys
 }
 
 #[cfg(not(feature = "mpi"))]
@@ -64,7 +99,8 @@ mod imp {
             &'a mut self,
             _local: evo::LocalEvaluator<BehaviourFitness>,
             _spec: &RunSpec,
-        ) -> Box<dyn evo::Evaluator + 'a> {
+            _setup: &Setup,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
             match *self {}
         }
 
@@ -74,7 +110,7 @@ mod imp {
         }
     }
 
-    pub fn join(_setup: &Setup, _threads: usize) -> Result<super::Node> {
+    pub fn join(_setups: &[Setup], _threads: usize) -> Result<super::Node> {
         bail!("this atta was built without MPI support (see docs/cluster.md)")
     }
 }
@@ -190,10 +226,11 @@ mod imp {
         }
     }
 
-    /// The fitness id of a run's evaluations: behaviour index and master seed.
-    fn fitness_id(spec: &RunSpec) -> FitnessId {
+    /// The fitness id of a run's evaluations: (cell index, behaviour index) and master
+    /// seed.
+    fn fitness_id(cell: usize, spec: &RunSpec) -> FitnessId {
         FitnessId {
-            function: role_index(spec.role),
+            function: 3 * cell as u64 + role_index(spec.role),
             seed: spec.seed,
         }
     }
@@ -204,6 +241,8 @@ mod imp {
         // Field order matters: the workers are stopped (in `Drop`) before MPI is
         // finalised (when `_universe` drops).
         workers: Workers<MasterTransport>,
+        /// [`super::fitness_keys`] of the job's setups.
+        keys: Vec<String>,
         _universe: Universe,
     }
 
@@ -214,8 +253,17 @@ mod imp {
             &'a mut self,
             local: evo::LocalEvaluator<BehaviourFitness>,
             spec: &RunSpec,
-        ) -> Box<dyn evo::Evaluator + 'a> {
-            Box::new(self.workers.evaluator(local, fitness_id(spec)))
+            setup: &Setup,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            let key = super::fitness_key(setup);
+            let cell = self
+                .keys
+                .iter()
+                .position(|k| *k == key)
+                .context("a run's setup is not one the MPI job started with")?;
+            Ok(Box::new(
+                self.workers.evaluator(local, fitness_id(cell, spec)),
+            ))
         }
 
         /// Stops the workers (they exit) and finalises MPI; this process goes on alone.
@@ -233,20 +281,21 @@ mod imp {
         }
     }
 
-    pub fn join(setup: &Setup, threads: usize) -> Result<Node> {
+    pub fn join(setups: &[Setup], threads: usize) -> Result<Node> {
         let (universe, _level) = mpi::initialize_with_threading(mpi::Threading::Funneled)
             .context("MPI was already initialised")?;
         let world = universe.world();
         let rank = world.rank();
-        let fp = super::fingerprint(setup);
+        let fp = super::fingerprint(setups);
         if rank == 0 {
             let workers = Workers::connect(MasterTransport { world }, fp)?;
             return Ok(Node::Master(Master {
                 workers,
+                keys: super::fitness_keys(setups),
                 _universe: universe,
             }));
         }
-        if let Err(e) = work(setup, threads, fp, &world) {
+        if let Err(e) = work(setups, threads, fp, &world) {
             eprintln!("error: MPI rank {rank}: {e:#}");
             world.abort(1);
         }
@@ -255,23 +304,33 @@ mod imp {
     }
 
     /// A worker rank's life: hello, batches, stop.
-    fn work(setup: &Setup, threads: usize, fp: u64, world: &SimpleCommunicator) -> Result<()> {
+    fn work(setups: &[Setup], threads: usize, fp: u64, world: &SimpleCommunicator) -> Result<()> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .context("thread pool")?;
         let mut end = WorkerEnd { world };
-        serve(&mut end, fp, &pool, |id| fitness_for(setup, id))?;
+        // One setup per distinct fitness key, in the master's order.
+        let keys = super::fitness_keys(setups);
+        let cells: Vec<&Setup> = keys
+            .iter()
+            .filter_map(|k| setups.iter().find(|s| super::fitness_key(s) == *k))
+            .collect();
+        serve(&mut end, fp, &pool, |id| fitness_for(&cells, id))?;
         Ok(())
     }
 
     /// The fitness function a worker builds for a batch's id: the one the master's
-    /// evaluator for that behaviour and seed uses.
-    fn fitness_for(setup: &Setup, id: FitnessId) -> Result<BehaviourFitness, String> {
+    /// evaluator for that cell, behaviour and seed uses.
+    fn fitness_for(cells: &[&Setup], id: FitnessId) -> Result<BehaviourFitness, String> {
         let role = Role::ALL
             .into_iter()
-            .find(|&r| role_index(r) == id.function)
-            .ok_or_else(|| format!("no behaviour with index {}", id.function))?;
+            .find(|&r| role_index(r) == id.function % 3)
+            .ok_or_else(|| format!("no behaviour with index {}", id.function % 3))?;
+        let setup = usize::try_from(id.function / 3)
+            .ok()
+            .and_then(|c| cells.get(c))
+            .ok_or_else(|| format!("no cell with index {}", id.function / 3))?;
         Ok(BehaviourFitness::new(setup, role, id.seed))
     }
 
@@ -300,7 +359,7 @@ mod imp {
                     run: 2,
                     seed: 9,
                 };
-                let worker = fitness_for(&setup, fitness_id(&spec)).unwrap();
+                let worker = fitness_for(&[&setup], fitness_id(0, &spec)).unwrap();
                 assert_eq!(worker.behaviour().role, role);
                 let master = BehaviourFitness::new(&setup, role, 9);
                 assert_eq!(
@@ -313,8 +372,46 @@ mod imp {
                 seed: 9,
             };
             assert_eq!(
-                fitness_for(&setup, bad).err().unwrap(),
-                "no behaviour with index 3"
+                fitness_for(&[&setup], bad).err().unwrap(),
+                "no cell with index 1"
+            );
+        }
+
+        #[test]
+        fn sweep_cells_get_their_own_fitness_functions() {
+            let a = Setup::spec_default();
+            let mut c = a.config.clone();
+            c.robot.grasp_reach = 0.05;
+            let b = c.validate("test", None).unwrap();
+            // Another population only: same fitness functions, no new index.
+            let mut c = a.config.clone();
+            c.evolution.population = 10;
+            let a2 = c.validate("test", None).unwrap();
+            let setups = [a.clone(), a2, b.clone()];
+            let keys = super::super::fitness_keys(&setups);
+            assert_eq!(keys.len(), 2);
+            let cells: Vec<&Setup> = vec![&a, &b];
+            let genome = Genome(
+                (0..a.layout.genome_len())
+                    .map(|i| (i as f64 * 0.3).cos())
+                    .collect(),
+            );
+            let spec = RunSpec {
+                role: Role::Collector,
+                run: 1,
+                seed: 4,
+            };
+            let key = EvalKey {
+                run: 1,
+                generation: 0,
+                individual: 1,
+                trial: 0,
+            };
+            let worker = fitness_for(&cells, fitness_id(1, &spec)).unwrap();
+            let master = BehaviourFitness::new(&b, Role::Collector, 4);
+            assert_eq!(
+                worker.fitness(&genome, key).to_bits(),
+                master.fitness(&genome, key).to_bits()
             );
         }
 
@@ -322,13 +419,15 @@ mod imp {
         fn the_fingerprint_tells_configurations_apart() {
             let a = Setup::spec_default();
             let mut c = a.config.clone();
-            assert_eq!(
-                super::super::fingerprint(&a),
-                super::super::fingerprint(&a.clone())
-            );
+            let fp = |s: &Setup| super::super::fingerprint(std::slice::from_ref(s));
+            assert_eq!(fp(&a), fp(&a.clone()));
             c.evolution.population += 1;
             let b = c.validate("test", None).unwrap();
-            assert_ne!(super::super::fingerprint(&a), super::super::fingerprint(&b));
+            assert_ne!(fp(&a), fp(&b));
+            assert_ne!(
+                super::super::fingerprint(&[a.clone(), b.clone()]),
+                super::super::fingerprint(&[b, a])
+            );
         }
     }
 }

@@ -101,7 +101,7 @@ pub fn evaluator<'a>(
     let fitness = experiment::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
     let local = evo::LocalEvaluator::new(fitness, threads).context("thread pool")?;
     Ok(match master {
-        Some(m) => m.evaluator(local, spec),
+        Some(m) => m.evaluator(local, spec, setup)?,
         None => Box::new(local),
     })
 }
