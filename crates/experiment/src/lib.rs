@@ -10,6 +10,7 @@ pub mod files;
 pub mod overrides;
 pub mod post_eval;
 pub mod replay;
+pub mod report;
 pub mod run;
 pub mod stats;
 pub mod study;
