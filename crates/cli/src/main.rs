@@ -27,6 +27,9 @@ enum Command {
     /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
     /// summary tables and figures.
     Reproduce(cmd::reproduce::Args),
+    /// Run the whole study for every cell of a grid of configuration values
+    /// (`--set KEY=V1,V2,...`), one study folder per cell, plus a table and a figure.
+    Sweep(cmd::sweep::Args),
     /// Post-evaluate the teams of a study whose runs are finished (and redo its summary
     /// and figures).
     Posteval(cmd::posteval::Args),
@@ -46,6 +49,7 @@ fn main() -> ExitCode {
         Command::Evolve(a) => cmd::evolve::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::Posteval(a) => cmd::posteval::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Heatmap(a) => cmd::heatmap::run(a),

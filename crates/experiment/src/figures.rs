@@ -545,9 +545,12 @@ fn draw_sweep<DB: DrawingBackend>(
             )))?;
         }
     }
-    for (g, label) in ["generalist pairs (one dot per run)", "dropper–collector pairs, same run"]
-        .iter()
-        .enumerate()
+    for (g, label) in [
+        "generalist pairs (one dot per run)",
+        "dropper–collector pairs, same run",
+    ]
+    .iter()
+    .enumerate()
     {
         let c = GROUP_COLOURS[g];
         chart

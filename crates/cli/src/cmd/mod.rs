@@ -10,6 +10,7 @@ pub mod heatmap;
 pub mod posteval;
 pub mod replay;
 pub mod reproduce;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 

@@ -3,6 +3,7 @@
 //! round.
 
 pub mod reproduce;
+pub mod sweep;
 
 use crate::study::posteval::Comparison;
 

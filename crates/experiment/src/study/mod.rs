@@ -19,6 +19,7 @@
 
 pub mod posteval;
 pub mod reproduce;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 

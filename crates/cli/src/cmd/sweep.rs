@@ -1,0 +1,102 @@
+//! `atta sweep`: the `reproduce` protocol for every cell of a grid of `--set KEY=V1,V2,...`
+//! overrides, one study folder per cell, plus a table, a summary and a figure over cells.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use experiment::overrides::Grid;
+use experiment::study::sweep::Plan;
+
+use super::{check_mpi_flag, global_threads, ConfigArgs, StudyEvaluators};
+use crate::{cluster, progress};
+
+/// Run the reproduce study for every combination of configuration values.
+#[derive(clap::Args)]
+pub struct Args {
+    /// A key and its values, as in a configuration file: `--set robot.grasp_reach=0.01,0.02`
+    /// (any key `atta config` prints; repeat for a grid over several keys).
+    #[arg(long = "set", value_name = "KEY=V1,V2,...", required = true)]
+    set: Vec<String>,
+    /// Sweep folder (default: results/sweep-<UTC date-time>; never overwritten).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Runs per behaviour in every cell (overrides `study.runs`).
+    #[arg(long)]
+    runs: Option<usize>,
+    #[command(flatten)]
+    cfg: ConfigArgs,
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    threads: usize,
+    /// Continue an interrupted sweep (needs --out); finished runs are not redone.
+    #[arg(long)]
+    resume: bool,
+    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+    #[arg(long)]
+    mpi: bool,
+}
+
+pub fn run(a: Args) -> Result<()> {
+    check_mpi_flag(a.mpi)?;
+    let mut base = a.cfg.setup()?;
+    if let Some(k) = a.runs {
+        if k == 0 {
+            bail!("--runs must be at least 1");
+        }
+        base.config.study.runs = k;
+        base = base.config.validate("command line", None)?;
+    }
+    let grid = Grid::parse(&a.set)?;
+    let cells = grid.setups(&base.config)?;
+    let setups: Vec<experiment::Setup> = cells.iter().map(|(_, s)| s.clone()).collect();
+    let master = match cluster::join_cells(a.mpi, &setups, a.threads)? {
+        cluster::Node::Worker => return Ok(()),
+        cluster::Node::Master(m) => Some(m),
+        cluster::Node::Alone => None,
+    };
+    let dir = match a.out {
+        Some(d) => d,
+        None if a.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
+        None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
+    };
+    global_threads(a.threads)?;
+    let y_top = base.config.posteval.objects as f64;
+    let plan = Plan::new(base, grid, cells, &dir);
+    sweep(&plan, &dir, a.threads, a.resume, master, y_top)
+}
+
+fn sweep(
+    plan: &Plan,
+    dir: &std::path::Path,
+    threads: usize,
+    resume: bool,
+    master: Option<cluster::Master>,
+    y_top: f64,
+) -> Result<()> {
+    use experiment::{report, study};
+    let start = std::time::Instant::now();
+    let bars = progress::StudyBars::new("sweep");
+    let mut evaluators = StudyEvaluators { threads, master };
+    let result = study::sweep::run(
+        plan,
+        dir,
+        resume,
+        &mut evaluators,
+        &bars,
+        &mut |setup, cdir, summary, p| report::reproduce::write(setup, cdir, summary, p),
+    )
+    .and_then(|s| {
+        report::sweep::write(dir, &s, y_top, &bars)?;
+        Ok(s)
+    });
+    bars.finish();
+    let summary = result?;
+    print!("{}", report::sweep::summary_table(&summary));
+    println!(
+        "sweep of {} cells done in {:.1} s; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
+        plan.cells.len(),
+        start.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,466 @@
+//! The `sweep` protocol: the `reproduce` protocol for every cell of a grid of `--set`
+//! overrides ([`crate::overrides::Grid`]), then one comparison per cell of generalist
+//! pairs with same-run dropper–collector pairs on team means, Holm-corrected across the
+//! cells. The summary and the figure are written by [`crate::report::sweep`].
+//!
+//! ```text
+//! DIR/config.toml                      the base configuration (before the overrides)
+//! DIR/sweep.json                       atta version, seed, runs, the axes, every cell's folder
+//! DIR/cells/<NN-key=value+…>/          one full study folder per cell (as `atta reproduce`)
+//! DIR/sweep.csv                        one row per cell
+//! DIR/summary.md, DIR/summary.json     the sweep's tables
+//! DIR/figures/sweep.{png,svg}          team score per cell
+//! ```
+//!
+//! Every cell uses the same master seed, so cells differ only by their overrides (common
+//! random numbers). A cell's folder is byte-identical to what `atta reproduce` writes with
+//! the cell's configuration.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+use sim::Role;
+
+use super::posteval::{self, Comparison, MAIN_COMPARISON};
+use super::reproduce::{self, Summary};
+use super::{Evaluators, Progress, StudyError};
+use crate::config::Setup;
+use crate::files;
+use crate::overrides::{Cell, Grid};
+
+/// Significance level of the per-cell verdict (after Holm correction).
+pub const ALPHA: f64 = 0.05;
+
+/// One axis in `sweep.json`: a key and its values as written in a configuration file.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AxisManifest {
+    /// `section.key`.
+    pub key: String,
+    /// The values.
+    pub values: Vec<String>,
+}
+
+/// One cell in `sweep.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CellManifest {
+    /// 1-based cell number.
+    pub cell: usize,
+    /// Folder below `cells/`.
+    pub folder: String,
+    /// (key, value), one per axis.
+    pub values: Vec<(String, String)>,
+}
+
+/// `sweep.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SweepManifest {
+    /// atta version.
+    pub atta_version: String,
+    /// Master seed (the same in every cell unless an axis sets `study.seed`).
+    pub seed: u64,
+    /// Runs per behaviour (unless an axis sets `study.runs`).
+    pub runs: usize,
+    /// The axes, in flag order.
+    pub axes: Vec<AxisManifest>,
+    /// The cells, the first axis varying slowest.
+    pub cells: Vec<CellManifest>,
+}
+
+/// The cells of a sweep with their validated setups and folders.
+pub struct Plan {
+    /// The base setup (configuration file and flags, before the overrides).
+    pub base: Setup,
+    /// The grid.
+    pub grid: Grid,
+    /// Per cell: the cell, its setup and its folder.
+    pub cells: Vec<(Cell, Setup, PathBuf)>,
+}
+
+impl Plan {
+    /// The plan of a sweep into `dir`: `cells` are the grid's validated cells
+    /// ([`Grid::setups`]).
+    pub fn new(base: Setup, grid: Grid, cells: Vec<(Cell, Setup)>, dir: &Path) -> Plan {
+        let width = grid.index_width();
+        let cells = cells
+            .into_iter()
+            .map(|(c, s)| {
+                let folder = dir.join("cells").join(c.folder_name(width));
+                (c, s, folder)
+            })
+            .collect();
+        Plan { base, grid, cells }
+    }
+
+    /// `sweep.json`.
+    pub fn manifest(&self) -> SweepManifest {
+        SweepManifest {
+            atta_version: env!("CARGO_PKG_VERSION").into(),
+            seed: self.base.config.study.seed,
+            runs: self.base.config.study.runs,
+            axes: self
+                .grid
+                .axes
+                .iter()
+                .map(|a| AxisManifest {
+                    key: a.key.clone(),
+                    values: a.values.iter().map(|v| v.text.clone()).collect(),
+                })
+                .collect(),
+            cells: self
+                .cells
+                .iter()
+                .map(|(c, _, folder)| CellManifest {
+                    cell: c.index,
+                    folder: folder
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default(),
+                    values: c.values.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Work units of the whole sweep (every cell's evolution and post-evaluation).
+    pub fn units(&self) -> u64 {
+        self.cells
+            .iter()
+            .map(|(_, s, dir)| reproduce::units(s, dir))
+            .sum()
+    }
+}
+
+/// The first generation from which a run's best fitness is above zero in every later
+/// generation (`None` if the last generation scores zero, or there is none).
+pub fn first_scoring_generation(best: &[f64]) -> Option<usize> {
+    match best.iter().rposition(|&b| b <= 0.0) {
+        None if best.is_empty() => None,
+        None => Some(0),
+        Some(i) if i + 1 < best.len() => Some(i + 1),
+        Some(_) => None,
+    }
+}
+
+/// Median of values where `None` means "later than any value" (a run that never
+/// scores): `None` when the median falls on such a value.
+fn censored_median(v: &[Option<usize>]) -> Option<f64> {
+    let mut s: Vec<Option<usize>> = v.to_vec();
+    s.sort_by_key(|x| x.unwrap_or(usize::MAX));
+    let n = s.len();
+    if n == 0 {
+        return None;
+    }
+    let (a, b) = (s[(n - 1) / 2]?, s[n / 2]?);
+    Some((a + b) as f64 / 2.0)
+}
+
+/// Mean of the final best fitness over the runs of a behaviour.
+#[derive(Clone, Debug, Serialize)]
+pub struct FinalBest {
+    /// Behaviour.
+    pub behaviour: Role,
+    /// Mean over runs.
+    pub mean: f64,
+    /// Per run.
+    pub runs: Vec<f64>,
+}
+
+/// One cell's result: the three questions of a sensitivity study.
+#[derive(Clone, Debug, Serialize)]
+pub struct CellSummary {
+    /// 1-based cell number.
+    pub cell: usize,
+    /// Folder below `cells/`.
+    pub folder: String,
+    /// (key, value), one per axis.
+    pub values: Vec<(String, String)>,
+    /// Generations of the cell's runs.
+    pub generations: usize,
+    /// Per generalist run: the first generation from which its best fitness is above zero
+    /// in every later generation (`null`: not by the last generation).
+    pub generalist_first_scoring: Vec<Option<usize>>,
+    /// Median of `generalist_first_scoring` (a run that never scores counts as later than
+    /// all; `null` when the median is such a run).
+    pub generalist_first_scoring_median: Option<f64>,
+    /// The first generation from which every generalist run scores (`null`: not all do).
+    pub generalist_first_scoring_all: Option<usize>,
+    /// Final best fitness per behaviour.
+    pub final_best: Vec<FinalBest>,
+    /// Team score (mean over its trials) of each generalist pair, in run order.
+    pub generalist_pairs: Vec<f64>,
+    /// Team score of each same-run dropper–collector pair, in run order.
+    pub dropper_collector_pairs: Vec<f64>,
+    /// Generalist pairs vs same-run dropper–collector pairs on team means; `p_holm` is
+    /// Holm-corrected across the cells of the sweep.
+    pub comparison: Comparison,
+    /// `generalists better`, `specialists better`, `no significant difference` or
+    /// `too few runs to tell` (Holm-adjusted p vs [`ALPHA`]).
+    pub verdict: String,
+}
+
+/// The verdict of a comparison after Holm correction.
+pub fn verdict(c: &Comparison) -> &'static str {
+    if !c.can_reach_significance {
+        "too few runs to tell"
+    } else if c.p_holm < ALPHA && c.mean_difference > 0.0 {
+        "generalists better"
+    } else if c.p_holm < ALPHA && c.mean_difference < 0.0 {
+        "specialists better"
+    } else {
+        "no significant difference"
+    }
+}
+
+/// `summary.json` of a sweep.
+#[derive(Clone, Debug, Serialize)]
+pub struct SweepSummary {
+    /// The manifest (axes and cells).
+    pub sweep: SweepManifest,
+    /// Significance level of the verdicts.
+    pub alpha: f64,
+    /// One entry per cell, in grid order.
+    pub cells: Vec<CellSummary>,
+}
+
+fn cell_summary(c: &Cell, folder: &str, setup: &Setup, s: &Summary) -> CellSummary {
+    let generalist = s.evolution.iter().find(|e| e.behaviour == Role::Generalist);
+    let first: Vec<Option<usize>> = generalist
+        .map(|e| {
+            e.histories
+                .iter()
+                .map(|h| first_scoring_generation(h))
+                .collect()
+        })
+        .unwrap_or_default();
+    let all = first
+        .iter()
+        .try_fold(0usize, |m, f| f.map(|f| m.max(f)))
+        .filter(|_| !first.is_empty());
+    let means = |kind: &str| -> Vec<f64> {
+        s.teams
+            .iter()
+            .filter(|t| t.kind == kind)
+            .map(|t| t.stats.mean)
+            .collect()
+    };
+    let comparison = s
+        .comparisons
+        .iter()
+        .find(|c| c.label == MAIN_COMPARISON)
+        .cloned()
+        .expect("a study summary has the main comparison");
+    CellSummary {
+        cell: c.index,
+        folder: folder.to_string(),
+        values: c.values.clone(),
+        generations: setup.ea.generations,
+        generalist_first_scoring_median: censored_median(&first),
+        generalist_first_scoring_all: all,
+        generalist_first_scoring: first,
+        final_best: s
+            .evolution
+            .iter()
+            .map(|e| FinalBest {
+                behaviour: e.behaviour,
+                mean: e.final_mean,
+                runs: e.final_best.clone(),
+            })
+            .collect(),
+        generalist_pairs: means("generalist"),
+        dropper_collector_pairs: means("in-order"),
+        verdict: verdict(&comparison).into(),
+        comparison,
+    }
+}
+
+/// Creates (or checks, on resume) the sweep folder: `config.toml` (the base
+/// configuration) and `sweep.json` must match on resume.
+pub fn prepare(plan: &Plan, dir: &Path, resume: bool) -> Result<(), StudyError> {
+    super::prepare(&plan.base, dir, resume, "sweep.json", &plan.manifest())
+}
+
+/// Evolutions keep the evaluators between cells: only the end of the sweep releases
+/// remote workers.
+struct KeepWorkers<'a>(&'a mut dyn Evaluators);
+
+impl Evaluators for KeepWorkers<'_> {
+    fn lockstep(&self) -> bool {
+        self.0.lockstep()
+    }
+
+    fn evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        spec: &crate::run::RunSpec,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+        self.0.evaluator(setup, spec)
+    }
+}
+
+/// A cell's progress inside the sweep's: the sweep's total stays, messages name the cell.
+struct CellProgress<'a> {
+    inner: &'a dyn Progress,
+    cell: String,
+}
+
+impl Progress for CellProgress<'_> {
+    fn phase(&self, label: &str, step_name: &str, steps: u64, weight: u64, done: u64) {
+        self.inner.phase(label, step_name, steps, weight, done);
+    }
+    fn advance(&self, n: u64) {
+        self.inner.advance(n);
+    }
+    fn detail(&self, msg: &str) {
+        self.inner.detail(msg);
+    }
+    fn message(&self, msg: &str) {
+        self.inner.message(&format!("{}: {msg}", self.cell));
+    }
+    fn skip(&self, units: u64) {
+        self.inner.skip(units);
+    }
+}
+
+/// Runs (or resumes) the whole sweep into `dir`: every cell's study (evolution,
+/// post-evaluation, then `write_cell` writes the cell's report, e.g.
+/// [`crate::report::reproduce::write`]), then `sweep.csv` and `summary.json`. The caller
+/// writes the sweep's report ([`crate::report::sweep::write`]).
+pub fn run(
+    plan: &Plan,
+    dir: &Path,
+    resume: bool,
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+    write_cell: &mut dyn FnMut(&Setup, &Path, &Summary, &dyn Progress) -> Result<(), StudyError>,
+) -> Result<SweepSummary, StudyError> {
+    prepare(plan, dir, resume)?;
+    progress.total(plan.units());
+    let n = plan.cells.len();
+    let mut cells = Vec::with_capacity(n);
+    for (cell, setup, cdir) in &plan.cells {
+        let p = CellProgress {
+            inner: progress,
+            cell: format!("cell {}/{n}", cell.index),
+        };
+        let summary = reproduce::run(setup, cdir, resume, &mut KeepWorkers(evaluators), &p)?;
+        write_cell(setup, cdir, &summary, &p)?;
+        let folder = cdir
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        cells.push(cell_summary(cell, &folder, setup, &summary));
+    }
+    evaluators.finish();
+    let mut comparisons: Vec<Vec<Comparison>> =
+        cells.iter().map(|c| vec![c.comparison.clone()]).collect();
+    posteval::holm_across(comparisons.iter_mut(), MAIN_COMPARISON);
+    for (c, mut cmp) in cells.iter_mut().zip(comparisons) {
+        c.comparison = cmp.remove(0);
+        c.verdict = verdict(&c.comparison).into();
+    }
+    let summary = SweepSummary {
+        sweep: plan.manifest(),
+        alpha: ALPHA,
+        cells,
+    };
+    files::write_atomic(&dir.join("sweep.csv"), sweep_csv(&summary).as_bytes())?;
+    files::write_atomic(&dir.join("summary.json"), &files::pretty_json(&summary))?;
+    Ok(summary)
+}
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// `sweep.csv`: one row per cell — its values, (a) when generalists start to score, (b)
+/// the final best fitness per behaviour, (c) the generalist vs specialist comparison.
+pub fn sweep_csv(s: &SweepSummary) -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = vec!["cell".into(), "folder".into()];
+    header.extend(s.sweep.axes.iter().map(|a| a.key.clone()));
+    header.extend(
+        [
+            "generations",
+            "generalist_first_scoring_gen_median",
+            "generalist_first_scoring_gen_all_runs",
+            "generalist_runs_scoring",
+            "final_best_generalist_mean",
+            "final_best_dropper_mean",
+            "final_best_collector_mean",
+            "generalist_pairs_mean",
+            "dropper_collector_pairs_mean",
+            "mean_difference",
+            "ci95_low",
+            "ci95_high",
+            "mann_whitney_u",
+            "p_value",
+            "p_holm",
+            "a12",
+            "verdict",
+        ]
+        .map(String::from),
+    );
+    w.write_record(&header).expect("in-memory csv");
+    for c in &s.cells {
+        let fb = |r: Role| {
+            c.final_best
+                .iter()
+                .find(|f| f.behaviour == r)
+                .map(|f| f.mean.to_string())
+                .unwrap_or_default()
+        };
+        let cmp = &c.comparison;
+        let mut row: Vec<String> = vec![c.cell.to_string(), c.folder.clone()];
+        row.extend(c.values.iter().map(|(_, v)| v.clone()));
+        row.extend([
+            c.generations.to_string(),
+            opt(c.generalist_first_scoring_median),
+            opt(c.generalist_first_scoring_all),
+            format!(
+                "{}/{}",
+                c.generalist_first_scoring.iter().flatten().count(),
+                c.generalist_first_scoring.len()
+            ),
+            fb(Role::Generalist),
+            fb(Role::Dropper),
+            fb(Role::Collector),
+            cmp.a.mean.to_string(),
+            cmp.b.mean.to_string(),
+            cmp.mean_difference.to_string(),
+            cmp.ci95[0].to_string(),
+            cmp.ci95[1].to_string(),
+            cmp.mann_whitney.u_x.to_string(),
+            cmp.mann_whitney.p_value.to_string(),
+            cmp.p_holm.to_string(),
+            cmp.a12.to_string(),
+            c.verdict.clone(),
+        ]);
+        w.write_record(&row).expect("in-memory csv");
+    }
+    String::from_utf8(w.into_inner().expect("in-memory csv")).expect("csv is UTF-8")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_scoring_generation_is_the_start_of_the_last_scoring_stretch() {
+        assert_eq!(first_scoring_generation(&[0., 1., 0., 2., 3.]), Some(3));
+        assert_eq!(first_scoring_generation(&[1., 1., 2.]), Some(0));
+        assert_eq!(first_scoring_generation(&[1., 2., 0.]), None);
+        assert_eq!(first_scoring_generation(&[]), None);
+    }
+
+    #[test]
+    fn censored_median_counts_never_as_latest() {
+        assert_eq!(censored_median(&[Some(4), Some(2), Some(9)]), Some(4.0));
+        assert_eq!(censored_median(&[Some(4), None, Some(2)]), Some(4.0));
+        assert_eq!(censored_median(&[Some(4), None, None]), None);
+        assert_eq!(
+            censored_median(&[Some(1), Some(3), Some(5), Some(7)]),
+            Some(4.0)
+        );
+        assert_eq!(censored_median(&[]), None);
+    }
+}
