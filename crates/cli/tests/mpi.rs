@@ -22,6 +22,14 @@ fn mpi_flag_without_the_feature_says_how_to_build_it() {
             "--mpi",
         ],
         vec!["reproduce", "--out", s(&out), "--mpi"],
+        vec![
+            "sweep",
+            "--set",
+            "robot.grasp_reach=0.02,0.05",
+            "--out",
+            s(&out),
+            "--mpi",
+        ],
     ] {
         let err = fails(&args);
         assert!(err.contains("built without MPI support"), "{err}");
@@ -151,6 +159,44 @@ mod with_mpi {
         assert_same_tree(&a, &b, &["timing.csv"]);
         let run = b.join("evolution/collector/run-2");
         assert_eq!(threads_logged(&run), vec!["3"; 3]);
+    }
+
+    #[test]
+    fn a_sweep_over_two_ranks_equals_the_single_process_sweep() {
+        let d = tempfile::tempdir().unwrap();
+        let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
+        // Two cells with different fitness functions (grasp reach), each in two
+        // populations (same fitness functions, other EA): four cells, two function sets.
+        let args = |out: &Path| {
+            vec![
+                "sweep".to_string(),
+                "--config".into(),
+                s(&cfg).into(),
+                "--runs".into(),
+                "2".into(),
+                "--seed".into(),
+                "11".into(),
+                "--threads".into(),
+                "1".into(),
+                "--set".into(),
+                "robot.grasp_reach=0.02,0.05".into(),
+                "--set".into(),
+                "evolution.population=6,8".into(),
+                "--out".into(),
+                s(out).into(),
+            ]
+        };
+        let (a, b) = (d.path().join("single"), d.path().join("mpi"));
+        let single: Vec<String> = args(&a);
+        ok(&single.iter().map(String::as_str).collect::<Vec<_>>());
+        let mut m = args(&b);
+        m.push("--mpi".into());
+        let stdout = mpirun_ok(2, &m.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(stdout.contains("sweep of 4 cells done"), "{stdout}");
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        // The workers evaluated the last cell's runs too.
+        let run = b.join("cells/04-grasp_reach=0.05+population=8/evolution/generalist/run-1");
+        assert_eq!(threads_logged(&run), vec!["2"; 3]);
     }
 
     /// Pids of this test's atta processes whose MPI rank is `rank` (`marker` is an argument

@@ -24,7 +24,7 @@ pub enum OverrideError {
         message: String,
     },
     /// The key is not a configuration key.
-    #[error("--set {flag}: unknown key `{key}`{hint}; `atta config` prints every key")]
+    #[error("--set {flag}: unknown key `{key}`{hint} (`atta config` prints every key)")]
     UnknownKey {
         /// The flag's argument.
         flag: String,
