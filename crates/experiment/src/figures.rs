@@ -480,7 +480,8 @@ fn draw_sweep<DB: DrawingBackend>(
     x_desc: &str,
     y_top: f64,
 ) -> DrawResult<DB> {
-    let y_max = y_top + 1.6;
+    // Headroom above the highest score: the cells' notes, then the legend.
+    let y_max = y_top + 2.8;
     root.fill(&WHITE)?;
     let n = cells.len().max(1);
     let mut chart = ChartBuilder::on(root)
@@ -540,7 +541,7 @@ fn draw_sweep<DB: DrawingBackend>(
         if !c.note.is_empty() {
             chart.draw_series(std::iter::once(Text::new(
                 c.note.clone(),
-                (i as f64 - 0.3, y_top + 0.55),
+                (i as f64 - 0.3, y_top + 0.6),
                 ("sans-serif", 13),
             )))?;
         }
@@ -554,15 +555,12 @@ fn draw_sweep<DB: DrawingBackend>(
     {
         let c = GROUP_COLOURS[g];
         chart
-            .draw_series(std::iter::once(Circle::new((-10.0, -10.0), 4, c.filled())))?
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
             .label(*label)
             .legend(move |(x, y)| Circle::new((x + 7, y), 4, c.filled()));
     }
     chart
-        .draw_series(std::iter::once(PathElement::new(
-            vec![(-10.0, -10.0), (-9.0, -10.0)],
-            BLACK.stroke_width(3),
-        )))?
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
         .label("mean of runs")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(3)));
     chart

@@ -133,6 +133,7 @@ pub fn write(
     y_top: f64,
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
+    progress.message("sweep summary");
     progress.phase("sweep figures", "files", 2, 1, 0);
     files::write_atomic(&dir.join("summary.md"), summary_markdown(s).as_bytes())?;
     progress.advance(1);
