@@ -30,6 +30,9 @@ enum Command {
     /// Run the whole study for every cell of a grid of configuration values
     /// (`--set KEY=V1,V2,...`), one study folder per cell, plus a table and a figure.
     Sweep(cmd::sweep::Args),
+    /// Team performance against evaluation budget (generalists get the whole budget,
+    /// droppers and collectors F and 1 − F of it); tests on team means, figures.
+    Budget(cmd::budget::Args),
     /// Post-evaluate the teams of a study whose runs are finished (and redo its summary
     /// and figures).
     Posteval(cmd::posteval::Args),
@@ -50,6 +53,7 @@ fn main() -> ExitCode {
         Command::Evaluate(a) => cmd::evaluate::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
         Command::Sweep(a) => cmd::sweep::run(a),
+        Command::Budget(a) => cmd::budget::run(a),
         Command::Posteval(a) => cmd::posteval::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Heatmap(a) => cmd::heatmap::run(a),
