@@ -198,6 +198,9 @@ mod with_mpi {
         // The workers evaluated the last cell's runs too.
         let run = b.join("cells/04-grasp_reach=0.05+population=8/evolution/generalist/run-1");
         assert_eq!(threads_logged(&run), vec!["2"; 3]);
+    }
+
+    #[test]
     fn a_budget_study_over_two_ranks_equals_the_single_process_study() {
         let d = tempfile::tempdir().unwrap();
         let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));

@@ -321,6 +321,10 @@ impl Progress for CellProgress<'_> {
     }
 }
 
+/// Writes a finished cell's report: (cell setup, cell folder, its summary, progress).
+pub type WriteCell<'a> =
+    dyn FnMut(&Setup, &Path, &Summary, &dyn Progress) -> Result<(), StudyError> + 'a;
+
 /// Runs (or resumes) the whole sweep into `dir`: every cell's study (evolution,
 /// post-evaluation, then `write_cell` writes the cell's report, e.g.
 /// [`crate::report::reproduce::write`]), then `sweep.csv` and `summary.json`. The caller
@@ -331,7 +335,7 @@ pub fn run(
     resume: bool,
     evaluators: &mut dyn Evaluators,
     progress: &dyn Progress,
-    write_cell: &mut dyn FnMut(&Setup, &Path, &Summary, &dyn Progress) -> Result<(), StudyError>,
+    write_cell: &mut WriteCell<'_>,
 ) -> Result<SweepSummary, StudyError> {
     prepare(plan, dir, resume)?;
     progress.total(plan.units());
