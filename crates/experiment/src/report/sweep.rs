@@ -38,6 +38,18 @@ fn values(c: &CellSummary) -> String {
     }
 }
 
+/// "seed 1 in every cell" or, when an axis sets `key`, "seed per cell (`study.seed`)";
+/// for runs: "5 runs per behaviour".
+fn seeds_and_runs(s: &SweepSummary, what: &str, key: &str, base: u64, every: &str) -> String {
+    if s.sweep.axes.iter().any(|a| a.key == key) {
+        format!("{what} per cell (`{key}`)")
+    } else if what == "seed" {
+        format!("seed {base}{every}")
+    } else {
+        format!("{base} {what}")
+    }
+}
+
 /// The sweep's table, as printed at the end of `atta sweep`.
 pub fn summary_table(s: &SweepSummary) -> String {
     let keys: Vec<&str> = s.sweep.axes.iter().map(|a| a.key.as_str()).collect();
@@ -71,10 +83,10 @@ pub fn summary_table(s: &SweepSummary) -> String {
 pub fn summary_markdown(s: &SweepSummary) -> String {
     let mut md = String::from("# atta sweep summary\n\n");
     md.push_str(&format!(
-        "{} cells, seed {} in every cell, {} runs per behaviour. Each cell is a full study folder under `cells/` (as `atta reproduce` writes it).\n\n",
+        "{} cells, {}, {}. Each cell is a full study folder under `cells/` (as `atta reproduce` writes it).\n\n",
         s.cells.len(),
-        s.sweep.seed,
-        s.sweep.runs
+        seeds_and_runs(s, "seed", "study.seed", s.sweep.seed, " in every cell"),
+        seeds_and_runs(s, "runs per behaviour", "study.runs", s.sweep.runs as u64, ""),
     ));
     md.push_str("| axis | values |\n|---|---|\n");
     for a in &s.sweep.axes {
@@ -169,8 +181,9 @@ pub fn write(
         &dir.join("figures"),
         &cells,
         &format!(
-            "Team score per cell: generalist pairs vs same-run dropper–collector pairs ({} runs, seed {})",
-            s.sweep.runs, s.sweep.seed
+            "Team score per cell: generalist pairs vs same-run dropper–collector pairs ({}, {})",
+            seeds_and_runs(s, "runs", "study.runs", s.sweep.runs as u64, ""),
+            seeds_and_runs(s, "seed", "study.seed", s.sweep.seed, "")
         ),
         &x_desc,
         y_top,
