@@ -766,6 +766,139 @@ pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Resul
     })
 }
 
+/// One cell of a sweep: team scores (one per run) of generalist pairs and of
+/// dropper–collector pairs.
+pub struct SweepCellScores {
+    /// X label (the cell's values, or its number).
+    pub label: String,
+    /// Team score of each generalist pair (mean over its trials).
+    pub generalist: Vec<f64>,
+    /// Team score of each same-run dropper–collector pair.
+    pub specialist: Vec<f64>,
+    /// Shown above the cell (e.g. "p=0.03*"); may be empty.
+    pub note: String,
+}
+
+fn draw_sweep<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    cells: &[SweepCellScores],
+    title: &str,
+    x_desc: &str,
+    y_top: f64,
+) -> DrawResult<DB> {
+    // Headroom above the highest score: the cells' notes, then the legend.
+    let y_max = y_top + 2.8;
+    root.fill(&WHITE)?;
+    let n = cells.len().max(1);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 19))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(55)
+        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..y_max)?;
+    let names: Vec<String> = cells.iter().map(|c| c.label.clone()).collect();
+    chart
+        .configure_mesh()
+        .x_labels(n)
+        .x_label_formatter(&|x| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 {
+                names.get(i as usize).cloned().unwrap_or_default()
+            } else {
+                String::new()
+            }
+        })
+        .disable_x_mesh()
+        .y_label_formatter(&|y| {
+            if *y <= y_top + 1e-9 {
+                format!("{y:.0}")
+            } else {
+                String::new()
+            }
+        })
+        .y_labels(y_max.ceil() as usize + 1)
+        .light_line_style(WHITE)
+        .x_desc(x_desc)
+        .y_desc("team score (mean objects in the nest per trial)")
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()?;
+    let w = 0.14;
+    for (i, c) in cells.iter().enumerate() {
+        for (g, (scores, dx)) in [(&c.generalist, -0.19), (&c.specialist, 0.19)]
+            .into_iter()
+            .enumerate()
+        {
+            let colour = GROUP_COLOURS[g];
+            let x = i as f64 + dx;
+            let k = scores.len().max(1) as f64;
+            chart.draw_series(scores.iter().enumerate().map(|(j, &s)| {
+                let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
+                Circle::new((x + off, s), 4, colour.mix(0.8).filled())
+            }))?;
+            if !scores.is_empty() {
+                let mean = scores.iter().sum::<f64>() / scores.len() as f64;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![(x - w - 0.03, mean), (x + w + 0.03, mean)],
+                    BLACK.stroke_width(3),
+                )))?;
+            }
+        }
+        if !c.note.is_empty() {
+            chart.draw_series(std::iter::once(Text::new(
+                c.note.clone(),
+                (i as f64 - 0.3, y_top + 0.6),
+                ("sans-serif", 13),
+            )))?;
+        }
+    }
+    for (g, label) in [
+        "generalist pairs (one dot per run)",
+        "dropper–collector pairs, same run",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let c = GROUP_COLOURS[g];
+        chart
+            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+            .label(*label)
+            .legend(move |(x, y)| Circle::new((x + 7, y), 4, c.filled()));
+    }
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
+        .label("mean of runs")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(3)));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()
+}
+
+/// Writes `sweep.png` and `sweep.svg` into `dir`: per cell, the team scores of generalist
+/// pairs and same-run dropper–collector pairs (dots) and their means (bars), with each
+/// cell's `note` above it.
+pub fn sweep(
+    dir: &Path,
+    cells: &[SweepCellScores],
+    title: &str,
+    x_desc: &str,
+    y_top: f64,
+) -> Result<(), FigureError> {
+    let size = ((110 * cells.len() as u32).max(900) + 100, 520);
+    both(
+        dir,
+        "sweep",
+        size,
+        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
+        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -951,137 +1084,4 @@ mod tests {
             "colour bar has no scale"
         );
     }
-}
-
-/// One cell of a sweep: team scores (one per run) of generalist pairs and of
-/// dropper–collector pairs.
-pub struct SweepCellScores {
-    /// X label (the cell's values, or its number).
-    pub label: String,
-    /// Team score of each generalist pair (mean over its trials).
-    pub generalist: Vec<f64>,
-    /// Team score of each same-run dropper–collector pair.
-    pub specialist: Vec<f64>,
-    /// Shown above the cell (e.g. "p=0.03*"); may be empty.
-    pub note: String,
-}
-
-fn draw_sweep<DB: DrawingBackend>(
-    root: &DrawingArea<DB, Shift>,
-    cells: &[SweepCellScores],
-    title: &str,
-    x_desc: &str,
-    y_top: f64,
-) -> DrawResult<DB> {
-    // Headroom above the highest score: the cells' notes, then the legend.
-    let y_max = y_top + 2.8;
-    root.fill(&WHITE)?;
-    let n = cells.len().max(1);
-    let mut chart = ChartBuilder::on(root)
-        .caption(title, ("sans-serif", 19))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(55)
-        .build_cartesian_2d(-0.5f64..n as f64 - 0.5, 0f64..y_max)?;
-    let names: Vec<String> = cells.iter().map(|c| c.label.clone()).collect();
-    chart
-        .configure_mesh()
-        .x_labels(n)
-        .x_label_formatter(&|x| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 {
-                names.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
-        .disable_x_mesh()
-        .y_label_formatter(&|y| {
-            if *y <= y_top + 1e-9 {
-                format!("{y:.0}")
-            } else {
-                String::new()
-            }
-        })
-        .y_labels(y_max.ceil() as usize + 1)
-        .light_line_style(WHITE)
-        .x_desc(x_desc)
-        .y_desc("team score (mean objects in the nest per trial)")
-        .label_style(("sans-serif", 14))
-        .axis_desc_style(("sans-serif", 15))
-        .draw()?;
-    let w = 0.14;
-    for (i, c) in cells.iter().enumerate() {
-        for (g, (scores, dx)) in [(&c.generalist, -0.19), (&c.specialist, 0.19)]
-            .into_iter()
-            .enumerate()
-        {
-            let colour = GROUP_COLOURS[g];
-            let x = i as f64 + dx;
-            let k = scores.len().max(1) as f64;
-            chart.draw_series(scores.iter().enumerate().map(|(j, &s)| {
-                let off = -w + 2.0 * w * (j as f64 + 0.5) / k;
-                Circle::new((x + off, s), 4, colour.mix(0.8).filled())
-            }))?;
-            if !scores.is_empty() {
-                let mean = scores.iter().sum::<f64>() / scores.len() as f64;
-                chart.draw_series(std::iter::once(PathElement::new(
-                    vec![(x - w - 0.03, mean), (x + w + 0.03, mean)],
-                    BLACK.stroke_width(3),
-                )))?;
-            }
-        }
-        if !c.note.is_empty() {
-            chart.draw_series(std::iter::once(Text::new(
-                c.note.clone(),
-                (i as f64 - 0.3, y_top + 0.6),
-                ("sans-serif", 13),
-            )))?;
-        }
-    }
-    for (g, label) in [
-        "generalist pairs (one dot per run)",
-        "dropper–collector pairs, same run",
-    ]
-    .iter()
-    .enumerate()
-    {
-        let c = GROUP_COLOURS[g];
-        chart
-            .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(*label)
-            .legend(move |(x, y)| Circle::new((x + 7, y), 4, c.filled()));
-    }
-    chart
-        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
-        .label("mean of runs")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(3)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()?;
-    root.present()
-}
-
-/// Writes `sweep.png` and `sweep.svg` into `dir`: per cell, the team scores of generalist
-/// pairs and same-run dropper–collector pairs (dots) and their means (bars), with each
-/// cell's `note` above it.
-pub fn sweep(
-    dir: &Path,
-    cells: &[SweepCellScores],
-    title: &str,
-    x_desc: &str,
-    y_top: f64,
-) -> Result<(), FigureError> {
-    let size = ((110 * cells.len() as u32).max(900) + 100, 520);
-    both(
-        dir,
-        "sweep",
-        size,
-        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
-        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
-    )
 }
