@@ -13,10 +13,8 @@
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
-use rand::RngExt;
-use rand_distr::StandardNormal;
-
-use crate::arena::{ray_to_circle, ray_to_walls};
+use crate::arena::{ray_to_circle, ray_to_walls_within};
+use crate::noise;
 use crate::world::{wrap_angle, World};
 
 /// Number of network inputs.
@@ -33,6 +31,10 @@ pub const LIGHT: usize = 19;
 pub const GRASP: usize = 20;
 /// Number of LiDAR sectors (45° each).
 pub const LIDAR_SECTORS: usize = 8;
+
+/// Bodies gathered as IR candidates before a scene counts as crowded (then every body is
+/// tested against every ray).
+pub(crate) const IR_NEAR_MAX: usize = 16;
 
 /// Half-width of a LiDAR sector, rad (22.5°).
 const SECTOR_HALF: f64 = FRAC_PI_8;
@@ -83,18 +85,27 @@ impl World {
     ///
     /// # Panics
     /// If `robot` is not a robot index of this world.
+    #[inline]
     pub fn observe(&mut self, robot: usize) -> [f64; N_INPUTS] {
         let mut out = [0.0; N_INPUTS];
-        self.read_ir(robot, &mut out);
-        self.read_lidar(robot, &mut out);
-        self.read_ground(robot, &mut out);
+        self.observe_into(robot, &mut out);
+        out
+    }
+
+    /// As [`World::observe`], writing all 21 readings into `out` (no copy of the array).
+    ///
+    /// # Panics
+    /// If `robot` is not a robot index of this world.
+    pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        self.read_ir(robot, out);
+        self.read_lidar(robot, out);
+        self.read_ground(robot, out);
         out[LIGHT] = self.read_light(robot);
         out[GRASP] = if self.robots[robot].held.is_some() {
             1.0
         } else {
             0.0
         };
-        out
     }
 
     /// Noise-free IR hit distances of robot `robot`: per ray, the distance from the body
@@ -117,7 +128,7 @@ impl World {
             let uy = s * d[0] + c * d[1];
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
-            let mut best = ray_to_walls(ox, oy, ux, uy, lx, ly);
+            let mut best = ray_to_walls_within(ox, oy, ux, uy, lx, ly, cfg.sensors.ir_range);
             for (j, other) in self.robots.iter().enumerate() {
                 if j != robot {
                     if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
@@ -135,48 +146,52 @@ impl World {
         hits
     }
 
+    /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
+    #[inline(always)]
     fn gauss(&mut self, sd: f64) -> f64 {
-        if sd > 0.0 {
-            let z: f64 = self.rng.sample(StandardNormal);
-            sd * z
-        } else {
-            0.0
-        }
+        sd * noise::standard_normal(&mut self.rng)
     }
 
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let cfg = &self.cfg;
-        let me = &self.robots[robot];
+        let World {
+            cfg,
+            robots,
+            objects,
+            ir_near: near,
+            ..
+        } = self;
+        let me = &robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
         let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
-        // Only bodies within reach of some ray can be hit: gather them once.
+        // Only bodies within reach of some ray can be hit: gather them once (up to
+        // IR_NEAR_MAX of them; beyond that every body is tested).
         let reach = rr + range;
-        let mut near = [(0.0, 0.0, 0.0); 16];
+        near.clear();
         let mut n_near = 0;
         let mut consider = |x: f64, y: f64, r: f64| {
             let (dx, dy) = (x - me.x, y - me.y);
             let lim = reach + r;
             if dx * dx + dy * dy < lim * lim {
-                if n_near < near.len() {
-                    near[n_near] = (x, y, r);
+                if n_near < IR_NEAR_MAX {
+                    near.push((x, y, r));
                 }
                 n_near += 1;
             }
         };
-        for (j, other) in self.robots.iter().enumerate() {
+        for (j, other) in robots.iter().enumerate() {
             if j != robot {
                 consider(other.x, other.y, rr);
             }
         }
-        for o in &self.objects {
+        for o in objects.iter() {
             if o.held_by != Some(robot) {
                 consider(o.x, o.y, ro);
             }
         }
-        let overflow = n_near > near.len();
+        let overflow = n_near > IR_NEAR_MAX;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -184,26 +199,26 @@ impl World {
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
             let mut best = if near_walls {
-                ray_to_walls(ox, oy, ux, uy, lx, ly)
+                ray_to_walls_within(ox, oy, ux, uy, lx, ly, range)
             } else {
                 f64::INFINITY
             };
             if overflow {
                 // Crowded scene: test every body.
-                for (j, other) in self.robots.iter().enumerate() {
+                for (j, other) in robots.iter().enumerate() {
                     if j != robot {
                         if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
                             best = best.min(t);
                         }
                     }
                 }
-                for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
+                for o in objects.iter().filter(|o| o.held_by != Some(robot)) {
                     if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
                         best = best.min(t);
                     }
                 }
             } else {
-                for &(x, y, r) in &near[..n_near] {
+                for &(x, y, r) in near.iter() {
                     if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
                         best = best.min(t);
                     }
@@ -231,40 +246,46 @@ impl World {
         let (c, s) = me.heading;
         // World-frame unit vectors of the sector edges: edge k is at (k − ½)·45° from the
         // heading, so sector k spans edges k and k + 1.
-        let mut edges = [(0.0, 0.0); LIDAR_SECTORS + 1];
-        for (k, e) in edges.iter_mut().enumerate() {
-            let (es, ec) = EDGE_SIN_COS[k];
-            *e = (c * ec - s * es, s * ec + c * es);
+        let mut ex = [0.0; LIDAR_SECTORS + 1];
+        let mut ey = [0.0; LIDAR_SECTORS + 1];
+        for (k, &(es, ec)) in EDGE_SIN_COS.iter().enumerate() {
+            ex[k] = c * ec - s * es;
+            ey[k] = s * ec + c * es;
         }
         let mut best = [cap; LIDAR_SECTORS];
-        // Walls: outward normal n and perpendicular distance d. Along a direction u the
+        // A wall at perpendicular distance d with outward normal n: along a direction u the
         // wall line is at d / (u·n); the minimum over a sector is d if n lies inside it,
-        // else at the edge with the larger u·n.
-        let walls = [
-            (lx - me.x, 1.0, 0.0),
-            (me.x, -1.0, 0.0),
-            (ly - me.y, 0.0, 1.0),
-            (me.y, 0.0, -1.0),
-        ];
-        for &(d, nx, ny) in &walls {
-            if d >= cap {
-                continue;
-            }
-            for (k, b) in best.iter_mut().enumerate() {
-                let (e1, e2) = (edges[k], edges[k + 1]);
-                let inside = e1.0 * ny - e1.1 * nx >= 0.0 && nx * e2.1 - ny * e2.0 >= 0.0;
-                let r = if inside {
-                    d
-                } else {
-                    let dot = (e1.0 * nx + e1.1 * ny).max(e2.0 * nx + e2.1 * ny);
-                    if dot > 0.0 {
-                        d / dot
+        // else at the edge with the larger u·n. `along[k]` = edge k · n and `across[k]` =
+        // edge k · (n turned +90°); the walls are axis-aligned, so these are edge components
+        // (exactly the dot products with a unit axis).
+        let mut wall =
+            |d: f64, along: [f64; LIDAR_SECTORS + 1], across: [f64; LIDAR_SECTORS + 1]| {
+                for (k, b) in best.iter_mut().enumerate() {
+                    let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
+                        d
                     } else {
-                        f64::INFINITY
-                    }
-                };
-                *b = b.min(r);
-            }
+                        let dot = along[k].max(along[k + 1]);
+                        if dot > 0.0 {
+                            d / dot
+                        } else {
+                            f64::INFINITY
+                        }
+                    };
+                    *b = b.min(r);
+                }
+            };
+        let neg = |v: [f64; LIDAR_SECTORS + 1]| v.map(|x| -x);
+        if lx - me.x < cap {
+            wall(lx - me.x, ex, ey); // n = +x
+        }
+        if me.x < cap {
+            wall(me.x, neg(ex), neg(ey)); // n = −x
+        }
+        if ly - me.y < cap {
+            wall(ly - me.y, ey, neg(ex)); // n = +y
+        }
+        if me.y < cap {
+            wall(me.y, neg(ey), ex); // n = −y
         }
         for (j, other) in self.robots.iter().enumerate() {
             if j == robot {
@@ -286,8 +307,16 @@ impl World {
                 ));
             }
         }
+        // b / cap; for a power-of-two range (the default 1 m) the product with its exact
+        // reciprocal is the same number, without the division.
+        let pow2 = cap.to_bits() & ((1 << 52) - 1) == 0 && cap.is_normal();
+        let inv = 1.0 / cap;
         for (k, b) in best.iter().enumerate() {
-            out[LIDAR + k] = b.min(cap) / cap;
+            out[LIDAR + k] = if pow2 {
+                b.min(cap) * inv
+            } else {
+                b.min(cap) / cap
+            };
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {
@@ -307,10 +336,10 @@ impl World {
             let gx = x + c * f - s * l;
             let _gy = y + s * f + c * l;
             let truth = self.cfg.arena.area_of(gx).index();
-            let area = if p >= 1.0 || self.rng.random::<f64>() < p {
+            let area = if p >= 1.0 || noise::uniform(&mut self.rng) < p {
                 truth
             } else {
-                let u: f64 = self.rng.random();
+                let u = noise::uniform(&mut self.rng);
                 let cdf = &self.cfg.ground_misread_cdf[truth];
                 cdf.iter().position(|&c| u < c).unwrap_or(3)
             };

@@ -32,7 +32,7 @@ use crate::figures::FigureError;
 use crate::files::{self, FileError};
 use crate::run::{self, Existing, RunError, RunSpec};
 
-pub use reproduce::{load, teams};
+pub use reproduce::{load, runs, teams};
 
 /// Errors of a study.
 #[derive(Debug, thiserror::Error)]
