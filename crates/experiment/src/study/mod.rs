@@ -20,6 +20,7 @@
 pub mod budget;
 pub mod posteval;
 pub mod reproduce;
+pub mod sweep;
 
 use std::path::{Path, PathBuf};
 
