@@ -28,6 +28,9 @@ enum Command {
     /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
     /// summary tables and figures.
     Reproduce(cmd::reproduce::Args),
+    /// Run the whole study for every cell of a grid of configuration values
+    /// (`--set KEY=V1,V2,...`), one study folder per cell, plus a table and a figure.
+    Sweep(cmd::sweep::Args),
     /// Team performance against evaluation budget (generalists get the whole budget,
     /// droppers and collectors F and 1 − F of it); tests on team means, figures.
     Budget(cmd::budget::Args),
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Evolve(a) => cmd::evolve::run(a),
         Command::Evaluate(a) => cmd::evaluate::run(a),
         Command::Reproduce(a) => cmd::reproduce::run(a),
+        Command::Sweep(a) => cmd::sweep::run(a),
         Command::Budget(a) => cmd::budget::run(a),
         Command::Posteval(a) => cmd::posteval::run(a),
         Command::Replay(a) => cmd::replay::run(a),

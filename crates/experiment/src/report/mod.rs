@@ -4,6 +4,7 @@
 
 pub mod budget;
 pub mod reproduce;
+pub mod sweep;
 
 use crate::study::posteval::Comparison;
 
