@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
 use sim::Role;
 
-use super::{check_mpi_flag, global_threads, ConfigArgs, StudyEvaluators};
+use super::{global_threads, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// What a budget counts.
@@ -46,20 +46,13 @@ pub struct Args {
     independent: bool,
     #[command(flatten)]
     cfg: ConfigArgs,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Continue an interrupted study (needs --out); finished work is not redone.
-    #[arg(long)]
-    resume: bool,
-    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
-    #[arg(long)]
-    mpi: bool,
+    #[command(flatten)]
+    runner: RunnerArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::report;
-    check_mpi_flag(a.mpi)?;
+    a.runner.check()?;
     if a.cfg.generations.is_some() {
         bail!("--generations: `atta budget` derives the generations of every run from --budgets");
     }
@@ -83,30 +76,31 @@ pub fn run(a: Args) -> Result<()> {
         independent: a.independent,
     };
     plan.check()?;
-    let master = match cluster::join(a.mpi, &setup, a.threads)? {
+    let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
     let dir = match a.out {
         Some(d) => d,
-        None if a.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
+        None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
     };
-    global_threads(a.threads)?;
+    global_threads(a.runner.threads)?;
     for note in budget::rounding_notes(&setup, &plan) {
         println!("note: {note}");
     }
     let start = std::time::Instant::now();
     let bars = progress::StudyBars::new("budget");
     let mut evaluators = StudyEvaluators {
-        threads: a.threads,
+        threads: a.runner.threads,
         master,
     };
-    let result = budget::run(&setup, &plan, &dir, a.resume, &mut evaluators, &bars).and_then(|r| {
-        report::budget::write(&setup, &dir, &r, &bars)?;
-        Ok(r)
-    });
+    let result = budget::run(&setup, &plan, &dir, a.runner.resume, &mut evaluators, &bars)
+        .and_then(|r| {
+            report::budget::write(&setup, &dir, &r, &bars)?;
+            Ok(r)
+        });
     bars.finish();
     let r = result?;
     print!("{}", report::budget::summary_table(&r));

@@ -225,6 +225,28 @@ pub fn check_output_file(out: &Path, flag: &str, force: bool) -> Result<()> {
     Ok(())
 }
 
+/// How a study command runs (shared by `reproduce`, `budget` and `sweep`).
+#[derive(Args, Clone, Debug)]
+pub struct RunnerArgs {
+    /// Worker threads (0 = all cores).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Continue an interrupted study (needs --out); finished work is not redone.
+    #[arg(long)]
+    pub resume: bool,
+    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
+    #[arg(long)]
+    pub mpi: bool,
+}
+
+impl RunnerArgs {
+    /// Refuses `--mpi` without the feature and a thread count out of range.
+    pub fn check(&self) -> Result<()> {
+        check_mpi_flag(self.mpi)?;
+        check_threads(self.threads)
+    }
+}
+
 /// Refuses `--mpi` in a build without the `mpi` feature.
 pub fn check_mpi_flag(mpi: bool) -> Result<()> {
     if mpi && !cfg!(feature = "mpi") {

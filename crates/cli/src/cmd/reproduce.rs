@@ -6,10 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use experiment::Setup;
 
-use super::{
-    check_mpi_flag, check_threads, global_threads, validate_blaming_flags, ConfigArgs,
-    StudyEvaluators,
-};
+use super::{global_threads, validate_blaming_flags, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
@@ -24,24 +21,16 @@ pub struct Args {
     runs: Option<usize>,
     #[command(flatten)]
     cfg: ConfigArgs,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Continue an interrupted study (needs --out); finished runs are not redone.
-    #[arg(long)]
-    resume: bool,
-    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
-    #[arg(long)]
-    mpi: bool,
+    #[command(flatten)]
+    runner: RunnerArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    check_mpi_flag(a.mpi)?;
-    check_threads(a.threads)?;
+    a.runner.check()?;
     let resumed = a
         .out
         .as_ref()
-        .filter(|d| a.resume && d.join("study.json").is_file());
+        .filter(|d| a.runner.resume && d.join("study.json").is_file());
     let setup = match resumed {
         // A resumed study keeps the configuration of its folder.
         Some(d) => {
@@ -70,18 +59,18 @@ pub fn run(a: Args) -> Result<()> {
             setup
         }
     };
-    let master = match cluster::join(a.mpi, &setup, a.threads)? {
+    let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
     let dir = match a.out {
         Some(d) => d,
-        None if a.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
+        None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(utc_stamp()),
     };
-    global_threads(a.threads)?;
-    reproduce(&setup, &dir, a.threads, a.resume, master)
+    global_threads(a.runner.threads)?;
+    reproduce(&setup, &dir, a.runner.threads, a.runner.resume, master)
 }
 
 /// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.

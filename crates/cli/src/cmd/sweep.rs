@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use experiment::overrides::Grid;
 use experiment::study::sweep::Plan;
 
-use super::{check_mpi_flag, global_threads, ConfigArgs, StudyEvaluators};
+use super::{global_threads, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the reproduce study for every combination of configuration values.
@@ -25,19 +25,12 @@ pub struct Args {
     runs: Option<usize>,
     #[command(flatten)]
     cfg: ConfigArgs,
-    /// Worker threads (0 = all cores).
-    #[arg(long, default_value_t = 0)]
-    threads: usize,
-    /// Continue an interrupted sweep (needs --out); finished runs are not redone.
-    #[arg(long)]
-    resume: bool,
-    /// Distribute evaluations over MPI ranks (needs the `mpi` build feature).
-    #[arg(long)]
-    mpi: bool,
+    #[command(flatten)]
+    runner: RunnerArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
-    check_mpi_flag(a.mpi)?;
+    a.runner.check()?;
     let mut base = a.cfg.setup()?;
     if let Some(k) = a.runs {
         if k == 0 {
@@ -49,20 +42,27 @@ pub fn run(a: Args) -> Result<()> {
     let grid = Grid::parse(&a.set)?;
     let cells = grid.setups(&base.config)?;
     let setups: Vec<experiment::Setup> = cells.iter().map(|(_, s)| s.clone()).collect();
-    let master = match cluster::join_cells(a.mpi, &setups, a.threads)? {
+    let master = match cluster::join_cells(a.runner.mpi, &setups, a.runner.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
     let dir = match a.out {
         Some(d) => d,
-        None if a.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
+        None if a.runner.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
         None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
     };
-    global_threads(a.threads)?;
+    global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
-    sweep(&plan, &dir, a.threads, a.resume, master, y_top)
+    sweep(
+        &plan,
+        &dir,
+        a.runner.threads,
+        a.runner.resume,
+        master,
+        y_top,
+    )
 }
 
 fn sweep(
