@@ -93,6 +93,17 @@ pub fn integer_ticks(max: usize, most: usize) -> Vec<f64> {
     (0..=max).step_by(step).map(|t| t as f64).collect()
 }
 
+/// The label of a category axis (one category per integer position): the name at `x`, or
+/// nothing between positions.
+fn category_label(names: &[String], x: f64) -> String {
+    let i = x.round();
+    if (x - i).abs() < 1e-6 && i >= 0.0 {
+        names.get(i as usize).cloned().unwrap_or_default()
+    } else {
+        String::new()
+    }
+}
+
 /// An integer axis label: the number, or nothing between integers.
 fn integer_label(v: &f64) -> String {
     if (v - v.round()).abs() < 1e-9 {
@@ -310,14 +321,7 @@ fn draw_posteval<DB: DrawingBackend>(
         .configure_mesh()
         .x_labels(n)
         .y_labels(label_count(y_max, &y_ticks))
-        .x_label_formatter(&|x| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 {
-                names.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&|x| category_label(&names, *x))
         .disable_x_mesh()
         .disable_y_mesh()
         .set_tick_mark_size(LabelAreaPosition::Left, 0)
@@ -814,14 +818,7 @@ fn draw_sweep<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .x_labels(n)
-        .x_label_formatter(&|x| {
-            let i = x.round();
-            if (x - i).abs() < 1e-6 && i >= 0.0 {
-                names.get(i as usize).cloned().unwrap_or_default()
-            } else {
-                String::new()
-            }
-        })
+        .x_label_formatter(&|x| category_label(&names, *x))
         .disable_x_mesh()
         .y_label_formatter(&|y| {
             if *y <= y_top + 1e-9 {
