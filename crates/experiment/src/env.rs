@@ -348,7 +348,7 @@ fn step_one<T>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use evo::{Genome, Layout, Network};
+    use evo::{Genome, Network};
 
     fn short_setup() -> Setup {
         let mut c = crate::Config::default();
@@ -360,14 +360,7 @@ mod tests {
 
     /// Genes that make the outputs depend on the (noisy) inputs, with a forward bias.
     fn genome() -> Genome {
-        let mut g = Genome(
-            (0..Layout::SPEC.genome_len())
-                .map(|i| ((i * 37 % 11) as f64 - 5.0) / 10.0)
-                .collect(),
-        );
-        let n = g.len();
-        g.0[n - 2] = 1.0;
-        g
+        crate::post_eval::input_driven_genome()
     }
 
     #[test]

@@ -264,6 +264,19 @@ pub fn argmax(v: &[f64]) -> usize {
     evo::ea::ranking(v).first().copied().unwrap_or(0)
 }
 
+/// Test genes that make the outputs depend on the (noisy) inputs, with a forward bias.
+#[cfg(test)]
+pub(crate) fn input_driven_genome() -> Genome {
+    let mut g = Genome(
+        (0..Layout::SPEC.genome_len())
+            .map(|i| ((i * 37 % 11) as f64 - 5.0) / 10.0)
+            .collect(),
+    );
+    let n = g.len();
+    g.0[n - 2] = 1.0;
+    g
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -324,14 +337,7 @@ mod tests {
     #[test]
     fn a_trial_is_a_pure_function_of_team_name_and_trial() {
         let setup = tiny_setup();
-        // Weights that make the outputs depend on the (noisy) inputs; forward bias.
-        let mut g = Genome(
-            (0..Layout::SPEC.genome_len())
-                .map(|i| ((i * 37 % 11) as f64 - 5.0) / 10.0)
-                .collect(),
-        );
-        let n = g.len();
-        g.0[n - 2] = 1.0;
+        let g = input_driven_genome();
         let team = |name: &str| Team {
             name: name.into(),
             nest: (Role::Generalist, g.clone()),
