@@ -325,3 +325,60 @@ pub fn load_genome(path: &Path, setup: &Setup) -> Result<evo::Genome> {
         )
     })
 }
+
+/// The job-array flags of `sweep` and `budget`: run only some cells, or merge finished
+/// cells (docs/cluster.md, "Job arrays").
+#[derive(Args, Clone, Debug)]
+pub struct ArrayArgs {
+    /// Run only these cells, e.g. `3`, `2-5`, `1,4-6` (sweep: grid cells; budget: its
+    /// evolutionary runs); several processes may run different cells into one --out at
+    /// once. `--merge` then writes the tables and figures.
+    #[arg(long, value_name = "I-J", conflicts_with_all = ["array_task", "merge"])]
+    pub cells: Option<String>,
+    /// Run the cell numbered by the job-array task: `SLURM_ARRAY_TASK_ID` (submit with
+    /// `sbatch --array=1-N`).
+    #[arg(long, conflicts_with = "merge")]
+    pub array_task: bool,
+    /// Build the tables, summary and figures from the finished cells in --out (refused,
+    /// with the list, while cells are missing).
+    #[arg(long, conflicts_with_all = ["resume", "mpi"])]
+    pub merge: bool,
+}
+
+/// What a study command does with its cells.
+pub enum CellMode {
+    /// The whole study in this process.
+    All,
+    /// Only these cells (1-based).
+    Some(Vec<usize>),
+    /// Merge finished cells.
+    Merge,
+}
+
+impl ArrayArgs {
+    /// The mode for a study of `n` cells (`what`: "the sweep has 6 cells", for messages);
+    /// `out` must be given for anything but [`CellMode::All`].
+    pub fn mode(&self, n: usize, what: &str, out: Option<&Path>) -> Result<CellMode> {
+        use experiment::study::array;
+        let mode = if self.merge {
+            CellMode::Merge
+        } else if let Some(c) = &self.cells {
+            CellMode::Some(array::parse_cells(c, n, what)?)
+        } else if self.array_task {
+            let id = std::env::var("SLURM_ARRAY_TASK_ID").ok();
+            CellMode::Some(vec![array::array_task_cell(id.as_deref(), n, what)?])
+        } else {
+            CellMode::All
+        };
+        if out.is_none() {
+            match mode {
+                CellMode::All => {}
+                CellMode::Merge => bail!("--merge needs --out DIR (the folder the cells were run into)"),
+                CellMode::Some(_) => bail!(
+                    "--cells and --array-task need --out DIR (every task of an array writes into the same folder)"
+                ),
+            }
+        }
+        Ok(mode)
+    }
+}

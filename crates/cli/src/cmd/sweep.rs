@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use experiment::overrides::Grid;
 use experiment::study::sweep::Plan;
 
-use super::{global_threads, ConfigArgs, RunnerArgs, StudyEvaluators};
+use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the reproduce study for every combination of configuration values.
@@ -27,6 +27,8 @@ pub struct Args {
     cfg: ConfigArgs,
     #[command(flatten)]
     runner: RunnerArgs,
+    #[command(flatten)]
+    array: ArrayArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -41,6 +43,11 @@ pub fn run(a: Args) -> Result<()> {
     }
     let grid = Grid::parse(&a.set)?;
     let cells = grid.setups(&base.config)?;
+    let mode = a.array.mode(
+        cells.len(),
+        &format!("the sweep has {} cells", cells.len()),
+        a.out.as_deref(),
+    )?;
     let setups: Vec<experiment::Setup> = cells.iter().map(|(_, s)| s.clone()).collect();
     let master = match cluster::join_cells(a.runner.mpi, &setups, a.runner.threads)? {
         cluster::Node::Worker => return Ok(()),
@@ -55,14 +62,79 @@ pub fn run(a: Args) -> Result<()> {
     global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
-    sweep(
-        &plan,
-        &dir,
-        a.runner.threads,
-        a.runner.resume,
-        master,
-        y_top,
-    )
+    match mode {
+        CellMode::All => sweep(
+            &plan,
+            &dir,
+            a.runner.threads,
+            a.runner.resume,
+            master,
+            y_top,
+        ),
+        CellMode::Some(selected) => run_cells(
+            &plan,
+            &dir,
+            &selected,
+            a.runner.threads,
+            a.runner.resume,
+            master,
+        ),
+        CellMode::Merge => merge(&plan, &dir, y_top),
+    }
+}
+
+/// The cells of `selected` only (a job-array task).
+fn run_cells(
+    plan: &Plan,
+    dir: &std::path::Path,
+    selected: &[usize],
+    threads: usize,
+    resume: bool,
+    master: Option<cluster::Master>,
+) -> Result<()> {
+    use experiment::{report, study};
+    let start = std::time::Instant::now();
+    let bars = progress::StudyBars::new("sweep cells");
+    let mut evaluators = StudyEvaluators { threads, master };
+    let result = study::sweep::run_cells(
+        plan,
+        dir,
+        selected,
+        resume,
+        &mut evaluators,
+        &bars,
+        &mut |setup, cdir, summary, p| report::reproduce::write(setup, cdir, summary, p),
+    );
+    bars.finish();
+    result?;
+    let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
+    println!(
+        "sweep cell(s) {} of {} done in {:.1} s; in {}; when every cell is done, the same command with --merge instead of --cells/--array-task writes sweep.csv and the summary",
+        list.join(","),
+        plan.cells.len(),
+        start.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}
+
+/// The tables, summary and figure from the finished cells.
+fn merge(plan: &Plan, dir: &std::path::Path, y_top: f64) -> Result<()> {
+    use experiment::{report, study};
+    let bars = progress::StudyBars::new("sweep merge");
+    let result = study::sweep::merge(plan, dir, report::reproduce::FILES, &bars).and_then(|s| {
+        report::sweep::write(dir, &s, y_top, &bars)?;
+        Ok(s)
+    });
+    bars.finish();
+    let summary = result?;
+    print!("{}", report::sweep::summary_table(&summary));
+    println!(
+        "sweep of {} cells merged; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
+        plan.cells.len(),
+        dir.display()
+    );
+    Ok(())
 }
 
 fn sweep(

@@ -12,6 +12,16 @@ use crate::study::posteval::TeamSummary;
 use crate::study::reproduce::Summary;
 use crate::study::{Progress, StudyError};
 
+/// The files [`write`] writes into a study folder, in order (the last one last).
+pub const FILES: &[&str] = &[
+    "summary.json",
+    "summary.md",
+    "figures/fitness.svg",
+    "figures/fitness.png",
+    "figures/posteval.svg",
+    "figures/posteval.png",
+];
+
 /// Writes `summary.json`, `summary.md` and `figures/` of a study, with a progress phase.
 pub fn write(
     setup: &Setup,

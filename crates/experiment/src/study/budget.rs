@@ -398,7 +398,7 @@ fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>),
 
 /// Reads a cell's post-evaluation back from its `selection.csv` and `scores.csv` (Rust
 /// prints floats so that they parse back to the same bits).
-fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
+pub(crate) fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
     let read = |name: &str| -> Result<(PathBuf, Vec<Vec<String>>), StudyError> {
         let path = dir.join(name);
         let text = std::fs::read_to_string(&path)

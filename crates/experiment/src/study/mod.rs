@@ -17,6 +17,7 @@
 //! Reporting (summary tables, markdown, figures) is a layer above, in [`crate::report`];
 //! nothing here depends on it.
 
+pub mod array;
 pub mod budget;
 pub mod posteval;
 pub mod reproduce;

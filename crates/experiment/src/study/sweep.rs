@@ -340,22 +340,48 @@ pub fn run(
 ) -> Result<SweepSummary, StudyError> {
     let _lock = prepare(plan, dir, resume)?;
     progress.total(plan.units());
-    let n = plan.cells.len();
-    let mut cells = Vec::with_capacity(n);
+    let mut cells = Vec::with_capacity(plan.cells.len());
     for (cell, setup, cdir) in &plan.cells {
-        let p = CellProgress {
-            inner: progress,
-            cell: format!("cell {}/{n}", cell.index),
-        };
-        let summary = reproduce::run(setup, cdir, resume, &mut KeepWorkers(evaluators), &p)?;
-        write_cell(setup, cdir, &summary, &p)?;
-        let folder = cdir
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_default();
-        cells.push(cell_summary(cell, &folder, setup, &summary));
+        let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
+        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+        cells.push(cell_summary(cell, &folder_name(cdir), setup, &summary));
     }
     evaluators.finish();
+    finish(plan, dir, cells)
+}
+
+fn folder_name(cdir: &Path) -> String {
+    cdir.file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn cell_progress<'a>(plan: &Plan, cell: &Cell, progress: &'a dyn Progress) -> CellProgress<'a> {
+    CellProgress {
+        inner: progress,
+        cell: format!("cell {}/{}", cell.index, plan.cells.len()),
+    }
+}
+
+fn run_cell(
+    plan: &Plan,
+    cell: &Cell,
+    setup: &Setup,
+    cdir: &Path,
+    resume: bool,
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+) -> Result<Summary, StudyError> {
+    let p = cell_progress(plan, cell, progress);
+    reproduce::run(setup, cdir, resume, &mut KeepWorkers(evaluators), &p)
+}
+
+/// Holm across the cells, then `sweep.csv` and `summary.json`.
+fn finish(
+    plan: &Plan,
+    dir: &Path,
+    mut cells: Vec<CellSummary>,
+) -> Result<SweepSummary, StudyError> {
     let mut comparisons: Vec<Vec<Comparison>> =
         cells.iter().map(|c| vec![c.comparison.clone()]).collect();
     posteval::holm_across(comparisons.iter_mut(), MAIN_COMPARISON);
@@ -371,6 +397,147 @@ pub fn run(
     files::write_atomic(&dir.join("sweep.csv"), sweep_csv(&summary).as_bytes())?;
     files::write_atomic(&dir.join("summary.json"), &files::pretty_json(&summary))?;
     Ok(summary)
+}
+
+/// What the array cells of a sweep are, for messages: "the sweep has 6 cells".
+pub fn describe_cells(plan: &Plan) -> String {
+    format!("the sweep has {} cells", plan.cells.len())
+}
+
+/// Runs (or resumes, with `resume`) only the cells numbered `selected` (1-based, from
+/// [`super::array::parse_cells`]): one task of a job array. The sweep folder is created
+/// or checked (its `config.toml` and `sweep.json` must be this plan's; other tasks may be
+/// doing the same at the same moment) and then left unlocked: the task writes only its
+/// cells' folders, each under its own lock, so tasks of one array run concurrently. A
+/// cell that has files needs `resume`. `sweep.csv` and the summary are written by
+/// [`merge`] once every cell is finished.
+pub fn run_cells(
+    plan: &Plan,
+    dir: &Path,
+    selected: &[usize],
+    resume: bool,
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+    write_cell: &mut WriteCell<'_>,
+) -> Result<(), StudyError> {
+    super::array::join(|| prepare(plan, dir, true))?;
+    let chosen: Vec<&(Cell, Setup, PathBuf)> = plan
+        .cells
+        .iter()
+        .filter(|(c, _, _)| selected.contains(&c.index))
+        .collect();
+    progress.total(
+        chosen
+            .iter()
+            .map(|(_, s, cdir)| reproduce::units(s, cdir))
+            .sum(),
+    );
+    for (cell, setup, cdir) in chosen {
+        let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
+        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+    }
+    evaluators.finish();
+    Ok(())
+}
+
+/// Whether the cell study in `cdir` is finished, and its summary if so (read back from
+/// its files: the runs' sealed histories, `posteval/selection.csv` and `scores.csv`;
+/// the comparisons recomputed from them, which gives the same numbers as when the cell
+/// was run). `report_files` (relative to the cell) must exist: the cell's report,
+/// written last. The cell's lock is held while it is read.
+fn finished_cell(
+    setup: &Setup,
+    cdir: &Path,
+    report_files: &[&str],
+) -> Result<Result<Summary, String>, StudyError> {
+    if !cdir.join("study.json").is_file() {
+        return Ok(Err("not started".into()));
+    }
+    let _lock = match reproduce::prepare(setup, cdir, true) {
+        Err(StudyError::Folder(files::FolderError::Busy { holder, .. })) => {
+            return Ok(Err(format!("in progress: {holder}")))
+        }
+        r => r?,
+    };
+    for (spec, run_dir) in reproduce::jobs(setup, cdir)
+        .iter()
+        .map(|j| (j.spec, &j.dir))
+    {
+        if !crate::run::is_complete(run_dir, setup) {
+            return Ok(Err(format!("{} run {} not finished", spec.role, spec.run)));
+        }
+    }
+    for f in ["posteval/selection.csv", "posteval/scores.csv"]
+        .iter()
+        .chain(report_files)
+    {
+        if !cdir.join(f).is_file() {
+            return Ok(Err(format!("{f} not written yet")));
+        }
+    }
+    let seed = setup.config.study.seed;
+    let cell = super::budget::load_cell(&cdir.join("posteval"))?;
+    let comparisons = posteval::comparisons(&cell, seed);
+    let evolution = Role::ALL
+        .iter()
+        .map(|&role| {
+            Ok(reproduce::evolution_summary(
+                role,
+                reproduce::histories(setup, cdir, role)?,
+            ))
+        })
+        .collect::<Result<_, StudyError>>()?;
+    Ok(Ok(Summary {
+        seed,
+        runs: setup.config.study.runs,
+        evolution,
+        dropper_selection: cell.dropper_selection,
+        collector_selection: cell.collector_selection,
+        best_pair: cell.best_pair,
+        teams: cell.teams,
+        comparisons,
+    }))
+}
+
+/// Builds `sweep.csv` and `summary.json` of the sweep in `dir` from its finished cells
+/// (the merge of a job array; the caller writes the report,
+/// [`crate::report::sweep::write`]): the same bytes as a sweep run in one process. The
+/// folder's configuration and `sweep.json` must be this plan's. Refuses, listing them,
+/// when cells are not finished (not started, locked by a running task, runs or the
+/// post-evaluation or `report_files` missing); a cell counts as finished only when every
+/// file its report writes is there.
+pub fn merge(
+    plan: &Plan,
+    dir: &Path,
+    report_files: &[&str],
+    progress: &dyn Progress,
+) -> Result<SweepSummary, StudyError> {
+    if !dir.join("sweep.json").is_file() {
+        return Err(StudyError::Invalid(format!(
+            "cannot merge {}: not a sweep folder (no sweep.json); start the cells with `atta sweep … --cells I-J` first",
+            dir.display()
+        )));
+    }
+    let _lock = prepare(plan, dir, true)?;
+    progress.total(plan.cells.len() as u64);
+    progress.phase("reading cells", "cells", plan.cells.len() as u64, 1, 0);
+    let mut cells = Vec::with_capacity(plan.cells.len());
+    let mut missing = Vec::new();
+    for (cell, setup, cdir) in &plan.cells {
+        match finished_cell(setup, cdir, report_files)? {
+            Ok(summary) => cells.push(cell_summary(cell, &folder_name(cdir), setup, &summary)),
+            Err(why) => missing.push(super::array::Unfinished {
+                cell: cell.index,
+                folder: format!("cells/{}", folder_name(cdir)),
+                why,
+            }),
+        }
+        progress.advance(1);
+    }
+    if !missing.is_empty() {
+        return Err(super::array::refuse_merge(dir, plan.cells.len(), &missing));
+    }
+    finish(plan, dir, cells)
 }
 
 fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
