@@ -9,7 +9,7 @@ use anyhow::{bail, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
 use sim::Role;
 
-use super::{global_threads, ConfigArgs, RunnerArgs, StudyEvaluators};
+use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// What a budget counts.
@@ -48,6 +48,8 @@ pub struct Args {
     cfg: ConfigArgs,
     #[command(flatten)]
     runner: RunnerArgs,
+    #[command(flatten)]
+    array: ArrayArgs,
 }
 
 pub fn run(a: Args) -> Result<()> {
@@ -76,6 +78,12 @@ pub fn run(a: Args) -> Result<()> {
         independent: a.independent,
     };
     plan.check()?;
+    let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
+    let mode = a.array.mode(
+        cells,
+        &budget::describe_cells(&setup, &plan)?,
+        a.out.as_deref(),
+    )?;
     let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
         cluster::Node::Worker => return Ok(()),
         cluster::Node::Master(m) => Some(m),
@@ -96,11 +104,36 @@ pub fn run(a: Args) -> Result<()> {
         threads: a.runner.threads,
         master,
     };
-    let result = budget::run(&setup, &plan, &dir, a.runner.resume, &mut evaluators, &bars)
-        .and_then(|r| {
-            report::budget::write(&setup, &dir, &r, &bars)?;
-            Ok(r)
-        });
+    let resume = a.runner.resume;
+    if let CellMode::Some(selected) = &mode {
+        let result = budget::run_cells(
+            &setup,
+            &plan,
+            &dir,
+            selected,
+            resume,
+            &mut evaluators,
+            &bars,
+        );
+        bars.finish();
+        result?;
+        let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
+        println!(
+            "budget run(s) {} of {cells} done in {:.1} s; in {}; when every run is done, the same command with --merge instead of --cells/--array-task post-evaluates every budget and writes the results",
+            list.join(","),
+            start.elapsed().as_secs_f64(),
+            dir.display()
+        );
+        return Ok(());
+    }
+    let result = match mode {
+        CellMode::Merge => budget::merge(&setup, &plan, &dir, &bars),
+        _ => budget::run(&setup, &plan, &dir, resume, &mut evaluators, &bars),
+    }
+    .and_then(|r| {
+        report::budget::write(&setup, &dir, &r, &bars)?;
+        Ok(r)
+    });
     bars.finish();
     let r = result?;
     print!("{}", report::budget::summary_table(&r));

@@ -505,10 +505,166 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
-    let _lock = super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))?;
+    let _lock = prepare(setup, plan, dir, resume)?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
     evaluators.finish();
+    post_evaluate_budgets(setup, plan, dir, progress)
+}
+
+fn prepare(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+    resume: bool,
+) -> Result<crate::files::FolderLock, StudyError> {
+    super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))
+}
+
+/// What the array cells of a budget study are, for messages: one per evolutionary run,
+/// numbered in the order [`jobs`] evolves them ("the budget study has 6 array cells, one
+/// per evolutionary run: 1-2 generalist, 3-4 dropper, 5-6 collector").
+pub fn describe_cells(setup: &Setup, plan: &Plan) -> Result<String, StudyError> {
+    let jobs = jobs(setup, plan, Path::new(""))?;
+    let mut groups: Vec<(usize, usize, String)> = Vec::new();
+    for (i, j) in jobs.iter().enumerate() {
+        let name = if plan.independent {
+            let b = plan.budgets[((j.spec.run - 1) / plan.runs as u64) as usize];
+            format!("{} budget {b}", j.spec.role)
+        } else {
+            j.spec.role.to_string()
+        };
+        match groups.last_mut() {
+            Some(g) if g.2 == name => g.1 = i + 1,
+            _ => groups.push((i + 1, i + 1, name)),
+        }
+    }
+    let list: Vec<String> = groups
+        .iter()
+        .map(|(a, b, n)| {
+            if a == b {
+                format!("{a} {n}")
+            } else {
+                format!("{a}-{b} {n}")
+            }
+        })
+        .collect();
+    Ok(format!(
+        "the budget study has {} array cells, one per evolutionary run: {}",
+        jobs.len(),
+        list.join(", ")
+    ))
+}
+
+/// Evolves (or resumes, with `resume`) only the runs numbered `selected` (1-based, in
+/// [`jobs`] order: the array cells of a budget study, see [`describe_cells`]): one task of
+/// a job array. The study folder is created or checked (other tasks may be doing the
+/// same at the same moment) and then left unlocked: each run is written under its own
+/// folder's lock. A run folder that has files needs `resume`. The post-evaluation of every
+/// budget and the tables are [`merge`]'s, once every run is finished.
+pub fn run_cells(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+    selected: &[usize],
+    resume: bool,
+    evaluators: &mut dyn Evaluators,
+    progress: &dyn Progress,
+) -> Result<(), StudyError> {
+    plan.check()?;
+    super::array::join(|| prepare(setup, plan, dir, true))?;
+    let chosen: Vec<RunJob> = jobs(setup, plan, dir)?
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| selected.contains(&(i + 1)))
+        .map(|(_, j)| j)
+        .collect();
+    if !resume {
+        if let Some(j) = chosen
+            .iter()
+            .find(|j| crate::files::is_non_empty_dir(&j.dir))
+        {
+            return Err(StudyError::Invalid(format!(
+                "run folder {} exists and is not empty; pass --resume to continue it",
+                j.dir.display()
+            )));
+        }
+    }
+    progress.total(super::evolution_units(&chosen));
+    super::evolve_runs(&chosen, evaluators, progress)?;
+    evaluators.finish();
+    Ok(())
+}
+
+/// The post-evaluation of every budget and the study's results from runs evolved by the
+/// tasks of a job array ([`run_cells`]): the same files as [`run`] in one process (the
+/// caller writes the report). Refuses, listing them, while runs are not finished (not
+/// started, locked by a running task, or short of their generations). Resumable: budgets
+/// already post-evaluated are read back.
+pub fn merge(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<BudgetResults, StudyError> {
+    plan.check()?;
+    if !dir.join("budget.json").is_file() {
+        return Err(StudyError::Invalid(format!(
+            "cannot merge {}: not a budget study folder (no budget.json); evolve its runs with `atta budget … --cells I-J` first",
+            dir.display()
+        )));
+    }
+    let _lock = prepare(setup, plan, dir, true)?;
+    let jobs = jobs(setup, plan, dir)?;
+    let mut missing = Vec::new();
+    for (i, j) in jobs.iter().enumerate() {
+        let why = if !crate::files::is_non_empty_dir(&j.dir) {
+            Some("not started".to_string())
+        } else {
+            match crate::files::FolderLock::acquire(&j.dir) {
+                Err(crate::files::FolderError::Busy { holder, .. }) => {
+                    Some(format!("in progress: {holder}"))
+                }
+                Err(e) => return Err(e.into()),
+                Ok(_lock) if !run::is_complete(&j.dir, &j.setup) => {
+                    let done = run::read_generations(&j.dir).map_or(0, |h| h.len());
+                    Some(format!("{done} of {} generations", j.setup.ea.generations))
+                }
+                Ok(_lock) => None,
+            }
+        };
+        if let Some(why) = why {
+            missing.push(super::array::Unfinished {
+                cell: i + 1,
+                folder: j
+                    .dir
+                    .strip_prefix(dir)
+                    .unwrap_or(&j.dir)
+                    .display()
+                    .to_string(),
+                why,
+            });
+        }
+    }
+    if !missing.is_empty() {
+        return Err(super::array::refuse_merge(dir, jobs.len(), &missing));
+    }
+    progress.total(plan.budgets.len() as u64 * posteval::units(setup, plan.runs));
+    // Checked like a resumed run: manifest, configuration and files.
+    for j in &jobs {
+        run::verify_locked(&j.dir, &j.setup, &j.spec)?;
+    }
+    post_evaluate_budgets(setup, plan, dir, progress)
+}
+
+/// Post-evaluates every budget cell of a study whose runs are finished (cells already
+/// post-evaluated are read back), tests per cell, Holm across cells.
+fn post_evaluate_budgets(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+    progress: &dyn Progress,
+) -> Result<BudgetResults, StudyError> {
     let seed = setup.config.study.seed;
     let mut cells = Vec::new();
     for (ci, &b) in plan.budgets.iter().enumerate() {
