@@ -10,25 +10,39 @@ evaluation"); the network figures are typical values, not measurements. Per lock
   send    = encode + bytes / bandwidth    rank 0 sends N*(R-1)/R tasks of 1592 bytes
   compute = simulated: N costs drawn from a log-normal with the measured mean and CV, split
             evenly over R ranks, each rank scheduling its tasks over T threads (as rayon does);
-            rank 0 also spends 1.8 ms of CPU per run on the previous step's files
-  writes  = 30 runs' files, 4 ms each (1.8 ms CPU), written by min(30, T0) threads while the
-            next step is evaluated
+            rank 0 also spends the files' CPU time (1.8 ms per run) of the previous step
+  writes  = 30 runs' files, WRITE_MS each (measured with the fsyncs of the file layer),
+            written by min(30, T0) threads while the next step is evaluated
 Post-evaluation (930 teams x 10 trials of 300 s, and 600 selection trials) runs on rank 0's
-T threads only. Run: python3 docs/scaling-model.py
+T threads only.
+
+What-ifs (not implemented in atta; each row adds one to the previous):
+  + distributed post-evaluation: the 9900 trials scheduled over all R*T threads, plus one
+    round trip to hand out the 90 genomes and gather the scores
+  + replicated EA: every rank ranks and breeds itself (same RNG streams), so a step
+    exchanges only fitnesses (N * 8 bytes, allgather: log2(R) latencies) instead of genomes
+  + one batch per step: the three behaviours' generations as one batch of 9000 tasks
+    (100 steps instead of 300; rank 0 writes 90 runs' files per step)
+
+Run: python3 docs/scaling-model.py
 """
 import heapq
 import math
 import random
 
-random.seed(1)
 BEHAVIOURS = {"generalist": (1.25, 0.15), "dropper": (0.42, 0.30), "collector": (0.29, 0.10)}  # ms, CV
 RUNS, POP, GENS = 30, 100, 100
 N = RUNS * POP
 TASK_BYTES = 8 * (5 + 194)
 ABSORB_MS = 0.16
+# One run's generation on this disk: best genome, generations.csv and timing.csv lines,
+# checkpoint, each fsynced (median of `atta evolve` with near-free evaluations, see
+# performance.md); of it, CPU time:
 WRITE_MS, WRITE_CPU_MS = 4.0, 1.8
 ENCODE_MS_PER_TASK = 0.36 / 3000
-POSTEVAL_MS_1CORE = 930 * 10 * 2.83 + 600 * 0.5
+TRIAL_MS, TRIALS = 2.83, 930 * 10
+SELECTION_MS, SELECTIONS = 0.5, 600
+POSTEVAL_MS_1CORE = TRIALS * TRIAL_MS + SELECTIONS * SELECTION_MS
 
 
 def lognormal(mean, cv):
@@ -43,12 +57,14 @@ def makespan(costs, threads):
     return max(free)
 
 
-def compute_ms(mean, cv, ranks, threads, samples=40):
+def compute_ms(behaviours, ranks, threads, samples=20):
+    """Slowest rank's evaluation of one step of `behaviours` (each N tasks)."""
     total = 0.0
     for _ in range(samples):
-        costs = [lognormal(mean, cv) for _ in range(N)]
-        b = [round(N * k / ranks) for k in range(ranks + 1)]
-        writes = [WRITE_CPU_MS] * RUNS  # rank 0 also spends CPU on the previous step's files
+        costs = [lognormal(m, cv) for m, cv in behaviours for _ in range(N)]
+        n = len(costs)
+        b = [round(n * k / ranks) for k in range(ranks + 1)]
+        writes = [WRITE_CPU_MS] * (RUNS * len(behaviours))
         total += max(
             makespan((writes if k == 0 else []) + costs[b[k]:b[k + 1]], threads)
             for k in range(ranks)
@@ -56,22 +72,54 @@ def compute_ms(mean, cv, ranks, threads, samples=40):
     return total / samples
 
 
-def study_s(ranks, threads, gbytes_per_s, latency_us):
+def posteval_ms(ranks, threads, distributed, latency_us):
+    if not distributed:
+        return POSTEVAL_MS_1CORE / threads
+    cores = ranks * threads
+    per = [lognormal(TRIAL_MS, 0.1) for _ in range(TRIALS)] + [SELECTION_MS] * SELECTIONS
+    split = [round(len(per) * k / ranks) for k in range(ranks + 1)]
+    span = max(makespan(per[split[k]:split[k + 1]], threads) for k in range(ranks))
+    genomes = 90 * TASK_BYTES * (ranks - 1) / 11.0e6  # ms at InfiniBand speed; tiny either way
+    return span + genomes + 4 * latency_us / 1000 + 0 * cores
+
+
+def study_s(ranks, threads, gbytes_per_s, latency_us, post=False, replicated=False, one_batch=False):
+    random.seed(1)
+    groups = [list(BEHAVIOURS.values())] if one_batch else [[b] for b in BEHAVIOURS.values()]
     t = 0.0
-    for mean, cv in BEHAVIOURS.values():
-        sent = N * (ranks - 1) / ranks
-        send = sent * ENCODE_MS_PER_TASK + sent * TASK_BYTES / (gbytes_per_s * 1e6) + 2 * latency_us / 1000
-        absorb = math.ceil(RUNS / threads) * ABSORB_MS
-        writes = math.ceil(RUNS / min(RUNS, threads)) * WRITE_MS
-        t += GENS * (absorb + send + max(compute_ms(mean, cv, ranks, threads), writes))
-    return (t + POSTEVAL_MS_1CORE / threads) / 1000
+    for behaviours in groups:
+        n = N * len(behaviours)
+        runs = RUNS * len(behaviours)
+        if replicated:
+            # allgather of the fitnesses: every rank receives n * 8 bytes
+            send = n * 8 / (gbytes_per_s * 1e6) + math.ceil(math.log2(max(ranks, 2))) * latency_us / 1000
+        else:
+            sent = n * (ranks - 1) / ranks
+            send = sent * ENCODE_MS_PER_TASK + sent * TASK_BYTES / (gbytes_per_s * 1e6) + 2 * latency_us / 1000
+        absorb = math.ceil(runs / threads) * ABSORB_MS
+        writes = math.ceil(runs / min(runs, threads)) * WRITE_MS
+        t += GENS * (absorb + send + max(compute_ms(behaviours, ranks, threads), writes))
+    return (t + posteval_ms(ranks, threads, post, latency_us)) / 1000
 
 
 one = (sum(RUNS * POP * GENS * m for m, _ in BEHAVIOURS.values()) + POSTEVAL_MS_1CORE) / 1000
 print(f"1 core: {one:.0f} s")
+NETS = [("10 GbE", 1.1, 30), ("100 Gb/s IB", 11.0, 2)]
+print("as implemented:")
 for ranks, threads in [(2, 32), (4, 16), (16, 32), (32, 16), (512, 1)]:
-    for net, bw, lat in [("10 GbE", 1.1, 30), ("100 Gb/s IB", 11.0, 2)]:
+    for net, bw, lat in NETS:
         s = study_s(ranks, threads, bw, lat)
         cores = ranks * threads
         print(f"{cores:4d} cores = {ranks:3d} ranks x {threads:2d} threads, {net:11s}: "
               f"{s:6.1f} s, speed-up {one / s:6.1f}, efficiency {100 * one / s / cores:5.1f} %")
+print("what-ifs, 512 cores = 16 ranks x 32 threads (each row adds one):")
+for label, kw in [
+    ("as implemented", {}),
+    ("+ distributed post-evaluation", {"post": True}),
+    ("+ replicated EA", {"post": True, "replicated": True}),
+    ("+ one batch per step", {"post": True, "replicated": True, "one_batch": True}),
+]:
+    for net, bw, lat in NETS:
+        s = study_s(16, 32, bw, lat, **kw)
+        print(f"  {label:30s} {net:11s}: {s:6.2f} s, speed-up {one / s:6.1f}, "
+              f"efficiency {100 * one / s / 512:5.1f} %")

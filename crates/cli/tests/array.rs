@@ -114,6 +114,25 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
         err.contains("02-grasp_reach=0.05 exists and is not empty; pass --resume"),
         "{err}"
     );
+    // A task never touches another cell's files: a temporary file of cell 1 (as a task
+    // writing it at this moment has) survives cell 2's task and a refused merge.
+    let in_flight = cells.join("cells/01-grasp_reach=0.02/.config.toml.tmp");
+    std::fs::create_dir_all(in_flight.parent().unwrap()).unwrap();
+    std::fs::write(&in_flight, "being written").unwrap();
+    let scores = cells.join("cells/02-grasp_reach=0.05/posteval/scores.csv");
+    let written = std::fs::metadata(&scores).unwrap().modified().unwrap();
+    ok(&sweep_args(&cfg, &cells, &["--cells", "2", "--resume"]));
+    assert_eq!(
+        std::fs::metadata(&scores).unwrap().modified().unwrap(),
+        written,
+        "a finished cell is left as it is on --resume"
+    );
+    fails(&sweep_args(&cfg, &cells, &["--merge"]));
+    assert!(
+        in_flight.exists(),
+        "a task removed another cell's temporary file"
+    );
+    std::fs::remove_file(&in_flight).unwrap();
     // Cell 1 killed mid-evolution: the merge names what is missing.
     let first = cells.join("cells/01-grasp_reach=0.02/evolution/generalist/run-1/checkpoint.json");
     kill_when(&sweep_args(&cfg, &cells, &["--cells", "1"]), &first);

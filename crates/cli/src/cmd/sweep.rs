@@ -101,6 +101,7 @@ fn run_cells(
         dir,
         selected,
         resume,
+        report::reproduce::FILES,
         &mut evaluators,
         &bars,
         &mut |setup, cdir, summary, p| report::reproduce::write(setup, cdir, summary, p),

@@ -13,7 +13,7 @@
 //! it writes only folders it owns — its cells' — each under that folder's own lock. The
 //! merge holds the study folder's lock and each cell's while it reads it.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::StudyError;
@@ -79,6 +79,39 @@ pub fn array_task_cell(value: Option<&str>, n: usize, what: &str) -> Result<usiz
             "--array-task: SLURM_ARRAY_TASK_ID={v} is not a cell number"
         ))),
     }
+}
+
+/// [`super::prepare`] for a folder that job-array tasks share: on resume it removes
+/// leftover temporary files only directly in `dir` and in its `own` subfolders (relative
+/// to `dir`, not below them), never in folders running tasks may be writing (their own
+/// resume cleans those, under their locks).
+pub fn prepare_shared(
+    setup: &crate::config::Setup,
+    dir: &Path,
+    resume: bool,
+    manifest_name: &str,
+    manifest: &impl serde::Serialize,
+    own: &[PathBuf],
+) -> Result<FolderLock, StudyError> {
+    super::prepare_with(setup, dir, resume, manifest_name, manifest, |d| {
+        std::iter::once(d.to_path_buf())
+            .chain(own.iter().map(|o| d.join(o)))
+            .try_for_each(|f| remove_temp_files_in(&f))
+    })
+}
+
+/// Removes atta's temporary files directly in `dir` (not below).
+fn remove_temp_files_in(dir: &Path) -> Result<(), crate::files::FileError> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(());
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if e.file_type().is_ok_and(|k| k.is_file()) && crate::files::is_temp_name(&name) {
+            crate::files::remove_file(&e.path())?;
+        }
+    }
+    Ok(())
 }
 
 /// Runs `prepare` (which locks the study folder, creates or checks it and returns the

@@ -521,6 +521,31 @@ fn prepare(
     super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))
 }
 
+/// [`prepare`] for a folder that job-array tasks share ([`super::array::prepare_shared`]):
+/// leftover temporary files are removed only in the study's own files, `figures/` and
+/// each budget's `cells/budget-B/` and `posteval/` — never inside run folders, which
+/// running tasks may be writing.
+fn prepare_shared(
+    setup: &Setup,
+    plan: &Plan,
+    dir: &Path,
+) -> Result<crate::files::FolderLock, StudyError> {
+    let mut own = vec![PathBuf::from("figures")];
+    for &b in &plan.budgets {
+        let cell = Path::new("cells").join(format!("budget-{b}"));
+        own.push(cell.join("posteval"));
+        own.push(cell);
+    }
+    super::array::prepare_shared(
+        setup,
+        dir,
+        true,
+        "budget.json",
+        &manifest(setup, plan),
+        &own,
+    )
+}
+
 /// What the array cells of a budget study are, for messages: one per evolutionary run,
 /// numbered in the order [`jobs`] evolves them ("the budget study has 6 array cells, one
 /// per evolutionary run: 1-2 generalist, 3-4 dropper, 5-6 collector").
@@ -572,7 +597,7 @@ pub fn run_cells(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     plan.check()?;
-    super::array::join(|| prepare(setup, plan, dir, true))?;
+    super::array::join(|| prepare_shared(setup, plan, dir))?;
     let chosen: Vec<RunJob> = jobs(setup, plan, dir)?
         .into_iter()
         .enumerate()
@@ -614,7 +639,7 @@ pub fn merge(
             dir.display()
         )));
     }
-    let _lock = prepare(setup, plan, dir, true)?;
+    let _lock = prepare_shared(setup, plan, dir)?;
     let jobs = jobs(setup, plan, dir)?;
     let mut missing = Vec::new();
     for (i, j) in jobs.iter().enumerate() {

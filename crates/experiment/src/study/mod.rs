@@ -201,6 +201,26 @@ pub fn prepare(
     manifest_name: &str,
     manifest: &impl Serialize,
 ) -> Result<FolderLock, StudyError> {
+    prepare_with(
+        setup,
+        dir,
+        resume,
+        manifest_name,
+        manifest,
+        files::remove_temp_files,
+    )
+}
+
+/// [`prepare`] with `clean` removing leftover temporary files on resume (a job array's
+/// folder is shared: there only the files the caller owns, see [`array`]).
+fn prepare_with(
+    setup: &Setup,
+    dir: &Path,
+    resume: bool,
+    manifest_name: &str,
+    manifest: &impl Serialize,
+    clean: impl Fn(&Path) -> Result<(), FileError>,
+) -> Result<FolderLock, StudyError> {
     let text = setup.config.to_toml();
     let manifest = files::pretty_json(manifest);
     let lock = FolderLock::acquire(dir)?;
@@ -224,7 +244,7 @@ pub fn prepare(
         if found != manifest {
             return Err(StudyError::Mismatch(dir.into(), "manifest"));
         }
-        files::remove_temp_files(dir)?;
+        clean(dir)?;
     } else if !names.is_empty() {
         if !only_startup_leftovers(&names) {
             return Err(if resume {

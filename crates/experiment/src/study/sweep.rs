@@ -280,6 +280,20 @@ pub fn prepare(plan: &Plan, dir: &Path, resume: bool) -> Result<FolderLock, Stud
     super::prepare(&plan.base, dir, resume, "sweep.json", &plan.manifest())
 }
 
+/// [`prepare`] for a folder that job-array tasks share ([`super::array::prepare_shared`]:
+/// leftover temporary files are removed only in the sweep's own files and `figures/`,
+/// never inside the cells, which running tasks may be writing).
+fn prepare_shared(plan: &Plan, dir: &Path) -> Result<FolderLock, StudyError> {
+    super::array::prepare_shared(
+        &plan.base,
+        dir,
+        true,
+        "sweep.json",
+        &plan.manifest(),
+        &[PathBuf::from("figures")],
+    )
+}
+
 /// Evolutions keep the evaluators between cells: only the end of the sweep releases
 /// remote workers.
 struct KeepWorkers<'a>(&'a mut dyn Evaluators);
@@ -409,18 +423,22 @@ pub fn describe_cells(plan: &Plan) -> String {
 /// or checked (its `config.toml` and `sweep.json` must be this plan's; other tasks may be
 /// doing the same at the same moment) and then left unlocked: the task writes only its
 /// cells' folders, each under its own lock, so tasks of one array run concurrently. A
-/// cell that has files needs `resume`. `sweep.csv` and the summary are written by
-/// [`merge`] once every cell is finished.
+/// cell that has files needs `resume`; with `resume`, a cell already finished (as
+/// [`merge`] checks it, `report_files` included) is checked and left as it is, so a
+/// resubmitted array redoes only unfinished cells. `sweep.csv` and the summary are
+/// written by [`merge`] once every cell is finished.
+#[allow(clippy::too_many_arguments)]
 pub fn run_cells(
     plan: &Plan,
     dir: &Path,
     selected: &[usize],
     resume: bool,
+    report_files: &[&str],
     evaluators: &mut dyn Evaluators,
     progress: &dyn Progress,
     write_cell: &mut WriteCell<'_>,
 ) -> Result<(), StudyError> {
-    super::array::join(|| prepare(plan, dir, true))?;
+    super::array::join(|| prepare_shared(plan, dir))?;
     let chosen: Vec<&(Cell, Setup, PathBuf)> = plan
         .cells
         .iter()
@@ -433,6 +451,11 @@ pub fn run_cells(
             .sum(),
     );
     for (cell, setup, cdir) in chosen {
+        if resume && finished_cell(setup, cdir, report_files)?.is_ok() {
+            progress.message(&format!("cell {} already finished", cell.index));
+            progress.skip(reproduce::units(setup, cdir));
+            continue;
+        }
         let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
         write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
     }
@@ -518,7 +541,7 @@ pub fn merge(
             dir.display()
         )));
     }
-    let _lock = prepare(plan, dir, true)?;
+    let _lock = prepare_shared(plan, dir)?;
     progress.total(plan.cells.len() as u64);
     progress.phase("reading cells", "cells", plan.cells.len() as u64, 1, 0);
     let mut cells = Vec::with_capacity(plan.cells.len());
