@@ -21,8 +21,8 @@ What-ifs (not implemented in atta; each row adds one to the previous):
     round trip to hand out the 90 genomes and gather the scores
   + replicated EA: every rank ranks and breeds itself (same RNG streams), so a step
     exchanges only fitnesses (N * 8 bytes, allgather: log2(R) latencies) instead of genomes
-  + one batch per step: the three behaviours' generations as one batch of 9000 tasks
-    (100 steps instead of 300; rank 0 writes 90 runs' files per step)
+  + one batch per step: the three behaviours' generations as one batch of 9000 tasks,
+    interleaved (100 steps instead of 300; rank 0 writes 90 runs' files per step)
 
 Run: python3 docs/scaling-model.py
 """
@@ -35,10 +35,13 @@ RUNS, POP, GENS = 30, 100, 100
 N = RUNS * POP
 TASK_BYTES = 8 * (5 + 194)
 ABSORB_MS = 0.16
-# One run's generation on this disk: best genome, generations.csv and timing.csv lines,
-# checkpoint, each fsynced (median of `atta evolve` with near-free evaluations, see
-# performance.md); of it, CPU time:
-WRITE_MS, WRITE_CPU_MS = 4.0, 1.8
+# One run's generation: 3 atomic files (best genome, checkpoint, population; each fsync of
+# the file and of its folder) and 2 fsynced appends (generations.csv, timing.csv) = 8
+# syncs (counted with strace), plus 1.8 ms of CPU. WRITE_MS = WRITE_CPU_MS + SYNCS * sync
+# latency; the default 0.25 ms per sync gives the 3.8 ms measured on this disk when the
+# machine is quiet; under load it measured 53-66 ms (see performance.md).
+SYNCS, WRITE_CPU_MS = 8, 1.8
+SYNC_MS = 0.25
 ENCODE_MS_PER_TASK = 0.36 / 3000
 TRIAL_MS, TRIALS = 2.83, 930 * 10
 SELECTION_MS, SELECTIONS = 0.5, 600
@@ -57,14 +60,22 @@ def makespan(costs, threads):
     return max(free)
 
 
-def compute_ms(behaviours, ranks, threads, samples=20):
-    """Slowest rank's evaluation of one step of `behaviours` (each N tasks)."""
+def compute_ms(behaviours, ranks, threads, samples=8):
+    """Slowest rank's evaluation of one step of `behaviours` (each N tasks). The split
+    gives rank 0 fewer tasks by the files' CPU time it also spends (atta's split follows
+    measured speeds, which include that)."""
     total = 0.0
     for _ in range(samples):
-        costs = [lognormal(m, cv) for m, cv in behaviours for _ in range(N)]
-        n = len(costs)
-        b = [round(n * k / ranks) for k in range(ranks + 1)]
+        # one batch of several behaviours interleaves them (a contiguous split would give
+        # rank 0 all the expensive generalist tasks)
+        costs = [lognormal(m, cv) for _ in range(N) for m, cv in behaviours]
         writes = [WRITE_CPU_MS] * (RUNS * len(behaviours))
+        mean = sum(costs) / len(costs)
+        n = len(costs)
+        extra = sum(writes) / mean  # rank 0's file work in tasks
+        share = (n + extra) / ranks
+        first = max(0, round(share - extra)) if ranks > 1 else n
+        b = [0, first] + [round(first + (n - first) * k / (ranks - 1)) for k in range(1, ranks)]
         total += max(
             makespan((writes if k == 0 else []) + costs[b[k]:b[k + 1]], threads)
             for k in range(ranks)
@@ -83,8 +94,10 @@ def posteval_ms(ranks, threads, distributed, latency_us):
     return span + genomes + 4 * latency_us / 1000 + 0 * cores
 
 
-def study_s(ranks, threads, gbytes_per_s, latency_us, post=False, replicated=False, one_batch=False):
+def study_s(ranks, threads, gbytes_per_s, latency_us, post=False, replicated=False,
+            one_batch=False, sync_ms=SYNC_MS):
     random.seed(1)
+    write_ms = WRITE_CPU_MS + SYNCS * sync_ms
     groups = [list(BEHAVIOURS.values())] if one_batch else [[b] for b in BEHAVIOURS.values()]
     t = 0.0
     for behaviours in groups:
@@ -97,7 +110,7 @@ def study_s(ranks, threads, gbytes_per_s, latency_us, post=False, replicated=Fal
             sent = n * (ranks - 1) / ranks
             send = sent * ENCODE_MS_PER_TASK + sent * TASK_BYTES / (gbytes_per_s * 1e6) + 2 * latency_us / 1000
         absorb = math.ceil(runs / threads) * ABSORB_MS
-        writes = math.ceil(runs / min(runs, threads)) * WRITE_MS
+        writes = math.ceil(runs / min(runs, threads)) * write_ms
         t += GENS * (absorb + send + max(compute_ms(behaviours, ranks, threads), writes))
     return (t + posteval_ms(ranks, threads, post, latency_us)) / 1000
 
@@ -112,14 +125,24 @@ for ranks, threads in [(2, 32), (4, 16), (16, 32), (32, 16), (512, 1)]:
         cores = ranks * threads
         print(f"{cores:4d} cores = {ranks:3d} ranks x {threads:2d} threads, {net:11s}: "
               f"{s:6.1f} s, speed-up {one / s:6.1f}, efficiency {100 * one / s / cores:5.1f} %")
-print("what-ifs, 512 cores = 16 ranks x 32 threads (each row adds one):")
-for label, kw in [
+WHAT_IFS = [
     ("as implemented", {}),
     ("+ distributed post-evaluation", {"post": True}),
     ("+ replicated EA", {"post": True, "replicated": True}),
     ("+ one batch per step", {"post": True, "replicated": True, "one_batch": True}),
-]:
+]
+print("what-ifs, 512 cores = 16 ranks x 32 threads (each row adds one):")
+for label, kw in WHAT_IFS:
     for net, bw, lat in NETS:
         s = study_s(16, 32, bw, lat, **kw)
         print(f"  {label:30s} {net:11s}: {s:6.2f} s, speed-up {one / s:6.1f}, "
               f"efficiency {100 * one / s / 512:5.1f} %")
+print("file syncs: efficiency on InfiniBand by sync latency (write per run-generation)")
+for sync in [0.25, 2.0, 7.0]:
+    for ranks, threads in [(2, 32), (16, 32)]:
+        row = []
+        for label, kw in WHAT_IFS:
+            s = study_s(ranks, threads, 11.0, 2, sync_ms=sync, **kw)
+            row.append(f"{100 * one / s / (ranks * threads):5.1f} %")
+        print(f"  sync {sync:4.2f} ms ({WRITE_CPU_MS + SYNCS * sync:4.1f} ms), {ranks * threads:3d} cores "
+              f"= {ranks:2d} x {threads}: " + ", ".join(row))
