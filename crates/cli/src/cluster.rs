@@ -69,13 +69,29 @@ fn fitness_key(setup: &Setup) -> String {
     c.to_toml()
 }
 
+/// What a post-evaluation's trials depend on: the configuration without the evolution
+/// and study keys (the master seed travels in the batch).
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn trial_key(setup: &Setup) -> String {
+    let mut c = setup.config.clone();
+    c.evolution = Default::default();
+    c.study = Default::default();
+    c.to_toml()
+}
+
 /// The distinct fitness keys of `setups`, in first-seen order: a cell's index in the
 /// function id is the position of its key here.
 #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
 fn fitness_keys(setups: &[Setup]) -> Vec<String> {
+    distinct(setups, fitness_key)
+}
+
+/// The distinct values of `key` over `setups`, in first-seen order.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn distinct(setups: &[Setup], key: fn(&Setup) -> String) -> Vec<String> {
     let mut keys: Vec<String> = Vec::new();
     for s in setups {
-        let k = fitness_key(s);
+        let k = key(s);
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -105,6 +121,16 @@ mod imp {
         }
 
         /// See the `mpi` build.
+        pub fn trial_evaluator<'a>(
+            &'a mut self,
+            _local: evo::LocalEvaluator<experiment::study::posteval::TrialFitness>,
+            _setup: &Setup,
+            _master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            match *self {}
+        }
+
+        /// See the `mpi` build.
         pub fn finish(self) {
             match self {}
         }
@@ -123,8 +149,10 @@ mod imp {
     use evo::distributed::{
         idle_pause, serve, FitnessId, Transport, TransportError, WorkerTransport, Workers,
     };
+    use evo::FitnessFn;
     use experiment::behaviour::{role_index, BehaviourFitness};
     use experiment::run::RunSpec;
+    use experiment::study::posteval::TrialFitness;
     use experiment::Setup;
     use mpi::environment::Universe;
     use mpi::point_to_point::MatchedReceiveVec;
@@ -226,6 +254,25 @@ mod imp {
         }
     }
 
+    /// Function ids with this bit are post-evaluation trials of the cell numbered by the
+    /// rest ([`super::trial_key`] order).
+    const TRIALS: u64 = 1 << 32;
+
+    /// What a worker evaluates: a behaviour's evolution fitness or post-evaluation trials.
+    enum Fitness {
+        Evolution(BehaviourFitness),
+        Trials(TrialFitness),
+    }
+
+    impl evo::FitnessFn for Fitness {
+        fn fitness(&self, genome: &evo::Genome, key: evo::EvalKey) -> f64 {
+            match self {
+                Fitness::Evolution(f) => f.fitness(genome, key),
+                Fitness::Trials(f) => f.fitness(genome, key),
+            }
+        }
+    }
+
     /// The fitness id of a run's evaluations: (cell index, behaviour index) and master
     /// seed.
     fn fitness_id(cell: usize, spec: &RunSpec) -> FitnessId {
@@ -243,6 +290,8 @@ mod imp {
         workers: Workers<MasterTransport>,
         /// [`super::fitness_keys`] of the job's setups.
         keys: Vec<String>,
+        /// [`super::trial_key`]s of the job's setups, distinct, in order.
+        trial_keys: Vec<String>,
         _universe: Universe,
     }
 
@@ -264,6 +313,27 @@ mod imp {
             Ok(Box::new(
                 self.workers.evaluator(local, fitness_id(cell, spec)),
             ))
+        }
+
+        /// An evaluator of the post-evaluation trials of `setup` under master seed
+        /// `master`: `local` takes this rank's share, the workers the rest.
+        pub fn trial_evaluator<'a>(
+            &'a mut self,
+            local: evo::LocalEvaluator<TrialFitness>,
+            setup: &Setup,
+            master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            let key = super::trial_key(setup);
+            let cell = self
+                .trial_keys
+                .iter()
+                .position(|k| *k == key)
+                .context("a post-evaluation's setup is not one the MPI job started with")?;
+            let id = FitnessId {
+                function: TRIALS | cell as u64,
+                seed: master,
+            };
+            Ok(Box::new(self.workers.evaluator(local, id)))
         }
 
         /// Stops the workers (they exit) and finalises MPI; this process goes on alone.
@@ -292,6 +362,7 @@ mod imp {
             return Ok(Node::Master(Master {
                 workers,
                 keys: super::fitness_keys(setups),
+                trial_keys: super::distinct(setups, super::trial_key),
                 _universe: universe,
             }));
         }
@@ -316,7 +387,22 @@ mod imp {
             .iter()
             .filter_map(|k| setups.iter().find(|s| super::fitness_key(s) == *k))
             .collect();
-        serve(&mut end, fp, &pool, |id| fitness_for(&cells, id))?;
+        let trial_keys = super::distinct(setups, super::trial_key);
+        let trial_cells: Vec<&Setup> = trial_keys
+            .iter()
+            .filter_map(|k| setups.iter().find(|s| super::trial_key(s) == *k))
+            .collect();
+        serve(&mut end, fp, &pool, |id| {
+            if id.function & TRIALS != 0 {
+                let setup = usize::try_from(id.function & !TRIALS)
+                    .ok()
+                    .and_then(|c| trial_cells.get(c))
+                    .ok_or_else(|| format!("no post-evaluation cell {}", id.function & !TRIALS))?;
+                Ok(Fitness::Trials(TrialFitness::new(setup, id.seed)))
+            } else {
+                fitness_for(&cells, id).map(Fitness::Evolution)
+            }
+        })?;
         Ok(())
     }
 

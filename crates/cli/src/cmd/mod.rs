@@ -297,6 +297,22 @@ impl experiment::study::Evaluators for StudyEvaluators {
             .map_err(|e| experiment::study::StudyError::Evaluator(format!("{e:#}")))
     }
 
+    fn trials<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, experiment::study::StudyError> {
+        use experiment::study::{posteval::TrialFitness, StudyError};
+        let Some(m) = self.master.as_mut() else {
+            return Ok(None);
+        };
+        let local = evo::LocalEvaluator::new(TrialFitness::new(setup, master), self.threads)
+            .map_err(|e| StudyError::Evaluator(e.to_string()))?;
+        m.trial_evaluator(local, setup, master)
+            .map(Some)
+            .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
+    }
+
     fn finish(&mut self) {
         if let Some(m) = self.master.take() {
             m.finish();

@@ -508,8 +508,9 @@ pub fn run(
     let _lock = prepare(setup, plan, dir, resume)?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
+    let results = post_evaluate_budgets(setup, plan, dir, progress, evaluators);
     evaluators.finish();
-    post_evaluate_budgets(setup, plan, dir, progress)
+    results
 }
 
 fn prepare(
@@ -679,7 +680,13 @@ pub fn merge(
     for j in &jobs {
         run::verify_locked(&j.dir, &j.setup, &j.spec)?;
     }
-    post_evaluate_budgets(setup, plan, dir, progress)
+    post_evaluate_budgets(
+        setup,
+        plan,
+        dir,
+        progress,
+        &mut super::LocalEvaluators { threads: 0 },
+    )
 }
 
 /// Post-evaluates every budget cell of a study whose runs are finished (cells already
@@ -689,6 +696,7 @@ fn post_evaluate_budgets(
     plan: &Plan,
     dir: &Path,
     progress: &dyn Progress,
+    evaluators: &mut dyn Evaluators,
 ) -> Result<BudgetResults, StudyError> {
     let seed = setup.config.study.seed;
     let mut cells = Vec::new();
@@ -701,8 +709,15 @@ fn post_evaluate_budgets(
             load_cell(&pdir)?
         } else {
             progress.message(&format!("budget {b}: post-evaluation"));
-            let cell =
-                posteval::post_evaluate(setup, &genomes, seed, &format!("budget {b}"), progress)?;
+            let mut trials = evaluators.trials(setup, seed)?;
+            let cell = posteval::post_evaluate_on(
+                setup,
+                &genomes,
+                seed,
+                &format!("budget {b}"),
+                progress,
+                trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
+            )?;
             posteval::write_cell(&pdir, &cell)?;
             cell
         };

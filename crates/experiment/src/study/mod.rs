@@ -117,8 +117,17 @@ pub trait Evaluators {
         setup: &Setup,
         spec: &RunSpec,
     ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError>;
-    /// Evolution is over (post-evaluation runs on this process alone): release remote
-    /// workers, if any.
+    /// The evaluator of post-evaluation trials ([`posteval::TrialFitness`] of `setup`
+    /// under master seed `master`) when they should not run on this process's threads
+    /// alone (e.g. over every MPI rank); `None`: the local post-evaluation.
+    fn trials<'s>(
+        &'s mut self,
+        _setup: &Setup,
+        _master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+        Ok(None)
+    }
+    /// The study's evaluations are over: release remote workers, if any.
     fn finish(&mut self) {}
 }
 

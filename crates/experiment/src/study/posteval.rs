@@ -103,6 +103,133 @@ fn team_weight(setup: &Setup) -> u64 {
     (2.0 * setup.config.posteval.time).max(1.0) as u64
 }
 
+/// Post-evaluation trials as evaluation tasks ([`evo::FitnessFn`]), so the evaluators of
+/// the evolution — threads, or every MPI rank — can run them: a task's fitness is a
+/// dropper's or collector's mean selection score, or one team trial's score. What a task
+/// is travels in its genome and key (see [`selection_task`], [`team_task`]); the results
+/// are the bits the local post-evaluation computes.
+#[derive(Clone, Debug)]
+pub struct TrialFitness {
+    setup: Setup,
+    master: u64,
+}
+
+/// [`evo::EvalKey::run`] of a selection task of the dropper (+ 1: of the collector).
+const SELECTION_TASK: u64 = 1;
+/// [`evo::EvalKey::run`] of a team-trial task.
+const TEAM_TASK: u64 = 3;
+
+impl TrialFitness {
+    /// The trials of `setup`'s post-evaluation under master seed `master`.
+    pub fn new(setup: &Setup, master: u64) -> TrialFitness {
+        TrialFitness {
+            setup: setup.clone(),
+            master,
+        }
+    }
+}
+
+fn role_of(index: u64) -> Option<Role> {
+    Role::ALL
+        .into_iter()
+        .find(|&r| crate::behaviour::role_index(r) == index)
+}
+
+/// The task of `genome`'s selection trials as `role` (its fitness: the mean score).
+pub fn selection_task(role: Role, genome: &Genome, index: usize) -> (Genome, evo::EvalKey) {
+    let run = if role == Role::Dropper {
+        SELECTION_TASK
+    } else {
+        SELECTION_TASK + 1
+    };
+    let key = evo::EvalKey {
+        run,
+        generation: 0,
+        individual: index as u64,
+        trial: 0,
+    };
+    (genome.clone(), key)
+}
+
+/// The task of trial `trial` of `team` (team number `index`): the genome carries both
+/// robots' genes, then the team's name (one byte per gene; the name seeds the noise), the
+/// key the robots' roles.
+pub fn team_task(team: &post_eval::Team, index: usize, trial: usize) -> (Genome, evo::EvalKey) {
+    use crate::behaviour::role_index;
+    let mut genes = team.nest.1 .0.clone();
+    genes.extend_from_slice(&team.source.1 .0);
+    genes.extend(team.name.bytes().map(f64::from));
+    let key = evo::EvalKey {
+        run: TEAM_TASK,
+        generation: 3 * role_index(team.nest.0) + role_index(team.source.0),
+        individual: index as u64,
+        trial: trial as u64,
+    };
+    (Genome(genes), key)
+}
+
+impl evo::FitnessFn for TrialFitness {
+    fn fitness(&self, genome: &Genome, key: evo::EvalKey) -> f64 {
+        let len = self.setup.layout.genome_len();
+        match key.run {
+            SELECTION_TASK | 2 => {
+                let role = if key.run == SELECTION_TASK {
+                    Role::Dropper
+                } else {
+                    Role::Collector
+                };
+                post_eval::selection_means(
+                    &self.setup,
+                    role,
+                    std::slice::from_ref(genome),
+                    self.master,
+                )[0]
+            }
+            _ => {
+                let Some(team) = team_of(genome, key, len) else {
+                    return f64::NAN;
+                };
+                post_eval::run_trial(
+                    &self.setup,
+                    &team,
+                    self.master,
+                    key.trial as usize,
+                    &mut |_, _| {},
+                )
+                .map_or(f64::NAN, |r| r.0.score)
+            }
+        }
+    }
+}
+
+/// The team of a [`team_task`] (`len`: genes per robot).
+fn team_of(genome: &Genome, key: evo::EvalKey, len: usize) -> Option<post_eval::Team> {
+    let (nest, source) = (role_of(key.generation / 3)?, role_of(key.generation % 3)?);
+    let g = &genome.0;
+    if g.len() < 2 * len {
+        return None;
+    }
+    Some(post_eval::Team {
+        name: g[2 * len..].iter().map(|&b| b as u8 as char).collect(),
+        nest: (nest, Genome(g[..len].to_vec())),
+        source: (source, Genome(g[len..2 * len].to_vec())),
+    })
+}
+
+/// Evaluates `tasks` on `evaluator` in one batch.
+fn evaluate_tasks(
+    evaluator: &mut dyn evo::Evaluator,
+    tasks: &[(Genome, evo::EvalKey)],
+) -> Result<Vec<f64>, StudyError> {
+    let refs: Vec<evo::Task<'_>> = tasks
+        .iter()
+        .map(|(genome, key)| evo::Task { genome, key: *key })
+        .collect();
+    evaluator
+        .evaluate(&refs)
+        .map_err(|e| StudyError::Evaluator(e.to_string()))
+}
+
 /// Post-evaluates `genomes` (K runs each): selection trials, then all team trials, with
 /// a progress phase each. `label` prefixes the phase names (e.g. "budget 5000").
 pub fn post_evaluate(
@@ -112,8 +239,22 @@ pub fn post_evaluate(
     label: &str,
     progress: &dyn Progress,
 ) -> Result<Cell, StudyError> {
+    post_evaluate_on(setup, genomes, master, label, progress, None)
+}
+
+/// [`post_evaluate`] with the trials evaluated by `trials` (a [`TrialFitness`]
+/// evaluator, e.g. over every MPI rank: selection trials as one batch, team trials as
+/// another) instead of this process's threads; the same results either way.
+pub fn post_evaluate_on(
+    setup: &Setup,
+    genomes: &Genomes,
+    master: u64,
+    label: &str,
+    progress: &dyn Progress,
+    trials: Option<&mut dyn evo::Evaluator>,
+) -> Result<Cell, StudyError> {
     let k = genomes.generalist.len();
-    let (sel, _, trials) = phase_sizes(setup, k);
+    let (sel, _, trials_count) = phase_sizes(setup, k);
     let prefix = if label.is_empty() {
         String::new()
     } else {
@@ -127,22 +268,77 @@ pub fn post_evaluate(
         selection_weight(setup),
         0,
     );
-    let d_sel =
-        post_eval::selection_means_with(setup, Role::Dropper, &genomes.dropper, master, &tick);
-    let c_sel =
-        post_eval::selection_means_with(setup, Role::Collector, &genomes.collector, master, &tick);
+    let mut trials = trials;
+    let (d_sel, c_sel) = match trials.as_deref_mut() {
+        None => (
+            post_eval::selection_means_with(setup, Role::Dropper, &genomes.dropper, master, &tick),
+            post_eval::selection_means_with(
+                setup,
+                Role::Collector,
+                &genomes.collector,
+                master,
+                &tick,
+            ),
+        ),
+        Some(e) => {
+            let tasks: Vec<(Genome, evo::EvalKey)> =
+                (genomes.dropper.iter().map(|g| (Role::Dropper, g)))
+                    .chain(genomes.collector.iter().map(|g| (Role::Collector, g)))
+                    .enumerate()
+                    .map(|(i, (role, g))| selection_task(role, g, i))
+                    .collect();
+            let mut means = evaluate_tasks(e, &tasks)?;
+            progress.advance(sel);
+            let c = means.split_off(genomes.dropper.len());
+            (means, c)
+        }
+    };
     let (bd, bc) = (post_eval::argmax(&d_sel), post_eval::argmax(&c_sel));
     let best_pair = format!("D{}+C{}", bd + 1, bc + 1);
     let teams = post_eval::study_teams(&genomes.generalist, &genomes.dropper, &genomes.collector);
     progress.phase(
         &format!("{prefix}teams"),
         "trials",
-        trials,
+        trials_count,
         team_weight(setup),
         0,
     );
-    let rows = post_eval::evaluate_teams_with(setup, &teams, master, &tick)?;
     let n = setup.config.posteval.trials;
+    let rows = match trials {
+        None => post_eval::evaluate_teams_with(setup, &teams, master, &tick)?,
+        Some(e) => {
+            let tasks: Vec<(Genome, evo::EvalKey)> = teams
+                .iter()
+                .enumerate()
+                .flat_map(|(i, team)| (0..n).map(move |k| team_task(team, i, k)))
+                .collect();
+            let scores = evaluate_tasks(e, &tasks)?;
+            progress.advance(trials_count);
+            let mut rows = Vec::with_capacity(scores.len());
+            for (i, team) in teams.iter().enumerate() {
+                for k in 0..n {
+                    // The start poses depend on the trial and the roles only (not on the
+                    // noise seed): rebuilt here, as the trial placed them.
+                    let w = post_eval::TeamStart::build(
+                        &setup.world,
+                        setup.config.posteval.objects,
+                        (team.nest.0, team.source.0),
+                        master,
+                        k as u64,
+                        0,
+                    )?;
+                    rows.push(TrialScore {
+                        team: team.name.clone(),
+                        trial: k,
+                        score: scores[i * n + k],
+                        start_nest: w.robots()[0].pose(),
+                        start_source: w.robots()[1].pose(),
+                    });
+                }
+            }
+            rows
+        }
+    };
     let summaries = teams
         .iter()
         .zip(rows.chunks(n.max(1)))
@@ -431,6 +627,80 @@ mod tests {
         };
         assert_eq!((advanced(1), advanced(2)), (12, 12));
         assert_eq!(units(&setup, 2), 12 * 5 + 12 * 10);
+    }
+
+    #[test]
+    fn trials_as_evaluation_tasks_give_the_local_post_evaluation_bit_for_bit() {
+        let mut c = crate::Config::default();
+        c.posteval.time = 20.0;
+        c.posteval.trials = 3;
+        c.posteval.selection_trials = 2;
+        c.dropper.eval_time = 10.0;
+        c.collector.eval_time = 10.0;
+        let setup = c.validate("test", None).unwrap();
+        let base = post_eval::input_driven_genome();
+        let g = |k: usize| {
+            Genome(
+                base.0
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| v + 0.05 * ((i * 7 + k * 13) % 5) as f64 - 0.1)
+                    .collect(),
+            )
+        };
+        let genomes = Genomes {
+            generalist: vec![g(0), g(1)],
+            dropper: vec![g(2), g(3)],
+            collector: vec![g(4), g(5)],
+        };
+        // A team task carries the team: names (they seed the noise), roles, genes.
+        let len = setup.layout.genome_len();
+        let teams =
+            post_eval::study_teams(&genomes.generalist, &genomes.dropper, &genomes.collector);
+        for (i, team) in teams.iter().enumerate() {
+            let (genome, key) = team_task(team, i, 2);
+            let back = team_of(&genome, key, len).unwrap();
+            assert_eq!(back.name, team.name);
+            assert_eq!((back.nest.0, back.source.0), (team.nest.0, team.source.0));
+            assert_eq!(
+                (back.nest.1 .0.clone(), back.source.1 .0.clone()),
+                (team.nest.1 .0.clone(), team.source.1 .0.clone())
+            );
+            assert_eq!(key.trial, 2);
+        }
+        // The results are the local post-evaluation's (scores, start poses, selection).
+        let local = post_evaluate(&setup, &genomes, 9, "", &()).unwrap();
+        for threads in [1, 2] {
+            let mut e = evo::LocalEvaluator::new(TrialFitness::new(&setup, 9), threads).unwrap();
+            let tasks = post_evaluate_on(&setup, &genomes, 9, "", &(), Some(&mut e)).unwrap();
+            assert_eq!(tasks.rows, local.rows, "{threads} threads");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&tasks.dropper_selection),
+                bits(&local.dropper_selection)
+            );
+            assert_eq!(
+                bits(&tasks.collector_selection),
+                bits(&local.collector_selection)
+            );
+            assert_eq!(tasks.best_pair, local.best_pair);
+            assert_eq!(
+                tasks
+                    .teams
+                    .iter()
+                    .map(|t| bits(&t.scores))
+                    .collect::<Vec<_>>(),
+                local
+                    .teams
+                    .iter()
+                    .map(|t| bits(&t.scores))
+                    .collect::<Vec<_>>()
+            );
+        }
+        // Another master seed gives other trials: the seed travels with the function.
+        let mut e = evo::LocalEvaluator::new(TrialFitness::new(&setup, 10), 1).unwrap();
+        let other = post_evaluate_on(&setup, &genomes, 10, "", &(), Some(&mut e)).unwrap();
+        assert_ne!(other.rows, local.rows);
     }
 
     #[test]

@@ -91,8 +91,12 @@ pub fn run(
     let _lock = prepare(setup, dir, resume)?;
     progress.total(units(setup, dir));
     super::evolve_runs(&jobs(setup, dir), evaluators, progress)?;
+    let summary = {
+        let trials = evaluators.trials(setup, setup.config.study.seed)?;
+        post_evaluate_on(setup, dir, true, progress, trials)?
+    };
     evaluators.finish();
-    post_evaluate(setup, dir, true, progress)
+    Ok(summary)
 }
 
 /// Loads the setup of an existing study folder.
@@ -230,6 +234,17 @@ pub fn post_evaluate(
     force: bool,
     progress: &dyn Progress,
 ) -> Result<Summary, StudyError> {
+    post_evaluate_on(setup, dir, force, progress, None)
+}
+
+/// [`post_evaluate`] with the trials on `trials` ([`posteval::post_evaluate_on`]).
+pub fn post_evaluate_on(
+    setup: &Setup,
+    dir: &Path,
+    force: bool,
+    progress: &dyn Progress,
+    trials: Option<Box<dyn evo::Evaluator + '_>>,
+) -> Result<Summary, StudyError> {
     let scores_path = dir.join("posteval").join("scores.csv");
     if scores_path.exists() && !force {
         return Err(StudyError::PostEvalExists(scores_path));
@@ -237,7 +252,15 @@ pub fn post_evaluate(
     let seed = setup.config.study.seed;
     let k = setup.config.study.runs;
     progress.message("post-evaluation");
-    let cell = posteval::post_evaluate(setup, &genomes(setup, dir)?, seed, "", progress)?;
+    let mut trials = trials;
+    let cell = posteval::post_evaluate_on(
+        setup,
+        &genomes(setup, dir)?,
+        seed,
+        "",
+        progress,
+        trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
+    )?;
     posteval::write_cell(&dir.join("posteval"), &cell)?;
     let comparisons = posteval::comparisons(&cell, seed);
     let evolution = Role::ALL

@@ -310,6 +310,14 @@ impl Evaluators for KeepWorkers<'_> {
     ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
         self.0.evaluator(setup, spec)
     }
+
+    fn trials<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+        self.0.trials(setup, master)
+    }
 }
 
 /// A cell's progress inside the sweep's: the sweep's total stays, messages name the cell.
