@@ -13,12 +13,11 @@ evaluation"); the network figures are typical values, not measurements. Per lock
             rank 0 also spends the files' CPU time (1.8 ms per run) of the previous step
   writes  = 30 runs' files, WRITE_MS each (measured with the fsyncs of the file layer),
             written by min(30, T0) threads while the next step is evaluated
-Post-evaluation (930 teams x 10 trials of 300 s, and 600 selection trials) runs on rank 0's
-T threads only.
+Post-evaluation (930 teams x 10 trials of 300 s, and 600 selection trials): two batches
+(selection, team trials) over all R*T threads, plus the round trips (as implemented; the
+first what-if row is the previous version, on rank 0's T threads only).
 
 What-ifs (not implemented in atta; each row adds one to the previous):
-  + distributed post-evaluation: the 9900 trials scheduled over all R*T threads, plus one
-    round trip to hand out the 90 genomes and gather the scores
   + replicated EA: every rank ranks and breeds itself (same RNG streams), so a step
     exchanges only fitnesses (N * 8 bytes, allgather: log2(R) latencies) instead of genomes
   + one batch per step: the three behaviours' generations as one batch of 9000 tasks,
@@ -94,7 +93,7 @@ def posteval_ms(ranks, threads, distributed, latency_us):
     return span + genomes + 4 * latency_us / 1000 + 0 * cores
 
 
-def study_s(ranks, threads, gbytes_per_s, latency_us, post=False, replicated=False,
+def study_s(ranks, threads, gbytes_per_s, latency_us, post=True, replicated=False,
             one_batch=False, sync_ms=SYNC_MS):
     random.seed(1)
     write_ms = WRITE_CPU_MS + SYNCS * sync_ms
@@ -126,8 +125,8 @@ for ranks, threads in [(2, 32), (4, 16), (16, 32), (32, 16), (512, 1)]:
         print(f"{cores:4d} cores = {ranks:3d} ranks x {threads:2d} threads, {net:11s}: "
               f"{s:6.1f} s, speed-up {one / s:6.1f}, efficiency {100 * one / s / cores:5.1f} %")
 WHAT_IFS = [
+    ("post-evaluation on rank 0", {"post": False}),
     ("as implemented", {}),
-    ("+ distributed post-evaluation", {"post": True}),
     ("+ replicated EA", {"post": True, "replicated": True}),
     ("+ one batch per step", {"post": True, "replicated": True, "one_batch": True}),
 ]
