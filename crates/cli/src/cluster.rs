@@ -149,7 +149,6 @@ mod imp {
     use evo::distributed::{
         idle_pause, serve, FitnessId, Transport, TransportError, WorkerTransport, Workers,
     };
-    use evo::FitnessFn;
     use experiment::behaviour::{role_index, BehaviourFitness};
     use experiment::run::RunSpec;
     use experiment::study::posteval::TrialFitness;
@@ -259,6 +258,9 @@ mod imp {
     const TRIALS: u64 = 1 << 32;
 
     /// What a worker evaluates: a behaviour's evolution fitness or post-evaluation trials.
+    /// (One value per worker, rebuilt only when a batch's function changes: its size does
+    /// not matter.)
+    #[allow(clippy::large_enum_variant)]
     enum Fitness {
         Evolution(BehaviourFitness),
         Trials(TrialFitness),
