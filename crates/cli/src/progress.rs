@@ -58,6 +58,10 @@ impl experiment::run::Progress for GenerationBar {
             .set_message(format!("best {} mean {:.2}", s.best, s.mean));
         self.bar.inc(1);
     }
+
+    fn note(&mut self, msg: &str) {
+        self.bar.suspend(|| eprintln!("note: {msg}"));
+    }
 }
 
 fn phase_style(step_name: &str) -> ProgressStyle {
@@ -147,5 +151,9 @@ impl experiment::study::Progress for StudyBars {
     fn skip(&self, units: u64) {
         self.overall.inc(units);
         self.overall.reset_eta();
+    }
+
+    fn note(&self, msg: &str) {
+        self.multi.suspend(|| eprintln!("note: {msg}"));
     }
 }

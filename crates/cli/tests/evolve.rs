@@ -30,6 +30,7 @@ fn one_and_two_threads_give_byte_identical_run_folders() {
     for f in [
         "config.toml",
         "manifest.json",
+        "history.bin",
         "generations.csv",
         "population.json",
         "checkpoint.json",

@@ -183,6 +183,11 @@ fn resume_checks_what_the_checkpoint_committed() {
     std::fs::remove_file(r.join("best/gen-0001.genome")).unwrap();
     let err = fails(&evolve_args(&cfg, &r, &["--resume"]));
     assert!(err.contains("gen-0001.genome"), "{err}");
+    // A primary file: not rebuildable, and the message says what to do.
+    assert!(
+        err.contains("cannot be rebuilt") && err.contains("restore it"),
+        "{err}"
+    );
     let r = copy("garbled");
     std::fs::write(r.join("best/gen-0000.genome"), "atta genome\nnot numbers\n").unwrap();
     let err = fails(&evolve_args(&cfg, &r, &["--resume"]));
@@ -199,12 +204,50 @@ fn resume_checks_what_the_checkpoint_committed() {
         err.contains("not the files checkpoint.json committed"),
         "{err}"
     );
-    // generations.csv edited: refused.
+    // generations.csv edited or deleted: rebuilt from history.bin, and said.
     let r = copy("edited");
     let text = std::fs::read_to_string(r.join("generations.csv")).unwrap();
-    std::fs::write(r.join("generations.csv"), text.replacen("\n1,", "\n1,9", 1)).unwrap();
+    let edited = text.replacen("\n1,", "\n1,9", 1);
+    assert_ne!(edited, text);
+    std::fs::write(r.join("generations.csv"), &edited).unwrap();
+    let o = atta()
+        .args(evolve_args(&cfg, &r, &["--resume"]))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("rebuilt") && err.contains("generations.csv from history.bin"),
+        "{err}"
+    );
+    assert_same_tree(&r, &clean, &["timing.csv"]);
+    std::fs::remove_file(r.join("generations.csv")).unwrap();
+    ok(&evolve_args(&cfg, &r, &["--resume"]));
+    assert_same_tree(&r, &clean, &["timing.csv"]);
+    // history.bin deleted (as in folders of older versions) or a byte of it changed:
+    // rebuilt from generations.csv.
+    std::fs::remove_file(r.join("history.bin")).unwrap();
+    let o = atta()
+        .args(evolve_args(&cfg, &r, &["--resume"]))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("history.bin from generations.csv"), "{err}");
+    assert_same_tree(&r, &clean, &["timing.csv"]);
+    let mut bin = std::fs::read(r.join("history.bin")).unwrap();
+    bin[16 + 48 + 9] ^= 1; // generation 1's best
+    std::fs::write(r.join("history.bin"), &bin).unwrap();
+    ok(&evolve_args(&cfg, &r, &["--resume"]));
+    assert_same_tree(&r, &clean, &["timing.csv"]);
+    // Both copies of the history changed: refused, naming both.
+    std::fs::write(r.join("generations.csv"), &edited).unwrap();
+    std::fs::write(r.join("history.bin"), &bin).unwrap();
     let err = fails(&evolve_args(&cfg, &r, &["--resume"]));
-    assert!(err.contains("generations.csv was changed"), "{err}");
+    assert!(
+        err.contains("generations.csv") && err.contains("history.bin"),
+        "{err}"
+    );
     // population.json deleted or garbled: rebuilt from the checkpoint.
     let r = copy("population");
     std::fs::write(r.join("population.json"), "{ garbled").unwrap();
@@ -533,13 +576,41 @@ fn a_finished_study_checks_its_runs_before_post_evaluating_them() {
         assert!(err.contains("run-1"), "{err}");
         std::fs::remove_dir_all(&st).unwrap();
     }
-    // generations.csv edited: the summary does not use the edited values.
+    // generations.csv edited: the summary does not use the edited values (a read-only
+    // post-evaluation reads the sealed history), and a resume rebuilds the file.
+    let clean = make("clean", "1");
     let st = make("e", "1");
     let g = run(&st).join("generations.csv");
     let text = std::fs::read_to_string(&g).unwrap();
-    std::fs::write(&g, text.replacen("\n0,", "\n0,6", 1)).unwrap();
-    let err = resume(&st);
-    assert!(err.contains("generations.csv was changed"), "{err}");
+    let edited = text.replacen("\n0,", "\n0,6", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&g, &edited).unwrap();
+    ok(&["posteval", "--study", s(&st), "--force"]);
+    assert_eq!(
+        std::fs::read(st.join("summary.json")).unwrap(),
+        std::fs::read(clean.join("summary.json")).unwrap()
+    );
+    assert_eq!(std::fs::read_to_string(&g).unwrap(), edited);
+    let o = atta()
+        .args([
+            "reproduce",
+            "--config",
+            s(&scfg),
+            "--out",
+            s(&st),
+            "--resume",
+            "--threads",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("rebuilt") && err.contains("dropper/run-1/generations.csv"),
+        "{err}"
+    );
+    assert_same_tree(&st, &clean, &["timing.csv"]);
 }
 
 fn copy_dir(from: &Path, to: &Path) {

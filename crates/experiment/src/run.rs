@@ -8,21 +8,26 @@
 //! |---|---|
 //! | `config.toml` | the full resolved configuration |
 //! | `manifest.json` | format, atta version, behaviour, seed, run, genome layout |
-//! | `generations.csv` | `generation,best,mean,median,worst,evaluations` (append-only) |
+//! | `history.bin` | the per-generation statistics, exact (append-only binary; see [`HISTORY_MAGIC`]) |
+//! | `generations.csv` | `generation,best,mean,median,worst,evaluations` (append-only; derived: the readable form of `history.bin`) |
 //! | `best/gen-XXXX.genome` | best genome of each generation (text, see `evo::genome`) |
 //! | `population.json` | the last evaluated generation: genomes and fitnesses |
 //! | `checkpoint.json` | the commit record: the last evaluated generation (`population.json`'s content; the next population is bred from it), seals of `generations.csv` and the best genomes |
 //! | `timing.csv` | wall time per generation, threads, host (differs between reruns) |
 //! | `.atta.lock` | while a process writes the folder: its lock, naming the holder |
 //!
-//! A run starts by writing `config.toml`, the header of `generations.csv` and
-//! `timing.csv`, and `manifest.json` last: a folder without a manifest counts as empty.
+//! A run starts by writing `config.toml`, the headers of `history.bin`,
+//! `generations.csv` and `timing.csv`, and `manifest.json` last: a folder without a manifest counts as empty.
 //! Each generation then writes its files in the table's order, each durably (atomic
 //! replacement or an fsynced append), and the checkpoint last: a generation counts once
 //! its checkpoint is in place. A run killed at any moment resumes from the last
 //! checkpoint: it checks the sealed files, drops what was written after the commit
-//! (rows, best genomes), rebuilds `population.json` from the checkpoint, and rewrites the
-//! same bytes. A generation's bookkeeping does not grow with the run (rows are appended,
+//! (rows, records, best genomes), rebuilds `population.json` from the checkpoint, and
+//! rewrites the same bytes. The statistics are held twice, both sealed by the one seal of
+//! `generations.csv` (`history.bin` renders to it): a changed `generations.csv` (or
+//! `history.bin`) is rebuilt from the other, and the rebuild is reported; damaged primary
+//! files (the best genomes, the checkpoint, both copies of the history) are refused by
+//! name. A generation's bookkeeping does not grow with the run (rows are appended,
 //! seals extended). A generation's files are written on another thread while the next
 //! generation is evaluated (they do not influence it), so this serial work stays off the
 //! critical path; runs advanced in lockstep write their files in parallel.
@@ -92,6 +97,14 @@ pub enum RunError {
         path: PathBuf,
         /// What differs.
         what: String,
+    },
+    /// A primary file (one that nothing else rebuilds) is missing or unreadable.
+    #[error("{path} is damaged ({why}); it cannot be rebuilt: restore it from a copy or delete the run folder to redo the run")]
+    Damaged {
+        /// The file.
+        path: PathBuf,
+        /// Why it cannot be read.
+        why: String,
     },
     /// A study needs a finished run that is not.
     #[error("run folder {dir} is not a finished run: {why}")]
@@ -221,6 +234,8 @@ pub trait Progress {
     fn start(&mut self, _first: usize, _total: usize) {}
     /// Called after each generation.
     fn generation(&mut self, _stats: &GenerationStats) {}
+    /// Something the user should hear of (e.g. a derived file rebuilt on resume).
+    fn note(&mut self, _msg: &str) {}
 }
 
 impl Progress for () {}
@@ -274,6 +289,72 @@ pub fn generations_csv(history: &[GenerationStats]) -> String {
         s.push_str(&generations_row(h));
     }
     s
+}
+
+/// File name of a run's binary history.
+pub const HISTORY: &str = "history.bin";
+
+/// First bytes of `history.bin`. Then one record of [`HISTORY_RECORD`] bytes per
+/// generation, little-endian: generation (u64), best, mean, median, worst (f64 bits),
+/// evaluations (u64). `generations.csv` is this history rendered as text
+/// ([`generations_csv`]), so the checkpoint's one seal of `generations.csv` covers both.
+pub const HISTORY_MAGIC: &[u8; 16] = b"atta history v1\n";
+
+/// Bytes of one generation's record in `history.bin`.
+pub const HISTORY_RECORD: usize = 48;
+
+/// The `history.bin` record of one generation.
+pub fn history_record(h: &GenerationStats) -> [u8; HISTORY_RECORD] {
+    let mut r = [0u8; HISTORY_RECORD];
+    let words = [
+        h.generation as u64,
+        h.best.to_bits(),
+        h.mean.to_bits(),
+        h.median.to_bits(),
+        h.worst.to_bits(),
+        h.evaluations as u64,
+    ];
+    for (chunk, w) in r.chunks_exact_mut(8).zip(words) {
+        chunk.copy_from_slice(&w.to_le_bytes());
+    }
+    r
+}
+
+/// `history.bin` for a history.
+pub fn history_bin(history: &[GenerationStats]) -> Vec<u8> {
+    let mut out = HISTORY_MAGIC.to_vec();
+    for h in history {
+        out.extend_from_slice(&history_record(h));
+    }
+    out
+}
+
+/// The first `n` records of `history.bin` bytes (`None` if the magic is wrong, there are
+/// fewer, or a record is not generation `g` at position `g`). Bytes after them are
+/// ignored (written after the commit).
+pub fn parse_history(bytes: &[u8], n: usize) -> Option<Vec<GenerationStats>> {
+    let body = bytes.strip_prefix(HISTORY_MAGIC.as_slice())?;
+    if body.len() / HISTORY_RECORD < n {
+        return None;
+    }
+    let word =
+        |r: &[u8], i: usize| u64::from_le_bytes(r[8 * i..8 * i + 8].try_into().expect("8 bytes"));
+    let out: Vec<GenerationStats> = body
+        .chunks_exact(HISTORY_RECORD)
+        .take(n)
+        .map(|r| GenerationStats {
+            generation: word(r, 0) as usize,
+            best: f64::from_bits(word(r, 1)),
+            mean: f64::from_bits(word(r, 2)),
+            median: f64::from_bits(word(r, 3)),
+            worst: f64::from_bits(word(r, 4)),
+            evaluations: word(r, 5) as usize,
+        })
+        .collect();
+    out.iter()
+        .enumerate()
+        .all(|(g, h)| h.generation == g)
+        .then_some(out)
 }
 
 fn parse_generations(path: &Path, bytes: &[u8]) -> Result<Vec<GenerationStats>, RunError> {
@@ -331,7 +412,12 @@ pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
 
 /// Names a run folder may hold before its `manifest.json` is in place (the start-up
 /// window): such a folder counts as empty.
-const STARTUP_NAMES: [&str; 3] = ["config.toml", "generations.csv", "timing.csv"];
+const STARTUP_NAMES: [&str; 4] = [
+    "config.toml",
+    "history.bin",
+    "generations.csv",
+    "timing.csv",
+];
 
 /// Whether the names of a folder are only what an interrupted start-up leaves behind.
 fn only_startup_leftovers(names: &[String]) -> bool {
@@ -375,10 +461,56 @@ struct Committed {
     best_seal: Seal,
     /// Bytes of `generations.csv` beyond the sealed length (written after the commit).
     generations_extra: bool,
+    /// Bytes of `history.bin` beyond the committed records.
+    history_extra: bool,
+    /// Derived files that are not what the commit implies (rebuilt on resume).
+    stale: Vec<Derived>,
 }
 
-/// Checks the folder against checkpoint `c` (read-only): the sealed prefix of
-/// `generations.csv` and every committed best genome.
+/// A file of a run folder that is rebuilt from the commit when it is not what the commit
+/// implies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Derived {
+    /// `generations.csv` (from `history.bin`).
+    GenerationsCsv,
+    /// `history.bin` (from `generations.csv`; missing in folders of older atta versions).
+    History,
+    /// `population.json` (from `checkpoint.json`).
+    Population,
+}
+
+impl Derived {
+    /// The file's name in the run folder.
+    pub fn name(self) -> &'static str {
+        match self {
+            Derived::GenerationsCsv => "generations.csv",
+            Derived::History => HISTORY,
+            Derived::Population => "population.json",
+        }
+    }
+
+    /// What it is rebuilt from.
+    pub fn source(self) -> &'static str {
+        match self {
+            Derived::GenerationsCsv => "history.bin, which the checkpoint seals",
+            Derived::History => "generations.csv, which the checkpoint seals",
+            Derived::Population => "checkpoint.json",
+        }
+    }
+}
+
+/// The message of a rebuilt file.
+pub fn rebuilt_note(dir: &Path, d: Derived) -> String {
+    format!(
+        "rebuilt {} from {}: it was missing or changed after the run wrote it",
+        dir.join(d.name()).display(),
+        d.source()
+    )
+}
+
+/// Checks the folder against checkpoint `c` (read-only): the sealed history
+/// (`generations.csv` and `history.bin`, at least one of them intact; the other is
+/// marked stale) and every committed best genome.
 fn check_committed(
     dir: &Path,
     setup: &Setup,
@@ -401,34 +533,62 @@ fn check_committed(
             why: "inconsistent with the configuration".into(),
         });
     }
+    let n = c.next_generation;
     let changed = |path: PathBuf, what: String| RunError::Changed { path, what };
     let gpath = dir.join("generations.csv");
-    let bytes = std::fs::read(&gpath).map_err(|e| RunError::BadCheckpoint {
-        path: gpath.clone(),
-        why: e.to_string(),
-    })?;
+    let hpath = dir.join(HISTORY);
     let sealed = c.generations_csv.bytes as usize;
-    if bytes.len() < sealed || Seal::of(&bytes[..sealed]) != c.generations_csv {
-        return Err(changed(
-            gpath,
-            format!(
-                "its first {sealed} bytes are not the {} rows checkpoint.json committed",
-                c.next_generation
-            ),
-        ));
-    }
-    let history = parse_generations(&gpath, &bytes[..sealed])?;
-    if history.len() != c.next_generation
-        || history.iter().enumerate().any(|(g, h)| h.generation != g)
-    {
-        return Err(RunError::BadCheckpoint {
-            path: cp_path,
-            why: "its generations.csv seal does not cover one row per generation".into(),
-        });
-    }
+    // generations.csv: the sealed prefix, one row per generation, in the exact text.
+    let csv_bytes = std::fs::read(&gpath).unwrap_or_default();
+    let csv_sealed =
+        csv_bytes.len() >= sealed && Seal::of(&csv_bytes[..sealed]) == c.generations_csv;
+    let from_csv = if csv_sealed {
+        let history = parse_generations(&gpath, &csv_bytes[..sealed])?;
+        if history.len() != n
+            || history.iter().enumerate().any(|(g, h)| h.generation != g)
+            || generations_csv(&history).as_bytes() != &csv_bytes[..sealed]
+        {
+            return Err(RunError::BadCheckpoint {
+                path: cp_path,
+                why: "its generations.csv seal does not cover one row per generation".into(),
+            });
+        }
+        Some(history)
+    } else {
+        None
+    };
+    // history.bin: n records that render to the sealed generations.csv.
+    let bin_bytes = std::fs::read(&hpath).unwrap_or_default();
+    let from_bin = parse_history(&bin_bytes, n)
+        .filter(|h| Seal::of(generations_csv(h).as_bytes()) == c.generations_csv);
+    let bin_len = HISTORY_MAGIC.len() + n * HISTORY_RECORD;
+    let mut stale = Vec::new();
+    let (history, generations_extra, history_extra) = match (from_csv, from_bin) {
+        (Some(h), Some(_)) => (h, csv_bytes.len() > sealed, bin_bytes.len() > bin_len),
+        (Some(h), None) => {
+            stale.push(Derived::History);
+            (h, csv_bytes.len() > sealed, false)
+        }
+        (None, Some(h)) => {
+            stale.push(Derived::GenerationsCsv);
+            (h, false, bin_bytes.len() > bin_len)
+        }
+        (None, None) => {
+            return Err(changed(
+                gpath,
+                format!(
+                    "it does not start with the {n} rows checkpoint.json committed, and {HISTORY} \
+                     (the copy it is rebuilt from) is missing or changed too"
+                ),
+            ))
+        }
+    };
     let mut best = Seal::default();
-    for g in 0..c.next_generation {
-        let (_, b) = read_best(dir, g, len)?;
+    for g in 0..n {
+        let (_, b) = read_best(dir, g, len).map_err(|e| match e {
+            RunError::BadCheckpoint { path, why } => RunError::Damaged { path, why },
+            e => e,
+        })?;
         best.extend(&b);
     }
     if best != c.best_genomes {
@@ -436,7 +596,7 @@ fn check_committed(
             dir.join("best"),
             format!(
                 "gen-0000.genome … gen-{:04}.genome are not the files checkpoint.json committed",
-                c.next_generation - 1
+                n - 1
             ),
         ));
     }
@@ -449,13 +609,15 @@ fn check_committed(
     let fitness: Vec<f64> = c.evaluated.individuals.iter().map(|i| i.fitness).collect();
     let population = breed(setup, spec, c.evaluated.generation, &genomes, &fitness);
     Ok(Committed {
-        next_generation: c.next_generation,
+        next_generation: n,
         population,
         evaluated: Some(c.evaluated),
         history,
         generations_seal: c.generations_csv,
         best_seal: c.best_genomes,
-        generations_extra: bytes.len() > sealed,
+        generations_extra,
+        history_extra,
+        stale,
     })
 }
 
@@ -488,6 +650,8 @@ fn fresh(setup: &Setup, spec: &RunSpec) -> Committed {
         generations_seal: Seal::of(GENERATIONS_HEADER.as_bytes()),
         best_seal: Seal::default(),
         generations_extra: false,
+        history_extra: false,
+        stale: Vec::new(),
     }
 }
 
@@ -565,17 +729,33 @@ fn check_identity(
 /// A finished run, read and checked.
 #[derive(Clone, Debug)]
 pub struct Finished {
-    /// Per-generation statistics (from the sealed `generations.csv`).
+    /// Per-generation statistics (from the sealed history).
     pub history: Vec<GenerationStats>,
     /// Best genome of the last generation.
     pub best: Genome,
+    /// Derived files found not to be what the commit implies ([`verify`] leaves them
+    /// alone and reads the sealed data instead; [`verify_locked`] rebuilds them).
+    pub stale: Vec<Derived>,
+    /// Derived files [`verify_locked`] rebuilt.
+    pub rebuilt: Vec<Derived>,
 }
 
 /// Reads the finished run `spec` of `setup` from `dir` after checking it as a resume
 /// would (read-only): its manifest is this run's, its configuration is `setup`'s, its
-/// checkpoint is final, and `generations.csv`, the best genomes and `population.json`
-/// are what the checkpoint committed. Studies read their runs through this.
+/// checkpoint is final, the best genomes are what the checkpoint committed, and the
+/// history is read from whichever of `generations.csv` and `history.bin` is intact
+/// (a derived file that is not what the commit implies is listed in
+/// [`Finished::stale`], never used). Studies read their runs through this.
 pub fn verify(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, RunError> {
+    let (finished, _) = verify_committed(dir, setup, spec)?;
+    Ok(finished)
+}
+
+fn verify_committed(
+    dir: &Path,
+    setup: &Setup,
+    spec: &RunSpec,
+) -> Result<(Finished, Committed), RunError> {
     if !dir.join("manifest.json").exists() {
         return Err(RunError::Unfinished {
             dir: dir.into(),
@@ -600,31 +780,60 @@ pub fn verify(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, Run
             ),
         });
     }
-    let committed = check_committed(dir, setup, spec, c)?;
-    let ppath = dir.join("population.json");
+    let mut committed = check_committed(dir, setup, spec, c)?;
+    // Nothing is appended after a run's last commit: extra bytes were put there.
+    for (extra, d) in [
+        (committed.generations_extra, Derived::GenerationsCsv),
+        (committed.history_extra, Derived::History),
+    ] {
+        if extra && !committed.stale.contains(&d) {
+            committed.stale.push(d);
+        }
+    }
     let expected = committed.evaluated.as_ref().map(files::pretty_json);
-    if std::fs::read(&ppath).ok() != expected {
-        return Err(RunError::Changed {
-            path: ppath,
-            what: "it is not the population checkpoint.json committed".into(),
-        });
+    if std::fs::read(dir.join("population.json")).ok() != expected {
+        committed.stale.push(Derived::Population);
     }
     let best = final_best(dir, setup)?;
-    Ok(Finished {
-        history: committed.history,
-        best,
-    })
+    Ok((
+        Finished {
+            history: committed.history.clone(),
+            best,
+            stale: committed.stale.clone(),
+            rebuilt: Vec::new(),
+        },
+        committed,
+    ))
+}
+
+/// Rewrites the derived file `d` of run folder `dir` from the commit.
+fn rebuild(dir: &Path, d: Derived, c: &Committed) -> Result<(), FileError> {
+    let bytes = match d {
+        Derived::GenerationsCsv => generations_csv(&c.history).into_bytes(),
+        Derived::History => history_bin(&c.history),
+        Derived::Population => match &c.evaluated {
+            Some(p) => files::pretty_json(p),
+            None => return files::remove_file(&dir.join(d.name())),
+        },
+    };
+    files::write_atomic(&dir.join(d.name()), &bytes)
 }
 
 /// As [`verify`], holding the run folder's lock meanwhile (so no other process writes
-/// it, and a lock file left by a killed process is cleared): how a study resumes a
-/// finished run.
+/// it, and a lock file left by a killed process is cleared), and rebuilding the stale
+/// derived files from the commit (listed in [`Finished::rebuilt`]): how a study resumes
+/// a finished run.
 pub fn verify_locked(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finished, RunError> {
     if !dir.join("manifest.json").exists() {
         return verify(dir, setup, spec);
     }
     let _lock = FolderLock::acquire(dir)?;
-    verify(dir, setup, spec)
+    let (mut finished, committed) = verify_committed(dir, setup, spec)?;
+    for &d in &finished.stale {
+        rebuild(dir, d, &committed)?;
+    }
+    finished.rebuilt = std::mem::take(&mut finished.stale);
+    Ok(finished)
 }
 
 /// A run in progress, advanced one generation at a time: [`RunState::tasks`] gives the
@@ -647,6 +856,7 @@ pub struct RunState<'a> {
     best_seal: Seal,
     timing: PathBuf,
     host: String,
+    rebuilt: Vec<Derived>,
     _lock: FolderLock,
 }
 
@@ -717,10 +927,23 @@ impl<'a> RunState<'a> {
         write_if_changed(&dir.join("config.toml"), config_text.as_bytes())?;
         // Drop what was written after the last commit; rebuild what the commit holds.
         let gpath = dir.join("generations.csv");
+        let hpath = dir.join(HISTORY);
+        let mut rebuilt = Vec::new();
         if committed.evaluated.is_none() {
+            write_if_changed(&hpath, HISTORY_MAGIC)?;
             write_if_changed(&gpath, GENERATIONS_HEADER.as_bytes())?;
-        } else if committed.generations_extra {
-            files::truncate(&gpath, committed.generations_seal.bytes)?;
+        } else {
+            for &d in &committed.stale {
+                rebuild(dir, d, &committed)?;
+                rebuilt.push(d);
+            }
+            if committed.history_extra {
+                let n = committed.next_generation;
+                files::truncate(&hpath, (HISTORY_MAGIC.len() + n * HISTORY_RECORD) as u64)?;
+            }
+            if committed.generations_extra {
+                files::truncate(&gpath, committed.generations_seal.bytes)?;
+            }
         }
         for stray in stray_best_files(dir, committed.next_generation) {
             files::remove_file(&stray)?;
@@ -747,8 +970,19 @@ impl<'a> RunState<'a> {
             best_seal: committed.best_seal,
             timing,
             host: files::host_name(),
+            rebuilt,
             _lock: lock,
         })
+    }
+
+    /// The derived files opening the run rebuilt from its commit (see [`rebuilt_note`]).
+    pub fn rebuilt(&self) -> &[Derived] {
+        &self.rebuilt
+    }
+
+    /// The run folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
     }
 
     /// The run.
@@ -844,6 +1078,7 @@ impl<'a> RunState<'a> {
             dir: self.dir.clone(),
             generation,
             best_text,
+            history_record: history_record(&stats),
             generations_row: row,
             population: files::pretty_json(&population),
             checkpoint: files::pretty_json(&Checkpoint {
@@ -880,14 +1115,15 @@ fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 }
 
 /// The files of one evaluated generation, made by [`RunState::absorb`] and not written
-/// yet. [`GenerationFiles::write`] writes `best/gen-XXXX.genome`, appends the row to
-/// `generations.csv`, writes `population.json`, then the checkpoint (the commit), then
+/// yet. [`GenerationFiles::write`] writes `best/gen-XXXX.genome`, appends the record to
+/// `history.bin` and the row to `generations.csv`, writes `population.json`, then the checkpoint (the commit), then
 /// appends to `timing.csv`; each write is durable.
 #[must_use = "a generation's files must be written"]
 pub struct GenerationFiles {
     dir: PathBuf,
     generation: usize,
     best_text: String,
+    history_record: [u8; HISTORY_RECORD],
     generations_row: String,
     population: Vec<u8>,
     checkpoint: Vec<u8>,
@@ -909,6 +1145,7 @@ impl GenerationFiles {
     pub fn write(self) -> Result<GenerationStats, RunError> {
         let (dir, g) = (&self.dir, self.generation);
         files::write_atomic(&best_path(dir, g), self.best_text.as_bytes())?;
+        files::append(&dir.join(HISTORY), &self.history_record)?;
         files::append(
             &dir.join("generations.csv"),
             self.generations_row.as_bytes(),
@@ -999,6 +1236,9 @@ pub fn evolve(
     progress: &mut dyn Progress,
 ) -> Result<RunResult, RunError> {
     let mut state = RunState::open(setup, spec, dir, existing)?;
+    for &d in state.rebuilt() {
+        progress.note(&rebuilt_note(dir, d));
+    }
     progress.start(state.generation(), setup.ea.generations);
     let mut pending = Vec::new();
     while !state.is_done() {
@@ -1049,6 +1289,11 @@ pub fn evolve_lockstep(
         .iter()
         .map(|(spec, dir)| RunState::open(setup, spec, dir, existing))
         .collect::<Result<Vec<_>, _>>()?;
+    for state in &states {
+        for &d in state.rebuilt() {
+            progress.note(&rebuilt_note(state.dir(), d));
+        }
+    }
     let start = states.iter().map(RunState::generation).min().unwrap_or(0);
     progress.start(start, setup.ea.generations);
     let mut pending = Vec::new();
@@ -1199,6 +1444,39 @@ mod tests {
         let again = evolve_lockstep(&s3, &runs, &mut ev, Existing::Resume, &mut ()).unwrap();
         assert!(again.iter().all(|r| r.evaluated_now == 0));
         assert_eq!(before, files_of(&d.path().join("lock")));
+    }
+
+    #[test]
+    fn history_bin_holds_the_exact_statistics_and_renders_to_generations_csv() {
+        let h: Vec<GenerationStats> = [0.1 + 0.2, -0.0, 1e-300, f64::MAX]
+            .iter()
+            .enumerate()
+            .map(|(g, &v)| GenerationStats {
+                generation: g,
+                best: v,
+                mean: v / 3.0,
+                median: -v,
+                worst: 0.0,
+                evaluations: 7 + g,
+            })
+            .collect();
+        let bin = history_bin(&h);
+        assert_eq!(bin.len(), 16 + 4 * HISTORY_RECORD);
+        let back = parse_history(&bin, 4).unwrap();
+        for (a, b) in h.iter().zip(&back) {
+            assert_eq!(a.best.to_bits(), b.best.to_bits());
+            assert_eq!(a.median.to_bits(), b.median.to_bits());
+            assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+        }
+        assert_eq!(generations_csv(&back), generations_csv(&h));
+        // A prefix: the first records only; too few, a wrong magic or a record out of
+        // place: none.
+        assert_eq!(parse_history(&bin, 2).unwrap(), h[..2].to_vec());
+        assert!(parse_history(&bin[..bin.len() - 1], 4).is_none());
+        assert!(parse_history(&bin[1..], 1).is_none());
+        let mut swapped = bin.clone();
+        swapped[16] = 1;
+        assert!(parse_history(&swapped, 1).is_none());
     }
 
     #[test]

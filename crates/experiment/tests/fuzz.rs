@@ -1,6 +1,7 @@
 //! Bounded fuzzing of the readers of user-controlled files: the TOML configuration (parse
-//! and validation), genome files, and a run folder's `checkpoint.json` and
-//! `manifest.json` (through the checks a study applies to a finished run). A seeded
+//! and validation), genome files, a run folder's `checkpoint.json` and `manifest.json`
+//! (through the checks a study applies to a finished run), and its two copies of the
+//! history (`generations.csv`, `history.bin`: a mutated one is never used and is rebuilt). A seeded
 //! byte-mutation loop over valid files (flip, insert, delete, duplicate, truncate, splice
 //! in tokens); every reader must return a value or an error, never panic. Deterministic:
 //! the same mutations on every run.
@@ -167,4 +168,34 @@ fn the_checkpoint_and_manifest_readers_never_panic() {
     }
     // The untouched folder still checks out.
     assert!(run::verify(&dir, &setup, &spec()).is_ok());
+}
+
+#[test]
+fn a_mutated_copy_of_the_history_is_never_used_and_is_rebuilt_from_the_other() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("run");
+    let setup = tiny_run(&dir);
+    let truth = run::verify(&dir, &setup, &spec()).unwrap().history;
+    for (name, other) in [
+        ("generations.csv", run::HISTORY),
+        (run::HISTORY, "generations.csv"),
+    ] {
+        let path = dir.join(name);
+        let valid = std::fs::read(&path).unwrap();
+        let other_valid = std::fs::read(dir.join(other)).unwrap();
+        let mut rebuilt = 0;
+        fuzz(name, &valid, 400, |bytes| {
+            std::fs::write(&path, bytes).unwrap();
+            // Read-only: the sealed history, whatever the mutation.
+            let f = run::verify(&dir, &setup, &spec()).unwrap();
+            assert_eq!(f.history, truth, "{name}: the mutated values were used");
+            // Locked: the mutated file is rebuilt byte for byte, the other left alone.
+            let f = run::verify_locked(&dir, &setup, &spec()).unwrap();
+            rebuilt += f.rebuilt.len();
+            assert_eq!(std::fs::read(&path).unwrap(), valid, "{name} not rebuilt");
+            assert_eq!(std::fs::read(dir.join(other)).unwrap(), other_valid);
+        });
+        // Nearly every mutation changes the file (a few restore it by chance).
+        assert!(rebuilt > 350, "{name}: only {rebuilt} rebuilds");
+    }
 }

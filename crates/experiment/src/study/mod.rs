@@ -100,6 +100,9 @@ pub trait Progress: Sync {
     fn message(&self, _msg: &str) {}
     /// `units` of the total are already done (found on resume), without skewing the ETA.
     fn skip(&self, _units: u64) {}
+    /// Something the user should hear of, printed as a line of its own (e.g. a derived
+    /// file rebuilt on resume).
+    fn note(&self, _msg: &str) {}
 }
 
 impl Progress for () {}
@@ -303,8 +306,12 @@ pub fn evolve_runs(
         let mut todo = Vec::new();
         for job in &group {
             if run::is_complete(&job.dir, &job.setup) {
-                // Checked like a resumed run: its manifest, configuration and files.
-                run::verify_locked(&job.dir, &job.setup, &job.spec)?;
+                // Checked like a resumed run: its manifest, configuration and files (a
+                // changed derived file is rebuilt from the commit, and said).
+                let f = run::verify_locked(&job.dir, &job.setup, &job.spec)?;
+                for &d in &f.rebuilt {
+                    progress.note(&run::rebuilt_note(&job.dir, d));
+                }
                 progress.skip(job.units());
                 continue;
             }
@@ -376,5 +383,9 @@ impl run::Progress for RunBar<'_> {
         self.progress.advance(1);
         self.progress
             .detail(&format!("best {} mean {:.2}", s.best, s.mean));
+    }
+
+    fn note(&mut self, msg: &str) {
+        self.progress.note(msg);
     }
 }

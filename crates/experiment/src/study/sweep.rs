@@ -320,6 +320,9 @@ impl Progress for CellProgress<'_> {
     fn skip(&self, units: u64) {
         self.inner.skip(units);
     }
+    fn note(&self, msg: &str) {
+        self.inner.note(&format!("{}: {msg}", self.cell));
+    }
 }
 
 /// Writes a finished cell's report: (cell setup, cell folder, its summary, progress).
