@@ -157,7 +157,10 @@ fn tiny_budget_study_writes_every_output_and_they_parse() {
         s(&out),
         "--resume",
     ]);
-    assert!(err.contains("manifest"), "{err}");
+    assert!(
+        err.contains("--budgets 12,24 but the folder has budgets 12,24,40"),
+        "{err}"
+    );
     assert_eq!(before, tree(&out, &[]));
     // Bad flags name themselves.
     for (flag, args) in [
@@ -389,4 +392,128 @@ fn killed_budget_study_resumes_to_the_same_bytes() {
     let before = tree(&a, &[]);
     budget(&cfg, &a, &["--resume"]);
     assert_eq!(before, tree(&a, &[]));
+}
+
+#[test]
+fn resume_takes_the_plan_and_configuration_from_the_folder_and_names_contradictions() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let out = d.path().join("b");
+    budget(&cfg, &out, &["--threads", "2"]);
+    let before = tree(&out, &["timing.csv"]);
+    // No flag but the folder: everything comes from it (its runs, budgets, seed, config).
+    ok(&["budget", "--out", s(&out), "--resume", "--threads", "1"]);
+    assert_eq!(before, tree(&out, &["timing.csv"]));
+    // Flags that agree are fine.
+    budget(
+        &cfg,
+        &out,
+        &["--resume", "--split", "0.5", "--unit", "evaluations"],
+    );
+    // Flags that contradict: one error naming each, nothing written.
+    let err = fails(&[
+        "budget",
+        "--out",
+        s(&out),
+        "--resume",
+        "--runs",
+        "4",
+        "--split",
+        "0.3",
+        "--budgets",
+        "12,24",
+        "--unit",
+        "sim-seconds",
+        "--independent",
+    ]);
+    for part in [
+        "budget.json",
+        "--runs 4 but the folder has runs 3",
+        "--split 0.3 but the folder has split 0.5",
+        "--budgets 12,24 but the folder has budgets 12,24,40",
+        "--unit sim-seconds but the folder has unit evaluations",
+        "--independent but the folder's cells share runs",
+    ] {
+        assert!(err.contains(part), "{part}: {err}");
+    }
+    let err = fails(&["budget", "--out", s(&out), "--resume", "--seed", "6"]);
+    assert!(
+        err.contains("--seed 6 but the folder has study.seed = 5"),
+        "{err}"
+    );
+    let other = config_file(d.path(), "other.toml", &tiny_config(3, 20.0));
+    let err = fails(&[
+        "budget",
+        "--out",
+        s(&out),
+        "--resume",
+        "--config",
+        s(&other),
+    ]);
+    assert!(
+        err.contains("--config") && err.contains("posteval.time"),
+        "{err}"
+    );
+    assert_eq!(before, tree(&out, &["timing.csv"]));
+}
+
+#[test]
+fn changed_files_in_a_finished_budget_study_are_never_used_and_are_rebuilt_on_resume() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let clean = d.path().join("clean");
+    budget(&cfg, &clean, &[]);
+    let out = d.path().join("b");
+    budget(&cfg, &out, &[]);
+    let resume = |out: &Path| {
+        let o = atta()
+            .args(["budget", "--out", s(out), "--resume"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert!(o.status.success(), "{err}");
+        err
+    };
+    // A run's generations.csv edited (the snapshot fitness of budget 12 is its row 1): the
+    // summary does not use it, the file is rebuilt.
+    let g = out.join("evolution/dropper/run-2/generations.csv");
+    let text = std::fs::read_to_string(&g).unwrap();
+    let edited = text.replacen("\n0,", "\n0,6", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&g, &edited).unwrap();
+    let err = resume(&out);
+    assert!(
+        err.contains("rebuilt") && err.contains("run-2/generations.csv"),
+        "{err}"
+    );
+    assert_same_tree(&out, &clean, &["timing.csv"]);
+    // A cell's scores.csv edited, its selection.csv deleted, its seal deleted: computed
+    // again, and said.
+    let cell = out.join("cells/budget-24");
+    let scores = cell.join("posteval/scores.csv");
+    let text = std::fs::read_to_string(&scores).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let mut row: Vec<String> = lines[1].split(',').map(String::from).collect();
+    row[2] = "7".into();
+    let edited = text.replacen(lines[1], &row.join(","), 1);
+    assert_ne!(edited, text);
+    std::fs::write(&scores, edited).unwrap();
+    let err = resume(&out);
+    assert!(
+        err.contains("budget 24") && err.contains("computing it again"),
+        "{err}"
+    );
+    assert_same_tree(&out, &clean, &["timing.csv"]);
+    for file in ["posteval/selection.csv", "posteval.json"] {
+        std::fs::remove_file(cell.join(file)).unwrap();
+        resume(&out);
+        assert_same_tree(&out, &clean, &["timing.csv"]);
+    }
+    // A primary file damaged: refused, naming it.
+    std::fs::remove_file(out.join("evolution/collector/run-1/best/gen-0001.genome")).unwrap();
+    let err = fails(&["budget", "--out", s(&out), "--resume"]);
+    assert!(
+        err.contains("collector/run-1/best/gen-0001.genome") && err.contains("cannot be rebuilt"),
+        "{err}"
+    );
 }

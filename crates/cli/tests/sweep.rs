@@ -256,4 +256,22 @@ fn sweep_is_identical_on_one_and_two_threads_and_after_kill_and_resume() {
         "--resume",
     ]);
     assert!(err.contains("differs"), "{err}");
+    // A run's generations.csv edited in a finished cell: never used, rebuilt on resume,
+    // and said (naming the cell).
+    let g = c.join("cells/01-grasp_reach=0.02/evolution/generalist/run-2/generations.csv");
+    let text = std::fs::read_to_string(&g).unwrap();
+    let edited = text.replacen("\n2,", "\n2,5", 1);
+    assert_ne!(edited, text);
+    std::fs::write(&g, edited).unwrap();
+    let o = atta()
+        .args(sweep_args(&cfg, &c, &["--resume", "--threads", "2"]))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("cell 1/2: rebuilt") && err.contains("run-2/generations.csv"),
+        "{err}"
+    );
+    assert_same_tree(&a, &c, &["timing.csv"]);
 }

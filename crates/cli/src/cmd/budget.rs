@@ -3,9 +3,9 @@
 //! the `reproduce` post-evaluation per budget, tests on team means with Holm's
 //! correction across budgets, figures.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
 use sim::Role;
 
@@ -32,15 +32,15 @@ pub struct Args {
     /// evaluations; with --unit sim-seconds those times the generalist's eval_time).
     #[arg(long, value_delimiter = ',')]
     budgets: Option<Vec<u64>>,
-    /// Runs per behaviour and budget.
-    #[arg(long, default_value_t = 10)]
-    runs: usize,
-    /// What a budget counts.
-    #[arg(long, value_enum, default_value = "evaluations")]
-    unit: UnitArg,
-    /// The dropper's share F of a budget (the collector gets 1 − F).
-    #[arg(long, default_value_t = 0.5)]
-    split: f64,
+    /// Runs per behaviour and budget [default: 10].
+    #[arg(long)]
+    runs: Option<usize>,
+    /// What a budget counts [default: evaluations].
+    #[arg(long, value_enum)]
+    unit: Option<UnitArg>,
+    /// The dropper's share F of a budget (the collector gets 1 − F) [default: 0.5].
+    #[arg(long)]
+    split: Option<f64>,
     /// Fresh runs for every budget instead of snapshots of runs shared by all budgets.
     #[arg(long)]
     independent: bool,
@@ -56,24 +56,40 @@ pub fn run(a: Args) -> Result<()> {
     if a.cfg.generations.is_some() {
         bail!("--generations: `atta budget` derives the generations of every run from --budgets");
     }
-    let setup = a.cfg.setup()?;
-    let unit = match a.unit {
+    let unit = a.unit.map(|u| match u {
         UnitArg::Evaluations => Unit::Evaluations,
         UnitArg::SimSeconds => Unit::SimSeconds,
-    };
-    let budgets = a.budgets.unwrap_or_else(|| {
-        let scale = unit.cost(&setup, Role::Generalist);
-        DEFAULT_BUDGETS
-            .iter()
-            .map(|&b| (b as f64 * scale).round() as u64)
-            .collect()
     });
-    let plan = Plan {
-        budgets,
-        unit,
-        split: a.split,
-        runs: a.runs,
-        independent: a.independent,
+    let resumed = a
+        .out
+        .as_ref()
+        .filter(|d| a.runner.resume && d.join("budget.json").is_file());
+    let (setup, plan) = match resumed {
+        // A resumed study keeps the configuration and the plan of its folder.
+        Some(d) => {
+            let setup = a.cfg.setup_resumed(&d.join("config.toml"), false)?;
+            let plan = resumed_plan(d, &a.budgets, a.runs, unit, a.split, a.independent)?;
+            (setup, plan)
+        }
+        None => {
+            let setup = a.cfg.setup()?;
+            let unit = unit.unwrap_or(Unit::Evaluations);
+            let budgets = a.budgets.unwrap_or_else(|| {
+                let scale = unit.cost(&setup, Role::Generalist);
+                DEFAULT_BUDGETS
+                    .iter()
+                    .map(|&b| (b as f64 * scale).round() as u64)
+                    .collect()
+            });
+            let plan = Plan {
+                budgets,
+                unit,
+                split: a.split.unwrap_or(0.5),
+                runs: a.runs.unwrap_or(10),
+                independent: a.independent,
+            };
+            (setup, plan)
+        }
     };
     plan.check()?;
     let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
@@ -111,4 +127,58 @@ pub fn run(a: Args) -> Result<()> {
         dir.display()
     );
     Ok(())
+}
+
+/// The plan of the budget study in `dir` (its `budget.json`); a flag given that
+/// contradicts it is an error naming the flag and both values.
+fn resumed_plan(
+    dir: &Path,
+    budgets: &Option<Vec<u64>>,
+    runs: Option<usize>,
+    unit: Option<Unit>,
+    split: Option<f64>,
+    independent: bool,
+) -> Result<Plan> {
+    let path = dir.join("budget.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("cannot read {}", path.display()))?;
+    let manifest: budget::BudgetManifest =
+        serde_json::from_str(&text).with_context(|| format!("cannot read {}", path.display()))?;
+    let plan = manifest.plan;
+    let list = |b: &[u64]| b.iter().map(u64::to_string).collect::<Vec<_>>().join(",");
+    let mut conflicts = Vec::new();
+    if let Some(b) = budgets.as_ref().filter(|b| **b != plan.budgets) {
+        conflicts.push(format!(
+            "--budgets {} but the folder has budgets {}",
+            list(b),
+            list(&plan.budgets)
+        ));
+    }
+    if let Some(k) = runs.filter(|&k| k != plan.runs) {
+        conflicts.push(format!("--runs {k} but the folder has runs {}", plan.runs));
+    }
+    if let Some(u) = unit.filter(|&u| u != plan.unit) {
+        conflicts.push(format!(
+            "--unit {} but the folder has unit {}",
+            u.name(),
+            plan.unit.name()
+        ));
+    }
+    if let Some(f) = split.filter(|&f| f != plan.split) {
+        conflicts.push(format!(
+            "--split {f} but the folder has split {}",
+            plan.split
+        ));
+    }
+    if independent && !plan.independent {
+        conflicts.push("--independent but the folder's cells share runs".into());
+    }
+    if !conflicts.is_empty() {
+        bail!(
+            "a resumed folder keeps its configuration ({}); these contradict it: {}",
+            path.display(),
+            conflicts.join("; ")
+        );
+    }
+    Ok(plan)
 }

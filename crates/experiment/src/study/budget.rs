@@ -19,13 +19,20 @@
 //! DIR/evolution/<behaviour>/run-<k>/       shared runs (evolved to the largest budget)
 //! DIR/cells/budget-<B>/evolution/…         the runs of one cell (with `independent`)
 //! DIR/cells/budget-<B>/posteval/           selection.csv, scores.csv of the cell
+//! DIR/cells/budget-<B>/posteval.json       the cell's commit: seals of its genomes and files
 //! DIR/budget.csv                           one row per (budget, team) and (budget, run)
 //! DIR/summary.md, DIR/summary.json         per-budget tests, Holm-corrected, conclusion
 //! DIR/figures/budget.{png,svg}             team score against budget
 //! DIR/figures/budget-fitness.{png,svg}     best fitness against evaluations used
 //! ```
 //! (the last four are written by [`crate::report::budget`]).
+//!
+//! On resume every run is checked as `reproduce` checks them ([`run::verify`]; a changed
+//! derived file is rebuilt, the snapshot fitness comes from the sealed history), and a
+//! cell's post-evaluation is read back only if `posteval.json` seals exactly its files and
+//! the genomes it evaluated; otherwise it is computed again (and said).
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use evo::Genome;
@@ -35,6 +42,7 @@ use sim::{Pose, Role};
 use super::posteval::{self, Cell, Comparison, Genomes, TeamSummary, MAIN_COMPARISON};
 use super::{Evaluators, Progress, RunJob, StudyError};
 use crate::config::Setup;
+use crate::files::{self, Seal};
 use crate::post_eval::TrialScore;
 use crate::run::{self, RunSpec};
 use crate::stats::Describe;
@@ -363,9 +371,28 @@ fn read_genome(dir: &Path, generation: usize, len: usize) -> Result<Genome, Stud
     Genome::parse(&text, len).map_err(|e| StudyError::BadResult(path, e.to_string()))
 }
 
-/// The snapshot genomes of a cell (best of generation `generations − 1` of each run) and
-/// their best fitness.
-fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>), StudyError> {
+/// The checked history of every run of the study, by folder ([`run::verify`]: manifest,
+/// configuration, seals; the history from the sealed copy).
+fn verified_histories(
+    jobs: &[RunJob],
+) -> Result<HashMap<PathBuf, Vec<evo::GenerationStats>>, StudyError> {
+    jobs.iter()
+        .map(|j| {
+            Ok((
+                j.dir.clone(),
+                run::verify(&j.dir, &j.setup, &j.spec)?.history,
+            ))
+        })
+        .collect()
+}
+
+/// The snapshot genomes of a cell (best of generation `generations − 1` of each run, whose
+/// files [`verified_histories`] checked) and their best fitness (from the checked history).
+fn snapshots(
+    setup: &Setup,
+    runs: &CellRuns,
+    histories: &HashMap<PathBuf, Vec<evo::GenerationStats>>,
+) -> Result<(Genomes, Vec<Vec<f64>>), StudyError> {
     let len = setup.layout.genome_len();
     let mut g = Genomes::default();
     let mut fitness = Vec::new();
@@ -377,7 +404,9 @@ fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>),
         let f = dirs
             .iter()
             .map(|d| {
-                let h = run::read_generations(d)?;
+                let h = histories.get(d).ok_or_else(|| {
+                    StudyError::BadResult(d.clone(), "not a run of this study".into())
+                })?;
                 h.get(gens - 1).map(|s| s.best).ok_or_else(|| {
                     StudyError::BadResult(
                         d.join("generations.csv"),
@@ -394,6 +423,50 @@ fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>),
         }
     }
     Ok((g, fitness))
+}
+
+/// `posteval.json` of a budget cell: the commit record of its post-evaluation, written
+/// after `posteval/`. It seals the genomes evaluated (their text, generalists, droppers,
+/// collectors in run order) and both result files.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellSeal {
+    /// The snapshot genomes post-evaluated.
+    pub genomes: Seal,
+    /// `posteval/selection.csv`.
+    pub selection_csv: Seal,
+    /// `posteval/scores.csv`.
+    pub scores_csv: Seal,
+}
+
+fn genomes_seal(g: &Genomes) -> Seal {
+    let mut seal = Seal::default();
+    for genome in g.generalist.iter().chain(&g.dropper).chain(&g.collector) {
+        seal.extend(genome.to_text("").as_bytes());
+    }
+    seal
+}
+
+/// The seal of a cell folder's post-evaluation as it is on disk.
+fn cell_seal(cdir: &Path, genomes: &Genomes) -> Option<CellSeal> {
+    let seal = |name: &str| {
+        std::fs::read(cdir.join("posteval").join(name))
+            .ok()
+            .map(|b| Seal::of(&b))
+    };
+    Some(CellSeal {
+        genomes: genomes_seal(genomes),
+        selection_csv: seal("selection.csv")?,
+        scores_csv: seal("scores.csv")?,
+    })
+}
+
+/// Whether the cell's `posteval/` is what its `posteval.json` committed for `genomes`.
+fn cell_is_committed(cdir: &Path, genomes: &Genomes) -> bool {
+    let committed = std::fs::read(cdir.join("posteval.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<CellSeal>(&b).ok());
+    committed.is_some() && committed == cell_seal(cdir, genomes)
 }
 
 /// Reads a cell's post-evaluation back from its `selection.csv` and `scores.csv` (Rust
@@ -507,22 +580,35 @@ pub fn run(
     plan.check()?;
     let _lock = super::prepare(setup, dir, resume, "budget.json", &manifest(setup, plan))?;
     progress.total(units(setup, plan, dir)?);
-    super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
+    let jobs = jobs(setup, plan, dir)?;
+    super::evolve_runs(&jobs, evaluators, progress)?;
     evaluators.finish();
+    let histories = verified_histories(&jobs)?;
     let seed = setup.config.study.seed;
     let mut cells = Vec::new();
     for (ci, &b) in plan.budgets.iter().enumerate() {
         let runs = cell_runs(setup, plan, dir, ci);
-        let (genomes, snapshot_fitness) = snapshots(setup, &runs)?;
-        let pdir = cell_dir(dir, b).join("posteval");
-        let cell = if pdir.join("scores.csv").is_file() {
+        let (genomes, snapshot_fitness) = snapshots(setup, &runs, &histories)?;
+        let cdir = cell_dir(dir, b);
+        let pdir = cdir.join("posteval");
+        let cell = if cell_is_committed(&cdir, &genomes) {
             progress.skip(posteval::units(setup, plan.runs));
             load_cell(&pdir)?
         } else {
+            if pdir.join("scores.csv").is_file() {
+                progress.note(&format!(
+                    "budget {b}: {} is not what its post-evaluation committed (posteval.json); computing it again",
+                    pdir.display()
+                ));
+            }
             progress.message(&format!("budget {b}: post-evaluation"));
             let cell =
                 posteval::post_evaluate(setup, &genomes, seed, &format!("budget {b}"), progress)?;
             posteval::write_cell(&pdir, &cell)?;
+            let seal = cell_seal(&cdir, &genomes).ok_or_else(|| {
+                StudyError::BadResult(pdir.clone(), "cannot read back what was written".into())
+            })?;
+            files::write_atomic(&cdir.join("posteval.json"), &files::pretty_json(&seal))?;
             cell
         };
         cells.push(CellResult {
