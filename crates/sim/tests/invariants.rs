@@ -12,13 +12,17 @@ use sim::{Area, Command, Role, World, WorldConfig};
 
 const TOL: f64 = 1e-6;
 
-/// The true bound on how far a robot and an object not held by it, or a held object and
-/// another object, can overlap after a step: the positional contact solver resolves a
-/// robot pressing an object against a wall or another body over a few steps, not in one
-/// (worst seen: 1.01e-2 m robot–object, seed 1486; 7e-6 m held object vs an object at a
-/// wall, seed 1433; of `overlaps_at_every_step_stay_within_their_bounds`). Robot–robot
-/// pairs, free objects and the walls keep [`TOL`].
-const CONTACT_BOUND: f64 = 1.5e-2;
+/// How far a robot and an object not held by it, or a held object and another object,
+/// can overlap after a step. The positional contact solver leaves such overlaps when a
+/// robot holding an object is wedged: an object pinned at a wall (or in a corner) sits in
+/// the notch between the robot's body and its held object, and another free object lies
+/// on the robot's other side. The blocking phase holds that other object fixed, although
+/// nothing pins it, so no translation of the robot clears all three contacts and its
+/// passes cycle (see docs/model.md, "Contacts"). Worst seen over the 20,000 scenes of
+/// `seeded_scenario(0..20_000)`: 3.54e-2 m robot–object (seed 3874) and 2.61e-2 m held
+/// object vs a pinned object (seed 3874); the seeds above 1e-2 m are kept below as
+/// regressions. Robot–robot pairs, free objects and the walls keep [`TOL`].
+const CONTACT_BOUND: f64 = 4e-2;
 
 fn fixed(cases: u32) -> ProptestConfig {
     ProptestConfig {
@@ -240,8 +244,11 @@ fn seeded_scenario(seed: u64) -> Result<(), TestCaseError> {
 #[test]
 fn overlaps_at_every_step_stay_within_their_bounds() {
     // 400 fixed seeds plus the ones that broke the 1e-6 m bound for robot–object pairs
-    // (1e-6 to 1e-2 m; kept as regressions).
-    for seed in (0..400).chain([1263, 1433, 1454, 1486]) {
+    // (1e-6 to 1e-2 m) and the worst of 20,000 seeds (1e-2 to 3.5e-2 m), kept as
+    // regressions.
+    for seed in (0..400).chain([
+        1263, 1433, 1454, 1486, 1963, 3874, 3938, 5721, 5746, 16013, 16296, 17518,
+    ]) {
         if let Err(e) = seeded_scenario(seed) {
             panic!("seed {seed}: {e}");
         }
@@ -249,11 +256,12 @@ fn overlaps_at_every_step_stay_within_their_bounds() {
 }
 
 #[test]
-fn the_robot_object_bound_is_needed_seed_1486_overlaps_by_about_a_centimetre() {
-    // Regression: the worst case seen. If the solver is made to keep 1e-6 m here, lower
-    // CONTACT_BOUND (and the documented bound) with it.
+fn the_robot_object_bound_is_needed_seed_3874_overlaps_by_three_and_a_half_centimetres() {
+    // Regression: the worst case seen (a robot holding an object, wedged between an object
+    // pinned at the right wall and a free object). If the solver is made to keep 1e-6 m
+    // here, lower CONTACT_BOUND (and the documented bound) with it.
     use rand::RngExt;
-    let seed = 1486;
+    let seed = 3874;
     let robots = 1 + (seed % 3) as usize;
     let (mut w, mut rng) = build_rng(
         seed,
@@ -282,7 +290,7 @@ fn the_robot_object_bound_is_needed_seed_1486_overlaps_by_about_a_centimetre() {
         }
     }
     assert!(
-        worst > 1e-3 && worst <= CONTACT_BOUND,
+        worst > 3e-2 && worst <= CONTACT_BOUND,
         "worst overlap {worst:e}"
     );
 }
