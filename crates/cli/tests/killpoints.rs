@@ -1,8 +1,8 @@
 //! Kill-point harness: `atta evolve` and `atta reproduce` are stopped before each of their
-//! file operations in turn (each create, write, fsync, rename, truncate and unlink; the
-//! `ATTA_FAILPOINT` hook of `experiment::files`, which exits like `kill -9`: no clean-up),
-//! then resumed (some resumes are stopped again), and every file is compared with an
-//! uninterrupted run.
+//! file operations in turn, `atta budget` before every third one (each create, write,
+//! fsync, rename, truncate and unlink; the `ATTA_FAILPOINT` hook of `experiment::files`,
+//! which exits like `kill -9`: no clean-up), then resumed (some resumes are stopped
+//! again), and every file is compared with an uninterrupted run.
 
 mod common;
 use common::*;
@@ -40,20 +40,33 @@ fn run_until(args: &[&str], n: usize) -> bool {
 /// itself stopped at the same kill point and resumed again), and compare `out` with
 /// `clean`. Returns the number of kill points.
 fn every_kill_point(start: &[&str], resume: &[&str], out: &Path, clean: &Path) -> usize {
-    let mut n = 1;
+    kill_points(start, resume, out, clean, 1).0
+}
+
+/// Kill points 1, 1 + `stride`, 1 + 2 `stride`, … of `start` as in [`every_kill_point`];
+/// returns (operations of a whole run, kill points tried).
+fn kill_points(
+    start: &[&str],
+    resume: &[&str],
+    out: &Path,
+    clean: &Path,
+    stride: usize,
+) -> (usize, usize) {
+    let (mut n, mut tried) = (1, 0);
     while run_until(start, n) {
-        if n % 3 == 0 {
+        if tried % 3 == 2 {
             run_until(resume, n);
         }
         assert!(!run_until(resume, 0));
         assert_same_tree(out, clean, &["timing.csv"]);
         std::fs::remove_dir_all(out).unwrap();
-        n += 1;
+        tried += 1;
+        n += stride;
     }
     // The last `n` was beyond the run's operations: it ran to the end, like `clean`.
     assert_same_tree(out, clean, &["timing.csv"]);
     std::fs::remove_dir_all(out).unwrap();
-    n - 1
+    (n - 1, tried)
 }
 
 #[test]
@@ -156,6 +169,69 @@ selection_trials = 1
         study_points >= 220,
         "reproduce: only {study_points} kill points"
     );
+}
+
+#[test]
+fn budget_stopped_at_every_third_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(
+        d.path(),
+        "budget.toml",
+        r#"
+[evolution]
+population = 4
+
+[generalist]
+eval_time = 5.0
+
+[dropper]
+eval_time = 5.0
+
+[collector]
+eval_time = 5.0
+
+[posteval]
+time = 5.0
+trials = 2
+selection_trials = 1
+"#,
+    );
+    let (out, clean) = (d.path().join("budget"), d.path().join("clean-budget"));
+    let args = |dir: &Path, resume: bool| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "budget",
+            "--config",
+            s(&cfg),
+            "--budgets",
+            "8,16",
+            "--runs",
+            "1",
+            "--threads",
+            "1",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(["--out".to_string(), s(dir).to_string()]);
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    assert!(!run_until(&refs(&args(&clean, false)), 0));
+    // Every third operation (to keep the suite fast): an atomic replacement is five
+    // operations (create, write, fsync, rename, fsync of the folder) and an append three
+    // or four, so every one of them is still stopped at least once.
+    let (ops, tried) = kill_points(
+        &refs(&args(&out, false)),
+        &refs(&args(&out, true)),
+        &out,
+        &clean,
+        3,
+    );
+    eprintln!("budget: {tried} kill points of {ops} operations");
+    // Three runs of 1–4 generations, two cells' post-evaluations and seals, the report.
+    assert!(tried >= 100, "budget: only {tried} kill points");
 }
 
 #[test]
