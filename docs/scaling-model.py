@@ -35,11 +35,11 @@ N = RUNS * POP
 TASK_BYTES = 8 * (5 + 194)
 ABSORB_MS = 0.16
 # One run's generation: 3 atomic files (best genome, checkpoint, population; each fsync of
-# the file and of its folder) and 2 fsynced appends (generations.csv, timing.csv) = 8
-# syncs (counted with strace), plus 1.8 ms of CPU. WRITE_MS = WRITE_CPU_MS + SYNCS * sync
-# latency; the default 0.25 ms per sync gives the 3.8 ms measured on this disk when the
-# machine is quiet; under load it measured 53-66 ms (see performance.md).
-SYNCS, WRITE_CPU_MS = 8, 1.8
+# the file and of its folder) and 3 fsynced appends (generations.csv, history.bin,
+# timing.csv) = 9 syncs (counted with strace), plus 1.8 ms of CPU. WRITE_MS =
+# WRITE_CPU_MS + SYNCS * sync latency; 0.25 ms per sync is about what the 3.8 ms measured
+# on this disk on a quiet machine implies; under load it measured 40-66 ms (performance.md).
+SYNCS, WRITE_CPU_MS = 9, 1.8
 SYNC_MS = 0.25
 ENCODE_MS_PER_TASK = 0.36 / 3000
 TRIAL_MS, TRIALS = 2.83, 930 * 10

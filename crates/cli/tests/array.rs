@@ -197,7 +197,8 @@ fn budget_runs_are_array_cells_and_the_merge_post_evaluates_like_one_process() {
     let b = spawn(&budget_args(&cfg, &cells, &["--array-task"]), Some("6"));
     succeeds(a);
     succeeds(b);
-    let out = ok(&budget_args(&cfg, &cells, &["--merge"]));
+    // The merge reads the configuration and the plan from the folder: --out is enough.
+    let out = ok(&["budget", "--out", s(&cells), "--merge", "--threads", "1"]);
     assert!(out.contains("budget study of 2 budgets done"), "{out}");
     assert_same_tree(&whole, &cells, &["timing.csv"]);
 }
