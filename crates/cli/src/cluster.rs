@@ -395,17 +395,27 @@ mod imp {
             .filter_map(|k| setups.iter().find(|s| super::trial_key(s) == *k))
             .collect();
         serve(&mut end, fp, &pool, |id| {
-            if id.function & TRIALS != 0 {
-                let setup = usize::try_from(id.function & !TRIALS)
-                    .ok()
-                    .and_then(|c| trial_cells.get(c))
-                    .ok_or_else(|| format!("no post-evaluation cell {}", id.function & !TRIALS))?;
-                Ok(Fitness::Trials(TrialFitness::new(setup, id.seed)))
-            } else {
-                fitness_for(&cells, id).map(Fitness::Evolution)
-            }
+            worker_fitness(&cells, &trial_cells, id)
         })?;
         Ok(())
+    }
+
+    /// What a worker evaluates for a batch's id: post-evaluation trials of a cell (`id`
+    /// with [`TRIALS`]; `trial_cells` in [`super::trial_key`] order) or a behaviour's
+    /// fitness ([`fitness_for`]).
+    fn worker_fitness(
+        cells: &[&Setup],
+        trial_cells: &[&Setup],
+        id: FitnessId,
+    ) -> Result<Fitness, String> {
+        if id.function & TRIALS == 0 {
+            return fitness_for(cells, id).map(Fitness::Evolution);
+        }
+        let setup = usize::try_from(id.function & !TRIALS)
+            .ok()
+            .and_then(|c| trial_cells.get(c))
+            .ok_or_else(|| format!("no post-evaluation cell {}", id.function & !TRIALS))?;
+        Ok(Fitness::Trials(TrialFitness::new(setup, id.seed)))
     }
 
     /// The fitness function a worker builds for a batch's id: the one the master's
@@ -462,6 +472,65 @@ mod imp {
             assert_eq!(
                 fitness_for(&[&setup], bad).err().unwrap(),
                 "no cell with index 1"
+            );
+        }
+
+        #[test]
+        fn workers_build_the_masters_post_evaluation_trials_per_cell_and_seed() {
+            use experiment::post_eval::study_teams;
+            use experiment::study::posteval::{selection_task, team_task};
+            let a = Setup::spec_default();
+            let mut c = a.config.clone();
+            c.posteval.trials = 4;
+            c.posteval.time = 20.0;
+            let b = c.validate("test", None).unwrap();
+            let g = |k: f64| {
+                Genome(
+                    (0..a.layout.genome_len())
+                        .map(|i| (i as f64 * k).sin())
+                        .collect(),
+                )
+            };
+            let teams = study_teams(&[g(0.3)], &[g(0.5)], &[g(0.7)]);
+            for (cell, setup) in [(0u64, &a), (1, &b)] {
+                for seed in [3, 4] {
+                    let id = FitnessId {
+                        function: TRIALS | cell,
+                        seed,
+                    };
+                    let Fitness::Trials(worker) = worker_fitness(&[&a], &[&a, &b], id).unwrap()
+                    else {
+                        panic!("trial id {id:?} gave an evolution fitness");
+                    };
+                    let master = TrialFitness::new(setup, seed);
+                    let tasks = [
+                        team_task(&teams[1], 1, 2),
+                        selection_task(Role::Collector, &g(0.7), 1),
+                    ];
+                    for (genome, key) in &tasks {
+                        assert_eq!(
+                            worker.fitness(genome, *key).to_bits(),
+                            master.fitness(genome, *key).to_bits()
+                        );
+                    }
+                }
+            }
+            // Without the bit, the id is a behaviour's; a cell out of range is named.
+            let evolution = FitnessId {
+                function: 1,
+                seed: 3,
+            };
+            assert!(matches!(
+                worker_fitness(&[&a], &[&a], evolution),
+                Ok(Fitness::Evolution(_))
+            ));
+            let bad = FitnessId {
+                function: TRIALS | 2,
+                seed: 3,
+            };
+            assert_eq!(
+                worker_fitness(&[&a], &[&a, &b], bad).err().unwrap(),
+                "no post-evaluation cell 2"
             );
         }
 
