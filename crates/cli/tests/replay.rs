@@ -366,6 +366,10 @@ fn the_page_plays_in_headless_chromium_without_errors() {
     assert!(coloured / total > 0.5, "canvas mostly blank: {r}");
     assert!(r["distinct_colours"].as_u64().unwrap() > 10, "{r}");
     assert_eq!(r["frames"], 401);
+    // Both robots drawn, with their numbers (a small team in a small arena).
+    assert_eq!(r["drawn_at_load"]["robots"], 2, "{r}");
+    assert_eq!(r["drawn_at_load"]["labels"], 2, "{r}");
+    assert_eq!(r["drawn_at_load"]["ir_rays"], 14, "{r}");
     // The page fits the small window: the canvas inside it, the controls visible below
     // the canvas (not cropped or pushed out of view).
     let f = |v: &serde_json::Value, i: usize| v[i].as_f64().unwrap();
@@ -752,4 +756,113 @@ fn replay_outputs_are_byte_identical_between_runs() {
     assert_same_tree(&outputs[0], &outputs[1], &[]);
     let names: Vec<_> = tree(&outputs[0], &[]).into_keys().collect();
     assert_eq!(names.len(), 4, "{names:?}");
+}
+
+/// A recording of `robots` generalists with random controllers (genes uniform in
+/// [−0.5, 0.5]) for `steps` control steps, at the density of `atta bench --robots`: the
+/// default arena 2 m wider per robot, 3.5 objects per robot in the source, robots
+/// alternately in the nest and the source.
+fn swarm_recording(robots: usize, steps: u64) -> experiment::replay::Recording {
+    use rand::SeedableRng;
+    let setup = experiment::Setup::spec_default();
+    let w = &setup.world;
+    let cfg = sim::WorldConfig::new(
+        w.arena().clone().with_width(2.0 * robots as f64),
+        w.robot().clone(),
+        w.sensors().clone(),
+    )
+    .unwrap();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(robots as u64);
+    let mut world = sim::World::new(cfg, 7);
+    world
+        .place_objects(sim::Area::Source, robots * 7 / 2, &mut rng)
+        .unwrap();
+    for i in 0..robots {
+        let area = [sim::Area::Nest, sim::Area::Source][i % 2];
+        world
+            .place_robot(area, sim::Role::Generalist, &mut rng)
+            .unwrap();
+    }
+    let p = evo::EaParams {
+        population: robots,
+        ..setup.ea.clone()
+    };
+    let genomes = evo::ea::initial_population(&p, setup.layout.genome_len(), &mut rng);
+    let refs: Vec<&evo::Genome> = genomes.iter().collect();
+    experiment::replay::record_world(
+        world,
+        setup.layout,
+        &refs,
+        steps,
+        format!("{robots} generalists, random controllers"),
+        sim::Area::Nest,
+    )
+}
+
+/// `chromium --headless --dump-dom` of `url` without virtual time, so the page's
+/// `#bench` pass measures real drawing time; returns its JSON.
+fn chromium_bench(url: &str, profile: &Path) -> serde_json::Value {
+    let out = std::process::Command::new(chromium())
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--window-size=1280,800",
+            &format!("--user-data-dir={}", profile.display()),
+            "--dump-dom",
+            url,
+        ])
+        .output()
+        .expect("chromium starts");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let json = dom
+        .rsplit("<pre id=\"bench\">")
+        .next()
+        .and_then(|r| r.split("</pre>").next())
+        .expect("bench report in the DOM");
+    serde_json::from_str(&json.replace("&quot;", "\"")).unwrap()
+}
+
+#[test]
+fn a_thousand_robot_page_draws_every_robot_in_headless_chromium() {
+    let d = tempfile::tempdir().unwrap();
+    let rec = swarm_recording(1000, 100);
+    assert_eq!(rec.frames.len(), 101);
+    let page = d.path().join("swarm.html");
+    // The page only: the trajectory CSV repeats every object on every robot's row
+    // (robots × objects numbers per frame), far too big for this team.
+    std::fs::write(&page, experiment::replay::html(&rec)).unwrap();
+    let r = chromium_report(
+        &format!("file://{}#selftest", page.display()),
+        &d.path().join("profile"),
+    );
+    // Every robot and object is drawn, with its sensors (each robot's 8 LiDAR wedges and
+    // 7 IR rays), in one path per layer; numbers are left out (too small to read).
+    let drawn = &r["drawn_at_load"];
+    assert_eq!(r["robots"], 1000, "{r}");
+    assert_eq!(drawn["robots"], 1000, "{r}");
+    assert_eq!(drawn["objects"], 3500, "{r}");
+    assert_eq!(drawn["lidar_wedges"], 8000, "{r}");
+    assert_eq!(drawn["ir_rays"], 7000, "{r}");
+    assert_eq!(drawn["labels"], 0, "{r}");
+    assert!(r["coloured_pixels"].as_f64().unwrap() > 0.0, "{r}");
+    // It played: space started the clock.
+    assert!(r["t1"].as_f64().unwrap() > 0.0, "{r}");
+    // Frame time of drawing 100 frames with rays and trails (printed, never asserted).
+    let b = chromium_bench(
+        &format!("file://{}#bench", page.display()),
+        &d.path().join("profile-bench"),
+    );
+    assert_eq!(b["frames_drawn"], 100, "{b}");
+    assert_eq!(b["robots"], 1000, "{b}");
+    eprintln!("1000-robot replay page, headless Chromium: {b}");
 }

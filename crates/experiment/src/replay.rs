@@ -176,25 +176,32 @@ pub struct Recording {
     pub score: f64,
 }
 
+impl ArenaInfo {
+    /// The arena of a world configuration.
+    pub fn of(cfg: &sim::WorldConfig) -> Self {
+        let a = cfg.arena();
+        let s = cfg.sensors();
+        ArenaInfo {
+            length: a.length,
+            width: a.width,
+            borders: [a.nest_end, a.cache_end, a.slope_end],
+            lights: a.lights.clone(),
+            robot_radius: cfg.robot().radius,
+            object_radius: a.object_radius,
+            ir_angles_deg: s.ir_angles_deg,
+            ir_range: s.ir_range,
+            ir_decay: s.ir_decay,
+            lidar_range: s.lidar_range,
+        }
+    }
+}
+
 impl Recording {
-    fn new(setup: &Setup, title: String, score_area: Area) -> Self {
-        let a = setup.world.arena();
-        let s = setup.world.sensors();
+    fn new(cfg: &sim::WorldConfig, title: String, score_area: Area) -> Self {
         Recording {
             title,
-            dt: setup.world.robot().control_period,
-            arena: ArenaInfo {
-                length: a.length,
-                width: a.width,
-                borders: [a.nest_end, a.cache_end, a.slope_end],
-                lights: a.lights.clone(),
-                robot_radius: setup.world.robot().radius,
-                object_radius: a.object_radius,
-                ir_angles_deg: s.ir_angles_deg,
-                ir_range: s.ir_range,
-                ir_decay: s.ir_decay,
-                lidar_range: s.lidar_range,
-            },
+            dt: cfg.robot().control_period,
+            arena: ArenaInfo::of(cfg),
             roles: Vec::new(),
             score_area,
             frames: Vec::new(),
@@ -272,7 +279,7 @@ pub fn record_evaluation(
         "{role}: seed {master}, run {}, generation {}, individual {} ({} s, fitness = objects in the {})",
         key.run, key.generation, key.individual, b.params.eval_time, b.params.fitness_area
     );
-    let rec = Recording::new(setup, title, b.params.fitness_area);
+    let rec = Recording::new(&setup.world, title, b.params.fitness_area);
     let mut r = Recorder::new(rec, setup.layout, &[genome]);
     let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
         r.push(w, x)
@@ -322,11 +329,40 @@ pub fn record_team_trial(
         "team {}: post-evaluation trial {trial}, seed {master} ({} s, score = objects in the nest)",
         team.name, setup.config.posteval.time
     );
-    let rec = Recording::new(setup, title, Area::Nest);
+    let rec = Recording::new(&setup.world, title, Area::Nest);
     let mut r = Recorder::new(rec, setup.layout, &[&team.nest.1, &team.source.1]);
     let (score, _) = post_eval::run_trial(setup, team, master, trial, &mut |w, x| r.push(w, x))?;
     r.rec.score = score.score;
     Ok(r.rec)
+}
+
+/// Records `steps` control steps of any `world` (its robots driven by `genomes`, robot i
+/// by `genomes[i]`), from its current state: for worlds built outside a study, such as a
+/// swarm of hundreds of robots. The score is the final object count in `score_area`.
+///
+/// # Panics
+/// If `genomes` has fewer entries than the world has robots, or a genome does not fit
+/// `layout`.
+pub fn record_world(
+    mut world: World,
+    layout: Layout,
+    genomes: &[&Genome],
+    steps: u64,
+    title: String,
+    score_area: Area,
+) -> Recording {
+    let n = world.robots().len();
+    assert!(genomes.len() >= n, "one genome per robot");
+    let rec = Recording::new(world.config(), title, score_area);
+    let mut r = Recorder::new(rec, layout, &genomes[..n]);
+    r.push(&world, &[]);
+    let mut nets: Vec<Network> = genomes[..n]
+        .iter()
+        .map(|g| Network::new(layout, g).expect("genome fits the layout"))
+        .collect();
+    crate::episode::run(&mut world, &mut nets, steps, &mut |w, x| r.push(w, x));
+    r.rec.score = world.count_in(score_area) as f64;
+    r.rec
 }
 
 /// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep

@@ -122,26 +122,48 @@ impl World {
         let rr = cfg.robot.radius;
         let ro = cfg.arena.object_radius;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        let range = cfg.sensors.ir_range;
+        // The bodies a ray can hit within range: with a current grid its candidates (a
+        // superset of the bodies within reach), else every body. A body out of reach can
+        // only give a hit beyond the range, which reads as no hit either way, and the
+        // minimum does not depend on the order: the same result.
+        let mut bodies: Vec<(f64, f64, f64)> = Vec::new();
+        if self.grid_on
+            && !self.grid_stale
+            && self.robot_grid.len() == self.robots.len()
+            && self.object_grid.len() == self.objects.len()
+        {
+            let reach = rr + range + QUERY_MARGIN;
+            self.robot_grid.for_each_near(me.x, me.y, reach + rr, |j| {
+                if j != robot {
+                    bodies.push((self.robots[j].x, self.robots[j].y, rr));
+                }
+            });
+            self.object_grid.for_each_near(me.x, me.y, reach + ro, |k| {
+                let o = &self.objects[k];
+                if o.held_by != Some(robot) {
+                    bodies.push((o.x, o.y, ro));
+                }
+            });
+        } else {
+            let others = self.robots.iter().enumerate().filter(|&(j, _)| j != robot);
+            bodies.extend(others.map(|(_, r)| (r.x, r.y, rr)));
+            let free = self.objects.iter().filter(|o| o.held_by != Some(robot));
+            bodies.extend(free.map(|o| (o.x, o.y, ro)));
+        }
         let mut hits = [None; 7];
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
             let uy = s * d[0] + c * d[1];
             let ox = me.x + rr * ux;
             let oy = me.y + rr * uy;
-            let mut best = ray_to_walls_within(ox, oy, ux, uy, lx, ly, cfg.sensors.ir_range);
-            for (j, other) in self.robots.iter().enumerate() {
-                if j != robot {
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
-                        best = best.min(t);
-                    }
-                }
-            }
-            for o in self.objects.iter().filter(|o| o.held_by != Some(robot)) {
-                if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+            let mut best = ray_to_walls_within(ox, oy, ux, uy, lx, ly, range);
+            for &(x, y, r) in &bodies {
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
                     best = best.min(t);
                 }
             }
-            hits[k] = (best <= cfg.sensors.ir_range).then_some(best);
+            hits[k] = (best <= range).then_some(best);
         }
         hits
     }

@@ -93,6 +93,15 @@ fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps
             bits_of(&a) == bits_of(&g),
             "state after step {step} (seed {seed}, {robots} robots, {width_per_robot} m per robot)"
         );
+        // The noise-free IR hits replays draw: the grid's candidates give the same ones.
+        for i in 0..robots {
+            let bits = |h: [Option<f64>; 7]| h.map(|d| d.map(f64::to_bits));
+            assert_eq!(
+                bits(a.ir_hits(i)),
+                bits(g.ir_hits(i)),
+                "IR hits of robot {i} after step {step} (seed {seed}, {robots} robots)"
+            );
+        }
     }
 }
 

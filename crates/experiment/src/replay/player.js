@@ -3,7 +3,11 @@
 // object counts and a panel with the selected robot's 21 inputs and 2 motor outputs.
 // The data is the JSON in <script id="atta-data">; nothing is loaded from the network.
 // The canvas follows the window size. Every layer (trails, LiDAR wedges, IR rays,
-// objects, robots of one colour, headings) is one path, so large teams stay cheap.
+// objects, robots of one colour, headings) is one path, so large teams stay cheap: the
+// work per frame is building those paths, one canvas fill or stroke per layer. Robot
+// numbers are drawn only while they are legible and few (LABEL_MAX), trails of big teams
+// use every k-th frame (TRAIL_POINTS_MAX points in all), and the team line under the
+// counts is built once. `window.attaDrawn` counts what the last frame drew (for tests).
 "use strict";
 
 // Words after # in the address: "play" starts playing, "selftest" runs the self-test used
@@ -44,6 +48,24 @@ const INPUT_NAMES = [
 A.ir_angles_deg.forEach((d, k) => { INPUT_NAMES[k] = "IR " + (d > 0 ? "+" : "") + d + "°"; });
 const TRAIL_FRAMES = Math.round(20 / data.dt); // the last 20 s
 const MARGIN = 24;
+// Most robot numbers drawn (text is the one per-robot canvas call left), and the
+// smallest body radius on screen that gets one, px.
+const LABEL_MAX = 60;
+const LABEL_MIN_RADIUS_PX = 5;
+// Most trail points per frame over all robots; bigger teams sample every k-th frame.
+const TRAIL_POINTS_MAX = 40000;
+const N_ROBOTS = data.roles.length;
+const TRAIL_STRIDE = Math.max(1, Math.ceil(N_ROBOTS * (TRAIL_FRAMES + 1) / TRAIL_POINTS_MAX));
+// The team under the counts: every robot's role for a few robots, counts per role else.
+const TEAM_LINE = (() => {
+  if (N_ROBOTS <= 12) return data.roles.map((r, i) => `robot ${i} = ${r}`).join(", ");
+  const per = new Map();
+  for (const r of data.roles) per.set(r, (per.get(r) || 0) + 1);
+  return N_ROBOTS + " robots: " + Array.from(per, ([r, n]) => `${n} ${r}`).join(", ");
+})();
+// What the last draw() put on the canvas.
+const drawn = { frame: 0, robots: 0, objects: 0, labels: 0, trail_points: 0, ir_rays: 0, lidar_wedges: 0 };
+window.attaDrawn = drawn;
 
 let scale = 1;
 let cssWidth = canvas.width;
@@ -78,9 +100,18 @@ function layout() {
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
 }
 
+// A circle of radius r m; below SMALL_PX on screen a square of the same area (cheaper
+// to build and fill, the same few pixels).
+const SMALL_PX = 1.5;
 function addCircle(path, x, y, r) {
-  path.moveTo(px(x) + r * scale, py(y));
-  path.arc(px(x), py(y), r * scale, 0, 2 * Math.PI);
+  const rp = r * scale;
+  if (rp < SMALL_PX) {
+    const h = 0.886 * rp;
+    path.rect(px(x) - h, py(y) - h, 2 * h, 2 * h);
+    return;
+  }
+  path.moveTo(px(x) + rp, py(y));
+  path.arc(px(x), py(y), rp, 0, 2 * Math.PI);
 }
 
 function fillStroke(path, fill, stroke, width) {
@@ -110,36 +141,55 @@ function drawArena() {
 
 function drawTrails() {
   const from = Math.max(0, frame - TRAIL_FRAMES);
+  // Frames on the trail: every TRAIL_STRIDE-th (counted from 0, so a trail does not
+  // flicker as it advances) and the current one.
+  const ks = [];
+  for (let k = Math.ceil(from / TRAIL_STRIDE) * TRAIL_STRIDE; k < frame; k += TRAIL_STRIDE) ks.push(k);
+  ks.push(frame);
   const byColour = new Map();
   data.roles.forEach((role, i) => {
     const c = ROLE_COLOURS[role] || "#777";
     if (!byColour.has(c)) byColour.set(c, new Path2D());
     const p = byColour.get(c);
-    for (let k = from; k <= frame; k++) {
+    ks.forEach((k, n) => {
       const [x, y] = data.frames[k].r[i];
-      if (k === from) p.moveTo(px(x), py(y)); else p.lineTo(px(x), py(y));
-    }
+      if (n === 0) p.moveTo(px(x), py(y)); else p.lineTo(px(x), py(y));
+    });
   });
+  drawn.trail_points = ks.length * N_ROBOTS;
   ctx.globalAlpha = 0.45;
   for (const [c, p] of byColour) fillStroke(p, null, c, 1.5);
   ctx.globalAlpha = 1;
 }
 
 // LiDAR wedges (clipped to the arena) and IR rays of every robot: three paths in all.
+// A robot's 8 wedges are one closed outline (centre, arc, centre, arc, …): closing a
+// sub-path per wedge made Chromium's path building slow for big teams. Wedges that are
+// only a few pixels long are triangles instead of arcs.
 function drawSensors(f) {
+  const arcs = A.lidar_range * scale >= 4;
   const wedges = new Path2D();
   const hitRays = new Path2D();
   const freeRays = new Path2D();
   f.r.forEach(([x, y, th], i) => {
     if (!(f.s.length > i)) return;
     const s = f.s[i];
+    const cx = px(x);
+    const cy = py(y);
+    wedges.moveTo(cx, cy);
     for (let k = 0; k < 8; k++) {
-      const range = s[7 + k] * A.lidar_range;
-      const mid = th + k * Math.PI / 4;
-      wedges.moveTo(px(x), py(y));
-      wedges.arc(px(x), py(y), range * scale, -(mid + Math.PI / 8), -(mid - Math.PI / 8));
-      wedges.closePath();
+      const r = s[7 + k] * A.lidar_range * scale;
+      const a0 = -(th + k * Math.PI / 4 + Math.PI / 8);
+      const a1 = a0 + Math.PI / 4;
+      if (arcs) {
+        wedges.arc(cx, cy, r, a0, a1);
+      } else {
+        wedges.lineTo(cx + r * Math.cos(a0), cy + r * Math.sin(a0));
+        wedges.lineTo(cx + r * Math.cos(a1), cy + r * Math.sin(a1));
+      }
+      wedges.lineTo(cx, cy);
     }
+    drawn.lidar_wedges += 8;
     // IR: red up to a true (noise-free) hit, grey over the full range when nothing is hit.
     const hits = f.h[i];
     for (let k = 0; k < 7; k++) {
@@ -152,6 +202,7 @@ function drawSensors(f) {
       p.moveTo(px(ox), py(oy));
       p.lineTo(px(ox + d * Math.cos(a)), py(oy + d * Math.sin(a)));
     }
+    drawn.ir_rays += 7;
   });
   ctx.save();
   ctx.beginPath();
@@ -165,38 +216,50 @@ function drawSensors(f) {
 
 function draw() {
   const f = data.frames[frame];
+  Object.keys(drawn).forEach((k) => { drawn[k] = 0; });
+  drawn.frame = frame;
   drawArena();
   if (trailsBox.checked) drawTrails();
   if (raysBox.checked) drawSensors(f);
-  const carried = new Set(f.r.map((r) => r[3]).filter((c) => c >= 0));
+  const carried = new Uint8Array(f.o.length);
+  for (const r of f.r) if (r[3] >= 0) carried[r[3]] = 1;
   const free = new Path2D();
   const held = new Path2D();
-  f.o.forEach(([x, y], k) => addCircle(carried.has(k) ? held : free, x, y, A.object_radius));
+  f.o.forEach(([x, y], k) => addCircle(carried[k] ? held : free, x, y, A.object_radius));
+  drawn.objects = f.o.length;
   fillStroke(free, "#c48a4a", "#5a3210", 1.5);
   fillStroke(held, "#8b4513", "#5a3210", 1.5);
   const bodies = new Map();
   const headings = new Path2D();
+  // Heading marks only where a body is big enough to show one.
+  const marks = A.robot_radius * scale >= 2;
   f.r.forEach(([x, y, th], i) => {
     const c = ROLE_COLOURS[data.roles[i]] || "#777";
     if (!bodies.has(c)) bodies.set(c, new Path2D());
     addCircle(bodies.get(c), x, y, A.robot_radius);
+    if (!marks) return;
     headings.moveTo(px(x + 0.35 * A.robot_radius * Math.cos(th)), py(y + 0.35 * A.robot_radius * Math.sin(th)));
     headings.lineTo(px(x + A.robot_radius * Math.cos(th)), py(y + A.robot_radius * Math.sin(th)));
   });
+  drawn.robots = f.r.length;
   for (const [c, p] of bodies) fillStroke(p, c, "#222", 1.5);
   fillStroke(headings, null, "#fff", 3);
-  // Robot numbers: white with a dark outline, sized to the body, never below 11 px.
-  const size = Math.max(11, Math.round(A.robot_radius * scale * 0.9));
-  ctx.font = "bold " + size + "px sans-serif";
-  ctx.textAlign = "center";
-  ctx.textBaseline = "middle";
-  ctx.lineWidth = 3;
-  ctx.strokeStyle = "#111";
-  ctx.fillStyle = "#fff";
-  f.r.forEach(([x, y], i) => {
-    ctx.strokeText(String(i), px(x), py(y));
-    ctx.fillText(String(i), px(x), py(y));
-  });
+  // Robot numbers: white with a dark outline, sized to the body, never below 11 px; only
+  // while bodies are big enough to read them on and the team is small.
+  if (f.r.length <= LABEL_MAX && A.robot_radius * scale >= LABEL_MIN_RADIUS_PX) {
+    const size = Math.max(11, Math.round(A.robot_radius * scale * 0.9));
+    ctx.font = "bold " + size + "px sans-serif";
+    ctx.textAlign = "center";
+    ctx.textBaseline = "middle";
+    ctx.lineWidth = 3;
+    ctx.strokeStyle = "#111";
+    ctx.fillStyle = "#fff";
+    f.r.forEach(([x, y], i) => {
+      ctx.strokeText(String(i), px(x), py(y));
+      ctx.fillText(String(i), px(x), py(y));
+    });
+    drawn.labels = f.r.length;
+  }
   const [sx, sy] = f.r[selected];
   ctx.beginPath();
   ctx.arc(px(sx), py(sy), A.robot_radius * scale + 4, 0, 2 * Math.PI);
@@ -211,10 +274,9 @@ function draw() {
   timeLabel.textContent = f.t.toFixed(1);
   slider.value = frame;
   const parts = AREAS.map((name, k) => `<span>${name}: <b>${f.n[k]}</b></span>`);
-  const roles = data.roles.map((r, i) => `robot ${i} = ${r}`).join(", ");
   countsBox.innerHTML = parts.join("") +
     `<span>score (objects in ${AREAS[data.score_area]}): <b>${f.n[data.score_area]}</b> (final ${data.score})</span>` +
-    `<br><small>${roles}</small>`;
+    `<br><small>${TEAM_LINE}</small>`;
   drawPanel(f);
 }
 
@@ -313,7 +375,43 @@ draw();
 // Once the counts and the panel have their content, size the canvas again.
 layout();
 draw();
+const drawnAtLoad = Object.assign({}, drawn);
 if (ATTA_AUTOPLAY || hashWords.has("play")) setPlaying(true);
+
+// "#bench": draws up to 100 frames in a row at load, with rays and trails, each finished
+// on the canvas (a one-pixel read waits for the drawing), and appends the wall time per
+// frame as JSON in a pre element with id "bench" (for `chromium --headless --dump-dom`,
+// without virtual time; see docs/replays.md).
+if (hashWords.has("bench")) {
+  const n = Math.min(100, data.frames.length);
+  // Mean, median and max ms per frame over the n frames, with the given layers on.
+  const run = (rays, trails) => {
+    raysBox.checked = rays;
+    trailsBox.checked = trails;
+    const times = [];
+    for (let k = 0; k < n; k++) {
+      const t0 = performance.now();
+      frame = k;
+      draw();
+      ctx.getImageData(0, 0, 1, 1);
+      times.push(performance.now() - t0);
+    }
+    const sorted = times.slice().sort((a, b) => a - b);
+    return { mean: times.reduce((a, b) => a + b, 0) / n, median: sorted[Math.floor(n / 2)], max: sorted[n - 1] };
+  };
+  const report = {
+    frames_drawn: n, robots: N_ROBOTS, objects: data.frames[0].o.length,
+    canvas_px: [canvas.width, canvas.height],
+    ms_per_frame: run(true, true), ms_per_frame_without_trails: run(true, false),
+    ms_per_frame_without_rays: run(false, true), ms_per_frame_bodies_only: run(false, false),
+  };
+  raysBox.checked = true;
+  trailsBox.checked = true;
+  const pre = document.createElement("pre");
+  pre.id = "bench";
+  pre.textContent = JSON.stringify(report);
+  document.body.appendChild(pre);
+}
 
 if (selftest) {
   const dpr = window.devicePixelRatio || 1;
@@ -334,6 +432,7 @@ if (selftest) {
     window: [window.innerWidth, window.innerHeight], dpr,
     canvas: box(canvas), controls: box(document.getElementById("controls")), play_button: box(playButton),
     playing_at_load: playing, frames: data.frames.length, dt: data.dt, errors,
+    drawn_at_load: drawnAtLoad, robots: N_ROBOTS,
   };
   const key = (k) => document.dispatchEvent(new KeyboardEvent("keydown", { key: k, bubbles: true }));
   const now = () => Number(timeLabel.textContent);
