@@ -866,3 +866,28 @@ fn a_thousand_robot_page_draws_every_robot_in_headless_chromium() {
     assert_eq!(b["robots"], 1000, "{b}");
     eprintln!("1000-robot replay page, headless Chromium: {b}");
 }
+
+#[test]
+fn heatmap_of_a_120_robot_swarm_stays_a_bounded_figure() {
+    let d = tempfile::tempdir().unwrap();
+    // 120 robots in a 7.5 m × 240 m arena: at the small-arena scale (100 px/m, 10 cm
+    // cells) this would be a 24,000 px tall figure of 180,000 cells.
+    let rec = swarm_recording(120, 60);
+    assert_eq!(rec.roles.len(), 120);
+    let path = d.path().join("swarm.png");
+    experiment::replay::write_heatmap(std::slice::from_ref(&rec), &path, "120 robots").unwrap();
+    let png = std::fs::read(&path).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    let (w, h) = (be(&png[16..20]), be(&png[20..24]));
+    // The PNG is rendered at twice the SVG's size: a plot of at most 2400 px along the
+    // arena, plus title and axes.
+    assert!(h <= 2 * 2600 && w <= 2 * 500, "{w} × {h} px");
+    assert!(h > w, "the arena is drawn at equal scale: {w} × {h} px");
+    let svg = std::fs::read_to_string(path.with_extension("svg")).unwrap();
+    // One panel (all generalists), its cells at most 400 along the arena.
+    assert_eq!(svg.matches("generalist (120 robots)").count(), 1);
+    let cells = svg.matches("<rect").count();
+    assert!(cells > 120 && cells < 400 * 13, "{cells} rectangles");
+    assert!(svg.contains("per 60 cm cell"), "cell size in the title");
+}

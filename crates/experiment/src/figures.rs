@@ -630,11 +630,29 @@ pub struct ArenaOutline {
     pub borders: [f64; 3],
 }
 
-/// Heatmap cell size, m.
+/// Heatmap cell size, m (in arenas up to `HEATMAP_MAX_CELLS` cells long).
 const CELL: f64 = 0.1;
+/// Most heatmap cells along the arena's longer side: a larger arena (a swarm's) gets
+/// larger cells, so the figure's element count stays bounded.
+const HEATMAP_MAX_CELLS: f64 = 400.0;
 
-/// Heatmap plot scale, px per m (equal in x and y).
+/// Heatmap plot scale, px per m (equal in x and y), for arenas up to
+/// `HEATMAP_MAX_PLOT_PX` / 100 m long.
 const HEATMAP_PX_PER_M: f64 = 100.0;
+/// Most plot pixels along the arena's longer side: a larger arena is drawn at fewer px
+/// per m (still equal in x and y).
+const HEATMAP_MAX_PLOT_PX: f64 = 2400.0;
+
+/// Heatmap cell size of an arena, m: 10 cm, or larger so that the longer side has at most
+/// `HEATMAP_MAX_CELLS` cells.
+fn heatmap_cell(arena: &ArenaOutline) -> f64 {
+    CELL.max(arena.length.max(arena.width) / HEATMAP_MAX_CELLS)
+}
+
+/// Heatmap plot scale of an arena, px per m.
+fn heatmap_px_per_m(arena: &ArenaOutline) -> f64 {
+    HEATMAP_PX_PER_M.min(HEATMAP_MAX_PLOT_PX / arena.length.max(arena.width))
+}
 /// Heatmap layout, px: margin, axis label areas, title height, colour-bar column width.
 const HM_MARGIN: u32 = 10;
 const HM_X_LABELS: u32 = 35;
@@ -644,9 +662,10 @@ const HM_BAR: u32 = 150;
 
 /// Plot size of a heatmap panel, px: the arena at [`HEATMAP_PX_PER_M`] in both directions.
 fn heatmap_plot_px(arena: &ArenaOutline) -> (u32, u32) {
+    let k = heatmap_px_per_m(arena);
     (
-        (arena.length * HEATMAP_PX_PER_M).round() as u32,
-        (arena.width * HEATMAP_PX_PER_M).round() as u32,
+        ((arena.length * k).round() as u32).max(1),
+        ((arena.width * k).round() as u32).max(1),
     )
 }
 
@@ -667,16 +686,17 @@ fn draw_heatmap<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
     let areas = root.split_evenly((panels.len().max(1), 1));
+    let cell = heatmap_cell(arena);
     let (nx, ny) = (
-        (arena.length / CELL).ceil() as usize,
-        (arena.width / CELL).ceil() as usize,
+        ((arena.length / cell).ceil() as usize).max(1),
+        ((arena.width / cell).ceil() as usize).max(1),
     );
     let (plot_w, _) = heatmap_plot_px(arena);
     for (area, p) in areas.iter().zip(panels) {
         let mut grid = vec![0usize; nx * ny];
         for &(x, y) in &p.positions {
-            let i = ((x / CELL) as usize).min(nx - 1);
-            let j = ((y / CELL) as usize).min(ny - 1);
+            let i = ((x / cell) as usize).min(nx - 1);
+            let j = ((y / cell) as usize).min(ny - 1);
             grid[j * nx + i] += 1;
         }
         let total = p.positions.len().max(1) as f64;
@@ -684,9 +704,13 @@ fn draw_heatmap<DB: DrawingBackend>(
         let (title, rest) = area.split_vertically(HM_TITLE);
         title.draw(&Text::new(
             format!(
-                "{} — share of time per {:.0} cm cell (square-root colour scale)",
+                "{} — share of time per {} cell (square-root colour scale)",
                 p.title,
-                CELL * 100.0
+                if cell < 1.0 {
+                    format!("{:.0} cm", cell * 100.0)
+                } else {
+                    format!("{cell:.3} m")
+                }
             ),
             (HM_MARGIN as i32 + HM_Y_LABELS as i32, 8),
             ("sans-serif", 17),
@@ -712,7 +736,7 @@ fn draw_heatmap<DB: DrawingBackend>(
                     let (i, j) = ((k % nx) as f64, (k / nx) as f64);
                     // Square-root scale so rarely visited cells stay visible.
                     Rectangle::new(
-                        [(i * CELL, j * CELL), ((i + 1.0) * CELL, (j + 1.0) * CELL)],
+                        [(i * cell, j * cell), ((i + 1.0) * cell, (j + 1.0) * cell)],
                         heat_colour((c as f64 / max).sqrt()).filled(),
                     )
                 }),

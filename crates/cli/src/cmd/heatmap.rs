@@ -28,11 +28,8 @@ pub fn run(a: Args) -> Result<()> {
     super::check_output_file(&a.out.with_extension("svg"), "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
     let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
-    let recs = (0..setup.config.posteval.trials)
-        .map(|k| replay::record_team_trial(&setup, &t, k))
-        .collect::<Result<Vec<_>, _>>()?;
-    let what = format!("team {}, {} post-evaluation trials", a.team, recs.len());
-    replay::write_heatmap(&recs, &a.out, &what)?;
+    let trials = replay::write_team_heatmap(&setup, &t, &a.out)?;
+    let what = format!("team {}, {trials} post-evaluation trials", a.team);
     println!(
         "wrote {} and {} ({what})",
         a.out.with_extension("png").display(),
