@@ -176,25 +176,32 @@ pub struct Recording {
     pub score: f64,
 }
 
+impl ArenaInfo {
+    /// The arena of a world configuration.
+    pub fn of(cfg: &sim::WorldConfig) -> Self {
+        let a = cfg.arena();
+        let s = cfg.sensors();
+        ArenaInfo {
+            length: a.length,
+            width: a.width,
+            borders: [a.nest_end, a.cache_end, a.slope_end],
+            lights: a.lights.clone(),
+            robot_radius: cfg.robot().radius,
+            object_radius: a.object_radius,
+            ir_angles_deg: s.ir_angles_deg,
+            ir_range: s.ir_range,
+            ir_decay: s.ir_decay,
+            lidar_range: s.lidar_range,
+        }
+    }
+}
+
 impl Recording {
-    fn new(setup: &Setup, title: String, score_area: Area) -> Self {
-        let a = setup.world.arena();
-        let s = setup.world.sensors();
+    fn new(cfg: &sim::WorldConfig, title: String, score_area: Area) -> Self {
         Recording {
             title,
-            dt: setup.world.robot().control_period,
-            arena: ArenaInfo {
-                length: a.length,
-                width: a.width,
-                borders: [a.nest_end, a.cache_end, a.slope_end],
-                lights: a.lights.clone(),
-                robot_radius: setup.world.robot().radius,
-                object_radius: a.object_radius,
-                ir_angles_deg: s.ir_angles_deg,
-                ir_range: s.ir_range,
-                ir_decay: s.ir_decay,
-                lidar_range: s.lidar_range,
-            },
+            dt: cfg.robot().control_period,
+            arena: ArenaInfo::of(cfg),
             roles: Vec::new(),
             score_area,
             frames: Vec::new(),
@@ -272,7 +279,7 @@ pub fn record_evaluation(
         "{role}: seed {master}, run {}, generation {}, individual {} ({} s, fitness = objects in the {})",
         key.run, key.generation, key.individual, b.params.eval_time, b.params.fitness_area
     );
-    let rec = Recording::new(setup, title, b.params.fitness_area);
+    let rec = Recording::new(&setup.world, title, b.params.fitness_area);
     let mut r = Recorder::new(rec, setup.layout, &[genome]);
     let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
         r.push(w, x)
@@ -322,11 +329,40 @@ pub fn record_team_trial(
         "team {}: post-evaluation trial {trial}, seed {master} ({} s, score = objects in the nest)",
         team.name, setup.config.posteval.time
     );
-    let rec = Recording::new(setup, title, Area::Nest);
+    let rec = Recording::new(&setup.world, title, Area::Nest);
     let mut r = Recorder::new(rec, setup.layout, &[&team.nest.1, &team.source.1]);
     let (score, _) = post_eval::run_trial(setup, team, master, trial, &mut |w, x| r.push(w, x))?;
     r.rec.score = score.score;
     Ok(r.rec)
+}
+
+/// Records `steps` control steps of any `world` (its robots driven by `genomes`, robot i
+/// by `genomes[i]`), from its current state: for worlds built outside a study, such as a
+/// swarm of hundreds of robots. The score is the final object count in `score_area`.
+///
+/// # Panics
+/// If `genomes` has fewer entries than the world has robots, or a genome does not fit
+/// `layout`.
+pub fn record_world(
+    mut world: World,
+    layout: Layout,
+    genomes: &[&Genome],
+    steps: u64,
+    title: String,
+    score_area: Area,
+) -> Recording {
+    let n = world.robots().len();
+    assert!(genomes.len() >= n, "one genome per robot");
+    let rec = Recording::new(world.config(), title, score_area);
+    let mut r = Recorder::new(rec, layout, &genomes[..n]);
+    r.push(&world, &[]);
+    let mut nets: Vec<Network> = genomes[..n]
+        .iter()
+        .map(|g| Network::new(layout, g).expect("genome fits the layout"))
+        .collect();
+    crate::episode::run(&mut world, &mut nets, steps, &mut |w, x| r.push(w, x));
+    r.rec.score = world.count_in(score_area) as f64;
+    r.rec
 }
 
 /// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep
@@ -490,19 +526,27 @@ pub fn write_with(
 
 /// Robot positions per role over one or more recordings, for heatmaps.
 pub fn positions_by_role(recs: &[Recording]) -> Vec<(Role, Vec<(f64, f64)>)> {
-    let mut out: Vec<(Role, Vec<(f64, f64)>)> = Vec::new();
+    let mut out = Vec::new();
     for rec in recs {
-        for f in &rec.frames {
-            for (i, &(x, y, _, _)) in f.robots.iter().enumerate() {
-                let role = rec.roles[i];
-                match out.iter_mut().find(|(r, _)| *r == role) {
-                    Some((_, v)) => v.push((x, y)),
-                    None => out.push((role, vec![(x, y)])),
-                }
-            }
-        }
+        add_positions(&mut out, rec);
     }
     out
+}
+
+/// Appends the robot positions of `rec` to `acc`, per role (roles in order of appearance).
+fn add_positions(acc: &mut Vec<(Role, Vec<(f64, f64)>)>, rec: &Recording) {
+    for (i, &role) in rec.roles.iter().enumerate() {
+        if !acc.iter().any(|(r, _)| *r == role) {
+            acc.push((role, Vec::new()));
+        }
+        let at = acc
+            .iter()
+            .position(|(r, _)| *r == role)
+            .expect("just added");
+        acc[at]
+            .1
+            .extend(rec.frames.iter().map(|f| (f.robots[i].0, f.robots[i].1)));
+    }
 }
 
 /// Writes the occupancy heatmap of the robots in `recs` (one panel per role) to `path`.
@@ -510,13 +554,40 @@ pub fn write_heatmap(recs: &[Recording], path: &Path, what: &str) -> Result<(), 
     let Some(first) = recs.first() else {
         return Ok(());
     };
-    let a = &first.arena;
+    heatmap_of(&first.arena, positions_by_role(recs), path, what)
+}
+
+/// Writes the occupancy heatmap of `team` over all post-evaluation trials of the study to
+/// `path`, recording one trial at a time and keeping only the robots' positions (so a big
+/// team's trials need not fit in memory as recordings). Returns the number of trials.
+pub fn write_team_heatmap(setup: &Setup, team: &Team, path: &Path) -> Result<usize, ReplayError> {
+    let trials = setup.config.posteval.trials;
+    let mut acc = Vec::new();
+    let mut arena = None;
+    for k in 0..trials {
+        let rec = record_team_trial(setup, team, k)?;
+        add_positions(&mut acc, &rec);
+        arena.get_or_insert(rec.arena);
+    }
+    let what = format!("team {}, {trials} post-evaluation trials", team.name);
+    if let Some(a) = arena {
+        heatmap_of(&a, acc, path, &what)?;
+    }
+    Ok(trials)
+}
+
+fn heatmap_of(
+    a: &ArenaInfo,
+    positions: Vec<(Role, Vec<(f64, f64)>)>,
+    path: &Path,
+    what: &str,
+) -> Result<(), ReplayError> {
     let outline = crate::figures::ArenaOutline {
         length: a.length,
         width: a.width,
         borders: a.borders,
     };
-    let panels: Vec<crate::figures::Occupancy> = positions_by_role(recs)
+    let panels: Vec<crate::figures::Occupancy> = positions
         .into_iter()
         .map(|(role, positions)| crate::figures::Occupancy {
             title: format!("{role} ({what})"),
