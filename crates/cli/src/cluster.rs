@@ -131,6 +131,16 @@ mod imp {
         }
 
         /// See the `mpi` build.
+        pub fn step_evaluator<'a>(
+            &'a mut self,
+            _local: evo::LocalEvaluator<experiment::behaviour::StepFitness>,
+            _setup: &Setup,
+            _master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            match *self {}
+        }
+
+        /// See the `mpi` build.
         pub fn finish(self) {
             match self {}
         }
@@ -149,7 +159,7 @@ mod imp {
     use evo::distributed::{
         idle_pause, serve, FitnessId, Transport, TransportError, WorkerTransport, Workers,
     };
-    use experiment::behaviour::{role_index, BehaviourFitness};
+    use experiment::behaviour::{role_index, BehaviourFitness, StepFitness};
     use experiment::run::RunSpec;
     use experiment::study::posteval::TrialFitness;
     use experiment::Setup;
@@ -257,12 +267,18 @@ mod imp {
     /// rest ([`super::trial_key`] order).
     const TRIALS: u64 = 1 << 32;
 
+    /// Function ids with this bit are lockstep steps mixing the behaviours of the cell
+    /// numbered by the rest ([`super::fitness_keys`] order; keys tagged with their behaviour,
+    /// [`experiment::behaviour::StepFitness`]).
+    const STEP: u64 = 1 << 33;
+
     /// What a worker evaluates: a behaviour's evolution fitness or post-evaluation trials.
     /// (One value per worker, rebuilt only when a batch's function changes: its size does
     /// not matter.)
     #[allow(clippy::large_enum_variant)]
     enum Fitness {
         Evolution(BehaviourFitness),
+        Step(StepFitness),
         Trials(TrialFitness),
     }
 
@@ -270,6 +286,7 @@ mod imp {
         fn fitness(&self, genome: &evo::Genome, key: evo::EvalKey) -> f64 {
             match self {
                 Fitness::Evolution(f) => f.fitness(genome, key),
+                Fitness::Step(f) => f.fitness(genome, key),
                 Fitness::Trials(f) => f.fitness(genome, key),
             }
         }
@@ -315,6 +332,28 @@ mod imp {
             Ok(Box::new(
                 self.workers.evaluator(local, fitness_id(cell, spec)),
             ))
+        }
+
+        /// An evaluator of a lockstep step mixing the behaviours of `setup` under master
+        /// seed `master` (tasks tagged with their behaviour): `local` takes this rank's
+        /// share, the workers the rest.
+        pub fn step_evaluator<'a>(
+            &'a mut self,
+            local: evo::LocalEvaluator<StepFitness>,
+            setup: &Setup,
+            master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            let key = super::fitness_key(setup);
+            let cell = self
+                .keys
+                .iter()
+                .position(|k| *k == key)
+                .context("a run's setup is not one the MPI job started with")?;
+            let id = FitnessId {
+                function: STEP | cell as u64,
+                seed: master,
+            };
+            Ok(Box::new(self.workers.evaluator(local, id)))
         }
 
         /// An evaluator of the post-evaluation trials of `setup` under master seed
@@ -408,6 +447,13 @@ mod imp {
         trial_cells: &[&Setup],
         id: FitnessId,
     ) -> Result<Fitness, String> {
+        if id.function & STEP != 0 {
+            let setup = usize::try_from(id.function & !STEP)
+                .ok()
+                .and_then(|c| cells.get(c))
+                .ok_or_else(|| format!("no cell with index {}", id.function & !STEP))?;
+            return Ok(Fitness::Step(StepFitness::new(setup, id.seed)));
+        }
         if id.function & TRIALS == 0 {
             return fitness_for(cells, id).map(Fitness::Evolution);
         }
@@ -472,6 +518,52 @@ mod imp {
             assert_eq!(
                 fitness_for(&[&setup], bad).err().unwrap(),
                 "no cell with index 1"
+            );
+        }
+
+        #[test]
+        fn workers_build_the_masters_mixed_step_fitness_per_cell_and_seed() {
+            let a = Setup::spec_default();
+            let mut c = a.config.clone();
+            c.world.slide_accel *= 2.0;
+            let b = c.validate("test", None).unwrap();
+            let genome = Genome(
+                (0..a.layout.genome_len())
+                    .map(|i| (i as f64 * 0.7).sin())
+                    .collect(),
+            );
+            let key = EvalKey {
+                run: 2,
+                generation: 3,
+                individual: 4,
+                trial: 0,
+            };
+            for (cell, setup) in [&a, &b].into_iter().enumerate() {
+                let id = FitnessId {
+                    function: STEP | cell as u64,
+                    seed: 9,
+                };
+                let Ok(Fitness::Step(worker)) = worker_fitness(&[&a, &b], &[], id) else {
+                    panic!("cell {cell}: not a step fitness");
+                };
+                let master = StepFitness::new(setup, 9);
+                for role in Role::ALL {
+                    let k = experiment::behaviour::tag_key(key, role);
+                    let own = BehaviourFitness::new(setup, role, 9).fitness(&genome, key);
+                    assert_eq!(worker.fitness(&genome, k).to_bits(), own.to_bits());
+                    assert_eq!(
+                        worker.fitness(&genome, k).to_bits(),
+                        master.fitness(&genome, k).to_bits()
+                    );
+                }
+            }
+            let bad = FitnessId {
+                function: STEP | 2,
+                seed: 9,
+            };
+            assert_eq!(
+                worker_fitness(&[&a, &b], &[], bad).err().unwrap(),
+                "no cell with index 2"
             );
         }
 

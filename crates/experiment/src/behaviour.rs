@@ -1,5 +1,8 @@
 //! Behaviours (generalist, dropper, collector): their start conditions, episode length and
-//! fitness (docs/model.md), and the fitness function evolution uses.
+//! fitness (docs/model.md), and the fitness functions evolution uses: one behaviour's
+//! ([`BehaviourFitness`]) and all three at once ([`StepFitness`], for a lockstep step that
+//! evaluates runs of several behaviours as one batch, each task's key tagged with its
+//! behaviour by [`tag_key`]).
 
 use evo::seed::{self, Purpose};
 use evo::{EvalKey, FitnessFn, Genome, Layout, Network};
@@ -167,5 +170,108 @@ impl FitnessFn for BehaviourFitness {
         self.behaviour
             .evaluate(&self.world, self.layout, genome, c, n)
             .unwrap_or(0.0)
+    }
+}
+
+/// Bit position of the behaviour tag in [`EvalKey::run`] of a task of a mixed batch
+/// ([`tag_key`]); run numbers stay far below it.
+const ROLE_TAG_SHIFT: u32 = 56;
+
+/// `key` tagged with `role` (1 + its [`role_index`] in the top byte of `run`), so that a
+/// batch mixing several behaviours' evaluations says which each is for. [`StepFitness`]
+/// removes the tag before evaluating: results are those of the untagged key.
+pub fn tag_key(key: EvalKey, role: Role) -> EvalKey {
+    EvalKey {
+        run: key.run | ((1 + role_index(role)) << ROLE_TAG_SHIFT),
+        ..key
+    }
+}
+
+/// The behaviour a [`tag_key`]-tagged key names and the key without its tag (`None`: no
+/// or an unknown tag).
+pub fn untag_key(key: EvalKey) -> Option<(Role, EvalKey)> {
+    let tag = key.run >> ROLE_TAG_SHIFT;
+    let role = Role::ALL.into_iter().find(|&r| 1 + role_index(r) == tag)?;
+    let run = key.run & ((1 << ROLE_TAG_SHIFT) - 1);
+    Some((role, EvalKey { run, ..key }))
+}
+
+/// The fitness functions of all three behaviours under one setup and master seed, for a
+/// batch whose keys are tagged with their behaviour ([`tag_key`]): a task is evaluated by
+/// its behaviour's [`BehaviourFitness`] with the untagged key, so its fitness is bit-for-bit
+/// the one a batch of that behaviour alone gives. An untagged key evaluates to NaN (a bug:
+/// the caller did not tag it), which no genome can earn.
+#[derive(Clone, Debug)]
+pub struct StepFitness {
+    by_role: Vec<BehaviourFitness>,
+}
+
+impl StepFitness {
+    /// The fitness functions of every behaviour of `setup` under master seed `master`.
+    pub fn new(setup: &Setup, master: u64) -> Self {
+        StepFitness {
+            by_role: Role::ALL
+                .into_iter()
+                .map(|r| BehaviourFitness::new(setup, r, master))
+                .collect(),
+        }
+    }
+}
+
+impl FitnessFn for StepFitness {
+    fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
+        match untag_key(key) {
+            Some((role, key)) => self.by_role[role_index(role) as usize].fitness(genome, key),
+            None => f64::NAN,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tags_round_trip_and_step_fitness_is_each_behaviours_own() {
+        let mut c = crate::Config::default();
+        for b in [&mut c.generalist, &mut c.dropper, &mut c.collector] {
+            b.eval_time = 20.0;
+        }
+        let setup = c.validate("test", None).unwrap();
+        let step = StepFitness::new(&setup, 9);
+        let genome = crate::post_eval::input_driven_genome();
+        let mut own_values = Vec::new();
+        for individual in 0..3 {
+            let key = EvalKey {
+                run: 4,
+                generation: 2,
+                individual,
+                trial: 0,
+            };
+            assert_eq!(untag_key(key), None);
+            assert!(step.fitness(&genome, key).is_nan());
+            for role in Role::ALL {
+                let tagged = tag_key(key, role);
+                assert_ne!(tagged, key);
+                assert_eq!(untag_key(tagged), Some((role, key)));
+                let own = BehaviourFitness::new(&setup, role, 9).fitness(&genome, key);
+                let mixed = step.fitness(&genome, tagged);
+                assert_eq!(mixed.to_bits(), own.to_bits(), "{role} {individual}");
+                own_values.push(own.to_bits());
+            }
+        }
+        // Each tag reaches its own behaviour's function (with these short episodes the
+        // fitnesses above are all 0, so check where the dispatch goes).
+        for role in Role::ALL {
+            let key = EvalKey {
+                run: 1,
+                generation: 0,
+                individual: 0,
+                trial: 0,
+            };
+            let (r, _) = untag_key(tag_key(key, role)).unwrap();
+            assert_eq!(step.by_role[role_index(r) as usize].behaviour().role, role);
+        }
+        assert!(!own_values.is_empty());
     }
 }

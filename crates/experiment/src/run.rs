@@ -144,8 +144,8 @@ pub enum RunError {
         /// Fitnesses returned.
         found: usize,
     },
-    /// Runs of different behaviours or seeds cannot share an evaluator in lockstep.
-    #[error("runs evolved in lockstep must share behaviour and seed: {first} vs {other}")]
+    /// Runs of different master seeds cannot share an evaluator in lockstep.
+    #[error("runs evolved in lockstep must share their master seed: {first} vs {other}")]
     MixedLockstep {
         /// The first run's behaviour and seed.
         first: String,
@@ -234,6 +234,11 @@ pub trait Progress {
     fn start(&mut self, _first: usize, _total: usize) {}
     /// Called after each generation.
     fn generation(&mut self, _stats: &GenerationStats) {}
+    /// Called after each generation of run `spec` (runs in lockstep); by default
+    /// [`Progress::generation`].
+    fn run_generation(&mut self, _spec: &RunSpec, stats: &GenerationStats) {
+        self.generation(stats);
+    }
     /// Something the user should hear of (e.g. a derived file rebuilt on resume).
     fn note(&mut self, _msg: &str) {}
 }
@@ -1258,15 +1263,18 @@ pub fn evolve(
     state.finish()
 }
 
-/// Runs (or resumes) several runs of one behaviour and seed in lockstep: each step
-/// evaluates the next generation of every unfinished run as one batch (runs in the given
-/// order, individuals in order; [`EvalKey::run`] tells them apart), then absorbs each
-/// run's share. Each run's folder ends up byte-identical to [`evolve`]'s (apart from
-/// `timing.csv`, whose `wall_s` is the wall time of the whole step up to that run's
-/// files). Bigger batches balance better over many workers.
+/// Runs (or resumes) several runs of one master seed in lockstep: each step evaluates the
+/// next generation of every unfinished run as one batch (runs in the given order,
+/// individuals in order; [`EvalKey::run`] tells them apart), then absorbs each run's share.
+/// When the runs are of more than one behaviour, every task's key is tagged with its run's
+/// behaviour ([`crate::behaviour::tag_key`]) and `evaluator` must evaluate such keys
+/// ([`crate::behaviour::StepFitness`]): the three behaviours of a study then take one
+/// batch per step instead of three. Each run's folder ends up byte-identical to
+/// [`evolve`]'s (apart from `timing.csv`, whose `wall_s` is the wall time of the whole step
+/// up to that run's files). Bigger batches balance better over many workers.
 ///
-/// `progress` hears `start` once (with the earliest first generation) and `generation`
-/// for every run and generation.
+/// `progress` hears `start` once (with the earliest first generation and the largest
+/// generation count) and `run_generation` for every run and generation.
 pub fn evolve_lockstep(
     setup: &Setup,
     runs: &[(RunSpec, PathBuf)],
@@ -1275,16 +1283,14 @@ pub fn evolve_lockstep(
     progress: &mut dyn Progress,
 ) -> Result<Vec<RunResult>, RunError> {
     if let Some((first, _)) = runs.first() {
-        if let Some((other, _)) = runs
-            .iter()
-            .find(|(s, _)| (s.role, s.seed) != (first.role, first.seed))
-        {
+        if let Some((other, _)) = runs.iter().find(|(s, _)| s.seed != first.seed) {
             return Err(RunError::MixedLockstep {
                 first: format!("{} with seed {}", first.role, first.seed),
                 other: format!("{} with seed {}", other.role, other.seed),
             });
         }
     }
+    let mixed = runs.iter().any(|(s, _)| s.role != runs[0].0.role);
     let mut states = runs
         .iter()
         .map(|(spec, dir)| RunState::open(setup, spec, dir, existing))
@@ -1296,7 +1302,9 @@ pub fn evolve_lockstep(
     }
     let start = states.iter().map(RunState::generation).min().unwrap_or(0);
     progress.start(start, setup.ea.generations);
-    let mut pending = Vec::new();
+    // The files being written while the next step is evaluated, and their runs.
+    let mut pending: Vec<GenerationFiles> = Vec::new();
+    let mut pending_runs: Vec<RunSpec> = Vec::new();
     loop {
         let t0 = Instant::now();
         let per_run: Vec<Vec<Task>> = states.iter().map(RunState::tasks).collect();
@@ -1304,11 +1312,35 @@ pub fn evolve_lockstep(
             break;
         }
         let counts: Vec<usize> = per_run.iter().map(Vec::len).collect();
-        let batch: Vec<Task> = per_run.into_iter().flatten().collect();
+        // Mixed behaviours are interleaved individual by individual (run r's individual i
+        // at `order` position), so a contiguous split over workers gives each a similar
+        // mix of cheap and expensive evaluations; one behaviour keeps run order.
+        let mut order: Vec<(usize, usize)> = Vec::new();
+        let batch: Vec<Task> = if mixed {
+            let longest = counts.iter().copied().max().unwrap_or(0);
+            let mut slots: Vec<std::vec::IntoIter<Task>> =
+                per_run.into_iter().map(Vec::into_iter).collect();
+            let mut batch = Vec::with_capacity(counts.iter().sum());
+            for i in 0..longest {
+                for (r, tasks) in slots.iter_mut().enumerate() {
+                    if let Some(t) = tasks.next() {
+                        let role = states[r].spec().role;
+                        order.push((r, i));
+                        batch.push(Task {
+                            key: crate::behaviour::tag_key(t.key, role),
+                            ..t
+                        });
+                    }
+                }
+            }
+            batch
+        } else {
+            per_run.into_iter().flatten().collect()
+        };
         let (fitness, written) = overlapped(pending, || evaluator.evaluate(&batch));
         drop(batch);
-        for stats in written? {
-            progress.generation(&stats);
+        for (stats, spec) in written?.iter().zip(&pending_runs) {
+            progress.run_generation(spec, stats);
         }
         let fitness = fitness?;
         if fitness.len() != counts.iter().sum::<usize>() {
@@ -1319,22 +1351,37 @@ pub fn evolve_lockstep(
         }
         // Each run's share of the batch; the runs absorb (rank statistics, breed) in
         // parallel, which keeps this serial step short when many runs share a batch.
-        let mut shares = Vec::with_capacity(counts.len());
-        let mut at = 0;
-        for n in counts {
-            shares.push(&fitness[at..at + n]);
-            at += n;
-        }
+        let shares: Vec<Vec<f64>> = if mixed {
+            let mut shares: Vec<Vec<f64>> = counts.iter().map(|&n| vec![0.0; n]).collect();
+            for (&(r, i), &f) in order.iter().zip(&fitness) {
+                shares[r][i] = f;
+            }
+            shares
+        } else {
+            let mut shares = Vec::with_capacity(counts.len());
+            let mut at = 0;
+            for n in counts {
+                shares.push(fitness[at..at + n].to_vec());
+                at += n;
+            }
+            shares
+        };
         let parallelism = evaluator.parallelism();
+        pending_runs = states
+            .iter()
+            .zip(&shares)
+            .filter(|(_, share)| !share.is_empty())
+            .map(|(state, _)| *state.spec())
+            .collect();
         pending = states
             .par_iter_mut()
             .zip(shares)
             .filter(|(_, share)| !share.is_empty())
-            .map(|(state, share)| state.absorb(share, t0, parallelism))
+            .map(|(state, share)| state.absorb(&share, t0, parallelism))
             .collect::<Result<Vec<_>, _>>()?;
     }
-    for files in pending {
-        progress.generation(&files.write()?);
+    for (files, spec) in pending.into_iter().zip(&pending_runs) {
+        progress.run_generation(spec, &files.write()?);
     }
     states.into_iter().map(RunState::finish).collect()
 }
@@ -1480,18 +1527,103 @@ mod tests {
     }
 
     #[test]
-    fn lockstep_refuses_runs_of_different_behaviours() {
+    fn lockstep_refuses_runs_of_different_seeds() {
         let d = tempfile::tempdir().unwrap();
         let s = setup(1);
         let mut ev = evaluator(&s, 1);
-        let other = RunSpec {
-            role: Role::Collector,
-            ..spec(2)
-        };
+        let other = RunSpec { seed: 6, ..spec(2) };
         let runs = vec![(spec(1), d.path().join("a")), (other, d.path().join("b"))];
         let err = evolve_lockstep(&s, &runs, &mut ev, Existing::Refuse, &mut ()).unwrap_err();
         assert!(matches!(err, RunError::MixedLockstep { .. }), "{err}");
+        assert!(err.to_string().contains("seed 6"), "{err}");
         assert!(!d.path().join("a").exists());
+    }
+
+    /// A cheap fitness that depends on the genome, the run, the generation and the
+    /// behaviour: of `Some(role)`, or (`None`) of the behaviour a tagged key names.
+    struct Synthetic(Option<Role>);
+
+    impl evo::FitnessFn for Synthetic {
+        fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
+            let (role, key) = match self.0 {
+                Some(r) => (r, key),
+                None => crate::behaviour::untag_key(key).expect("a tagged key"),
+            };
+            let sum: f64 = genome.0.iter().take(5).sum();
+            sum * (1.0 + crate::behaviour::role_index(role) as f64)
+                + key.run as f64 * 0.01
+                + key.generation as f64 * 0.001
+        }
+    }
+
+    #[test]
+    fn a_lockstep_of_all_behaviours_writes_the_files_of_each_behaviour_alone() {
+        let d = tempfile::tempdir().unwrap();
+        let mut c = Config::default();
+        c.evolution.population = 5;
+        c.evolution.generations = 3;
+        let s3 = c.validate("test", None).unwrap();
+        let run = |role, run| RunSpec { role, run, seed: 5 };
+        let specs = [
+            run(Role::Generalist, 1),
+            run(Role::Dropper, 1),
+            run(Role::Dropper, 2),
+            run(Role::Collector, 1),
+        ];
+        let name = |sp: &RunSpec| format!("{}-{}", sp.role, sp.run);
+        for sp in &specs {
+            let mut ev = evo::LocalEvaluator::new(Synthetic(Some(sp.role)), 1).unwrap();
+            let dir = d.path().join("seq").join(name(sp));
+            evolve(&s3, sp, &dir, &mut ev, Existing::Refuse, &mut ()).unwrap();
+        }
+        let runs: Vec<(RunSpec, PathBuf)> = specs
+            .iter()
+            .map(|sp| (*sp, d.path().join("lock").join(name(sp))))
+            .collect();
+        // The second dropper run is one generation ahead (as after a kill).
+        let mut c1 = c.clone();
+        c1.evolution.generations = 1;
+        let s1 = c1.validate("test", None).unwrap();
+        let mut ev = evo::LocalEvaluator::new(Synthetic(Some(Role::Dropper)), 1).unwrap();
+        evolve(
+            &s1,
+            &runs[2].0,
+            &runs[2].1,
+            &mut ev,
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap();
+
+        struct Count(Vec<(Role, usize)>);
+        impl Progress for Count {
+            fn run_generation(&mut self, spec: &RunSpec, s: &GenerationStats) {
+                self.0.push((spec.role, s.generation));
+            }
+        }
+        let mut seen = Count(Vec::new());
+        let mut ev = evo::LocalEvaluator::new(Synthetic(None), 2).unwrap();
+        let results = evolve_lockstep(&s3, &runs, &mut ev, Existing::Resume, &mut seen).unwrap();
+        assert_eq!(
+            results.iter().map(|r| r.evaluated_now).collect::<Vec<_>>(),
+            vec![3, 3, 2, 3]
+        );
+        assert_eq!(seen.0.len(), 11);
+        let droppers = seen.0.iter().filter(|(r, _)| *r == Role::Dropper).count();
+        assert_eq!(droppers, 5);
+        for sp in &specs {
+            let (a, b) = (
+                files_of(&d.path().join("seq").join(name(sp))),
+                files_of(&d.path().join("lock").join(name(sp))),
+            );
+            assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+            for (k, v) in &a {
+                assert!(b[k] == *v, "{}: {} differs", name(sp), k.display());
+            }
+        }
+        // The behaviours' statistics differ: each task reached its own behaviour's fitness.
+        let csv = |n: &str| std::fs::read(d.path().join("lock").join(n).join("generations.csv"));
+        assert_ne!(csv("generalist-1").unwrap(), csv("collector-1").unwrap());
     }
 
     #[test]

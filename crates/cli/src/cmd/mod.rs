@@ -275,7 +275,7 @@ pub fn evaluator<'a>(
 }
 
 /// The evaluators of a study's runs: local threads, plus the other MPI ranks with
-/// `--mpi` (then the runs of a behaviour advance in lockstep).
+/// `--mpi` (then a study's runs advance in lockstep, all behaviours in one batch per step).
 pub struct StudyEvaluators {
     /// Threads per process (0 = all cores).
     pub threads: usize,
@@ -295,6 +295,22 @@ impl experiment::study::Evaluators for StudyEvaluators {
     ) -> Result<Box<dyn evo::Evaluator + 's>, experiment::study::StudyError> {
         evaluator(setup, spec, self.threads, self.master.as_mut())
             .map_err(|e| experiment::study::StudyError::Evaluator(format!("{e:#}")))
+    }
+
+    fn step_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, experiment::study::StudyError> {
+        use experiment::{behaviour::StepFitness, study::StudyError};
+        let Some(m) = self.master.as_mut() else {
+            return Ok(None);
+        };
+        let local = evo::LocalEvaluator::new(StepFitness::new(setup, master), self.threads)
+            .map_err(|e| StudyError::Evaluator(e.to_string()))?;
+        m.step_evaluator(local, setup, master)
+            .map(Some)
+            .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
     }
 
     fn trials<'s>(

@@ -120,6 +120,17 @@ pub trait Evaluators {
         setup: &Setup,
         spec: &RunSpec,
     ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError>;
+    /// The evaluator of a lockstep step mixing the behaviours of `setup` under master seed
+    /// `master` ([`crate::behaviour::StepFitness`]: tasks tagged with their behaviour), when
+    /// these evaluators take such steps; `None` (the default): the behaviours of a study
+    /// advance one after another. Asked only when [`Evaluators::lockstep`] holds.
+    fn step_evaluator<'s>(
+        &'s mut self,
+        _setup: &Setup,
+        _master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+        Ok(None)
+    }
     /// The evaluator of post-evaluation trials ([`posteval::TrialFitness`] of `setup`
     /// under master seed `master`) when they should not run on this process's threads
     /// alone (e.g. over every MPI rank); `None`: the local post-evaluation.
@@ -309,20 +320,35 @@ pub fn finished_runs(
 
 /// Evolves (or resumes) every job, in order; finished runs are skipped. Alone, runs go
 /// one after another; with [`Evaluators::lockstep`], consecutive runs of the same
-/// behaviour, seed and generation count advance in lockstep. Reports one phase per run
-/// (or lockstep group) to `progress`, whose total should include [`evolution_units`].
+/// behaviour, seed and generation count advance in lockstep, and when the evaluators
+/// also take mixed steps ([`Evaluators::step_evaluator`]) consecutive runs of the same
+/// setup and seed advance in lockstep whatever their behaviour (a study's generalist,
+/// dropper and collector runs: one batch per step). Reports one phase per run (or
+/// lockstep group) to `progress`, whose total should include [`evolution_units`].
 pub fn evolve_runs(
     jobs: &[RunJob],
     evaluators: &mut dyn Evaluators,
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
+    let lockstep = evaluators.lockstep();
+    // Whether mixed steps are possible is asked once, of the first job's setup.
+    let mixed = lockstep
+        && match jobs.first() {
+            Some(j) => evaluators.step_evaluator(&j.setup, j.spec.seed)?.is_some(),
+            None => false,
+        };
     let mut groups: Vec<Vec<&RunJob>> = Vec::new();
     for job in jobs {
-        let joins = evaluators.lockstep()
+        let joins = lockstep
             && groups.last().is_some_and(|g: &Vec<&RunJob>| {
                 let f = g[0];
-                (f.spec.role, f.spec.seed, f.setup.ea.generations)
-                    == (job.spec.role, job.spec.seed, job.setup.ea.generations)
+                let same = (f.spec.seed, f.setup.ea.generations)
+                    == (job.spec.seed, job.setup.ea.generations);
+                same && if f.spec.role == job.spec.role {
+                    true
+                } else {
+                    mixed && f.setup.config == job.setup.config
+                }
             });
         match groups.last_mut() {
             Some(g) if joins => g.push(job),
@@ -352,19 +378,16 @@ pub fn evolve_runs(
         let Some(first) = todo.first() else {
             continue;
         };
+        let roles = todo.iter().any(|j| j.spec.role != first.spec.role);
         let label = match todo.len() {
             1 => first.label(),
+            n if roles => format!("all behaviours, {n} runs"),
             n => format!("{} {n} runs", first.spec.role),
         };
-        let mut bar = RunBar {
-            progress,
-            label,
-            weight: first.units_per_generation(),
-            runs: todo.len() as u64,
-        };
+        let mut bar = RunBar::new(progress, label, &todo);
         let setup = &first.setup;
-        let mut evaluator = evaluators.evaluator(setup, &first.spec)?;
         if todo.len() == 1 {
+            let mut evaluator = evaluators.evaluator(setup, &first.spec)?;
             run::evolve(
                 setup,
                 &first.spec,
@@ -373,11 +396,19 @@ pub fn evolve_runs(
                 Existing::Resume,
                 &mut bar,
             )?;
-        } else {
-            let runs: Vec<(RunSpec, PathBuf)> =
-                todo.iter().map(|j| (j.spec, j.dir.clone())).collect();
-            run::evolve_lockstep(setup, &runs, evaluator.as_mut(), Existing::Resume, &mut bar)?;
+            continue;
         }
+        let mut evaluator = if roles {
+            evaluators
+                .step_evaluator(setup, first.spec.seed)?
+                .ok_or_else(|| {
+                    StudyError::Evaluator("the evaluators refused a mixed lockstep step".into())
+                })?
+        } else {
+            evaluators.evaluator(setup, &first.spec)?
+        };
+        let runs: Vec<(RunSpec, PathBuf)> = todo.iter().map(|j| (j.spec, j.dir.clone())).collect();
+        run::evolve_lockstep(setup, &runs, evaluator.as_mut(), Existing::Resume, &mut bar)?;
     }
     progress.message(&format!("runs {}/{}", jobs.len(), jobs.len()));
     Ok(())
@@ -389,12 +420,50 @@ pub fn evolution_units(jobs: &[RunJob]) -> u64 {
 }
 
 /// A run's generations as a [`Progress`] phase (a lockstep group counts one step per run
-/// and generation).
+/// and generation; runs whose generations are worth different units, e.g. behaviours of
+/// different evaluation times in one group, count them in multiples of the smallest
+/// common unit so that the overall bar still adds up).
 struct RunBar<'a> {
     progress: &'a dyn Progress,
     label: String,
+    /// Units of one phase step.
     weight: u64,
-    runs: u64,
+    /// Phase steps of one generation of each behaviour (by role index).
+    steps: [u64; 3],
+    /// Phase steps of one generation of every run together.
+    per_generation: u64,
+    runs: usize,
+}
+
+impl<'a> RunBar<'a> {
+    fn new(progress: &'a dyn Progress, label: String, jobs: &[&RunJob]) -> Self {
+        fn gcd(a: u64, b: u64) -> u64 {
+            if b == 0 {
+                a
+            } else {
+                gcd(b, a % b)
+            }
+        }
+        let weight = jobs
+            .iter()
+            .map(|j| j.units_per_generation())
+            .fold(0, gcd)
+            .max(1);
+        let mut steps = [1; 3];
+        for j in jobs {
+            steps[crate::behaviour::role_index(j.spec.role) as usize] =
+                j.units_per_generation() / weight;
+        }
+        let per_generation = jobs.iter().map(|j| j.units_per_generation() / weight).sum();
+        RunBar {
+            progress,
+            label,
+            weight,
+            steps,
+            per_generation,
+            runs: jobs.len(),
+        }
+    }
 }
 
 impl run::Progress for RunBar<'_> {
@@ -403,19 +472,198 @@ impl run::Progress for RunBar<'_> {
         self.progress.phase(
             &self.label,
             step,
-            total as u64 * self.runs,
+            total as u64 * self.per_generation,
             self.weight,
-            first as u64 * self.runs,
+            first as u64 * self.per_generation,
         );
     }
 
     fn generation(&mut self, s: &evo::GenerationStats) {
-        self.progress.advance(1);
+        self.progress.advance(self.per_generation);
+        self.detail(s);
+    }
+
+    fn run_generation(&mut self, spec: &RunSpec, s: &evo::GenerationStats) {
         self.progress
-            .detail(&format!("best {} mean {:.2}", s.best, s.mean));
+            .advance(self.steps[crate::behaviour::role_index(spec.role) as usize]);
+        self.detail(s);
     }
 
     fn note(&mut self, msg: &str) {
         self.progress.note(msg);
+    }
+}
+
+impl RunBar<'_> {
+    fn detail(&self, s: &evo::GenerationStats) {
+        self.progress
+            .detail(&format!("best {} mean {:.2}", s.best, s.mean));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::{Arc, Mutex};
+
+    /// The behaviours of every batch the evaluators were given, in order.
+    type Batches = Arc<Mutex<Vec<Vec<Role>>>>;
+
+    /// Evaluates with the real fitness functions and records each batch's behaviours.
+    struct Recording<F> {
+        local: evo::LocalEvaluator<F>,
+        role: Option<Role>,
+        batches: Batches,
+    }
+
+    impl<F: evo::FitnessFn> evo::Evaluator for Recording<F> {
+        fn evaluate(&mut self, tasks: &[evo::Task<'_>]) -> Result<Vec<f64>, evo::EvalError> {
+            let roles = tasks
+                .iter()
+                .map(|t| match self.role {
+                    Some(r) => r,
+                    None => crate::behaviour::untag_key(t.key).unwrap().0,
+                })
+                .collect();
+            self.batches.lock().unwrap().push(roles);
+            self.local.evaluate(tasks)
+        }
+
+        fn parallelism(&self) -> usize {
+            self.local.parallelism()
+        }
+    }
+
+    /// Lockstep evaluators (as under MPI) that take mixed steps when `mixed`.
+    struct Lockstep {
+        mixed: bool,
+        batches: Batches,
+    }
+
+    impl Evaluators for Lockstep {
+        fn lockstep(&self) -> bool {
+            true
+        }
+
+        fn evaluator<'s>(
+            &'s mut self,
+            setup: &Setup,
+            spec: &RunSpec,
+        ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+            let f = crate::behaviour::BehaviourFitness::new(setup, spec.role, spec.seed);
+            Ok(Box::new(Recording {
+                local: evo::LocalEvaluator::new(f, 2).unwrap(),
+                role: Some(spec.role),
+                batches: self.batches.clone(),
+            }))
+        }
+
+        fn step_evaluator<'s>(
+            &'s mut self,
+            setup: &Setup,
+            master: u64,
+        ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+            if !self.mixed {
+                return Ok(None);
+            }
+            let f = crate::behaviour::StepFitness::new(setup, master);
+            Ok(Some(Box::new(Recording {
+                local: evo::LocalEvaluator::new(f, 2).unwrap(),
+                role: None,
+                batches: self.batches.clone(),
+            })))
+        }
+    }
+
+    fn files_of(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut todo = vec![dir.to_path_buf()];
+        while let Some(d) = todo.pop() {
+            for e in std::fs::read_dir(&d).unwrap().flatten() {
+                let p = e.path();
+                if p.is_dir() {
+                    todo.push(p);
+                } else if e.file_name() != "timing.csv" {
+                    out.push((
+                        p.strip_prefix(dir).unwrap().into(),
+                        std::fs::read(&p).unwrap(),
+                    ));
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn a_lockstep_study_evaluates_all_behaviours_as_one_batch_per_step() {
+        let mut c = crate::Config::default();
+        c.evolution.population = 4;
+        c.evolution.generations = 3;
+        c.study.runs = 2;
+        for b in [&mut c.generalist, &mut c.dropper, &mut c.collector] {
+            b.eval_time = 2.0;
+        }
+        let setup = c.validate("test", None).unwrap();
+        let d = tempfile::tempdir().unwrap();
+        let mut folders = Vec::new();
+        for (name, mixed) in [
+            ("mixed", Some(true)),
+            ("per-behaviour", Some(false)),
+            ("alone", None),
+        ] {
+            let dir = d.path().join(name);
+            let jobs = reproduce::jobs(&setup, &dir);
+            let batches = Batches::default();
+            match mixed {
+                Some(mixed) => {
+                    let mut ev = Lockstep {
+                        mixed,
+                        batches: batches.clone(),
+                    };
+                    evolve_runs(&jobs, &mut ev, &()).unwrap();
+                }
+                None => evolve_runs(&jobs, &mut LocalEvaluators { threads: 1 }, &()).unwrap(),
+            }
+            let batches = batches.lock().unwrap().clone();
+            match mixed {
+                // 3 steps, each of 2 runs x 3 behaviours x 4 individuals, interleaved.
+                Some(true) => {
+                    assert_eq!(batches.len(), 3);
+                    for b in &batches {
+                        assert_eq!(b.len(), 24);
+                        assert_eq!(
+                            &b[..6],
+                            &[
+                                Role::Generalist,
+                                Role::Generalist,
+                                Role::Dropper,
+                                Role::Dropper,
+                                Role::Collector,
+                                Role::Collector
+                            ]
+                        );
+                    }
+                }
+                // 3 steps per behaviour, each of 2 runs x 4 individuals of one behaviour.
+                Some(false) => {
+                    assert_eq!(batches.len(), 9);
+                    for b in &batches {
+                        assert_eq!(b.len(), 8);
+                        assert!(b.iter().all(|&r| r == b[0]));
+                    }
+                }
+                None => assert!(batches.is_empty()),
+            }
+            folders.push(files_of(&dir));
+        }
+        assert_eq!(
+            folders[0].len(),
+            6 * (3 + 6),
+            "{:?}",
+            folders[0].iter().map(|f| &f.0).collect::<Vec<_>>()
+        );
+        assert!(folders[0] == folders[1], "mixed steps changed a file");
+        assert!(folders[0] == folders[2], "lockstep changed a file");
     }
 }

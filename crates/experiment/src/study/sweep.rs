@@ -311,6 +311,14 @@ impl Evaluators for KeepWorkers<'_> {
         self.0.evaluator(setup, spec)
     }
 
+    fn step_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+        self.0.step_evaluator(setup, master)
+    }
+
     fn trials<'s>(
         &'s mut self,
         setup: &Setup,
