@@ -2,8 +2,10 @@
 """Estimate of how an `atta reproduce --runs 30 --mpi` study scales (docs/performance.md).
 
 Inputs are measured on the 2-core CI machine (see docs/performance.md, "Distributed
-evaluation"); the network figures are typical values, not measurements. Per lockstep step
-(one generation of the 30 runs of a behaviour, N = 3000 tasks):
+evaluation"); the network figures are typical values, not measurements. As implemented, a
+lockstep step is one generation of the 90 runs of all three behaviours as one batch of
+9000 tasks, interleaved individual by individual (100 steps; rank 0 writes 90 runs' files
+per step). Per batch of one group of behaviours (N = 3000 tasks per behaviour):
 
   step = absorb + send + max(compute, file writes)
   absorb  = ceil(30 / T0) * 0.16 ms       rank 0 ranks and breeds the 30 runs (parallel over runs)
@@ -17,11 +19,12 @@ Post-evaluation (930 teams x 10 trials of 300 s, and 600 selection trials): two 
 (selection, team trials) over all R*T threads, plus the round trips (as implemented; the
 first what-if row is the previous version, on rank 0's T threads only).
 
-What-ifs (not implemented in atta; each row adds one to the previous):
+Earlier versions (what-if rows): post-evaluation on rank 0's threads only; one batch per
+behaviour per step (300 steps of 3000 tasks, three syncs per generation).
+What-if (not implemented in atta):
   + replicated EA: every rank ranks and breeds itself (same RNG streams), so a step
     exchanges only fitnesses (N * 8 bytes, allgather: log2(R) latencies) instead of genomes
-  + one batch per step: the three behaviours' generations as one batch of 9000 tasks,
-    interleaved (100 steps instead of 300; rank 0 writes 90 runs' files per step)
+    (alone, on the per-behaviour steps, and on top of the one-batch step)
 
 Run: python3 docs/scaling-model.py
 """
@@ -94,7 +97,7 @@ def posteval_ms(ranks, threads, distributed, latency_us):
 
 
 def study_s(ranks, threads, gbytes_per_s, latency_us, post=True, replicated=False,
-            one_batch=False, sync_ms=SYNC_MS):
+            one_batch=True, sync_ms=SYNC_MS):
     random.seed(1)
     write_ms = WRITE_CPU_MS + SYNCS * sync_ms
     groups = [list(BEHAVIOURS.values())] if one_batch else [[b] for b in BEHAVIOURS.values()]
@@ -125,12 +128,13 @@ for ranks, threads in [(2, 32), (4, 16), (16, 32), (32, 16), (512, 1)]:
         print(f"{cores:4d} cores = {ranks:3d} ranks x {threads:2d} threads, {net:11s}: "
               f"{s:6.1f} s, speed-up {one / s:6.1f}, efficiency {100 * one / s / cores:5.1f} %")
 WHAT_IFS = [
-    ("post-evaluation on rank 0", {"post": False}),
-    ("as implemented", {}),
-    ("+ replicated EA", {"post": True, "replicated": True}),
-    ("+ one batch per step", {"post": True, "replicated": True, "one_batch": True}),
+    ("post-eval. on rank 0, 3 batches", {"post": False, "one_batch": False}),
+    ("3 batches per step", {"one_batch": False}),
+    ("as implemented (1 batch)", {}),
+    ("3 batches + replicated EA", {"one_batch": False, "replicated": True}),
+    ("1 batch + replicated EA", {"replicated": True}),
 ]
-print("what-ifs, 512 cores = 16 ranks x 32 threads (each row adds one):")
+print("versions and what-ifs, 512 cores = 16 ranks x 32 threads:")
 for label, kw in WHAT_IFS:
     for net, bw, lat in NETS:
         s = study_s(16, 32, bw, lat, **kw)
