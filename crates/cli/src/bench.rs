@@ -12,10 +12,10 @@ use std::time::Instant;
 
 use evo::seed::{self, Purpose};
 use evo::{ea, Genome};
-use experiment::post_eval::{self, Team};
+use experiment::post_eval::{self, Team, TeamRobot};
 use experiment::Setup;
 use serde_json::json;
-use sim::Role;
+use sim::{Area, Role};
 
 /// Figures of one benchmark case.
 pub struct Case {
@@ -154,10 +154,14 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
     let mut sink = 0.0;
     while more(episodes, fixed, 3, &start, budget_s) {
         let g = &pool[episodes % pool.len()];
+        let robot = |start| TeamRobot {
+            role: Role::Generalist,
+            start,
+            genome: g.clone(),
+        };
         let t = Team {
             name: format!("bench{episodes}"),
-            nest: (Role::Generalist, g.clone()),
-            source: (Role::Generalist, g.clone()),
+            robots: vec![robot(Area::Nest), robot(Area::Source)],
         };
         if let Ok((s, _)) = post_eval::run_trial(setup, &t, 99, episodes % 10, &mut |_, _| {}) {
             sink += s.score;

@@ -42,6 +42,9 @@ enum Command {
     Replay(cmd::replay::Args),
     /// Occupancy heatmap of a study team's robots over all its post-evaluation trials.
     Heatmap(cmd::heatmap::Args),
+    /// Score any team built from a study's final genomes (G1x4, D2x3+C1x5, …) over
+    /// post-evaluation trials: the trials as CSV, the mean.
+    Team(cmd::team::Args),
     /// Print the complete default configuration as commented TOML.
     Config(cmd::config::Args),
     /// Measure simulator throughput on one thread.
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
         Command::Posteval(a) => cmd::posteval::run(a),
         Command::Replay(a) => cmd::replay::run(a),
         Command::Heatmap(a) => cmd::heatmap::run(a),
+        Command::Team(a) => cmd::team::run(a),
         Command::Config(a) => cmd::config::run(a),
         Command::Bench(a) => cmd::bench::run(a),
     };

@@ -29,6 +29,14 @@ pub struct EaParams {
     pub mutation_prob: f64,
     /// Standard deviation of the Gaussian mutation.
     pub mutation_sd: f64,
+    /// Robots per evaluation: the genome is evaluated as this many clones (used by the
+    /// caller's fitness function, not by the EA). Written only when it is not 1.
+    #[serde(skip_serializing_if = "is_one")]
+    pub team_size: usize,
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 impl Default for EaParams {
@@ -41,6 +49,7 @@ impl Default for EaParams {
             elitism: 1,
             mutation_prob: 0.02,
             mutation_sd: 0.2,
+            team_size: 1,
         }
     }
 }

@@ -25,12 +25,24 @@ pub struct Behaviour {
     pub role: Role,
     /// Its start conditions, duration and fitness.
     pub params: BehaviourParams,
+    /// Robots per evaluation (`evolution.team_size`): clones of the evaluated genome.
+    pub robots: usize,
 }
 
 impl Behaviour {
-    /// A behaviour from its parameters.
+    /// A behaviour from its parameters, one robot per evaluation.
     pub fn new(role: Role, params: BehaviourParams) -> Self {
-        Behaviour { role, params }
+        Behaviour {
+            role,
+            params,
+            robots: 1,
+        }
+    }
+
+    /// The same behaviour evaluated as `robots` clones.
+    pub fn with_robots(mut self, robots: usize) -> Self {
+        self.robots = robots;
+        self
     }
 
     /// Control steps of one evaluation.
@@ -39,8 +51,8 @@ impl Behaviour {
     }
 
     /// The start world for initial conditions `conditions_seed`, with sensor noise from
-    /// `noise_seed`: objects first, then the robot in one of its start areas (chosen
-    /// uniformly), never overlapping.
+    /// `noise_seed`: each robot's start area drawn uniformly from its start areas (robot
+    /// by robot), then the objects, then the robots, never overlapping.
     pub fn build_world(
         &self,
         cfg: &WorldConfig,
@@ -50,13 +62,18 @@ impl Behaviour {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(conditions_seed);
         let mut world = World::new(cfg.clone(), noise_seed);
         let starts = &self.params.robot_start;
-        let area = starts[rng.random_range(0..starts.len())];
+        let areas: Vec<_> = (0..self.robots)
+            .map(|_| starts[rng.random_range(0..starts.len())])
+            .collect();
         world.place_objects(self.params.object_start, self.params.objects, &mut rng)?;
-        world.place_robot(area, self.role, &mut rng)?;
+        for area in areas {
+            world.place_robot(area, self.role, &mut rng)?;
+        }
         Ok(world)
     }
 
-    /// Tries the placement for every start area with a few seeds (validation).
+    /// Tries the placement for every start area (all robots in it) with a few seeds
+    /// (validation).
     pub fn try_all_starts(&self, cfg: &WorldConfig) -> Result<(), PlacementError> {
         for &area in &self.params.robot_start {
             let b = Behaviour {
@@ -65,6 +82,7 @@ impl Behaviour {
                     robot_start: vec![area],
                     ..self.params.clone()
                 },
+                robots: self.robots,
             };
             for s in 0..8 {
                 b.build_world(cfg, s, 0)?;
@@ -116,7 +134,8 @@ impl Behaviour {
             return Ok(0.0);
         };
         observe(&world, &[]);
-        episode::run(&mut world, &mut [net], self.steps(cfg), observe);
+        let mut nets = vec![net; self.robots];
+        episode::run(&mut world, &mut nets, self.steps(cfg), observe);
         Ok(self.fitness(&world))
     }
 }

@@ -145,6 +145,21 @@ pub struct PostEvalParams {
     pub objects: usize,
     /// Single-robot trials to rank droppers and collectors.
     pub selection_trials: usize,
+    /// Robots per team (written only when it is not 2).
+    #[serde(skip_serializing_if = "is_two")]
+    pub team_size: usize,
+    /// Droppers in a specialist team: a number, or `"half"` (rounded down; written only
+    /// when it is not `"half"`).
+    #[serde(skip_serializing_if = "is_half")]
+    pub droppers: crate::team::Droppers,
+}
+
+fn is_two(n: &usize) -> bool {
+    *n == 2
+}
+
+fn is_half(d: &crate::team::Droppers) -> bool {
+    *d == crate::team::Droppers::Half
 }
 
 impl Default for PostEvalParams {
@@ -154,6 +169,8 @@ impl Default for PostEvalParams {
             trials: 10,
             objects: 7,
             selection_trials: 10,
+            team_size: 2,
+            droppers: crate::team::Droppers::Half,
         }
     }
 }
@@ -419,6 +436,7 @@ impl Config {
         };
         within("evolution.population", e.population, limits::POPULATION)?;
         within("evolution.generations", e.generations, limits::GENERATIONS)?;
+        within("evolution.team_size", e.team_size, limits::TEAM_SIZE)?;
         if !(e.init_range.is_finite() && e.init_range >= 0.0) {
             return Err(invalid(
                 "evolution.init_range",
@@ -487,6 +505,23 @@ impl Config {
                     format!("the start areas cannot hold the bodies: {err}"),
                 ));
             }
+            let team = trial.with_robots(e.team_size);
+            if let Err(err) = team.try_all_starts(&world) {
+                return Err(invalid(
+                    "evolution.team_size",
+                    format!(
+                        "{} {} robots do not fit each of their start areas ({}) with {} objects: {err}",
+                        e.team_size,
+                        role.name(),
+                        b.robot_start
+                            .iter()
+                            .map(|a| a.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        b.objects
+                    ),
+                ));
+            }
         }
         let p = &self.posteval;
         if !(p.time.is_finite() && p.time > 0.0) {
@@ -503,12 +538,38 @@ impl Config {
             limits::TRIALS,
         )?;
         within("posteval.objects", p.objects, limits::OBJECTS)?;
-        let probe = crate::post_eval::TeamStart::probe(&world, p.objects);
-        if let Err(err) = probe {
+        within("posteval.team_size", p.team_size, (2, limits::TEAM_SIZE.1))?;
+        let droppers = p.droppers.of(p.team_size);
+        if !(1..p.team_size).contains(&droppers) {
             return Err(invalid(
-                "posteval.objects",
-                format!("the start areas cannot hold the bodies: {err}"),
+                "posteval.droppers",
+                format!(
+                    "a specialist team needs at least one dropper and one collector: must be in 1..={} (posteval.team_size − 1) or \"half\", got {droppers}",
+                    p.team_size - 1
+                ),
             ));
+        }
+        // The study's teams must fit their start areas: generalist teams and specialist teams.
+        let n = p.team_size;
+        for comp in [
+            crate::team::Composition::generalists(1, n),
+            crate::team::Composition::specialists(1, droppers, 1, n - droppers),
+        ] {
+            let starts = crate::post_eval::member_starts(&comp.members());
+            if let Err(err) = crate::post_eval::check_capacity(&world, p.objects, &starts, p.trials)
+            {
+                // Blame the objects when the robots alone would fit.
+                let key = if crate::post_eval::check_capacity(&world, 0, &starts, p.trials).is_ok()
+                {
+                    "posteval.objects"
+                } else {
+                    "posteval.team_size"
+                };
+                return Err(invalid(
+                    key,
+                    format!("the study's team {} does not fit: {err}", comp.name()),
+                ));
+            }
         }
         Ok(Setup {
             config: self.clone(),
@@ -541,6 +602,8 @@ pub mod limits {
     pub const HIDDEN: (usize, usize) = (1, 1024);
     /// Control steps of one evaluation or trial (time / control period).
     pub const STEPS: u64 = 10_000_000;
+    /// Robots in a team (`posteval.team_size`, `evolution.team_size`, `atta team`).
+    pub const TEAM_SIZE: (usize, usize) = (1, 1_000);
     /// Worker threads (`--threads`; 0 = all cores).
     pub const THREADS: usize = 1024;
 }
@@ -569,6 +632,7 @@ impl Setup {
     /// The behaviour of `role`.
     pub fn behaviour(&self, role: Role) -> crate::behaviour::Behaviour {
         crate::behaviour::Behaviour::new(role, self.config.behaviour(role).clone())
+            .with_robots(self.config.evolution.team_size)
     }
 }
 
@@ -591,10 +655,32 @@ mod tests {
     fn embedded_default_toml_is_the_default_config_with_every_key() {
         let parsed = Config::from_toml(DEFAULT_TOML, "default.toml").unwrap();
         assert_eq!(parsed, Config::default());
-        // Every key is written out: the parsed TOML tree equals the serialised defaults.
-        let written: toml::Value = toml::from_str(DEFAULT_TOML).unwrap();
+        // Every key is written out: the parsed TOML tree equals the serialised defaults,
+        // plus the keys a resolved configuration writes only when they differ from their
+        // defaults (so folders from before those keys existed stay byte-identical).
+        let mut written: toml::Value = toml::from_str(DEFAULT_TOML).unwrap();
         let full: toml::Value = toml::from_str(&Config::default().to_toml()).unwrap();
+        for (section, key) in [
+            ("evolution", "team_size"),
+            ("posteval", "team_size"),
+            ("posteval", "droppers"),
+        ] {
+            let t = written[section].as_table_mut().unwrap();
+            assert!(t.remove(key).is_some(), "{section}.{key} is documented");
+            assert!(full[section].get(key).is_none());
+        }
         assert_eq!(written, full);
+        // Set to other values, they are written and read back.
+        let mut c = Config::default();
+        c.posteval.team_size = 8;
+        c.posteval.droppers = crate::team::Droppers::Count(3);
+        c.evolution.team_size = 2;
+        let text = c.to_toml();
+        assert!(
+            text.contains("droppers = 3") && text.contains("team_size = 8"),
+            "{text}"
+        );
+        assert_eq!(Config::from_toml(&text, "x").unwrap(), c);
     }
 
     #[test]

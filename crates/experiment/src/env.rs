@@ -17,7 +17,8 @@ use sim::{Area, Command, PlacementError, Role, World, WorldConfig, N_INPUTS};
 
 use crate::behaviour::{role_index, Behaviour};
 use crate::config::Setup;
-use crate::post_eval::TeamStart;
+use crate::post_eval::{member_starts, TeamStart};
+use crate::team::Composition;
 
 /// Seed-derivation tag of a behaviour episode (plus the role index).
 const BEHAVIOUR_EPISODE_TAG: u64 = 30;
@@ -37,10 +38,13 @@ pub fn behaviour_episode_seeds(master: u64, role: Role, episode: u64) -> (u64, u
 /// What an episode simulates.
 #[derive(Clone, Debug)]
 enum Scene {
-    /// A behaviour's single-robot evolution setup.
+    /// A behaviour's evolution setup (`evolution.team_size` clones).
     Behaviour(Behaviour),
-    /// A post-evaluation team: robot 0 starts in the nest, robot 1 in the source.
-    Team { roles: (Role, Role), objects: usize },
+    /// A post-evaluation team: (role, start area) per robot in world order.
+    Team {
+        starts: Vec<(Role, Area)>,
+        objects: usize,
+    },
 }
 
 /// What one step returns.
@@ -74,19 +78,24 @@ impl Episode {
         let b = setup.behaviour(role);
         let max_steps = b.steps(&setup.world);
         let score_area = b.params.fitness_area;
-        Episode::with_scene(setup, Scene::Behaviour(b), score_area, max_steps, 1)
+        let robots = b.robots;
+        Episode::with_scene(setup, Scene::Behaviour(b), score_area, max_steps, robots)
     }
 
-    /// Episodes of a post-evaluation team: robot 0 (`roles.0`) starts in the nest, robot 1
-    /// (`roles.1`) in the source with `posteval.objects` objects, for `posteval.time`;
-    /// score = objects in the nest. Call [`Episode::reset`] before stepping.
-    pub fn team(setup: &Setup, roles: (Role, Role)) -> Episode {
+    /// Episodes of a post-evaluation team of `composition` (team notation, e.g. `G` or
+    /// `Dx3+Cx5`; run numbers do not matter): the robots in its world order and start
+    /// areas (nest robots first), `posteval.objects` objects in the source, for
+    /// `posteval.time`; score = objects in the nest. Call [`Episode::reset`] before
+    /// stepping.
+    pub fn team(setup: &Setup, composition: &Composition) -> Episode {
+        let starts = member_starts(&composition.members());
+        let robots = starts.len();
         let scene = Scene::Team {
-            roles,
+            starts,
             objects: setup.config.posteval.objects,
         };
         let max_steps = setup.world.steps_for(setup.config.posteval.time);
-        Episode::with_scene(setup, scene, Area::Nest, max_steps, 2)
+        Episode::with_scene(setup, scene, Area::Nest, max_steps, robots)
     }
 
     fn with_scene(
@@ -118,9 +127,9 @@ impl Episode {
                 let (c, n) = behaviour_episode_seeds(master, b.role, episode);
                 b.build_world(&self.cfg, c, n)?
             }
-            Scene::Team { roles, objects } => {
+            Scene::Team { starts, objects } => {
                 let noise = seed::derive(master, Purpose::Noise, &[TEAM_EPISODE_TAG, episode]);
-                TeamStart::build(&self.cfg, *objects, *roles, master, episode, noise)?
+                TeamStart::build(&self.cfg, *objects, starts, master, episode, noise)?
             }
         };
         self.world = world;
@@ -135,7 +144,7 @@ impl Episode {
         self.reset(self.master, self.episode + 1)
     }
 
-    /// Number of robots (1 for a behaviour, 2 for a team).
+    /// Number of robots (`evolution.team_size` for a behaviour, the team's size).
     pub fn robots(&self) -> usize {
         self.commands.len()
     }
@@ -143,8 +152,8 @@ impl Episode {
     /// The robots' roles, in robot order.
     pub fn roles(&self) -> Vec<Role> {
         match &self.scene {
-            Scene::Behaviour(b) => vec![b.role],
-            Scene::Team { roles, .. } => vec![roles.0, roles.1],
+            Scene::Behaviour(b) => vec![b.role; b.robots],
+            Scene::Team { starts, .. } => starts.iter().map(|s| s.0).collect(),
         }
     }
 
@@ -399,23 +408,27 @@ mod tests {
     #[test]
     fn a_team_episode_starts_as_the_post_evaluation_trial() {
         let setup = short_setup();
-        let mut e = Episode::team(&setup, (Role::Collector, Role::Dropper));
+        let mut e = Episode::team(&setup, &Composition::parse("D+C").unwrap());
         e.reset(5, 2).unwrap();
-        let w =
-            TeamStart::build(&setup.world, 7, (Role::Collector, Role::Dropper), 5, 2, 0).unwrap();
+        let cd = [(Role::Collector, Area::Nest), (Role::Dropper, Area::Source)];
+        let w = TeamStart::build(&setup.world, 7, &cd, 5, 2, 0).unwrap();
         assert_eq!(e.world().robots(), w.robots());
         assert_eq!(e.world().objects(), w.objects());
         assert_eq!(e.roles(), [Role::Collector, Role::Dropper]);
         assert_eq!(e.max_steps(), 20);
+        // Larger teams in the same notation.
+        let mut e = Episode::team(&setup, &Composition::parse("Dx3+Cx5").unwrap());
+        e.reset(5, 2).unwrap();
+        assert_eq!(e.robots(), 8);
+        assert_eq!(e.roles()[..5], [Role::Collector; 5]);
+        assert_eq!(e.roles()[5..], [Role::Dropper; 3]);
+        assert!(e.world().robots()[..5].iter().all(|r| r.x < 1.5));
     }
 
     /// `threads == 0`: the serial path.
     fn run_batch(threads: usize, n: usize, steps: usize) -> (Vec<f32>, Vec<f32>, Vec<f64>) {
         let setup = short_setup();
-        let mut b = EpisodeBatch::new(
-            &Episode::team(&setup, (Role::Generalist, Role::Generalist)),
-            n,
-        );
+        let mut b = EpisodeBatch::new(&Episode::team(&setup, &Composition::parse("G").unwrap()), n);
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .build()

@@ -1,8 +1,11 @@
-//! Team post-evaluation (docs/model.md): pairs of evolved robots foraging together.
+//! Team post-evaluation (docs/model.md): teams of evolved robots foraging together.
 //!
-//! Every trial starts one robot (generalist or collector) at a random pose in the nest and
-//! the other (generalist or dropper) in the source, with the objects in the source. Start
-//! conditions depend only on the trial index, so every team faces the same trials; sensor
+//! A team is built from a [`Composition`] (the team notation of [`crate::team`]): in every
+//! trial the objects start in the source, then the robots are placed in world order at
+//! random poses in their start areas (generalists alternately in the nest and the source,
+//! collectors in the nest, droppers in the source; with two robots: robot 0 in the nest,
+//! robot 1 in the source). Start conditions depend only on the trial index and how many
+//! robots start in each area, so every team of a study faces the same trials; sensor
 //! noise depends on the team's name and the trial.
 
 use evo::seed::{self, Purpose};
@@ -14,22 +17,69 @@ use sim::{Area, PlacementError, Pose, Role, World, WorldConfig};
 use crate::behaviour::role_index;
 use crate::config::Setup;
 use crate::episode;
+use crate::team::{Composition, Member, TeamError};
 
 /// Seed-derivation tag of post-evaluation trials.
 const POSTEVAL_TAG: u64 = 10;
 /// Seed-derivation tag of the single-robot selection trials (plus the role index).
 const SELECTION_TAG: u64 = 20;
+/// Start worlds [`check_capacity`] builds at most (the first trials).
+pub const CAPACITY_CHECK_TRIALS: usize = 32;
 
-/// A team: a name like `G1` or `D2+C3`, and the two robots' (role, genome); robot 0 starts
-/// in the nest, robot 1 in the source.
+/// One robot of a team.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TeamRobot {
+    /// Its role.
+    pub role: Role,
+    /// Where it starts.
+    pub start: Area,
+    /// Its controller's genes.
+    pub genome: Genome,
+}
+
+/// A team: its normalised name (`G1`, `D2+C3`, `D2x3+C1x5`) and its robots in world order
+/// (nest robots first).
 #[derive(Clone, Debug)]
 pub struct Team {
-    /// Display name.
+    /// Normalised name (seeds the team's sensor noise).
     pub name: String,
-    /// Robot 0 (generalist or collector; starts in the nest).
-    pub nest: (Role, Genome),
-    /// Robot 1 (generalist or dropper; starts in the source).
-    pub source: (Role, Genome),
+    /// The robots, in world order.
+    pub robots: Vec<TeamRobot>,
+}
+
+impl Team {
+    /// The team of `composition` with each robot's genome from `genome(role, run)`; the
+    /// composition must name runs, and every run must exist (`runs(role)` of each role).
+    pub fn new(
+        composition: &Composition,
+        runs: impl Fn(Role) -> usize,
+        genome: impl Fn(Role, usize) -> Genome,
+    ) -> Result<Team, TeamError> {
+        composition.check_runs(runs)?;
+        let robots = composition
+            .members()
+            .iter()
+            .map(|m| TeamRobot {
+                role: m.role,
+                start: m.start,
+                genome: genome(m.role, m.run.unwrap_or(1)),
+            })
+            .collect();
+        Ok(Team {
+            name: composition.name(),
+            robots,
+        })
+    }
+
+    /// (role, start area) of each robot, in world order.
+    pub fn starts(&self) -> Vec<(Role, Area)> {
+        self.robots.iter().map(|r| (r.role, r.start)).collect()
+    }
+}
+
+/// (role, start area) of each member, in world order.
+pub fn member_starts(members: &[Member]) -> Vec<(Role, Area)> {
+    members.iter().map(|m| (m.role, m.start)).collect()
 }
 
 /// Stable 64-bit FNV-1a hash of a team name (seeds the team's sensor noise).
@@ -41,34 +91,146 @@ pub fn name_hash(name: &str) -> u64 {
 pub struct TeamStart;
 
 impl TeamStart {
-    /// The start world of trial `trial` for roles (`nest_role`, `source_role`).
+    /// The start world of trial `trial` for robots `starts` (role, start area) in world
+    /// order: `objects` objects in the source, then each robot at a random free pose in
+    /// its area.
     pub fn build(
         cfg: &WorldConfig,
         objects: usize,
-        roles: (Role, Role),
+        starts: &[(Role, Area)],
         master: u64,
         trial: u64,
         noise_seed: u64,
     ) -> Result<World, PlacementError> {
+        Self::build_counted(cfg, objects, starts, master, trial, noise_seed).map_err(|e| e.0)
+    }
+
+    /// [`TeamStart::build`]; a failure also says how many robots were already placed in
+    /// the area that failed.
+    fn build_counted(
+        cfg: &WorldConfig,
+        objects: usize,
+        starts: &[(Role, Area)],
+        master: u64,
+        trial: u64,
+        noise_seed: u64,
+    ) -> Result<World, (PlacementError, usize)> {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::derive(
             master,
             Purpose::Conditions,
             &[POSTEVAL_TAG, trial],
         ));
         let mut w = World::new(cfg.clone(), noise_seed);
-        w.place_objects(Area::Source, objects, &mut rng)?;
-        w.place_robot(Area::Nest, roles.0, &mut rng)?;
-        w.place_robot(Area::Source, roles.1, &mut rng)?;
+        w.place_objects(Area::Source, objects, &mut rng)
+            .map_err(|e| (e, 0))?;
+        for (i, &(role, area)) in starts.iter().enumerate() {
+            if let Err(e) = w.place_robot(area, role, &mut rng) {
+                let placed = starts[..i].iter().filter(|s| s.1 == area).count();
+                return Err((e, placed));
+            }
+        }
         Ok(w)
     }
+}
 
-    /// Checks that the team start fits (validation).
-    pub fn probe(cfg: &WorldConfig, objects: usize) -> Result<(), PlacementError> {
-        for t in 0..8 {
-            Self::build(cfg, objects, (Role::Collector, Role::Dropper), 0, t, 0)?;
+/// A team that does not fit its start areas.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "{robots} robots{with} cannot start in the {area} (x {x0}–{x1} m, {width} m wide: {square_m:.2} m²): {reason}; use a smaller team, fewer objects or a wider arena (world.width)"
+)]
+pub struct CapacityError {
+    /// The area that is too small.
+    pub area: Area,
+    /// Robots that start there.
+    pub robots: usize,
+    /// " and N objects" when objects start there too, else empty.
+    pub with: String,
+    /// Its extent along x, m.
+    pub x0: f64,
+    /// End along x, m.
+    pub x1: f64,
+    /// Its width, m.
+    pub width: f64,
+    /// Its surface, m².
+    pub square_m: f64,
+    /// Why.
+    pub reason: String,
+}
+
+/// Checks that robots `starts` (with `objects` objects in the source) fit their start
+/// areas: first that their bodies' footprints could be packed at all (densest packing of
+/// discs), then by building the start worlds of the first `trials` trials (at most
+/// [`CAPACITY_CHECK_TRIALS`]) exactly as post-evaluation does.
+pub fn check_capacity(
+    cfg: &WorldConfig,
+    objects: usize,
+    starts: &[(Role, Area)],
+    trials: usize,
+) -> Result<(), CapacityError> {
+    let arena = cfg.arena();
+    let rr = cfg.robot().radius;
+    let ro = arena.object_radius;
+    let error = |area: Area, reason: String| {
+        let (x0, x1) = arena.x_range(area);
+        let robots = starts.iter().filter(|s| s.1 == area).count();
+        CapacityError {
+            area,
+            robots,
+            with: if area == Area::Source && objects > 0 {
+                format!(" and {objects} objects")
+            } else {
+                String::new()
+            },
+            x0,
+            x1,
+            width: arena.width,
+            square_m: (x1 - x0) * arena.width,
+            reason,
         }
-        Ok(())
+    };
+    for area in [Area::Nest, Area::Source] {
+        let robots = starts.iter().filter(|s| s.1 == area).count();
+        let objs = if area == Area::Source { objects } else { 0 };
+        if robots == 0 {
+            continue;
+        }
+        // Robot centres lie in the area, so their bodies reach up to a radius beyond it.
+        let (x0, x1) = arena.x_range(area);
+        let room = (x1 - x0 + rr) * arena.width;
+        let footprint = std::f64::consts::PI * (robots as f64 * rr * rr + objs as f64 * ro * ro);
+        let densest = std::f64::consts::PI / (2.0 * 3f64.sqrt());
+        if footprint > densest * room {
+            return Err(error(
+                area,
+                format!(
+                    "their bodies cover {footprint:.2} m², more than even the densest packing fits ({:.2} m²)",
+                    densest * room
+                ),
+            ));
+        }
     }
+    for t in 0..trials.min(CAPACITY_CHECK_TRIALS) {
+        let Err((e, placed)) = TeamStart::build_counted(cfg, objects, starts, 0, t as u64, 0)
+        else {
+            continue;
+        };
+        return Err(match e {
+            PlacementError::NoRoom { area, what, .. } if what == "robot" => error(
+                area,
+                format!(
+                    "random placement found no free spot for robot {} of {} there in {} tries (trial {t})",
+                    placed + 1,
+                    starts.iter().filter(|s| s.1 == area).count(),
+                    sim::placement::MAX_ATTEMPTS
+                ),
+            ),
+            PlacementError::NoRoom { area, .. } | PlacementError::TooSmall { area, .. } => {
+                error(area, format!("{e} (trial {t})"))
+            }
+            PlacementError::Blocked { .. } => error(Area::Source, e.to_string()),
+        });
+    }
+    Ok(())
 }
 
 /// The score of one team trial.
@@ -80,10 +242,8 @@ pub struct TrialScore {
     pub trial: usize,
     /// Objects in the nest at the end.
     pub score: f64,
-    /// Start pose of robot 0 (nest).
-    pub start_nest: Pose,
-    /// Start pose of robot 1 (source).
-    pub start_source: Pose,
+    /// Start pose of each robot, in world order.
+    pub starts: Vec<Pose>,
 }
 
 /// Runs one team trial; returns the final world too (for replays).
@@ -94,25 +254,40 @@ pub fn run_trial(
     trial: usize,
     observe: &mut impl FnMut(&World, &episode::Readings),
 ) -> Result<(TrialScore, World), PlacementError> {
+    run_trial_with(
+        setup,
+        team,
+        setup.config.posteval.objects,
+        master,
+        trial,
+        observe,
+    )
+}
+
+/// [`run_trial`] with `objects` objects in the source instead of `posteval.objects`.
+pub fn run_trial_with(
+    setup: &Setup,
+    team: &Team,
+    objects: usize,
+    master: u64,
+    trial: usize,
+    observe: &mut impl FnMut(&World, &episode::Readings),
+) -> Result<(TrialScore, World), PlacementError> {
     let cfg = &setup.world;
     let noise = seed::derive(
         master,
         Purpose::Noise,
         &[POSTEVAL_TAG, name_hash(&team.name), trial as u64],
     );
-    let mut w = TeamStart::build(
-        cfg,
-        setup.config.posteval.objects,
-        (team.nest.0, team.source.0),
-        master,
-        trial as u64,
-        noise,
-    )?;
-    let starts = (w.robots()[0].pose(), w.robots()[1].pose());
+    let mut w = TeamStart::build(cfg, objects, &team.starts(), master, trial as u64, noise)?;
+    let starts = w.robots().iter().map(|r| r.pose()).collect();
     observe(&w, &[]);
     let layout = setup.layout;
-    let net = |g: &Genome| Network::new(layout, g).expect("genome length checked when loaded");
-    let mut nets = [net(&team.nest.1), net(&team.source.1)];
+    let mut nets: Vec<Network> = team
+        .robots
+        .iter()
+        .map(|r| Network::new(layout, &r.genome).expect("genome length checked when loaded"))
+        .collect();
     episode::run(
         &mut w,
         &mut nets,
@@ -125,8 +300,7 @@ pub fn run_trial(
             team: team.name.clone(),
             trial,
             score,
-            start_nest: starts.0,
-            start_source: starts.1,
+            starts,
         },
         w,
     ))
@@ -156,6 +330,28 @@ pub fn evaluate_teams_with(
         .with_max_len(1)
         .map(|&(t, k)| {
             let r = run_trial(setup, &teams[t], master, k, &mut |_, _| {}).map(|r| r.0);
+            tick();
+            r
+        })
+        .collect()
+}
+
+/// Trials 0..`trials` of one `team` with `objects` objects in the source (`atta team`),
+/// in trial order, evaluated in parallel, calling `tick` after each trial. Trial `k` is
+/// the post-evaluation's trial `k` when `objects` is `posteval.objects`.
+pub fn evaluate_team(
+    setup: &Setup,
+    team: &Team,
+    objects: usize,
+    trials: usize,
+    master: u64,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<TrialScore>, PlacementError> {
+    (0..trials)
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|k| {
+            let r = run_trial_with(setup, team, objects, master, k, &mut |_, _| {}).map(|r| r.0);
             tick();
             r
         })
@@ -235,28 +431,53 @@ pub fn selection_scores_with(
     scores.chunks(n).map(<[f64]>::to_vec).collect()
 }
 
-/// The teams of a study with `k` runs per behaviour: G1..Gk, then every Di+Cj (i, j in
-/// 1..=k, i-major). `g`, `d`, `c` are the final best genomes of the runs, in run order.
-pub fn study_teams(g: &[Genome], d: &[Genome], c: &[Genome]) -> Vec<Team> {
-    let mut teams: Vec<Team> = g
-        .iter()
-        .enumerate()
-        .map(|(i, x)| Team {
-            name: format!("G{}", i + 1),
-            nest: (Role::Generalist, x.clone()),
-            source: (Role::Generalist, x.clone()),
-        })
+/// The teams of a study with `k` runs per behaviour and teams of `size` robots, `droppers`
+/// of them droppers in a specialist team: G1..Gk (each `size` clones), then every Di+Cj
+/// (i, j in 1..=k, i-major; `droppers` clones of Di, `size − droppers` of Cj). `g`, `d`,
+/// `c` are the final best genomes of the runs, in run order. With the study's pairs the
+/// names are `G1` and `D1+C2`.
+pub fn study_teams(
+    g: &[Genome],
+    d: &[Genome],
+    c: &[Genome],
+    size: usize,
+    droppers: usize,
+) -> Vec<Team> {
+    let runs = |r: Role| match r {
+        Role::Generalist => g.len(),
+        Role::Dropper => d.len(),
+        Role::Collector => c.len(),
+    };
+    let genome = |r: Role, run: usize| {
+        match r {
+            Role::Generalist => &g[run - 1],
+            Role::Dropper => &d[run - 1],
+            Role::Collector => &c[run - 1],
+        }
+        .clone()
+    };
+    let team = |comp: Composition| Team::new(&comp, runs, genome).expect("runs exist");
+    let mut teams: Vec<Team> = (1..=g.len())
+        .map(|i| team(Composition::generalists(i, size)))
         .collect();
-    for (i, dg) in d.iter().enumerate() {
-        for (j, cg) in c.iter().enumerate() {
-            teams.push(Team {
-                name: format!("D{}+C{}", i + 1, j + 1),
-                nest: (Role::Collector, cg.clone()),
-                source: (Role::Dropper, dg.clone()),
-            });
+    for i in 1..=d.len() {
+        for j in 1..=c.len() {
+            teams.push(team(Composition::specialists(
+                i,
+                droppers,
+                j,
+                size - droppers,
+            )));
         }
     }
     teams
+}
+
+/// Name of the study's specialist team of dropper run `d` with collector run `c`.
+pub fn specialist_name(setup: &Setup, d: usize, c: usize) -> String {
+    let size = setup.config.posteval.team_size;
+    let droppers = setup.config.posteval.droppers.of(size);
+    Composition::specialists(d, droppers, c, size - droppers).name()
 }
 
 /// Index of the highest mean (first on ties).
@@ -294,12 +515,16 @@ mod tests {
         c.validate("test", None).unwrap()
     }
 
+    fn pair(g: &Genome, name: &str) -> Team {
+        Team::new(&Composition::parse(name).unwrap(), |_| 9, |_, _| g.clone()).unwrap()
+    }
+
     #[test]
     fn study_teams_are_generalist_pairs_then_every_dropper_collector_combination() {
         let g = [genome(0.1), genome(0.2), genome(0.3)];
         let d = [genome(1.1), genome(1.2), genome(1.3)];
         let c = [genome(2.1), genome(2.2), genome(2.3)];
-        let teams = study_teams(&g, &d, &c);
+        let teams = study_teams(&g, &d, &c, 2, 1);
         let names: Vec<&str> = teams.iter().map(|t| t.name.as_str()).collect();
         assert_eq!(
             names,
@@ -308,52 +533,148 @@ mod tests {
                 "D3+C2", "D3+C3"
             ]
         );
+        let robot = |role, start, g: &Genome| TeamRobot {
+            role,
+            start,
+            genome: g.clone(),
+        };
         // Generalist pairs share weights; robot 0 (nest) is the collector, robot 1 the dropper.
-        assert_eq!(teams[1].nest, (Role::Generalist, g[1].clone()));
-        assert_eq!(teams[1].source, (Role::Generalist, g[1].clone()));
-        let d2c3 = &teams[8];
-        assert_eq!(d2c3.nest, (Role::Collector, c[2].clone()));
-        assert_eq!(d2c3.source, (Role::Dropper, d[1].clone()));
+        assert_eq!(
+            teams[1].robots,
+            [
+                robot(Role::Generalist, Area::Nest, &g[1]),
+                robot(Role::Generalist, Area::Source, &g[1])
+            ]
+        );
+        assert_eq!(
+            teams[8].robots,
+            [
+                robot(Role::Collector, Area::Nest, &c[2]),
+                robot(Role::Dropper, Area::Source, &d[1])
+            ]
+        );
+    }
+
+    #[test]
+    fn larger_study_teams_have_the_configured_size_and_droppers() {
+        let g = [genome(0.1), genome(0.2)];
+        let d = [genome(1.1), genome(1.2)];
+        let c = [genome(2.1), genome(2.2)];
+        let teams = study_teams(&g, &d, &c, 8, 3);
+        let names: Vec<&str> = teams.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "G1x8",
+                "G2x8",
+                "D1x3+C1x5",
+                "D1x3+C2x5",
+                "D2x3+C1x5",
+                "D2x3+C2x5"
+            ]
+        );
+        assert!(teams.iter().all(|t| t.robots.len() == 8));
+        let t = &teams[3];
+        let count = |role, area, g: &Genome| {
+            t.robots
+                .iter()
+                .filter(|r| r.role == role && r.start == area && &r.genome == g)
+                .count()
+        };
+        assert_eq!(count(Role::Collector, Area::Nest, &c[1]), 5);
+        assert_eq!(count(Role::Dropper, Area::Source, &d[0]), 3);
+        let nest = teams[0]
+            .starts()
+            .iter()
+            .filter(|s| s.1 == Area::Nest)
+            .count();
+        assert_eq!(nest, 4);
     }
 
     #[test]
     fn every_team_faces_the_same_start_conditions_per_trial() {
         let cfg = WorldConfig::spec_default();
-        let poses = |roles, trial, noise| {
-            let w = TeamStart::build(&cfg, 7, roles, 5, trial, noise).unwrap();
+        let poses = |starts: &[(Role, Area)], trial, noise| {
+            let w = TeamStart::build(&cfg, 7, starts, 5, trial, noise).unwrap();
             let r: Vec<Pose> = w.robots().iter().map(|r| r.pose()).collect();
             let o: Vec<(f64, f64)> = w.objects().iter().map(|o| (o.x, o.y)).collect();
             (r, o)
         };
-        let a = poses((Role::Generalist, Role::Generalist), 2, 1);
-        let b = poses((Role::Collector, Role::Dropper), 2, 99);
+        let gg = [
+            (Role::Generalist, Area::Nest),
+            (Role::Generalist, Area::Source),
+        ];
+        let cd = [(Role::Collector, Area::Nest), (Role::Dropper, Area::Source)];
+        let a = poses(&gg, 2, 1);
+        let b = poses(&cd, 2, 99);
         assert_eq!(a, b);
-        assert_ne!(a, poses((Role::Generalist, Role::Generalist), 3, 1));
+        assert_ne!(a, poses(&gg, 3, 1));
         let (robots, objects) = a;
         assert!(robots[0].x < 1.5 && robots[1].x >= 6.5);
         assert!(objects.iter().all(|o| o.0 >= 6.5));
+        // A team of 8 (5 in the nest, 3 in the source) starts each robot in its area.
+        let m = Composition::parse("D1x3+C1x5").unwrap().members();
+        let (robots, _) = poses(&member_starts(&m), 0, 0);
+        assert_eq!(robots.len(), 8);
+        assert!(robots[..5].iter().all(|p| p.x < 1.5));
+        assert!(robots[5..].iter().all(|p| p.x >= 6.5));
+    }
+
+    #[test]
+    fn capacity_errors_name_the_area_its_size_and_the_robots() {
+        let cfg = WorldConfig::spec_default();
+        let team = |s: &str| member_starts(&Composition::parse(s).unwrap().members());
+        assert!(check_capacity(&cfg, 7, &team("G1x16"), 10).is_ok());
+        // 60 robots in the 1 m source: more than any packing holds.
+        let e = check_capacity(&cfg, 7, &team("D1x60+C1"), 10).unwrap_err();
+        assert_eq!((e.area, e.robots), (Area::Source, 60));
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with("60 robots and 7 objects cannot start in the source (x 6.5–7.5 m, 4 m wide: 4.00 m²)"),
+            "{msg}"
+        );
+        assert!(msg.contains("densest packing"), "{msg}");
+        // 40 robots fit by area but not by random placement.
+        let e = check_capacity(&cfg, 0, &team("D1+C1x40"), 10).unwrap_err();
+        assert_eq!((e.area, e.robots), (Area::Nest, 40));
+        let msg = e.to_string();
+        assert!(msg.contains("the nest (x 0–1.5 m"), "{msg}");
+        assert!(
+            msg.contains("no free spot for robot") && msg.contains("of 40"),
+            "{msg}"
+        );
     }
 
     #[test]
     fn a_trial_is_a_pure_function_of_team_name_and_trial() {
         let setup = tiny_setup();
         let g = input_driven_genome();
-        let team = |name: &str| Team {
-            name: name.into(),
-            nest: (Role::Generalist, g.clone()),
-            source: (Role::Generalist, g.clone()),
-        };
-        let (s1, w1) = run_trial(&setup, &team("G1"), 4, 1, &mut |_, _| {}).unwrap();
-        let (s2, w2) = run_trial(&setup, &team("G1"), 4, 1, &mut |_, _| {}).unwrap();
+        let (s1, w1) = run_trial(&setup, &pair(&g, "G1"), 4, 1, &mut |_, _| {}).unwrap();
+        let (s2, w2) = run_trial(&setup, &pair(&g, "G1"), 4, 1, &mut |_, _| {}).unwrap();
         assert_eq!(s1, s2);
         assert_eq!(w1.robots(), w2.robots());
         // Another name: the same start, another noise stream.
-        let (s3, w3) = run_trial(&setup, &team("G2"), 4, 1, &mut |_, _| {}).unwrap();
-        assert_eq!(
-            (s1.start_nest, s1.start_source),
-            (s3.start_nest, s3.start_source)
-        );
+        let (s3, w3) = run_trial(&setup, &pair(&g, "G2"), 4, 1, &mut |_, _| {}).unwrap();
+        assert_eq!(s1.starts, s3.starts);
         assert_ne!(w1.robots(), w3.robots());
+    }
+
+    #[test]
+    fn a_large_team_trial_does_not_depend_on_the_thread_count() {
+        let setup = tiny_setup();
+        let g = input_driven_genome();
+        let teams = [pair(&g, "G1x16"), pair(&g, "D1x8+C2x8")];
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| evaluate_teams(&setup, &teams, 3).unwrap())
+        };
+        let one = run(1);
+        assert_eq!(one.len(), 6);
+        assert!(one.iter().all(|r| r.starts.len() == 16));
+        assert_eq!(one, run(2));
     }
 
     #[test]

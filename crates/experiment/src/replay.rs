@@ -29,14 +29,9 @@ pub const PLAYER_JS: &str = include_str!("replay/player.js");
 /// Errors of a replay.
 #[derive(Debug, thiserror::Error)]
 pub enum ReplayError {
-    /// The team is not in the study.
-    #[error("team `{team}` is not in this study; its teams are: {available}")]
-    NoSuchTeam {
-        /// Requested name.
-        team: String,
-        /// Comma-separated list.
-        available: String,
-    },
+    /// A team name that is not team notation or names runs the study lacks.
+    #[error(transparent)]
+    Team(#[from] crate::team::TeamError),
     /// Trial index out of range.
     #[error("trial {trial} does not exist: the study has {trials} trials per team (0..={last})")]
     NoSuchTrial {
@@ -281,20 +276,14 @@ pub fn record_evaluation(
     Ok(r.rec)
 }
 
-/// Finds a team of a study by name.
-pub fn find_team(teams: Vec<Team>, name: &str) -> Result<Team, ReplayError> {
-    let available = teams
-        .iter()
-        .map(|t| t.name.clone())
-        .collect::<Vec<_>>()
-        .join(", ");
-    teams
-        .into_iter()
-        .find(|t| t.name == name)
-        .ok_or_else(|| ReplayError::NoSuchTeam {
-            team: name.into(),
-            available,
-        })
+/// The team `name` (team notation: `G1`, `D1+C2`, `G1x4`, `D2x3+C1x5`) built from a
+/// study's final genomes; the name need not be one of the teams the study post-evaluated.
+pub fn find_team(
+    genomes: &crate::study::posteval::Genomes,
+    name: &str,
+) -> Result<Team, ReplayError> {
+    let comp = crate::team::Composition::parse(name)?;
+    Ok(crate::study::posteval::team(genomes, &comp)?)
 }
 
 /// Checks a trial index against the study's post-evaluation.
@@ -310,23 +299,66 @@ pub fn check_trial(setup: &Setup, trial: usize) -> Result<(), ReplayError> {
     Ok(())
 }
 
-/// Re-simulates post-evaluation trial `trial` of `team` exactly as it was scored.
+/// Re-simulates post-evaluation trial `trial` of `team` exactly as it was scored (by the
+/// study, or by `atta team` with `objects` objects in the source; `None`:
+/// `posteval.objects`). A study's own team with its own objects has only its
+/// `posteval.trials` trials.
 pub fn record_team_trial(
     setup: &Setup,
     team: &Team,
     trial: usize,
+    objects: Option<usize>,
 ) -> Result<Recording, ReplayError> {
-    check_trial(setup, trial)?;
+    let p = &setup.config.posteval;
+    let objects = objects.unwrap_or(p.objects);
+    let study_team = objects == p.objects && is_study_team(setup, &team.name);
+    if study_team {
+        check_trial(setup, trial)?;
+    } else if trial >= crate::config::limits::TRIALS.1 {
+        return Err(ReplayError::NoSuchTrial {
+            trial,
+            trials: crate::config::limits::TRIALS.1,
+            last: crate::config::limits::TRIALS.1 - 1,
+        });
+    }
     let master = setup.config.study.seed;
+    let with = if objects == p.objects {
+        String::new()
+    } else {
+        format!(", {objects} objects")
+    };
     let title = format!(
-        "team {}: post-evaluation trial {trial}, seed {master} ({} s, score = objects in the nest)",
-        team.name, setup.config.posteval.time
+        "team {}: post-evaluation trial {trial}, seed {master} ({} s{with}, score = objects in the nest)",
+        team.name, p.time
     );
     let rec = Recording::new(setup, title, Area::Nest);
-    let mut r = Recorder::new(rec, setup.layout, &[&team.nest.1, &team.source.1]);
-    let (score, _) = post_eval::run_trial(setup, team, master, trial, &mut |w, x| r.push(w, x))?;
+    let genomes: Vec<&Genome> = team.robots.iter().map(|r| &r.genome).collect();
+    let mut r = Recorder::new(rec, setup.layout, &genomes);
+    let (score, _) =
+        post_eval::run_trial_with(setup, team, objects, master, trial, &mut |w, x| {
+            r.push(w, x)
+        })?;
     r.rec.score = score.score;
     Ok(r.rec)
+}
+
+/// Whether `name` has the form of a team the study post-evaluates (its size and, for
+/// specialists, its number of droppers).
+fn is_study_team(setup: &Setup, name: &str) -> bool {
+    let p = &setup.config.posteval;
+    let Ok(c) = crate::team::Composition::parse(name) else {
+        return false;
+    };
+    let (g, d, k) = c.counts();
+    let droppers = p.droppers.of(p.team_size);
+    c.size() == p.team_size
+        && match c.kind() {
+            "generalist" => c.terms().len() == 1 && g == p.team_size,
+            "in-order" | "combination" => {
+                c.terms().len() == 2 && d == droppers && k + d == p.team_size
+            }
+            _ => false,
+        }
 }
 
 /// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep

@@ -184,6 +184,38 @@ impl World {
         })
     }
 
+    /// Adds `count` robots of `role`, one after another as [`World::place_robot`] does
+    /// (the same draws); on failure `NoRoom::placed` says how many of them were placed.
+    pub fn place_robots(
+        &mut self,
+        area: Area,
+        role: Role,
+        count: usize,
+        rng: &mut impl Rng,
+    ) -> Result<(), PlacementError> {
+        for placed in 0..count {
+            match self.place_robot(area, role, rng) {
+                Err(PlacementError::NoRoom {
+                    area,
+                    what,
+                    attempts,
+                    ..
+                }) => {
+                    return Err(PlacementError::NoRoom {
+                        area,
+                        what,
+                        attempts,
+                        placed,
+                    })
+                }
+                r => {
+                    r?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Adds `count` objects at uniformly random free positions, each entirely inside `area`.
     pub fn place_objects(
         &mut self,

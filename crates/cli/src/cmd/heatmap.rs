@@ -10,9 +10,13 @@ pub struct Args {
     /// Study folder.
     #[arg(long)]
     study: PathBuf,
-    /// Team name (G1, D1+C2, …).
+    /// Team in team notation (G1, D1+C2, G1x4, D2x3+C1x5, …), built from the study's
+    /// final genomes.
     #[arg(long)]
     team: String,
+    /// Objects in the source at the start (default: the study's posteval.objects).
+    #[arg(long)]
+    objects: Option<usize>,
     /// Output figure, H.png or H.svg: both are written, next to each other.
     #[arg(long)]
     out: PathBuf,
@@ -27,11 +31,14 @@ pub fn run(a: Args) -> Result<()> {
     super::check_output_file(&a.out.with_extension("png"), "--out", a.force)?;
     super::check_output_file(&a.out.with_extension("svg"), "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
-    let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
+    super::team::check_objects(a.objects)?;
+    let t = replay::find_team(&experiment::study::genomes(&setup, &a.study)?, &a.team)?;
+    let objects = a.objects.unwrap_or(setup.config.posteval.objects);
+    super::team::check_fits(&setup, &t, objects)?;
     let recs = (0..setup.config.posteval.trials)
-        .map(|k| replay::record_team_trial(&setup, &t, k))
+        .map(|k| replay::record_team_trial(&setup, &t, k, Some(objects)))
         .collect::<Result<Vec<_>, _>>()?;
-    let what = format!("team {}, {} post-evaluation trials", a.team, recs.len());
+    let what = format!("team {}, {} post-evaluation trials", t.name, recs.len());
     replay::write_heatmap(&recs, &a.out, &what)?;
     println!(
         "wrote {} and {} ({what})",

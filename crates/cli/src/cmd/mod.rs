@@ -12,6 +12,7 @@ pub mod posteval;
 pub mod replay;
 pub mod reproduce;
 pub mod sweep;
+pub mod team;
 
 use std::path::{Path, PathBuf};
 

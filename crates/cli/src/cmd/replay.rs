@@ -45,9 +45,14 @@ pub struct Args {
     /// own configuration and seed).
     #[arg(long, requires_all = ["team", "trial"], conflicts_with_all = ["genome", "config", "seed", "behaviour", "run", "generation", "individual"])]
     study: Option<PathBuf>,
-    /// Team name in the study (G1, D1+C2, …).
+    /// Team in team notation, built from the study's final genomes: a team it
+    /// post-evaluated (G1, D1+C2, …) or any other (G1x4, D2x3+C1x5; see `atta team`).
     #[arg(long, requires = "study")]
     team: Option<String>,
+    /// Objects in the source at the start (with --study; default: the study's
+    /// posteval.objects), to replay a trial of `atta team --objects M`.
+    #[arg(long, requires = "study")]
+    objects: Option<usize>,
     /// Trial index (0-based).
     #[arg(long, requires = "study")]
     trial: Option<usize>,
@@ -229,9 +234,12 @@ pub fn run(a: Args) -> Result<()> {
             let setup = experiment::study::load(&dir)?;
             let name = a.team.context("--study needs --team")?;
             let trial = a.trial.context("--study needs --trial")?;
-            replay::check_trial(&setup, trial)?;
-            let t = replay::find_team(experiment::study::teams(&setup, &dir)?, &name)?;
-            replay::record_team_trial(&setup, &t, trial)?
+            let comp = experiment::team::Composition::parse(&name).context("--team")?;
+            super::team::check_objects(a.objects)?;
+            let t = replay::find_team(&experiment::study::genomes(&setup, &dir)?, &comp.name())?;
+            let objects = a.objects.unwrap_or(setup.config.posteval.objects);
+            super::team::check_fits(&setup, &t, objects)?;
+            replay::record_team_trial(&setup, &t, trial, Some(objects))?
         }
         _ => bail!("give either --genome or --study (with --team and --trial)"),
     };

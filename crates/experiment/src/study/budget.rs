@@ -398,7 +398,7 @@ fn snapshots(setup: &Setup, runs: &CellRuns) -> Result<(Genomes, Vec<Vec<f64>>),
 
 /// Reads a cell's post-evaluation back from its `selection.csv` and `scores.csv` (Rust
 /// prints floats so that they parse back to the same bits).
-fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
+fn load_cell(setup: &Setup, dir: &Path) -> Result<Cell, StudyError> {
     let read = |name: &str| -> Result<(PathBuf, Vec<Vec<String>>), StudyError> {
         let path = dir.join(name);
         let text = std::fs::read_to_string(&path)
@@ -437,12 +437,16 @@ fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
             }
         }
     }
-    let best_pair = format!("D{}+C{}", bd + 1, bc + 1);
+    let best_pair = crate::post_eval::specialist_name(setup, bd + 1, bc + 1);
     let (path, scores) = read("scores.csv")?;
     let mut rows = Vec::new();
     for r in &scores {
-        if r.len() != 9 {
-            return Err(StudyError::BadResult(path, "expected 9 columns".into()));
+        // team, trial, score, then x, y, θ per robot.
+        if r.len() < 3 || (r.len() - 3) % 3 != 0 {
+            return Err(StudyError::BadResult(
+                path,
+                "expected team, trial, score and three start-pose columns per robot".into(),
+            ));
         }
         let f: Vec<f64> = r[2..]
             .iter()
@@ -454,16 +458,14 @@ fn load_cell(dir: &Path) -> Result<Cell, StudyError> {
                 .parse()
                 .map_err(|_| StudyError::BadResult(path.clone(), "bad trial".into()))?,
             score: f[0],
-            start_nest: Pose {
-                x: f[1],
-                y: f[2],
-                theta: f[3],
-            },
-            start_source: Pose {
-                x: f[4],
-                y: f[5],
-                theta: f[6],
-            },
+            starts: f[1..]
+                .chunks_exact(3)
+                .map(|p| Pose {
+                    x: p[0],
+                    y: p[1],
+                    theta: p[2],
+                })
+                .collect(),
         });
     }
     let mut teams: Vec<TeamSummary> = Vec::new();
@@ -517,7 +519,7 @@ pub fn run(
         let pdir = cell_dir(dir, b).join("posteval");
         let cell = if pdir.join("scores.csv").is_file() {
             progress.skip(posteval::units(setup, plan.runs));
-            load_cell(&pdir)?
+            load_cell(setup, &pdir)?
         } else {
             progress.message(&format!("budget {b}: post-evaluation"));
             let cell =

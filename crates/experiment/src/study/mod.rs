@@ -32,7 +32,7 @@ use crate::figures::FigureError;
 use crate::files::{self, FileError, FolderLock};
 use crate::run::{self, Existing, RunError, RunSpec};
 
-pub use reproduce::{load, runs, teams};
+pub use reproduce::{genomes, load, runs, teams};
 
 /// Errors of a study.
 #[derive(Debug, thiserror::Error)]

@@ -49,20 +49,41 @@ pub struct TeamSummary {
     pub scores: Vec<f64>,
 }
 
-/// Kind of a team name: `generalist` (Gi), `in-order` (Di+Ci) or `combination`.
+/// Kind of a team name ([`crate::team::Composition::kind`]): `generalist` (Gi, Gixn),
+/// `in-order` (Di+Ci, Dixa+Cixb), `combination` (other dropper–collector teams) or
+/// `mixed`; `unknown` for a name that is not team notation.
 pub fn team_kind(name: &str) -> &'static str {
-    if name.starts_with('G') {
-        return "generalist";
-    }
-    let (di, ci) = name
-        .trim_start_matches('D')
-        .split_once("+C")
-        .unwrap_or(("", "-"));
-    if di == ci {
-        "in-order"
-    } else {
-        "combination"
-    }
+    crate::team::Composition::parse(name).map_or("unknown", |c| c.kind())
+}
+
+/// The team of `composition` built from `genomes` (an error names a run they lack).
+pub fn team(
+    genomes: &Genomes,
+    composition: &crate::team::Composition,
+) -> Result<post_eval::Team, crate::team::TeamError> {
+    let of = |r: Role| match r {
+        Role::Generalist => &genomes.generalist,
+        Role::Dropper => &genomes.dropper,
+        Role::Collector => &genomes.collector,
+    };
+    post_eval::Team::new(
+        composition,
+        |r| of(r).len(),
+        |r, run| of(r)[run - 1].clone(),
+    )
+}
+
+/// The study's teams of `genomes` under `setup` (`posteval.team_size`,
+/// `posteval.droppers`; see [`post_eval::study_teams`]).
+pub fn study_teams(setup: &Setup, genomes: &Genomes) -> Vec<post_eval::Team> {
+    let p = &setup.config.posteval;
+    post_eval::study_teams(
+        &genomes.generalist,
+        &genomes.dropper,
+        &genomes.collector,
+        p.team_size,
+        p.droppers.of(p.team_size),
+    )
 }
 
 /// The post-evaluation of one set of genomes.
@@ -81,7 +102,7 @@ pub struct Cell {
 }
 
 /// Work units of post-evaluating K runs per behaviour: selection trials of the K droppers
-/// and K collectors, then every team's trials (two robots each).
+/// and K collectors, then every team's trials (`posteval.team_size` robots each).
 pub fn units(setup: &Setup, k: usize) -> u64 {
     let (sel, _, teams) = phase_sizes(setup, k);
     let sel_w = selection_weight(setup);
@@ -96,11 +117,12 @@ fn phase_sizes(setup: &Setup, k: usize) -> (u64, u64, u64) {
 }
 
 fn selection_weight(setup: &Setup) -> u64 {
-    setup.behaviour(Role::Dropper).params.eval_time.max(1.0) as u64
+    let b = setup.behaviour(Role::Dropper);
+    (b.robots as f64 * b.params.eval_time).max(1.0) as u64
 }
 
 fn team_weight(setup: &Setup) -> u64 {
-    (2.0 * setup.config.posteval.time).max(1.0) as u64
+    (setup.config.posteval.team_size as f64 * setup.config.posteval.time).max(1.0) as u64
 }
 
 /// Post-evaluates `genomes` (K runs each): selection trials, then all team trials, with
@@ -132,8 +154,8 @@ pub fn post_evaluate(
     let c_sel =
         post_eval::selection_means_with(setup, Role::Collector, &genomes.collector, master, &tick);
     let (bd, bc) = (post_eval::argmax(&d_sel), post_eval::argmax(&c_sel));
-    let best_pair = format!("D{}+C{}", bd + 1, bc + 1);
-    let teams = post_eval::study_teams(&genomes.generalist, &genomes.dropper, &genomes.collector);
+    let best_pair = post_eval::specialist_name(setup, bd + 1, bc + 1);
+    let teams = study_teams(setup, genomes);
     progress.phase(
         &format!("{prefix}teams"),
         "trials",
@@ -184,17 +206,30 @@ pub fn selection_csv(cell: &Cell) -> String {
     sel
 }
 
-/// `scores.csv`: one row per (team, trial), with the start poses.
+/// `scores.csv`: one row per (team, trial), with each robot's start pose. Teams of two
+/// (robot 0 in the nest, robot 1 in the source) name the columns `nest_robot_*`,
+/// `source_robot_*`; larger teams `robot<i>_*` in world order (nest robots first).
 pub fn scores_csv(rows: &[TrialScore]) -> String {
-    let mut s = String::from(
-        "team,trial,score,nest_robot_x_m,nest_robot_y_m,nest_robot_theta_rad,source_robot_x_m,source_robot_y_m,source_robot_theta_rad\n",
-    );
+    let robots = rows.iter().map(|r| r.starts.len()).max().unwrap_or(2);
+    let names: Vec<String> = if robots == 2 {
+        vec!["nest_robot".into(), "source_robot".into()]
+    } else {
+        (0..robots).map(|i| format!("robot{i}")).collect()
+    };
+    let mut s = String::from("team,trial,score");
+    for n in &names {
+        s.push_str(&format!(",{n}_x_m,{n}_y_m,{n}_theta_rad"));
+    }
+    s.push('\n');
     for r in rows {
-        let (a, b) = (r.start_nest, r.start_source);
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
-            r.team, r.trial, r.score, a.x, a.y, a.theta, b.x, b.y, b.theta
-        ));
+        s.push_str(&format!("{},{},{}", r.team, r.trial, r.score));
+        for i in 0..robots {
+            match r.starts.get(i) {
+                Some(p) => s.push_str(&format!(",{},{},{}", p.x, p.y, p.theta)),
+                None => s.push_str(",,,"),
+            }
+        }
+        s.push('\n');
     }
     s
 }
@@ -435,6 +470,10 @@ mod tests {
 
     #[test]
     fn team_kinds_follow_the_names() {
+        assert_eq!(team_kind("G3x4"), "generalist");
+        assert_eq!(team_kind("D2x2+C2x2"), "in-order");
+        assert_eq!(team_kind("D2x2+C1x2"), "combination");
+        assert_eq!(team_kind("not a team"), "unknown");
         assert_eq!(team_kind("G3"), "generalist");
         assert_eq!(team_kind("D2+C2"), "in-order");
         assert_eq!(team_kind("D12+C1"), "combination");

@@ -124,12 +124,7 @@ pub fn genomes(setup: &Setup, dir: &Path) -> Result<Genomes, StudyError> {
 
 /// The teams of a study (needs its finished runs).
 pub fn teams(setup: &Setup, dir: &Path) -> Result<Vec<Team>, StudyError> {
-    let g = genomes(setup, dir)?;
-    Ok(crate::post_eval::study_teams(
-        &g.generalist,
-        &g.dropper,
-        &g.collector,
-    ))
+    Ok(super::posteval::study_teams(setup, &genomes(setup, dir)?))
 }
 
 /// Per-behaviour evolution summary.
