@@ -5,7 +5,7 @@ world, start conditions, rewards and seeding are those of ``atta evaluate`` /
 ``atta reproduce``. See docs/python.md for the observation and action tables.
 
 - :class:`ForagingEnv` — a ``gymnasium.Env`` of one behaviour's single-robot setup.
-- :class:`TeamEnv` — a PettingZoo ``ParallelEnv`` of a two-robot post-evaluation team.
+- :class:`TeamEnv` — a PettingZoo ``ParallelEnv`` of a post-evaluation team of any size.
 - :class:`VecEnv` — ``n`` worlds stepped in Rust, NumPy in and out, auto-reset.
 - :func:`evaluate`, :func:`evaluate_population` — atta's evaluator (as ``atta evaluate``).
 - :func:`load_study` — a study folder as pandas DataFrames.
@@ -192,14 +192,18 @@ def _native_team(team) -> dict:
 
 
 class TeamEnv(_ParallelBase):
-    """A two-robot post-evaluation team as a PettingZoo ``ParallelEnv``.
+    """A post-evaluation team of any size as a PettingZoo ``ParallelEnv``.
 
-    ``team`` is ``"G"`` (two generalists), ``"D+C"`` (a collector and a dropper), a
-    post-evaluation name such as ``"G2"`` or ``"D1+C3"`` (run numbers do not matter: the
-    controllers are yours), or two role names in robot order, e.g.
-    ``["collector", "dropper"]``. Robot 0 starts in the nest, robot 1 in the source with
-    ``posteval.objects`` objects, as in post-evaluation (episode ``k`` of seed ``s``
-    starts as post-evaluation trial ``k`` of a study with seed ``s``).
+    ``team`` is in atta's team notation: ``"G"`` (two generalists), ``"Gx4"`` (four),
+    ``"D+C"`` (a dropper and a collector), ``"Dx3+Cx5"`` (three droppers, five
+    collectors); post-evaluation names such as ``"G2x4"`` or ``"D1+C3"`` are accepted
+    (run numbers do not matter: the controllers are yours). Or a list of role names, one
+    per robot, e.g. ``["collector", "dropper"]``. Robots start as in post-evaluation:
+    generalists alternately in the nest and the source, collectors in the nest, droppers
+    in the source, with ``posteval.objects`` objects in the source; robots that start in
+    the nest come first (episode ``k`` of seed ``s`` starts as post-evaluation trial
+    ``k`` of a study with seed ``s``). A team that does not fit its start areas is
+    refused with a ``ValueError`` naming the area.
 
     Agents are named ``"<role>_<robot>"`` (``"collector_0"``, ``"dropper_1"``). Each gets
     its own 21 inputs and action ``(y1, y2)``; all share the team reward: objects gained

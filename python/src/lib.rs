@@ -9,6 +9,7 @@ use std::path::PathBuf;
 
 use evo::Genome;
 use experiment::env::{BatchOutput, Episode, EpisodeBatch};
+use experiment::team::{Composition, Term};
 use experiment::{post_eval, study, Setup};
 use numpy::{
     PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
@@ -35,37 +36,54 @@ fn role(name: &str) -> PyResult<Role> {
         })
 }
 
-/// A team kind: a post-evaluation name (`G`, `G1`, `D+C`, `D2+C1`; run numbers do not
-/// matter without genomes) or two role names in robot order (robot 0 starts in the nest).
-fn team_roles(name: Option<&str>, roles: Option<Vec<String>>) -> PyResult<(Role, Role)> {
-    if let Some(list) = roles {
-        return match list.as_slice() {
-            [a, b] => Ok((role(a)?, role(b)?)),
-            _ => Err(PyValueError::new_err(format!(
-                "a team is two roles (robot 0 starts in the nest, robot 1 in the source); got {} roles",
-                list.len()
-            ))),
-        };
-    }
-    let name = name.unwrap_or("G");
-    let kind: String = name.chars().filter(|c| !c.is_ascii_digit()).collect();
-    match kind.as_str() {
-        "G" => Ok((Role::Generalist, Role::Generalist)),
-        "D+C" | "C+D" => Ok((Role::Collector, Role::Dropper)),
-        _ => Err(PyValueError::new_err(format!(
-            "unknown team {name:?}: expected \"G\", \"D+C\" (run numbers such as \"D1+C2\" are accepted) or a list of two roles"
-        ))),
-    }
+/// A team kind in team notation (`G`, `Gx4`, `D+C`, `Dx3+Cx5`; post-evaluation names such
+/// as `G1x4` or `D2+C1` are accepted, their run numbers do not matter without genomes) or
+/// a list of role names (one per robot), checked to fit its start areas.
+fn team_roles(
+    setup: &Setup,
+    name: Option<&str>,
+    roles: Option<Vec<String>>,
+) -> PyResult<Composition> {
+    let comp = match roles {
+        Some(list) => {
+            if list.is_empty() {
+                return Err(PyValueError::new_err(
+                    "a team needs at least one role (robot order: nest robots first)",
+                ));
+            }
+            let terms = list
+                .iter()
+                .map(|r| {
+                    Ok(Term {
+                        role: role(r)?,
+                        run: None,
+                        count: 1,
+                    })
+                })
+                .collect::<PyResult<Vec<Term>>>()?;
+            Composition::from_terms(terms)
+        }
+        None => Composition::parse(name.unwrap_or("G")).map_err(|e| {
+            PyValueError::new_err(format!(
+                "unknown team: {e} (team notation: \"G\", \"Gx4\", \"D+C\", \"Dx3+Cx5\", or a list of role names)"
+            ))
+        })?,
+    };
+    let starts = post_eval::member_starts(&comp.members());
+    let p = &setup.config.posteval;
+    post_eval::check_capacity(&setup.world, p.objects, &starts, p.trials)
+        .map_err(|e| PyValueError::new_err(format!("team {}: {e}", comp.name())))?;
+    Ok(comp)
 }
 
 fn episode(
     setup: &Setup,
     behaviour: Option<&str>,
-    team: Option<(Role, Role)>,
+    team: Option<Composition>,
 ) -> PyResult<Episode> {
     match (behaviour, team) {
         (Some(b), None) => Ok(Episode::behaviour(setup, role(b)?)),
-        (None, Some(t)) => Ok(Episode::team(setup, t)),
+        (None, Some(t)) => Ok(Episode::team(setup, &t)),
         _ => Err(PyValueError::new_err("give either a behaviour or a team")),
     }
 }
@@ -110,7 +128,7 @@ impl Env {
     ) -> PyResult<Env> {
         let s = setup(config)?;
         let t = if team.is_some() || roles.is_some() {
-            Some(team_roles(team, roles)?)
+            Some(team_roles(&s, team, roles)?)
         } else {
             None
         };
@@ -263,7 +281,7 @@ impl Batch {
         }
         let s = setup(config)?;
         let t = if team.is_some() || roles.is_some() {
-            Some(team_roles(team, roles)?)
+            Some(team_roles(&s, team, roles)?)
         } else {
             None
         };

@@ -33,6 +33,29 @@ def test_pettingzoo_parallel_api_test_passes(team, short_config):
     assert len(env.possible_agents) == 2
 
 
+@pytest.mark.parametrize(
+    "team, agents",
+    [
+        ("Gx4", ["generalist_0", "generalist_1", "generalist_2", "generalist_3"]),
+        ("Dx3+Cx5", [f"collector_{i}" for i in range(5)] + [f"dropper_{i}" for i in range(5, 8)]),
+        (["dropper", "collector", "collector"], ["collector_0", "collector_1", "dropper_2"]),
+    ],
+)
+def test_teams_of_any_size_take_the_team_notation(team, agents, short_config):
+    env = atta.TeamEnv(team, config=short_config)
+    assert env.possible_agents == agents
+    obs, _ = env.reset(seed=4)
+    # Nest robots first: collectors (and every other generalist) start in the nest.
+    poses = env._env.poses
+    nest = [a for a in agents if a.startswith("collector")] or agents[: (len(agents) + 1) // 2]
+    assert all(poses[agents.index(a)][0] < 1.5 for a in nest)
+    parallel_api_test(env, num_cycles=30)
+    vec = atta.VecEnv(2, team=team, config=short_config, threads=1)
+    o, _ = vec.reset(seed=4)
+    assert o.shape == (2, len(agents), 21)
+    np.testing.assert_array_equal(o[0], np.stack([obs[a] for a in agents]))
+
+
 def test_team_agents_are_named_by_role_and_share_the_reward(short_config):
     env = atta.TeamEnv("D+C", config=short_config)
     assert env.possible_agents == ["collector_0", "dropper_1"]
@@ -163,10 +186,16 @@ def test_rgb_frames_show_the_world_moving():
 def test_bad_input_is_refused_with_a_clear_error(tmp_path):
     with pytest.raises(ValueError, match="unknown behaviour \"forager\""):
         atta.ForagingEnv("forager")
-    with pytest.raises(ValueError, match="unknown team"):
+    with pytest.raises(ValueError, match="unknown team.*unknown role `X`"):
         atta.TeamEnv("X+Y")
-    with pytest.raises(ValueError, match="two roles"):
-        atta.TeamEnv(["dropper", "collector", "generalist"])
+    with pytest.raises(ValueError, match="zero robots"):
+        atta.TeamEnv("Dx0+C")
+    with pytest.raises(ValueError, match="at least one role"):
+        atta.TeamEnv([])
+    with pytest.raises(ValueError, match="unknown behaviour \"forager\""):
+        atta.TeamEnv(["dropper", "forager"])
+    with pytest.raises(ValueError, match=r"cannot start in the nest \(x 0–1.5 m"):
+        atta.TeamEnv("Gx200")
     bad = tmp_path / "bad.toml"
     bad.write_text("[robot]\nradiuss = 0.2\n")
     with pytest.raises(ValueError, match=r"bad\.toml.*radiuss"):

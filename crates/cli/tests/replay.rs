@@ -575,7 +575,7 @@ fn bad_replay_input_is_refused_and_nothing_is_written() {
             "--out",
             s(&page),
         ],
-        "team `G7` is not in this study",
+        "the study has no generalist run 7 (it has runs 1 to 2)",
     );
     check(
         &[
@@ -611,11 +611,11 @@ fn bad_replay_input_is_refused_and_nothing_is_written() {
             "--study",
             s(&st),
             "--team",
-            "C1",
+            "E1",
             "--out",
             s(&d.path().join("never.png")),
         ],
-        "is not in this study",
+        "unknown role `E`",
     );
     // A genome without an atta header needs --behaviour.
     let g = config_file(d.path(), "ok.genome", &"0.1\n".repeat(194));

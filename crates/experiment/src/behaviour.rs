@@ -188,3 +188,34 @@ impl FitnessFn for BehaviourFitness {
             .unwrap_or(0.0)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Setup;
+
+    #[test]
+    fn a_behaviour_with_a_team_size_places_that_many_clones_in_its_start_areas() {
+        let setup = Setup::spec_default();
+        let cfg = &setup.world;
+        for role in Role::ALL {
+            let b = setup.behaviour(role).with_robots(5);
+            for seed in 0..4 {
+                let w = b.build_world(cfg, seed, 0).unwrap();
+                assert_eq!(w.robots().len(), 5);
+                assert_eq!(w.objects().len(), b.params.objects);
+                for r in w.robots() {
+                    assert_eq!(r.role, role);
+                    let area = cfg.arena().area_of(r.x);
+                    assert!(b.params.robot_start.contains(&area), "{role}: {area}");
+                }
+            }
+        }
+        // The generalist's robots draw their areas one by one: both areas occur.
+        let b = setup.behaviour(Role::Generalist).with_robots(8);
+        let w = b.build_world(cfg, 1, 0).unwrap();
+        let nest = w.robots().iter().filter(|r| r.x < 1.5).count();
+        assert!(nest > 0 && nest < 8, "{nest}");
+        assert_eq!(setup.behaviour(Role::Dropper).robots, 1);
+    }
+}

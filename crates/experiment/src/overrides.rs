@@ -46,7 +46,9 @@ pub enum OverrideError {
 
 /// Every `section.key` of the configuration, in the order `atta config` prints them.
 pub fn known_keys() -> Vec<String> {
-    let table = toml::Table::try_from(Config::default()).expect("config serialises");
+    // The printed defaults: they also list the keys a resolved configuration writes only
+    // when they differ from their defaults.
+    let table: toml::Table = toml::from_str(crate::DEFAULT_TOML).expect("defaults parse");
     let mut keys = Vec::new();
     for (section, body) in &table {
         if let Some(t) = body.as_table() {
