@@ -31,7 +31,10 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
     let cfg = config_with(d.path(), "four.toml", "team_size = 4");
     let out = d.path().join("study");
     let stdout = reproduce_tiny(&cfg, &out, "3", &[]);
-    assert!(stdout.contains("G1x4") && stdout.contains("D2x2+C2x2"), "{stdout}");
+    assert!(
+        stdout.contains("G1x4") && stdout.contains("D2x2+C2x2"),
+        "{stdout}"
+    );
     let written = std::fs::read_to_string(out.join("config.toml")).unwrap();
     assert!(written.contains("team_size = 4"), "{written}");
     let (header, rows) = csv_rows(&out.join("posteval/scores.csv"));
@@ -44,14 +47,24 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
     let teams: std::collections::BTreeSet<&str> = rows.iter().map(|r| r[0].as_str()).collect();
     assert_eq!(
         teams.into_iter().collect::<Vec<_>>(),
-        ["D1x2+C1x2", "D1x2+C2x2", "D2x2+C1x2", "D2x2+C2x2", "G1x4", "G2x4"]
+        [
+            "D1x2+C1x2",
+            "D1x2+C2x2",
+            "D2x2+C1x2",
+            "D2x2+C2x2",
+            "G1x4",
+            "G2x4"
+        ]
     );
     for r in &rows {
         assert_eq!(r.len(), 3 + 4 * 3);
         let x = |i: usize| r[3 + 3 * i].parse::<f64>().unwrap();
         // Two robots start in the nest, two in the source (generalists alternate;
         // collectors in the nest, droppers in the source; nest robots first).
-        assert!(x(0) < 1.5 && x(1) < 1.5 && x(2) >= 6.5 && x(3) >= 6.5, "{r:?}");
+        assert!(
+            x(0) < 1.5 && x(1) < 1.5 && x(2) >= 6.5 && x(3) >= 6.5,
+            "{r:?}"
+        );
     }
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -63,7 +76,14 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
         .collect();
     assert_eq!(
         kinds,
-        ["generalist", "generalist", "in-order", "combination", "combination", "in-order"]
+        [
+            "generalist",
+            "generalist",
+            "in-order",
+            "combination",
+            "combination",
+            "in-order"
+        ]
     );
     assert!(summary["best_pair"].as_str().unwrap().contains("x2+C"));
 
@@ -92,15 +112,30 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
     assert!(stdout.contains("4 robots"), "{stdout}");
     // --out is never overwritten without --force.
     let again = fails(&[
-        "team", "--study", s(&out), "--team", "G1x4", "--out", s(&csv),
+        "team",
+        "--study",
+        s(&out),
+        "--team",
+        "G1x4",
+        "--out",
+        s(&csv),
     ]);
     assert!(again.contains("exists"), "{again}");
 
     // Any other team: 6 clones, more trials, more objects; replayed exactly.
     let big = d.path().join("big.csv");
     let stdout = ok(&[
-        "team", "--study", s(&out), "--team", "G2x6", "--trials", "4", "--objects", "9",
-        "--out", s(&big),
+        "team",
+        "--study",
+        s(&out),
+        "--team",
+        "G2x6",
+        "--trials",
+        "4",
+        "--objects",
+        "9",
+        "--out",
+        s(&big),
     ]);
     assert!(stdout.contains("6 robots, 9 objects, 4 trials"), "{stdout}");
     let (h, big_rows) = csv_rows(&big);
@@ -108,8 +143,17 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
     assert_eq!(big_rows.len(), 4);
     let page = d.path().join("g2x6.html");
     let replayed = ok(&[
-        "replay", "--study", s(&out), "--team", "G2x6", "--trial", "3", "--objects", "9",
-        "--out", s(&page),
+        "replay",
+        "--study",
+        s(&out),
+        "--team",
+        "G2x6",
+        "--trial",
+        "3",
+        "--objects",
+        "9",
+        "--out",
+        s(&page),
     ]);
     let score: f64 = replayed
         .split("): score ")
@@ -125,7 +169,13 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
     // The heatmap takes the same notation.
     let heat = d.path().join("heat.png");
     let h = ok(&[
-        "heatmap", "--study", s(&out), "--team", "D1x3+C2", "--out", s(&heat),
+        "heatmap",
+        "--study",
+        s(&out),
+        "--team",
+        "D1x3+C2",
+        "--out",
+        s(&heat),
     ]);
     assert!(h.contains("team D1x3+C2, 3 post-evaluation trials"), "{h}");
 }
@@ -139,8 +189,17 @@ fn a_large_team_scores_the_same_on_one_and_two_threads() {
     let run = |threads: &str, name: &str| {
         let csv = d.path().join(name);
         ok(&[
-            "team", "--study", s(&out), "--team", "D1x12+C2x12", "--trials", "4", "--threads",
-            threads, "--out", s(&csv),
+            "team",
+            "--study",
+            s(&out),
+            "--team",
+            "D1x12+C2x12",
+            "--trials",
+            "4",
+            "--threads",
+            threads,
+            "--out",
+            s(&csv),
         ]);
         std::fs::read(csv).unwrap()
     };
@@ -158,7 +217,10 @@ fn bad_teams_are_refused_naming_the_problem_and_nothing_is_written() {
     let csv = d.path().join("never.csv");
     for (team, want) in [
         ("D1x0+C1", "term `D1x0`: zero robots"),
-        ("D3+C1", "the study has no dropper run 3 (it has runs 1 to 2)"),
+        (
+            "D3+C1",
+            "the study has no dropper run 3 (it has runs 1 to 2)",
+        ),
         ("Q1+C1", "unknown role `Q`"),
         ("D1+", "empty term"),
         ("D1xtwo", "robot count `two` is not a whole number"),
@@ -167,20 +229,36 @@ fn bad_teams_are_refused_naming_the_problem_and_nothing_is_written() {
             "G1x200",
             "100 robots cannot start in the nest (x 0–1.5 m, 4 m wide: 6.00 m²)",
         ),
-        ("D1x30+C1", "30 robots and 7 objects cannot start in the source"),
+        (
+            "D1x30+C1",
+            "30 robots and 7 objects cannot start in the source",
+        ),
     ] {
-        let err = fails(&[
-            "team", "--study", s(&out), "--team", team, "--out", s(&csv),
-        ]);
+        let err = fails(&["team", "--study", s(&out), "--team", team, "--out", s(&csv)]);
         assert!(err.contains(want), "{team}: {err}");
         assert!(!csv.exists());
     }
     let err = fails(&[
-        "replay", "--study", s(&out), "--team", "G1x200", "--trial", "0", "--out",
+        "replay",
+        "--study",
+        s(&out),
+        "--team",
+        "G1x200",
+        "--trial",
+        "0",
+        "--out",
         s(&d.path().join("p.html")),
     ]);
     assert!(err.contains("cannot start in the nest"), "{err}");
-    let err = fails(&["team", "--study", s(&out), "--team", "G1", "--objects", "5000"]);
+    let err = fails(&[
+        "team",
+        "--study",
+        s(&out),
+        "--team",
+        "G1",
+        "--objects",
+        "5000",
+    ]);
     assert!(err.contains("--objects 5000"), "{err}");
 }
 
@@ -212,7 +290,12 @@ fn team_sizes_that_do_not_fit_are_refused_at_the_configuration_check() {
     // The same check for a --set value of a sweep.
     let cfg = config_with(d.path(), "tiny.toml", "");
     let err = fails(&[
-        "sweep", "--config", s(&cfg), "--set", "posteval.team_size=4,64", "--out",
+        "sweep",
+        "--config",
+        s(&cfg),
+        "--set",
+        "posteval.team_size=4,64",
+        "--out",
         s(&d.path().join("sw")),
     ]);
     assert!(err.contains("team G1x64 does not fit"), "{err}");
@@ -244,7 +327,10 @@ fn a_tiny_study_evolved_in_pairs_replays_its_genomes_with_two_robots() {
             .unwrap()
             .trim()
             .to_string();
-        assert!(stdout.contains(&format!("score {fitness};")), "{stdout} vs {fitness}");
+        assert!(
+            stdout.contains(&format!("score {fitness};")),
+            "{stdout} vs {fitness}"
+        );
         // Two robots per frame.
         let traj = std::fs::read_to_string(page.with_extension("csv")).unwrap();
         let robots: std::collections::BTreeSet<&str> = traj

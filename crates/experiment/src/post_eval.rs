@@ -215,7 +215,9 @@ pub fn check_capacity(
             continue;
         };
         return Err(match e {
-            PlacementError::NoRoom { area, what, .. } if what == "robot" => error(
+            PlacementError::NoRoom {
+                area, what: "robot", ..
+            } => error(
                 area,
                 format!(
                     "random placement found no free spot for robot {} of {} there in {} tries (trial {t})",

@@ -344,13 +344,15 @@ impl Composition {
                         runs: have,
                     })
                 }
-                None => return Err(TeamError::Malformed {
-                    text: self.name(),
-                    what: format!(
+                None => {
+                    return Err(TeamError::Malformed {
+                        text: self.name(),
+                        what: format!(
                         "a team of a study's genomes needs run numbers (e.g. {}1), not a team kind",
                         role_letter(t.role)
                     ),
-                }),
+                    })
+                }
             }
         }
         Ok(())

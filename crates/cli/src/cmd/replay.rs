@@ -53,6 +53,9 @@ pub struct Args {
     /// posteval.objects), to replay a trial of `atta team --objects M`.
     #[arg(long, requires = "study")]
     objects: Option<usize>,
+    /// With --study: evaluate in a changed world, as `atta team --set KEY=VALUE`.
+    #[arg(long, requires = "study", value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Trial index (0-based).
     #[arg(long, requires = "study")]
     trial: Option<usize>,
@@ -231,12 +234,13 @@ pub fn run(a: Args) -> Result<()> {
             rec
         }
         (None, Some(dir)) => {
-            let setup = experiment::study::load(&dir)?;
+            let study = experiment::study::load(&dir)?;
+            let setup = super::team::evaluation_setup(&study, &a.set)?;
             let name = a.team.context("--study needs --team")?;
             let trial = a.trial.context("--study needs --trial")?;
             let comp = experiment::team::Composition::parse(&name).context("--team")?;
             super::team::check_objects(a.objects)?;
-            let t = replay::find_team(&experiment::study::genomes(&setup, &dir)?, &comp.name())?;
+            let t = replay::find_team(&experiment::study::genomes(&study, &dir)?, &comp.name())?;
             let objects = a.objects.unwrap_or(setup.config.posteval.objects);
             super::team::check_fits(&setup, &t, objects)?;
             replay::record_team_trial(&setup, &t, trial, Some(objects))?

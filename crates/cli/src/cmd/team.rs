@@ -35,9 +35,36 @@ pub struct Args {
     /// Overwrite an existing --out file.
     #[arg(long)]
     force: bool,
+    /// Evaluate in a changed world: `--set KEY=VALUE` for a `world.`, `robot.`,
+    /// `sensors.` or `posteval.` key (repeatable; one value each), e.g.
+    /// `--set world.width=16` for a wider arena. The genomes stay the study's.
+    #[arg(long, value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
+}
+
+/// The study's setup with `--set KEY=VALUE` overrides of evaluation keys applied.
+pub fn evaluation_setup(study: &Setup, sets: &[String]) -> Result<Setup> {
+    if sets.is_empty() {
+        return Ok(study.clone());
+    }
+    let grid = experiment::overrides::Grid::parse(sets)?;
+    for axis in &grid.axes {
+        let section = axis.key.split('.').next().unwrap_or("");
+        if !["world", "robot", "sensors", "posteval"].contains(&section) {
+            bail!(
+                "--set {}: only world., robot., sensors. and posteval. keys change how a team is evaluated",
+                axis.key
+            );
+        }
+        if axis.values.len() != 1 {
+            bail!("--set {}: give one value", axis.key);
+        }
+    }
+    let cell = grid.cells().remove(0);
+    Ok(grid.setup(&study.config, &cell)?)
 }
 
 /// Checks an `--objects` value against the limits.
@@ -73,8 +100,9 @@ pub fn run(a: Args) -> Result<()> {
         super::check_output_file(out, "--out", a.force)?;
     }
     let comp = Composition::parse(&a.team).context("--team")?;
-    let setup = experiment::study::load(&a.study)?;
-    let genomes = experiment::study::genomes(&setup, &a.study)?;
+    let study = experiment::study::load(&a.study)?;
+    let genomes = experiment::study::genomes(&study, &a.study)?;
+    let setup = evaluation_setup(&study, &a.set)?;
     let team = experiment::study::posteval::team(&genomes, &comp).context("--team")?;
     let objects = a.objects.unwrap_or(setup.config.posteval.objects);
     let trials = a.trials.unwrap_or(setup.config.posteval.trials);
