@@ -76,11 +76,7 @@ fn team_roles(
     Ok(comp)
 }
 
-fn episode(
-    setup: &Setup,
-    behaviour: Option<&str>,
-    team: Option<Composition>,
-) -> PyResult<Episode> {
+fn episode(setup: &Setup, behaviour: Option<&str>, team: Option<Composition>) -> PyResult<Episode> {
     match (behaviour, team) {
         (Some(b), None) => Ok(Episode::behaviour(setup, role(b)?)),
         (None, Some(t)) => Ok(Episode::team(setup, &t)),
