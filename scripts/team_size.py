@@ -36,6 +36,52 @@ def run_team(atta, study, team, out_csv, threads, sets, objects):
     return sum(scores) / len(scores)
 
 
+def mann_whitney(a, b):
+    """Two-sided Mann-Whitney U of a against b (normal approximation with tie and
+    continuity correction, as atta's summaries) and Vargha-Delaney A12 of a over b."""
+    n1, n2 = len(a), len(b)
+    pooled = sorted((v, i) for i, v in enumerate(a + b))
+    ranks = [0.0] * (n1 + n2)
+    i, ties = 0, 0.0
+    while i < len(pooled):
+        j = i
+        while j + 1 < len(pooled) and pooled[j + 1][0] == pooled[i][0]:
+            j += 1
+        for k in range(i, j + 1):
+            ranks[pooled[k][1]] = (i + j) / 2 + 1
+        t = j - i + 1
+        ties += t ** 3 - t
+        i = j + 1
+    u = sum(ranks[:n1]) - n1 * (n1 + 1) / 2
+    n = n1 + n2
+    var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
+    z = 0.0 if var == 0 else max(0.0, abs(u - n1 * n2 / 2) - 0.5) / math.sqrt(var)
+    p = math.erfc(abs(z) / math.sqrt(2))
+    return u, p, u / (n1 * n2)
+
+
+def write_table(rows, out, arenas, sizes):
+    lines = ["| arena | N | objects | G teams: mean of team means (min–max) | G per robot | "
+             "D+C teams: mean (min–max) | D+C per robot | A12 (G over D+C) | Mann–Whitney p |",
+             "|---|---|---|---|---|---|---|---|---|"]
+    for arena in arenas:
+        for n in sizes:
+            sel = lambda k: [r["mean"] for r in rows
+                             if r["arena"] == arena and r["size"] == n and r["kind"] == k]
+            g, dc = sel("generalist"), sel("in-order")
+            if not g:
+                continue
+            objs = next(r["objects"] for r in rows if r["arena"] == arena and r["size"] == n)
+            m = lambda v: sum(v) / len(v)
+            _, p, a12 = mann_whitney(g, dc)
+            lines.append(f"| {arena} | {n} | {objs} | {m(g):.2f} ({min(g):.1f}–{max(g):.1f}) | "
+                         f"{m(g) / n:.3f} | {m(dc):.2f} ({min(dc):.1f}–{max(dc):.1f}) | "
+                         f"{m(dc) / n:.3f} | {a12:.2f} | {p:.3f} |")
+    with open(os.path.join(out, "team_size.md"), "w") as f:
+        f.write("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+
 def svg(rows, path):
     """A small line chart: mean over runs of the score per robot, per kind and arena."""
     W, H, L, R, T, B = 640, 400, 70, 170, 30, 50
@@ -94,7 +140,17 @@ def main():
     p.add_argument("--arenas", default="fixed,density")
     p.add_argument("--atta", default="target/release/atta")
     p.add_argument("--threads", type=int, default=0)
+    p.add_argument("--table-only", action="store_true",
+                   help="redo the table and figure from OUT/team_size.csv")
     a = p.parse_args()
+    if a.table_only:
+        with open(os.path.join(a.out, "team_size.csv")) as f:
+            rows = [dict(r, size=int(r["size"]), run=int(r["run"]), objects=int(r["objects"]),
+                         mean=float(r["mean"]), per_robot=float(r["per_robot"]))
+                    for r in csv.DictReader(f)]
+        write_table(rows, a.out, a.arenas.split(","), [int(x) for x in a.sizes.split(",")])
+        svg(rows, os.path.join(a.out, "team_size.svg"))
+        return
     with open(os.path.join(a.study, "config.toml"), "rb") as f:
         cfg = tomllib.load(f)
     runs = cfg["study"]["runs"]
@@ -128,23 +184,7 @@ def main():
         w = csv.DictWriter(f, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    lines = ["| arena | N | objects | G: team mean (min–max over runs) | G per robot | "
-             "D+C: team mean (min–max) | D+C per robot | runs with G > D+C |",
-             "|---|---|---|---|---|---|---|---|"]
-    for arena in a.arenas.split(","):
-        for n in [int(x) for x in a.sizes.split(",")]:
-            sel = lambda k: [r["mean"] for r in rows
-                             if r["arena"] == arena and r["size"] == n and r["kind"] == k]
-            g, dc = sel("generalist"), sel("in-order")
-            objs = next(r["objects"] for r in rows if r["arena"] == arena and r["size"] == n)
-            m = lambda v: sum(v) / len(v)
-            wins = sum(x > y for x, y in zip(g, dc))
-            lines.append(f"| {arena} | {n} | {objs} | {m(g):.2f} ({min(g):.1f}–{max(g):.1f}) | "
-                         f"{m(g) / n:.3f} | {m(dc):.2f} ({min(dc):.1f}–{max(dc):.1f}) | "
-                         f"{m(dc) / n:.3f} | {wins}/{len(g)} |")
-    with open(os.path.join(a.out, "team_size.md"), "w") as f:
-        f.write("\n".join(lines) + "\n")
-    print("\n".join(lines))
+    write_table(rows, a.out, a.arenas.split(","), [int(x) for x in a.sizes.split(",")])
     svg(rows, os.path.join(a.out, "team_size.svg"))
 
 
