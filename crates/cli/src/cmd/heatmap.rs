@@ -35,11 +35,8 @@ pub fn run(a: Args) -> Result<()> {
     let t = replay::find_team(&experiment::study::genomes(&setup, &a.study)?, &a.team)?;
     let objects = a.objects.unwrap_or(setup.config.posteval.objects);
     super::team::check_fits(&setup, &t, objects)?;
-    let recs = (0..setup.config.posteval.trials)
-        .map(|k| replay::record_team_trial(&setup, &t, k, Some(objects)))
-        .collect::<Result<Vec<_>, _>>()?;
-    let what = format!("team {}, {} post-evaluation trials", t.name, recs.len());
-    replay::write_heatmap(&recs, &a.out, &what)?;
+    let trials = replay::write_team_heatmap(&setup, &t, Some(objects), &a.out)?;
+    let what = format!("team {}, {trials} post-evaluation trials", t.name);
     println!(
         "wrote {} and {} ({what})",
         a.out.with_extension("png").display(),
