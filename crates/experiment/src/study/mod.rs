@@ -17,6 +17,7 @@
 //! Reporting (summary tables, markdown, figures) is a layer above, in [`crate::report`];
 //! nothing here depends on it.
 
+pub mod array;
 pub mod budget;
 pub mod posteval;
 pub mod reproduce;
@@ -119,8 +120,17 @@ pub trait Evaluators {
         setup: &Setup,
         spec: &RunSpec,
     ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError>;
-    /// Evolution is over (post-evaluation runs on this process alone): release remote
-    /// workers, if any.
+    /// The evaluator of post-evaluation trials ([`posteval::TrialFitness`] of `setup`
+    /// under master seed `master`) when they should not run on this process's threads
+    /// alone (e.g. over every MPI rank); `None`: the local post-evaluation.
+    fn trials<'s>(
+        &'s mut self,
+        _setup: &Setup,
+        _master: u64,
+    ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
+        Ok(None)
+    }
+    /// The study's evaluations are over: release remote workers, if any.
     fn finish(&mut self) {}
 }
 
@@ -203,6 +213,26 @@ pub fn prepare(
     manifest_name: &str,
     manifest: &impl Serialize,
 ) -> Result<FolderLock, StudyError> {
+    prepare_with(
+        setup,
+        dir,
+        resume,
+        manifest_name,
+        manifest,
+        files::remove_temp_files,
+    )
+}
+
+/// [`prepare`] with `clean` removing leftover temporary files on resume (a job array's
+/// folder is shared: there only the files the caller owns, see [`array`]).
+fn prepare_with(
+    setup: &Setup,
+    dir: &Path,
+    resume: bool,
+    manifest_name: &str,
+    manifest: &impl Serialize,
+    clean: impl Fn(&Path) -> Result<(), FileError>,
+) -> Result<FolderLock, StudyError> {
     let text = setup.config.to_toml();
     let manifest = files::pretty_json(manifest);
     let lock = FolderLock::acquire(dir)?;
@@ -226,7 +256,7 @@ pub fn prepare(
         if found != manifest {
             return Err(StudyError::Mismatch(dir.into(), "manifest"));
         }
-        files::remove_temp_files(dir)?;
+        clean(dir)?;
     } else if !names.is_empty() {
         if !only_startup_leftovers(&names) {
             return Err(if resume {
