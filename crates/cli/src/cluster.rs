@@ -491,7 +491,7 @@ mod imp {
                         .collect(),
                 )
             };
-            let teams = study_teams(&[g(0.3)], &[g(0.5)], &[g(0.7)]);
+            let teams = study_teams(&[g(0.3)], &[g(0.5)], &[g(0.7)], 2, 1);
             for (cell, setup) in [(0u64, &a), (1, &b)] {
                 for seed in [3, 4] {
                     let id = FitnessId {
