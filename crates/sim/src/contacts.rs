@@ -154,13 +154,20 @@ impl World {
     }
 
     /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
+    ///
+    /// The shape's circles (`parts`) written out: the body's shift is the first candidate
+    /// (the larger of it and 0 in magnitude is itself), then the held object's, on the
+    /// same numbers as `parts` gives.
+    #[inline]
     fn robot_walls<const GRID: bool>(&mut self, i: usize) -> bool {
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
-        let (parts, n) = self.parts(i);
-        let (rx, ry) = (self.robots[i].x, self.robots[i].y);
-        let (mut sx, mut sy) = (0.0f64, 0.0f64);
-        for p in &parts[..n] {
-            let (px, py) = wall_shift(rx + p.dx, ry + p.dy, p.r, lx, ly);
+        let r = &self.robots[i];
+        let (rx, ry) = (r.x, r.y);
+        let (mut sx, mut sy) = wall_shift(rx, ry, self.cfg.robot.radius, lx, ly);
+        if let Some(k) = r.held {
+            let o = &self.objects[k];
+            let (dx, dy) = (o.x - rx, o.y - ry);
+            let (px, py) = wall_shift(rx + dx, ry + dy, self.cfg.arena.object_radius, lx, ly);
             if px.abs() > sx.abs() {
                 sx = px;
             }
@@ -434,6 +441,9 @@ impl World {
                 any = true;
             }
         }
+        if any {
+            self.clearance.unfolded = true;
+        }
         any
     }
 
@@ -479,6 +489,11 @@ impl World {
         for i in 0..n {
             any |= self.robot_walls::<GRID>(i);
         }
+        if self.robots_clear() {
+            // Provably no robot overlaps a robot or a free object: the rest of the pass
+            // would find nothing (see `clearance`).
+            return any;
+        }
         let mut pushed = false;
         for i in 0..n {
             for j in i + 1..n {
@@ -489,6 +504,8 @@ impl World {
             pushed |= self.robot_objects::<GRID>(i, push_objects);
         }
         if pushed {
+            // Objects may have been pushed.
+            self.clearance.unfolded = true;
             for i in 0..n {
                 self.robot_walls::<GRID>(i);
             }
@@ -506,6 +523,7 @@ impl World {
         } else {
             self.grid_stale = true;
             self.resolve_phases::<false>();
+            self.fold_object_moves();
         }
         if self.dirty.contains(&true) {
             self.dirty.fill(false);

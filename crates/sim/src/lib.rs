@@ -24,6 +24,7 @@
 //! ```
 
 pub mod arena;
+mod clearance;
 mod contacts;
 mod grid;
 mod noise;

@@ -9,6 +9,7 @@ use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
+use crate::clearance::Clearance;
 use crate::grid::{BroadPhase, Grid, Wake, GRID_MIN_BODIES};
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
@@ -161,6 +162,8 @@ pub struct World {
     pub(crate) wake: Wake,
     /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
     pub(crate) ir_near: Vec<(f64, f64, f64)>,
+    /// All pairs: the certificate that lets contact passes that find nothing be skipped.
+    pub(crate) clearance: Clearance,
 }
 
 /// Slack added to every grid query, m: far larger than the rounding of the coordinates,
@@ -227,6 +230,7 @@ impl World {
             grid_on: false,
             wake: Wake::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
+            clearance: Clearance::default(),
         }
     }
 
@@ -252,6 +256,7 @@ impl World {
     /// Decides `grid_on` from the broad phase and the number of bodies (after either
     /// changed).
     pub(crate) fn choose_broad_phase(&mut self) {
+        self.clearance.valid = false;
         self.grid_on = match self.broad_phase {
             BroadPhase::Auto => self.robots.len() + self.objects.len() >= GRID_MIN_BODIES,
             BroadPhase::AllPairs => false,
@@ -461,6 +466,9 @@ impl World {
             *dirty = true;
             any = true;
         }
+        if any {
+            self.clearance.unfolded = true;
+        }
         any
     }
 
@@ -496,6 +504,8 @@ impl World {
                     self.robots[i].held = None;
                     self.objects[k].held_by = None;
                     self.objects[k].slide_speed = 0.0;
+                    // A free object again: the robot's shape and the free set changed.
+                    self.clearance.valid = false;
                     if grid {
                         // A free body again: its own checks and its neighbours' wake.
                         self.object_moved(k);
@@ -555,6 +565,7 @@ impl World {
                 o.slide_speed = 0.0;
                 o.held_by = Some(i);
                 self.robots[i].held = Some(k);
+                self.clearance.valid = false;
                 if grid {
                     // The robot's shape changed (re-links the held object too).
                     self.robot_moved(i);

@@ -1,0 +1,271 @@
+//! The clearance certificate: lets the all-pairs contact code skip the robot–robot and
+//! robot–object part of a robots pass when it provably finds nothing, without changing a
+//! single bit.
+//!
+//! That part of a pass changes nothing and reports nothing when no robot's shape overlaps
+//! another robot or a free object. Measuring that costs about as much as the scan itself,
+//! so it is measured once and carried forward: at *certification* the certificate stores
+//! every body's position and, per robot, its clearance — the smallest gap from the robot's
+//! reach (the circle around its centre that holds its body and any held object) to another
+//! robot's reach or to a free object. A gap shrinks at most by how far the two bodies moved
+//! since, so while for every robot
+//! `moved(robot) + max(moved(any robot), moved(any free object)) < clearance − margin`
+//! no such overlap can exist and the scan is skipped. Walls are tested directly every pass
+//! (cheap; a robot pressed against a wall would otherwise void the certificate).
+//!
+//! "Moved" is measured, never predicted: a robot's displacement is its distance (L1, an
+//! upper bound of the Euclidean one) from where it was at certification, whatever moved it;
+//! every free object that moves is marked dirty by the code that moves it (sliding,
+//! pushing, separation, walls), and the displacement of the dirty objects is folded into
+//! the objects' maximum before the dirty flags are cleared. Events that change the shapes
+//! or the set of free objects (a pick or a release, an added body, another broad phase)
+//! void the certificate. The margin (`MARGIN_M`, scaled with the arena) is far above the
+//! rounding of the positions, so the contact tests, which compare rounded squared
+//! distances, agree with the real geometry wherever the certificate claims a gap.
+//!
+//! When a fresh certificate still shows a robot touching something, certification pauses
+//! for a few passes (`RETRY_AFTER`), so scenes in lasting contact pay little for it.
+//! Only the all-pairs path (small worlds) uses it; the grid has its own woken sets.
+
+use crate::world::World;
+
+/// Safety margin of every certified gap, m per m of arena size (length + width), and at
+/// least this many metres: rounding errors of the positions are ~1e-16 of their size.
+const MARGIN_M: f64 = 1e-6;
+/// After a fresh certificate failed (something touches), passes to wait before trying again.
+const RETRY_AFTER: u32 = 4;
+
+/// Positions and clearances at the last certification (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Clearance {
+    /// Whether the stored positions and clearances describe the current shapes and the
+    /// current set of free objects.
+    pub(crate) valid: bool,
+    /// Passes left before certification is tried again after a failure.
+    wait: u32,
+    /// Robot centres at certification.
+    robot_at: Vec<(f64, f64)>,
+    /// Per robot, its clearance at certification, m, less the margin.
+    robot_gap: Vec<f64>,
+    /// Object centres at certification.
+    object_at: Vec<(f64, f64)>,
+    /// Upper bound on how far any free object moved since certification (L1), m.
+    object_moved: f64,
+    /// Some free object may have moved (and be marked dirty) since the last fold.
+    pub(crate) unfolded: bool,
+    /// Switch for tests: off, the robots pass always runs.
+    #[cfg(test)]
+    pub(crate) disabled: bool,
+    /// Tests: robots passes the certificate skipped.
+    #[cfg(test)]
+    pub(crate) skipped: u64,
+}
+
+impl World {
+    /// Measures the clearances now (see the module docs).
+    fn certify(&mut self) {
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+        let margin = MARGIN_M * (lx + ly).max(1.0);
+        let ro = self.cfg.arena.object_radius;
+        let rr = self.cfg.robot.radius;
+        let ext = self.robot_extent();
+        // The radius around a robot's centre that holds its shape (with a held object).
+        let reach_of = |held: Option<usize>| if held.is_some() { ext } else { rr };
+        let c = &mut self.clearance;
+        c.robot_at.clear();
+        c.robot_at.extend(self.robots.iter().map(|r| (r.x, r.y)));
+        c.object_at.clear();
+        c.object_at.extend(self.objects.iter().map(|o| (o.x, o.y)));
+        c.object_moved = 0.0;
+        c.robot_gap.clear();
+        // A body at a non-finite position (never produced by the model) never certifies:
+        // `min` would drop its NaN distances.
+        let finite = c
+            .robot_at
+            .iter()
+            .chain(&c.object_at)
+            .all(|&(x, y)| (x + y).is_finite());
+        for (i, r) in self.robots.iter().enumerate() {
+            let reach = reach_of(r.held);
+            let mut gap = f64::INFINITY;
+            for (j, other) in self.robots.iter().enumerate() {
+                if j != i {
+                    let d = (other.x - r.x).hypot(other.y - r.y);
+                    gap = gap.min(d - reach - reach_of(other.held));
+                }
+            }
+            // Every free object has the same radius: the nearest centre gives the gap.
+            let mut d2 = f64::INFINITY;
+            for o in self.objects.iter().filter(|o| o.held_by.is_none()) {
+                let (dx, dy) = (o.x - r.x, o.y - r.y);
+                d2 = d2.min(dx * dx + dy * dy);
+            }
+            gap = gap.min(d2.sqrt() - reach - ro);
+            c.robot_gap.push(if finite && !gap.is_nan() {
+                gap - margin
+            } else {
+                f64::NEG_INFINITY
+            });
+        }
+        c.valid = true;
+    }
+
+    /// Folds the displacement of the dirty (moved) free objects into the objects' maximum,
+    /// if objects moved since the last fold; must run before the dirty flags are cleared.
+    #[inline]
+    pub(crate) fn fold_object_moves(&mut self) {
+        let c = &mut self.clearance;
+        if !c.unfolded {
+            return;
+        }
+        c.unfolded = false;
+        if !c.valid {
+            return;
+        }
+        for ((o, &d), &(x0, y0)) in self.objects.iter().zip(&self.dirty).zip(&c.object_at) {
+            if d {
+                let moved = (o.x - x0).abs() + (o.y - y0).abs();
+                // A NaN displacement counts as infinite (`max` would drop it).
+                c.object_moved =
+                    c.object_moved
+                        .max(if moved >= 0.0 { moved } else { f64::INFINITY });
+            }
+        }
+    }
+
+    /// Whether the certificate proves that no robot overlaps another robot or a free object
+    /// now, so the robot–robot and robot–object part of a robots pass would change nothing
+    /// and find nothing.
+    pub(crate) fn robots_clear(&mut self) -> bool {
+        #[cfg(test)]
+        if self.clearance.disabled {
+            return false;
+        }
+        if self.clearance.valid {
+            if self.certified_clear() {
+                #[cfg(test)]
+                {
+                    self.clearance.skipped += 1;
+                }
+                return true;
+            }
+        } else if self.clearance.wait > 0 {
+            self.clearance.wait -= 1;
+            return false;
+        }
+        self.certify();
+        if self.certified_clear() {
+            #[cfg(test)]
+            {
+                self.clearance.skipped += 1;
+            }
+            return true;
+        }
+        self.clearance.valid = false;
+        self.clearance.wait = RETRY_AFTER;
+        false
+    }
+
+    /// The test of the module docs on the stored certificate.
+    #[inline]
+    fn certified_clear(&mut self) -> bool {
+        self.fold_object_moves();
+        let c = &self.clearance;
+        let mut robot_moved = 0.0f64;
+        let mut tightest = f64::INFINITY;
+        for ((r, &(x0, y0)), &gap) in self.robots.iter().zip(&c.robot_at).zip(&c.robot_gap) {
+            let moved = (r.x - x0).abs() + (r.y - y0).abs();
+            let moved = if moved >= 0.0 { moved } else { f64::INFINITY };
+            robot_moved = robot_moved.max(moved);
+            tightest = tightest.min(gap - moved);
+        }
+        robot_moved.max(c.object_moved) < tightest
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use crate::{Area, Command, Role, World, WorldConfig};
+
+    /// A study-sized world: `robots` robots of every role spread over the areas, 7 objects
+    /// in the source, the slope and the cache (so they slide, get pushed, picked, dropped).
+    fn world(seed: u64, robots: usize) -> World {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut w = World::new(WorldConfig::spec_default(), seed);
+        let areas = [Area::Source, Area::Source, Area::Slope, Area::Cache];
+        for k in 0..7 {
+            w.place_objects(areas[k % 4], 1, &mut rng).unwrap();
+        }
+        let roles = [Role::Generalist, Role::Dropper, Role::Collector];
+        for i in 0..robots {
+            w.place_robot(Area::ALL[(i + seed as usize) % 4], roles[i % 3], &mut rng)
+                .unwrap();
+        }
+        w
+    }
+
+    fn bits(w: &World) -> Vec<u64> {
+        let mut v = Vec::new();
+        for r in &w.robots {
+            v.extend([r.x, r.y, r.theta, r.v, r.omega, r.heading.0, r.heading.1].map(f64::to_bits));
+            v.push(r.held.map_or(u64::MAX, |k| k as u64));
+        }
+        for o in &w.objects {
+            v.extend([o.x, o.y, o.slide_speed].map(f64::to_bits));
+            v.push(o.held_by.map_or(u64::MAX, |i| i as u64));
+        }
+        v
+    }
+
+    /// Steps a world with the certificate and a copy without it side by side, driven by
+    /// the readings (so any difference shows up in the motion) with random bursts of
+    /// turning; every reading and state bit must agree. Returns the passes skipped.
+    fn same_bits(seed: u64, robots: usize, steps: usize) -> u64 {
+        let mut on = world(seed, robots);
+        let mut off = on.clone();
+        off.clearance.disabled = true;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 77);
+        let mut cmds = vec![Command::default(); robots];
+        for step in 0..steps {
+            for (i, c) in cmds.iter_mut().enumerate() {
+                let (a, b) = (on.observe(i), off.observe(i));
+                assert_eq!(
+                    a.map(f64::to_bits),
+                    b.map(f64::to_bits),
+                    "seed {seed} step {step}"
+                );
+                if step % 20 == 0 {
+                    *c = Command {
+                        linear: rng.random_range(-0.3..1.0),
+                        angular: rng.random_range(-1.0..1.0),
+                    };
+                }
+                c.angular += 0.5 * (a[3] - a[4]) - 0.2 * (a[8] - a[14]);
+                c.angular = c.angular.clamp(-1.0, 1.0);
+            }
+            on.step(&cmds);
+            off.step(&cmds);
+            assert!(
+                bits(&on) == bits(&off),
+                "seed {seed}, {robots} robots, step {step}"
+            );
+        }
+        assert_eq!(off.clearance.skipped, 0);
+        on.clearance.skipped
+    }
+
+    #[test]
+    fn skipping_certified_passes_changes_no_bit() {
+        let mut skipped = 0;
+        for seed in 0..12 {
+            for robots in 1..=3 {
+                skipped += same_bits(seed, robots, 1500);
+            }
+        }
+        // 36 episodes of 1500 steps, 2 sub-steps each: most passes find nothing.
+        assert!(skipped > 36 * 1500, "only {skipped} passes were skipped");
+    }
+}
