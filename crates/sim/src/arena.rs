@@ -59,7 +59,7 @@ impl std::fmt::Display for Area {
 
 impl ArenaParams {
     /// The area containing abscissa `x`, m (values outside the arena map to the end areas).
-    #[inline]
+    #[inline(always)]
     pub fn area_of(&self, x: f64) -> Area {
         if x < self.nest_end {
             Area::Nest
@@ -107,7 +107,7 @@ pub(crate) fn ray_to_walls(ox: f64, oy: f64, ux: f64, uy: f64, lx: f64, ly: f64)
 /// [`ray_to_walls`] where only distances up to `range` matter: returns exactly the same
 /// value when that is ≤ `range`, else some value > `range` (a wall more than 2·`range`
 /// away along an axis is not divided out: rounding cannot bring its quotient to `range`).
-#[inline]
+#[inline(always)]
 pub(crate) fn ray_to_walls_within(
     ox: f64,
     oy: f64,
@@ -155,7 +155,7 @@ pub(crate) fn ray_to_walls_within(
 
 /// Distance along the unit ray from `o` to the circle (c, r), or `None` when it misses.
 /// A ray starting inside the circle hits at distance 0.
-#[inline]
+#[inline(always)]
 pub(crate) fn ray_to_circle(
     ox: f64,
     oy: f64,

@@ -112,7 +112,7 @@ impl World {
 
     /// Folds the displacement of the dirty (moved) free objects into the objects' maximum,
     /// if objects moved since the last fold; must run before the dirty flags are cleared.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn fold_object_moves(&mut self) {
         let c = &mut self.clearance;
         if !c.unfolded {
@@ -136,6 +136,7 @@ impl World {
     /// Whether the certificate proves that no robot overlaps another robot or a free object
     /// now, so the robot–robot and robot–object part of a robots pass would change nothing
     /// and find nothing.
+    #[inline(always)]
     pub(crate) fn robots_clear(&mut self) -> bool {
         #[cfg(test)]
         if self.clearance.disabled {
@@ -167,7 +168,7 @@ impl World {
     }
 
     /// The test of the module docs on the stored certificate.
-    #[inline]
+    #[inline(always)]
     fn certified_clear(&mut self) -> bool {
         self.fold_object_moves();
         let c = &self.clearance;
@@ -184,7 +185,7 @@ impl World {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
@@ -192,7 +193,7 @@ mod tests {
 
     /// A study-sized world: `robots` robots of every role spread over the areas, 7 objects
     /// in the source, the slope and the cache (so they slide, get pushed, picked, dropped).
-    fn world(seed: u64, robots: usize) -> World {
+    pub(crate) fn world(seed: u64, robots: usize) -> World {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut w = World::new(WorldConfig::spec_default(), seed);
         let areas = [Area::Source, Area::Source, Area::Slope, Area::Cache];
@@ -207,7 +208,7 @@ mod tests {
         w
     }
 
-    fn bits(w: &World) -> Vec<u64> {
+    pub(crate) fn bits(w: &World) -> Vec<u64> {
         let mut v = Vec::new();
         for r in &w.robots {
             v.extend([r.x, r.y, r.theta, r.v, r.omega, r.heading.0, r.heading.1].map(f64::to_bits));

@@ -31,7 +31,7 @@ struct Part {
 }
 
 /// Shift that keeps the circle (x, y, r) inside [0, lx] × [0, ly].
-#[inline]
+#[inline(always)]
 fn wall_shift(x: f64, y: f64, r: f64, lx: f64, ly: f64) -> (f64, f64) {
     let sx = if x - r < 0.0 {
         r - x + SKIN
@@ -59,7 +59,7 @@ fn not_apart(d2: f64, rr2: f64) -> bool {
 }
 
 /// If circles overlap, the unit normal from a to b and the penetration depth.
-#[inline]
+#[inline(always)]
 fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64, f64, f64)> {
     let dx = bx - ax;
     let dy = by - ay;
@@ -77,6 +77,7 @@ fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64,
 }
 
 impl World {
+    #[inline(always)]
     fn parts(&self, i: usize) -> ([Part; 2], usize) {
         let r = &self.robots[i];
         let body = Part {
@@ -103,6 +104,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn shift_robot<const GRID: bool>(&mut self, i: usize, sx: f64, sy: f64) {
         let r = &mut self.robots[i];
         r.x += sx;
@@ -158,7 +160,7 @@ impl World {
     /// The shape's circles (`parts`) written out: the body's shift is the first candidate
     /// (the larger of it and 0 in magnitude is itself), then the held object's, on the
     /// same numbers as `parts` gives.
-    #[inline]
+    #[inline(always)]
     fn robot_walls<const GRID: bool>(&mut self, i: usize) -> bool {
         let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let r = &self.robots[i];
@@ -184,6 +186,7 @@ impl World {
     }
 
     /// Separates robots `i` and `j`, half each; returns whether they overlapped.
+    #[inline(always)]
     fn robot_robot<const GRID: bool>(&mut self, i: usize, j: usize) -> bool {
         let (pi, ni) = self.parts(i);
         let (pj, nj) = self.parts(j);
@@ -206,7 +209,7 @@ impl World {
 
     /// Whether `robot_robot(i, j)` would move anything: some circle of one overlaps some
     /// circle of the other (the test of `overlap`, on the same numbers).
-    #[inline]
+    #[inline(always)]
     fn robots_overlap(&self, i: usize, j: usize) -> bool {
         let (pi, ni) = self.parts(i);
         let (pj, nj) = self.parts(j);
@@ -239,6 +242,7 @@ impl World {
     /// robot's shape is recomputed only after the robot moved (it is a function of the
     /// robot's and its held object's positions), so every test sees the numbers a fresh
     /// computation would.
+    #[inline(always)]
     fn robot_objects<const GRID: bool>(&mut self, i: usize, push: bool) -> bool {
         let ro = self.cfg.arena.object_radius;
         let mut any = false;
@@ -269,7 +273,7 @@ impl World {
     }
 
     /// The first free object from index `from` on that overlaps a circle of robot `i`.
-    #[inline]
+    #[inline(always)]
     fn next_overlapping_object<const GRID: bool>(&self, i: usize, from: usize) -> Option<usize> {
         let ro = self.cfg.arena.object_radius;
         let (parts, n) = self.parts(i);
@@ -385,6 +389,7 @@ impl World {
         any
     }
 
+    #[inline(always)]
     fn objects_pass<const GRID: bool>(&mut self) -> bool {
         if GRID {
             return self.objects_pass_woken();
@@ -480,6 +485,7 @@ impl World {
         any | pushed
     }
 
+    #[inline(always)]
     fn robots_pass<const GRID: bool>(&mut self, push_objects: bool) -> bool {
         if GRID {
             return self.robots_pass_woken(push_objects);
@@ -515,6 +521,7 @@ impl World {
 
     /// Resolves all overlaps (see the module docs). Object pairs are checked only when one
     /// of the two moved since the last resolution.
+    #[inline(always)]
     pub(crate) fn resolve_contacts(&mut self) {
         if self.uses_grid() {
             self.ensure_grids();
@@ -530,6 +537,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn resolve_phases<const GRID: bool>(&mut self) {
         for _ in 0..ITERATIONS {
             let robots = self.robots_pass::<GRID>(true);

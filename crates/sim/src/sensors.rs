@@ -59,7 +59,7 @@ const EDGE_SIN_COS: [(f64, f64); LIDAR_SECTORS + 1] = {
 
 /// Minimum range over a sector's directions to a circle at distance `dist`, angular offset
 /// `delta` from the sector centre, radius `r`.
-#[inline]
+#[inline(always)]
 fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
     if dist <= r {
         return 0.0;
@@ -97,6 +97,26 @@ impl World {
     /// # Panics
     /// If `robot` is not a robot index of this world.
     pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.v3 {
+            // SAFETY: the CPU has the features (`world::cpu_has_v3`).
+            return unsafe { self.observe_v3(robot, out) };
+        }
+        self.observe_any(robot, out)
+    }
+
+    /// [`World::observe_into`] compiled for x86-64-v3 (same results, see `world::cpu_has_v3`).
+    ///
+    /// # Safety
+    /// The CPU must have the features.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn observe_v3(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        self.observe_any(robot, out)
+    }
+
+    #[inline(always)]
+    fn observe_any(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         self.read_ir(robot, out);
         self.read_lidar(robot, out);
         self.read_ground(robot, out);
@@ -152,6 +172,7 @@ impl World {
         sd * noise::standard_normal(&mut self.rng)
     }
 
+    #[inline(always)]
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
         if grid {
@@ -260,6 +281,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn read_lidar(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
         if grid {
@@ -364,6 +386,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn read_ground(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let me = &self.robots[robot];
         let (c, s) = me.heading;
@@ -385,6 +408,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn read_light(&self, robot: usize) -> f64 {
         let me = &self.robots[robot];
         let (mut fx, mut fy) = (0.0, 0.0);

@@ -164,13 +164,37 @@ pub struct World {
     pub(crate) ir_near: Vec<(f64, f64, f64)>,
     /// All pairs: the certificate that lets contact passes that find nothing be skipped.
     pub(crate) clearance: Clearance,
+    /// The CPU has the x86-64-v3 features: `step` and `observe_into` run their copies
+    /// compiled for them (`cpu_has_v3`).
+    pub(crate) v3: bool,
+}
+
+/// The x86-64-v3 instruction-set extensions the hot loop is compiled for a second time
+/// (chosen at run time; the shipped build stays generic). They change no result: Rust never
+/// fuses a multiply and an add by itself, libm is called either way, and every other
+/// operation is the same IEEE operation in another encoding (VEX, three operands) or with
+/// wider vectors.
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn cpu_has_v3() -> bool {
+    std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("fma")
+        && std::is_x86_feature_detected!("bmi1")
+        && std::is_x86_feature_detected!("bmi2")
+        && std::is_x86_feature_detected!("lzcnt")
+        && std::is_x86_feature_detected!("popcnt")
+}
+
+/// Without x86-64: no second copy.
+#[cfg(not(target_arch = "x86_64"))]
+pub(crate) fn cpu_has_v3() -> bool {
+    false
 }
 
 /// Slack added to every grid query, m: far larger than the rounding of the coordinates,
 /// so a body that passes a test of the all-pairs code is always among the candidates.
 pub(crate) const QUERY_MARGIN: f64 = 1e-6;
 
-#[inline]
+#[inline(always)]
 pub(crate) fn wrap_angle(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     if a > PI {
@@ -184,7 +208,7 @@ pub(crate) fn wrap_angle(a: f64) -> f64 {
 
 /// (sin a, cos a): Taylor polynomials for the small per-sub-step turns (|a| ≤ 0.25 rad,
 /// truncation error below 1e-16), libm otherwise.
-#[inline]
+#[inline(always)]
 pub(crate) fn small_sin_cos(a: f64) -> (f64, f64) {
     if a.abs() > 0.25 {
         return a.sin_cos();
@@ -203,7 +227,7 @@ pub(crate) fn small_sin_cos(a: f64) -> (f64, f64) {
     (s, c)
 }
 
-#[inline]
+#[inline(always)]
 fn clean(u: f64) -> f64 {
     if u.is_finite() {
         u.clamp(-1.0, 1.0)
@@ -231,6 +255,7 @@ impl World {
             wake: Wake::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
+            v3: cpu_has_v3(),
         }
     }
 
@@ -248,7 +273,7 @@ impl World {
     }
 
     /// Whether contacts, sensors and grasping use the grids now.
-    #[inline]
+    #[inline(always)]
     pub fn uses_grid(&self) -> bool {
         self.grid_on
     }
@@ -266,7 +291,7 @@ impl World {
 
     /// Largest distance from a robot's centre to the edge of its shape (with a held
     /// object), m.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn robot_extent(&self) -> f64 {
         self.cfg
             .robot
@@ -294,7 +319,7 @@ impl World {
 
     /// Makes sure the grids exist and hold every body. While the grid is in use, every
     /// piece of code that moves a body re-links it (`robot_moved`, `object_moved`).
-    #[inline]
+    #[inline(always)]
     pub(crate) fn ensure_grids(&mut self) {
         if self.grid_stale
             || self.robot_grid.len() != self.robots.len()
@@ -347,6 +372,26 @@ impl World {
     /// Advances one control period. `commands[i]` drives robot `i`; a robot without a
     /// command stops (command 0, 0).
     pub fn step(&mut self, commands: &[Command]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.v3 {
+            // SAFETY: the CPU has the features (`cpu_has_v3`).
+            return unsafe { self.step_v3(commands) };
+        }
+        self.step_any(commands)
+    }
+
+    /// [`World::step`] compiled for x86-64-v3 (same results).
+    ///
+    /// # Safety
+    /// The CPU must have the features (`cpu_has_v3`).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn step_v3(&mut self, commands: &[Command]) {
+        self.step_any(commands)
+    }
+
+    #[inline(always)]
+    fn step_any(&mut self, commands: &[Command]) {
         let dt = self.cfg.dt;
         let grid = self.uses_grid();
         if grid {
@@ -374,6 +419,7 @@ impl World {
         self.steps += 1;
     }
 
+    #[inline(always)]
     fn move_robots(&mut self, commands: &[Command], dt: f64) {
         let rp = &self.cfg.robot;
         let dv = rp.linear_accel_max * dt;
@@ -437,6 +483,7 @@ impl World {
     }
 
     /// Sets every turning robot's heading vector to the exact (cos θ, sin θ).
+    #[inline(always)]
     fn resync_headings(&mut self) {
         for r in &mut self.robots {
             if r.omega != 0.0 {
@@ -447,6 +494,7 @@ impl World {
     }
 
     /// Moves free objects by their sliding speed; returns whether any moved.
+    #[inline(always)]
     fn slide_objects(&mut self, dt: f64) -> bool {
         let a = &self.cfg.arena;
         let mut any = false;
@@ -474,6 +522,7 @@ impl World {
 
     /// After contacts, a free object slides no faster than it actually moved downhill in
     /// the sub-step: an obstacle in its way slows or stops it.
+    #[inline(always)]
     fn settle_slide_speeds(&mut self, dt: f64) {
         for (o, &xb) in self.objects.iter_mut().zip(&self.x_before) {
             if o.held_by.is_some() || o.slide_speed <= 0.0 {
@@ -489,6 +538,7 @@ impl World {
 
     /// Release then pick, at the end of a control step. Returns whether an object was
     /// picked (it snaps to the front of its robot, so contacts must be resolved again).
+    #[inline(always)]
     fn update_grasps(&mut self) -> bool {
         let grid = self.uses_grid();
         if grid {
@@ -590,5 +640,34 @@ mod tests {
             );
         }
         assert_eq!(super::small_sin_cos(1.0), 1.0f64.sin_cos());
+    }
+
+    #[test]
+    fn the_x86_64_v3_copy_gives_the_same_bits_as_the_generic_code() {
+        use crate::clearance::tests::{bits, world};
+        use crate::Command;
+        // On a CPU without the features both worlds run the generic code.
+        for seed in 0..6 {
+            for robots in 1..=2 {
+                let mut v3 = world(seed, robots);
+                let mut any = v3.clone();
+                any.v3 = false;
+                assert_eq!(v3.v3, super::cpu_has_v3());
+                let mut cmds = vec![Command::default(); robots];
+                for step in 0..1500 {
+                    for (i, c) in cmds.iter_mut().enumerate() {
+                        let (a, b) = (v3.observe(i), any.observe(i));
+                        assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "step {step}");
+                        *c = Command {
+                            linear: 1.0 - a[0].max(a[6]),
+                            angular: ((step / 30 + i) % 5) as f64 * 0.4 - 0.8 + a[3] - a[4],
+                        };
+                    }
+                    v3.step(&cmds);
+                    any.step(&cmds);
+                    assert!(bits(&v3) == bits(&any), "seed {seed}, step {step}");
+                }
+            }
+        }
     }
 }
