@@ -197,6 +197,23 @@ pub mod glibc_exp {
     ];
 }
 
+/// Whether [`Network::forward`] may run its FMA/AVX2 copy (and BMI1/2, LZCNT, POPCNT, the
+/// rest of x86-64-v3, which the simulator's copy uses too).
+fn fma_available() -> bool {
+    #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+    {
+        glibc_exp::available()
+            && std::is_x86_feature_detected!("bmi1")
+            && std::is_x86_feature_detected!("bmi2")
+            && std::is_x86_feature_detected!("lzcnt")
+            && std::is_x86_feature_detected!("popcnt")
+    }
+    #[cfg(not(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu")))]
+    {
+        false
+    }
+}
+
 /// A network ready to run. Weights are stored input-major (transposed from the genome
 /// order) so the hidden layer is computed as independent per-unit sums that vectorise;
 /// each unit still sums its inputs in genome order, so results equal the textbook loop.
@@ -210,6 +227,8 @@ pub struct Network {
     ow_t: Vec<f64>,
     ob: Vec<f64>,
     hidden: Vec<f64>,
+    /// The CPU runs [`glibc_exp`] and the FMA/AVX2 copy (checked once, at construction).
+    fma: bool,
 }
 
 impl Network {
@@ -248,6 +267,7 @@ impl Network {
             ow_t,
             ob: ob.to_vec(),
             hidden: vec![0.0; hidden],
+            fma: fma_available(),
         })
     }
 
@@ -271,8 +291,8 @@ impl Network {
         if hidden == 8 && outputs == 2 {
             // The study's layout, with sizes known at compile time (same arithmetic).
             #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
-            if glibc_exp::available() {
-                // SAFETY: the CPU has FMA and AVX2.
+            if self.fma {
+                // SAFETY: the CPU has the features (`fma_available`).
                 return unsafe { self.forward_fma(input, out) };
             }
             return self.forward_fixed::<8, 2, false>(input, out);
@@ -303,9 +323,9 @@ impl Network {
     /// glibc `exp`.
     ///
     /// # Safety
-    /// The CPU must support FMA and AVX2.
+    /// The CPU must support FMA, AVX2, BMI1/2, LZCNT and POPCNT (`fma_available`).
     #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
-    #[target_feature(enable = "fma,avx2")]
+    #[target_feature(enable = "fma,avx2,bmi1,bmi2,lzcnt,popcnt")]
     unsafe fn forward_fma(&mut self, input: &[f64], out: &mut [f64]) {
         self.forward_fixed::<8, 2, true>(input, out)
     }
