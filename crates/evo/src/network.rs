@@ -9,7 +9,9 @@
 //! Speed: the study's 21-8-2 layout runs with compile-time sizes; on x86-64 Linux (glibc) CPUs with
 //! FMA and AVX2 it runs in a copy compiled for those features (chosen at run time, the
 //! shipped build stays generic), whose `exp` is glibc's own algorithm written out inline
-//! (see [`glibc_exp`]) — the same results as calling glibc, without the call.
+//! (see [`glibc_exp`]) — the same results as calling glibc, without the call — and whose
+//! eight hidden units go through that `exp` and tanh four at a time (AVX2, every lane the
+//! same operations as the scalar code, so the same bits).
 
 use crate::genome::{Genome, GenomeError};
 
@@ -125,6 +127,60 @@ pub mod glibc_exp {
     #[inline]
     pub unsafe fn tanh(x: f64) -> f64 {
         1.0 - 2.0 / (exp(2.0 * x) + 1.0)
+    }
+
+    /// [`tanh`] of four numbers at once (AVX2): every lane runs exactly the scalar
+    /// operations (the same fused multiply-adds, table entries, division and
+    /// subtractions), so each lane is the same bits as [`tanh`] of it. If any lane's
+    /// `exp` argument is outside the inline range, all four go through [`tanh`].
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and FMA.
+    #[target_feature(enable = "avx2,fma")]
+    #[inline]
+    pub unsafe fn tanh4(x: [f64; 4]) -> [f64; 4] {
+        use std::arch::x86_64::*;
+        let v = _mm256_loadu_pd(x.as_ptr());
+        let y = _mm256_mul_pd(v, _mm256_set1_pd(2.0));
+        // |y| in [2^-54, 512): the exponent range `exp_portable` computes inline (NaN
+        // fails both comparisons).
+        let a = _mm256_andnot_pd(_mm256_set1_pd(-0.0), y);
+        let lo = _mm256_cmp_pd::<_CMP_GE_OQ>(a, _mm256_set1_pd(f64::from_bits(969 << 52)));
+        let hi = _mm256_cmp_pd::<_CMP_LT_OQ>(a, _mm256_set1_pd(512.0));
+        if _mm256_movemask_pd(_mm256_and_pd(lo, hi)) != 0b1111 {
+            return x.map(|x| tanh(x));
+        }
+        let shift = _mm256_set1_pd(SHIFT);
+        let kd = _mm256_fmadd_pd(y, _mm256_set1_pd(INV_LN2_N), shift);
+        let ki = _mm256_castpd_si256(kd);
+        let kd = _mm256_sub_pd(kd, shift);
+        let r = _mm256_fmadd_pd(kd, _mm256_set1_pd(NEG_LN2_HI_N), y);
+        let r = _mm256_fmadd_pd(kd, _mm256_set1_pd(NEG_LN2_LO_N), r);
+        let idx = _mm256_slli_epi64::<1>(_mm256_and_si256(ki, _mm256_set1_epi64x(127)));
+        let table = TABLE.as_ptr() as *const i64;
+        let tail = _mm256_castsi256_pd(_mm256_i64gather_epi64::<8>(table, idx));
+        let top = _mm256_i64gather_epi64::<8>(table.add(1), idx);
+        let scale = _mm256_castsi256_pd(_mm256_add_epi64(top, _mm256_slli_epi64::<45>(ki)));
+        let r2 = _mm256_mul_pd(r, r);
+        let low = _mm256_fmadd_pd(
+            _mm256_fmadd_pd(r, _mm256_set1_pd(C3), _mm256_set1_pd(C2)),
+            r2,
+            _mm256_add_pd(tail, r),
+        );
+        let tmp = _mm256_fmadd_pd(
+            _mm256_mul_pd(r2, r2),
+            _mm256_fmadd_pd(r, _mm256_set1_pd(C5), _mm256_set1_pd(C4)),
+            low,
+        );
+        let e = _mm256_fmadd_pd(scale, tmp, scale);
+        let one = _mm256_set1_pd(1.0);
+        let t = _mm256_sub_pd(
+            one,
+            _mm256_div_pd(_mm256_set1_pd(2.0), _mm256_add_pd(e, one)),
+        );
+        let mut out = [0.0; 4];
+        _mm256_storeu_pd(out.as_mut_ptr(), t);
+        out
     }
 
     /// Pairs (tail bits, 2^(i/128) bits − (i << 45)), i = 0..128.
@@ -353,9 +409,26 @@ impl Network {
                 acc[h] += col[h] * x;
             }
         }
+        #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+        if FMA && H == 8 {
+            // SAFETY: FMA is true only when called from `forward_fma` (AVX2 and FMA).
+            unsafe {
+                let lo = glibc_exp::tanh4([acc[0], acc[1], acc[2], acc[3]]);
+                let hi = glibc_exp::tanh4([acc[4], acc[5], acc[6], acc[7]]);
+                acc[..4].copy_from_slice(&lo);
+                acc[4..].copy_from_slice(&hi);
+            }
+        } else {
+            for a in acc.iter_mut() {
+                *a = act::<FMA>(*a);
+            }
+        }
+        #[cfg(not(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu")))]
+        for a in acc.iter_mut() {
+            *a = act::<FMA>(*a);
+        }
         let mut o: [f64; O] = self.ob.as_slice().try_into().expect("O output biases");
-        for (a, col) in acc.iter().zip(self.ow_t.chunks_exact(O)) {
-            let h = act::<FMA>(*a);
+        for (&h, col) in acc.iter().zip(self.ow_t.chunks_exact(O)) {
             let col: &[f64; O] = col.try_into().expect("O weights");
             for k in 0..O {
                 o[k] += col[k] * h;
@@ -480,6 +553,65 @@ mod tests {
                 // SAFETY: available() holds.
                 let ours = unsafe { glibc_exp::tanh(x) };
                 assert_eq!(ours.to_bits(), tanh(x).to_bits(), "tanh({x})");
+            }
+        }
+    }
+
+    #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
+    #[test]
+    fn four_lane_tanh_is_the_scalar_tanh_bit_for_bit_and_the_network_uses_it() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        // Through the network (every CPU): hidden units as the scalar activation makes them.
+        let act = |a: f64| {
+            if fma_available() {
+                // SAFETY: the CPU has the features.
+                unsafe { glibc_exp::tanh(a) }
+            } else {
+                tanh(a)
+            }
+        };
+        for _ in 0..2_000 {
+            let g = Genome((0..194).map(|_| rng.random_range(-3.0..3.0)).collect());
+            let x: Vec<f64> = (0..21).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut n = Network::new(Layout::SPEC, &g).unwrap();
+            let mut out = [0.0; 2];
+            n.forward(&x, &mut out);
+            let h: Vec<f64> = (0..8)
+                .map(|k| act((0..21).fold(g.0[168 + k], |a, j| a + g.0[k * 21 + j] * x[j])))
+                .collect();
+            for (o, f) in out.iter().enumerate() {
+                let a = (0..8).fold(g.0[192 + o], |a, k| a + g.0[176 + o * 8 + k] * h[k]);
+                assert_eq!(f.to_bits(), act(a).to_bits());
+            }
+        }
+        // Directly, where the CPU runs it.
+        if !glibc_exp::available() {
+            return;
+        }
+        let mut check = |x: [f64; 4]| {
+            // SAFETY: available() holds.
+            let (four, one) = unsafe { (glibc_exp::tanh4(x), x.map(|v| glibc_exp::tanh(v))) };
+            assert_eq!(four.map(f64::to_bits), one.map(f64::to_bits), "{x:?}");
+        };
+        for _ in 0..200_000 {
+            check(std::array::from_fn(|_| rng.random_range(-20.0..20.0)));
+        }
+        // Lanes outside the inline range (tiny, huge, zero, NaN) next to ordinary ones.
+        for odd in [
+            0.0,
+            -0.0,
+            1e-300,
+            3e-17,
+            300.0,
+            -1e6,
+            f64::NAN,
+            f64::INFINITY,
+        ] {
+            for lane in 0..4 {
+                let mut x = [0.3, -1.7, 2.5, -0.01];
+                x[lane] = odd;
+                check(x);
             }
         }
     }
