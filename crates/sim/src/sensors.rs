@@ -80,6 +80,31 @@ fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
     }
 }
 
+/// Lowers each sector's range `best` to a wall at perpendicular distance `d` (see
+/// `read_lidar`): `along[k]` and `across[k]` are sector edge k's components along the
+/// wall's outward normal and across it.
+#[inline(always)]
+fn lidar_wall(
+    best: &mut [f64; LIDAR_SECTORS],
+    d: f64,
+    along: &[f64; LIDAR_SECTORS + 1],
+    across: &[f64; LIDAR_SECTORS + 1],
+) {
+    for (k, b) in best.iter_mut().enumerate() {
+        let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
+            d
+        } else {
+            let dot = along[k].max(along[k + 1]);
+            if dot > 0.0 {
+                d / dot
+            } else {
+                f64::INFINITY
+            }
+        };
+        *b = b.min(r);
+    }
+}
+
 impl World {
     /// The 21 sensor readings of robot `robot`, in the documented order (see the module docs).
     ///
@@ -308,19 +333,7 @@ impl World {
         // (exactly the dot products with a unit axis).
         let mut wall =
             |d: f64, along: [f64; LIDAR_SECTORS + 1], across: [f64; LIDAR_SECTORS + 1]| {
-                for (k, b) in best.iter_mut().enumerate() {
-                    let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
-                        d
-                    } else {
-                        let dot = along[k].max(along[k + 1]);
-                        if dot > 0.0 {
-                            d / dot
-                        } else {
-                            f64::INFINITY
-                        }
-                    };
-                    *b = b.min(r);
-                }
+                lidar_wall(&mut best, d, &along, &across)
             };
         let neg = |v: [f64; LIDAR_SECTORS + 1]| v.map(|x| -x);
         if lx - me.x < cap {
