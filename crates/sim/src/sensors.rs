@@ -261,7 +261,15 @@ impl World {
         }
         let overflow = n_near > IR_NEAR_MAX;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
-        for (k, d) in cfg.ir_dirs.iter().enumerate() {
+        // Nothing within reach of any ray: every ray's distance is infinite, so every
+        // noise-free reading is 0 (what the loop below would compute).
+        let rays = if near_walls || n_near > 0 {
+            cfg.ir_dirs.len()
+        } else {
+            out[IR..IR + 7].fill(0.0);
+            0
+        };
+        for (k, d) in cfg.ir_dirs.iter().enumerate().take(rays) {
             let ux = c * d[0] - s * d[1];
             let uy = s * d[0] + c * d[1];
             let ox = me.x + rr * ux;

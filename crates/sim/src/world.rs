@@ -167,6 +167,9 @@ pub struct World {
     /// The CPU has the x86-64-v3 features: `step` and `observe_into` run their copies
     /// compiled for them (`cpu_has_v3`).
     pub(crate) v3: bool,
+    /// Per robot, the last half-turn angle of a sub-step and its (sin, cos): consecutive
+    /// sub-steps at a steady turning rate reuse them (the same numbers, not recomputed).
+    pub(crate) half_turns: Vec<(f64, f64, f64)>,
 }
 
 /// The x86-64-v3 instruction-set extensions the hot loop is compiled for a second time
@@ -256,6 +259,7 @@ impl World {
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
             v3: cpu_has_v3(),
+            half_turns: Vec::new(),
         }
     }
 
@@ -425,7 +429,10 @@ impl World {
         let dv = rp.linear_accel_max * dt;
         let dw = rp.angular_accel_max * dt;
         let hold = self.cfg.hold_distance;
-        for (i, r) in self.robots.iter_mut().enumerate() {
+        // NaN never equals an angle: a new robot starts without a remembered turn.
+        self.half_turns
+            .resize(self.robots.len(), (f64::NAN, 0.0, 0.0));
+        for ((i, r), memo) in self.robots.iter_mut().enumerate().zip(&mut self.half_turns) {
             let c = commands.get(i).copied().unwrap_or_default();
             let v_target = rp.v_max * clean(c.linear).max(0.0);
             let w_target = rp.omega_max * clean(c.angular);
@@ -439,7 +446,12 @@ impl World {
                 // Rotate the heading vector by half the turn to the midpoint, move, rotate
                 // by the other half. The exact (cos θ, sin θ) is restored at the end of the
                 // control step (`resync_headings`).
-                let (hs, hc) = small_sin_cos(0.5 * r.omega * dt);
+                let half = 0.5 * r.omega * dt;
+                if half.to_bits() != memo.0.to_bits() {
+                    let (hs, hc) = small_sin_cos(half);
+                    *memo = (half, hs, hc);
+                }
+                let (hs, hc) = (memo.1, memo.2);
                 let (c0, s0) = r.heading;
                 let (cm, sm) = (c0 * hc - s0 * hs, s0 * hc + c0 * hs);
                 r.x += r.v * cm * dt;
