@@ -37,13 +37,23 @@ pub(crate) fn standard_normal(rng: &mut NoiseRng) -> f64 {
     if x.abs() < ZIG_NORM_X[i + 1] {
         return x;
     }
-    normal_rare(rng, i, u, x)
+    let (x, state) = normal_rare(rng.clone(), i, u, x);
+    *rng = state;
+    x
 }
 
 /// The rest of the first ziggurat attempt (base strip or wedge), then further attempts.
 #[cold]
 #[inline(never)]
-fn normal_rare(rng: &mut NoiseRng, mut i: usize, mut u: f64, mut x: f64) -> f64 {
+///
+/// The generator goes in and comes back by value, so on the common path of
+/// [`standard_normal`] its state can stay in registers (it never has its address taken).
+fn normal_rare(mut state: NoiseRng, i: usize, u: f64, x: f64) -> (f64, NoiseRng) {
+    let x = normal_rare_in(&mut state, i, u, x);
+    (x, state)
+}
+
+fn normal_rare_in(rng: &mut NoiseRng, mut i: usize, mut u: f64, mut x: f64) -> f64 {
     loop {
         if i == 0 {
             return normal_tail(rng, u);

@@ -191,12 +191,6 @@ impl World {
         hits
     }
 
-    /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
-    #[inline(always)]
-    fn gauss(&mut self, sd: f64) -> f64 {
-        sd * noise::standard_normal(&mut self.rng)
-    }
-
     #[inline(always)]
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
@@ -308,9 +302,12 @@ impl World {
         }
         let sd = self.cfg.sensors.ir_noise_sd;
         if sd > 0.0 {
+            // A local copy of the generator, so its state stays in registers.
+            let mut rng = self.rng.clone();
             for v in &mut out[IR..IR + 7] {
-                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
+                *v = (*v + sd * noise::standard_normal(&mut rng)).clamp(0.0, 1.0);
             }
+            self.rng = rng;
         }
     }
 
@@ -401,9 +398,11 @@ impl World {
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {
+            let mut rng = self.rng.clone();
             for v in &mut out[LIDAR..LIDAR + LIDAR_SECTORS] {
-                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
+                *v = (*v + sd * noise::standard_normal(&mut rng)).clamp(0.0, 1.0);
             }
+            self.rng = rng;
         }
     }
 
