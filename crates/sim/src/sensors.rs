@@ -71,6 +71,12 @@ fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
     if off >= FRAC_PI_2 {
         return f64::INFINITY;
     }
+    // sin(off) ≥ off − off³/6 for off ≥ 0: when even that bound puts the circle's centre
+    // clearly (by 1e-9 of r, far above rounding) beyond r from the sector edge, the exact
+    // test below would find `perp >= r` too, so skip the `sin_cos`.
+    if dist * off * (1.0 - off * off / 6.0) >= r * (1.0 + 1e-9) {
+        return f64::INFINITY;
+    }
     let (s, c) = off.sin_cos();
     let perp = dist * s;
     if perp >= r {
@@ -453,6 +459,67 @@ impl World {
             codes[2]
         } else {
             codes[1]
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    /// `sector_circle` without the shortcut before `sin_cos`.
+    fn sector_circle_full(dist: f64, delta: f64, r: f64) -> f64 {
+        if dist <= r {
+            return 0.0;
+        }
+        let off = delta.abs() - super::SECTOR_HALF;
+        if off <= 0.0 {
+            return dist - r;
+        }
+        if off >= std::f64::consts::FRAC_PI_2 {
+            return f64::INFINITY;
+        }
+        let (s, c) = off.sin_cos();
+        let perp = dist * s;
+        if perp >= r {
+            f64::INFINITY
+        } else {
+            dist * c - (r * r - perp * perp).sqrt()
+        }
+    }
+
+    #[test]
+    fn sector_shortcut_changes_no_range() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let (mut near, mut far) = (0, 0);
+        for _ in 0..1_000_000 {
+            let r = 0.171;
+            let dist = rng.random_range(0.0..1.5);
+            let delta = rng.random_range(-3.2..3.2);
+            let full = sector_circle_full(dist, delta, r);
+            assert_eq!(
+                super::sector_circle(dist, delta, r).to_bits(),
+                full.to_bits()
+            );
+            let off = f64::abs(delta) - super::SECTOR_HALF;
+            if off > 0.0 && off < 1.5 {
+                if full.is_finite() {
+                    near += 1;
+                } else {
+                    far += 1;
+                }
+            }
+        }
+        // Both sides of the edge were exercised, the grazing ones included.
+        assert!(near > 10_000 && far > 10_000, "{near} {far}");
+        for (dist, off) in [(0.5, 0.171f64 / 0.5), (1.0, 0.171), (0.2, 1.0)] {
+            let delta = off.asin() + super::SECTOR_HALF;
+            for d in [delta, delta.next_up(), delta.next_down()] {
+                assert_eq!(
+                    super::sector_circle(dist, d, 0.171).to_bits(),
+                    sector_circle_full(dist, d, 0.171).to_bits()
+                );
+            }
         }
     }
 }
