@@ -589,7 +589,7 @@ mod tests {
         if !glibc_exp::available() {
             return;
         }
-        let mut check = |x: [f64; 4]| {
+        let check = |x: [f64; 4]| {
             // SAFETY: available() holds.
             let (four, one) = unsafe { (glibc_exp::tanh4(x), x.map(|v| glibc_exp::tanh(v))) };
             assert_eq!(four.map(f64::to_bits), one.map(f64::to_bits), "{x:?}");
