@@ -69,13 +69,29 @@ fn fitness_key(setup: &Setup) -> String {
     c.to_toml()
 }
 
+/// What a post-evaluation's trials depend on: the configuration without the evolution
+/// and study keys (the master seed travels in the batch).
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn trial_key(setup: &Setup) -> String {
+    let mut c = setup.config.clone();
+    c.evolution = Default::default();
+    c.study = Default::default();
+    c.to_toml()
+}
+
 /// The distinct fitness keys of `setups`, in first-seen order: a cell's index in the
 /// function id is the position of its key here.
 #[cfg_attr(not(feature = "mpi"), allow(dead_code))]
 fn fitness_keys(setups: &[Setup]) -> Vec<String> {
+    distinct(setups, fitness_key)
+}
+
+/// The distinct values of `key` over `setups`, in first-seen order.
+#[cfg_attr(not(feature = "mpi"), allow(dead_code))]
+fn distinct(setups: &[Setup], key: fn(&Setup) -> String) -> Vec<String> {
     let mut keys: Vec<String> = Vec::new();
     for s in setups {
-        let k = fitness_key(s);
+        let k = key(s);
         if !keys.contains(&k) {
             keys.push(k);
         }
@@ -105,6 +121,16 @@ mod imp {
         }
 
         /// See the `mpi` build.
+        pub fn trial_evaluator<'a>(
+            &'a mut self,
+            _local: evo::LocalEvaluator<experiment::study::posteval::TrialFitness>,
+            _setup: &Setup,
+            _master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            match *self {}
+        }
+
+        /// See the `mpi` build.
         pub fn finish(self) {
             match self {}
         }
@@ -125,6 +151,7 @@ mod imp {
     };
     use experiment::behaviour::{role_index, BehaviourFitness};
     use experiment::run::RunSpec;
+    use experiment::study::posteval::TrialFitness;
     use experiment::Setup;
     use mpi::environment::Universe;
     use mpi::point_to_point::MatchedReceiveVec;
@@ -226,6 +253,28 @@ mod imp {
         }
     }
 
+    /// Function ids with this bit are post-evaluation trials of the cell numbered by the
+    /// rest ([`super::trial_key`] order).
+    const TRIALS: u64 = 1 << 32;
+
+    /// What a worker evaluates: a behaviour's evolution fitness or post-evaluation trials.
+    /// (One value per worker, rebuilt only when a batch's function changes: its size does
+    /// not matter.)
+    #[allow(clippy::large_enum_variant)]
+    enum Fitness {
+        Evolution(BehaviourFitness),
+        Trials(TrialFitness),
+    }
+
+    impl evo::FitnessFn for Fitness {
+        fn fitness(&self, genome: &evo::Genome, key: evo::EvalKey) -> f64 {
+            match self {
+                Fitness::Evolution(f) => f.fitness(genome, key),
+                Fitness::Trials(f) => f.fitness(genome, key),
+            }
+        }
+    }
+
     /// The fitness id of a run's evaluations: (cell index, behaviour index) and master
     /// seed.
     fn fitness_id(cell: usize, spec: &RunSpec) -> FitnessId {
@@ -243,6 +292,8 @@ mod imp {
         workers: Workers<MasterTransport>,
         /// [`super::fitness_keys`] of the job's setups.
         keys: Vec<String>,
+        /// [`super::trial_key`]s of the job's setups, distinct, in order.
+        trial_keys: Vec<String>,
         _universe: Universe,
     }
 
@@ -264,6 +315,27 @@ mod imp {
             Ok(Box::new(
                 self.workers.evaluator(local, fitness_id(cell, spec)),
             ))
+        }
+
+        /// An evaluator of the post-evaluation trials of `setup` under master seed
+        /// `master`: `local` takes this rank's share, the workers the rest.
+        pub fn trial_evaluator<'a>(
+            &'a mut self,
+            local: evo::LocalEvaluator<TrialFitness>,
+            setup: &Setup,
+            master: u64,
+        ) -> Result<Box<dyn evo::Evaluator + 'a>> {
+            let key = super::trial_key(setup);
+            let cell = self
+                .trial_keys
+                .iter()
+                .position(|k| *k == key)
+                .context("a post-evaluation's setup is not one the MPI job started with")?;
+            let id = FitnessId {
+                function: TRIALS | cell as u64,
+                seed: master,
+            };
+            Ok(Box::new(self.workers.evaluator(local, id)))
         }
 
         /// Stops the workers (they exit) and finalises MPI; this process goes on alone.
@@ -292,6 +364,7 @@ mod imp {
             return Ok(Node::Master(Master {
                 workers,
                 keys: super::fitness_keys(setups),
+                trial_keys: super::distinct(setups, super::trial_key),
                 _universe: universe,
             }));
         }
@@ -316,8 +389,33 @@ mod imp {
             .iter()
             .filter_map(|k| setups.iter().find(|s| super::fitness_key(s) == *k))
             .collect();
-        serve(&mut end, fp, &pool, |id| fitness_for(&cells, id))?;
+        let trial_keys = super::distinct(setups, super::trial_key);
+        let trial_cells: Vec<&Setup> = trial_keys
+            .iter()
+            .filter_map(|k| setups.iter().find(|s| super::trial_key(s) == *k))
+            .collect();
+        serve(&mut end, fp, &pool, |id| {
+            worker_fitness(&cells, &trial_cells, id)
+        })?;
         Ok(())
+    }
+
+    /// What a worker evaluates for a batch's id: post-evaluation trials of a cell (`id`
+    /// with [`TRIALS`]; `trial_cells` in [`super::trial_key`] order) or a behaviour's
+    /// fitness ([`fitness_for`]).
+    fn worker_fitness(
+        cells: &[&Setup],
+        trial_cells: &[&Setup],
+        id: FitnessId,
+    ) -> Result<Fitness, String> {
+        if id.function & TRIALS == 0 {
+            return fitness_for(cells, id).map(Fitness::Evolution);
+        }
+        let setup = usize::try_from(id.function & !TRIALS)
+            .ok()
+            .and_then(|c| trial_cells.get(c))
+            .ok_or_else(|| format!("no post-evaluation cell {}", id.function & !TRIALS))?;
+        Ok(Fitness::Trials(TrialFitness::new(setup, id.seed)))
     }
 
     /// The fitness function a worker builds for a batch's id: the one the master's
@@ -374,6 +472,65 @@ mod imp {
             assert_eq!(
                 fitness_for(&[&setup], bad).err().unwrap(),
                 "no cell with index 1"
+            );
+        }
+
+        #[test]
+        fn workers_build_the_masters_post_evaluation_trials_per_cell_and_seed() {
+            use experiment::post_eval::study_teams;
+            use experiment::study::posteval::{selection_task, team_task};
+            let a = Setup::spec_default();
+            let mut c = a.config.clone();
+            c.posteval.trials = 4;
+            c.posteval.time = 20.0;
+            let b = c.validate("test", None).unwrap();
+            let g = |k: f64| {
+                Genome(
+                    (0..a.layout.genome_len())
+                        .map(|i| (i as f64 * k).sin())
+                        .collect(),
+                )
+            };
+            let teams = study_teams(&[g(0.3)], &[g(0.5)], &[g(0.7)]);
+            for (cell, setup) in [(0u64, &a), (1, &b)] {
+                for seed in [3, 4] {
+                    let id = FitnessId {
+                        function: TRIALS | cell,
+                        seed,
+                    };
+                    let Fitness::Trials(worker) = worker_fitness(&[&a], &[&a, &b], id).unwrap()
+                    else {
+                        panic!("trial id {id:?} gave an evolution fitness");
+                    };
+                    let master = TrialFitness::new(setup, seed);
+                    let tasks = [
+                        team_task(&teams[1], 1, 2),
+                        selection_task(Role::Collector, &g(0.7), 1),
+                    ];
+                    for (genome, key) in &tasks {
+                        assert_eq!(
+                            worker.fitness(genome, *key).to_bits(),
+                            master.fitness(genome, *key).to_bits()
+                        );
+                    }
+                }
+            }
+            // Without the bit, the id is a behaviour's; a cell out of range is named.
+            let evolution = FitnessId {
+                function: 1,
+                seed: 3,
+            };
+            assert!(matches!(
+                worker_fitness(&[&a], &[&a], evolution),
+                Ok(Fitness::Evolution(_))
+            ));
+            let bad = FitnessId {
+                function: TRIALS | 2,
+                seed: 3,
+            };
+            assert_eq!(
+                worker_fitness(&[&a], &[&a, &b], bad).err().unwrap(),
+                "no post-evaluation cell 2"
             );
         }
 
