@@ -59,7 +59,7 @@ const EDGE_SIN_COS: [(f64, f64); LIDAR_SECTORS + 1] = {
 
 /// Minimum range over a sector's directions to a circle at distance `dist`, angular offset
 /// `delta` from the sector centre, radius `r`.
-#[inline]
+#[inline(always)]
 fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
     if dist <= r {
         return 0.0;
@@ -71,12 +71,43 @@ fn sector_circle(dist: f64, delta: f64, r: f64) -> f64 {
     if off >= FRAC_PI_2 {
         return f64::INFINITY;
     }
+    // sin(off) ≥ off − off³/6 for off ≥ 0: when even that bound puts the circle's centre
+    // clearly (by 1e-9 of r, far above rounding) beyond r from the sector edge, the exact
+    // test below would find `perp >= r` too, so skip the `sin_cos`.
+    if dist * off * (1.0 - off * off / 6.0) >= r * (1.0 + 1e-9) {
+        return f64::INFINITY;
+    }
     let (s, c) = off.sin_cos();
     let perp = dist * s;
     if perp >= r {
         f64::INFINITY
     } else {
         dist * c - (r * r - perp * perp).sqrt()
+    }
+}
+
+/// Lowers each sector's range `best` to a wall at perpendicular distance `d` (see
+/// `read_lidar`): `along[k]` and `across[k]` are sector edge k's components along the
+/// wall's outward normal and across it.
+#[inline(always)]
+fn lidar_wall(
+    best: &mut [f64; LIDAR_SECTORS],
+    d: f64,
+    along: &[f64; LIDAR_SECTORS + 1],
+    across: &[f64; LIDAR_SECTORS + 1],
+) {
+    for (k, b) in best.iter_mut().enumerate() {
+        let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
+            d
+        } else {
+            let dot = along[k].max(along[k + 1]);
+            if dot > 0.0 {
+                d / dot
+            } else {
+                f64::INFINITY
+            }
+        };
+        *b = b.min(r);
     }
 }
 
@@ -97,6 +128,26 @@ impl World {
     /// # Panics
     /// If `robot` is not a robot index of this world.
     pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        #[cfg(target_arch = "x86_64")]
+        if self.v3 {
+            // SAFETY: the CPU has the features (`world::cpu_has_v3`).
+            return unsafe { self.observe_v3(robot, out) };
+        }
+        self.observe_any(robot, out)
+    }
+
+    /// [`World::observe_into`] compiled for x86-64-v3 (same results, see `world::cpu_has_v3`).
+    ///
+    /// # Safety
+    /// The CPU must have the features.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
+    unsafe fn observe_v3(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        self.observe_any(robot, out)
+    }
+
+    #[inline(always)]
+    fn observe_any(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         self.read_ir(robot, out);
         self.read_lidar(robot, out);
         self.read_ground(robot, out);
@@ -168,12 +219,7 @@ impl World {
         hits
     }
 
-    /// `sd` times a standard normal draw from the world's noise RNG (`sd` > 0).
     #[inline(always)]
-    fn gauss(&mut self, sd: f64) -> f64 {
-        sd * noise::standard_normal(&mut self.rng)
-    }
-
     fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
         if grid {
@@ -237,7 +283,15 @@ impl World {
         }
         let overflow = n_near > IR_NEAR_MAX;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
-        for (k, d) in cfg.ir_dirs.iter().enumerate() {
+        // Nothing within reach of any ray: every ray's distance is infinite, so every
+        // noise-free reading is 0 (what the loop below would compute).
+        let rays = if near_walls || n_near > 0 {
+            cfg.ir_dirs.len()
+        } else {
+            out[IR..IR + 7].fill(0.0);
+            0
+        };
+        for (k, d) in cfg.ir_dirs.iter().enumerate().take(rays) {
             let ux = c * d[0] - s * d[1];
             let uy = s * d[0] + c * d[1];
             let ox = me.x + rr * ux;
@@ -276,12 +330,16 @@ impl World {
         }
         let sd = self.cfg.sensors.ir_noise_sd;
         if sd > 0.0 {
+            // A local copy of the generator, so its state stays in registers.
+            let mut rng = self.rng.clone();
             for v in &mut out[IR..IR + 7] {
-                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
+                *v = (*v + sd * noise::standard_normal(&mut rng)).clamp(0.0, 1.0);
             }
+            self.rng = rng;
         }
     }
 
+    #[inline(always)]
     fn read_lidar(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let grid = self.uses_grid();
         if grid {
@@ -308,19 +366,7 @@ impl World {
         // (exactly the dot products with a unit axis).
         let mut wall =
             |d: f64, along: [f64; LIDAR_SECTORS + 1], across: [f64; LIDAR_SECTORS + 1]| {
-                for (k, b) in best.iter_mut().enumerate() {
-                    let r = if across[k] <= 0.0 && across[k + 1] >= 0.0 {
-                        d
-                    } else {
-                        let dot = along[k].max(along[k + 1]);
-                        if dot > 0.0 {
-                            d / dot
-                        } else {
-                            f64::INFINITY
-                        }
-                    };
-                    *b = b.min(r);
-                }
+                lidar_wall(&mut best, d, &along, &across)
             };
         let neg = |v: [f64; LIDAR_SECTORS + 1]| v.map(|x| -x);
         if lx - me.x < cap {
@@ -380,12 +426,15 @@ impl World {
         }
         let sd = self.cfg.sensors.lidar_noise_sd;
         if sd > 0.0 {
+            let mut rng = self.rng.clone();
             for v in &mut out[LIDAR..LIDAR + LIDAR_SECTORS] {
-                *v = (*v + self.gauss(sd)).clamp(0.0, 1.0);
+                *v = (*v + sd * noise::standard_normal(&mut rng)).clamp(0.0, 1.0);
             }
+            self.rng = rng;
         }
     }
 
+    #[inline(always)]
     fn read_ground(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let me = &self.robots[robot];
         let (c, s) = me.heading;
@@ -407,6 +456,7 @@ impl World {
         }
     }
 
+    #[inline(always)]
     fn read_light(&self, robot: usize) -> f64 {
         let me = &self.robots[robot];
         let (mut fx, mut fy) = (0.0, 0.0);
@@ -431,6 +481,67 @@ impl World {
             codes[2]
         } else {
             codes[1]
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+
+    /// `sector_circle` without the shortcut before `sin_cos`.
+    fn sector_circle_full(dist: f64, delta: f64, r: f64) -> f64 {
+        if dist <= r {
+            return 0.0;
+        }
+        let off = delta.abs() - super::SECTOR_HALF;
+        if off <= 0.0 {
+            return dist - r;
+        }
+        if off >= std::f64::consts::FRAC_PI_2 {
+            return f64::INFINITY;
+        }
+        let (s, c) = off.sin_cos();
+        let perp = dist * s;
+        if perp >= r {
+            f64::INFINITY
+        } else {
+            dist * c - (r * r - perp * perp).sqrt()
+        }
+    }
+
+    #[test]
+    fn sector_shortcut_changes_no_range() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        let (mut near, mut far) = (0, 0);
+        for _ in 0..1_000_000 {
+            let r = 0.171;
+            let dist = rng.random_range(0.0..1.5);
+            let delta = rng.random_range(-3.2..3.2);
+            let full = sector_circle_full(dist, delta, r);
+            assert_eq!(
+                super::sector_circle(dist, delta, r).to_bits(),
+                full.to_bits()
+            );
+            let off = f64::abs(delta) - super::SECTOR_HALF;
+            if off > 0.0 && off < 1.5 {
+                if full.is_finite() {
+                    near += 1;
+                } else {
+                    far += 1;
+                }
+            }
+        }
+        // Both sides of the edge were exercised, the grazing ones included.
+        assert!(near > 10_000 && far > 10_000, "{near} {far}");
+        for (dist, off) in [(0.5, 0.171f64 / 0.5), (1.0, 0.171), (0.2, 1.0)] {
+            let delta = off.asin() + super::SECTOR_HALF;
+            for d in [delta, delta.next_up(), delta.next_down()] {
+                assert_eq!(
+                    super::sector_circle(dist, d, 0.171).to_bits(),
+                    sector_circle_full(dist, d, 0.171).to_bits()
+                );
+            }
         }
     }
 }

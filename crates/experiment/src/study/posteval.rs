@@ -49,20 +49,41 @@ pub struct TeamSummary {
     pub scores: Vec<f64>,
 }
 
-/// Kind of a team name: `generalist` (Gi), `in-order` (Di+Ci) or `combination`.
+/// Kind of a team name ([`crate::team::Composition::kind`]): `generalist` (Gi, Gixn),
+/// `in-order` (Di+Ci, Dixa+Cixb), `combination` (other dropper–collector teams) or
+/// `mixed`; `unknown` for a name that is not team notation.
 pub fn team_kind(name: &str) -> &'static str {
-    if name.starts_with('G') {
-        return "generalist";
-    }
-    let (di, ci) = name
-        .trim_start_matches('D')
-        .split_once("+C")
-        .unwrap_or(("", "-"));
-    if di == ci {
-        "in-order"
-    } else {
-        "combination"
-    }
+    crate::team::Composition::parse(name).map_or("unknown", |c| c.kind())
+}
+
+/// The team of `composition` built from `genomes` (an error names a run they lack).
+pub fn team(
+    genomes: &Genomes,
+    composition: &crate::team::Composition,
+) -> Result<post_eval::Team, crate::team::TeamError> {
+    let of = |r: Role| match r {
+        Role::Generalist => &genomes.generalist,
+        Role::Dropper => &genomes.dropper,
+        Role::Collector => &genomes.collector,
+    };
+    post_eval::Team::new(
+        composition,
+        |r| of(r).len(),
+        |r, run| of(r)[run - 1].clone(),
+    )
+}
+
+/// The study's teams of `genomes` under `setup` (`posteval.team_size`,
+/// `posteval.droppers`; see [`post_eval::study_teams`]).
+pub fn study_teams(setup: &Setup, genomes: &Genomes) -> Vec<post_eval::Team> {
+    let p = &setup.config.posteval;
+    post_eval::study_teams(
+        &genomes.generalist,
+        &genomes.dropper,
+        &genomes.collector,
+        p.team_size,
+        p.droppers.of(p.team_size),
+    )
 }
 
 /// The post-evaluation of one set of genomes.
@@ -81,7 +102,7 @@ pub struct Cell {
 }
 
 /// Work units of post-evaluating K runs per behaviour: selection trials of the K droppers
-/// and K collectors, then every team's trials (two robots each).
+/// and K collectors, then every team's trials (`posteval.team_size` robots each).
 pub fn units(setup: &Setup, k: usize) -> u64 {
     let (sel, _, teams) = phase_sizes(setup, k);
     let sel_w = selection_weight(setup);
@@ -96,11 +117,12 @@ fn phase_sizes(setup: &Setup, k: usize) -> (u64, u64, u64) {
 }
 
 fn selection_weight(setup: &Setup) -> u64 {
-    setup.behaviour(Role::Dropper).params.eval_time.max(1.0) as u64
+    let b = setup.behaviour(Role::Dropper);
+    (b.robots as f64 * b.params.eval_time).max(1.0) as u64
 }
 
 fn team_weight(setup: &Setup) -> u64 {
-    (2.0 * setup.config.posteval.time).max(1.0) as u64
+    (setup.config.posteval.team_size as f64 * setup.config.posteval.time).max(1.0) as u64
 }
 
 /// Post-evaluation trials as evaluation tasks ([`evo::FitnessFn`]), so the evaluators of
@@ -129,12 +151,6 @@ impl TrialFitness {
     }
 }
 
-fn role_of(index: u64) -> Option<Role> {
-    Role::ALL
-        .into_iter()
-        .find(|&r| crate::behaviour::role_index(r) == index)
-}
-
 /// The task of `genome`'s selection trials as `role` (its fitness: the mean score).
 pub fn selection_task(role: Role, genome: &Genome, index: usize) -> (Genome, evo::EvalKey) {
     let run = if role == Role::Dropper {
@@ -155,13 +171,17 @@ pub fn selection_task(role: Role, genome: &Genome, index: usize) -> (Genome, evo
 /// robots' genes, then the team's name (one byte per gene; the name seeds the noise), the
 /// key the robots' roles.
 pub fn team_task(team: &post_eval::Team, index: usize, trial: usize) -> (Genome, evo::EvalKey) {
-    use crate::behaviour::role_index;
-    let mut genes = team.nest.1 .0.clone();
-    genes.extend_from_slice(&team.source.1 .0);
+    // Every robot's genes in world order, then the team's name (its roles and start areas
+    // follow from the name); `generation` holds the number of robots.
+    let mut genes: Vec<f64> = team
+        .robots
+        .iter()
+        .flat_map(|r| r.genome.0.iter().copied())
+        .collect();
     genes.extend(team.name.bytes().map(f64::from));
     let key = evo::EvalKey {
         run: TEAM_TASK,
-        generation: 3 * role_index(team.nest.0) + role_index(team.source.0),
+        generation: team.robots.len() as u64,
         individual: index as u64,
         trial: trial as u64,
     };
@@ -204,15 +224,27 @@ impl evo::FitnessFn for TrialFitness {
 
 /// The team of a [`team_task`] (`len`: genes per robot).
 fn team_of(genome: &Genome, key: evo::EvalKey, len: usize) -> Option<post_eval::Team> {
-    let (nest, source) = (role_of(key.generation / 3)?, role_of(key.generation % 3)?);
+    let robots = usize::try_from(key.generation).ok()?;
     let g = &genome.0;
-    if g.len() < 2 * len {
+    if g.len() < robots.checked_mul(len)? {
+        return None;
+    }
+    let name: String = g[robots * len..].iter().map(|&b| b as u8 as char).collect();
+    let members = crate::team::Composition::parse(&name).ok()?.members();
+    if members.len() != robots {
         return None;
     }
     Some(post_eval::Team {
-        name: g[2 * len..].iter().map(|&b| b as u8 as char).collect(),
-        nest: (nest, Genome(g[..len].to_vec())),
-        source: (source, Genome(g[len..2 * len].to_vec())),
+        name,
+        robots: members
+            .iter()
+            .enumerate()
+            .map(|(i, m)| post_eval::TeamRobot {
+                role: m.role,
+                start: m.start,
+                genome: Genome(g[i * len..(i + 1) * len].to_vec()),
+            })
+            .collect(),
     })
 }
 
@@ -294,8 +326,8 @@ pub fn post_evaluate_on(
         }
     };
     let (bd, bc) = (post_eval::argmax(&d_sel), post_eval::argmax(&c_sel));
-    let best_pair = format!("D{}+C{}", bd + 1, bc + 1);
-    let teams = post_eval::study_teams(&genomes.generalist, &genomes.dropper, &genomes.collector);
+    let best_pair = post_eval::specialist_name(setup, bd + 1, bc + 1);
+    let teams = study_teams(setup, genomes);
     progress.phase(
         &format!("{prefix}teams"),
         "trials",
@@ -322,7 +354,7 @@ pub fn post_evaluate_on(
                     let w = post_eval::TeamStart::build(
                         &setup.world,
                         setup.config.posteval.objects,
-                        (team.nest.0, team.source.0),
+                        &team.starts(),
                         master,
                         k as u64,
                         0,
@@ -331,8 +363,7 @@ pub fn post_evaluate_on(
                         team: team.name.clone(),
                         trial: k,
                         score: scores[i * n + k],
-                        start_nest: w.robots()[0].pose(),
-                        start_source: w.robots()[1].pose(),
+                        starts: w.robots().iter().map(|r| r.pose()).collect(),
                     });
                 }
             }
@@ -380,17 +411,30 @@ pub fn selection_csv(cell: &Cell) -> String {
     sel
 }
 
-/// `scores.csv`: one row per (team, trial), with the start poses.
+/// `scores.csv`: one row per (team, trial), with each robot's start pose. Teams of two
+/// (robot 0 in the nest, robot 1 in the source) name the columns `nest_robot_*`,
+/// `source_robot_*`; larger teams `robot<i>_*` in world order (nest robots first).
 pub fn scores_csv(rows: &[TrialScore]) -> String {
-    let mut s = String::from(
-        "team,trial,score,nest_robot_x_m,nest_robot_y_m,nest_robot_theta_rad,source_robot_x_m,source_robot_y_m,source_robot_theta_rad\n",
-    );
+    let robots = rows.iter().map(|r| r.starts.len()).max().unwrap_or(2);
+    let names: Vec<String> = if robots == 2 {
+        vec!["nest_robot".into(), "source_robot".into()]
+    } else {
+        (0..robots).map(|i| format!("robot{i}")).collect()
+    };
+    let mut s = String::from("team,trial,score");
+    for n in &names {
+        s.push_str(&format!(",{n}_x_m,{n}_y_m,{n}_theta_rad"));
+    }
+    s.push('\n');
     for r in rows {
-        let (a, b) = (r.start_nest, r.start_source);
-        s.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
-            r.team, r.trial, r.score, a.x, a.y, a.theta, b.x, b.y, b.theta
-        ));
+        s.push_str(&format!("{},{},{}", r.team, r.trial, r.score));
+        for i in 0..robots {
+            match r.starts.get(i) {
+                Some(p) => s.push_str(&format!(",{},{},{}", p.x, p.y, p.theta)),
+                None => s.push_str(",,,"),
+            }
+        }
+        s.push('\n');
     }
     s
 }
@@ -655,17 +699,20 @@ mod tests {
         };
         // A team task carries the team: names (they seed the noise), roles, genes.
         let len = setup.layout.genome_len();
-        let teams =
-            post_eval::study_teams(&genomes.generalist, &genomes.dropper, &genomes.collector);
+        let mut teams = study_teams(&setup, &genomes);
+        // Larger teams travel the same way (every robot's genes, roles and start areas).
+        teams.extend(post_eval::study_teams(
+            &genomes.generalist,
+            &genomes.dropper,
+            &genomes.collector,
+            5,
+            2,
+        ));
         for (i, team) in teams.iter().enumerate() {
             let (genome, key) = team_task(team, i, 2);
             let back = team_of(&genome, key, len).unwrap();
             assert_eq!(back.name, team.name);
-            assert_eq!((back.nest.0, back.source.0), (team.nest.0, team.source.0));
-            assert_eq!(
-                (back.nest.1 .0.clone(), back.source.1 .0.clone()),
-                (team.nest.1 .0.clone(), team.source.1 .0.clone())
-            );
+            assert_eq!(back.robots, team.robots);
             assert_eq!(key.trial, 2);
         }
         // The results are the local post-evaluation's (scores, start poses, selection).
@@ -705,6 +752,10 @@ mod tests {
 
     #[test]
     fn team_kinds_follow_the_names() {
+        assert_eq!(team_kind("G3x4"), "generalist");
+        assert_eq!(team_kind("D2x2+C2x2"), "in-order");
+        assert_eq!(team_kind("D2x2+C1x2"), "combination");
+        assert_eq!(team_kind("not a team"), "unknown");
         assert_eq!(team_kind("G3"), "generalist");
         assert_eq!(team_kind("D2+C2"), "in-order");
         assert_eq!(team_kind("D12+C1"), "combination");

@@ -518,7 +518,7 @@ fn finished_cell(
         }
     }
     let seed = setup.config.study.seed;
-    let cell = super::budget::load_cell(&cdir.join("posteval"))?;
+    let cell = super::budget::load_cell(setup, &cdir.join("posteval"))?;
     let comparisons = posteval::comparisons(&cell, seed);
     let evolution = Role::ALL
         .iter()
