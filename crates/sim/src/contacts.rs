@@ -522,8 +522,8 @@ impl World {
     /// Resolves all overlaps (see the module docs). Object pairs are checked only when one
     /// of the two moved since the last resolution.
     #[inline(always)]
-    pub(crate) fn resolve_contacts(&mut self) {
-        if self.uses_grid() {
+    pub(crate) fn resolve_contacts<const GRID: bool>(&mut self) {
+        if GRID {
             self.ensure_grids();
             self.wake.any_dirty = self.dirty.contains(&true);
             self.resolve_phases::<true>();

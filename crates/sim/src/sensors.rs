@@ -148,8 +148,15 @@ impl World {
 
     #[inline(always)]
     fn observe_any(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        self.read_ir(robot, out);
-        self.read_lidar(robot, out);
+        // The broad phase is chosen once per reading: the all-pairs copy (small worlds)
+        // carries no grid code.
+        if self.uses_grid() {
+            self.read_ir::<true>(robot, out);
+            self.read_lidar::<true>(robot, out);
+        } else {
+            self.read_ir::<false>(robot, out);
+            self.read_lidar::<false>(robot, out);
+        }
         self.read_ground(robot, out);
         out[LIGHT] = self.read_light(robot);
         out[GRASP] = if self.robots[robot].held.is_some() {
@@ -220,8 +227,8 @@ impl World {
     }
 
     #[inline(always)]
-    fn read_ir(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let grid = self.uses_grid();
+    fn read_ir<const GRID: bool>(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let grid = GRID;
         if grid {
             self.ensure_grids();
         }
@@ -340,8 +347,8 @@ impl World {
     }
 
     #[inline(always)]
-    fn read_lidar(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let grid = self.uses_grid();
+    fn read_lidar<const GRID: bool>(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+        let grid = GRID;
         if grid {
             self.ensure_grids();
         }

@@ -396,8 +396,19 @@ impl World {
 
     #[inline(always)]
     fn step_any(&mut self, commands: &[Command]) {
+        // The broad phase is chosen once per step (it changes only when bodies are added
+        // or it is set): the all-pairs copy (small worlds) carries no grid code.
+        if self.uses_grid() {
+            self.step_with::<true>(commands)
+        } else {
+            self.step_with::<false>(commands)
+        }
+    }
+
+    #[inline(always)]
+    fn step_with<const GRID: bool>(&mut self, commands: &[Command]) {
         let dt = self.cfg.dt;
-        let grid = self.uses_grid();
+        let grid = GRID;
         if grid {
             self.ensure_grids();
         }
@@ -411,14 +422,14 @@ impl World {
                 self.x_before.clear();
                 self.x_before.extend(self.objects.iter().map(|o| o.x));
             }
-            self.resolve_contacts();
+            self.resolve_contacts::<GRID>();
             if sliding {
                 self.settle_slide_speeds(dt);
             }
         }
         self.resync_headings();
-        if self.update_grasps() {
-            self.resolve_contacts();
+        if self.update_grasps::<GRID>() {
+            self.resolve_contacts::<GRID>();
         }
         self.steps += 1;
     }
@@ -551,8 +562,8 @@ impl World {
     /// Release then pick, at the end of a control step. Returns whether an object was
     /// picked (it snaps to the front of its robot, so contacts must be resolved again).
     #[inline(always)]
-    fn update_grasps(&mut self) -> bool {
-        let grid = self.uses_grid();
+    fn update_grasps<const GRID: bool>(&mut self) -> bool {
+        let grid = GRID;
         if grid {
             self.ensure_grids();
         }

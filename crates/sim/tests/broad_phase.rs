@@ -131,6 +131,56 @@ fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
         .unwrap();
 }
 
+/// Steps the worlds side by side; every reading and state bit must agree with `a`'s.
+fn step_alike(worlds: &mut [World], steps: usize, what: &str) {
+    let robots = worlds[0].robots().len();
+    let mut cmds = vec![Command::default(); robots];
+    for step in 0..steps {
+        for (i, c) in cmds.iter_mut().enumerate() {
+            let first = worlds[0].observe(i);
+            for w in &mut worlds[1..] {
+                assert_eq!(
+                    first.map(f64::to_bits),
+                    w.observe(i).map(f64::to_bits),
+                    "readings of robot {i} at step {step} ({what})"
+                );
+            }
+            *c = command(&first, i, step);
+        }
+        for w in worlds.iter_mut() {
+            w.step(&cmds);
+        }
+        for w in &worlds[1..] {
+            assert!(
+                bits_of(&worlds[0]) == bits_of(w),
+                "state after step {step} ({what})"
+            );
+        }
+    }
+}
+
+#[test]
+fn auto_switches_from_all_pairs_to_the_grid_mid_episode_with_the_same_bits() {
+    // `Auto` picks the all-pairs or the grid copy of the step and the sensors once per
+    // call; a world that grows past the threshold between steps must switch copies and
+    // still agree with both fixed broad phases.
+    let start = swarm(21, 2, 2.0, 3.5);
+    assert!(start.robots().len() + start.objects().len() < sim::GRID_MIN_BODIES);
+    let mut worlds = [start.clone(), start.clone(), start];
+    worlds[1].set_broad_phase(BroadPhase::AllPairs);
+    worlds[2].set_broad_phase(BroadPhase::Grid);
+    assert!(!worlds[0].uses_grid() && !worlds[1].uses_grid() && worlds[2].uses_grid());
+    step_alike(&mut worlds, 150, "2 robots, before growing");
+    for w in &mut worlds {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        w.place_objects(Area::Source, 12, &mut rng).unwrap();
+        w.place_objects(Area::Cache, 4, &mut rng).unwrap();
+    }
+    assert!(worlds[0].robots().len() + worlds[0].objects().len() >= sim::GRID_MIN_BODIES);
+    assert!(worlds[0].uses_grid() && !worlds[1].uses_grid() && worlds[2].uses_grid());
+    step_alike(&mut worlds, 300, "2 robots, after growing");
+}
+
 #[test]
 fn grid_equals_all_pairs_in_a_crowded_jam() {
     // Dense: 0.4 m of width per robot and 4 objects per robot, long enough for robots to
