@@ -10,9 +10,13 @@ pub struct Args {
     /// Study folder.
     #[arg(long)]
     study: PathBuf,
-    /// Team name (G1, D1+C2, …).
+    /// Team in team notation (G1, D1+C2, G1x4, D2x3+C1x5, …), built from the study's
+    /// final genomes.
     #[arg(long)]
     team: String,
+    /// Objects in the source at the start (default: the study's posteval.objects).
+    #[arg(long)]
+    objects: Option<usize>,
     /// Output figure, H.png or H.svg: both are written, next to each other.
     #[arg(long)]
     out: PathBuf,
@@ -27,9 +31,12 @@ pub fn run(a: Args) -> Result<()> {
     super::check_output_file(&a.out.with_extension("png"), "--out", a.force)?;
     super::check_output_file(&a.out.with_extension("svg"), "--out", a.force)?;
     let setup = experiment::study::load(&a.study)?;
-    let t = replay::find_team(experiment::study::teams(&setup, &a.study)?, &a.team)?;
-    let trials = replay::write_team_heatmap(&setup, &t, &a.out)?;
-    let what = format!("team {}, {trials} post-evaluation trials", a.team);
+    super::team::check_objects(a.objects)?;
+    let t = replay::find_team(&experiment::study::genomes(&setup, &a.study)?, &a.team)?;
+    let objects = a.objects.unwrap_or(setup.config.posteval.objects);
+    super::team::check_fits(&setup, &t, objects)?;
+    let trials = replay::write_team_heatmap(&setup, &t, Some(objects), &a.out)?;
+    let what = format!("team {}, {trials} post-evaluation trials", t.name);
     println!(
         "wrote {} and {} ({what})",
         a.out.with_extension("png").display(),
