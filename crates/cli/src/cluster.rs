@@ -314,6 +314,11 @@ mod imp {
         _universe: Universe,
     }
 
+    /// The index of `key` among the job's keys, or `missing` as the error.
+    fn cell_of(keys: &[String], key: &str, missing: &'static str) -> Result<usize> {
+        keys.iter().position(|k| k == key).context(missing)
+    }
+
     impl Master {
         /// An evaluator for `spec`'s evaluations: `local` (this rank's threads, same
         /// fitness function) takes this rank's share, the workers the rest.
@@ -324,11 +329,11 @@ mod imp {
             setup: &Setup,
         ) -> Result<Box<dyn evo::Evaluator + 'a>> {
             let key = super::fitness_key(setup);
-            let cell = self
-                .keys
-                .iter()
-                .position(|k| *k == key)
-                .context("a run's setup is not one the MPI job started with")?;
+            let cell = cell_of(
+                &self.keys,
+                &key,
+                "a run's setup is not one the MPI job started with",
+            )?;
             Ok(Box::new(
                 self.workers.evaluator(local, fitness_id(cell, spec)),
             ))
@@ -344,11 +349,11 @@ mod imp {
             master: u64,
         ) -> Result<Box<dyn evo::Evaluator + 'a>> {
             let key = super::fitness_key(setup);
-            let cell = self
-                .keys
-                .iter()
-                .position(|k| *k == key)
-                .context("a run's setup is not one the MPI job started with")?;
+            let cell = cell_of(
+                &self.keys,
+                &key,
+                "a run's setup is not one the MPI job started with",
+            )?;
             let id = FitnessId {
                 function: STEP | cell as u64,
                 seed: master,
@@ -365,11 +370,11 @@ mod imp {
             master: u64,
         ) -> Result<Box<dyn evo::Evaluator + 'a>> {
             let key = super::trial_key(setup);
-            let cell = self
-                .trial_keys
-                .iter()
-                .position(|k| *k == key)
-                .context("a post-evaluation's setup is not one the MPI job started with")?;
+            let cell = cell_of(
+                &self.trial_keys,
+                &key,
+                "a post-evaluation's setup is not one the MPI job started with",
+            )?;
             let id = FitnessId {
                 function: TRIALS | cell as u64,
                 seed: master,
