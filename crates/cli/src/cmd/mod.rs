@@ -275,6 +275,29 @@ pub fn evaluator<'a>(
     })
 }
 
+/// Rank 0's evaluator of `fitness` on `threads` threads joined to the workers by `connect`
+/// (one of [`cluster::Master`]'s evaluators), or `None` without MPI (the study then
+/// evaluates locally).
+fn on_master<'s, F: evo::FitnessFn>(
+    master: Option<&'s mut cluster::Master>,
+    threads: usize,
+    fitness: impl FnOnce() -> F,
+    connect: impl FnOnce(
+        &'s mut cluster::Master,
+        evo::LocalEvaluator<F>,
+    ) -> anyhow::Result<Box<dyn evo::Evaluator + 's>>,
+) -> Result<Option<Box<dyn evo::Evaluator + 's>>, experiment::study::StudyError> {
+    use experiment::study::StudyError;
+    let Some(m) = master else {
+        return Ok(None);
+    };
+    let local = evo::LocalEvaluator::new(fitness(), threads)
+        .map_err(|e| StudyError::Evaluator(e.to_string()))?;
+    connect(m, local)
+        .map(Some)
+        .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
+}
+
 /// The evaluators of a study's runs: local threads, plus the other MPI ranks with
 /// `--mpi` (then a study's runs advance in lockstep, all behaviours in one batch per step).
 pub struct StudyEvaluators {
@@ -303,15 +326,10 @@ impl experiment::study::Evaluators for StudyEvaluators {
         setup: &Setup,
         master: u64,
     ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, experiment::study::StudyError> {
-        use experiment::{behaviour::StepFitness, study::StudyError};
-        let Some(m) = self.master.as_mut() else {
-            return Ok(None);
-        };
-        let local = evo::LocalEvaluator::new(StepFitness::new(setup, master), self.threads)
-            .map_err(|e| StudyError::Evaluator(e.to_string()))?;
-        m.step_evaluator(local, setup, master)
-            .map(Some)
-            .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
+        let fitness = || experiment::behaviour::StepFitness::new(setup, master);
+        on_master(self.master.as_mut(), self.threads, fitness, |m, local| {
+            m.step_evaluator(local, setup, master)
+        })
     }
 
     fn trials<'s>(
@@ -319,15 +337,10 @@ impl experiment::study::Evaluators for StudyEvaluators {
         setup: &Setup,
         master: u64,
     ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, experiment::study::StudyError> {
-        use experiment::study::{posteval::TrialFitness, StudyError};
-        let Some(m) = self.master.as_mut() else {
-            return Ok(None);
-        };
-        let local = evo::LocalEvaluator::new(TrialFitness::new(setup, master), self.threads)
-            .map_err(|e| StudyError::Evaluator(e.to_string()))?;
-        m.trial_evaluator(local, setup, master)
-            .map(Some)
-            .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
+        let fitness = || experiment::study::posteval::TrialFitness::new(setup, master);
+        on_master(self.master.as_mut(), self.threads, fitness, |m, local| {
+            m.trial_evaluator(local, setup, master)
+        })
     }
 
     fn finish(&mut self) {
