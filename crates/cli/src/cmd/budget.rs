@@ -150,16 +150,16 @@ pub fn run(a: Args) -> Result<()> {
         report::budget::write(&setup, &dir, &r, &bars)?;
         Ok(r)
     });
-    bars.finish();
-    let r = result?;
-    print!("{}", report::budget::summary_table(&r));
-    println!(
-        "budget study of {} budgets done in {:.1} s; results in {} (budget.csv, summary.md, summary.json, cells/, figures/)",
-        plan.budgets.len(),
-        start.elapsed().as_secs_f64(),
-        dir.display()
-    );
-    Ok(())
+    let what = format!("budget study of {} budgets", plan.budgets.len());
+    super::finish_study(
+        &bars,
+        result,
+        report::budget::summary_table,
+        &what,
+        start,
+        &dir,
+        "budget.csv, summary.md, summary.json, cells/, figures/",
+    )
 }
 
 /// The plan of the budget study in `dir` (its `budget.json`); a flag given that

@@ -298,6 +298,31 @@ fn on_master<'s, F: evo::FitnessFn>(
         .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
 }
 
+/// The end of a study command: stops the progress bars, then on success prints the
+/// summary table and "`what` done in … s; results in `dir` (`files`)".
+pub fn finish_study<T, E>(
+    bars: &crate::progress::StudyBars,
+    result: std::result::Result<T, E>,
+    table: impl FnOnce(&T) -> String,
+    what: &str,
+    start: std::time::Instant,
+    dir: &std::path::Path,
+    files: &str,
+) -> anyhow::Result<()>
+where
+    anyhow::Error: From<E>,
+{
+    bars.finish();
+    let done = result?;
+    print!("{}", table(&done));
+    println!(
+        "{what} done in {:.1} s; results in {} ({files})",
+        start.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    Ok(())
+}
+
 /// The evaluators of a study's runs: local threads, plus the other MPI ranks with
 /// `--mpi` (then a study's runs advance in lockstep, all behaviours in one batch per step).
 pub struct StudyEvaluators {

@@ -115,14 +115,14 @@ fn reproduce(
             report::reproduce::write(setup, dir, &summary, &bars)?;
             Ok(summary)
         });
-    bars.finish();
-    let summary = result?;
-    print!("{}", report::reproduce::summary_table(&summary));
-    println!(
-        "study of {} runs done in {:.1} s; results in {} (summary.md, summary.json, posteval/, figures/)",
-        study::reproduce::runs(setup).len(),
-        start.elapsed().as_secs_f64(),
-        dir.display()
-    );
-    Ok(())
+    let what = format!("study of {} runs", study::reproduce::runs(setup).len());
+    super::finish_study(
+        &bars,
+        result,
+        report::reproduce::summary_table,
+        &what,
+        start,
+        dir,
+        "summary.md, summary.json, posteval/, figures/",
+    )
 }

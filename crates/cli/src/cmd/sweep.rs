@@ -162,14 +162,14 @@ fn sweep(
         report::sweep::write(dir, &s, y_top, &bars)?;
         Ok(s)
     });
-    bars.finish();
-    let summary = result?;
-    print!("{}", report::sweep::summary_table(&summary));
-    println!(
-        "sweep of {} cells done in {:.1} s; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
-        plan.cells.len(),
-        start.elapsed().as_secs_f64(),
-        dir.display()
-    );
-    Ok(())
+    let what = format!("sweep of {} cells", plan.cells.len());
+    super::finish_study(
+        &bars,
+        result,
+        report::sweep::summary_table,
+        &what,
+        start,
+        dir,
+        "sweep.csv, summary.md, summary.json, figures/, cells/",
+    )
 }
