@@ -354,11 +354,7 @@ mod imp {
                 &key,
                 "a run's setup is not one the MPI job started with",
             )?;
-            let id = FitnessId {
-                function: STEP | cell as u64,
-                seed: master,
-            };
-            Ok(Box::new(self.workers.evaluator(local, id)))
+            Ok(self.tagged(local, STEP | cell as u64, master))
         }
 
         /// An evaluator of the post-evaluation trials of `setup` under master seed
@@ -375,11 +371,17 @@ mod imp {
                 &key,
                 "a post-evaluation's setup is not one the MPI job started with",
             )?;
-            let id = FitnessId {
-                function: TRIALS | cell as u64,
-                seed: master,
-            };
-            Ok(Box::new(self.workers.evaluator(local, id)))
+            Ok(self.tagged(local, TRIALS | cell as u64, master))
+        }
+
+        /// `local` and the workers evaluating batch function `function` under `seed`.
+        fn tagged<'a, F: evo::FitnessFn + 'a>(
+            &'a mut self,
+            local: evo::LocalEvaluator<F>,
+            function: u64,
+            seed: u64,
+        ) -> Box<dyn evo::Evaluator + 'a> {
+            Box::new(self.workers.evaluator(local, FitnessId { function, seed }))
         }
 
         /// Stops the workers (they exit) and finalises MPI; this process goes on alone.
