@@ -337,6 +337,10 @@ impl experiment::study::Evaluators for StudyEvaluators {
         self.master.is_some()
     }
 
+    fn mixed_steps(&self) -> bool {
+        self.master.is_some()
+    }
+
     fn evaluator<'s>(
         &'s mut self,
         setup: &Setup,

@@ -114,6 +114,11 @@ pub trait Evaluators {
     /// generation for all of them, so many workers have work). The files are the same
     /// either way.
     fn lockstep(&self) -> bool;
+    /// Whether a lockstep step may mix behaviours ([`Evaluators::step_evaluator`] gives an
+    /// evaluator); `false` (the default): the behaviours advance one after another.
+    fn mixed_steps(&self) -> bool {
+        false
+    }
     /// The evaluator of `spec` under `setup`.
     fn evaluator<'s>(
         &'s mut self,
@@ -123,7 +128,7 @@ pub trait Evaluators {
     /// The evaluator of a lockstep step mixing the behaviours of `setup` under master seed
     /// `master` ([`crate::behaviour::StepFitness`]: tasks tagged with their behaviour), when
     /// these evaluators take such steps; `None` (the default): the behaviours of a study
-    /// advance one after another. Asked only when [`Evaluators::lockstep`] holds.
+    /// advance one after another. Asked only when [`Evaluators::mixed_steps`] holds.
     fn step_evaluator<'s>(
         &'s mut self,
         _setup: &Setup,
@@ -331,12 +336,7 @@ pub fn evolve_runs(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     let lockstep = evaluators.lockstep();
-    // Whether mixed steps are possible is asked once, of the first job's setup.
-    let mixed = lockstep
-        && match jobs.first() {
-            Some(j) => evaluators.step_evaluator(&j.setup, j.spec.seed)?.is_some(),
-            None => false,
-        };
+    let mixed = lockstep && evaluators.mixed_steps();
     let mut groups: Vec<Vec<&RunJob>> = Vec::new();
     for job in jobs {
         let joins = lockstep
@@ -543,6 +543,10 @@ mod tests {
     impl Evaluators for Lockstep {
         fn lockstep(&self) -> bool {
             true
+        }
+
+        fn mixed_steps(&self) -> bool {
+            self.mixed
         }
 
         fn evaluator<'s>(

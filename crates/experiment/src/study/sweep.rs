@@ -303,6 +303,10 @@ impl Evaluators for KeepWorkers<'_> {
         self.0.lockstep()
     }
 
+    fn mixed_steps(&self) -> bool {
+        self.0.mixed_steps()
+    }
+
     fn evaluator<'s>(
         &'s mut self,
         setup: &Setup,
