@@ -10,24 +10,9 @@ use common::*;
 use std::path::Path;
 use std::process::{Child, Stdio};
 
-const GRID: &str = "robot.grasp_reach=0.02,0.05";
-
-fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec![
-        "sweep",
-        "--config",
-        s(cfg),
-        "--runs",
-        "2",
-        "--seed",
-        "11",
-        "--set",
-        GRID,
-        "--out",
-        s(out),
-        "--threads",
-        "1",
-    ];
+/// [`sweep_args`] on one thread, then `extra`.
+fn sweep_args1<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = sweep_args(cfg, out, &["--threads", "1"]);
     args.extend_from_slice(extra);
     args
 }
@@ -92,15 +77,15 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
     let d = tempfile::tempdir().unwrap();
     let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));
     let (whole, cells) = (d.path().join("whole"), d.path().join("cells"));
-    ok(&sweep_args(&cfg, &whole, &[]));
+    ok(&sweep_args1(&cfg, &whole, &[]));
 
-    let out = ok(&sweep_args(&cfg, &cells, &["--cells", "2"]));
+    let out = ok(&sweep_args1(&cfg, &cells, &["--cells", "2"]));
     assert!(out.contains("sweep cell(s) 2 of 2 done"), "{out}");
     assert!(
         !cells.join("sweep.csv").exists(),
         "a task writes no sweep table"
     );
-    let err = fails(&sweep_args(&cfg, &cells, &["--merge"]));
+    let err = fails(&sweep_args1(&cfg, &cells, &["--merge"]));
     assert!(
         err.contains("1 of 2 cells are not finished")
             && err.contains("cell 1: cells/01-grasp_reach=0.02 (not started)")
@@ -109,7 +94,7 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
     );
     assert!(!cells.join("sweep.csv").exists());
     // A cell with files needs --resume.
-    let err = fails(&sweep_args(&cfg, &cells, &["--cells", "2"]));
+    let err = fails(&sweep_args1(&cfg, &cells, &["--cells", "2"]));
     assert!(
         err.contains("02-grasp_reach=0.05 exists and is not empty; pass --resume"),
         "{err}"
@@ -121,13 +106,13 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
     std::fs::write(&in_flight, "being written").unwrap();
     let scores = cells.join("cells/02-grasp_reach=0.05/posteval/scores.csv");
     let written = std::fs::metadata(&scores).unwrap().modified().unwrap();
-    ok(&sweep_args(&cfg, &cells, &["--cells", "2", "--resume"]));
+    ok(&sweep_args1(&cfg, &cells, &["--cells", "2", "--resume"]));
     assert_eq!(
         std::fs::metadata(&scores).unwrap().modified().unwrap(),
         written,
         "a finished cell is left as it is on --resume"
     );
-    fails(&sweep_args(&cfg, &cells, &["--merge"]));
+    fails(&sweep_args1(&cfg, &cells, &["--merge"]));
     assert!(
         in_flight.exists(),
         "a task removed another cell's temporary file"
@@ -135,8 +120,8 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
     std::fs::remove_file(&in_flight).unwrap();
     // Cell 1 killed mid-evolution: the merge names what is missing.
     let first = cells.join("cells/01-grasp_reach=0.02/evolution/generalist/run-1/checkpoint.json");
-    kill_when(&sweep_args(&cfg, &cells, &["--cells", "1"]), &first);
-    let err = fails(&sweep_args(&cfg, &cells, &["--merge"]));
+    kill_when(&sweep_args1(&cfg, &cells, &["--cells", "1"]), &first);
+    let err = fails(&sweep_args1(&cfg, &cells, &["--merge"]));
     assert!(
         err.contains("cell 1: cells/01-grasp_reach=0.02 (generalist run 1 not finished)")
             || err.contains("cell 1: cells/01-grasp_reach=0.02 (generalist run 2 not finished)"),
@@ -145,22 +130,22 @@ fn sweep_cells_run_apart_and_concurrently_and_merge_into_the_single_process_swee
     // Two tasks at once into the one folder: cell 1 resumed, cell 2 again (as the array
     // task with SLURM_ARRAY_TASK_ID=2).
     let a = spawn(
-        &sweep_args(&cfg, &cells, &["--cells", "1", "--resume"]),
+        &sweep_args1(&cfg, &cells, &["--cells", "1", "--resume"]),
         None,
     );
     let b = spawn(
-        &sweep_args(&cfg, &cells, &["--array-task", "--resume"]),
+        &sweep_args1(&cfg, &cells, &["--array-task", "--resume"]),
         Some("2"),
     );
     assert!(succeeds(a).contains("sweep cell(s) 1 of 2 done"));
     assert!(succeeds(b).contains("sweep cell(s) 2 of 2 done"));
-    let out = ok(&sweep_args(&cfg, &cells, &["--merge"]));
+    let out = ok(&sweep_args1(&cfg, &cells, &["--merge"]));
     assert!(out.contains("sweep of 2 cells merged"), "{out}");
     assert_same_tree(&whole, &cells, &["timing.csv"]);
     // Merging again gives the same bytes; a merge with another grid is refused.
-    ok(&sweep_args(&cfg, &cells, &["--merge"]));
+    ok(&sweep_args1(&cfg, &cells, &["--merge"]));
     assert_same_tree(&whole, &cells, &["timing.csv"]);
-    let mut other = sweep_args(&cfg, &cells, &["--merge"]);
+    let mut other = sweep_args1(&cfg, &cells, &["--merge"]);
     other[8] = "robot.grasp_reach=0.02,0.06";
     assert!(fails(&other).contains("differs"));
 }

@@ -5,26 +5,6 @@ mod common;
 use common::*;
 use std::path::Path;
 
-const GRID: &str = "robot.grasp_reach=0.02,0.05";
-
-fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec![
-        "sweep",
-        "--config",
-        s(cfg),
-        "--runs",
-        "2",
-        "--seed",
-        "11",
-        "--set",
-        GRID,
-        "--out",
-        s(out),
-    ];
-    args.extend_from_slice(extra);
-    args
-}
-
 fn sweep(cfg: &Path, out: &Path, extra: &[&str]) -> String {
     ok(&sweep_args(cfg, out, extra))
 }

@@ -140,3 +140,25 @@ pub fn reproduce_tiny(cfg: &Path, out: &Path, seed: &str, extra: &[&str]) -> Str
     args.extend_from_slice(extra);
     ok(&args)
 }
+
+/// The tiny sweep grid of the sweep and job-array tests.
+pub const GRID: &str = "robot.grasp_reach=0.02,0.05";
+
+/// `atta sweep` of a 2-run study over [`GRID`] into `out`, then `extra`.
+pub fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec![
+        "sweep",
+        "--config",
+        s(cfg),
+        "--runs",
+        "2",
+        "--seed",
+        "11",
+        "--set",
+        GRID,
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    args
+}
