@@ -124,6 +124,7 @@ impl World {
     pub(crate) fn robot_moved(&mut self, i: usize) {
         let r = &self.robots[i];
         self.robot_grid.update(i, r.x, r.y);
+        self.neighbours.robot_moved(i, r.x, r.y);
         if let Some(k) = r.held {
             let o = &self.objects[k];
             self.object_grid.update(k, o.x, o.y);
@@ -132,6 +133,13 @@ impl World {
         self.wake.robot_objects.insert(i);
         let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
         let wake = &mut self.wake.robots;
+        if self.neighbours.robots_ok {
+            wake.insert(i);
+            for &j in self.neighbours.robots_near(i) {
+                wake.insert(j as usize);
+            }
+            return;
+        }
         self.robot_grid
             .for_each_near(r.x, r.y, half, |j| wake.insert(j));
     }
@@ -143,13 +151,20 @@ impl World {
         let o = &self.objects[k];
         let (x, y) = (o.x, o.y);
         self.object_grid.update(k, x, y);
+        self.neighbours.object_moved(k, x, y);
         self.wake.object_walls.insert(k);
         self.wake.any_dirty = true;
         let ro = self.cfg.arena.object_radius;
         let half = self.robot_extent() + ro + QUERY_MARGIN;
         let wake = &mut self.wake.robot_objects;
-        self.robot_grid
-            .for_each_near(x, y, half, |i| wake.insert(i));
+        if self.neighbours.objects_ok {
+            for &i in self.neighbours.robots_near_object(k) {
+                wake.insert(i as usize);
+            }
+        } else {
+            self.robot_grid
+                .for_each_near(x, y, half, |i| wake.insert(i));
+        }
         let wake = &mut self.wake.pairs;
         self.object_grid
             .for_each_near(x, y, 2.0 * ro + QUERY_MARGIN, |b| wake.insert(b));
@@ -224,14 +239,21 @@ impl World {
     /// The lowest robot index from `from` on whose shape overlaps robot `i`'s (grid).
     #[inline]
     fn next_overlapping_robot(&self, i: usize, from: usize) -> Option<usize> {
-        let r = &self.robots[i];
-        let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
         let mut best: Option<usize> = None;
-        self.robot_grid.for_each_near(r.x, r.y, half, |j| {
+        let mut consider = |j: usize| {
             if j >= from && best.is_none_or(|b| j < b) && self.robots_overlap(i, j) {
                 best = Some(j);
             }
-        });
+        };
+        if self.neighbours.robots_ok {
+            for &j in self.neighbours.robots_near(i) {
+                consider(j as usize);
+            }
+        } else {
+            let r = &self.robots[i];
+            let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
+            self.robot_grid.for_each_near(r.x, r.y, half, consider);
+        }
         best
     }
 
@@ -286,9 +308,8 @@ impl World {
         }
         let circles = &circles[..n];
         if GRID {
-            let half = self.robot_extent() + ro + QUERY_MARGIN;
             let mut best: Option<usize> = None;
-            self.object_grid.for_each_near(x, y, half, |k| {
+            let mut consider = |k: usize| {
                 if k >= from && best.is_none_or(|b| k < b) {
                     let o = &self.objects[k];
                     if o.held_by.is_none()
@@ -300,7 +321,15 @@ impl World {
                         best = Some(k);
                     }
                 }
-            });
+            };
+            if self.neighbours.objects_ok {
+                for &k in self.neighbours.objects_near(i) {
+                    consider(k as usize);
+                }
+            } else {
+                let half = self.robot_extent() + ro + QUERY_MARGIN;
+                self.object_grid.for_each_near(x, y, half, consider);
+            }
             return best;
         }
         self.objects

@@ -27,6 +27,7 @@ pub mod arena;
 mod clearance;
 mod contacts;
 mod grid;
+mod neighbours;
 mod noise;
 pub mod params;
 pub mod placement;

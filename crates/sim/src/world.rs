@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use crate::arena::Area;
 use crate::clearance::Clearance;
 use crate::grid::{BroadPhase, Grid, Wake, GRID_MIN_BODIES};
+use crate::neighbours::Neighbours;
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
 
@@ -164,6 +165,8 @@ pub struct World {
     pub(crate) ir_near: Vec<(f64, f64, f64)>,
     /// All pairs: the certificate that lets contact passes that find nothing be skipped.
     pub(crate) clearance: Clearance,
+    /// Grid: per robot, the bodies near it this control step (see `neighbours`).
+    pub(crate) neighbours: Neighbours,
     /// The CPU has the x86-64-v3 features: `step` and `observe_into` run their copies
     /// compiled for them (`cpu_has_v3`).
     pub(crate) v3: bool,
@@ -258,6 +261,7 @@ impl World {
             wake: Wake::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
+            neighbours: Neighbours::default(),
             v3: cpu_has_v3(),
             half_turns: Vec::new(),
         }
@@ -286,6 +290,7 @@ impl World {
     /// changed).
     pub(crate) fn choose_broad_phase(&mut self) {
         self.clearance.valid = false;
+        self.neighbours.void();
         self.grid_on = match self.broad_phase {
             BroadPhase::Auto => self.robots.len() + self.objects.len() >= GRID_MIN_BODIES,
             BroadPhase::AllPairs => false,
@@ -318,6 +323,7 @@ impl World {
         self.object_grid
             .rebuild(self.objects.iter().map(|o| (o.x, o.y)));
         self.wake.all(self.robots.len(), self.objects.len(), true);
+        self.neighbours.void();
         self.grid_stale = false;
     }
 
@@ -411,6 +417,7 @@ impl World {
         let grid = GRID;
         if grid {
             self.ensure_grids();
+            self.build_neighbours();
         }
         for _ in 0..self.cfg.robot.substeps {
             self.move_robots(commands, dt);
@@ -488,6 +495,7 @@ impl World {
         for (i, r) in self.robots.iter().enumerate() {
             if r.v != 0.0 || r.omega != 0.0 || r.held.is_some() {
                 self.robot_grid.update(i, r.x, r.y);
+                self.neighbours.robot_moved(i, r.x, r.y);
                 if let Some(k) = r.held {
                     let o = &self.objects[k];
                     self.object_grid.update(k, o.x, o.y);
@@ -580,6 +588,8 @@ impl World {
                     // A free object again: the robot's shape and the free set changed.
                     self.clearance.valid = false;
                     if grid {
+                        // A free object no neighbour list knows.
+                        self.neighbours.void();
                         // A free body again: its own checks and its neighbours' wake.
                         self.object_moved(k);
                     }

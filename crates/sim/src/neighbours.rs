@@ -1,0 +1,213 @@
+//! Neighbour lists (grid path only): per robot, the robots and the free objects that can
+//! touch it during one control step, so the contact passes of that step scan a short list
+//! instead of walking the grid, without changing a single bit.
+//!
+//! At the start of every control step that uses the grid, each robot gets two lists, found
+//! with the grid: the other robots whose centre is within `2·extent + SKIN` of its centre,
+//! and the free objects within `extent + radius + SKIN` (`extent`: the largest distance
+//! from a robot's centre to the edge of its shape with a held object). The object lists
+//! are also stored transposed (per object, the robots that list it). Bodies then move, and
+//! how far is *measured*, never predicted: every piece of grid code that moves a body
+//! already re-links it in the grid (`robot_moved`, `object_moved`, the kinematic update),
+//! and there the body's distance from where it was at the build is folded into the
+//! largest displacement of its kind. While the two largest displacements of the kinds of
+//! a pair sum to at most `SKIN`, two bodies that can touch now were within the list
+//! distance at the build, so the lists hold every partner a contact check can find — a
+//! superset, like the grid's candidates; the callers apply exactly the same tests and
+//! combine them the same order-independent way (lowest index), hence the same bits.
+//! When the displacements grow past the skin (a jam pushes something far) the lists are
+//! set aside and the queries walk the grid again until the next build.
+//!
+//! Releasing an object makes a free object that no list was built for, so it voids the
+//! lists for the rest of the step; a pick only turns a free object into a held one, which
+//! every check skips. Adding bodies or changing the broad phase also voids them.
+//!
+//! Why: in a swarm each robot is checked against its neighbourhood several times per
+//! control step (every sub-step, every contact pass that woke it, every wake of its
+//! neighbours); each grid query visits 4–9 cells, mostly empty, while a list holds the few
+//! bodies actually around. Measurements: docs/performance.md.
+
+use crate::world::{World, QUERY_MARGIN};
+
+/// How much farther than contact distance the lists reach, m: more than robots (0.031 m
+/// per control step at full speed) and sliding objects (0.05 m at 0.5 m/s) move in a
+/// control step, with room for the pushes of contact resolution.
+pub(crate) const SKIN: f64 = 0.12;
+
+/// Per robot, the robots and free objects near it (see the module docs).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Neighbours {
+    /// The lists describe the current bodies (built this step; no body added, no object
+    /// released since).
+    valid: bool,
+    /// The robot lists hold every robot that can touch a robot now.
+    pub(crate) robots_ok: bool,
+    /// The object lists (and their transpose) hold every free object that can touch a
+    /// robot now.
+    pub(crate) objects_ok: bool,
+    /// Robot and object centres at the build.
+    robot_at: Vec<(f64, f64)>,
+    object_at: Vec<(f64, f64)>,
+    /// Largest squared displacement since the build of a robot / a free object, m².
+    moved2_robot: f64,
+    moved2_object: f64,
+    /// Robots near robot i: `robot_list[robot_start[i]..robot_start[i + 1]]`.
+    robot_start: Vec<u32>,
+    robot_list: Vec<u32>,
+    /// Free objects near robot i.
+    object_start: Vec<u32>,
+    object_list: Vec<u32>,
+    /// Robots near object k (the transpose of the object lists).
+    near_start: Vec<u32>,
+    near_list: Vec<u32>,
+    /// Scratch of the transposition.
+    fill: Vec<u32>,
+}
+
+impl Neighbours {
+    /// The lists no longer describe the bodies.
+    #[inline(always)]
+    pub(crate) fn void(&mut self) {
+        self.valid = false;
+        self.robots_ok = false;
+        self.objects_ok = false;
+    }
+
+    /// Robots near robot `i` (usable while `robots_ok`).
+    #[inline(always)]
+    pub(crate) fn robots_near(&self, i: usize) -> &[u32] {
+        &self.robot_list[self.robot_start[i] as usize..self.robot_start[i + 1] as usize]
+    }
+
+    /// Free objects near robot `i` (usable while `objects_ok`).
+    #[inline(always)]
+    pub(crate) fn objects_near(&self, i: usize) -> &[u32] {
+        &self.object_list[self.object_start[i] as usize..self.object_start[i + 1] as usize]
+    }
+
+    /// Robots near object `k` (usable while `objects_ok`).
+    #[inline(always)]
+    pub(crate) fn robots_near_object(&self, k: usize) -> &[u32] {
+        &self.near_list[self.near_start[k] as usize..self.near_start[k + 1] as usize]
+    }
+
+    /// Robot `i` is now at (x, y): fold its displacement in.
+    #[inline(always)]
+    pub(crate) fn robot_moved(&mut self, i: usize, x: f64, y: f64) {
+        if !self.valid {
+            return;
+        }
+        let (x0, y0) = self.robot_at[i];
+        let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
+        // A NaN displacement (never produced by the model) voids the lists.
+        if !(d2 <= self.moved2_robot) {
+            self.moved2_robot = if d2 >= 0.0 { d2 } else { f64::INFINITY };
+            self.judge();
+        }
+    }
+
+    /// Free object `k` is now at (x, y): fold its displacement in.
+    #[inline(always)]
+    pub(crate) fn object_moved(&mut self, k: usize, x: f64, y: f64) {
+        if !self.valid {
+            return;
+        }
+        let (x0, y0) = self.object_at[k];
+        let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
+        if !(d2 <= self.moved2_object) {
+            self.moved2_object = if d2 >= 0.0 { d2 } else { f64::INFINITY };
+            self.judge();
+        }
+    }
+
+    /// Decides which lists still hold every possible partner.
+    #[cold]
+    fn judge(&mut self) {
+        let (r, o) = (self.moved2_robot.sqrt(), self.moved2_object.sqrt());
+        self.robots_ok = self.valid && r + r <= SKIN;
+        self.objects_ok = self.valid && r + o <= SKIN;
+    }
+}
+
+impl World {
+    /// Builds every robot's lists from the current positions (grids current).
+    pub(crate) fn build_neighbours(&mut self) {
+        let ext = self.robot_extent();
+        let ro = self.cfg.arena.object_radius;
+        let World {
+            robots,
+            objects,
+            robot_grid,
+            object_grid,
+            neighbours: nb,
+            ..
+        } = self;
+        let near_robot = 2.0 * ext + SKIN + QUERY_MARGIN;
+        let near_object = ext + ro + SKIN + QUERY_MARGIN;
+        let (rr2, ro2) = (near_robot * near_robot, near_object * near_object);
+        nb.robot_at.clear();
+        nb.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
+        nb.object_at.clear();
+        nb.object_at.extend(objects.iter().map(|o| (o.x, o.y)));
+        nb.robot_start.clear();
+        nb.robot_list.clear();
+        nb.object_start.clear();
+        nb.object_list.clear();
+        for (i, r) in robots.iter().enumerate() {
+            nb.robot_start.push(nb.robot_list.len() as u32);
+            nb.object_start.push(nb.object_list.len() as u32);
+            let list = &mut nb.robot_list;
+            robot_grid.for_each_near(r.x, r.y, near_robot, |j| {
+                let o = &robots[j];
+                let (dx, dy) = (o.x - r.x, o.y - r.y);
+                // `<=` is false for NaN: such a body is never a neighbour, and a NaN
+                // position never certifies (below).
+                if j != i && dx * dx + dy * dy <= rr2 {
+                    list.push(j as u32);
+                }
+            });
+            let list = &mut nb.object_list;
+            object_grid.for_each_near(r.x, r.y, near_object, |k| {
+                let o = &objects[k];
+                let (dx, dy) = (o.x - r.x, o.y - r.y);
+                if o.held_by.is_none() && dx * dx + dy * dy <= ro2 {
+                    list.push(k as u32);
+                }
+            });
+        }
+        nb.robot_start.push(nb.robot_list.len() as u32);
+        nb.object_start.push(nb.object_list.len() as u32);
+        // The transpose, by counting.
+        nb.near_start.clear();
+        nb.near_start.resize(objects.len() + 1, 0);
+        for &k in &nb.object_list {
+            nb.near_start[k as usize + 1] += 1;
+        }
+        for k in 0..objects.len() {
+            nb.near_start[k + 1] += nb.near_start[k];
+        }
+        nb.near_list.clear();
+        nb.near_list.resize(nb.object_list.len(), 0);
+        nb.fill.clear();
+        nb.fill.extend_from_slice(&nb.near_start);
+        for i in 0..robots.len() {
+            for &k in &nb.object_list[nb.object_start[i] as usize..nb.object_start[i + 1] as usize]
+            {
+                let slot = &mut nb.fill[k as usize];
+                nb.near_list[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+        }
+        // A body at a non-finite position (never produced by the model) gives no lists.
+        let finite = nb
+            .robot_at
+            .iter()
+            .chain(&nb.object_at)
+            .all(|&(x, y)| (x + y).is_finite());
+        nb.valid = finite;
+        nb.moved2_robot = 0.0;
+        nb.moved2_object = 0.0;
+        nb.robots_ok = finite;
+        nb.objects_ok = finite;
+    }
+}
