@@ -64,6 +64,14 @@ pub(crate) struct Neighbours {
     fill: Vec<u32>,
 }
 
+/// Whether the squared displacement `d2` is above the largest so far; a NaN displacement
+/// (never produced by the model) is, and is then stored as infinite, which voids the lists.
+#[inline(always)]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // deliberate: the negation keeps NaN in
+fn exceeds(d2: f64, largest: f64) -> bool {
+    !(d2 <= largest)
+}
+
 impl Neighbours {
     /// The lists no longer describe the bodies.
     #[inline(always)]
@@ -99,8 +107,7 @@ impl Neighbours {
         }
         let (x0, y0) = self.robot_at[i];
         let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
-        // A NaN displacement (never produced by the model) voids the lists.
-        if !(d2 <= self.moved2_robot) {
+        if exceeds(d2, self.moved2_robot) {
             self.moved2_robot = if d2 >= 0.0 { d2 } else { f64::INFINITY };
             self.judge();
         }
@@ -114,7 +121,7 @@ impl Neighbours {
         }
         let (x0, y0) = self.object_at[k];
         let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
-        if !(d2 <= self.moved2_object) {
+        if exceeds(d2, self.moved2_object) {
             self.moved2_object = if d2 >= 0.0 { d2 } else { f64::INFINITY };
             self.judge();
         }
