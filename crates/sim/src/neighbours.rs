@@ -45,6 +45,15 @@ pub(crate) struct Neighbours {
     /// The object lists (and their transpose) hold every free object that can touch a
     /// robot now.
     pub(crate) objects_ok: bool,
+    /// Built since the last step began: the lists hold every body within the sensors'
+    /// reach, where it is (`observe` may use them).
+    pub(crate) fresh: bool,
+    /// The object lists reach the grasp distance.
+    pub(crate) pick_fits: bool,
+    /// How far a robot / a free object may have moved, summed over a pair, before the lists
+    /// miss a contact, m (at least `SKIN`).
+    skin_robots: f64,
+    skin_objects: f64,
     /// Robot and object centres at the build.
     robot_at: Vec<(f64, f64)>,
     object_at: Vec<(f64, f64)>,
@@ -79,6 +88,7 @@ impl Neighbours {
         self.valid = false;
         self.robots_ok = false;
         self.objects_ok = false;
+        self.fresh = false;
     }
 
     /// Robots near robot `i` (usable while `robots_ok`).
@@ -131,8 +141,8 @@ impl Neighbours {
     #[cold]
     fn judge(&mut self) {
         let (r, o) = (self.moved2_robot.sqrt(), self.moved2_object.sqrt());
-        self.robots_ok = self.valid && r + r <= SKIN;
-        self.objects_ok = self.valid && r + o <= SKIN;
+        self.robots_ok = self.valid && r + r <= self.skin_robots;
+        self.objects_ok = self.valid && r + o <= self.skin_objects;
     }
 }
 
@@ -141,6 +151,20 @@ impl World {
     pub(crate) fn build_neighbours(&mut self) {
         let ext = self.robot_extent();
         let ro = self.cfg.arena.object_radius;
+        let rr = self.cfg.robot.radius;
+        let (ir, lidar) = (self.cfg.sensors.ir_range, self.cfg.sensors.lidar_range);
+        // Contact distance plus the skin, and at least the sensors' reach: a LiDAR sees
+        // robots whose centre is within its range plus a radius; an IR ray starts on the
+        // body's edge.
+        let contact_robot = 2.0 * ext;
+        let contact_object = ext + ro;
+        let near_robot = (contact_robot + SKIN).max(lidar + rr).max(rr + ir + rr);
+        let near_object = (contact_object + SKIN).max(rr + ir + ro);
+        self.neighbours.skin_robots = near_robot - contact_robot;
+        self.neighbours.skin_objects = near_object - contact_object;
+        self.neighbours.pick_fits = self.cfg.pick_distance <= contact_object;
+        let near_robot = near_robot + QUERY_MARGIN;
+        let near_object = near_object + QUERY_MARGIN;
         let World {
             robots,
             objects,
@@ -149,8 +173,6 @@ impl World {
             neighbours: nb,
             ..
         } = self;
-        let near_robot = 2.0 * ext + SKIN + QUERY_MARGIN;
-        let near_object = ext + ro + SKIN + QUERY_MARGIN;
         let (rr2, ro2) = (near_robot * near_robot, near_object * near_object);
         nb.robot_at.clear();
         nb.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
@@ -177,7 +199,7 @@ impl World {
             object_grid.for_each_near(r.x, r.y, near_object, |k| {
                 let o = &objects[k];
                 let (dx, dy) = (o.x - r.x, o.y - r.y);
-                if o.held_by.is_none() && dx * dx + dy * dy <= ro2 {
+                if dx * dx + dy * dy <= ro2 {
                     list.push(k as u32);
                 }
             });
@@ -216,5 +238,6 @@ impl World {
         nb.moved2_object = 0.0;
         nb.robots_ok = finite;
         nb.objects_ok = finite;
+        nb.fresh = finite;
     }
 }

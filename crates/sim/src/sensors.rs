@@ -239,8 +239,11 @@ impl World {
             ir_near: near,
             robot_grid,
             object_grid,
+            neighbours,
             ..
         } = self;
+        // Between steps the neighbour lists hold every body within reach, where it is.
+        let lists = grid && neighbours.fresh;
         let me = &robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
@@ -262,7 +265,18 @@ impl World {
                 n_near += 1;
             }
         };
-        if grid {
+        if lists {
+            for &j in neighbours.robots_near(robot) {
+                let other = &robots[j as usize];
+                consider(other.x, other.y, rr);
+            }
+            for &k in neighbours.objects_near(robot) {
+                let o = &objects[k as usize];
+                if o.held_by != Some(robot) {
+                    consider(o.x, o.y, ro);
+                }
+            }
+        } else if grid {
             // The grid's candidates: a superset of the bodies that pass `consider`.
             let m = QUERY_MARGIN;
             robot_grid.for_each_near(me.x, me.y, reach + rr + m, |j| {
@@ -308,7 +322,24 @@ impl World {
             } else {
                 f64::INFINITY
             };
-            if overflow {
+            if overflow && lists {
+                // Crowded scene: test every body within reach (one farther away can only
+                // be hit beyond the range, which reads as no hit either way).
+                for &j in neighbours.robots_near(robot) {
+                    let other = &robots[j as usize];
+                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
+                        best = best.min(t);
+                    }
+                }
+                for &k in neighbours.objects_near(robot) {
+                    let o = &objects[k as usize];
+                    if o.held_by != Some(robot) {
+                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
+                            best = best.min(t);
+                        }
+                    }
+                }
+            } else if overflow {
                 // Crowded scene: test every body.
                 for (j, other) in robots.iter().enumerate() {
                     if j != robot {
@@ -413,7 +444,11 @@ impl World {
                 *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
             }
         };
-        if grid {
+        if grid && self.neighbours.fresh {
+            for &j in self.neighbours.robots_near(robot) {
+                robot_in_sectors(j as usize);
+            }
+        } else if grid {
             let half = cap + rr + QUERY_MARGIN;
             self.robot_grid
                 .for_each_near(me.x, me.y, half, &mut robot_in_sectors);

@@ -417,7 +417,10 @@ impl World {
         let grid = GRID;
         if grid {
             self.ensure_grids();
-            self.build_neighbours();
+            if !self.neighbours.fresh {
+                self.build_neighbours();
+            }
+            self.neighbours.fresh = false;
         }
         for _ in 0..self.cfg.robot.substeps {
             self.move_robots(commands, dt);
@@ -437,6 +440,10 @@ impl World {
         self.resync_headings();
         if self.update_grasps::<GRID>() {
             self.resolve_contacts::<GRID>();
+        }
+        if grid {
+            // For the sensors' readings before the next step, and that step.
+            self.build_neighbours();
         }
         self.steps += 1;
     }
@@ -608,8 +615,7 @@ impl World {
             if grid {
                 // Among the grid's candidates the nearest pickable object, the lowest index
                 // on a tie (what the scan in index order below finds).
-                let half = self.cfg.pick_distance + QUERY_MARGIN;
-                self.object_grid.for_each_near(r.x, r.y, half, |k| {
+                let mut consider = |k: usize| {
                     let o = &self.objects[k];
                     if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
                         return;
@@ -623,7 +629,15 @@ impl World {
                     if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
                         best = Some((d2, k));
                     }
-                });
+                };
+                if self.neighbours.objects_ok && self.neighbours.pick_fits {
+                    for &k in self.neighbours.objects_near(i) {
+                        consider(k as usize);
+                    }
+                } else {
+                    let half = self.cfg.pick_distance + QUERY_MARGIN;
+                    self.object_grid.for_each_near(r.x, r.y, half, consider);
+                }
             } else {
                 for (k, o) in self.objects.iter().enumerate() {
                     if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
