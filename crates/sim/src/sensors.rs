@@ -439,6 +439,21 @@ impl World {
                 return;
             }
             let bearing = dy.atan2(dx) - me.theta;
+            if dist >= 1.5 * rr {
+                // Only the sector nearest the bearing and its two neighbours can see the
+                // robot: in any other the bearing is at least 3π/8 off the centre, so
+                // `off` ≥ π/4, where the sine bound of `sector_circle` already gives
+                // infinity (dist · off · (1 − off²/6) ≥ 1.5 r · 0.704 > r), the value
+                // that leaves the minimum as it is.
+                let k0 = (wrap_angle(bearing) / (PI / 4.0)).round() as i64;
+                for d in [-1, 0, 1] {
+                    let sector = (k0 + d).rem_euclid(LIDAR_SECTORS as i64) as usize;
+                    let centre = sector as f64 * (PI / 4.0);
+                    let b = &mut best[sector];
+                    *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
+                }
+                return;
+            }
             for (sector, b) in best.iter_mut().enumerate() {
                 let centre = sector as f64 * (PI / 4.0);
                 *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
@@ -585,5 +600,51 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn lidar_sectors_far_from_a_robots_bearing_cannot_see_it() {
+        use super::{sector_circle, LIDAR_SECTORS};
+        use crate::world::wrap_angle;
+        use std::f64::consts::PI;
+        // What `read_lidar` skips: for a robot at least 1.5 radii away, every sector but
+        // the nearest to its bearing and that one's two neighbours gives infinity.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let r = 0.171;
+        let mut bearings: Vec<f64> = (0..400_000).map(|_| rng.random_range(-7.0..7.0)).collect();
+        // Bearings on and around the half-way lines between sector centres, in both
+        // directions of the wrap.
+        for k in -16..=16 {
+            let b = (k as f64 + 0.5) * (PI / 4.0);
+            bearings.extend([b, b.next_up(), b.next_down(), b + 1e-12, b - 1e-12]);
+        }
+        let mut finite_neighbours = 0;
+        for (n, &bearing) in bearings.iter().enumerate() {
+            let dist = if n % 4 == 0 {
+                1.5 * r
+            } else {
+                rng.random_range(1.5 * r..1.3)
+            };
+            let k0 = (wrap_angle(bearing) / (PI / 4.0)).round() as i64;
+            let kept: Vec<usize> = [-1, 0, 1]
+                .iter()
+                .map(|d| (k0 + d).rem_euclid(LIDAR_SECTORS as i64) as usize)
+                .collect();
+            for sector in 0..LIDAR_SECTORS {
+                let centre = sector as f64 * (PI / 4.0);
+                let v = sector_circle(dist, wrap_angle(bearing - centre), r);
+                if !kept.contains(&sector) {
+                    assert_eq!(
+                        v,
+                        f64::INFINITY,
+                        "bearing {bearing}, dist {dist}, sector {sector}"
+                    );
+                } else if sector != k0.rem_euclid(8) as usize && v.is_finite() {
+                    finite_neighbours += 1;
+                }
+            }
+        }
+        // The neighbours kept do see robots (the shortcut keeps what matters).
+        assert!(finite_neighbours > 10_000, "{finite_neighbours}");
     }
 }
