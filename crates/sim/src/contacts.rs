@@ -118,17 +118,14 @@ impl World {
         }
     }
 
-    /// Robot `i` (and its held object) moved: re-link them in the grids and wake the
-    /// checks it can affect — its own walls and robot–object checks, and the robot–robot
-    /// checks of every robot near where it is now.
+    /// Robot `i` (and its held object) moved: note its displacement for the neighbour
+    /// lists, leave re-linking it in the grids for when the grid is asked
+    /// (`robots_unlinked`), and wake the checks it can affect — its own walls and
+    /// robot–object checks, and the robot–robot checks of every robot near where it is now.
     pub(crate) fn robot_moved(&mut self, i: usize) {
         let r = &self.robots[i];
-        self.robot_grid.update(i, r.x, r.y);
         self.neighbours.robot_moved(i, r.x, r.y);
-        if let Some(k) = r.held {
-            let o = &self.objects[k];
-            self.object_grid.update(k, o.x, o.y);
-        }
+        self.robots_unlinked = true;
         self.wake.walls.insert(i);
         self.wake.robot_objects.insert(i);
         let half = 2.0 * self.robot_extent() + QUERY_MARGIN;
@@ -140,6 +137,8 @@ impl World {
             }
             return;
         }
+        self.link_robots();
+        let (r, wake) = (&self.robots[i], &mut self.wake.robots);
         self.robot_grid
             .for_each_near(r.x, r.y, half, |j| wake.insert(j));
     }
@@ -162,6 +161,8 @@ impl World {
                 wake.insert(i as usize);
             }
         } else {
+            self.link_robots();
+            let wake = &mut self.wake.robot_objects;
             self.robot_grid
                 .for_each_near(x, y, half, |i| wake.insert(i));
         }
@@ -238,7 +239,10 @@ impl World {
 
     /// The lowest robot index from `from` on whose shape overlaps robot `i`'s (grid).
     #[inline]
-    fn next_overlapping_robot(&self, i: usize, from: usize) -> Option<usize> {
+    fn next_overlapping_robot(&mut self, i: usize, from: usize) -> Option<usize> {
+        if !self.neighbours.robots_ok {
+            self.link_robots();
+        }
         let mut best: Option<usize> = None;
         let mut consider = |j: usize| {
             if j >= from && best.is_none_or(|b| j < b) && self.robots_overlap(i, j) {

@@ -149,6 +149,7 @@ impl Neighbours {
 impl World {
     /// Builds every robot's lists from the current positions (grids current).
     pub(crate) fn build_neighbours(&mut self) {
+        self.link_robots();
         let ext = self.robot_extent();
         let ro = self.cfg.arena.object_radius;
         let rr = self.cfg.robot.radius;

@@ -188,6 +188,7 @@ impl World {
         let mut bodies: Vec<(f64, f64, f64)> = Vec::new();
         if self.grid_on
             && !self.grid_stale
+            && !self.robots_unlinked
             && self.robot_grid.len() == self.robots.len()
             && self.object_grid.len() == self.objects.len()
         {
@@ -231,6 +232,9 @@ impl World {
         let grid = GRID;
         if grid {
             self.ensure_grids();
+            if !self.neighbours.fresh {
+                self.link_robots();
+            }
         }
         let World {
             cfg,
@@ -382,6 +386,9 @@ impl World {
         let grid = GRID;
         if grid {
             self.ensure_grids();
+            if !self.neighbours.fresh {
+                self.link_robots();
+            }
         }
         let cfg = &self.cfg;
         let me = &self.robots[robot];

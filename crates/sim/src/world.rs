@@ -157,6 +157,11 @@ pub struct World {
     /// The grids do not reflect the bodies (never built, bodies added, or a step ran
     /// without them): rebuilt before the next use.
     pub(crate) grid_stale: bool,
+    /// Robots (and the objects they hold) may have moved away from their grid cells since
+    /// they were last linked: the grid code links them (`link_robots`) before it asks the
+    /// robot grid, or the object grid about held objects (the neighbour lists serve most
+    /// queries, so re-linking every move would be wasted).
+    pub(crate) robots_unlinked: bool,
     /// Whether the grids are in use (see `choose_broad_phase`).
     pub(crate) grid_on: bool,
     /// With the grid: which contact checks of the running resolution may find something.
@@ -258,6 +263,7 @@ impl World {
             object_grid: Grid::default(),
             grid_stale: true,
             grid_on: false,
+            robots_unlinked: false,
             wake: Wake::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
@@ -324,6 +330,7 @@ impl World {
             .rebuild(self.objects.iter().map(|o| (o.x, o.y)));
         self.wake.all(self.robots.len(), self.objects.len(), true);
         self.neighbours.void();
+        self.robots_unlinked = false;
         self.grid_stale = false;
     }
 
@@ -337,6 +344,23 @@ impl World {
         {
             self.rebuild_grids();
         }
+    }
+
+    /// Links every robot and held object into the cell where it is now (see
+    /// `robots_unlinked`).
+    #[inline]
+    pub(crate) fn link_robots(&mut self) {
+        if !self.robots_unlinked {
+            return;
+        }
+        for (i, r) in self.robots.iter().enumerate() {
+            self.robot_grid.update(i, r.x, r.y);
+            if let Some(k) = r.held {
+                let o = &self.objects[k];
+                self.object_grid.update(k, o.x, o.y);
+            }
+        }
+        self.robots_unlinked = false;
     }
 
     /// The validated configuration.
@@ -493,20 +517,17 @@ impl World {
         }
     }
 
-    /// With the grid: re-link what the kinematic part of a sub-step moved — robots that
-    /// drive or turn or carry (a carried object is re-placed from the heading) and sliding
-    /// objects (marked dirty) — and wake their checks. Nearly every robot moves in a
+    /// With the grid: account for what the kinematic part of a sub-step moved — robots
+    /// that drive or turn or carry (a carried object is re-placed from the heading; they
+    /// are re-linked in the grids when the grid is next asked, `link_robots`) and sliding
+    /// objects (marked dirty; re-linked now) — and wake their checks. Nearly every robot moves in a
     /// sub-step, so every robot's checks are woken at once (a superset, cheaper than a
     /// neighbourhood query per robot); sliding objects wake their neighbours.
     fn wake_moved_by_kinematics(&mut self) {
         for (i, r) in self.robots.iter().enumerate() {
             if r.v != 0.0 || r.omega != 0.0 || r.held.is_some() {
-                self.robot_grid.update(i, r.x, r.y);
                 self.neighbours.robot_moved(i, r.x, r.y);
-                if let Some(k) = r.held {
-                    let o = &self.objects[k];
-                    self.object_grid.update(k, o.x, o.y);
-                }
+                self.robots_unlinked = true;
             }
         }
         let n = self.robots.len();
