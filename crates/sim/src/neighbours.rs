@@ -71,6 +71,18 @@ pub(crate) struct Neighbours {
     near_list: Vec<u32>,
     /// Scratch of the transposition.
     fill: Vec<u32>,
+    /// Tests: the room the lists are judged by instead of what they have (a small one
+    /// makes them unusable mid-step, so the grid fallbacks run).
+    #[cfg(test)]
+    pub(crate) test_skin: Option<f64>,
+    /// Tests: never build lists (every query walks the grid).
+    #[cfg(test)]
+    pub(crate) disabled: bool,
+    /// Tests: builds, and lists that became unusable after a build.
+    #[cfg(test)]
+    pub(crate) builds: u64,
+    #[cfg(test)]
+    pub(crate) set_aside: u64,
 }
 
 /// Whether the squared displacement `d2` is above the largest so far; a NaN displacement
@@ -141,8 +153,15 @@ impl Neighbours {
     #[cold]
     fn judge(&mut self) {
         let (r, o) = (self.moved2_robot.sqrt(), self.moved2_object.sqrt());
+        #[cfg(test)]
+        let was = (self.robots_ok, self.objects_ok);
         self.robots_ok = self.valid && r + r <= self.skin_robots;
         self.objects_ok = self.valid && r + o <= self.skin_objects;
+        #[cfg(test)]
+        {
+            self.set_aside += u64::from(was.0 && !self.robots_ok);
+            self.set_aside += u64::from(was.1 && !self.objects_ok);
+        }
     }
 }
 
@@ -163,6 +182,12 @@ impl World {
         let near_object = (contact_object + SKIN).max(rr + ir + ro);
         self.neighbours.skin_robots = near_robot - contact_robot;
         self.neighbours.skin_objects = near_object - contact_object;
+        #[cfg(test)]
+        if let Some(skin) = self.neighbours.test_skin {
+            // Less room than the lists have: set aside sooner, never wrong.
+            self.neighbours.skin_robots = skin;
+            self.neighbours.skin_objects = skin;
+        }
         self.neighbours.pick_fits = self.cfg.pick_distance <= contact_object;
         let near_robot = near_robot + QUERY_MARGIN;
         let near_object = near_object + QUERY_MARGIN;
@@ -235,10 +260,118 @@ impl World {
             .chain(&nb.object_at)
             .all(|&(x, y)| (x + y).is_finite());
         nb.valid = finite;
+        #[cfg(test)]
+        {
+            nb.valid &= !nb.disabled;
+            nb.builds += 1;
+        }
+        let finite = nb.valid;
         nb.moved2_robot = 0.0;
         nb.moved2_object = 0.0;
         nb.robots_ok = finite;
         nb.objects_ok = finite;
         nb.fresh = finite;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    use crate::clearance::tests::bits;
+    use crate::{Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams};
+    use crate::{World, WorldConfig};
+
+    /// A crowded grid world: 24 robots of every role over all areas of a 7.5 m × 12 m
+    /// arena, 90 objects in the source, the slope and the cache (they slide, get pushed,
+    /// picked and dropped, and jam).
+    fn crowded(seed: u64) -> World {
+        let cfg = WorldConfig::new(
+            ArenaParams::default().with_width(12.0),
+            RobotParams::default(),
+            SensorParams::default(),
+        )
+        .unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut w = World::new(cfg, seed);
+        let areas = [Area::Source, Area::Source, Area::Slope, Area::Cache];
+        for k in 0..90 {
+            w.place_objects(areas[k % 4], 1, &mut rng).unwrap();
+        }
+        let roles = [Role::Generalist, Role::Dropper, Role::Collector];
+        for i in 0..24 {
+            w.place_robot(Area::ALL[i % 4], roles[i % 3], &mut rng)
+                .unwrap();
+        }
+        w.set_broad_phase(BroadPhase::Grid);
+        w
+    }
+
+    /// Steps copies of one world side by side — the lists as built, lists never built,
+    /// lists with a skin so thin they are set aside in most steps, and all pairs —
+    /// driven by the readings with bursts of random commands; every reading and every
+    /// state bit must agree. Returns the first three copies.
+    fn side_by_side(seed: u64, steps: usize) -> [World; 3] {
+        let lists = crowded(seed);
+        let mut worlds = [lists.clone(), lists.clone(), lists.clone(), lists];
+        worlds[1].neighbours.disabled = true;
+        worlds[2].neighbours.test_skin = Some(0.004);
+        worlds[3].set_broad_phase(BroadPhase::AllPairs);
+        let n = worlds[0].robots().len();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 31);
+        let mut cmds = vec![Command::default(); n];
+        for step in 0..steps {
+            for (i, c) in cmds.iter_mut().enumerate() {
+                let first = worlds[0].observe(i);
+                for (k, w) in worlds.iter_mut().enumerate().skip(1) {
+                    assert_eq!(
+                        w.observe(i).map(f64::to_bits),
+                        first.map(f64::to_bits),
+                        "seed {seed}, step {step}, robot {i}, copy {k}"
+                    );
+                }
+                if step % 25 == 0 {
+                    *c = Command {
+                        linear: rng.random_range(0.2..1.0),
+                        angular: rng.random_range(-1.0..1.0),
+                    };
+                }
+                c.angular = (c.angular + 0.3 * (first[3] - first[4])).clamp(-1.0, 1.0);
+            }
+            for w in &mut worlds {
+                w.step(&cmds);
+            }
+            let b = bits(&worlds[0]);
+            for (k, w) in worlds.iter().enumerate().skip(1) {
+                assert!(bits(w) == b, "seed {seed}, step {step}, copy {k}");
+            }
+        }
+        let [a, b, c, _] = worlds;
+        [a, b, c]
+    }
+
+    #[test]
+    fn neighbour_lists_and_their_grid_fallbacks_change_no_bit() {
+        let (mut built, mut thin_set_aside, mut thin_builds) = (0, 0, 0);
+        let mut picks = 0;
+        for seed in 0..4 {
+            let [lists, off, thin] = side_by_side(seed, 600);
+            assert!(lists.uses_grid() && lists.robots().len() + lists.objects().len() > 100);
+            assert!(!off.neighbours.valid && off.neighbours.set_aside == 0);
+            built += lists.neighbours.builds;
+            thin_set_aside += thin.neighbours.set_aside;
+            thin_builds += thin.neighbours.builds;
+            picks += lists.robots().iter().filter(|r| r.held.is_some()).count();
+        }
+        // Lists were built every step (and once more for the first readings) ...
+        assert!(built >= 4 * 600, "{built}");
+        // ... the thin skin set them aside mid-step in most steps, so the fallbacks ran ...
+        assert!(
+            thin_set_aside > thin_builds / 2,
+            "{thin_set_aside} of {thin_builds}"
+        );
+        // ... and robots carried objects (picks and drops happened with lists in use).
+        assert!(picks > 0);
     }
 }
