@@ -254,23 +254,22 @@ impl World {
             }
         }
         // A body at a non-finite position (never produced by the model) gives no lists.
-        let finite = nb
+        let usable = nb
             .robot_at
             .iter()
             .chain(&nb.object_at)
             .all(|&(x, y)| (x + y).is_finite());
-        nb.valid = finite;
         #[cfg(test)]
-        {
-            nb.valid &= !nb.disabled;
+        let usable = {
             nb.builds += 1;
-        }
-        let finite = nb.valid;
+            usable && !nb.disabled
+        };
+        nb.valid = usable;
         nb.moved2_robot = 0.0;
         nb.moved2_object = 0.0;
-        nb.robots_ok = finite;
-        nb.objects_ok = finite;
-        nb.fresh = finite;
+        nb.robots_ok = usable;
+        nb.objects_ok = usable;
+        nb.fresh = usable;
     }
 }
 
