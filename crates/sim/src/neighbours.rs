@@ -71,6 +71,9 @@ pub(crate) struct Neighbours {
     near_list: Vec<u32>,
     /// Scratch of the transposition.
     fill: Vec<u32>,
+    /// Robots and objects sorted by strip, for the build.
+    robot_strips: Sorted,
+    object_strips: Sorted,
     /// Tests: the room the lists are judged by instead of what they have (a small one
     /// makes them unusable mid-step, so the grid fallbacks run).
     #[cfg(test)]
@@ -83,6 +86,89 @@ pub(crate) struct Neighbours {
     pub(crate) builds: u64,
     #[cfg(test)]
     pub(crate) set_aside: u64,
+}
+
+/// Strips of equal width across the arena's longer side.
+#[derive(Clone, Copy, Debug)]
+struct Strips {
+    /// The strips run along x (they cut y) when the arena is at least as wide as long.
+    across_y: bool,
+    /// 1 / strip width, 1/m.
+    inv: f64,
+    count: usize,
+}
+
+impl Strips {
+    fn layout(lx: f64, ly: f64, width: f64) -> Strips {
+        let across_y = ly >= lx;
+        let long = if across_y { ly } else { lx };
+        // At most 2^20 strips (a larger arena gets wider strips).
+        let width = width.max(long / f64::from(1u32 << 20));
+        Strips {
+            across_y,
+            inv: 1.0 / width,
+            count: ((long / width).ceil() as usize).max(1),
+        }
+    }
+
+    /// The strip of a coordinate along the long side: monotone, clamped to the strips
+    /// (`as` truncates and saturates; NaN gives 0).
+    #[inline(always)]
+    fn of(&self, x: f64, y: f64) -> usize {
+        let v = if self.across_y { y } else { x };
+        ((v * self.inv) as i64).clamp(0, self.count as i64 - 1) as usize
+    }
+}
+
+/// Bodies (centre and index) sorted by strip, counted into place.
+#[derive(Clone, Debug, Default)]
+struct Sorted {
+    /// Bodies of strip s: `bodies[start[s]..start[s + 1]]`.
+    start: Vec<u32>,
+    bodies: Vec<(f64, f64, u32)>,
+    /// Scratch: each body's strip.
+    strip: Vec<u32>,
+}
+
+impl Sorted {
+    fn fill(&mut self, strips: &Strips, centres: impl Iterator<Item = (f64, f64)> + Clone) {
+        self.start.clear();
+        self.start.resize(strips.count + 1, 0);
+        self.strip.clear();
+        for (x, y) in centres.clone() {
+            let s = strips.of(x, y);
+            self.strip.push(s as u32);
+            self.start[s + 1] += 1;
+        }
+        for s in 0..strips.count {
+            self.start[s + 1] += self.start[s];
+        }
+        self.bodies.clear();
+        self.bodies.resize(self.strip.len(), (0.0, 0.0, 0));
+        // `start[s]` advances through strip s while it is filled, ending at the start of
+        // strip s + 1; shifted back afterwards.
+        for (i, (x, y)) in centres.enumerate() {
+            let slot = &mut self.start[self.strip[i] as usize];
+            self.bodies[*slot as usize] = (x, y, i as u32);
+            *slot += 1;
+        }
+        for s in (1..=strips.count).rev() {
+            self.start[s] = self.start[s - 1];
+        }
+        self.start[0] = 0;
+    }
+
+    /// Every body whose coordinate along the strips' axis is within `reach` of the
+    /// point's (and some more).
+    #[inline(always)]
+    fn near(&self, strips: &Strips, x: f64, y: f64, reach: f64) -> &[(f64, f64, u32)] {
+        let (a, b) = if strips.across_y {
+            (strips.of(x, y - reach), strips.of(x, y + reach))
+        } else {
+            (strips.of(x - reach, y), strips.of(x + reach, y))
+        };
+        &self.bodies[self.start[a] as usize..self.start[b + 1] as usize]
+    }
 }
 
 /// Whether the squared displacement `d2` is above the largest so far; a NaN displacement
@@ -168,7 +254,6 @@ impl Neighbours {
 impl World {
     /// Builds every robot's lists from the current positions (grids current).
     pub(crate) fn build_neighbours(&mut self) {
-        self.link_robots();
         let ext = self.robot_extent();
         let ro = self.cfg.arena.object_radius;
         let rr = self.cfg.robot.radius;
@@ -191,15 +276,22 @@ impl World {
         self.neighbours.pick_fits = self.cfg.pick_distance <= contact_object;
         let near_robot = near_robot + QUERY_MARGIN;
         let near_object = near_object + QUERY_MARGIN;
+        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
         let World {
             robots,
             objects,
-            robot_grid,
-            object_grid,
             neighbours: nb,
             ..
         } = self;
         let (rr2, ro2) = (near_robot * near_robot, near_object * near_object);
+        // Strips across the arena's longer side, as wide as the robot lists reach: the
+        // bodies within reach of a point lie in the strips of [y − reach, y + reach], one
+        // contiguous run of the sorted bodies.
+        let strips = Strips::layout(lx, ly, near_robot);
+        nb.robot_strips
+            .fill(&strips, robots.iter().map(|r| (r.x, r.y)));
+        nb.object_strips
+            .fill(&strips, objects.iter().map(|o| (o.x, o.y)));
         nb.robot_at.clear();
         nb.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
         nb.object_at.clear();
@@ -211,24 +303,20 @@ impl World {
         for (i, r) in robots.iter().enumerate() {
             nb.robot_start.push(nb.robot_list.len() as u32);
             nb.object_start.push(nb.object_list.len() as u32);
-            let list = &mut nb.robot_list;
-            robot_grid.for_each_near(r.x, r.y, near_robot, |j| {
-                let o = &robots[j];
-                let (dx, dy) = (o.x - r.x, o.y - r.y);
+            for &(x, y, j) in nb.robot_strips.near(&strips, r.x, r.y, near_robot) {
+                let (dx, dy) = (x - r.x, y - r.y);
                 // `<=` is false for NaN: such a body is never a neighbour, and a NaN
                 // position never certifies (below).
-                if j != i && dx * dx + dy * dy <= rr2 {
-                    list.push(j as u32);
+                if j as usize != i && dx * dx + dy * dy <= rr2 {
+                    nb.robot_list.push(j);
                 }
-            });
-            let list = &mut nb.object_list;
-            object_grid.for_each_near(r.x, r.y, near_object, |k| {
-                let o = &objects[k];
-                let (dx, dy) = (o.x - r.x, o.y - r.y);
+            }
+            for &(x, y, k) in nb.object_strips.near(&strips, r.x, r.y, near_object) {
+                let (dx, dy) = (x - r.x, y - r.y);
                 if dx * dx + dy * dy <= ro2 {
-                    list.push(k as u32);
+                    nb.object_list.push(k);
                 }
-            });
+            }
         }
         nb.robot_start.push(nb.robot_list.len() as u32);
         nb.object_start.push(nb.object_list.len() as u32);
