@@ -106,6 +106,9 @@ impl World {
 
     #[inline(always)]
     fn shift_robot<const GRID: bool>(&mut self, i: usize, sx: f64, sy: f64) {
+        if GRID {
+            self.note_robot(i);
+        }
         let r = &mut self.robots[i];
         r.x += sx;
         r.y += sy;
@@ -280,6 +283,9 @@ impl World {
                 let o = &self.objects[hit];
                 if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
                     if push {
+                        if GRID {
+                            self.note_object(hit);
+                        }
                         let o = &mut self.objects[hit];
                         o.x += nx * depth;
                         o.y += ny * depth;
@@ -391,6 +397,8 @@ impl World {
                 let (oa, ob) = (&self.objects[a], &self.objects[b]);
                 if let Some((nx, ny, depth)) = overlap(oa.x, oa.y, ro, ob.x, ob.y, ro) {
                     let h = 0.5 * depth;
+                    self.note_object(a);
+                    self.note_object(b);
                     self.objects[a].x -= nx * h;
                     self.objects[a].y -= ny * h;
                     self.objects[b].x += nx * h;
@@ -407,12 +415,14 @@ impl World {
         let mut from = 0;
         while let Some(k) = self.wake.object_walls.take_from(from) {
             from = k + 1;
-            let o = &mut self.objects[k];
+            let o = &self.objects[k];
             if !self.dirty[k] || o.held_by.is_some() {
                 continue;
             }
             let (sx, sy) = wall_shift(o.x, o.y, ro, lx, ly);
             if sx != 0.0 || sy != 0.0 {
+                self.note_object(k);
+                let o = &mut self.objects[k];
                 o.x += sx;
                 o.y += sy;
                 self.object_moved(k);
@@ -570,21 +580,108 @@ impl World {
         }
     }
 
+    /// The passes of both phases. With the grid, a pass that moved bodies only to put
+    /// them back exactly where they were, changed no dirty flag and left the woken sets as
+    /// it found them (a jam that has come to rest in a loop, see `Journal`) would be
+    /// repeated identically by every pass left in its phase, so the phase ends there.
     #[inline(always)]
     fn resolve_phases<const GRID: bool>(&mut self) {
         for _ in 0..ITERATIONS {
+            if GRID {
+                self.begin_pass();
+            }
             let robots = self.robots_pass::<GRID>(true);
             let objects = self.objects_pass::<GRID>();
             if !robots && !objects {
                 return;
             }
+            if GRID && self.pass_changed_nothing() {
+                break;
+            }
         }
         for _ in 0..BLOCK_ITERATIONS {
+            if GRID {
+                self.begin_pass();
+            }
             let objects = self.objects_pass::<GRID>();
             let robots = self.robots_pass::<GRID>(false);
             if !robots && !objects {
                 return;
             }
+            if GRID && self.pass_changed_nothing() {
+                return;
+            }
         }
+    }
+
+    /// Starts the journal of a pass (grid): the woken sets now, no body noted.
+    #[inline]
+    fn begin_pass(&mut self) {
+        let j = &mut self.journal;
+        j.wake.copy_from(&self.wake);
+        for &(i, _, _) in &j.robots {
+            j.robot_seen[i as usize] = false;
+        }
+        for &(k, _, _) in &j.objects {
+            j.object_seen[k as usize] = false;
+        }
+        j.robots.clear();
+        j.objects.clear();
+        j.robot_seen.resize(self.robots.len(), false);
+        j.object_seen.resize(self.objects.len(), false);
+        j.dirtied = false;
+    }
+
+    /// Robot `i` (and its held object) is about to move: note where it is, the first time
+    /// in this pass.
+    #[inline(always)]
+    fn note_robot(&mut self, i: usize) {
+        let j = &mut self.journal;
+        if !j.robot_seen[i] {
+            j.robot_seen[i] = true;
+            let r = &self.robots[i];
+            j.robots.push((i as u32, r.x.to_bits(), r.y.to_bits()));
+            if let Some(k) = r.held {
+                if !j.object_seen[k] {
+                    j.object_seen[k] = true;
+                    let o = &self.objects[k];
+                    j.objects.push((k as u32, o.x.to_bits(), o.y.to_bits()));
+                }
+            }
+        }
+    }
+
+    /// Free object `k` is about to move (and be marked dirty): note where it is, the first
+    /// time in this pass, and whether it was clean.
+    #[inline(always)]
+    fn note_object(&mut self, k: usize) {
+        let j = &mut self.journal;
+        j.dirtied |= !self.dirty[k];
+        if !j.object_seen[k] {
+            j.object_seen[k] = true;
+            let o = &self.objects[k];
+            j.objects.push((k as u32, o.x.to_bits(), o.y.to_bits()));
+        }
+    }
+
+    /// Whether the pass just run left every body, dirty flag and woken set as it found them.
+    #[inline]
+    fn pass_changed_nothing(&mut self) -> bool {
+        let j = &self.journal;
+        let same = !j.dirtied
+            && j.robots.iter().all(|&(i, x, y)| {
+                let r = &self.robots[i as usize];
+                r.x.to_bits() == x && r.y.to_bits() == y
+            })
+            && j.objects.iter().all(|&(k, x, y)| {
+                let o = &self.objects[k as usize];
+                o.x.to_bits() == x && o.y.to_bits() == y
+            })
+            && j.wake == self.wake;
+        #[cfg(test)]
+        {
+            self.journal.ended += u64::from(same);
+        }
+        same
     }
 }

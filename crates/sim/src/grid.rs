@@ -156,7 +156,7 @@ impl Grid {
 
 /// A set of body indices taken out in increasing order (a bit set): the bodies whose
 /// contact check may find something, so a pass can skip the others.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Active {
     words: Vec<u64>,
 }
@@ -193,12 +193,32 @@ impl Active {
     }
 }
 
+/// What one contact pass moved (grid): each moved body's position before the pass, the
+/// woken sets before it, and whether it marked a clean object dirty. A pass that ends with
+/// all of these as they were changed nothing, so the next pass starts from the same state
+/// as this one did and does the same: a jam caught in such a loop is not stepped through
+/// the rest of its passes.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Journal {
+    pub(crate) wake: Wake,
+    /// Bodies noted in this pass: index and the bits of x and y before it.
+    pub(crate) robots: Vec<(u32, u64, u64)>,
+    pub(crate) objects: Vec<(u32, u64, u64)>,
+    pub(crate) robot_seen: Vec<bool>,
+    pub(crate) object_seen: Vec<bool>,
+    /// The pass marked an object dirty that was not.
+    pub(crate) dirtied: bool,
+    /// Tests: phases ended early this way.
+    #[cfg(test)]
+    pub(crate) ended: u64,
+}
+
 /// Per kind of contact check, the bodies whose next check may find something: every body
 /// at the start of a contact resolution; afterwards a body that moved and the bodies
 /// within reach of where it moved to. A body not in the set would find nothing (it and
 /// everything near it are where they were when its last check found nothing), so a pass
 /// that visits only the members, in index order, does exactly what a full pass does.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct Wake {
     /// Robots to keep inside the walls.
     pub(crate) walls: Active,
@@ -215,6 +235,20 @@ pub(crate) struct Wake {
 }
 
 impl Wake {
+    /// Makes `self` equal to `other`, reusing its memory.
+    pub(crate) fn copy_from(&mut self, other: &Wake) {
+        self.walls.words.clone_from(&other.walls.words);
+        self.robots.words.clone_from(&other.robots.words);
+        self.robot_objects
+            .words
+            .clone_from(&other.robot_objects.words);
+        self.pairs.words.clone_from(&other.pairs.words);
+        self.object_walls
+            .words
+            .clone_from(&other.object_walls.words);
+        self.any_dirty = other.any_dirty;
+    }
+
     /// Everything is a candidate.
     pub(crate) fn all(&mut self, robots: usize, objects: usize, any_dirty: bool) {
         self.walls.fill(robots);

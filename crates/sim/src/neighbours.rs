@@ -441,7 +441,7 @@ mod tests {
     #[test]
     fn neighbour_lists_and_their_grid_fallbacks_change_no_bit() {
         let (mut built, mut thin_set_aside, mut thin_builds) = (0, 0, 0);
-        let mut picks = 0;
+        let (mut picks, mut ended) = (0, 0);
         for seed in 0..4 {
             let [lists, off, thin] = side_by_side(seed, 600);
             assert!(lists.uses_grid() && lists.robots().len() + lists.objects().len() > 100);
@@ -450,7 +450,11 @@ mod tests {
             thin_set_aside += thin.neighbours.set_aside;
             thin_builds += thin.neighbours.builds;
             picks += lists.robots().iter().filter(|r| r.held.is_some()).count();
+            ended += lists.journal.ended;
         }
+        // Jams came to rest in a loop and their phases ended early (`Journal`), with the
+        // same bits as the all-pairs copy, which runs every pass.
+        assert!(ended > 0, "no phase ended early");
         // Lists were built every step (and once more for the first readings) ...
         assert!(built >= 4 * 600, "{built}");
         // ... the thin skin set them aside mid-step in most steps, so the fallbacks ran ...

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
 use crate::clearance::Clearance;
-use crate::grid::{BroadPhase, Grid, Wake, GRID_MIN_BODIES};
+use crate::grid::{BroadPhase, Grid, Journal, Wake, GRID_MIN_BODIES};
 use crate::neighbours::Neighbours;
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
@@ -166,6 +166,8 @@ pub struct World {
     pub(crate) grid_on: bool,
     /// With the grid: which contact checks of the running resolution may find something.
     pub(crate) wake: Wake,
+    /// With the grid: what the running contact pass moved (see `Journal`).
+    pub(crate) journal: Journal,
     /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
     pub(crate) ir_near: Vec<(f64, f64, f64)>,
     /// All pairs: the certificate that lets contact passes that find nothing be skipped.
@@ -265,6 +267,7 @@ impl World {
             grid_on: false,
             robots_unlinked: false,
             wake: Wake::default(),
+            journal: Journal::default(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
             neighbours: Neighbours::default(),
