@@ -60,6 +60,10 @@ pub(crate) struct Neighbours {
     /// Largest squared displacement since the build of a robot / a free object, m².
     moved2_robot: f64,
     moved2_object: f64,
+    /// Its square root, m.
+    moved_object: f64,
+    /// The strips of the last build.
+    strips: Strips,
     /// Robots near robot i: `robot_list[robot_start[i]..robot_start[i + 1]]`.
     robot_start: Vec<u32>,
     robot_list: Vec<u32>,
@@ -89,7 +93,7 @@ pub(crate) struct Neighbours {
 }
 
 /// Strips of equal width across the arena's longer side.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct Strips {
     /// The strips run along x (they cut y) when the arena is at least as wide as long.
     across_y: bool,
@@ -201,6 +205,26 @@ impl Neighbours {
         &self.object_list[self.object_start[i] as usize..self.object_start[i + 1] as usize]
     }
 
+    /// Objects that may now lie within `half` of (x, y) along both axes, with their centres
+    /// at the build and how far from (x, y) along each axis a centre at the build can be
+    /// for the object to be that near now (`half` plus the largest displacement of a free
+    /// object since the build); `None` when the lists are void or free objects moved far
+    /// (then the grid is asked). An object free now was free at the build (a release
+    /// voids the lists), so its displacement is measured.
+    #[inline(always)]
+    pub(crate) fn objects_around(
+        &self,
+        x: f64,
+        y: f64,
+        half: f64,
+    ) -> Option<(&[(f64, f64, u32)], f64)> {
+        if !self.valid || !(self.moved_object <= SKIN) || !(x + y).is_finite() {
+            return None;
+        }
+        let reach = half + self.moved_object;
+        Some((self.object_strips.near(&self.strips, x, y, reach), reach))
+    }
+
     /// Robots near object `k` (usable while `objects_ok`).
     #[inline(always)]
     pub(crate) fn robots_near_object(&self, k: usize) -> &[u32] {
@@ -239,6 +263,7 @@ impl Neighbours {
     #[cold]
     fn judge(&mut self) {
         let (r, o) = (self.moved2_robot.sqrt(), self.moved2_object.sqrt());
+        self.moved_object = o;
         #[cfg(test)]
         let was = (self.robots_ok, self.objects_ok);
         self.robots_ok = self.valid && r + r <= self.skin_robots;
@@ -355,6 +380,8 @@ impl World {
         nb.valid = usable;
         nb.moved2_robot = 0.0;
         nb.moved2_object = 0.0;
+        nb.moved_object = 0.0;
+        nb.strips = strips;
         nb.robots_ok = usable;
         nb.objects_ok = usable;
         nb.fresh = usable;
