@@ -124,12 +124,15 @@ impl Strips {
     }
 }
 
+/// A body's centre and index.
+pub(crate) type Placed = (f64, f64, u32);
+
 /// Bodies (centre and index) sorted by strip, counted into place.
 #[derive(Clone, Debug, Default)]
 struct Sorted {
     /// Bodies of strip s: `bodies[start[s]..start[s + 1]]`.
     start: Vec<u32>,
-    bodies: Vec<(f64, f64, u32)>,
+    bodies: Vec<Placed>,
     /// Scratch: each body's strip.
     strip: Vec<u32>,
 }
@@ -165,7 +168,7 @@ impl Sorted {
     /// Every body whose coordinate along the strips' axis is within `reach` of the
     /// point's (and some more).
     #[inline(always)]
-    fn near(&self, strips: &Strips, x: f64, y: f64, reach: f64) -> &[(f64, f64, u32)] {
+    fn near(&self, strips: &Strips, x: f64, y: f64, reach: f64) -> &[Placed] {
         let (a, b) = if strips.across_y {
             (strips.of(x, y - reach), strips.of(x, y + reach))
         } else {
@@ -212,13 +215,8 @@ impl Neighbours {
     /// (then the grid is asked). An object free now was free at the build (a release
     /// voids the lists), so its displacement is measured.
     #[inline(always)]
-    pub(crate) fn objects_around(
-        &self,
-        x: f64,
-        y: f64,
-        half: f64,
-    ) -> Option<(&[(f64, f64, u32)], f64)> {
-        if !self.valid || !(self.moved_object <= SKIN) || !(x + y).is_finite() {
+    pub(crate) fn objects_around(&self, x: f64, y: f64, half: f64) -> Option<(&[Placed], f64)> {
+        if !self.valid || exceeds(self.moved_object, SKIN) || !(x + y).is_finite() {
             return None;
         }
         let reach = half + self.moved_object;
