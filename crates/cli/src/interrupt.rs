@@ -8,7 +8,7 @@ use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
 
 /// Installs the handler. `resume` is the command line that continues the work (for
-/// `evolve` and `reproduce`), if any.
+/// `evolve`, `reproduce` and `team-size`), if any.
 pub fn install(resume: Option<String>) {
     let Ok(mut signals) = Signals::new([SIGINT, SIGTERM]) else {
         return; // keep the default behaviour
@@ -26,11 +26,11 @@ pub fn install(resume: Option<String>) {
     });
 }
 
-/// The command line that continues an interrupted `evolve` or `reproduce`: the same
+/// The command line that continues an interrupted `evolve`, `reproduce` or `team-size`: the same
 /// arguments with `--resume` (and without `--force`); `None` for other commands.
 pub fn resume_command(args: &[String]) -> Option<String> {
     let sub = args.get(1)?;
-    if sub != "evolve" && sub != "reproduce" {
+    if !["evolve", "reproduce", "team-size"].contains(&sub.as_str()) {
         return None;
     }
     let mut out: Vec<String> = vec!["atta".into()];

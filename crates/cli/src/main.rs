@@ -45,6 +45,10 @@ enum Command {
     /// Score any team built from a study's final genomes (G1x4, D2x3+C1x5, …) over
     /// post-evaluation trials: the trials as CSV, the mean.
     Team(cmd::team::Args),
+    /// Score per robot against team size over a study's genomes: generalist teams GixN
+    /// and specialist teams Dix(N/2)+Cix(N/2) of every run, in the study's arena and at
+    /// constant density; a table, the tests and a figure.
+    TeamSize(cmd::team_size::Args),
     /// Print the complete default configuration as commented TOML.
     Config(cmd::config::Args),
     /// Measure simulator throughput on one thread.
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => cmd::replay::run(a),
         Command::Heatmap(a) => cmd::heatmap::run(a),
         Command::Team(a) => cmd::team::run(a),
+        Command::TeamSize(a) => cmd::team_size::run(a),
         Command::Config(a) => cmd::config::run(a),
         Command::Bench(a) => cmd::bench::run(a),
     };

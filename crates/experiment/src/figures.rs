@@ -12,6 +12,9 @@
 //!   dropper–collector pairs (one dot per run, bar: mean).
 //! - `heatmap`: occupancy of the arena per role, at equal scale in x and y, with a colour
 //!   bar.
+//! - `team_size`: score per robot against team size (log2 axis labelled with the
+//!   sizes), a colour per team kind, solid for the fixed arena and dashed for the
+//!   density arena.
 //! - `lines`: series of means with a shaded band (e.g. a 95 % confidence interval)
 //!   against a logarithmic x axis (the `budget` study's figures).
 //!
@@ -806,6 +809,108 @@ pub fn heatmap(path: &Path, arena: &ArenaOutline, panels: &[Occupancy]) -> Resul
     svg_and_png(&path.with_extension("svg"), size, |r| {
         draw_heatmap(r, arena, panels).map_err(|e| e.to_string())
     })
+}
+
+/// One line of a [`team_size`] figure: a team kind in an arena.
+pub struct TeamSizeLine {
+    /// Legend label.
+    pub name: String,
+    /// Colour group: 0 generalist teams, 1 in-order specialist teams (the colours of the
+    /// post-evaluation figure).
+    pub group: usize,
+    /// Dashed (the density arena) or solid (the fixed arena).
+    pub dashed: bool,
+    /// Points (team size, mean over runs of the score per robot), in size order.
+    pub points: Vec<(usize, f64)>,
+}
+
+/// A log2 axis label: the team size at integer positions (2, 4, 8, …), nothing between.
+fn power_of_two_label(x: f64) -> String {
+    if (x - x.round()).abs() < 1e-6 && x >= 0.0 {
+        format!("{}", 1u64 << (x.round() as u32).min(62))
+    } else {
+        String::new()
+    }
+}
+
+fn draw_team_size<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    lines: &[TeamSizeLine],
+    title: &str,
+) -> DrawResult<DB> {
+    root.fill(&WHITE)?;
+    let log2 = |n: usize| (n.max(1) as f64).log2();
+    let xs = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| log2(p.0)));
+    let (lo, hi) = xs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1.0, 1.0) };
+    let top = lines
+        .iter()
+        .flat_map(|l| l.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0f64, f64::max);
+    // Headroom above the highest point holds the legend.
+    let y_max = (top * 1.35).max(0.5);
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 19))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(60)
+        .build_cartesian_2d((lo - 0.3)..(hi + 0.3), 0f64..y_max)?;
+    chart
+        .configure_mesh()
+        .x_desc("team size (robots, logarithmic)")
+        .y_desc("objects in the nest per robot (mean over runs)")
+        .x_labels(20)
+        .x_label_formatter(&|x| power_of_two_label(*x))
+        .disable_x_mesh()
+        .light_line_style(WHITE)
+        .bold_line_style(BLACK.mix(0.12))
+        .label_style(("sans-serif", 14))
+        .axis_desc_style(("sans-serif", 15))
+        .draw()?;
+    for l in lines {
+        let c = GROUP_COLOURS[l.group.min(GROUP_COLOURS.len() - 1)];
+        let pts: Vec<(f64, f64)> = l.points.iter().map(|&(n, v)| (log2(n), v)).collect();
+        let style = c.stroke_width(2);
+        let series = if l.dashed {
+            chart.draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))?
+        } else {
+            chart.draw_series(LineSeries::new(pts.clone(), style))?
+        };
+        let dashed = l.dashed;
+        series.label(l.name.as_str()).legend(move |(x, y)| {
+            // Two segments: apart when dashed, touching when solid.
+            let gap = if dashed { (8, 13) } else { (11, 11) };
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (gap.0, 0)], c.stroke_width(2))
+                + PathElement::new(vec![(gap.1, 0), (21, 0)], c.stroke_width(2))
+        });
+        chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 13))
+        .draw()?;
+    root.present()
+}
+
+/// Writes `team_size.svg` and `team_size.png` into `dir`: per line, the mean score per
+/// robot against team size (logarithmic x axis labelled with the sizes).
+pub fn team_size(dir: &Path, lines: &[TeamSizeLine], title: &str) -> Result<(), FigureError> {
+    both(
+        dir,
+        "team_size",
+        (900, 520),
+        |r| draw_team_size(r, lines, title).map_err(|e| e.to_string()),
+        |r| draw_team_size(r, lines, title).map_err(|e| e.to_string()),
+    )
 }
 
 /// One cell of a sweep: team scores (one per run) of generalist pairs and of

@@ -13,6 +13,7 @@ pub mod replay;
 pub mod reproduce;
 pub mod sweep;
 pub mod team;
+pub mod team_size;
 
 use std::path::{Path, PathBuf};
 

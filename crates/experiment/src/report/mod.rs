@@ -5,6 +5,7 @@
 pub mod budget;
 pub mod reproduce;
 pub mod sweep;
+pub mod team_size;
 
 use crate::study::posteval::Comparison;
 

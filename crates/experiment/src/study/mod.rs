@@ -22,6 +22,7 @@ pub mod budget;
 pub mod posteval;
 pub mod reproduce;
 pub mod sweep;
+pub mod team_size;
 
 use std::path::{Path, PathBuf};
 

@@ -1,0 +1,179 @@
+//! The files of a team-size study ([`crate::study::team_size`]): `team_size.csv` (one row
+//! per team and arena), `team_size.md` (per arena and size: team scores, per robot, the
+//! Mann–Whitney test with Holm across the arena's sizes, A12) and the figure
+//! `team_size.{svg,png}`; and the table printed at the end.
+
+use std::path::Path;
+
+use super::p_value;
+use crate::figures::{self, TeamSizeLine};
+use crate::files;
+use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, KINDS};
+use crate::study::{Progress, StudyError};
+
+/// The files [`write`] writes.
+pub const FILES: &str = "team_size.csv, team_size.md, team_size.svg, team_size.png, cells/";
+
+/// `team_size.csv`: one row per team and arena.
+pub fn csv(r: &Results) -> String {
+    let mut s = String::from("arena,size,kind,run,team,objects,trials,score,score_per_robot\n");
+    for t in &r.rows {
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{}\n",
+            t.arena.name(),
+            t.size,
+            t.kind,
+            t.run,
+            t.team,
+            t.objects,
+            t.trials,
+            t.score,
+            t.score_per_robot
+        ));
+    }
+    s
+}
+
+/// `G` or `D+C` for a kind.
+fn short(kind: &str) -> &'static str {
+    if kind == KINDS[0] {
+        "G"
+    } else {
+        "D+C"
+    }
+}
+
+fn verdict(c: &SizeComparison) -> &'static str {
+    if c.min_p >= ALPHA {
+        "too few runs to tell"
+    } else if c.p_holm >= ALPHA {
+        "no significant difference"
+    } else if c.mann_whitney.z > 0.0 {
+        "generalists better"
+    } else {
+        "specialists better"
+    }
+}
+
+fn row(c: &SizeComparison) -> String {
+    let n = c.size as f64;
+    format!(
+        "| {} | {} | {} | {:.2} ({:.1}–{:.1}) | {:.3} | {:.2} ({:.1}–{:.1}) | {:.3} | {} | {} | {} | {:.2} | {} |\n",
+        c.arena.name(),
+        c.size,
+        c.objects,
+        c.generalist.mean,
+        c.generalist.min,
+        c.generalist.max,
+        c.generalist.mean / n,
+        c.specialist.mean,
+        c.specialist.min,
+        c.specialist.max,
+        c.specialist.mean / n,
+        super::num(c.mann_whitney.u_x),
+        p_value(c.mann_whitney.p_value),
+        p_value(c.p_holm),
+        c.a12,
+        verdict(c)
+    )
+}
+
+/// `team_size.md`.
+pub fn markdown(r: &Results) -> String {
+    let m = &r.manifest;
+    let mut md = format!(
+        "# Team size\n\nStudy `{}` (seed {}, {} runs per behaviour), {} trials per team. For every team size N and run i: the generalist team Gi×N and the in-order specialist team Di×N/2 + Ci×N/2. Arenas: **fixed** = the study's arena and objects; **density** = the arena N/2 times as wide (lights spread over the nest wall the same way) with N/2 times the objects.\n\n",
+        m.study, m.seed, m.runs, m.trials
+    );
+    md.push_str(&format!(
+        "Team score = mean objects in the nest over the team's trials (one value per evolutionary run); per robot = team score / N. Each row compares the {} generalist teams with the {} specialist teams on team scores: two-sided Mann–Whitney U (U of the generalist teams; normal approximation, tie- and continuity-corrected), p Holm-adjusted across the sizes of the arena, Vargha–Delaney A12 = P(a generalist team scores higher), verdict at α = {ALPHA} on the Holm-adjusted p.\n\n",
+        m.runs, m.runs
+    ));
+    md.push_str("| arena | N | objects | G teams: mean (min–max) | G per robot | D+C teams: mean (min–max) | D+C per robot | U | p | p Holm | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for c in &r.comparisons {
+        md.push_str(&row(c));
+    }
+    if let Some(c) = r.comparisons.iter().find(|c| c.min_p >= ALPHA) {
+        md.push_str(&format!(
+            "\nWith {} runs per kind the test cannot reach p < {ALPHA} whatever the scores (smallest possible p = {:.3}); use a study with more runs.\n",
+            c.generalist.n, c.min_p
+        ));
+    }
+    md
+}
+
+/// The figure's lines: per arena and kind, the mean score per robot at each size.
+pub fn lines(r: &Results) -> Vec<TeamSizeLine> {
+    let mut out = Vec::new();
+    for arena in &r.manifest.arenas {
+        for (k, kind) in KINDS.iter().enumerate() {
+            let points = r
+                .comparisons
+                .iter()
+                .filter(|c| c.arena == *arena)
+                .map(|c| {
+                    let d = if k == 0 { &c.generalist } else { &c.specialist };
+                    (c.size, d.mean / c.size as f64)
+                })
+                .collect();
+            out.push(TeamSizeLine {
+                name: format!("{}, {} arena", short(kind), arena.name()),
+                group: k,
+                dashed: *arena == Arena::Density,
+                points,
+            });
+        }
+    }
+    out
+}
+
+/// Writes `team_size.csv`, `team_size.md` and the figure into `dir`, with a progress phase.
+pub fn write(dir: &Path, r: &Results, progress: &dyn Progress) -> Result<(), StudyError> {
+    progress.message("team-size tables");
+    progress.phase("team-size files", "files", 3, 1, 0);
+    files::write_atomic(&dir.join("team_size.csv"), csv(r).as_bytes())?;
+    progress.advance(1);
+    files::write_atomic(&dir.join("team_size.md"), markdown(r).as_bytes())?;
+    progress.advance(1);
+    let title = format!(
+        "Score per robot against team size (seed {}, {} runs, {} trials per team)",
+        r.manifest.seed, r.manifest.runs, r.manifest.trials
+    );
+    figures::team_size(dir, &lines(r), &title)?;
+    progress.advance(1);
+    Ok(())
+}
+
+/// The table printed at the end.
+pub fn summary_table(r: &Results) -> String {
+    let mut s = format!(
+        "{:<8} {:>4} {:>7} {:>10} {:>12} {:>10} {:>12} {:>8} {:>8} {:>6}\n",
+        "arena",
+        "N",
+        "objects",
+        "G team",
+        "G per robot",
+        "D+C team",
+        "D+C /robot",
+        "p",
+        "p Holm",
+        "A12"
+    );
+    for c in &r.comparisons {
+        let n = c.size as f64;
+        s.push_str(&format!(
+            "{:<8} {:>4} {:>7} {:>10.2} {:>12.3} {:>10.2} {:>12.3} {:>8} {:>8} {:>6.2}\n",
+            c.arena.name(),
+            c.size,
+            c.objects,
+            c.generalist.mean,
+            c.generalist.mean / n,
+            c.specialist.mean,
+            c.specialist.mean / n,
+            p_value(c.mann_whitney.p_value),
+            p_value(c.p_holm),
+            c.a12
+        ));
+    }
+    s
+}
