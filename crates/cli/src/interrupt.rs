@@ -80,6 +80,14 @@ mod tests {
             resume_command(&again).unwrap(),
             "atta reproduce --out s --resume"
         );
+        let sizes: Vec<String> = ["atta", "team-size", "--study", "s", "--out", "t", "--force"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        assert_eq!(
+            resume_command(&sizes).unwrap(),
+            "atta team-size --study s --out t --resume"
+        );
         assert!(resume_command(&["atta".into(), "replay".into()]).is_none());
     }
 }
