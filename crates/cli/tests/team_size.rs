@@ -199,7 +199,10 @@ fn a_killed_team_size_study_resumes_to_the_same_files() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(killed.join("team_size.json").is_file(), "killed after the start");
+    assert!(
+        killed.join("team_size.json").is_file(),
+        "killed after the start"
+    );
     let cells = std::fs::read_dir(killed.join("cells")).unwrap().count();
     assert!(cells < 4, "killed before every cell was written ({cells})");
     ok(&team_size(&study, &killed, &["--resume"]));

@@ -86,6 +86,24 @@ fn a_tiny_study_with_teams_of_four_and_atta_team_on_its_genomes() {
         ]
     );
     assert!(summary["best_pair"].as_str().unwrap().contains("x2+C"));
+    // The summaries say what the teams are (teams of four, not pairs).
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("| generalist teams (G×4) vs in-order dropper-collector teams (D×2+C×2) |"),
+        "{md}"
+    );
+    assert!(!md.contains("pair"), "{md}");
+    assert!(
+        stdout.contains(
+            "generalist teams (G×4) vs in-order dropper-collector teams (D×2+C×2): 2 vs 2 teams"
+        ),
+        "{stdout}"
+    );
+    let svg = std::fs::read_to_string(out.join("figures/posteval.svg")).unwrap();
+    assert!(
+        svg.contains("per team, 4 robots,") && svg.contains("generalist teams (G×4)"),
+        "the figure's title and legend"
+    );
 
     // `atta team` on a study team scores what the post-evaluation scored, trial by trial;
     // the name may be written in any order.

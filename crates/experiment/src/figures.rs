@@ -297,6 +297,7 @@ fn draw_posteval<DB: DrawingBackend>(
     teams: &[TeamScores],
     title: &str,
     y_top: f64,
+    legend: &[String; 3],
 ) -> DrawResult<DB> {
     let y_max = y_top + 2.0;
     root.fill(&WHITE)?;
@@ -396,14 +397,7 @@ fn draw_posteval<DB: DrawingBackend>(
                 ),
         ))?;
     }
-    for (g, label) in [
-        "generalist pairs",
-        "dropper–collector (same run)",
-        "dropper–collector (other combinations)",
-    ]
-    .iter()
-    .enumerate()
-    {
+    for (g, label) in legend.iter().enumerate() {
         if teams.iter().any(|t| t.group == g) {
             let c = GROUP_COLOURS[g];
             chart
@@ -411,7 +405,7 @@ fn draw_posteval<DB: DrawingBackend>(
                     [(-10.0, -10.0), (-9.0, -9.0)],
                     c.mix(0.35).filled(),
                 )))?
-                .label(*label)
+                .label(label.as_str())
                 .legend(move |(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 14, y + 5)], c.mix(0.6).filled())
                 });
@@ -493,14 +487,15 @@ pub fn posteval(
     teams: &[TeamScores],
     title: &str,
     y_top: f64,
+    legend: &[String; 3],
 ) -> Result<(), FigureError> {
     let size = ((90 * teams.len() as u32).max(1000) + 100, 520);
     both(
         dir,
         "posteval",
         size,
-        |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
-        |r| draw_posteval(r, teams, title, y_top).map_err(|e| e.to_string()),
+        |r| draw_posteval(r, teams, title, y_top, legend).map_err(|e| e.to_string()),
+        |r| draw_posteval(r, teams, title, y_top, legend).map_err(|e| e.to_string()),
     )
 }
 
@@ -932,6 +927,7 @@ fn draw_sweep<DB: DrawingBackend>(
     title: &str,
     x_desc: &str,
     y_top: f64,
+    legend: &[String; 2],
 ) -> DrawResult<DB> {
     // Headroom above the highest score: the cells' notes, then the legend.
     let y_max = y_top + 2.8;
@@ -992,17 +988,11 @@ fn draw_sweep<DB: DrawingBackend>(
             )))?;
         }
     }
-    for (g, label) in [
-        "generalist pairs (one dot per run)",
-        "dropper–collector pairs, same run",
-    ]
-    .iter()
-    .enumerate()
-    {
+    for (g, label) in legend.iter().enumerate() {
         let c = GROUP_COLOURS[g];
         chart
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-            .label(*label)
+            .label(label.as_str())
             .legend(move |(x, y)| Circle::new((x + 7, y), 4, c.filled()));
     }
     chart
@@ -1021,21 +1011,22 @@ fn draw_sweep<DB: DrawingBackend>(
 
 /// Writes `sweep.png` and `sweep.svg` into `dir`: per cell, the team scores of generalist
 /// pairs and same-run dropper–collector pairs (dots) and their means (bars), with each
-/// cell's `note` above it.
+/// cell's `note` above it; `legend` names the two groups.
 pub fn sweep(
     dir: &Path,
     cells: &[SweepCellScores],
     title: &str,
     x_desc: &str,
     y_top: f64,
+    legend: &[String; 2],
 ) -> Result<(), FigureError> {
     let size = ((110 * cells.len() as u32).max(900) + 100, 520);
     both(
         dir,
         "sweep",
         size,
-        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
-        |r| draw_sweep(r, cells, title, x_desc, y_top).map_err(|e| e.to_string()),
+        |r| draw_sweep(r, cells, title, x_desc, y_top, legend).map_err(|e| e.to_string()),
+        |r| draw_sweep(r, cells, title, x_desc, y_top, legend).map_err(|e| e.to_string()),
     )
 }
 
@@ -1162,7 +1153,8 @@ mod tests {
                 group: i % 3,
             })
             .collect();
-        posteval(d.path(), &teams, "title", 7.0).unwrap();
+        let legend = ["G teams".into(), "same run".into(), "others".into()];
+        posteval(d.path(), &teams, "title", 7.0, &legend).unwrap();
         let svg = std::fs::read_to_string(d.path().join("posteval.svg")).unwrap();
         // One diamond (a polygon) per team, at the mean 3, not the median 2.
         assert_eq!(svg.matches("<polygon").count(), 4);
@@ -1172,6 +1164,10 @@ mod tests {
                 .any(|s| s.contains("whiskers: min–max") && s.contains("diamond: mean")),
             "{t:?}"
         );
+        // The legend says what the groups are, as given.
+        for l in &legend {
+            assert!(t.iter().any(|s| s == l), "{l}: {t:?}");
+        }
     }
 
     #[test]

@@ -7,7 +7,7 @@ use std::path::Path;
 use evo::seed::{self, Purpose};
 use sim::Role;
 
-use super::{comparison_row, num, p_value, unreachable_note, TEST_METHOD};
+use super::{comparison_row, num, p_value, unreachable_note, TeamWords, TEST_METHOD};
 use crate::config::Setup;
 use crate::figures::{self, LineChart, Series};
 use crate::files;
@@ -90,12 +90,18 @@ const GROUPS: [Group; 4] = [
     }),
 ];
 
+/// How the summaries name the teams of a budget study (every budget has the same teams).
+fn words(r: &BudgetResults) -> TeamWords {
+    TeamWords::common(r.cells.iter().map(|c| TeamWords::of_teams(&c.teams)))
+}
+
 fn team_series(r: &BudgetResults) -> Vec<Series> {
+    let words = words(r);
     GROUPS
         .iter()
         .enumerate()
         .map(|(gi, (name, f))| Series {
-            name: name.to_string(),
+            name: words.say(name),
             points: r
                 .cells
                 .iter()
@@ -179,6 +185,11 @@ pub fn budget_csv(r: &BudgetResults) -> String {
 
 /// The conclusion sentence of a budget study.
 pub fn conclusion_text(r: &BudgetResults) -> String {
+    words(r).say(&conclusion_pairs(r))
+}
+
+/// [`conclusion_text`] in the words for pairs.
+fn conclusion_pairs(r: &BudgetResults) -> String {
     let unit = r.plan.unit.name();
     let c = &r.conclusion;
     let mut text = match c.smallest_budget_not_worse {
@@ -245,12 +256,17 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
             md.push_str(&format!("- {n}\n"));
         }
     }
-    md.push_str(&format!("\n## Generalists vs specialists per budget\n\n{TEST_METHOD} Holm's correction is across the {} budgets, per comparison.\n\n", r.cells.len()));
+    let words = words(r);
+    md.push_str(&format!("\n## Generalists vs specialists per budget\n\n{} Holm's correction is across the {} budgets, per comparison.\n\n", words.say(TEST_METHOD), r.cells.len()));
     md.push_str("| budget | comparison | teams | mean | teams | mean | difference [95 % CI] | U | p | Holm p | A12 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
     let mut all = Vec::new();
     for c in &r.cells {
         for x in &c.comparisons {
-            md.push_str(&format!("| {} {}", c.budget, comparison_row(x, true)));
+            md.push_str(&format!(
+                "| {} {}",
+                c.budget,
+                comparison_row(x, true, &words)
+            ));
             all.push(x);
         }
     }
@@ -278,14 +294,15 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
 
 /// The table printed at the end of `atta budget`.
 pub fn summary_table(r: &BudgetResults) -> String {
+    let words = words(r);
     let mut out = format!(
         "{:>8} {:>8} {:>8} {:>8} {:>8} {:>22} {:>9} {:>9}\n",
         r.plan.unit.name(),
-        "G pairs",
-        "Di+Ci",
+        words.g(),
+        words.in_order(),
         "best",
         "all D+C",
-        "G − Di+Ci [95% CI]",
+        format!("G − {} [95% CI]", words.in_order()),
         "p",
         "Holm p"
     );

@@ -32,9 +32,9 @@ pub fn num(v: f64) -> String {
 /// How the team-level test is done, for summaries.
 pub const TEST_METHOD: &str = "The unit of replication is the evolutionary run: each team's value is its mean score over its trials, and groups of teams are compared on those team means — two-sided Mann–Whitney U test (normal approximation, tie- and continuity-corrected), Vargha–Delaney A12 = P(a generalist pair's mean is higher), ties ½, and a seeded percentile-bootstrap 95 % confidence interval (10 000 resamples) of the difference in means. Trial scores pooled over teams are given as description only.";
 
-/// One comparison as a markdown table row: label, n, mean, n, mean, difference [CI], U,
-/// p, (Holm p,) A12.
-pub fn comparison_row(c: &Comparison, holm: bool) -> String {
+/// One comparison as a markdown table row: label (in `words`), n, mean, n, mean,
+/// difference [CI], U, p, (Holm p,) A12.
+pub fn comparison_row(c: &Comparison, holm: bool, words: &TeamWords) -> String {
     let holm_cell = if holm {
         format!(" {} |", p_value(c.p_holm))
     } else {
@@ -42,7 +42,7 @@ pub fn comparison_row(c: &Comparison, holm: bool) -> String {
     };
     format!(
         "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {} | {}{} |{} {:.3} ({}) |\n",
-        c.label,
+        words.say(&c.label),
         c.a.n,
         c.a.mean,
         c.b.n,
@@ -84,4 +84,229 @@ pub fn unreachable_note(comparisons: &[&Comparison]) -> Option<String> {
         "† Too few runs for this test to reach p < 0.05 at all, whatever the scores: {}. Use more runs (e.g. `--runs 10`).",
         v.join("; ")
     ))
+}
+
+/// How the summaries name the study's teams: with pairs (the default
+/// `posteval.team_size = 2`) the words they always used ("generalist pairs", "G pairs",
+/// "Di+Ci"), with larger teams what the teams are ("generalist teams (G×4)", "D+C teams
+/// (D×2+C×2)", "Di×2+Ci×2"), and plain "teams" when the size differs between cells (a
+/// sweep over `posteval.team_size`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TeamWords {
+    /// (robots, droppers) of the teams; `None`: they differ between cells.
+    sizes: Option<(usize, usize)>,
+}
+
+impl TeamWords {
+    /// Teams of `robots` robots, `droppers` of them droppers in specialist teams.
+    pub fn new(robots: usize, droppers: usize) -> TeamWords {
+        TeamWords {
+            sizes: Some((robots, droppers)),
+        }
+    }
+
+    /// The words of `setup`'s teams (`posteval.team_size`, `posteval.droppers`).
+    pub fn of_setup(setup: &crate::config::Setup) -> TeamWords {
+        let p = &setup.config.posteval;
+        TeamWords::new(p.team_size, p.droppers.of(p.team_size))
+    }
+
+    /// The words of post-evaluated teams, from their names (pairs when there are none).
+    pub fn of_teams(teams: &[crate::study::posteval::TeamSummary]) -> TeamWords {
+        let counts = |kind: &str| {
+            teams
+                .iter()
+                .filter(|t| t.kind == kind)
+                .find_map(|t| crate::team::Composition::parse(&t.team).ok())
+                .map(|c| c.counts())
+        };
+        let robots = counts("generalist").map(|(g, _, _)| g);
+        let droppers = counts("in-order").map(|(_, d, _)| d);
+        match (robots, droppers) {
+            (Some(n), Some(d)) => TeamWords::new(n, d),
+            (Some(n), None) => TeamWords::new(n, n / 2),
+            _ => TeamWords::new(2, 1),
+        }
+    }
+
+    /// The words of several cells: theirs when they agree, plain "teams" otherwise.
+    pub fn common(words: impl IntoIterator<Item = TeamWords>) -> TeamWords {
+        let mut it = words.into_iter();
+        let Some(first) = it.next() else {
+            return TeamWords::new(2, 1);
+        };
+        if it.all(|w| w == first) {
+            first
+        } else {
+            TeamWords { sizes: None }
+        }
+    }
+
+    /// Whether the teams are pairs (the words of the study).
+    pub fn pairs(&self) -> bool {
+        self.sizes.is_some_and(|(n, _)| n == 2)
+    }
+
+    fn specialist_counts(&self) -> Option<String> {
+        self.sizes.map(|(n, d)| format!("D×{d}+C×{}", n - d))
+    }
+
+    /// "generalist pairs", "generalist teams (G×4)" or "generalist teams".
+    pub fn generalists(&self) -> String {
+        match self.sizes {
+            _ if self.pairs() => "generalist pairs".into(),
+            Some((n, _)) => format!("generalist teams (G×{n})"),
+            None => "generalist teams".into(),
+        }
+    }
+
+    /// "G pairs", "G teams (G×4)" or "G teams".
+    pub fn g(&self) -> String {
+        match self.sizes {
+            _ if self.pairs() => "G pairs".into(),
+            Some((n, _)) => format!("G teams (G×{n})"),
+            None => "G teams".into(),
+        }
+    }
+
+    /// "D+C pairs", "D+C teams (D×2+C×2)" or "D+C teams".
+    pub fn dc(&self) -> String {
+        match self.specialist_counts() {
+            _ if self.pairs() => "D+C pairs".into(),
+            Some(c) => format!("D+C teams ({c})"),
+            None => "D+C teams".into(),
+        }
+    }
+
+    /// Same-run specialist teams: "Di+Ci", "Di×2+Ci×2" or "Di+Ci teams".
+    pub fn in_order(&self) -> String {
+        match self.sizes {
+            _ if self.pairs() => "Di+Ci".into(),
+            Some((n, d)) => format!("Di×{d}+Ci×{}", n - d),
+            None => "Di+Ci teams".into(),
+        }
+    }
+
+    /// Other specialist teams: "Di+Cj", "Di×2+Cj×2" or "Di+Cj teams".
+    pub fn combinations(&self) -> String {
+        match self.sizes {
+            _ if self.pairs() => "Di+Cj".into(),
+            Some((n, d)) => format!("Di×{d}+Cj×{}", n - d),
+            None => "Di+Cj teams".into(),
+        }
+    }
+
+    /// The post-evaluation figure's legend: generalist teams, same-run specialist teams,
+    /// other specialist teams.
+    pub fn posteval_legend(&self) -> [String; 3] {
+        let same = match self.specialist_counts() {
+            _ if self.pairs() => "dropper–collector (same run)".to_string(),
+            Some(c) => format!("dropper–collector (same run, {c})"),
+            None => "dropper–collector (same run)".to_string(),
+        };
+        [
+            self.generalists(),
+            same,
+            "dropper–collector (other combinations)".into(),
+        ]
+    }
+
+    /// "2 robots", "4 robots" or "robots as configured per cell".
+    pub fn robots(&self) -> String {
+        match self.sizes {
+            Some((n, _)) => format!("{n} robots"),
+            None => "robots as configured per cell".into(),
+        }
+    }
+
+    /// `text` (a comparison label, a sentence) with the words for pairs replaced by those
+    /// for these teams; unchanged for pairs.
+    pub fn say(&self, text: &str) -> String {
+        if self.pairs() {
+            return text.to_string();
+        }
+        let specialists = match self.specialist_counts() {
+            Some(c) => format!("teams ({c})"),
+            None => "teams".into(),
+        };
+        text.replace(
+            "dropper–collector pairs (Di+Ci)",
+            &format!("dropper–collector teams ({})", self.in_order()),
+        )
+        .replace("generalist pairs", &self.generalists())
+        .replace(
+            "dropper-collector pairs",
+            &format!("dropper-collector {specialists}"),
+        )
+        .replace(
+            "dropper–collector pairs",
+            &format!("dropper–collector {specialists}"),
+        )
+        .replace("a generalist pair's", "a generalist team's")
+        .replace("(Di+Ci)", &format!("({})", self.in_order()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_keep_the_words_of_the_study_and_larger_teams_say_what_they_are() {
+        let pairs = TeamWords::new(2, 1);
+        assert_eq!(
+            (pairs.generalists(), pairs.g(), pairs.dc(), pairs.in_order()),
+            (
+                "generalist pairs".into(),
+                "G pairs".into(),
+                "D+C pairs".into(),
+                "Di+Ci".into()
+            )
+        );
+        let label = "generalist pairs vs in-order dropper-collector pairs";
+        assert_eq!(pairs.say(label), label);
+        assert_eq!(pairs.say(TEST_METHOD), TEST_METHOD);
+        let four = TeamWords::new(4, 1);
+        assert_eq!(
+            four.say(label),
+            "generalist teams (G×4) vs in-order dropper-collector teams (D×1+C×3)"
+        );
+        assert_eq!(
+            (four.g(), four.in_order()),
+            ("G teams (G×4)".into(), "Di×1+Ci×3".into())
+        );
+        assert!(four
+            .say(TEST_METHOD)
+            .contains("P(a generalist team's mean is higher)"));
+        assert_eq!(
+            four.say("the same-run dropper–collector pairs (Di+Ci)"),
+            "the same-run dropper–collector teams (Di×1+Ci×3)"
+        );
+        // Cells of several sizes: plain "teams".
+        let mixed = TeamWords::common([pairs, four]);
+        assert_eq!(
+            mixed.say(label),
+            "generalist teams vs in-order dropper-collector teams"
+        );
+        assert_eq!(TeamWords::common([four, four]), four);
+    }
+
+    #[test]
+    fn the_words_of_post_evaluated_teams_come_from_their_names() {
+        let team = |name: &str| crate::study::posteval::TeamSummary {
+            team: name.into(),
+            kind: crate::study::posteval::team_kind(name).into(),
+            best_pair: false,
+            stats: crate::stats::Describe::of(&[1.0]),
+            scores: vec![1.0],
+        };
+        let words = |names: &[&str]| {
+            TeamWords::of_teams(&names.iter().map(|n| team(n)).collect::<Vec<_>>())
+        };
+        assert_eq!(words(&["G1", "D1+C1", "D1+C2"]), TeamWords::new(2, 1));
+        assert_eq!(
+            words(&["G1x8", "D1x3+C2x5", "D1x3+C1x5"]),
+            TeamWords::new(8, 3)
+        );
+    }
 }

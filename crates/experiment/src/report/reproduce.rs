@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use super::{comparison_row, num, p_value, unreachable_note, TEST_METHOD};
+use super::{comparison_row, num, p_value, unreachable_note, TeamWords, TEST_METHOD};
 use crate::config::Setup;
 use crate::figures::{self, FitnessPanel, TeamScores};
 use crate::files;
@@ -31,6 +31,7 @@ pub fn write(
 ) -> Result<(), StudyError> {
     progress.message("report");
     progress.phase("figures", "files", 2, 0, 0);
+    let words = TeamWords::of_teams(&summary.teams);
     files::write_atomic(&dir.join("summary.json"), &files::pretty_json(summary))?;
     files::write_atomic(
         &dir.join("summary.md"),
@@ -72,10 +73,14 @@ pub fn write(
         &fig_dir,
         &team_scores,
         &format!(
-            "Post-evaluation: {} trials of {} s per team, 2 robots, {} objects (* = best dropper + best collector)",
-            setup.config.posteval.trials, setup.config.posteval.time, setup.config.posteval.objects
+            "Post-evaluation: {} trials of {} s per team, {}, {} objects (* = best dropper + best collector)",
+            setup.config.posteval.trials,
+            setup.config.posteval.time,
+            words.robots(),
+            setup.config.posteval.objects
         ),
         setup.config.posteval.objects as f64,
+        &words.posteval_legend(),
     )?;
     progress.advance(1);
     Ok(())
@@ -112,6 +117,7 @@ fn kind_group(kind: &str) -> usize {
 /// Pooled trial scores of the generalist pairs, the in-order pairs, the best pair and the
 /// other combinations (without the best pair): (label, colour group, scores).
 fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
+    let words = TeamWords::of_teams(&s.teams);
     let pool = |f: &dyn Fn(&TeamSummary) -> bool| -> (usize, Vec<f64>) {
         let teams: Vec<&TeamSummary> = s.teams.iter().filter(|t| f(t)).collect();
         (
@@ -123,7 +129,7 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
         )
     };
     let mut out = Vec::new();
-    for (label, kind) in [("G pairs", "generalist"), ("Di+Ci", "in-order")] {
+    for (label, kind) in [(words.g(), "generalist"), (words.in_order(), "in-order")] {
         let (n, scores) = pool(&|t| t.kind == kind);
         out.push((format!("{label} ({n} teams)"), kind_group(kind), scores));
     }
@@ -138,7 +144,11 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
     out.push((format!("{}*", s.best_pair), best_group, best));
     let (n, other) = pool(&|t| t.kind == "combination" && !t.best_pair);
     if n > 0 {
-        out.push((format!("other Di+Cj ({n} teams)"), 2, other));
+        out.push((
+            format!("other {} ({n} teams)", words.combinations()),
+            2,
+            other,
+        ));
     }
     out
 }
@@ -200,10 +210,11 @@ pub fn summary_table(s: &Summary) -> String {
         ));
     }
     out.push_str("(* best dropper + best collector)\n\non team means (one per team):\n");
+    let words = TeamWords::of_teams(&s.teams);
     for c in &s.comparisons {
         out.push_str(&format!(
             "{}: {} vs {} teams, mean {:.2} vs {:.2}, difference {:+.2} [95% CI {:+.2}, {:+.2}], U = {}, p = {}{}, A12 = {:.3} ({})\n",
-            c.label,
+            words.say(&c.label),
             c.a.n,
             c.b.n,
             c.a.mean,
@@ -222,6 +233,7 @@ pub fn summary_table(s: &Summary) -> String {
 }
 
 fn summary_markdown(setup: &Setup, s: &Summary) -> String {
+    let words = TeamWords::of_teams(&s.teams);
     let mut md = String::new();
     md.push_str("# atta study summary\n\n");
     md.push_str(&format!(
@@ -253,7 +265,12 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
         ));
     }
     md.push_str(&format!(
-        "\nBest pair: **{}**.\n\n## Post-evaluation (objects in the nest)\n\n",
+        "\n{}: **{}**.\n\n## Post-evaluation (objects in the nest)\n\n",
+        if words.pairs() {
+            "Best pair"
+        } else {
+            "Best dropper with best collector"
+        },
         s.best_pair
     ));
     md.push_str(
@@ -262,9 +279,9 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
     for t in &s.teams {
         md.push_str(&format!("| {} |\n", team_cells(t, "**", "**").join(" | ")));
     }
-    md.push_str(&format!("\n## Generalists vs specialists\n\n{TEST_METHOD}\n\n| comparison | teams | mean | teams | mean | difference [95 % CI] | U | p | A12 |\n|---|---|---|---|---|---|---|---|---|\n"));
+    md.push_str(&format!("\n## Generalists vs specialists\n\n{}\n\n| comparison | teams | mean | teams | mean | difference [95 % CI] | U | p | A12 |\n|---|---|---|---|---|---|---|---|---|\n", words.say(TEST_METHOD)));
     for c in &s.comparisons {
-        md.push_str(&comparison_row(c, false));
+        md.push_str(&comparison_row(c, false, &words));
     }
     let refs: Vec<_> = s.comparisons.iter().collect();
     if let Some(note) = unreachable_note(&refs) {
@@ -274,7 +291,7 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
     for c in &s.comparisons {
         md.push_str(&format!(
             "| {} | {} | {:.2} | {} | {:.2} |\n",
-            c.label,
+            words.say(&c.label),
             c.a_trials_pooled.n,
             c.a_trials_pooled.mean,
             c.b_trials_pooled.n,

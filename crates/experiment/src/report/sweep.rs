@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use super::{num, p_value, TEST_METHOD};
+use super::{num, p_value, TeamWords, TEST_METHOD};
 use crate::figures::{self, SweepCellScores};
 use crate::files;
 use crate::study::sweep::{CellSummary, SweepSummary};
@@ -50,6 +50,15 @@ fn seeds_and_runs(s: &SweepSummary, what: &str, key: &str, base: u64, every: &st
     }
 }
 
+/// How the summaries name the sweep's teams (plain "teams" when cells differ in size).
+fn words(s: &SweepSummary) -> TeamWords {
+    TeamWords::common(
+        s.cells
+            .iter()
+            .map(|c| TeamWords::new(c.team_size, c.droppers)),
+    )
+}
+
 /// The sweep's table, as printed at the end of `atta sweep`.
 pub fn summary_table(s: &SweepSummary) -> String {
     let keys: Vec<&str> = s.sweep.axes.iter().map(|a| a.key.as_str()).collect();
@@ -72,10 +81,10 @@ pub fn summary_table(s: &SweepSummary) -> String {
             c.verdict
         ));
     }
-    out.push_str(&format!(
+    out.push_str(&words(s).say(&format!(
         "(keys: {}; G from: median first generation from which a generalist run scores in every later one; G, D+C: mean team score of generalist pairs and same-run dropper-collector pairs)\n",
         keys.join(", ")
-    ));
+    )));
     out
 }
 
@@ -95,12 +104,17 @@ pub fn summary_markdown(s: &SweepSummary) -> String {
     md.push_str("\n## Per cell\n\n");
     md.push_str("- **G from**: the first generation from which a generalist run's best fitness is above zero in every later generation — median over runs (\"never\" when most runs do not score by the last generation), and the first generation from which every run does (**all G**).\n");
     md.push_str("- **final best**: mean over runs of the best fitness of the last generation, generalist / dropper / collector.\n");
+    let words = words(s);
     md.push_str(&format!(
-        "- **G pairs, D+C pairs**: mean team score of the generalist pairs and of the same-run dropper–collector pairs (Di+Ci); **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
+        "- **{}, {}**: mean team score of the {} and of the same-run {}; **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
+        words.g(),
+        words.dc(),
+        words.say("generalist pairs"),
+        words.say("dropper–collector pairs (Di+Ci)"),
         s.cells.len(),
         s.alpha
     ));
-    md.push_str("| cell | values | generations | G from | all G | final best G / D / C | G pairs | D+C pairs | difference [95 % CI] | U | p | p Holm | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    md.push_str(&format!("| cell | values | generations | G from | all G | final best G / D / C | {} | {} | difference [95 % CI] | U | p | p Holm | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n", words.g(), words.dc()));
     for c in &s.cells {
         let cmp = &c.comparison;
         md.push_str(&format!(
@@ -134,7 +148,7 @@ pub fn summary_markdown(s: &SweepSummary) -> String {
             c.comparison.a.n, c.comparison.b.n, c.comparison.min_p
         ));
     }
-    md.push_str(&format!("\n{TEST_METHOD} Holm's correction is applied across the cells of the sweep.\n\n![team score per cell](figures/sweep.png)\n"));
+    md.push_str(&format!("\n{} Holm's correction is applied across the cells of the sweep.\n\n![team score per cell](figures/sweep.png)\n", words.say(TEST_METHOD)));
     md
 }
 
@@ -177,16 +191,21 @@ pub fn write(
     } else {
         "cell (values in summary.md)".into()
     };
+    let words = words(s);
     figures::sweep(
         &dir.join("figures"),
         &cells,
-        &format!(
+        &words.say(&format!(
             "Team score per cell: generalist pairs vs same-run dropper–collector pairs ({}, {})",
             seeds_and_runs(s, "runs", "study.runs", s.sweep.runs as u64, ""),
             seeds_and_runs(s, "seed", "study.seed", s.sweep.seed, "")
-        ),
+        )),
         &x_desc,
         y_top,
+        &[
+            words.say("generalist pairs (one dot per run)"),
+            words.say("dropper–collector pairs, same run"),
+        ],
     )?;
     progress.advance(1);
     Ok(())

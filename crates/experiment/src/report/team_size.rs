@@ -48,7 +48,7 @@ fn verdict(c: &SizeComparison) -> &'static str {
         "too few runs to tell"
     } else if c.p_holm >= ALPHA {
         "no significant difference"
-    } else if c.mann_whitney.z > 0.0 {
+    } else if c.generalist.mean > c.specialist.mean {
         "generalists better"
     } else {
         "specialists better"

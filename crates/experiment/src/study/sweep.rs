@@ -196,6 +196,13 @@ pub struct CellSummary {
     /// `generalists better`, `specialists better`, `no significant difference` or
     /// `too few runs to tell` (Holm-adjusted p vs [`ALPHA`]).
     pub verdict: String,
+    /// Robots per post-evaluated team (`posteval.team_size`; for the summaries' words,
+    /// not written to `summary.json`).
+    #[serde(skip)]
+    pub team_size: usize,
+    /// Droppers per specialist team (`posteval.droppers`; likewise).
+    #[serde(skip)]
+    pub droppers: usize,
 }
 
 /// The verdict of a comparison after Holm correction.
@@ -270,6 +277,12 @@ fn cell_summary(c: &Cell, folder: &str, setup: &Setup, s: &Summary) -> CellSumma
         dropper_collector_pairs: means("in-order"),
         verdict: verdict(&comparison).into(),
         comparison,
+        team_size: setup.config.posteval.team_size,
+        droppers: setup
+            .config
+            .posteval
+            .droppers
+            .of(setup.config.posteval.team_size),
     }
 }
 
