@@ -208,6 +208,23 @@ fn a_killed_team_size_study_resumes_to_the_same_files() {
     ok(&team_size(&study, &killed, &["--resume"]));
     assert_same_tree(&whole, &killed, &[]);
 
+    // Killed at other points (before the manifest, between cells, while writing the
+    // tables), resumed with the same flags: the same files each time.
+    for point in [2, 5, 20, 28, 36, 48] {
+        let dir = d.path().join(format!("killed-{point}"));
+        let args = team_size(&study, &dir, &["--sizes", "2,4", "--arena", "fixed"]);
+        let o = atta()
+            .args(&args)
+            .env("ATTA_FAILPOINT", point.to_string())
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(86), "point {point} is reached");
+        let mut again = args.clone();
+        again.push("--resume");
+        ok(&again);
+        assert_same_tree(&whole, &dir, &[]);
+    }
+
     // A lost cell and a lost table are scored and written again, the rest is read back.
     std::fs::remove_file(killed.join("cells/fixed-n4-run2.csv")).unwrap();
     std::fs::remove_file(killed.join("team_size.md")).unwrap();
