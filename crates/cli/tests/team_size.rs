@@ -305,6 +305,16 @@ fn team_size_refuses_bad_sizes_used_folders_and_contradicting_resumes() {
         e.contains("is not the study the folder was made from"),
         "{e}"
     );
+    // A folder another process writes is refused, naming the holder.
+    {
+        let _held = experiment::files::FolderLock::acquire(&out).unwrap();
+        let e = fails(&team_size(&study, &out, &["--resume"]));
+        assert!(
+            e.contains("in use by another atta process")
+                && e.contains(&format!("pid {}", std::process::id())),
+            "{e}"
+        );
+    }
     assert_eq!(tree(&out, &[]), before, "refusals change nothing");
 
     // --force replaces a team-size folder, and only such a folder.
