@@ -4,6 +4,7 @@
 # alternating order, round after round, so drifts in machine load hit both alike.
 #
 #   bench/compare.sh OLD_REV [--rounds N] [--episodes N] [--reproduce] [--threads N]
+#                            [--swarm SIZES] [--seconds S]
 #
 # Default: the two cases of `atta bench` (1-robot 240 s episode, 2-robot 300 s trial), each
 # alone (see bench/common.sh), N episodes (default 300) per binary and round; prints every
@@ -11,22 +12,27 @@
 # --reproduce: the whole default `atta reproduce` per binary and round (on --threads, default
 # 2), wall and CPU time from /usr/bin/time; also checks that every output
 # file except timing.csv is byte-identical between the two binaries.
+# --swarm SIZES: `atta bench --robots SIZES --seconds S` (default 1,2,10,100,1000 and 3 s
+# per size) per binary and round; prints each round's CPU µs per robot-step per size, then
+# per size the medians, the speed-up and each binary's median ratio to N = 2.
 #
 # The old revision is exported with `git archive` into target/compare/REV (kept, so a
 # second run reuses its build). Other processes on the machine make wall-clock ratios
 # noisy: run it on a quiet machine for the record, or use more rounds.
 set -euo pipefail
-usage() { sed -n '2,17p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [ $# -ge 1 ] || usage
 old_rev=$1
 shift
-rounds=5 episodes=300 reproduce=0 threads=2
+rounds=5 episodes=300 reproduce=0 threads=2 swarm= seconds=3
 while [ $# -gt 0 ]; do
   case $1 in
     --rounds) rounds=$2; shift 2 ;;
     --episodes) episodes=$2; shift 2 ;;
     --threads) threads=$2; shift 2 ;;
     --reproduce) reproduce=1; shift ;;
+    --swarm) swarm=$2; shift 2 ;;
+    --seconds) seconds=$2; shift 2 ;;
     *) usage ;;
   esac
 done
@@ -52,7 +58,38 @@ echo "machine: $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //
 
 median() { sort -g | awk '{ v[NR] = $1 } END { print (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2 }'; }
 
-if [ $reproduce -eq 0 ]; then
+if [ -n "$swarm" ]; then
+  # One JSON line per binary and round: {"old"|"new": {N: CPU µs per robot-step}}.
+  for r in $(seq 1 "$rounds"); do
+    if [ $((r % 2)) -eq 1 ]; then order="old new"; else order="new old"; fi
+    for b in $order; do
+      bin=$old; [ "$b" = new ] && bin=$new
+      "$bin" bench --robots "$swarm" --seconds "$seconds" --json >"$tmp/$b.json"
+    done
+    python3 - "$r" "$order" "$tmp/old.json" "$tmp/new.json" <<'PY' | tee -a "$tmp/rounds"
+import json, sys
+r, order, old, new = sys.argv[1:]
+cpu = {k: {c["robots"]: c["cpu_us_per_robot_step"] for c in json.load(open(f))["swarms"]}
+       for k, f in (("old", old), ("new", new))}
+print(json.dumps({"round": int(r), "order": order, **cpu}))
+PY
+  done
+  python3 - "$tmp/rounds" <<'PY'
+import json, statistics, sys
+rounds = [json.loads(l) for l in open(sys.argv[1])]
+sizes = sorted(int(n) for n in rounds[0]["new"])
+med = lambda k, n: statistics.median(r[k][str(n)] for r in rounds)
+ratio = lambda k, n: statistics.median(r[k][str(n)] / r[k]["2"] for r in rounds)
+has2 = "2" in rounds[0]["new"]
+print(f"{'N':>6} {'old CPU us':>11} {'new CPU us':>11} {'speed-up':>9}" + (f" {'old ratio to N=2':>17} {'new ratio to N=2':>17}" if has2 else ""))
+for n in sizes:
+    line = f"{n:>6} {med('old', n):>11.3f} {med('new', n):>11.3f} {statistics.median(r['old'][str(n)] / r['new'][str(n)] for r in rounds):>8.3f}x"
+    if has2:
+        line += f" {ratio('old', n):>16.2f}x {ratio('new', n):>16.2f}x"
+    print(line)
+print(f"(medians over {len(rounds)} rounds, binaries alternating; CPU µs per robot-step of the process)")
+PY
+elif [ $reproduce -eq 0 ]; then
   . "$root/bench/common.sh"
   write_configs
   old_team=$(episodes_flag "$old" "$episodes")
