@@ -230,11 +230,22 @@ fn replayed_team_trials_score_what_post_evaluation_recorded() {
     let mut lines = csv.lines();
     let header = lines.next().unwrap();
     assert!(
-        header.starts_with("time_s,robot,role,x_m,y_m,theta_rad,carrying,object0_x_m,object0_y_m"),
+        header
+            .starts_with("time_s,robot,role,x_m,y_m,theta_rad,v_m_s,omega_rad_s,held_object,ir_1,"),
         "{header}"
     );
-    assert!(header.ends_with("object6_x_m,object6_y_m"));
+    assert!(
+        header.ends_with(",light_direction,carrying,y1,y2"),
+        "{header}"
+    );
     assert_eq!(lines.count(), 401 * 2);
+    // The objects: all 7 at the start, then only their changes.
+    let objects = std::fs::read_to_string(page.with_extension("objects.csv")).unwrap();
+    let mut lines = objects.lines();
+    assert_eq!(lines.next(), Some("time_s,object,x_m,y_m,held_by"));
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows.len() >= 7, "{}", rows.len());
+    assert!(rows[..7].iter().all(|r| r.starts_with("0,")), "{rows:?}");
     let png = std::fs::read(&heat).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 5_000);
     let svg = std::fs::read_to_string(heat.with_extension("svg")).unwrap();
@@ -529,6 +540,40 @@ fn mp4_export_uses_ffmpeg_and_says_so_when_it_is_missing() {
 }
 
 #[test]
+fn an_existing_objects_csv_is_not_overwritten_without_force() {
+    let d = tempfile::tempdir().unwrap();
+    let g = config_file(d.path(), "z.genome", &"0.05\n".repeat(194));
+    let page = d.path().join("p.html");
+    let objects = d.path().join("p.objects.csv");
+    std::fs::write(&objects, "precious").unwrap();
+    let args = [
+        "replay",
+        "--genome",
+        s(&g),
+        "--behaviour",
+        "dropper",
+        "--out",
+        s(&page),
+    ];
+    let err = fails(&args);
+    assert!(
+        err.contains("p.objects.csv: the file exists; pass --force"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&objects).unwrap(), "precious");
+    assert!(!page.exists() && !page.with_extension("csv").exists());
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    let out = ok(&forced);
+    assert!(out.contains("p.objects.csv (objects)"), "{out}");
+    let text = std::fs::read_to_string(&objects).unwrap();
+    assert!(
+        text.starts_with("time_s,object,x_m,y_m,held_by\n"),
+        "{text}"
+    );
+}
+
+#[test]
 fn bad_replay_input_is_refused_and_nothing_is_written() {
     let d = tempfile::tempdir().unwrap();
     let page = d.path().join("never.html");
@@ -536,7 +581,9 @@ fn bad_replay_input_is_refused_and_nothing_is_written() {
         let err = fails(args);
         assert!(err.contains(expect), "{args:?}: {err}");
         assert!(
-            !page.exists() && !page.with_extension("csv").exists(),
+            !page.exists()
+                && !page.with_extension("csv").exists()
+                && !page.with_extension("objects.csv").exists(),
             "{args:?} wrote output"
         );
     };
@@ -755,7 +802,7 @@ fn replay_outputs_are_byte_identical_between_runs() {
     }
     assert_same_tree(&outputs[0], &outputs[1], &[]);
     let names: Vec<_> = tree(&outputs[0], &[]).into_keys().collect();
-    assert_eq!(names.len(), 4, "{names:?}");
+    assert_eq!(names.len(), 5, "{names:?}");
 }
 
 /// A recording of `robots` generalists with random controllers (genes uniform in
@@ -838,9 +885,15 @@ fn a_thousand_robot_page_draws_every_robot_in_headless_chromium() {
     let rec = swarm_recording(1000, 100);
     assert_eq!(rec.frames.len(), 101);
     let page = d.path().join("swarm.html");
-    // The page only: the trajectory CSV repeats every object on every robot's row
-    // (robots × objects numbers per frame), far too big for this team.
-    std::fs::write(&page, experiment::replay::html(&rec)).unwrap();
+    let [robots, objects] = experiment::replay::write(&rec, &page).unwrap();
+    // The trajectory: one row per robot and frame, objects only when they change.
+    let lines = |p: &Path| std::fs::read_to_string(p).unwrap().lines().count();
+    assert_eq!(lines(&robots), 1 + 101 * 1000);
+    let object_rows = lines(&objects) - 1;
+    assert!(
+        (3500..101 * 3500 / 2).contains(&object_rows),
+        "{object_rows} object rows"
+    );
     let r = chromium_report(
         &format!("file://{}#selftest", page.display()),
         &d.path().join("profile"),

@@ -220,6 +220,32 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     rename_into_place(&tmp, path)
 }
 
+/// As [`write_atomic`], streaming: `write` writes the content through a buffered writer
+/// (so a large file need not be held in memory), then the temporary file is synced and
+/// renamed over `path`. If `write` fails, the temporary file is removed and `path` is left
+/// as it was.
+pub fn write_atomic_with<F>(path: &Path, write: F) -> Result<(), FileError>
+where
+    F: FnOnce(&mut std::io::BufWriter<fs::File>) -> std::io::Result<()>,
+{
+    let _op = in_flight();
+    let parent = path.parent().unwrap_or(Path::new(""));
+    ensure_dir(parent)?;
+    let tmp = temp_path(path);
+    failpoint();
+    let f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
+    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
+    failpoint();
+    let written = write(&mut w)
+        .and_then(|()| w.into_inner().map_err(|e| e.into_error()))
+        .and_then(|f| sync(&f, false));
+    if let Err(e) = written {
+        let _ = fs::remove_file(&tmp);
+        return Err(FileError::new("cannot write", &tmp, e));
+    }
+    rename_into_place(&tmp, path)
+}
+
 /// Renames a complete, synced temporary file `tmp` over `path` and syncs the folder.
 pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
     let _op = in_flight();
@@ -547,6 +573,26 @@ mod tests {
         fs::write(d.path().join("sub/.y.tmp"), b"partial").unwrap();
         remove_temp_files(d.path()).unwrap();
         assert!(!d.path().join("sub/.y.tmp").exists());
+    }
+
+    #[test]
+    fn a_streamed_write_that_fails_leaves_the_old_file_and_no_temp_file() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("page.html");
+        write_atomic_with(&p, |w| w.write_all(b"old")).unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "old");
+        let err = write_atomic_with(&p, |w| {
+            w.write_all(b"half a new")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .unwrap_err();
+        assert!(err.to_string().contains("disk full"), "{err}");
+        assert_eq!(fs::read_to_string(&p).unwrap(), "old");
+        assert_eq!(entries(d.path()), vec!["page.html".to_string()]);
+        // More than the buffer: the whole content arrives.
+        let big = vec![b'x'; 3 << 20];
+        write_atomic_with(&p, |w| w.write_all(&big)).unwrap();
+        assert_eq!(fs::read(&p).unwrap(), big);
     }
 
     #[test]

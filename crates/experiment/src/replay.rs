@@ -11,11 +11,11 @@
 
 pub mod video;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use evo::{EvalKey, Genome, Layout, Network};
 use serde::Serialize;
-use sim::{Area, Role, World};
+use sim::{Area, Role, World, N_INPUTS};
 
 use crate::behaviour::evolution_seeds;
 use crate::config::Setup;
@@ -138,12 +138,15 @@ pub struct Frame {
     pub t: f64,
     /// Per robot: x, y (m), θ (rad), index of the carried object or −1.
     pub robots: Vec<(f64, f64, f64, i64)>,
+    /// Per robot: forward speed v (m/s) and turning rate ω (rad/s) after the step that
+    /// led to this frame (0 at the start).
+    pub speeds: Vec<[f64; 2]>,
     /// Per object: x, y (m).
     pub objects: Vec<(f64, f64)>,
     /// Objects per area (nest, cache, slope, source).
     pub counts: [usize; 4],
     /// Per robot, the 21 readings it acts on in this frame (empty in the last frame).
-    pub sensors: Vec<Vec<f64>>,
+    pub sensors: Vec<[f64; N_INPUTS]>,
     /// Per robot, the network outputs (y₁ linear, y₂ angular) computed from `sensors`
     /// (empty in the last frame).
     pub motors: Vec<[f64; 2]>,
@@ -230,7 +233,7 @@ impl Recorder {
             rec.roles = w.robots().iter().map(|r| r.role).collect();
         }
         if let Some(last) = rec.frames.last_mut() {
-            last.sensors = readings.iter().map(|r| r.to_vec()).collect();
+            last.sensors = readings.to_vec();
             last.motors = readings
                 .iter()
                 .zip(&mut self.nets)
@@ -249,6 +252,7 @@ impl Recorder {
                 .iter()
                 .map(|r| (r.x, r.y, r.theta, r.held.map_or(-1, |k| k as i64)))
                 .collect(),
+            speeds: w.robots().iter().map(|r| [r.v, r.omega]).collect(),
             objects: w.objects().iter().map(|o| (o.x, o.y)).collect(),
             counts: w.objects_per_area(),
             sensors: Vec::new(),
@@ -397,38 +401,72 @@ pub fn record_world(
     r.rec
 }
 
-/// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep
-/// the page small.
-fn page_json(rec: &Recording) -> String {
-    let r4 = |v: f64| (v * 1e4).round() / 1e4;
-    let frames: Vec<serde_json::Value> = rec
-        .frames
-        .iter()
-        .map(|f| {
-            serde_json::json!({
-                "t": r4(f.t),
-                "r": f.robots.iter().map(|&(x, y, th, c)| serde_json::json!([r4(x), r4(y), r4(th), c])).collect::<Vec<_>>(),
-                "o": f.objects.iter().map(|&(x, y)| [r4(x), r4(y)]).collect::<Vec<_>>(),
-                "n": f.counts,
-                "s": f.sensors.iter().map(|s| s.iter().map(|&v| r4(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
-                "m": f.motors.iter().map(|m| [r4(m[0]), r4(m[1])]).collect::<Vec<_>>(),
-                "h": f.ir_hits.iter().map(|h| h.map(|d| d.map_or(-1.0, r4))).collect::<Vec<_>>(),
-            })
-        })
-        .collect();
-    let data = serde_json::json!({
-        "title": rec.title,
-        "dt": rec.dt,
-        "arena": rec.arena,
-        "roles": rec.roles,
-        "score_area": rec.score_area.index(),
-        "score": rec.score,
-        "frames": frames,
-    });
-    // `</` cannot appear inside the inline script element.
-    serde_json::to_string(&data)
-        .expect("serialisable")
-        .replace("</", "<\\/")
+/// Rounds to 1e-4 (positions to 0.1 mm, readings and outputs to 1e-4) in the page.
+fn r4(v: f64) -> f64 {
+    (v * 1e4).round() / 1e4
+}
+
+/// One frame as the page holds it (keys in this order: the JSON is written sorted).
+#[derive(Serialize)]
+struct PageFrame {
+    h: Vec<[f64; 7]>,
+    m: Vec<[f64; 2]>,
+    n: [usize; 4],
+    o: Vec<[f64; 2]>,
+    r: Vec<(f64, f64, f64, i64)>,
+    s: Vec<[f64; N_INPUTS]>,
+    t: f64,
+}
+
+impl PageFrame {
+    fn of(f: &Frame) -> Self {
+        PageFrame {
+            h: f.ir_hits
+                .iter()
+                .map(|h| h.map(|d| d.map_or(-1.0, r4)))
+                .collect(),
+            m: f.motors.iter().map(|m| m.map(r4)).collect(),
+            n: f.counts,
+            o: f.objects.iter().map(|&(x, y)| [r4(x), r4(y)]).collect(),
+            r: f.robots
+                .iter()
+                .map(|&(x, y, th, c)| (r4(x), r4(y), r4(th), c))
+                .collect(),
+            s: f.sensors.iter().map(|s| s.map(r4)).collect(),
+            t: r4(f.t),
+        }
+    }
+}
+
+/// JSON text that may sit inside an inline script element (`</` cannot appear there).
+fn script_safe<T: Serialize + ?Sized>(v: &T) -> serde_json::Result<String> {
+    Ok(serde_json::to_string(v)?.replace("</", "<\\/"))
+}
+
+/// Writes the page's data, the JSON of the recording (keys sorted; positions rounded to
+/// 0.1 mm, readings and outputs to 1e-4 to keep the page small), one frame at a time, so
+/// only the recording and one frame's JSON are in memory.
+fn write_page_json<W: std::io::Write>(rec: &Recording, w: &mut W) -> std::io::Result<()> {
+    w.write_all(b"{\"arena\":")?;
+    serde_json::to_writer(&mut *w, &serde_json::to_value(&rec.arena)?)?;
+    w.write_all(b",\"dt\":")?;
+    serde_json::to_writer(&mut *w, &rec.dt)?;
+    w.write_all(b",\"frames\":[")?;
+    for (k, f) in rec.frames.iter().enumerate() {
+        if k > 0 {
+            w.write_all(b",")?;
+        }
+        serde_json::to_writer(&mut *w, &PageFrame::of(f))?;
+    }
+    w.write_all(b"],\"roles\":")?;
+    w.write_all(script_safe(&rec.roles)?.as_bytes())?;
+    w.write_all(b",\"score\":")?;
+    serde_json::to_writer(&mut *w, &rec.score)?;
+    w.write_all(b",\"score_area\":")?;
+    serde_json::to_writer(&mut *w, &rec.score_area.index())?;
+    w.write_all(b",\"title\":")?;
+    w.write_all(script_safe(&rec.title)?.as_bytes())?;
+    w.write_all(b"}")
 }
 
 /// Options of the replay page.
@@ -445,6 +483,32 @@ pub fn html(rec: &Recording) -> String {
 
 /// The self-contained HTML page of a recording, with options.
 pub fn html_with(rec: &Recording, opts: PageOptions) -> String {
+    let mut page = Vec::new();
+    write_html(rec, opts, &mut page).expect("writing to memory");
+    String::from_utf8(page).expect("the page is UTF-8")
+}
+
+/// Stands for the data in the page template.
+const DATA_MARK: &str = "\u{0}atta-data\u{0}";
+
+/// Writes the self-contained HTML page of a recording to `w`, its data one frame at a
+/// time.
+pub fn write_html<W: std::io::Write>(
+    rec: &Recording,
+    opts: PageOptions,
+    w: &mut W,
+) -> std::io::Result<()> {
+    let template = page_template(rec, opts);
+    let (head, tail) = template
+        .split_once(DATA_MARK)
+        .expect("the template has the data mark");
+    w.write_all(head.as_bytes())?;
+    write_page_json(rec, w)?;
+    w.write_all(tail.as_bytes())
+}
+
+/// The page around its data ([`DATA_MARK`] where the data goes).
+fn page_template(rec: &Recording, opts: PageOptions) -> String {
     let esc = rec
         .title
         .replace('&', "&amp;")
@@ -513,47 +577,168 @@ const ATTA_AUTOPLAY = {autoplay};
 </body>
 </html>
 "#,
-        data = page_json(rec),
+        data = DATA_MARK,
         autoplay = opts.autoplay,
         js = PLAYER_JS
     )
 }
 
-/// Trajectory CSV: one row per (time, robot), with every object's position.
-pub fn csv(rec: &Recording) -> String {
-    let m = rec.frames.first().map_or(0, |f| f.objects.len());
-    let mut s = String::from("time_s,robot,role,x_m,y_m,theta_rad,carrying");
-    for k in 0..m {
-        s.push_str(&format!(",object{k}_x_m,object{k}_y_m"));
-    }
-    s.push('\n');
-    for f in &rec.frames {
-        let objects: String = f.objects.iter().map(|(x, y)| format!(",{x},{y}")).collect();
-        for (i, &(x, y, th, c)) in f.robots.iter().enumerate() {
-            s.push_str(&format!(
-                "{},{i},{},{x},{y},{th},{c}{objects}\n",
-                f.t, rec.roles[i]
-            ));
-        }
-    }
-    s
+/// Column names of the 21 inputs in the trajectory CSV, in input order (the names of
+/// the Python observation, `atta.OBSERVATION_NAMES`).
+pub const INPUT_COLUMNS: [&str; N_INPUTS] = [
+    "ir_1",
+    "ir_2",
+    "ir_3",
+    "ir_4",
+    "ir_5",
+    "ir_6",
+    "ir_7",
+    "lidar_front",
+    "lidar_front_left",
+    "lidar_left",
+    "lidar_back_left",
+    "lidar_back",
+    "lidar_back_right",
+    "lidar_right",
+    "lidar_front_right",
+    "ground_front_left",
+    "ground_front_right",
+    "ground_side_left",
+    "ground_side_right",
+    "light_direction",
+    "carrying",
+];
+
+/// Columns of the trajectory CSV before the inputs.
+const ROBOT_COLUMNS: [&str; 9] = [
+    "time_s",
+    "robot",
+    "role",
+    "x_m",
+    "y_m",
+    "theta_rad",
+    "v_m_s",
+    "omega_rad_s",
+    "held_object",
+];
+
+/// Columns of the objects CSV.
+pub const OBJECT_COLUMNS: [&str; 5] = ["time_s", "object", "x_m", "y_m", "held_by"];
+
+/// Writes `v` (Rust's shortest round-trip decimal form) as the next field of `out`.
+fn field<W: std::io::Write>(
+    out: &mut csv::Writer<W>,
+    buf: &mut String,
+    v: impl std::fmt::Display,
+) -> csv::Result<()> {
+    use std::fmt::Write;
+    buf.clear();
+    write!(buf, "{v}").expect("writing to a string");
+    out.write_field(buf.as_bytes())
 }
 
-/// Writes the page and, next to it, the CSV (same name, `.csv`).
-pub fn write(rec: &Recording, html_path: &Path) -> Result<std::path::PathBuf, ReplayError> {
+/// Writes the robots' trajectory CSV of `rec` to `w`, row by row: one row per (time,
+/// robot) with the pose, speeds, held object, the 21 inputs it acted on and the motor
+/// outputs its network computed from them (both empty in the last frame, after which no
+/// step follows).
+pub fn write_trajectory_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    let header = ROBOT_COLUMNS
+        .iter()
+        .chain(&INPUT_COLUMNS)
+        .chain(&["y1", "y2"]);
+    out.write_record(header)?;
+    let mut buf = String::new();
+    for f in &rec.frames {
+        for (i, &(x, y, th, held)) in f.robots.iter().enumerate() {
+            field(&mut out, &mut buf, f.t)?;
+            field(&mut out, &mut buf, i)?;
+            field(&mut out, &mut buf, rec.roles[i])?;
+            for v in [x, y, th, f.speeds[i][0], f.speeds[i][1]] {
+                field(&mut out, &mut buf, v)?;
+            }
+            field(&mut out, &mut buf, held)?;
+            match (f.sensors.get(i), f.motors.get(i)) {
+                (Some(s), Some(m)) => {
+                    for &v in s.iter().chain(m) {
+                        field(&mut out, &mut buf, v)?;
+                    }
+                }
+                _ => {
+                    for _ in 0..N_INPUTS + 2 {
+                        out.write_field([])?;
+                    }
+                }
+            }
+            out.write_record(None::<&[u8]>)?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// Writes the objects CSV of `rec` to `w`, row by row: every object at the start, then a
+/// row for an object at each time its position or holder differs from its previous row
+/// (objects that lie still cost nothing).
+pub fn write_objects_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    let mut out = csv::Writer::from_writer(w);
+    out.write_record(OBJECT_COLUMNS)?;
+    let mut buf = String::new();
+    let m = rec.frames.first().map_or(0, |f| f.objects.len());
+    let mut last: Vec<Option<(f64, f64, i64)>> = vec![None; m];
+    let mut held_by = vec![-1i64; m];
+    for f in &rec.frames {
+        held_by.fill(-1);
+        for (i, r) in f.robots.iter().enumerate() {
+            if let Some(h) = usize::try_from(r.3).ok().and_then(|k| held_by.get_mut(k)) {
+                *h = i as i64;
+            }
+        }
+        for (j, &(x, y)) in f.objects.iter().enumerate() {
+            let now = (x, y, held_by[j]);
+            if last[j] == Some(now) {
+                continue;
+            }
+            last[j] = Some(now);
+            field(&mut out, &mut buf, f.t)?;
+            field(&mut out, &mut buf, j)?;
+            field(&mut out, &mut buf, x)?;
+            field(&mut out, &mut buf, y)?;
+            field(&mut out, &mut buf, now.2)?;
+            out.write_record(None::<&[u8]>)?;
+        }
+    }
+    out.flush()?;
+    Ok(())
+}
+
+/// The trajectory files written next to page `html_path`: `PAGE.csv` (robots) and
+/// `PAGE.objects.csv` (objects).
+pub fn trajectory_paths(html_path: &Path) -> [PathBuf; 2] {
+    [
+        html_path.with_extension("csv"),
+        html_path.with_extension("objects.csv"),
+    ]
+}
+
+/// Writes the page and, next to it, the trajectory ([`trajectory_paths`]); returns the
+/// trajectory's paths.
+pub fn write(rec: &Recording, html_path: &Path) -> Result<[PathBuf; 2], ReplayError> {
     write_with(rec, html_path, PageOptions::default())
 }
 
-/// As [`write`], with page options.
+/// As [`write`], with page options. Each file is streamed to a temporary file and renamed
+/// into place, so neither the CSVs nor the page are held in memory.
 pub fn write_with(
     rec: &Recording,
     html_path: &Path,
     opts: PageOptions,
-) -> Result<std::path::PathBuf, ReplayError> {
-    let csv_path = html_path.with_extension("csv");
-    files::write_atomic(&csv_path, csv(rec).as_bytes())?;
-    files::write_atomic(html_path, html_with(rec, opts).as_bytes())?;
-    Ok(csv_path)
+) -> Result<[PathBuf; 2], ReplayError> {
+    let paths = trajectory_paths(html_path);
+    files::write_atomic_with(&paths[0], |w| Ok(write_trajectory_csv(rec, w)?))?;
+    files::write_atomic_with(&paths[1], |w| Ok(write_objects_csv(rec, w)?))?;
+    files::write_atomic_with(html_path, |w| write_html(rec, opts, w))?;
+    Ok(paths)
 }
 
 /// Robot positions per role over one or more recordings, for heatmaps.
@@ -639,6 +824,40 @@ fn heatmap_of(
 mod tests {
     use super::*;
 
+    /// JSON of the recording, with positions rounded to 0.1 mm and readings to 1e-4 to keep
+    /// the page small.
+    fn old_page_json(rec: &Recording) -> String {
+        let r4 = |v: f64| (v * 1e4).round() / 1e4;
+        let frames: Vec<serde_json::Value> = rec
+            .frames
+            .iter()
+            .map(|f| {
+                serde_json::json!({
+                    "t": r4(f.t),
+                    "r": f.robots.iter().map(|&(x, y, th, c)| serde_json::json!([r4(x), r4(y), r4(th), c])).collect::<Vec<_>>(),
+                    "o": f.objects.iter().map(|&(x, y)| [r4(x), r4(y)]).collect::<Vec<_>>(),
+                    "n": f.counts,
+                    "s": f.sensors.iter().map(|s| s.iter().map(|&v| r4(v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                    "m": f.motors.iter().map(|m| [r4(m[0]), r4(m[1])]).collect::<Vec<_>>(),
+                    "h": f.ir_hits.iter().map(|h| h.map(|d| d.map_or(-1.0, r4))).collect::<Vec<_>>(),
+                })
+            })
+            .collect();
+        let data = serde_json::json!({
+            "title": rec.title,
+            "dt": rec.dt,
+            "arena": rec.arena,
+            "roles": rec.roles,
+            "score_area": rec.score_area.index(),
+            "score": rec.score,
+            "frames": frames,
+        });
+        // `</` cannot appear inside the inline script element.
+        serde_json::to_string(&data)
+            .expect("serialisable")
+            .replace("</", "<\\/")
+    }
+
     #[test]
     fn the_header_atta_writes_is_read_back() {
         // The header as `run::RunState::absorb` writes it (through `Genome::to_text`).
@@ -663,5 +882,141 @@ mod tests {
             GenomeHeader::parse("# dropper run x, seed 1, generation 0, individual 0, fitness 1\n"),
             None
         );
+    }
+
+    /// A recording of `robots` generalists with seeded random controllers for `steps`
+    /// steps, with 3 objects per robot in the source.
+    fn small_recording(robots: usize, steps: u64) -> (Recording, Vec<Genome>, Layout) {
+        use rand::SeedableRng;
+        let setup = Setup::spec_default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(robots as u64);
+        let mut world = World::new(setup.world.clone(), 5);
+        world
+            .place_objects(Area::Source, 3 * robots, &mut rng)
+            .unwrap();
+        for i in 0..robots {
+            let area = [Area::Nest, Area::Source][i % 2];
+            world.place_robot(area, Role::Generalist, &mut rng).unwrap();
+        }
+        let p = evo::EaParams {
+            population: robots,
+            ..setup.ea.clone()
+        };
+        let genomes = evo::ea::initial_population(&p, setup.layout.genome_len(), &mut rng);
+        let refs: Vec<&Genome> = genomes.iter().collect();
+        let rec = record_world(world, setup.layout, &refs, steps, "test".into(), Area::Nest);
+        (rec, genomes, setup.layout)
+    }
+
+    fn csv_of(
+        write: impl FnOnce(&mut Vec<u8>) -> csv::Result<()>,
+    ) -> (Vec<String>, Vec<Vec<String>>) {
+        let mut bytes = Vec::new();
+        write(&mut bytes).unwrap();
+        let mut r = csv::Reader::from_reader(bytes.as_slice());
+        let header = r.headers().unwrap().iter().map(String::from).collect();
+        let rows = r
+            .records()
+            .map(|row| row.unwrap().iter().map(String::from).collect())
+            .collect();
+        (header, rows)
+    }
+
+    #[test]
+    fn the_streamed_page_is_the_page_of_the_whole_json() {
+        let (mut rec, _, _) = small_recording(3, 30);
+        rec.title = "a </script> title & <b>".into();
+        let page = html(&rec);
+        let data = page
+            .split("<script type=\"application/json\" id=\"atta-data\">")
+            .nth(1)
+            .and_then(|r| r.split("</script>").next())
+            .unwrap();
+        assert_eq!(data, old_page_json(&rec));
+        assert!(page.contains("const ATTA_AUTOPLAY = false;"));
+        assert!(!data.contains("</"));
+    }
+
+    #[test]
+    fn the_trajectory_csv_holds_the_recording_and_the_networks_outputs() {
+        let (rec, genomes, layout) = small_recording(4, 25);
+        let (header, rows) = csv_of(|w| write_trajectory_csv(&rec, w));
+        assert_eq!(header.len(), 9 + N_INPUTS + 2);
+        assert_eq!(&header[..9], &ROBOT_COLUMNS);
+        assert_eq!(&header[9..9 + N_INPUTS], &INPUT_COLUMNS);
+        assert_eq!(&header[9 + N_INPUTS..], &["y1", "y2"]);
+        assert_eq!(rows.len(), rec.frames.len() * 4);
+        let num = |s: &str| s.parse::<f64>().unwrap();
+        let mut nets: Vec<Network> = genomes
+            .iter()
+            .map(|g| Network::new(layout, g).unwrap())
+            .collect();
+        let mut moved = 0;
+        for (k, f) in rec.frames.iter().enumerate() {
+            for (i, r) in f.robots.iter().enumerate() {
+                let row = &rows[k * 4 + i];
+                assert_eq!(num(&row[0]), f.t);
+                assert_eq!(row[1], i.to_string());
+                assert_eq!(row[2], "generalist");
+                // Full precision: the same bits.
+                assert_eq!([num(&row[3]), num(&row[4]), num(&row[5])], [r.0, r.1, r.2]);
+                assert_eq!([num(&row[6]), num(&row[7])], f.speeds[i]);
+                moved += usize::from(f.speeds[i][0] != 0.0);
+                assert_eq!(row[8], r.3.to_string());
+                if k + 1 == rec.frames.len() {
+                    assert!(row[9..].iter().all(String::is_empty), "{row:?}");
+                    continue;
+                }
+                let inputs: Vec<f64> = row[9..9 + N_INPUTS].iter().map(|v| num(v)).collect();
+                assert_eq!(inputs, f.sensors[i]);
+                let y = [num(&row[9 + N_INPUTS]), num(&row[10 + N_INPUTS])];
+                assert_eq!(y, f.motors[i]);
+                // What the robot's network answers to the inputs in the file.
+                let mut out = [0.0; 2];
+                nets[i].forward(&inputs, &mut out);
+                assert_eq!(y, out);
+            }
+        }
+        assert!(moved > 0, "the robots moved");
+    }
+
+    #[test]
+    fn the_objects_csv_rebuilds_every_frame_with_rows_only_for_changes() {
+        let (rec, _, _) = small_recording(6, 300);
+        let (header, rows) = csv_of(|w| write_objects_csv(&rec, w));
+        assert_eq!(header, OBJECT_COLUMNS);
+        let m = rec.frames[0].objects.len();
+        let mut state = vec![(f64::NAN, f64::NAN, -2i64); m];
+        let mut at = 0;
+        let mut held_rows = 0;
+        for f in &rec.frames {
+            while at < rows.len() && rows[at][0].parse::<f64>().unwrap() == f.t {
+                let r = &rows[at];
+                let j: usize = r[1].parse().unwrap();
+                state[j] = (
+                    r[2].parse().unwrap(),
+                    r[3].parse().unwrap(),
+                    r[4].parse().unwrap(),
+                );
+                held_rows += usize::from(state[j].2 >= 0);
+                at += 1;
+            }
+            for (j, &(x, y)) in f.objects.iter().enumerate() {
+                let holder = f
+                    .robots
+                    .iter()
+                    .position(|r| r.3 == j as i64)
+                    .map_or(-1, |i| i as i64);
+                assert_eq!(state[j], (x, y, holder), "object {j} at {} s", f.t);
+            }
+        }
+        assert_eq!(at, rows.len(), "rows at times that are no frame's");
+        // Every object at the start, then far fewer than one row per object and frame.
+        assert!(
+            rows.len() >= m && rows.len() < m * rec.frames.len() / 4,
+            "{}",
+            rows.len()
+        );
+        assert!(held_rows > 0, "some object was carried");
     }
 }

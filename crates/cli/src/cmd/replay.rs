@@ -15,7 +15,7 @@ use sim::Role;
 use super::{check_output_file, load_genome, Behaviour, EvalConfigArgs};
 
 /// Re-simulate an evaluation or a post-evaluation trial and write a self-contained HTML
-/// player (plus the trajectory as CSV next to it), and/or a GIF or MP4 video.
+/// player (plus the trajectory as CSV files next to it), and/or a GIF or MP4 video.
 #[derive(clap::Args)]
 #[command(group(clap::ArgGroup::new("source").required(true).args(["genome", "study"])))]
 #[command(group(clap::ArgGroup::new("output").required(true).multiple(true).args(["out", "gif", "mp4"])))]
@@ -59,7 +59,8 @@ pub struct Args {
     /// Trial index (0-based).
     #[arg(long, requires = "study")]
     trial: Option<usize>,
-    /// Output page (must end in .html); the trajectory CSV goes next to it with `.csv`.
+    /// Output page (must end in .html); the trajectory goes next to it: PAGE.csv (robots)
+    /// and PAGE.objects.csv (objects).
     #[arg(long)]
     out: Option<PathBuf>,
     /// Start playing when the page opens (also: add #play to the page's address).
@@ -153,11 +154,9 @@ pub fn run(a: Args) -> Result<()> {
     // Existing files (and folders) are refused before any work, unless --force.
     if let Some(out) = &a.out {
         check_output_file(out, "--out", a.force)?;
-        check_output_file(
-            &out.with_extension("csv"),
-            "--out (its trajectory CSV)",
-            a.force,
-        )?;
+        for csv in replay::trajectory_paths(out) {
+            check_output_file(&csv, "--out (its trajectory CSV)", a.force)?;
+        }
     }
     if let Some(h) = &a.heatmap {
         check_output_file(&h.with_extension("png"), "--heatmap", a.force)?;
@@ -249,7 +248,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     let mut wrote = Vec::new();
     if let Some(out) = &a.out {
-        let csv = replay::write_with(
+        let [robots, objects] = replay::write_with(
             &rec,
             out,
             PageOptions {
@@ -257,7 +256,11 @@ pub fn run(a: Args) -> Result<()> {
             },
         )?;
         wrote.push(format!("{} ({} frames)", out.display(), rec.frames.len()));
-        wrote.push(csv.display().to_string());
+        wrote.push(format!(
+            "{} (robots) and {} (objects)",
+            robots.display(),
+            objects.display()
+        ));
     }
     if let Some(h) = &a.heatmap {
         replay::write_heatmap(std::slice::from_ref(&rec), h, "this trial")?;
