@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import warnings
 from typing import Any, Optional, Sequence, Union
 
 import gymnasium as gym
@@ -37,6 +38,7 @@ __all__ = [
     "load_study",
     "Study",
     "OBSERVATION_NAMES",
+    "GENERATION_COLUMNS",
     "ACTION_NAMES",
     "BEHAVIOURS",
 ]
@@ -54,6 +56,9 @@ OBSERVATION_NAMES = tuple(
     + ["ground_front_left", "ground_front_right", "ground_side_left", "ground_side_right"]
     + ["light_direction", "carrying"]
 )
+
+#: Columns of a run's history (``generations.csv``; fitness = objects).
+GENERATION_COLUMNS = ("generation", "best", "mean", "median", "worst", "evaluations")
 
 #: Names of the two action values.
 ACTION_NAMES = ("y1_forward", "y2_turn")
@@ -469,19 +474,30 @@ class Study:
 
 
 def load_study(path: PathLike) -> Study:
-    """Reads a study folder written by ``atta reproduce`` into pandas DataFrames."""
+    """Reads a study folder written by ``atta reproduce`` into pandas DataFrames.
+
+    Each run's history is read and checked by atta's own code, as a resume checks it: the
+    run's manifest and configuration, and the seals its checkpoint keeps of
+    ``generations.csv`` and ``history.bin``. Only committed generations are returned. If
+    ``generations.csv`` was changed after atta wrote it, the data comes from the sealed
+    copy ``history.bin`` and a :class:`UserWarning` names the changed file; if neither
+    copy is intact (or the folder is not this study's), a :class:`ValueError` names the
+    file.
+    """
     try:
         import pandas as pd
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("atta.load_study needs pandas: pip install pandas") from e
     files = _atta.study_files(os.fspath(path))
     frames = []
-    for behaviour, run, csv in files["runs"]:
-        if os.path.exists(csv):
-            df = pd.read_csv(csv)
-            df.insert(0, "run", run)
-            df.insert(0, "behaviour", behaviour)
-            frames.append(df)
+    for behaviour, run, rows, notes in files["runs"]:
+        for note in notes:
+            warnings.warn(note, UserWarning, stacklevel=2)
+        df = pd.DataFrame(rows, columns=list(GENERATION_COLUMNS))
+        df = df.astype({"generation": "int64", "evaluations": "int64"})
+        df.insert(0, "run", run)
+        df.insert(0, "behaviour", behaviour)
+        frames.append(df)
     generations = pd.concat(frames, ignore_index=True) if frames else None
 
     def table(p):

@@ -562,19 +562,48 @@ fn default_config() -> &'static str {
     experiment::DEFAULT_TOML
 }
 
-/// Where a study folder keeps its tables: {"runs": [(behaviour, run, generations.csv)],
-/// "scores": posteval/scores.csv, "selection": posteval/selection.csv, "seed": seed}.
+/// One run's committed history: (generation, best, mean, median, worst, evaluations)
+/// per generation.
+type HistoryRows = Vec<(usize, f64, f64, f64, f64, usize)>;
+
+/// A study folder's tables: {"runs": [(behaviour, run, rows, notes)], "scores":
+/// posteval/scores.csv, "selection": posteval/selection.csv, "seed": seed}. Each started
+/// run's history is read and checked by `study::run_histories` (as a resume checks it:
+/// manifest, configuration and the checkpoint's seals; from `history.bin` when
+/// `generations.csv` was changed, with a note naming the file in `notes`); a run whose
+/// history cannot be trusted is a `ValueError` naming the file.
 #[pyfunction]
 fn study_files<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict>> {
-    let s = study::load(&dir).map_err(|e| PyValueError::new_err(format!("{e:#}")))?;
-    let runs: Vec<(&str, u64, PathBuf)> = study::runs(&s)
+    let value_error = |e: &dyn std::fmt::Display| PyValueError::new_err(format!("{e:#}"));
+    let s = study::load(&dir).map_err(|e| value_error(&e))?;
+    let histories = py
+        .detach(|| study::run_histories(&s, &dir))
+        .map_err(|e| value_error(&e))?;
+    let runs: Vec<(&str, u64, HistoryRows, Vec<String>)> = histories
         .into_iter()
-        .map(|r| {
-            (
-                r.role.name(),
-                r.run,
-                study::run_dir(&dir, r.role, r.run).join("generations.csv"),
-            )
+        .filter_map(|(spec, h)| Some((spec, h?)))
+        .map(|(spec, h)| {
+            let rows = h
+                .history
+                .iter()
+                .map(|g| {
+                    (
+                        g.generation,
+                        g.best,
+                        g.mean,
+                        g.median,
+                        g.worst,
+                        g.evaluations,
+                    )
+                })
+                .collect();
+            let d = study::run_dir(&dir, spec.role, spec.run);
+            let notes = h
+                .stale
+                .iter()
+                .map(|&x| experiment::run::stale_note(&d, x))
+                .collect();
+            (spec.role.name(), spec.run, rows, notes)
         })
         .collect();
     let d = PyDict::new(py);

@@ -1,6 +1,10 @@
 """The evaluator against the CLI, and the study reader."""
 
 import json
+import os
+import subprocess
+import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -73,21 +77,103 @@ def test_evaluator_bad_input(tmp_path):
         atta.load_genome(p)
 
 
-def test_load_study_returns_the_study_tables(atta_bin, tiny_study_config, tmp_path):
-    out = tmp_path / "study"
+@pytest.fixture(scope="module")
+def tiny_study(atta_bin, tiny_study_config, tmp_path_factory):
+    """A finished tiny study (3 behaviours x 2 runs x 2 generations), shared: tests that
+    change files work on a copy."""
+    out = tmp_path_factory.mktemp("study") / "study"
     run_cli(atta_bin, "reproduce", "--config", tiny_study_config, "--out", out, "--threads", 1)
-    s = atta.load_study(out)
+    return out
+
+
+def copy_of(study, tmp_path):
+    dst = tmp_path / "copy"
+    shutil.copytree(study, dst)
+    return dst
+
+
+def generations_csv(study, behaviour, run):
+    return study / "evolution" / behaviour / f"run-{run}" / "generations.csv"
+
+
+def test_load_study_returns_the_study_tables(tiny_study, tmp_path):
+    out = tiny_study
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = atta.load_study(out)
     assert s.seed == 4
     # 3 behaviours x 2 runs x 2 generations.
     assert len(s.generations) == 12
-    assert list(s.generations.columns[:3]) == ["behaviour", "run", "generation"]
+    assert list(s.generations.columns) == ["behaviour", "run", *atta.GENERATION_COLUMNS]
     summary = json.loads((out / "summary.json").read_text())
     for ev in summary["evolution"]:
         rows = s.generations[s.generations.behaviour == ev["behaviour"]]
         final = rows[rows.generation == rows.generation.max()].sort_values("run")
         assert list(final.best) == ev["final_best"]
+    # Every run's rows are its generations.csv, value for value.
+    for (behaviour, run), rows in s.generations.groupby(["behaviour", "run"]):
+        text = generations_csv(out, behaviour, run).read_text().splitlines()
+        assert text[0] == ",".join(atta.GENERATION_COLUMNS)
+        expected = [[float(v) for v in line.split(",")] for line in text[1:]]
+        got = rows[list(atta.GENERATION_COLUMNS)].astype(float).values.tolist()
+        assert got == expected, (behaviour, run)
     # Teams G1, G2 and D1+C1 .. D2+C2, 3 trials each.
     assert len(s.scores) == 6 * 3 and set(s.scores.team) >= {"G1", "D2+C1"}
     assert set(s.selection.behaviour) == {"dropper", "collector"}
     with pytest.raises(ValueError, match="not a study folder"):
         atta.load_study(tmp_path)
+
+
+def test_an_edited_generations_csv_is_named_and_the_sealed_history_is_used(tiny_study, tmp_path):
+    study = copy_of(tiny_study, tmp_path)
+    before = atta.load_study(study).generations
+    path = generations_csv(study, "dropper", 2)
+    lines = path.read_text().splitlines()
+    fields = lines[2].split(",")
+    fields[1] = "99"  # the best fitness of generation 1, edited
+    lines[2] = ",".join(fields)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.warns(UserWarning, match=r"dropper/run-2/generations\.csv was changed after the run wrote it") as w:
+        after = atta.load_study(study).generations
+    assert len(w) == 1 and "history.bin" in str(w[0].message)
+    # The data is what atta wrote (from history.bin), not the edit.
+    assert after.equals(before)
+    assert 99 not in list(after.best)
+    # With the sealed copy changed too, nothing is trusted: an error naming the file.
+    (path.parent / "history.bin").write_bytes(b"atta history v1\n")
+    with pytest.raises(ValueError, match=r"dropper/run-2/generations\.csv was changed after the run wrote it"):
+        atta.load_study(study)
+
+
+def test_a_study_in_progress_loads_its_committed_generations(atta_bin, tiny_study_config, tmp_path):
+    # A study stopped (like kill -9) in the middle of a run's evolution: the first stop
+    # point, file operation by file operation, that leaves a run with one of its two
+    # generations committed.
+    env = dict(os.environ, ATTA_NO_FSYNC="1")
+    for n in range(150, 600, 10):
+        out = tmp_path / f"stopped-{n}"
+        env["ATTA_FAILPOINT"] = str(n)
+        p = subprocess.run(
+            [str(atta_bin), "reproduce", "--config", str(tiny_study_config), "--out", str(out), "--threads", "1"],
+            env=env, capture_output=True,
+        )
+        assert p.returncode == 86, p.stderr
+        committed = {
+            (cp.parent.parent.name, int(cp.parent.name[4:])): json.loads(cp.read_text())["next_generation"]
+            for cp in out.glob("evolution/*/run-*/checkpoint.json")
+        }
+        if 1 in committed.values():
+            break
+    else:
+        raise AssertionError("no stop point left a run half done")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = atta.load_study(out)
+    assert s.scores is None and s.selection is None
+    got = {k: len(rows) for k, rows in s.generations.groupby(["behaviour", "run"])}
+    # Runs not started are left out; the others have their committed generations.
+    assert got == {k: n for k, n in committed.items() if n > 0}
+    for (behaviour, run), rows in s.generations.groupby(["behaviour", "run"]):
+        text = generations_csv(out, behaviour, run).read_text().splitlines()
+        expected = [[float(v) for v in line.split(",")] for line in text[1 : 1 + len(rows)]]
+        assert rows[list(atta.GENERATION_COLUMNS)].astype(float).values.tolist() == expected

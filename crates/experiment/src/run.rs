@@ -824,6 +824,73 @@ fn rebuild(dir: &Path, d: Derived, c: &Committed) -> Result<(), FileError> {
     files::write_atomic(&dir.join(d.name()), &bytes)
 }
 
+/// A run's history as far as its checkpoint committed it, checked ([`checked_history`]).
+#[derive(Clone, Debug)]
+pub struct CheckedHistory {
+    /// Per-generation statistics of the committed generations (from the sealed history).
+    pub history: Vec<GenerationStats>,
+    /// Derived files found not to be what the commit implies (not used; see
+    /// [`stale_note`]).
+    pub stale: Vec<Derived>,
+    /// Whether the run is finished.
+    pub finished: bool,
+}
+
+/// The history of run `spec` in `dir` as far as it is committed, checked read-only as a
+/// resume checks it: `None` if the run has not started (no `manifest.json`); for a
+/// finished run what [`verify`] reads; for a run in progress its manifest and
+/// configuration are checked and the committed generations read from whichever of
+/// `generations.csv` and `history.bin` is intact (rows written after the last commit are
+/// left out, as a resume drops them). A copy that was changed is listed in
+/// [`CheckedHistory::stale`], never used; both copies changed is an error naming the file.
+pub fn checked_history(
+    dir: &Path,
+    setup: &Setup,
+    spec: &RunSpec,
+) -> Result<Option<CheckedHistory>, RunError> {
+    if !dir.join("manifest.json").exists() {
+        return Ok(None);
+    }
+    if is_complete(dir, setup) {
+        let f = verify(dir, setup, spec)?;
+        return Ok(Some(CheckedHistory {
+            history: f.history,
+            stale: f
+                .stale
+                .into_iter()
+                .filter(|&d| d != Derived::Population)
+                .collect(),
+            finished: true,
+        }));
+    }
+    check_identity(setup, spec, dir, false)?;
+    let cp_path = dir.join("checkpoint.json");
+    if !cp_path.exists() {
+        return Ok(Some(CheckedHistory {
+            history: Vec::new(),
+            stale: Vec::new(),
+            finished: false,
+        }));
+    }
+    let c: Checkpoint = read_json(&cp_path)?;
+    let committed = check_committed(dir, setup, spec, c)?;
+    Ok(Some(CheckedHistory {
+        history: committed.history,
+        stale: committed.stale,
+        finished: false,
+    }))
+}
+
+/// The message of a derived file that was read around because it is stale.
+pub fn stale_note(dir: &Path, d: Derived) -> String {
+    format!(
+        "{} was changed after the run wrote it (it is not what checkpoint.json committed); \
+         the history was read from {}",
+        dir.join(d.name()).display(),
+        d.source()
+    )
+}
+
 /// As [`verify`], holding the run folder's lock meanwhile (so no other process writes
 /// it, and a lock file left by a killed process is cleared), and rebuilding the stale
 /// derived files from the commit (listed in [`Finished::rebuilt`]): how a study resumes

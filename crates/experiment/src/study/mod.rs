@@ -323,6 +323,22 @@ pub fn finished_runs(
         .collect()
 }
 
+/// Every run of the study in `dir`, in the order they are evolved, with its history as far
+/// as it is committed, checked ([`run::checked_history`]; `None`: the run has not
+/// started): how the Python package reads a study's histories.
+pub fn run_histories(
+    setup: &Setup,
+    dir: &Path,
+) -> Result<Vec<(RunSpec, Option<run::CheckedHistory>)>, StudyError> {
+    runs(setup)
+        .into_iter()
+        .map(|spec| {
+            let d = run_dir(dir, spec.role, spec.run);
+            Ok((spec, run::checked_history(&d, setup, &spec)?))
+        })
+        .collect()
+}
+
 /// Evolves (or resumes) every job, in order; finished runs are skipped. Alone, runs go
 /// one after another; with [`Evaluators::lockstep`], consecutive runs of the same
 /// behaviour, seed and generation count advance in lockstep, and when the evaluators
