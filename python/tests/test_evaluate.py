@@ -177,3 +177,14 @@ def test_a_study_in_progress_loads_its_committed_generations(atta_bin, tiny_stud
         text = generations_csv(out, behaviour, run).read_text().splitlines()
         expected = [[float(v) for v in line.split(",")] for line in text[1 : 1 + len(rows)]]
         assert rows[list(atta.GENERATION_COLUMNS)].astype(float).values.tolist() == expected
+
+
+def test_the_trajectory_csv_names_the_inputs_as_the_observation(atta_bin, short_config, tmp_path):
+    genome = tmp_path / "z.genome"
+    genome.write_text("0.05\n" * atta.genome_length())
+    page = tmp_path / "p.html"
+    run_cli(atta_bin, "replay", "--genome", genome, "--behaviour", "dropper", "--config", short_config, "--out", page)
+    header = (tmp_path / "p.csv").read_text().splitlines()[0].split(",")
+    assert header[9:30] == list(atta.OBSERVATION_NAMES)
+    assert header[30:] == ["y1", "y2"]
+    assert (tmp_path / "p.objects.csv").read_text().startswith("time_s,object,x_m,y_m,held_by\n")

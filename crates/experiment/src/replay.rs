@@ -741,6 +741,25 @@ pub fn write_with(
     Ok(paths)
 }
 
+/// The largest page a browser reads: V8 (Chromium) strings hold at most 2²⁹ − 24
+/// characters, and the page's data is one string (a 512 MB page of 1000 robots × 230 s
+/// plays in headless Chromium, a 669 MB one of 300 s does not load).
+pub const PAGE_LIMIT_BYTES: u64 = (1 << 29) - 24;
+
+/// A warning for a page of `bytes` bytes at `path` too big for a browser to open, if it is.
+pub fn page_size_warning(path: &Path, bytes: u64) -> Option<String> {
+    (bytes > PAGE_LIMIT_BYTES).then(|| {
+        format!(
+            "{} is {:.0} MB, more than a browser can read (about {:.0} MB): it will not play. \
+             The trajectory CSVs hold the whole replay; for a page, replay a shorter trial \
+             (--set posteval.time=SECONDS) or fewer robots",
+            path.display(),
+            bytes as f64 / 1e6,
+            PAGE_LIMIT_BYTES as f64 / 1e6
+        )
+    })
+}
+
 /// Robot positions per role over one or more recordings, for heatmaps.
 pub fn positions_by_role(recs: &[Recording]) -> Vec<(Role, Vec<(f64, f64)>)> {
     let mut out = Vec::new();
@@ -1018,5 +1037,17 @@ mod tests {
             rows.len()
         );
         assert!(held_rows > 0, "some object was carried");
+    }
+
+    #[test]
+    fn pages_a_browser_cannot_read_are_named() {
+        let p = Path::new("swarm.html");
+        assert_eq!(page_size_warning(p, 512_398_296), None);
+        assert_eq!(page_size_warning(p, PAGE_LIMIT_BYTES), None);
+        let w = page_size_warning(p, 668_541_380).unwrap();
+        assert!(
+            w.starts_with("swarm.html is 669 MB, more than a browser can read (about 537 MB)"),
+            "{w}"
+        );
     }
 }

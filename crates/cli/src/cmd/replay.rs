@@ -256,6 +256,10 @@ pub fn run(a: Args) -> Result<()> {
             },
         )?;
         wrote.push(format!("{} ({} frames)", out.display(), rec.frames.len()));
+        let bytes = std::fs::metadata(out).map_or(0, |m| m.len());
+        if let Some(w) = replay::page_size_warning(out, bytes) {
+            eprintln!("warning: {w}");
+        }
         wrote.push(format!(
             "{} (robots) and {} (objects)",
             robots.display(),
