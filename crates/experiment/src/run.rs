@@ -1720,4 +1720,46 @@ mod tests {
             "evaluation returned 5 fitnesses for 6 tasks"
         );
     }
+
+    #[test]
+    fn a_checked_history_reads_around_an_edited_generations_csv_and_names_it() {
+        let d = tempfile::tempdir().unwrap();
+        let s = setup(2);
+        let dir = d.path().join("run-1");
+        assert!(checked_history(&dir, &s, &spec(1)).unwrap().is_none());
+        evolve(
+            &s,
+            &spec(1),
+            &dir,
+            &mut evaluator(&s, 1),
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap();
+        let h = checked_history(&dir, &s, &spec(1)).unwrap().unwrap();
+        assert!(h.finished && h.stale.is_empty());
+        assert_eq!(h.history, verify(&dir, &s, &spec(1)).unwrap().history);
+        assert_eq!(h.history.len(), 2);
+        // Edited: the sealed copy is read, and the edited file named.
+        let csv = dir.join("generations.csv");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        std::fs::write(&csv, text.replacen("\n1,", "\n1,99", 1)).unwrap();
+        let edited = checked_history(&dir, &s, &spec(1)).unwrap().unwrap();
+        assert_eq!(edited.history, h.history);
+        assert_eq!(edited.stale, vec![Derived::GenerationsCsv]);
+        let note = stale_note(&dir, Derived::GenerationsCsv);
+        assert!(
+            note.contains("run-1/generations.csv was changed") && note.contains("history.bin"),
+            "{note}"
+        );
+        // Nothing left to trust: an error naming the file.
+        std::fs::write(dir.join(HISTORY), b"atta history v1\n").unwrap();
+        let err = checked_history(&dir, &s, &spec(1)).unwrap_err().to_string();
+        assert!(
+            err.contains("run-1/generations.csv was changed after the run wrote it"),
+            "{err}"
+        );
+        // Another run's folder is refused.
+        assert!(checked_history(&dir, &s, &spec(2)).is_err());
+    }
 }
