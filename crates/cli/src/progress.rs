@@ -1,6 +1,7 @@
 //! Progress bars on stderr (indicatif hides them when stderr is not a terminal): one bar
 //! per run for `atta evolve`, and for studies an overall bar (ETA over the whole study)
-//! above one bar per phase (a run's generations, selection trials, team trials, figures).
+//! above one bar per phase (a run's generations, selection trials, team trials, figures);
+//! a replay's bar over its frames.
 
 use std::sync::Mutex;
 
@@ -62,6 +63,15 @@ impl experiment::run::Progress for GenerationBar {
     fn note(&mut self, msg: &str) {
         self.bar.suspend(|| eprintln!("note: {msg}"));
     }
+}
+
+/// A bar labelled `label` over `steps` steps called `step_name` (a replay's frames).
+pub fn steps_bar(label: &str, step_name: &str, steps: u64) -> ProgressBar {
+    let bar = ProgressBar::new(steps);
+    bar.set_style(phase_style(step_name));
+    bar.set_prefix(label.to_string());
+    register(&bar);
+    bar
 }
 
 fn phase_style(step_name: &str) -> ProgressStyle {

@@ -272,6 +272,19 @@ pub fn record_evaluation(
     master: u64,
     key: EvalKey,
 ) -> Result<Recording, ReplayError> {
+    record_evaluation_with(setup, role, genome, master, key, &mut || {})
+}
+
+/// As [`record_evaluation`], calling `tick` after each recorded frame (of
+/// [`evaluation_frames`]).
+pub fn record_evaluation_with(
+    setup: &Setup,
+    role: Role,
+    genome: &Genome,
+    master: u64,
+    key: EvalKey,
+    tick: &mut dyn FnMut(),
+) -> Result<Recording, ReplayError> {
     let b = setup.behaviour(role);
     let (c, n) = evolution_seeds(master, role, key);
     let title = format!(
@@ -281,7 +294,8 @@ pub fn record_evaluation(
     let rec = Recording::new(&setup.world, title, b.params.fitness_area);
     let mut r = Recorder::new(rec, setup.layout, &[genome]);
     let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
-        r.push(w, x)
+        r.push(w, x);
+        tick();
     })?;
     r.rec.score = score;
     Ok(r.rec)
@@ -295,6 +309,19 @@ pub fn find_team(
 ) -> Result<Team, ReplayError> {
     let comp = crate::team::Composition::parse(name)?;
     Ok(crate::study::posteval::team(genomes, &comp)?)
+}
+
+/// Frames of a recorded evaluation of `role` (the start and one per control step).
+pub fn evaluation_frames(setup: &Setup, role: Role) -> u64 {
+    setup
+        .world
+        .steps_for(setup.behaviour(role).params.eval_time)
+        + 1
+}
+
+/// Frames of a recorded post-evaluation trial (the start and one per control step).
+pub fn team_trial_frames(setup: &Setup) -> u64 {
+    setup.world.steps_for(setup.config.posteval.time) + 1
 }
 
 /// Checks a trial index against the study's post-evaluation.
@@ -319,6 +346,18 @@ pub fn record_team_trial(
     team: &Team,
     trial: usize,
     objects: Option<usize>,
+) -> Result<Recording, ReplayError> {
+    record_team_trial_with(setup, team, trial, objects, &mut || {})
+}
+
+/// As [`record_team_trial`], calling `tick` after each recorded frame (of
+/// [`team_trial_frames`]).
+pub fn record_team_trial_with(
+    setup: &Setup,
+    team: &Team,
+    trial: usize,
+    objects: Option<usize>,
+    tick: &mut dyn FnMut(),
 ) -> Result<Recording, ReplayError> {
     let p = &setup.config.posteval;
     let objects = objects.unwrap_or(p.objects);
@@ -347,7 +386,8 @@ pub fn record_team_trial(
     let mut r = Recorder::new(rec, setup.layout, &genomes);
     let (score, _) =
         post_eval::run_trial_with(setup, team, objects, master, trial, &mut |w, x| {
-            r.push(w, x)
+            r.push(w, x);
+            tick();
         })?;
     r.rec.score = score.score;
     Ok(r.rec)
@@ -446,7 +486,11 @@ fn script_safe<T: Serialize + ?Sized>(v: &T) -> serde_json::Result<String> {
 /// Writes the page's data, the JSON of the recording (keys sorted; positions rounded to
 /// 0.1 mm, readings and outputs to 1e-4 to keep the page small), one frame at a time, so
 /// only the recording and one frame's JSON are in memory.
-fn write_page_json<W: std::io::Write>(rec: &Recording, w: &mut W) -> std::io::Result<()> {
+fn write_page_json<W: std::io::Write>(
+    rec: &Recording,
+    w: &mut W,
+    tick: &mut dyn FnMut(),
+) -> std::io::Result<()> {
     w.write_all(b"{\"arena\":")?;
     serde_json::to_writer(&mut *w, &serde_json::to_value(&rec.arena)?)?;
     w.write_all(b",\"dt\":")?;
@@ -457,6 +501,7 @@ fn write_page_json<W: std::io::Write>(rec: &Recording, w: &mut W) -> std::io::Re
             w.write_all(b",")?;
         }
         serde_json::to_writer(&mut *w, &PageFrame::of(f))?;
+        tick();
     }
     w.write_all(b"],\"roles\":")?;
     w.write_all(script_safe(&rec.roles)?.as_bytes())?;
@@ -498,12 +543,21 @@ pub fn write_html<W: std::io::Write>(
     opts: PageOptions,
     w: &mut W,
 ) -> std::io::Result<()> {
+    html_ticking(rec, opts, w, &mut || {})
+}
+
+fn html_ticking<W: std::io::Write>(
+    rec: &Recording,
+    opts: PageOptions,
+    w: &mut W,
+    tick: &mut dyn FnMut(),
+) -> std::io::Result<()> {
     let template = page_template(rec, opts);
     let (head, tail) = template
         .split_once(DATA_MARK)
         .expect("the template has the data mark");
     w.write_all(head.as_bytes())?;
-    write_page_json(rec, w)?;
+    write_page_json(rec, w, tick)?;
     w.write_all(tail.as_bytes())
 }
 
@@ -642,6 +696,14 @@ fn field<W: std::io::Write>(
 /// outputs its network computed from them (both empty in the last frame, after which no
 /// step follows).
 pub fn write_trajectory_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    trajectory_csv(rec, w, &mut || {})
+}
+
+fn trajectory_csv<W: std::io::Write>(
+    rec: &Recording,
+    w: W,
+    tick: &mut dyn FnMut(),
+) -> csv::Result<()> {
     let mut out = csv::Writer::from_writer(w);
     let header = ROBOT_COLUMNS
         .iter()
@@ -672,6 +734,7 @@ pub fn write_trajectory_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Re
             }
             out.write_record(None::<&[u8]>)?;
         }
+        tick();
     }
     out.flush()?;
     Ok(())
@@ -681,6 +744,14 @@ pub fn write_trajectory_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Re
 /// row for an object at each time its position or holder differs from its previous row
 /// (objects that lie still cost nothing).
 pub fn write_objects_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    objects_csv(rec, w, &mut || {})
+}
+
+fn objects_csv<W: std::io::Write>(
+    rec: &Recording,
+    w: W,
+    tick: &mut dyn FnMut(),
+) -> csv::Result<()> {
     let mut out = csv::Writer::from_writer(w);
     out.write_record(OBJECT_COLUMNS)?;
     let mut buf = String::new();
@@ -707,6 +778,7 @@ pub fn write_objects_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Resul
             field(&mut out, &mut buf, now.2)?;
             out.write_record(None::<&[u8]>)?;
         }
+        tick();
     }
     out.flush()?;
     Ok(())
@@ -734,10 +806,21 @@ pub fn write_with(
     html_path: &Path,
     opts: PageOptions,
 ) -> Result<[PathBuf; 2], ReplayError> {
+    write_ticking(rec, html_path, opts, &mut || {})
+}
+
+/// As [`write_with`], calling `tick` after each frame written to each of the three files
+/// (3 × frames in all).
+pub fn write_ticking(
+    rec: &Recording,
+    html_path: &Path,
+    opts: PageOptions,
+    tick: &mut dyn FnMut(),
+) -> Result<[PathBuf; 2], ReplayError> {
     let paths = trajectory_paths(html_path);
-    files::write_atomic_with(&paths[0], |w| Ok(write_trajectory_csv(rec, w)?))?;
-    files::write_atomic_with(&paths[1], |w| Ok(write_objects_csv(rec, w)?))?;
-    files::write_atomic_with(html_path, |w| write_html(rec, opts, w))?;
+    files::write_atomic_with(&paths[0], |w| Ok(trajectory_csv(rec, w, tick)?))?;
+    files::write_atomic_with(&paths[1], |w| Ok(objects_csv(rec, w, tick)?))?;
+    files::write_atomic_with(html_path, |w| html_ticking(rec, opts, w, tick))?;
     Ok(paths)
 }
 
@@ -1037,6 +1120,32 @@ mod tests {
             rows.len()
         );
         assert!(held_rows > 0, "some object was carried");
+    }
+
+    #[test]
+    fn progress_ticks_once_per_frame_recorded_and_per_frame_and_file_written() {
+        let setup = Setup::spec_default();
+        let g = Genome(vec![0.05; setup.layout.genome_len()]);
+        let key = EvalKey {
+            run: 1,
+            generation: 0,
+            individual: 0,
+            trial: 0,
+        };
+        let mut ticks = 0u64;
+        let rec =
+            record_evaluation_with(&setup, Role::Dropper, &g, 3, key, &mut || ticks += 1).unwrap();
+        assert_eq!(
+            rec.frames.len() as u64,
+            evaluation_frames(&setup, Role::Dropper)
+        );
+        assert_eq!(ticks, rec.frames.len() as u64);
+        let d = tempfile::tempdir().unwrap();
+        let mut written = 0u64;
+        let page = d.path().join("p.html");
+        write_ticking(&rec, &page, PageOptions::default(), &mut || written += 1).unwrap();
+        assert_eq!(written, 3 * ticks);
+        assert_eq!(std::fs::read_to_string(&page).unwrap(), html(&rec));
     }
 
     #[test]

@@ -217,7 +217,14 @@ pub fn run(a: Args) -> Result<()> {
                 individual: overridden("--individual", a.individual, h.map(|h| h.individual), 0),
                 trial: 0,
             };
-            let rec = replay::record_evaluation(&setup, role, &g, seed, key)?;
+            let bar = crate::progress::steps_bar(
+                "replay",
+                "frames",
+                replay::evaluation_frames(&setup, role),
+            );
+            let rec =
+                replay::record_evaluation_with(&setup, role, &g, seed, key, &mut || bar.inc(1))?;
+            bar.finish_and_clear();
             if let Some(h) = h {
                 let same = h.role == role
                     && h.seed == seed
@@ -242,19 +249,29 @@ pub fn run(a: Args) -> Result<()> {
             let t = replay::find_team(&experiment::study::genomes(&study, &dir)?, &comp.name())?;
             let objects = a.objects.unwrap_or(setup.config.posteval.objects);
             super::team::check_fits(&setup, &t, objects)?;
-            replay::record_team_trial(&setup, &t, trial, Some(objects))?
+            let bar =
+                crate::progress::steps_bar("replay", "frames", replay::team_trial_frames(&setup));
+            let rec =
+                replay::record_team_trial_with(&setup, &t, trial, Some(objects), &mut || {
+                    bar.inc(1)
+                })?;
+            bar.finish_and_clear();
+            rec
         }
         _ => bail!("give either --genome or --study (with --team and --trial)"),
     };
     let mut wrote = Vec::new();
     if let Some(out) = &a.out {
-        let [robots, objects] = replay::write_with(
+        let bar = crate::progress::steps_bar("writing", "frames", 3 * rec.frames.len() as u64);
+        let [robots, objects] = replay::write_ticking(
             &rec,
             out,
             PageOptions {
                 autoplay: a.autoplay,
             },
+            &mut || bar.inc(1),
         )?;
+        bar.finish_and_clear();
         wrote.push(format!("{} ({} frames)", out.display(), rec.frames.len()));
         let bytes = std::fs::metadata(out).map_or(0, |m| m.len());
         if let Some(w) = replay::page_size_warning(out, bytes) {
