@@ -246,6 +246,27 @@ fn replayed_team_trials_score_what_post_evaluation_recorded() {
     let rows: Vec<&str> = lines.collect();
     assert!(rows.len() >= 7, "{}", rows.len());
     assert!(rows[..7].iter().all(|r| r.starts_with("0,")), "{rows:?}");
+    // With only --out the files are written while the replay runs (no frame kept): the
+    // same bytes as from the whole recording (kept here for the heatmap).
+    let streamed = d.path().join("g1-streamed.html");
+    ok(&[
+        "replay",
+        "--study",
+        s(&st),
+        "--team",
+        "G1",
+        "--trial",
+        "0",
+        "--out",
+        s(&streamed),
+    ]);
+    for ext in ["html", "csv", "objects.csv"] {
+        assert_eq!(
+            std::fs::read(page.with_extension(ext)).unwrap(),
+            std::fs::read(streamed.with_extension(ext)).unwrap(),
+            "{ext}"
+        );
+    }
     let png = std::fs::read(&heat).unwrap();
     assert!(png.starts_with(b"\x89PNG") && png.len() > 5_000);
     let svg = std::fs::read_to_string(heat.with_extension("svg")).unwrap();

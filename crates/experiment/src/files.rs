@@ -226,24 +226,74 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
 /// as it was.
 pub fn write_atomic_with<F>(path: &Path, write: F) -> Result<(), FileError>
 where
-    F: FnOnce(&mut std::io::BufWriter<fs::File>) -> std::io::Result<()>,
+    F: FnOnce(&mut FileWriter) -> std::io::Result<()>,
 {
     let _op = in_flight();
-    let parent = path.parent().unwrap_or(Path::new(""));
-    ensure_dir(parent)?;
-    let tmp = temp_path(path);
-    failpoint();
-    let f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
-    let mut w = std::io::BufWriter::with_capacity(1 << 20, f);
-    failpoint();
-    let written = write(&mut w)
-        .and_then(|()| w.into_inner().map_err(|e| e.into_error()))
-        .and_then(|f| sync(&f, false));
-    if let Err(e) = written {
-        let _ = fs::remove_file(&tmp);
-        return Err(FileError::new("cannot write", &tmp, e));
+    let (f, mut w) = AtomicFile::create(path)?;
+    match write(&mut w) {
+        Ok(()) => f.commit(w),
+        Err(e) => Err(f.fail(e)),
     }
-    rename_into_place(&tmp, path)
+}
+
+/// The buffered writer of an [`AtomicFile`].
+pub type FileWriter = std::io::BufWriter<fs::File>;
+
+/// A file being written atomically, piece by piece: [`AtomicFile::create`] makes a
+/// temporary file next to `path` and hands out its writer; [`AtomicFile::commit`] takes
+/// the writer back, syncs the file and renames it over `path`. Dropped without a commit,
+/// the temporary file is removed and `path` is left as it was. For files fed by a
+/// long computation (a replay's page and trajectory, written while it is simulated).
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file of `path` (and `path`'s folder if needed).
+    pub fn create(path: &Path) -> Result<(AtomicFile, FileWriter), FileError> {
+        let _op = in_flight();
+        ensure_dir(path.parent().unwrap_or(Path::new("")))?;
+        let tmp = temp_path(path);
+        failpoint();
+        let f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
+        let file = AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            done: false,
+        };
+        Ok((file, std::io::BufWriter::with_capacity(1 << 20, f)))
+    }
+
+    /// The error of a failed write to this file; the temporary file is removed.
+    pub fn fail(self, e: std::io::Error) -> FileError {
+        FileError::new("cannot write", &self.tmp, e)
+    }
+
+    /// Flushes and syncs the temporary file (written through `w`) and renames it over the
+    /// target.
+    pub fn commit(mut self, w: FileWriter) -> Result<(), FileError> {
+        let _op = in_flight();
+        failpoint();
+        let synced = w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|f| sync(&f, false));
+        if let Err(e) = synced {
+            return Err(self.fail(e));
+        }
+        self.done = true;
+        rename_into_place(&self.tmp, &self.path)
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_file(&self.tmp);
+        }
+    }
 }
 
 /// Renames a complete, synced temporary file `tmp` over `path` and syncs the folder.

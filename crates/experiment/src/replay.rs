@@ -11,6 +11,7 @@
 
 pub mod video;
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use evo::{EvalKey, Genome, Layout, Network};
@@ -208,31 +209,39 @@ impl Recording {
     }
 }
 
-/// Builds a [`Recording`] from the observer calls of an episode.
-struct Recorder {
+/// Builds a [`Recording`] from the observer calls of an episode, handing each frame to a
+/// [`FrameSink`] once it is complete.
+struct Recorder<'a> {
     rec: Recording,
     /// Copies of the robots' networks, to recompute their motor outputs.
     nets: Vec<Network>,
+    /// The last frame, waiting for the readings of the step from it.
+    pending: Option<Frame>,
+    sink: FrameSink<'a>,
 }
 
-impl Recorder {
-    fn new(rec: Recording, layout: Layout, genomes: &[&Genome]) -> Self {
+impl<'a> Recorder<'a> {
+    fn new(rec: Recording, layout: Layout, genomes: &[&Genome], sink: FrameSink<'a>) -> Self {
         let nets = genomes
             .iter()
             .map(|g| Network::new(layout, g).expect("genome length checked when loaded"))
             .collect();
-        Recorder { rec, nets }
+        Recorder {
+            rec,
+            nets,
+            pending: None,
+            sink,
+        }
     }
 
     /// Adds the state of `w`; `readings` are what the robots acted on in the step that led
     /// here, so they (and the motor outputs computed from them) belong to the previous
-    /// frame.
+    /// frame, which is then complete.
     fn push(&mut self, w: &World, readings: &Readings) {
-        let rec = &mut self.rec;
-        if rec.roles.is_empty() {
-            rec.roles = w.robots().iter().map(|r| r.role).collect();
+        if self.rec.roles.is_empty() {
+            self.rec.roles = w.robots().iter().map(|r| r.role).collect();
         }
-        if let Some(last) = rec.frames.last_mut() {
+        if let Some(mut last) = self.pending.take() {
             last.sensors = readings.to_vec();
             last.motors = readings
                 .iter()
@@ -243,8 +252,9 @@ impl Recorder {
                     out
                 })
                 .collect();
+            self.complete(last);
         }
-        rec.frames.push(Frame {
+        self.pending = Some(Frame {
             // Rounded to the nanosecond: steps × period in floating point is not exact.
             t: (w.time() * 1e9).round() / 1e9,
             robots: w
@@ -260,6 +270,22 @@ impl Recorder {
             ir_hits: (0..w.robots().len()).map(|i| w.ir_hits(i)).collect(),
         });
     }
+
+    fn complete(&mut self, f: Frame) {
+        (self.sink.each)(&self.rec, &f);
+        if self.sink.keep {
+            self.rec.frames.push(f);
+        }
+    }
+
+    /// The recording with its last frame (no step follows it: no readings) and `score`.
+    fn finish(mut self, score: f64) -> Recording {
+        self.rec.score = score;
+        if let Some(last) = self.pending.take() {
+            self.complete(last);
+        }
+        self.rec
+    }
 }
 
 /// Re-simulates the single-robot evaluation `key` of `genome` for `role` under master
@@ -272,18 +298,21 @@ pub fn record_evaluation(
     master: u64,
     key: EvalKey,
 ) -> Result<Recording, ReplayError> {
-    record_evaluation_with(setup, role, genome, master, key, &mut || {})
+    let sink = FrameSink {
+        keep: true,
+        each: &mut |_, _| {},
+    };
+    record_evaluation_with(setup, role, genome, master, key, sink)
 }
 
-/// As [`record_evaluation`], calling `tick` after each recorded frame (of
-/// [`evaluation_frames`]).
+/// As [`record_evaluation`], handing each frame (of [`evaluation_frames`]) to `sink`.
 pub fn record_evaluation_with(
     setup: &Setup,
     role: Role,
     genome: &Genome,
     master: u64,
     key: EvalKey,
-    tick: &mut dyn FnMut(),
+    sink: FrameSink,
 ) -> Result<Recording, ReplayError> {
     let b = setup.behaviour(role);
     let (c, n) = evolution_seeds(master, role, key);
@@ -292,13 +321,11 @@ pub fn record_evaluation_with(
         key.run, key.generation, key.individual, b.params.eval_time, b.params.fitness_area
     );
     let rec = Recording::new(&setup.world, title, b.params.fitness_area);
-    let mut r = Recorder::new(rec, setup.layout, &[genome]);
+    let mut r = Recorder::new(rec, setup.layout, &[genome], sink);
     let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
-        r.push(w, x);
-        tick();
+        r.push(w, x)
     })?;
-    r.rec.score = score;
-    Ok(r.rec)
+    Ok(r.finish(score))
 }
 
 /// The team `name` (team notation: `G1`, `D1+C2`, `G1x4`, `D2x3+C1x5`) built from a
@@ -347,17 +374,20 @@ pub fn record_team_trial(
     trial: usize,
     objects: Option<usize>,
 ) -> Result<Recording, ReplayError> {
-    record_team_trial_with(setup, team, trial, objects, &mut || {})
+    let sink = FrameSink {
+        keep: true,
+        each: &mut |_, _| {},
+    };
+    record_team_trial_with(setup, team, trial, objects, sink)
 }
 
-/// As [`record_team_trial`], calling `tick` after each recorded frame (of
-/// [`team_trial_frames`]).
+/// As [`record_team_trial`], handing each frame (of [`team_trial_frames`]) to `sink`.
 pub fn record_team_trial_with(
     setup: &Setup,
     team: &Team,
     trial: usize,
     objects: Option<usize>,
-    tick: &mut dyn FnMut(),
+    sink: FrameSink,
 ) -> Result<Recording, ReplayError> {
     let p = &setup.config.posteval;
     let objects = objects.unwrap_or(p.objects);
@@ -383,14 +413,12 @@ pub fn record_team_trial_with(
     );
     let rec = Recording::new(&setup.world, title, Area::Nest);
     let genomes: Vec<&Genome> = team.robots.iter().map(|r| &r.genome).collect();
-    let mut r = Recorder::new(rec, setup.layout, &genomes);
+    let mut r = Recorder::new(rec, setup.layout, &genomes, sink);
     let (score, _) =
         post_eval::run_trial_with(setup, team, objects, master, trial, &mut |w, x| {
-            r.push(w, x);
-            tick();
+            r.push(w, x)
         })?;
-    r.rec.score = score.score;
-    Ok(r.rec)
+    Ok(r.finish(score.score))
 }
 
 /// Whether `name` has the form of a team the study post-evaluates (its size and, for
@@ -430,15 +458,18 @@ pub fn record_world(
     let n = world.robots().len();
     assert!(genomes.len() >= n, "one genome per robot");
     let rec = Recording::new(world.config(), title, score_area);
-    let mut r = Recorder::new(rec, layout, &genomes[..n]);
+    let sink = FrameSink {
+        keep: true,
+        each: &mut |_, _| {},
+    };
+    let mut r = Recorder::new(rec, layout, &genomes[..n], sink);
     r.push(&world, &[]);
     let mut nets: Vec<Network> = genomes[..n]
         .iter()
         .map(|g| Network::new(layout, g).expect("genome fits the layout"))
         .collect();
     crate::episode::run(&mut world, &mut nets, steps, &mut |w, x| r.push(w, x));
-    r.rec.score = world.count_in(score_area) as f64;
-    r.rec
+    r.finish(world.count_in(score_area) as f64)
 }
 
 /// Rounds to 1e-4 (positions to 0.1 mm, readings and outputs to 1e-4) in the page.
@@ -483,35 +514,60 @@ fn script_safe<T: Serialize + ?Sized>(v: &T) -> serde_json::Result<String> {
     Ok(serde_json::to_string(v)?.replace("</", "<\\/"))
 }
 
-/// Writes the page's data, the JSON of the recording (keys sorted; positions rounded to
-/// 0.1 mm, readings and outputs to 1e-4 to keep the page small), one frame at a time, so
-/// only the recording and one frame's JSON are in memory.
-fn write_page_json<W: std::io::Write>(
-    rec: &Recording,
-    w: &mut W,
-    tick: &mut dyn FnMut(),
-) -> std::io::Result<()> {
-    w.write_all(b"{\"arena\":")?;
-    serde_json::to_writer(&mut *w, &serde_json::to_value(&rec.arena)?)?;
-    w.write_all(b",\"dt\":")?;
-    serde_json::to_writer(&mut *w, &rec.dt)?;
-    w.write_all(b",\"frames\":[")?;
-    for (k, f) in rec.frames.iter().enumerate() {
-        if k > 0 {
-            w.write_all(b",")?;
-        }
-        serde_json::to_writer(&mut *w, &PageFrame::of(f))?;
-        tick();
+/// The page, written frame by frame ([`PageWriter::start`], [`PageWriter::frame`] for
+/// each frame, [`PageWriter::finish`]): the template around the data, the JSON of the
+/// recording with its keys sorted, positions rounded to 0.1 mm, readings and outputs to
+/// 1e-4 to keep the page small.
+struct PageWriter<W: Write> {
+    w: W,
+    tail: String,
+    frames: usize,
+}
+
+impl<W: Write> PageWriter<W> {
+    /// Writes the page up to its first frame (`rec`'s frames are not used).
+    fn start(rec: &Recording, opts: PageOptions, mut w: W) -> std::io::Result<Self> {
+        let template = page_template(rec, opts);
+        let (head, tail) = template
+            .split_once(DATA_MARK)
+            .expect("the template has the data mark");
+        w.write_all(head.as_bytes())?;
+        w.write_all(b"{\"arena\":")?;
+        serde_json::to_writer(&mut w, &serde_json::to_value(&rec.arena)?)?;
+        w.write_all(b",\"dt\":")?;
+        serde_json::to_writer(&mut w, &rec.dt)?;
+        w.write_all(b",\"frames\":[")?;
+        Ok(PageWriter {
+            w,
+            tail: tail.to_string(),
+            frames: 0,
+        })
     }
-    w.write_all(b"],\"roles\":")?;
-    w.write_all(script_safe(&rec.roles)?.as_bytes())?;
-    w.write_all(b",\"score\":")?;
-    serde_json::to_writer(&mut *w, &rec.score)?;
-    w.write_all(b",\"score_area\":")?;
-    serde_json::to_writer(&mut *w, &rec.score_area.index())?;
-    w.write_all(b",\"title\":")?;
-    w.write_all(script_safe(&rec.title)?.as_bytes())?;
-    w.write_all(b"}")
+
+    fn frame(&mut self, f: &Frame) -> std::io::Result<()> {
+        if self.frames > 0 {
+            self.w.write_all(b",")?;
+        }
+        self.frames += 1;
+        serde_json::to_writer(&mut self.w, &PageFrame::of(f))?;
+        Ok(())
+    }
+
+    /// Writes the rest of the page (`rec`'s roles, score and title) and returns the writer.
+    fn finish(mut self, rec: &Recording) -> std::io::Result<W> {
+        let w = &mut self.w;
+        w.write_all(b"],\"roles\":")?;
+        w.write_all(script_safe(&rec.roles)?.as_bytes())?;
+        w.write_all(b",\"score\":")?;
+        serde_json::to_writer(&mut *w, &rec.score)?;
+        w.write_all(b",\"score_area\":")?;
+        serde_json::to_writer(&mut *w, &rec.score_area.index())?;
+        w.write_all(b",\"title\":")?;
+        w.write_all(script_safe(&rec.title)?.as_bytes())?;
+        w.write_all(b"}")?;
+        w.write_all(self.tail.as_bytes())?;
+        Ok(self.w)
+    }
 }
 
 /// Options of the replay page.
@@ -538,27 +594,13 @@ const DATA_MARK: &str = "\u{0}atta-data\u{0}";
 
 /// Writes the self-contained HTML page of a recording to `w`, its data one frame at a
 /// time.
-pub fn write_html<W: std::io::Write>(
-    rec: &Recording,
-    opts: PageOptions,
-    w: &mut W,
-) -> std::io::Result<()> {
-    html_ticking(rec, opts, w, &mut || {})
-}
-
-fn html_ticking<W: std::io::Write>(
-    rec: &Recording,
-    opts: PageOptions,
-    w: &mut W,
-    tick: &mut dyn FnMut(),
-) -> std::io::Result<()> {
-    let template = page_template(rec, opts);
-    let (head, tail) = template
-        .split_once(DATA_MARK)
-        .expect("the template has the data mark");
-    w.write_all(head.as_bytes())?;
-    write_page_json(rec, w, tick)?;
-    w.write_all(tail.as_bytes())
+pub fn write_html<W: Write>(rec: &Recording, opts: PageOptions, w: W) -> std::io::Result<()> {
+    let mut page = PageWriter::start(rec, opts, w)?;
+    for f in &rec.frames {
+        page.frame(f)?;
+    }
+    page.finish(rec)?;
+    Ok(())
 }
 
 /// The page around its data ([`DATA_MARK`] where the data goes).
@@ -680,7 +722,7 @@ const ROBOT_COLUMNS: [&str; 9] = [
 pub const OBJECT_COLUMNS: [&str; 5] = ["time_s", "object", "x_m", "y_m", "held_by"];
 
 /// Writes `v` (Rust's shortest round-trip decimal form) as the next field of `out`.
-fn field<W: std::io::Write>(
+fn field<W: Write>(
     out: &mut csv::Writer<W>,
     buf: &mut String,
     v: impl std::fmt::Display,
@@ -691,39 +733,40 @@ fn field<W: std::io::Write>(
     out.write_field(buf.as_bytes())
 }
 
-/// Writes the robots' trajectory CSV of `rec` to `w`, row by row: one row per (time,
-/// robot) with the pose, speeds, held object, the 21 inputs it acted on and the motor
-/// outputs its network computed from them (both empty in the last frame, after which no
-/// step follows).
-pub fn write_trajectory_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
-    trajectory_csv(rec, w, &mut || {})
+/// The robots' trajectory CSV, written frame by frame.
+struct RobotRows<W: Write> {
+    out: csv::Writer<W>,
+    buf: String,
 }
 
-fn trajectory_csv<W: std::io::Write>(
-    rec: &Recording,
-    w: W,
-    tick: &mut dyn FnMut(),
-) -> csv::Result<()> {
-    let mut out = csv::Writer::from_writer(w);
-    let header = ROBOT_COLUMNS
-        .iter()
-        .chain(&INPUT_COLUMNS)
-        .chain(&["y1", "y2"]);
-    out.write_record(header)?;
-    let mut buf = String::new();
-    for f in &rec.frames {
+impl<W: Write> RobotRows<W> {
+    fn start(w: W) -> csv::Result<Self> {
+        let mut out = csv::Writer::from_writer(w);
+        let header = ROBOT_COLUMNS
+            .iter()
+            .chain(&INPUT_COLUMNS)
+            .chain(&["y1", "y2"]);
+        out.write_record(header)?;
+        Ok(RobotRows {
+            out,
+            buf: String::new(),
+        })
+    }
+
+    fn frame(&mut self, roles: &[Role], f: &Frame) -> csv::Result<()> {
+        let (out, buf) = (&mut self.out, &mut self.buf);
         for (i, &(x, y, th, held)) in f.robots.iter().enumerate() {
-            field(&mut out, &mut buf, f.t)?;
-            field(&mut out, &mut buf, i)?;
-            field(&mut out, &mut buf, rec.roles[i])?;
+            field(out, buf, f.t)?;
+            field(out, buf, i)?;
+            field(out, buf, roles[i])?;
             for v in [x, y, th, f.speeds[i][0], f.speeds[i][1]] {
-                field(&mut out, &mut buf, v)?;
+                field(out, buf, v)?;
             }
-            field(&mut out, &mut buf, held)?;
+            field(out, buf, held)?;
             match (f.sensors.get(i), f.motors.get(i)) {
                 (Some(s), Some(m)) => {
                     for &v in s.iter().chain(m) {
-                        field(&mut out, &mut buf, v)?;
+                        field(out, buf, v)?;
                     }
                 }
                 _ => {
@@ -734,53 +777,93 @@ fn trajectory_csv<W: std::io::Write>(
             }
             out.write_record(None::<&[u8]>)?;
         }
-        tick();
+        Ok(())
     }
-    out.flush()?;
+
+    fn finish(self) -> std::io::Result<W> {
+        self.out.into_inner().map_err(|e| e.into_error())
+    }
+}
+
+/// Writes the robots' trajectory CSV of `rec` to `w`, row by row: one row per (time,
+/// robot) with the pose, speeds, held object, the 21 inputs it acted on and the motor
+/// outputs its network computed from them (both empty in the last frame, after which no
+/// step follows).
+pub fn write_trajectory_csv<W: Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    let mut rows = RobotRows::start(w)?;
+    for f in &rec.frames {
+        rows.frame(&rec.roles, f)?;
+    }
+    rows.finish()?;
     Ok(())
+}
+
+/// The objects CSV, written frame by frame: a row for an object when it differs from its
+/// previous row.
+struct ObjectRows<W: Write> {
+    out: csv::Writer<W>,
+    buf: String,
+    /// Each object's last row: x, y, holder.
+    last: Vec<Option<(f64, f64, i64)>>,
+    held_by: Vec<i64>,
+}
+
+impl<W: Write> ObjectRows<W> {
+    fn start(w: W) -> csv::Result<Self> {
+        let mut out = csv::Writer::from_writer(w);
+        out.write_record(OBJECT_COLUMNS)?;
+        Ok(ObjectRows {
+            out,
+            buf: String::new(),
+            last: Vec::new(),
+            held_by: Vec::new(),
+        })
+    }
+
+    fn frame(&mut self, f: &Frame) -> csv::Result<()> {
+        let m = f.objects.len();
+        self.last.resize(m, None);
+        self.held_by.clear();
+        self.held_by.resize(m, -1);
+        for (i, r) in f.robots.iter().enumerate() {
+            if let Some(h) = usize::try_from(r.3)
+                .ok()
+                .and_then(|k| self.held_by.get_mut(k))
+            {
+                *h = i as i64;
+            }
+        }
+        let (out, buf) = (&mut self.out, &mut self.buf);
+        for (j, &(x, y)) in f.objects.iter().enumerate() {
+            let now = (x, y, self.held_by[j]);
+            if self.last[j] == Some(now) {
+                continue;
+            }
+            self.last[j] = Some(now);
+            field(out, buf, f.t)?;
+            field(out, buf, j)?;
+            field(out, buf, x)?;
+            field(out, buf, y)?;
+            field(out, buf, now.2)?;
+            out.write_record(None::<&[u8]>)?;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> std::io::Result<W> {
+        self.out.into_inner().map_err(|e| e.into_error())
+    }
 }
 
 /// Writes the objects CSV of `rec` to `w`, row by row: every object at the start, then a
 /// row for an object at each time its position or holder differs from its previous row
 /// (objects that lie still cost nothing).
-pub fn write_objects_csv<W: std::io::Write>(rec: &Recording, w: W) -> csv::Result<()> {
-    objects_csv(rec, w, &mut || {})
-}
-
-fn objects_csv<W: std::io::Write>(
-    rec: &Recording,
-    w: W,
-    tick: &mut dyn FnMut(),
-) -> csv::Result<()> {
-    let mut out = csv::Writer::from_writer(w);
-    out.write_record(OBJECT_COLUMNS)?;
-    let mut buf = String::new();
-    let m = rec.frames.first().map_or(0, |f| f.objects.len());
-    let mut last: Vec<Option<(f64, f64, i64)>> = vec![None; m];
-    let mut held_by = vec![-1i64; m];
+pub fn write_objects_csv<W: Write>(rec: &Recording, w: W) -> csv::Result<()> {
+    let mut rows = ObjectRows::start(w)?;
     for f in &rec.frames {
-        held_by.fill(-1);
-        for (i, r) in f.robots.iter().enumerate() {
-            if let Some(h) = usize::try_from(r.3).ok().and_then(|k| held_by.get_mut(k)) {
-                *h = i as i64;
-            }
-        }
-        for (j, &(x, y)) in f.objects.iter().enumerate() {
-            let now = (x, y, held_by[j]);
-            if last[j] == Some(now) {
-                continue;
-            }
-            last[j] = Some(now);
-            field(&mut out, &mut buf, f.t)?;
-            field(&mut out, &mut buf, j)?;
-            field(&mut out, &mut buf, x)?;
-            field(&mut out, &mut buf, y)?;
-            field(&mut out, &mut buf, now.2)?;
-            out.write_record(None::<&[u8]>)?;
-        }
-        tick();
+        rows.frame(f)?;
     }
-    out.flush()?;
+    rows.finish()?;
     Ok(())
 }
 
@@ -799,8 +882,7 @@ pub fn write(rec: &Recording, html_path: &Path) -> Result<[PathBuf; 2], ReplayEr
     write_with(rec, html_path, PageOptions::default())
 }
 
-/// As [`write`], with page options. Each file is streamed to a temporary file and renamed
-/// into place, so neither the CSVs nor the page are held in memory.
+/// As [`write`], with page options: the files of [`ReplayWriter`], from a whole recording.
 pub fn write_with(
     rec: &Recording,
     html_path: &Path,
@@ -809,19 +891,143 @@ pub fn write_with(
     write_ticking(rec, html_path, opts, &mut || {})
 }
 
-/// As [`write_with`], calling `tick` after each frame written to each of the three files
-/// (3 × frames in all).
+/// As [`write_with`], calling `tick` after each frame written.
 pub fn write_ticking(
     rec: &Recording,
     html_path: &Path,
     opts: PageOptions,
     tick: &mut dyn FnMut(),
 ) -> Result<[PathBuf; 2], ReplayError> {
-    let paths = trajectory_paths(html_path);
-    files::write_atomic_with(&paths[0], |w| Ok(trajectory_csv(rec, w, tick)?))?;
-    files::write_atomic_with(&paths[1], |w| Ok(objects_csv(rec, w, tick)?))?;
-    files::write_atomic_with(html_path, |w| html_ticking(rec, opts, w, tick))?;
-    Ok(paths)
+    let mut out = ReplayWriter::create(html_path, opts)?;
+    for f in &rec.frames {
+        out.frame(rec, f);
+        tick();
+    }
+    out.finish(rec)
+}
+
+/// What a recording does with each frame once it is complete (its inputs and outputs
+/// known, i.e. once the next step is done): hands it to `each`, and keeps it in the
+/// [`Recording`] if `keep`.
+pub struct FrameSink<'a> {
+    /// Keep the frames in the recording (for videos and heatmaps); without, the recording
+    /// holds one frame at a time.
+    pub keep: bool,
+    /// Called with the recording (its title, arena and roles set) and each complete frame,
+    /// in order.
+    pub each: &'a mut dyn FnMut(&Recording, &Frame),
+}
+
+/// A replay's page and trajectory files written frame by frame, while the replay is
+/// recorded ([`FrameSink`] with `keep: false`) or from a whole recording: temporary files
+/// next to the targets, renamed into place by [`ReplayWriter::finish`] (dropped before, it
+/// leaves the targets as they were). Only one frame is in memory at a time; the files are
+/// the same bytes either way.
+pub struct ReplayWriter {
+    opts: PageOptions,
+    files: [(files::AtomicFile, PathBuf); 3],
+    writers: Option<(
+        RobotRows<files::FileWriter>,
+        ObjectRows<files::FileWriter>,
+        PageWriter<files::FileWriter>,
+    )>,
+    /// Writers before the first frame.
+    unstarted: Option<[files::FileWriter; 3]>,
+    /// The first write error, with the index of its file.
+    error: Option<(usize, std::io::Error)>,
+    frames: usize,
+}
+
+impl ReplayWriter {
+    /// Creates the temporary files of page `html_path` and its trajectory.
+    pub fn create(html_path: &Path, opts: PageOptions) -> Result<ReplayWriter, ReplayError> {
+        let [robots, objects] = trajectory_paths(html_path);
+        let (fr, wr) = files::AtomicFile::create(&robots)?;
+        let (fo, wo) = files::AtomicFile::create(&objects)?;
+        let (fp, wp) = files::AtomicFile::create(html_path)?;
+        Ok(ReplayWriter {
+            opts,
+            files: [(fr, robots), (fo, objects), (fp, html_path.to_path_buf())],
+            writers: None,
+            unstarted: Some([wr, wo, wp]),
+            error: None,
+            frames: 0,
+        })
+    }
+
+    fn start(&mut self, rec: &Recording) {
+        let Some([wr, wo, wp]) = self.unstarted.take() else {
+            return;
+        };
+        let started = (|| {
+            let r = RobotRows::start(wr).map_err(|e| (0, e.into()))?;
+            let o = ObjectRows::start(wo).map_err(|e| (1, e.into()))?;
+            let p = PageWriter::start(rec, self.opts, wp).map_err(|e| (2, e))?;
+            Ok::<_, (usize, std::io::Error)>((r, o, p))
+        })();
+        match started {
+            Ok(w) => self.writers = Some(w),
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// Writes frame `f` of `rec` to the three files (a write error is kept for
+    /// [`ReplayWriter::finish`], and nothing more is written).
+    pub fn frame(&mut self, rec: &Recording, f: &Frame) {
+        self.start(rec);
+        if self.error.is_some() {
+            return;
+        }
+        let Some((r, o, p)) = self.writers.as_mut() else {
+            return;
+        };
+        let written = r
+            .frame(&rec.roles, f)
+            .map_err(|e| (0, e.into()))
+            .and_then(|()| o.frame(f).map_err(|e| (1, e.into())))
+            .and_then(|()| p.frame(f).map_err(|e| (2, e)));
+        match written {
+            Ok(()) => self.frames += 1,
+            Err(e) => self.error = Some(e),
+        }
+    }
+
+    /// Frames written so far.
+    pub fn frames(&self) -> usize {
+        self.frames
+    }
+
+    /// Finishes the files (`rec`: the finished recording, for the page's roles, score and
+    /// title) and renames them into place; returns the trajectory's paths, or the first
+    /// write error (the targets left as they were).
+    pub fn finish(mut self, rec: &Recording) -> Result<[PathBuf; 2], ReplayError> {
+        self.start(rec);
+        let [(fr, robots), (fo, objects), (fp, _)] = self.files;
+        let files = [fr, fo, fp];
+        let fail = |files: [files::AtomicFile; 3], (k, e): (usize, std::io::Error)| {
+            let f = files.into_iter().nth(k).expect("three files");
+            ReplayError::from(f.fail(e))
+        };
+        if let Some(e) = self.error {
+            return Err(fail(files, e));
+        }
+        let (r, o, p) = self.writers.expect("started above");
+        let finished = (|| {
+            Ok::<_, (usize, std::io::Error)>([
+                r.finish().map_err(|e| (0, e))?,
+                o.finish().map_err(|e| (1, e))?,
+                p.finish(rec).map_err(|e| (2, e))?,
+            ])
+        })();
+        let writers = match finished {
+            Ok(w) => w,
+            Err(e) => return Err(fail(files, e)),
+        };
+        for (f, w) in files.into_iter().zip(writers) {
+            f.commit(w)?;
+        }
+        Ok([robots, objects])
+    }
 }
 
 /// The largest page a browser reads: V8 (Chromium) strings hold at most 2²⁹ − 24
@@ -1123,7 +1329,7 @@ mod tests {
     }
 
     #[test]
-    fn progress_ticks_once_per_frame_recorded_and_per_frame_and_file_written() {
+    fn frames_are_handed_over_once_each_and_streamed_files_equal_written_ones() {
         let setup = Setup::spec_default();
         let g = Genome(vec![0.05; setup.layout.genome_len()]);
         let key = EvalKey {
@@ -1133,19 +1339,64 @@ mod tests {
             trial: 0,
         };
         let mut ticks = 0u64;
-        let rec =
-            record_evaluation_with(&setup, Role::Dropper, &g, 3, key, &mut || ticks += 1).unwrap();
-        assert_eq!(
-            rec.frames.len() as u64,
-            evaluation_frames(&setup, Role::Dropper)
-        );
-        assert_eq!(ticks, rec.frames.len() as u64);
+        let sink = FrameSink {
+            keep: true,
+            each: &mut |_, _| ticks += 1,
+        };
+        let rec = record_evaluation_with(&setup, Role::Dropper, &g, 3, key, sink).unwrap();
+        let frames = evaluation_frames(&setup, Role::Dropper);
+        assert_eq!(rec.frames.len() as u64, frames);
+        assert_eq!(ticks, frames);
         let d = tempfile::tempdir().unwrap();
         let mut written = 0u64;
         let page = d.path().join("p.html");
         write_ticking(&rec, &page, PageOptions::default(), &mut || written += 1).unwrap();
-        assert_eq!(written, 3 * ticks);
+        assert_eq!(written, frames);
         assert_eq!(std::fs::read_to_string(&page).unwrap(), html(&rec));
+        let mut csv = Vec::new();
+        write_trajectory_csv(&rec, &mut csv).unwrap();
+        assert_eq!(std::fs::read(page.with_extension("csv")).unwrap(), csv);
+        // Streamed while recording, frames not kept: the same files.
+        let streamed = d.path().join("s.html");
+        let mut out = ReplayWriter::create(&streamed, PageOptions::default()).unwrap();
+        let mut held = 0;
+        let sink = FrameSink {
+            keep: false,
+            each: &mut |r, f| {
+                out.frame(r, f);
+                held = held.max(r.frames.len());
+            },
+        };
+        let lean = record_evaluation_with(&setup, Role::Dropper, &g, 3, key, sink).unwrap();
+        assert!(lean.frames.is_empty() && held == 0);
+        assert_eq!(out.frames(), rec.frames.len());
+        assert_eq!(lean.score, rec.score);
+        let paths = out.finish(&lean).unwrap();
+        for (a, b) in trajectory_paths(&page).iter().zip(&paths) {
+            assert_eq!(std::fs::read(a).unwrap(), std::fs::read(b).unwrap());
+        }
+        assert_eq!(
+            std::fs::read(&page).unwrap(),
+            std::fs::read(&streamed).unwrap()
+        );
+        // A writer dropped unfinished leaves nothing behind.
+        let gone = d.path().join("gone.html");
+        let mut out = ReplayWriter::create(&gone, PageOptions::default()).unwrap();
+        out.frame(&rec, &rec.frames[0]);
+        drop(out);
+        let mut names = files::entries(d.path());
+        names.sort();
+        assert_eq!(
+            names,
+            [
+                "p.csv",
+                "p.html",
+                "p.objects.csv",
+                "s.csv",
+                "s.html",
+                "s.objects.csv"
+            ]
+        );
     }
 
     #[test]

@@ -138,6 +138,41 @@ pub fn run_config_of(genome: &Path) -> Option<PathBuf> {
     cfg.is_file().then_some(cfg)
 }
 
+/// The page and trajectory written while the replay runs.
+struct Stream<'a> {
+    out: &'a Path,
+    opts: PageOptions,
+    writer: Option<replay::ReplayWriter>,
+}
+
+/// Runs `recording` (a replay of `frames` frames) with a progress bar; with `stream`, its
+/// frames are written as they come (created here, once every input was checked) and not
+/// kept.
+fn record(
+    frames: u64,
+    mut stream: Option<&mut Stream>,
+    recording: impl FnOnce(replay::FrameSink) -> Result<replay::Recording, replay::ReplayError>,
+) -> Result<replay::Recording> {
+    if let Some(s) = stream.as_mut() {
+        s.writer = Some(replay::ReplayWriter::create(s.out, s.opts)?);
+    }
+    let mut writer = stream.and_then(|s| s.writer.as_mut());
+    let keep = writer.is_none();
+    let bar = crate::progress::steps_bar("replay", "frames", frames);
+    let mut each = |r: &replay::Recording, f: &replay::Frame| {
+        if let Some(w) = writer.as_mut() {
+            w.frame(r, f);
+        }
+        bar.inc(1);
+    };
+    let rec = recording(replay::FrameSink {
+        keep,
+        each: &mut each,
+    });
+    bar.finish_and_clear();
+    Ok(rec?)
+}
+
 pub fn run(a: Args) -> Result<()> {
     if let Some(out) = &a.out {
         require_extension("--out", out, &["html", "htm"])?;
@@ -174,6 +209,22 @@ pub fn run(a: Args) -> Result<()> {
         width: a.video_width.unwrap_or(d.width),
     };
     video.check()?;
+    let opts = PageOptions {
+        autoplay: a.autoplay,
+    };
+    // With only the page and trajectory to write, they are written while the replay runs
+    // and no frame is kept (so a swarm's long trial needs memory for one frame); videos
+    // and heatmaps need the whole recording.
+    let keep = a.gif.is_some() || a.mp4.is_some() || a.heatmap.is_some();
+    let mut stream = match &a.out {
+        Some(out) if !keep => Some(out.as_path()),
+        _ => None,
+    }
+    .map(|out| Stream {
+        out,
+        opts,
+        writer: None,
+    });
     let rec = match (a.genome, a.study) {
         (Some(path), None) => {
             let text = std::fs::read_to_string(&path)
@@ -217,14 +268,10 @@ pub fn run(a: Args) -> Result<()> {
                 individual: overridden("--individual", a.individual, h.map(|h| h.individual), 0),
                 trial: 0,
             };
-            let bar = crate::progress::steps_bar(
-                "replay",
-                "frames",
-                replay::evaluation_frames(&setup, role),
-            );
-            let rec =
-                replay::record_evaluation_with(&setup, role, &g, seed, key, &mut || bar.inc(1))?;
-            bar.finish_and_clear();
+            let frames = replay::evaluation_frames(&setup, role);
+            let rec = record(frames, stream.as_mut(), |sink| {
+                replay::record_evaluation_with(&setup, role, &g, seed, key, sink)
+            })?;
             if let Some(h) = h {
                 let same = h.role == role
                     && h.seed == seed
@@ -249,30 +296,25 @@ pub fn run(a: Args) -> Result<()> {
             let t = replay::find_team(&experiment::study::genomes(&study, &dir)?, &comp.name())?;
             let objects = a.objects.unwrap_or(setup.config.posteval.objects);
             super::team::check_fits(&setup, &t, objects)?;
-            let bar =
-                crate::progress::steps_bar("replay", "frames", replay::team_trial_frames(&setup));
-            let rec =
-                replay::record_team_trial_with(&setup, &t, trial, Some(objects), &mut || {
-                    bar.inc(1)
-                })?;
-            bar.finish_and_clear();
-            rec
+            let frames = replay::team_trial_frames(&setup);
+            record(frames, stream.as_mut(), |sink| {
+                replay::record_team_trial_with(&setup, &t, trial, Some(objects), sink)
+            })?
         }
         _ => bail!("give either --genome or --study (with --team and --trial)"),
     };
     let mut wrote = Vec::new();
     if let Some(out) = &a.out {
-        let bar = crate::progress::steps_bar("writing", "frames", 3 * rec.frames.len() as u64);
-        let [robots, objects] = replay::write_ticking(
-            &rec,
-            out,
-            PageOptions {
-                autoplay: a.autoplay,
-            },
-            &mut || bar.inc(1),
-        )?;
-        bar.finish_and_clear();
-        wrote.push(format!("{} ({} frames)", out.display(), rec.frames.len()));
+        let (frames, [robots, objects]) = match stream.and_then(|s| s.writer) {
+            Some(w) => (w.frames(), w.finish(&rec)?),
+            None => {
+                let bar = crate::progress::steps_bar("writing", "frames", rec.frames.len() as u64);
+                let paths = replay::write_ticking(&rec, out, opts, &mut || bar.inc(1))?;
+                bar.finish_and_clear();
+                (rec.frames.len(), paths)
+            }
+        };
+        wrote.push(format!("{} ({frames} frames)", out.display()));
         let bytes = std::fs::metadata(out).map_or(0, |m| m.len());
         if let Some(w) = replay::page_size_warning(out, bytes) {
             eprintln!("warning: {w}");
