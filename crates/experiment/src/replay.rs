@@ -1,9 +1,13 @@
 //! Replays: re-simulating one evaluation or post-evaluation trial exactly as it was scored,
-//! and writing it as a self-contained HTML player, a trajectory CSV and occupancy heatmaps.
+//! and writing it as a self-contained HTML player, a trajectory (`PAGE.csv`, robots;
+//! `PAGE.objects.csv`, objects) and occupancy heatmaps.
 //!
 //! The page inlines its data (JSON) and its player (`replay/player.js`, included at build
 //! time); it loads nothing from the network and works from `file://`. Videos (GIF, MP4)
-//! are drawn from the same recording by [`video`].
+//! are drawn from the same recording by [`video`]. Each frame goes to a [`FrameSink`] once
+//! complete; a [`ReplayWriter`] writes the page and trajectory frame by frame, so a
+//! replay written while it runs keeps no frame (a swarm's long trial needs memory for one
+//! frame). The files never depend on whether they were streamed.
 //!
 //! A recording never changes what it records: the robots' motor outputs are recomputed
 //! from the recorded readings with a copy of their networks, and the IR hits are the
