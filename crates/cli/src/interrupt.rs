@@ -2,7 +2,8 @@
 //! are held back, see `experiment::files::stop_writes`), the progress bars are cleared,
 //! the command to continue is printed, and the process exits with 130 (SIGINT) or 143
 //! (SIGTERM). What was written stays consistent: runs and studies resume from their last
-//! checkpoint.
+//! checkpoint; files still being written piece by piece (a replay's page and trajectory)
+//! are removed, the targets left as they were.
 
 use signal_hook::consts::{SIGINT, SIGTERM};
 use signal_hook::iterator::Signals;
@@ -16,6 +17,7 @@ pub fn install(resume: Option<String>) {
     std::thread::spawn(move || {
         if let Some(sig) = signals.forever().next() {
             experiment::files::stop_writes(std::time::Duration::from_secs(30));
+            experiment::files::remove_open_temp_files();
             crate::progress::clear_all();
             match &resume {
                 Some(cmd) => eprintln!("interrupted; continue with: {cmd}"),

@@ -1,5 +1,6 @@
 //! SIGINT and SIGTERM stop `evolve` cleanly: exit 130/143, the command to continue is
-//! printed, and that command finishes the run exactly as an uninterrupted one.
+//! printed, and that command finishes the run exactly as an uninterrupted one. A replay
+//! stopped while it writes its files leaves none behind.
 
 mod common;
 use common::*;
@@ -98,4 +99,58 @@ fn sigint_and_sigterm_stop_cleanly_and_say_how_to_continue() {
         ]);
         assert_same_tree(&out, &clean, &["timing.csv"]);
     }
+}
+
+#[test]
+fn a_replay_stopped_while_it_writes_leaves_no_file_behind() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(1, 20.0));
+    let study = d.path().join("study");
+    reproduce_tiny(&cfg, &study, "3", &[]);
+    let out = d.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let page = out.join("swarm.html");
+    // 200 robots for 300 s in a wide arena: seconds of writing while it runs.
+    let child = atta()
+        .args([
+            "replay",
+            "--study",
+            s(&study),
+            "--team",
+            "G1x200",
+            "--trial",
+            "0",
+            "--set",
+            "world.width=400",
+            "--set",
+            "posteval.time=300",
+            "--out",
+            s(&page),
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let temp = out.join(".swarm.html.tmp");
+    for _ in 0..60_000 {
+        if std::fs::metadata(&temp).is_ok_and(|m| m.len() > 0) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(1));
+    }
+    assert!(temp.exists(), "the replay did not start writing");
+    let sent = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
 }

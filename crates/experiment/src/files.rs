@@ -239,6 +239,26 @@ where
 /// The buffered writer of an [`AtomicFile`].
 pub type FileWriter = std::io::BufWriter<fs::File>;
 
+/// Temporary files of the [`AtomicFile`]s being written, for [`remove_open_temp_files`].
+static OPEN_TEMPS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn forget_temp(tmp: &Path) {
+    if let Ok(mut open) = OPEN_TEMPS.lock() {
+        open.retain(|t| t != tmp);
+    }
+}
+
+/// Removes the temporary files of the [`AtomicFile`]s still being written (a process
+/// stopping on a signal, after [`stop_writes`]: no drop runs then), so an interrupted
+/// long write (a replay written while it runs) leaves nothing behind.
+pub fn remove_open_temp_files() {
+    if let Ok(mut open) = OPEN_TEMPS.lock() {
+        for t in open.drain(..) {
+            let _ = fs::remove_file(t);
+        }
+    }
+}
+
 /// A file being written atomically, piece by piece: [`AtomicFile::create`] makes a
 /// temporary file next to `path` and hands out its writer; [`AtomicFile::commit`] takes
 /// the writer back, syncs the file and renames it over `path`. Dropped without a commit,
@@ -258,6 +278,9 @@ impl AtomicFile {
         let tmp = temp_path(path);
         failpoint();
         let f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
+        if let Ok(mut open) = OPEN_TEMPS.lock() {
+            open.push(tmp.clone());
+        }
         let file = AtomicFile {
             path: path.to_path_buf(),
             tmp,
@@ -284,7 +307,9 @@ impl AtomicFile {
             return Err(self.fail(e));
         }
         self.done = true;
-        rename_into_place(&self.tmp, &self.path)
+        let renamed = rename_into_place(&self.tmp, &self.path);
+        forget_temp(&self.tmp);
+        renamed
     }
 }
 
@@ -292,6 +317,7 @@ impl Drop for AtomicFile {
     fn drop(&mut self) {
         if !self.done {
             let _ = fs::remove_file(&self.tmp);
+            forget_temp(&self.tmp);
         }
     }
 }
