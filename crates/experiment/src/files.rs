@@ -220,22 +220,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     rename_into_place(&tmp, path)
 }
 
-/// As [`write_atomic`], streaming: `write` writes the content through a buffered writer
-/// (so a large file need not be held in memory), then the temporary file is synced and
-/// renamed over `path`. If `write` fails, the temporary file is removed and `path` is left
-/// as it was.
-pub fn write_atomic_with<F>(path: &Path, write: F) -> Result<(), FileError>
-where
-    F: FnOnce(&mut FileWriter) -> std::io::Result<()>,
-{
-    let _op = in_flight();
-    let (f, mut w) = AtomicFile::create(path)?;
-    match write(&mut w) {
-        Ok(()) => f.commit(w),
-        Err(e) => Err(f.fail(e)),
-    }
-}
-
 /// The buffered writer of an [`AtomicFile`].
 pub type FileWriter = std::io::BufWriter<fs::File>;
 
@@ -652,22 +636,32 @@ mod tests {
     }
 
     #[test]
-    fn a_streamed_write_that_fails_leaves_the_old_file_and_no_temp_file() {
+    fn a_file_fed_piece_by_piece_replaces_the_old_one_only_when_committed() {
         let d = tempfile::tempdir().unwrap();
         let p = d.path().join("page.html");
-        write_atomic_with(&p, |w| w.write_all(b"old")).unwrap();
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"old").unwrap();
+        f.commit(w).unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "old");
-        let err = write_atomic_with(&p, |w| {
-            w.write_all(b"half a new")?;
-            Err(std::io::Error::other("disk full"))
-        })
-        .unwrap_err();
+        // Failed or dropped before the commit: the old file, no temporary one.
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"half a new").unwrap();
+        let err = f.fail(std::io::Error::other("disk full"));
         assert!(err.to_string().contains("disk full"), "{err}");
+        drop(w);
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"half a new").unwrap();
+        w.flush().unwrap();
+        drop((f, w));
         assert_eq!(fs::read_to_string(&p).unwrap(), "old");
         assert_eq!(entries(d.path()), vec!["page.html".to_string()]);
+        // (Interrupted: `remove_open_temp_files`, tested through the binary in
+        // crates/cli/tests/signals.rs, as it removes every open file of the process.)
         // More than the buffer: the whole content arrives.
         let big = vec![b'x'; 3 << 20];
-        write_atomic_with(&p, |w| w.write_all(&big)).unwrap();
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(&big).unwrap();
+        f.commit(w).unwrap();
         assert_eq!(fs::read(&p).unwrap(), big);
     }
 
