@@ -9,6 +9,7 @@ world, start conditions, rewards and seeding are those of ``atta evaluate`` /
 - :class:`VecEnv` — ``n`` worlds stepped in Rust, NumPy in and out, auto-reset.
 - :func:`evaluate`, :func:`evaluate_population` — atta's evaluator (as ``atta evaluate``).
 - :func:`load_study` — a study folder as pandas DataFrames.
+- :func:`load_trajectory` — the trajectory ``atta replay --out`` writes, as DataFrames.
 """
 
 from __future__ import annotations
@@ -36,6 +37,8 @@ __all__ = [
     "genome_length",
     "default_config",
     "load_study",
+    "load_trajectory",
+    "Trajectory",
     "Study",
     "OBSERVATION_NAMES",
     "GENERATION_COLUMNS",
@@ -504,3 +507,38 @@ def load_study(path: PathLike) -> Study:
         return pd.read_csv(p) if os.path.exists(p) else None
 
     return Study(generations, table(files["scores"]), table(files["selection"]), files["seed"])
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """The trajectory of a replay (pandas DataFrames; columns in docs/formats.md)."""
+
+    #: ``PAGE.csv``: one row per (time, robot): pose, speeds, held object, the 21 inputs
+    #: (``OBSERVATION_NAMES``) and the motor outputs ``y1``, ``y2`` (empty at the last time).
+    robots: Any
+    #: ``PAGE.objects.csv``: every object at time 0, then a row when an object changes.
+    objects: Any
+
+    def objects_at_every_time(self):
+        """One row per (time, object) at every time of :attr:`robots`, each object's last
+        row carried forward (for many objects and long trials this table is large)."""
+        import pandas as pd
+
+        times = np.sort(self.robots["time_s"].unique())
+        ids = np.sort(self.objects["object"].unique())
+        index = pd.MultiIndex.from_product([times, ids], names=["time_s", "object"])
+        rows = self.objects.set_index(["time_s", "object"]).reindex(index)
+        return rows.groupby(level="object").ffill().reset_index().astype(
+            {"held_by": "int64"}
+        )
+
+
+def load_trajectory(page: PathLike) -> Trajectory:
+    """Reads the trajectory ``atta replay --out PAGE.html`` writes next to the page
+    (``PAGE.csv`` and ``PAGE.objects.csv``); ``page`` is the page's path."""
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("atta.load_trajectory needs pandas: pip install pandas") from e
+    base, _ = os.path.splitext(os.fspath(page))
+    return Trajectory(pd.read_csv(base + ".csv"), pd.read_csv(base + ".objects.csv"))

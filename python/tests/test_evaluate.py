@@ -188,3 +188,47 @@ def test_the_trajectory_csv_names_the_inputs_as_the_observation(atta_bin, short_
     assert header[9:30] == list(atta.OBSERVATION_NAMES)
     assert header[30:] == ["y1", "y2"]
     assert (tmp_path / "p.objects.csv").read_text().startswith("time_s,object,x_m,y_m,held_by\n")
+
+
+def test_load_trajectory_reads_both_files_consistently(atta_bin, tiny_study, tmp_path):
+    # The first trial of the study's teams in which a robot carries an object.
+    best = "evolution/{}/run-{}/best/gen-0001.genome"
+    teams = {  # team -> genome of robot 0 (starts in the nest), robot 1 (in the source)
+        "G1": ("generalist", 1, "generalist", 1),
+        "G2": ("generalist", 2, "generalist", 2),
+        "D1+C1": ("collector", 1, "dropper", 1),
+        "D2+C2": ("collector", 2, "dropper", 2),
+    }
+    for team, (r0, k0, r1, k1) in teams.items():
+        for trial in range(3):
+            page = tmp_path / f"{team}-{trial}.html"
+            run_cli(atta_bin, "replay", "--study", tiny_study, "--team", team, "--trial", trial, "--out", page)
+            t = atta.load_trajectory(page)
+            if (t.robots.held_object >= 0).any():
+                break
+        else:
+            continue
+        break
+    else:
+        raise AssertionError("no replayed trial of the tiny study carries an object")
+    times = sorted(t.robots.time_s.unique())
+    assert len(t.robots) == 2 * len(times) and set(t.robots.robot) == {0, 1}
+    last = t.robots.time_s == times[-1]
+    assert t.robots.loc[~last, ["y1", "y2"]].notna().all().all()
+    assert t.robots.loc[last, ["y1", "y2"]].isna().all().all()
+    # y1, y2 are what each robot's network answers to the inputs in the file.
+    for robot, (role, run) in enumerate([(r0, k0), (r1, k1)]):
+        net = atta.Network(atta.load_genome(tiny_study / best.format(role, run)))
+        rows = t.robots[~last & (t.robots.robot == robot)]
+        y = net(rows[list(atta.OBSERVATION_NAMES)].to_numpy())
+        assert np.array_equal(y, rows[["y1", "y2"]].to_numpy()), (team, robot)
+    # Every object at every time; a held object is held by the robot that says so.
+    full = t.objects_at_every_time()
+    n = t.objects.object.nunique()
+    assert len(full) == n * len(times) and not full.isna().any().any()
+    holders = full[full.held_by >= 0]
+    assert len(holders) > 0
+    for _, o in holders.iterrows():
+        r = t.robots[(t.robots.time_s == o.time_s) & (t.robots.robot == o.held_by)]
+        assert r.held_object.tolist() == [o.object]
+    assert len(t.robots[t.robots.held_object >= 0]) == len(holders)
