@@ -9,12 +9,14 @@ world, start conditions, rewards and seeding are those of ``atta evaluate`` /
 - :class:`VecEnv` — ``n`` worlds stepped in Rust, NumPy in and out, auto-reset.
 - :func:`evaluate`, :func:`evaluate_population` — atta's evaluator (as ``atta evaluate``).
 - :func:`load_study` — a study folder as pandas DataFrames.
+- :func:`load_trajectory` — the trajectory ``atta replay --out`` writes, as DataFrames.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import os
+import warnings
 from typing import Any, Optional, Sequence, Union
 
 import gymnasium as gym
@@ -35,8 +37,11 @@ __all__ = [
     "genome_length",
     "default_config",
     "load_study",
+    "load_trajectory",
+    "Trajectory",
     "Study",
     "OBSERVATION_NAMES",
+    "GENERATION_COLUMNS",
     "ACTION_NAMES",
     "BEHAVIOURS",
 ]
@@ -54,6 +59,9 @@ OBSERVATION_NAMES = tuple(
     + ["ground_front_left", "ground_front_right", "ground_side_left", "ground_side_right"]
     + ["light_direction", "carrying"]
 )
+
+#: Columns of a run's history (``generations.csv``; fitness = objects).
+GENERATION_COLUMNS = ("generation", "best", "mean", "median", "worst", "evaluations")
 
 #: Names of the two action values.
 ACTION_NAMES = ("y1_forward", "y2_turn")
@@ -469,22 +477,68 @@ class Study:
 
 
 def load_study(path: PathLike) -> Study:
-    """Reads a study folder written by ``atta reproduce`` into pandas DataFrames."""
+    """Reads a study folder written by ``atta reproduce`` into pandas DataFrames.
+
+    Each run's history is read and checked by atta's own code, as a resume checks it: the
+    run's manifest and configuration, and the seals its checkpoint keeps of
+    ``generations.csv`` and ``history.bin``. Only committed generations are returned. If
+    ``generations.csv`` was changed after atta wrote it, the data comes from the sealed
+    copy ``history.bin`` and a :class:`UserWarning` names the changed file; if neither
+    copy is intact (or the folder is not this study's), a :class:`ValueError` names the
+    file.
+    """
     try:
         import pandas as pd
     except ImportError as e:  # pragma: no cover - depends on the environment
         raise ImportError("atta.load_study needs pandas: pip install pandas") from e
     files = _atta.study_files(os.fspath(path))
     frames = []
-    for behaviour, run, csv in files["runs"]:
-        if os.path.exists(csv):
-            df = pd.read_csv(csv)
-            df.insert(0, "run", run)
-            df.insert(0, "behaviour", behaviour)
-            frames.append(df)
+    for behaviour, run, rows, notes in files["runs"]:
+        for note in notes:
+            warnings.warn(note, UserWarning, stacklevel=2)
+        df = pd.DataFrame(rows, columns=list(GENERATION_COLUMNS))
+        df = df.astype({"generation": "int64", "evaluations": "int64"})
+        df.insert(0, "run", run)
+        df.insert(0, "behaviour", behaviour)
+        frames.append(df)
     generations = pd.concat(frames, ignore_index=True) if frames else None
 
     def table(p):
         return pd.read_csv(p) if os.path.exists(p) else None
 
     return Study(generations, table(files["scores"]), table(files["selection"]), files["seed"])
+
+
+@dataclasses.dataclass
+class Trajectory:
+    """The trajectory of a replay (pandas DataFrames; columns in docs/formats.md)."""
+
+    #: ``PAGE.csv``: one row per (time, robot): pose, speeds, held object, the 21 inputs
+    #: (``OBSERVATION_NAMES``) and the motor outputs ``y1``, ``y2`` (empty at the last time).
+    robots: Any
+    #: ``PAGE.objects.csv``: every object at time 0, then a row when an object changes.
+    objects: Any
+
+    def objects_at_every_time(self):
+        """One row per (time, object) at every time of :attr:`robots`, each object's last
+        row carried forward (for many objects and long trials this table is large)."""
+        import pandas as pd
+
+        times = np.sort(self.robots["time_s"].unique())
+        ids = np.sort(self.objects["object"].unique())
+        index = pd.MultiIndex.from_product([times, ids], names=["time_s", "object"])
+        rows = self.objects.set_index(["time_s", "object"]).reindex(index)
+        return rows.groupby(level="object").ffill().reset_index().astype(
+            {"held_by": "int64"}
+        )
+
+
+def load_trajectory(page: PathLike) -> Trajectory:
+    """Reads the trajectory ``atta replay --out PAGE.html`` writes next to the page
+    (``PAGE.csv`` and ``PAGE.objects.csv``); ``page`` is the page's path."""
+    try:
+        import pandas as pd
+    except ImportError as e:  # pragma: no cover - depends on the environment
+        raise ImportError("atta.load_trajectory needs pandas: pip install pandas") from e
+    base, _ = os.path.splitext(os.fspath(page))
+    return Trajectory(pd.read_csv(base + ".csv"), pd.read_csv(base + ".objects.csv"))

@@ -220,6 +220,92 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), FileError> {
     rename_into_place(&tmp, path)
 }
 
+/// The buffered writer of an [`AtomicFile`].
+pub type FileWriter = std::io::BufWriter<fs::File>;
+
+/// Temporary files of the [`AtomicFile`]s being written, for [`remove_open_temp_files`].
+static OPEN_TEMPS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn forget_temp(tmp: &Path) {
+    if let Ok(mut open) = OPEN_TEMPS.lock() {
+        open.retain(|t| t != tmp);
+    }
+}
+
+/// Removes the temporary files of the [`AtomicFile`]s still being written (a process
+/// stopping on a signal, after [`stop_writes`]: no drop runs then), so an interrupted
+/// long write (a replay written while it runs) leaves nothing behind.
+pub fn remove_open_temp_files() {
+    if let Ok(mut open) = OPEN_TEMPS.lock() {
+        for t in open.drain(..) {
+            let _ = fs::remove_file(t);
+        }
+    }
+}
+
+/// A file being written atomically, piece by piece: [`AtomicFile::create`] makes a
+/// temporary file next to `path` and hands out its writer; [`AtomicFile::commit`] takes
+/// the writer back, syncs the file and renames it over `path`. Dropped without a commit,
+/// the temporary file is removed and `path` is left as it was. For files fed by a
+/// long computation (a replay's page and trajectory, written while it is simulated).
+pub struct AtomicFile {
+    path: PathBuf,
+    tmp: PathBuf,
+    done: bool,
+}
+
+impl AtomicFile {
+    /// Creates the temporary file of `path` (and `path`'s folder if needed).
+    pub fn create(path: &Path) -> Result<(AtomicFile, FileWriter), FileError> {
+        let _op = in_flight();
+        ensure_dir(path.parent().unwrap_or(Path::new("")))?;
+        let tmp = temp_path(path);
+        failpoint();
+        let f = fs::File::create(&tmp).map_err(|e| FileError::new("cannot create", &tmp, e))?;
+        if let Ok(mut open) = OPEN_TEMPS.lock() {
+            open.push(tmp.clone());
+        }
+        let file = AtomicFile {
+            path: path.to_path_buf(),
+            tmp,
+            done: false,
+        };
+        Ok((file, std::io::BufWriter::with_capacity(1 << 20, f)))
+    }
+
+    /// The error of a failed write to this file; the temporary file is removed.
+    pub fn fail(self, e: std::io::Error) -> FileError {
+        FileError::new("cannot write", &self.tmp, e)
+    }
+
+    /// Flushes and syncs the temporary file (written through `w`) and renames it over the
+    /// target.
+    pub fn commit(mut self, w: FileWriter) -> Result<(), FileError> {
+        let _op = in_flight();
+        failpoint();
+        let synced = w
+            .into_inner()
+            .map_err(|e| e.into_error())
+            .and_then(|f| sync(&f, false));
+        if let Err(e) = synced {
+            return Err(self.fail(e));
+        }
+        self.done = true;
+        let renamed = rename_into_place(&self.tmp, &self.path);
+        forget_temp(&self.tmp);
+        renamed
+    }
+}
+
+impl Drop for AtomicFile {
+    fn drop(&mut self) {
+        if !self.done {
+            let _ = fs::remove_file(&self.tmp);
+            forget_temp(&self.tmp);
+        }
+    }
+}
+
 /// Renames a complete, synced temporary file `tmp` over `path` and syncs the folder.
 pub fn rename_into_place(tmp: &Path, path: &Path) -> Result<(), FileError> {
     let _op = in_flight();
@@ -547,6 +633,36 @@ mod tests {
         fs::write(d.path().join("sub/.y.tmp"), b"partial").unwrap();
         remove_temp_files(d.path()).unwrap();
         assert!(!d.path().join("sub/.y.tmp").exists());
+    }
+
+    #[test]
+    fn a_file_fed_piece_by_piece_replaces_the_old_one_only_when_committed() {
+        let d = tempfile::tempdir().unwrap();
+        let p = d.path().join("page.html");
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"old").unwrap();
+        f.commit(w).unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "old");
+        // Failed or dropped before the commit: the old file, no temporary one.
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"half a new").unwrap();
+        let err = f.fail(std::io::Error::other("disk full"));
+        assert!(err.to_string().contains("disk full"), "{err}");
+        drop(w);
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(b"half a new").unwrap();
+        w.flush().unwrap();
+        drop((f, w));
+        assert_eq!(fs::read_to_string(&p).unwrap(), "old");
+        assert_eq!(entries(d.path()), vec!["page.html".to_string()]);
+        // (Interrupted: `remove_open_temp_files`, tested through the binary in
+        // crates/cli/tests/signals.rs, as it removes every open file of the process.)
+        // More than the buffer: the whole content arrives.
+        let big = vec![b'x'; 3 << 20];
+        let (f, mut w) = AtomicFile::create(&p).unwrap();
+        w.write_all(&big).unwrap();
+        f.commit(w).unwrap();
+        assert_eq!(fs::read(&p).unwrap(), big);
     }
 
     #[test]

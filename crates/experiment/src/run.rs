@@ -824,6 +824,73 @@ fn rebuild(dir: &Path, d: Derived, c: &Committed) -> Result<(), FileError> {
     files::write_atomic(&dir.join(d.name()), &bytes)
 }
 
+/// A run's history as far as its checkpoint committed it, checked ([`checked_history`]).
+#[derive(Clone, Debug)]
+pub struct CheckedHistory {
+    /// Per-generation statistics of the committed generations (from the sealed history).
+    pub history: Vec<GenerationStats>,
+    /// Derived files found not to be what the commit implies (not used; see
+    /// [`stale_note`]).
+    pub stale: Vec<Derived>,
+    /// Whether the run is finished.
+    pub finished: bool,
+}
+
+/// The history of run `spec` in `dir` as far as it is committed, checked read-only as a
+/// resume checks it: `None` if the run has not started (no `manifest.json`); for a
+/// finished run what [`verify`] reads; for a run in progress its manifest and
+/// configuration are checked and the committed generations read from whichever of
+/// `generations.csv` and `history.bin` is intact (rows written after the last commit are
+/// left out, as a resume drops them). A copy that was changed is listed in
+/// [`CheckedHistory::stale`], never used; both copies changed is an error naming the file.
+pub fn checked_history(
+    dir: &Path,
+    setup: &Setup,
+    spec: &RunSpec,
+) -> Result<Option<CheckedHistory>, RunError> {
+    if !dir.join("manifest.json").exists() {
+        return Ok(None);
+    }
+    if is_complete(dir, setup) {
+        let f = verify(dir, setup, spec)?;
+        return Ok(Some(CheckedHistory {
+            history: f.history,
+            stale: f
+                .stale
+                .into_iter()
+                .filter(|&d| d != Derived::Population)
+                .collect(),
+            finished: true,
+        }));
+    }
+    check_identity(setup, spec, dir, false)?;
+    let cp_path = dir.join("checkpoint.json");
+    if !cp_path.exists() {
+        return Ok(Some(CheckedHistory {
+            history: Vec::new(),
+            stale: Vec::new(),
+            finished: false,
+        }));
+    }
+    let c: Checkpoint = read_json(&cp_path)?;
+    let committed = check_committed(dir, setup, spec, c)?;
+    Ok(Some(CheckedHistory {
+        history: committed.history,
+        stale: committed.stale,
+        finished: false,
+    }))
+}
+
+/// The message of a derived file that was read around because it is stale.
+pub fn stale_note(dir: &Path, d: Derived) -> String {
+    format!(
+        "{} was changed after the run wrote it (it is not what checkpoint.json committed); \
+         the history was read from {}",
+        dir.join(d.name()).display(),
+        d.source()
+    )
+}
+
 /// As [`verify`], holding the run folder's lock meanwhile (so no other process writes
 /// it, and a lock file left by a killed process is cleared), and rebuilding the stale
 /// derived files from the commit (listed in [`Finished::rebuilt`]): how a study resumes
@@ -1652,5 +1719,47 @@ mod tests {
             err.to_string(),
             "evaluation returned 5 fitnesses for 6 tasks"
         );
+    }
+
+    #[test]
+    fn a_checked_history_reads_around_an_edited_generations_csv_and_names_it() {
+        let d = tempfile::tempdir().unwrap();
+        let s = setup(2);
+        let dir = d.path().join("run-1");
+        assert!(checked_history(&dir, &s, &spec(1)).unwrap().is_none());
+        evolve(
+            &s,
+            &spec(1),
+            &dir,
+            &mut evaluator(&s, 1),
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap();
+        let h = checked_history(&dir, &s, &spec(1)).unwrap().unwrap();
+        assert!(h.finished && h.stale.is_empty());
+        assert_eq!(h.history, verify(&dir, &s, &spec(1)).unwrap().history);
+        assert_eq!(h.history.len(), 2);
+        // Edited: the sealed copy is read, and the edited file named.
+        let csv = dir.join("generations.csv");
+        let text = std::fs::read_to_string(&csv).unwrap();
+        std::fs::write(&csv, text.replacen("\n1,", "\n1,99", 1)).unwrap();
+        let edited = checked_history(&dir, &s, &spec(1)).unwrap().unwrap();
+        assert_eq!(edited.history, h.history);
+        assert_eq!(edited.stale, vec![Derived::GenerationsCsv]);
+        let note = stale_note(&dir, Derived::GenerationsCsv);
+        assert!(
+            note.contains("run-1/generations.csv was changed") && note.contains("history.bin"),
+            "{note}"
+        );
+        // Nothing left to trust: an error naming the file.
+        std::fs::write(dir.join(HISTORY), b"atta history v1\n").unwrap();
+        let err = checked_history(&dir, &s, &spec(1)).unwrap_err().to_string();
+        assert!(
+            err.contains("run-1/generations.csv was changed after the run wrote it"),
+            "{err}"
+        );
+        // Another run's folder is refused.
+        assert!(checked_history(&dir, &s, &spec(2)).is_err());
     }
 }
