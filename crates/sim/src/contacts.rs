@@ -154,6 +154,7 @@ impl World {
         let (x, y) = (o.x, o.y);
         self.object_grid.update(k, x, y);
         self.neighbours.object_moved(k, x, y);
+        self.may_slide.insert(k);
         self.wake.object_walls.insert(k);
         self.wake.any_dirty = true;
         let ro = self.cfg.arena.object_radius;

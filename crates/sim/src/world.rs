@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::arena::Area;
 use crate::clearance::Clearance;
-use crate::grid::{BroadPhase, Grid, Journal, Wake, GRID_MIN_BODIES};
+use crate::grid::{Active, BroadPhase, Grid, Journal, Wake, GRID_MIN_BODIES};
 use crate::neighbours::Neighbours;
 use crate::noise::NoiseRng;
 use crate::params::WorldConfig;
@@ -166,6 +166,12 @@ pub struct World {
     pub(crate) grid_on: bool,
     /// With the grid: which contact checks of the running resolution may find something.
     pub(crate) wake: Wake,
+    /// With the grid: the objects that may slide in the next sub-step (a superset of the
+    /// free objects on the slope or still moving: every object that moves otherwise is
+    /// added by `object_moved`), so sliding does not visit every object.
+    pub(crate) may_slide: Active,
+    /// With the grid: the objects that slid in this sub-step and their x after sliding.
+    pub(crate) slid: Vec<(u32, f64)>,
     /// With the grid: what the running contact pass moved (see `Journal`).
     pub(crate) journal: Journal,
     /// Scratch: the bodies within reach of a robot's IR rays (x, y, radius).
@@ -268,6 +274,8 @@ impl World {
             robots_unlinked: false,
             wake: Wake::default(),
             journal: Journal::default(),
+            may_slide: Active::default(),
+            slid: Vec::new(),
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
             neighbours: Neighbours::default(),
@@ -332,6 +340,7 @@ impl World {
         self.object_grid
             .rebuild(self.objects.iter().map(|o| (o.x, o.y)));
         self.wake.all(self.robots.len(), self.objects.len(), true);
+        self.may_slide.fill(self.objects.len());
         self.neighbours.void();
         self.robots_unlinked = false;
         self.grid_stale = false;
@@ -451,10 +460,16 @@ impl World {
         }
         for _ in 0..self.cfg.robot.substeps {
             self.move_robots(commands, dt);
-            let sliding = self.slide_objects(dt);
             if grid {
+                let sliding = self.slide_objects_woken(dt);
                 self.wake_moved_by_kinematics();
+                self.resolve_contacts::<GRID>();
+                if sliding {
+                    self.settle_slid(dt);
+                }
+                continue;
             }
+            let sliding = self.slide_objects(dt);
             if sliding {
                 self.x_before.clear();
                 self.x_before.extend(self.objects.iter().map(|o| o.x));
@@ -537,10 +552,10 @@ impl World {
         self.wake.walls.fill(n);
         self.wake.robots.fill(n);
         self.wake.robot_objects.fill(n);
-        for k in 0..self.objects.len() {
-            if self.dirty[k] && self.objects[k].held_by.is_none() {
-                self.object_moved(k);
-            }
+        // The dirty objects now are exactly those that slid (contacts clear the flags,
+        // nothing else sets them between resolutions).
+        for s in 0..self.slid.len() {
+            self.object_moved(self.slid[s].0 as usize);
         }
     }
 
@@ -580,6 +595,52 @@ impl World {
             self.clearance.unfolded = true;
         }
         any
+    }
+
+    /// `slide_objects` over the objects that may slide (grid), in index order: the same
+    /// objects move by the same numbers. One that neither is on the slope nor moves any
+    /// more (or is held) leaves the set until something moves it (`object_moved`).
+    #[inline(always)]
+    fn slide_objects_woken(&mut self, dt: f64) -> bool {
+        let a = &self.cfg.arena;
+        self.slid.clear();
+        let mut from = 0;
+        while let Some(k) = self.may_slide.take_from(from) {
+            from = k + 1;
+            let o = &mut self.objects[k];
+            if o.held_by.is_some() {
+                continue;
+            }
+            let before = o.slide_speed;
+            if a.area_of(o.x) == Area::Slope {
+                o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
+            } else if o.slide_speed > 0.0 {
+                o.slide_speed = (o.slide_speed - a.cache_friction * dt).max(0.0);
+            } else {
+                continue;
+            }
+            o.x -= 0.5 * (before + o.slide_speed) * dt;
+            self.dirty[k] = true;
+            self.slid.push((k as u32, o.x));
+            self.may_slide.insert(k);
+        }
+        !self.slid.is_empty()
+    }
+
+    /// `settle_slide_speeds` over the objects that slid (grid): only they can be moving.
+    #[inline(always)]
+    fn settle_slid(&mut self, dt: f64) {
+        for &(k, xb) in &self.slid {
+            let o = &mut self.objects[k as usize];
+            if o.held_by.is_some() || o.slide_speed <= 0.0 {
+                continue;
+            }
+            let pushed_back = o.x - xb;
+            if pushed_back > 1e-12 {
+                let kept = 1.0 - pushed_back / (o.slide_speed * dt);
+                o.slide_speed *= kept.clamp(0.0, 1.0);
+            }
+        }
     }
 
     /// After contacts, a free object slides no faster than it actually moved downhill in
