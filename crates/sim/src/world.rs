@@ -246,6 +246,40 @@ pub(crate) fn small_sin_cos(a: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// One sub-step of sliding for object `o`: on the slope it accelerates downhill (−x) up to
+/// the maximum speed, elsewhere a moving object decelerates; it moves by the mean of its
+/// speeds before and after. Returns whether it moved (a held or resting object does not).
+#[inline(always)]
+fn slide(o: &mut Object, a: &crate::params::ArenaParams, dt: f64) -> bool {
+    if o.held_by.is_some() {
+        return false;
+    }
+    let before = o.slide_speed;
+    if a.area_of(o.x) == Area::Slope {
+        o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
+    } else if o.slide_speed > 0.0 {
+        o.slide_speed = (o.slide_speed - a.cache_friction * dt).max(0.0);
+    } else {
+        return false;
+    }
+    o.x -= 0.5 * (before + o.slide_speed) * dt;
+    true
+}
+
+/// After contacts, a sliding object that was at `xb` after sliding keeps no more speed
+/// than its actual downhill motion in the sub-step allows.
+#[inline(always)]
+fn settle(o: &mut Object, xb: f64, dt: f64) {
+    if o.held_by.is_some() || o.slide_speed <= 0.0 {
+        return;
+    }
+    let pushed_back = o.x - xb;
+    if pushed_back > 1e-12 {
+        let kept = 1.0 - pushed_back / (o.slide_speed * dt);
+        o.slide_speed *= kept.clamp(0.0, 1.0);
+    }
+}
+
 #[inline(always)]
 fn clean(u: f64) -> f64 {
     if u.is_finite() {
@@ -576,20 +610,10 @@ impl World {
         let a = &self.cfg.arena;
         let mut any = false;
         for (o, dirty) in self.objects.iter_mut().zip(&mut self.dirty) {
-            if o.held_by.is_some() {
-                continue;
+            if slide(o, a, dt) {
+                *dirty = true;
+                any = true;
             }
-            let before = o.slide_speed;
-            if a.area_of(o.x) == Area::Slope {
-                o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
-            } else if o.slide_speed > 0.0 {
-                o.slide_speed = (o.slide_speed - a.cache_friction * dt).max(0.0);
-            } else {
-                continue;
-            }
-            o.x -= 0.5 * (before + o.slide_speed) * dt;
-            *dirty = true;
-            any = true;
         }
         if any {
             self.clearance.unfolded = true;
@@ -608,21 +632,11 @@ impl World {
         while let Some(k) = self.may_slide.take_from(from) {
             from = k + 1;
             let o = &mut self.objects[k];
-            if o.held_by.is_some() {
-                continue;
+            if slide(o, a, dt) {
+                self.dirty[k] = true;
+                self.slid.push((k as u32, o.x));
+                self.may_slide.insert(k);
             }
-            let before = o.slide_speed;
-            if a.area_of(o.x) == Area::Slope {
-                o.slide_speed = (o.slide_speed + a.slide_accel * dt).min(a.slide_speed_max);
-            } else if o.slide_speed > 0.0 {
-                o.slide_speed = (o.slide_speed - a.cache_friction * dt).max(0.0);
-            } else {
-                continue;
-            }
-            o.x -= 0.5 * (before + o.slide_speed) * dt;
-            self.dirty[k] = true;
-            self.slid.push((k as u32, o.x));
-            self.may_slide.insert(k);
         }
         !self.slid.is_empty()
     }
@@ -631,15 +645,7 @@ impl World {
     #[inline(always)]
     fn settle_slid(&mut self, dt: f64) {
         for &(k, xb) in &self.slid {
-            let o = &mut self.objects[k as usize];
-            if o.held_by.is_some() || o.slide_speed <= 0.0 {
-                continue;
-            }
-            let pushed_back = o.x - xb;
-            if pushed_back > 1e-12 {
-                let kept = 1.0 - pushed_back / (o.slide_speed * dt);
-                o.slide_speed *= kept.clamp(0.0, 1.0);
-            }
+            settle(&mut self.objects[k as usize], xb, dt);
         }
     }
 
@@ -648,14 +654,7 @@ impl World {
     #[inline(always)]
     fn settle_slide_speeds(&mut self, dt: f64) {
         for (o, &xb) in self.objects.iter_mut().zip(&self.x_before) {
-            if o.held_by.is_some() || o.slide_speed <= 0.0 {
-                continue;
-            }
-            let pushed_back = o.x - xb;
-            if pushed_back > 1e-12 {
-                let kept = 1.0 - pushed_back / (o.slide_speed * dt);
-                o.slide_speed *= kept.clamp(0.0, 1.0);
-            }
+            settle(o, xb, dt);
         }
     }
 
