@@ -186,6 +186,19 @@ fn exceeds(d2: f64, largest: f64) -> bool {
     !(d2 <= largest)
 }
 
+/// Raises `largest` to the squared displacement from `at` to (x, y) if that is larger (a
+/// NaN one counts as infinite); returns whether it did.
+#[inline(always)]
+fn fold(at: (f64, f64), x: f64, y: f64, largest: &mut f64) -> bool {
+    let (x0, y0) = at;
+    let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
+    if exceeds(d2, *largest) {
+        *largest = if d2 >= 0.0 { d2 } else { f64::INFINITY };
+        return true;
+    }
+    false
+}
+
 impl Neighbours {
     /// The lists no longer describe the bodies.
     #[inline(always)]
@@ -232,13 +245,7 @@ impl Neighbours {
     /// Robot `i` is now at (x, y): fold its displacement in.
     #[inline(always)]
     pub(crate) fn robot_moved(&mut self, i: usize, x: f64, y: f64) {
-        if !self.valid {
-            return;
-        }
-        let (x0, y0) = self.robot_at[i];
-        let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
-        if exceeds(d2, self.moved2_robot) {
-            self.moved2_robot = if d2 >= 0.0 { d2 } else { f64::INFINITY };
+        if self.valid && fold(self.robot_at[i], x, y, &mut self.moved2_robot) {
             self.judge();
         }
     }
@@ -246,13 +253,7 @@ impl Neighbours {
     /// Free object `k` is now at (x, y): fold its displacement in.
     #[inline(always)]
     pub(crate) fn object_moved(&mut self, k: usize, x: f64, y: f64) {
-        if !self.valid {
-            return;
-        }
-        let (x0, y0) = self.object_at[k];
-        let d2 = (x - x0) * (x - x0) + (y - y0) * (y - y0);
-        if exceeds(d2, self.moved2_object) {
-            self.moved2_object = if d2 >= 0.0 { d2 } else { f64::INFINITY };
+        if self.valid && fold(self.object_at[k], x, y, &mut self.moved2_object) {
             self.judge();
         }
     }
