@@ -280,14 +280,7 @@ fn draw_fitness<DB: DrawingBackend>(
             .draw_series(LineSeries::new(mean, BLACK.stroke_width(3)))?
             .label(format!("mean of {n} runs"))
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], BLACK.stroke_width(3)));
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .legend_area_size(30)
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK.mix(0.3))
-            .label_font(("sans-serif", 13))
-            .draw()?;
+        draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.9, Some(30))?;
     }
     root.present()
 }
@@ -411,13 +404,7 @@ fn draw_posteval<DB: DrawingBackend>(
                 });
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.9))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.9, None)?;
     root.present()
 }
 
@@ -574,14 +561,28 @@ fn draw_lines<DB: DrawingBackend>(
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         chart.draw_series(line.into_iter().map(|p| Circle::new(p, 4, col.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.85, None)?;
     root.present()
+}
+
+/// The legend box of every figure: at `position`, on white of opacity `fill`, with a
+/// thin border; `area` sets the width of the legend's sample lines, px.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    fill: f64,
+    area: Option<u32>,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    let mut style = chart.configure_series_labels();
+    style
+        .position(position)
+        .background_style(WHITE.mix(fill))
+        .border_style(BLACK.mix(0.3))
+        .label_font(("sans-serif", 13));
+    if let Some(px) = area {
+        style.legend_area_size(px);
+    }
+    style.draw()
 }
 
 /// A log-axis tick label: only 1, 2 and 5 times a power of ten are labelled (so labels
@@ -886,13 +887,7 @@ fn draw_team_size<DB: DrawingBackend>(
         });
         chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, c.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, None)?;
     root.present()
 }
 
@@ -999,13 +994,7 @@ fn draw_sweep<DB: DrawingBackend>(
         .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())?
         .label("mean of runs")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 14, y)], BLACK.stroke_width(3)));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK.mix(0.3))
-        .label_font(("sans-serif", 13))
-        .draw()?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight, 0.85, None)?;
     root.present()
 }
 
