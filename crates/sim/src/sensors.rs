@@ -446,23 +446,19 @@ impl World {
                 return;
             }
             let bearing = dy.atan2(dx) - me.theta;
-            if dist >= 1.5 * rr {
-                // Only the sector nearest the bearing and its two neighbours can see the
-                // robot: in any other the bearing is at least 3π/8 off the centre, so
-                // `off` ≥ π/4, where the sine bound of `sector_circle` already gives
-                // infinity (dist · off · (1 − off²/6) ≥ 1.5 r · 0.704 > r), the value
-                // that leaves the minimum as it is.
-                let k0 = (wrap_angle(bearing) / (PI / 4.0)).round() as i64;
-                for d in [-1, 0, 1] {
-                    let sector = (k0 + d).rem_euclid(LIDAR_SECTORS as i64) as usize;
-                    let centre = sector as f64 * (PI / 4.0);
-                    let b = &mut best[sector];
-                    *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
-                }
-                return;
-            }
-            for (sector, b) in best.iter_mut().enumerate() {
+            // A robot 1.5 radii away or more can only be seen by the sector nearest its
+            // bearing and that one's two neighbours: in any other the bearing is at least
+            // 3π/8 off the centre, so `off` ≥ π/4, where the sine bound of
+            // `sector_circle` already gives infinity (dist · off · (1 − off²/6) ≥
+            // 1.5 r · 0.704 > r), the value that leaves the minimum as it is.
+            let (first, count) = if dist >= 1.5 * rr {
+                ((wrap_angle(bearing) / (PI / 4.0)).round() as i64 - 1, 3)
+            } else {
+                (0, LIDAR_SECTORS as i64)
+            };
+            for sector in (first..first + count).map(|k| k.rem_euclid(LIDAR_SECTORS as i64)) {
                 let centre = sector as f64 * (PI / 4.0);
+                let b = &mut best[sector as usize];
                 *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
             }
         };
