@@ -172,16 +172,8 @@ impl World {
         }
         let wake = &mut self.wake.pairs;
         let half = 2.0 * ro + QUERY_MARGIN;
-        if let Some((near, reach)) = self.neighbours.objects_around(x, y, half) {
-            for &(bx, by, b) in near {
-                if (bx - x).abs() <= reach && (by - y).abs() <= reach {
-                    wake.insert(b as usize);
-                }
-            }
-        } else {
-            self.object_grid
-                .for_each_near(x, y, half, |b| wake.insert(b));
-        }
+        self.neighbours
+            .for_each_object_near(&self.object_grid, x, y, half, |b| wake.insert(b));
     }
 
     /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
@@ -372,7 +364,7 @@ impl World {
         let (oa, da) = (&self.objects[a], self.dirty[a]);
         let half = 2.0 * self.cfg.arena.object_radius + QUERY_MARGIN;
         let mut best: Option<usize> = None;
-        let mut consider = |b: usize| {
+        let consider = |b: usize| {
             if b >= from && best.is_none_or(|k| b < k) {
                 let ob = &self.objects[b];
                 let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
@@ -384,15 +376,8 @@ impl World {
                 }
             }
         };
-        if let Some((near, reach)) = self.neighbours.objects_around(oa.x, oa.y, half) {
-            for &(x, y, b) in near {
-                if (x - oa.x).abs() <= reach && (y - oa.y).abs() <= reach {
-                    consider(b as usize);
-                }
-            }
-        } else {
-            self.object_grid.for_each_near(oa.x, oa.y, half, consider);
-        }
+        self.neighbours
+            .for_each_object_near(&self.object_grid, oa.x, oa.y, half, consider);
         best
     }
 

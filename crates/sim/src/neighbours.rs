@@ -27,6 +27,7 @@
 //! neighbours); each grid query visits 4–9 cells, mostly empty, while a list holds the few
 //! bodies actually around. Measurements: docs/performance.md.
 
+use crate::grid::Grid;
 use crate::world::{World, QUERY_MARGIN};
 
 /// How much farther than contact distance the lists reach, m: more than robots (0.031 m
@@ -228,12 +229,36 @@ impl Neighbours {
     /// (then the grid is asked). An object free now was free at the build (a release
     /// voids the lists), so its displacement is measured.
     #[inline(always)]
-    pub(crate) fn objects_around(&self, x: f64, y: f64, half: f64) -> Option<(&[Placed], f64)> {
+    fn objects_around(&self, x: f64, y: f64, half: f64) -> Option<(&[Placed], f64)> {
         if !self.valid || exceeds(self.moved_object, SKIN) || !(x + y).is_finite() {
             return None;
         }
         let reach = half + self.moved_object;
         Some((self.object_strips.near(&self.strips, x, y, reach), reach))
+    }
+
+    /// Calls `f` with every object whose centre may be within `half` of (x, y) along both
+    /// axes (and some more), like `Grid::for_each_near` on `grid`, the object grid: from
+    /// the strips while they can tell (`objects_around`), else from the grid.
+    #[inline(always)]
+    pub(crate) fn for_each_object_near(
+        &self,
+        grid: &Grid,
+        x: f64,
+        y: f64,
+        half: f64,
+        mut f: impl FnMut(usize),
+    ) {
+        match self.objects_around(x, y, half) {
+            Some((near, reach)) => {
+                for &(bx, by, b) in near {
+                    if (bx - x).abs() <= reach && (by - y).abs() <= reach {
+                        f(b as usize);
+                    }
+                }
+            }
+            None => grid.for_each_near(x, y, half, f),
+        }
     }
 
     /// Robots near object `k` (usable while `objects_ok`).
