@@ -302,6 +302,30 @@ pub enum ConfigFileError {
     },
 }
 
+/// The unit of `dotted` as its comment in [`crate::DEFAULT_TOML`] states it (`length`:
+/// "Arena length along x, m (…)" → `m`), or `None` for a dimensionless key or one the
+/// defaults do not list.
+pub fn key_unit(dotted: &str) -> Option<String> {
+    const UNITS: &[&str] = &[
+        "m", "s", "kg", "rad", "m/s", "m/s^2", "rad/s", "rad/s^2", "1/m", "degrees", "Hz",
+    ];
+    let line = locate_key(crate::DEFAULT_TOML, dotted)?;
+    let lines: Vec<&str> = crate::DEFAULT_TOML.lines().collect();
+    // The comment block right above the key; its first sentence names the unit.
+    let mut k = line - 1;
+    while k > 0 && lines[k - 1].trim_start().starts_with('#') {
+        k -= 1;
+    }
+    let comment = lines.get(k)?.trim_start().trim_start_matches('#');
+    comment.split(", ").skip(1).find_map(|part| {
+        let unit = part
+            .split(|c: char| c.is_whitespace() || c == ':' || c == ')' || c == '(')
+            .next()?
+            .trim_end_matches(['.', ';', ',']);
+        UNITS.contains(&unit).then(|| unit.to_string())
+    })
+}
+
 /// The line (1-based) at which `section.key` is set in TOML `text`, if it is.
 pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
     let (section, key) = dotted.split_once('.')?;
@@ -650,6 +674,21 @@ pub fn load_setup(path: Option<&Path>) -> Result<Setup, ConfigFileError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn units_come_from_the_comments_of_the_printed_defaults() {
+        for (key, unit) in [
+            ("world.length", Some("m")),
+            ("world.object_mass", Some("kg")),
+            ("world.slide_accel", Some("m/s^2")),
+            ("robot.v_max", Some("m/s")),
+            ("robot.control_period", Some("s")),
+            ("robot.substeps", None),
+            ("world.area_codes", None),
+        ] {
+            assert_eq!(key_unit(key).as_deref(), unit, "{key}");
+        }
+    }
 
     #[test]
     fn embedded_default_toml_is_the_default_config_with_every_key() {

@@ -17,8 +17,10 @@ pub const FILES: &[&str] = &[
     "summary.json",
     "summary.md",
     "figures/fitness.svg",
+    "figures/fitness.pdf",
     "figures/fitness.png",
     "figures/posteval.svg",
+    "figures/posteval.pdf",
     "figures/posteval.png",
 ];
 
@@ -41,7 +43,11 @@ pub fn write(
     let panels: Vec<FitnessPanel> = summary
         .evolution
         .iter()
-        .map(|e| fitness_panel(setup, e.behaviour, e.histories.clone()))
+        .map(|e| {
+            let mut p = fitness_panel(setup, e.behaviour, e.histories.clone());
+            p.population = e.population_means.clone();
+            p
+        })
         .collect();
     figures::fitness(&fig_dir, &panels)?;
     progress.advance(1);
@@ -96,7 +102,7 @@ pub fn fitness_panel(setup: &Setup, role: sim::Role, runs: Vec<Vec<f64>>) -> Fit
         ),
         y_label: format!("best fitness (objects in {})", b.params.fitness_area),
         runs,
-        y_max: b.params.objects as f64 + 1.6,
+        population: Vec::new(),
         y_top: b.params.objects as f64,
     }
 }

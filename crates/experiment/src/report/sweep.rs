@@ -38,6 +38,25 @@ fn values(c: &CellSummary) -> String {
     }
 }
 
+/// The facet of a cell in the sweep figure: every swept key but the last, `key=value`.
+fn facet(c: &CellSummary) -> String {
+    let n = c.values.len().saturating_sub(1);
+    c.values[..n]
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `key (unit)` with the unit its comment in the printed defaults states (`, m`, `, s`,
+/// `, m/s^2`, …), or `key` alone.
+fn with_unit(key: &str) -> String {
+    match crate::config::key_unit(key) {
+        Some(u) => format!("{key} ({u})"),
+        None => key.to_string(),
+    }
+}
+
 /// "seed 1 in every cell" or, when an axis sets `key`, "seed per cell (`study.seed`)";
 /// for runs: "5 runs per behaviour".
 fn seeds_and_runs(s: &SweepSummary, what: &str, key: &str, base: u64, every: &str) -> String {
@@ -163,16 +182,12 @@ pub fn write(
     progress.phase("sweep figures", "files", 2, 1, 0);
     files::write_atomic(&dir.join("summary.md"), summary_markdown(s).as_bytes())?;
     progress.advance(1);
-    let single = s.sweep.axes.len() == 1;
     let cells: Vec<SweepCellScores> = s
         .cells
         .iter()
         .map(|c| SweepCellScores {
-            label: if single {
-                values(c)
-            } else {
-                format!("cell {}", c.cell)
-            },
+            facet: facet(c),
+            label: c.values.last().map(|(_, v)| v.clone()).unwrap_or_default(),
             generalist: c.generalist_pairs.clone(),
             specialist: c.dropper_collector_pairs.clone(),
             note: format!(
@@ -186,11 +201,12 @@ pub fn write(
             ),
         })
         .collect();
-    let x_desc = if single {
-        s.sweep.axes[0].key.clone()
-    } else {
-        "cell (values in summary.md)".into()
-    };
+    let x_desc = s
+        .sweep
+        .axes
+        .last()
+        .map(|a| with_unit(&a.key))
+        .unwrap_or_default();
     let words = words(s);
     figures::sweep(
         &dir.join("figures"),

@@ -12,7 +12,8 @@ use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, KINDS};
 use crate::study::{Progress, StudyError};
 
 /// The files [`write`] writes.
-pub const FILES: &str = "team_size.csv, team_size.md, team_size.svg, team_size.png, cells/";
+pub const FILES: &str =
+    "team_size.csv, team_size.md, team_size.svg, team_size.pdf, team_size.png, cells/";
 
 /// `team_size.csv`: one row per team and arena.
 pub fn csv(r: &Results) -> String {

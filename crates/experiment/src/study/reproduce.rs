@@ -149,6 +149,10 @@ pub struct EvolutionSummary {
     /// Best fitness of every generation, per run (for the figure; not in `summary.json`).
     #[serde(skip)]
     pub histories: Vec<Vec<f64>>,
+    /// The population's mean fitness of every generation, per run (for the figure; not
+    /// in `summary.json`; may be empty).
+    #[serde(skip)]
+    pub population_means: Vec<Vec<f64>>,
 }
 
 /// Spread over runs of one generation's best fitness.
@@ -209,6 +213,7 @@ pub fn evolution_summary(role: Role, histories: Vec<Vec<f64>>) -> EvolutionSumma
         final_max: final_best.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         final_best,
         histories,
+        population_means: Vec::new(),
     }
 }
 
@@ -260,7 +265,18 @@ pub fn post_evaluate_on(
     let comparisons = posteval::comparisons(&cell, seed);
     let evolution = Role::ALL
         .iter()
-        .map(|&role| Ok(evolution_summary(role, histories(setup, dir, role)?)))
+        .map(|&role| {
+            let runs = super::finished_runs(setup, dir, role)?;
+            let of = |f: fn(&evo::ea::GenerationStats) -> f64| -> Vec<Vec<f64>> {
+                runs.iter()
+                    .map(|r| r.history.iter().map(f).collect())
+                    .collect()
+            };
+            Ok(EvolutionSummary {
+                population_means: of(|s| s.mean),
+                ..evolution_summary(role, of(|s| s.best))
+            })
+        })
         .collect::<Result<_, StudyError>>()?;
     Ok(Summary {
         seed,
