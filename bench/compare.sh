@@ -11,7 +11,7 @@
 # round's ms per episode, the speed-ups (old time / new time) and their medians.
 # --reproduce: the whole default `atta reproduce` per binary and round (on --threads, default
 # 2), wall and CPU time from /usr/bin/time; also checks that every output
-# file except timing.csv is byte-identical between the two binaries.
+# file except timing.csv and provenance.jsonl is byte-identical between the two binaries.
 # --swarm SIZES: `atta bench --robots SIZES --seconds S` (default 1,2,10,100,1000 and 3 s
 # per size) per binary and round; prints each round's CPU µs per robot-step per size, then
 # per size the medians, the speed-up and each binary's median ratio to N = 2.
@@ -153,8 +153,8 @@ else
     read -r nw nc <"$tmp/new.t"
     awk -v r="$r" -v ord="${order/ /-}" -v ow="$ow" -v oc="$oc" -v nw="$nw" -v nc="$nc" 'BEGIN {
       printf "%-6s %-9s %8.2f s %8.2f s %8.2f s %8.2f s %.3fx/%.3fx\n", r, ord, ow, nw, oc, nc, ow / nw, oc / nc }' | tee -a "$tmp/rounds"
-    if diff -r -q -x timing.csv "$tmp/old" "$tmp/new" >"$tmp/diff"; then
-      echo "       outputs identical (all files but timing.csv)"
+    if diff -r -q -x timing.csv -x provenance.jsonl "$tmp/old" "$tmp/new" >"$tmp/diff"; then
+      echo "       outputs identical (all files but timing.csv and provenance.jsonl)"
     else
       echo "       OUTPUTS DIFFER:"; sed 's/^/       /' "$tmp/diff"
     fi

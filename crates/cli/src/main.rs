@@ -6,14 +6,15 @@ mod cluster;
 mod cmd;
 mod interrupt;
 mod progress;
+mod provenance;
 
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 /// Fast, deterministic evolutionary swarm-robotics foraging studies.
 #[derive(Parser)]
-#[command(name = "atta", version, about, long_about = None)]
+#[command(name = "atta", version = provenance::VERSION, about, long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -51,11 +52,17 @@ enum Command {
     TeamSize(cmd::team_size::Args),
     /// Print the complete default configuration as commented TOML.
     Config(cmd::config::Args),
-    /// Measure simulator throughput on one thread.
+    /// Measure simulator throughput (one thread; `--evolution` also times evaluation on
+    /// two).
     Bench(cmd::bench::Args),
+    /// Print shell completions (bash, zsh, fish, …) generated from this CLI.
+    Completions(cmd::completions::Args),
+    /// Write man pages (atta.1, atta-COMMAND.1) into a folder.
+    Man(cmd::man::Args),
 }
 
 fn main() -> ExitCode {
+    let started = std::time::SystemTime::now();
     let cli = Cli::parse();
     let args: Vec<String> = std::env::args().collect();
     interrupt::install(interrupt::resume_command(&args));
@@ -72,9 +79,14 @@ fn main() -> ExitCode {
         Command::TeamSize(a) => cmd::team_size::run(a),
         Command::Config(a) => cmd::config::run(a),
         Command::Bench(a) => cmd::bench::run(a),
+        Command::Completions(a) => cmd::completions::run(a, Cli::command()),
+        Command::Man(a) => cmd::man::run(a, Cli::command()),
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(()) => {
+            provenance::record(&args, started);
+            ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             ExitCode::FAILURE

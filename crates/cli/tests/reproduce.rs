@@ -112,7 +112,23 @@ fn tiny_study_writes_every_output_and_they_parse() {
     for f in ["fitness", "posteval"] {
         assert!(is_png(&out.join(format!("figures/{f}.png"))), "{f}.png");
         assert!(is_svg(&out.join(format!("figures/{f}.svg"))), "{f}.svg");
+        let pdf = std::fs::read(out.join(format!("figures/{f}.pdf"))).unwrap();
+        assert!(pdf.starts_with(b"%PDF-"), "{f}.pdf");
     }
+    // The folder says which atta wrote it, how and when: one line per finished command.
+    let version = ok(&["--version"]);
+    let prov = std::fs::read_to_string(out.join("provenance.jsonl")).unwrap();
+    assert_eq!(prov.lines().count(), 1, "{prov}");
+    let p: serde_json::Value = serde_json::from_str(prov.trim()).unwrap();
+    let commit = p["commit"].as_str().unwrap();
+    assert!(
+        version.contains(commit) && version.contains("features: "),
+        "{version}"
+    );
+    assert_eq!(p["command"][1], "reproduce");
+    assert!(p["command"].as_array().unwrap().iter().any(|a| a == "11"));
+    assert!(p["started"].as_str().unwrap() <= p["finished"].as_str().unwrap());
+    assert!(!p["host"].as_str().unwrap().is_empty());
     // No temporary files are left behind.
     assert!(tree(&out, &[])
         .keys()
@@ -135,6 +151,16 @@ fn tiny_study_writes_every_output_and_they_parse() {
     assert!(err.contains("--force"), "{err}");
     let again = ok(&["posteval", "--study", s(&out), "--force"]);
     assert!(again.contains("G1"));
+    let prov = std::fs::read_to_string(out.join("provenance.jsonl")).unwrap();
+    assert_eq!(
+        prov.lines().count(),
+        2,
+        "the posteval adds its line: {prov}"
+    );
+    assert!(
+        prov.lines().nth(1).unwrap().contains("\"posteval\""),
+        "{prov}"
+    );
 }
 
 #[test]

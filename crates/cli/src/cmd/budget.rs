@@ -110,6 +110,7 @@ pub fn run(a: Args) -> Result<()> {
         None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
     };
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     for note in budget::rounding_notes(&setup, &plan) {
         println!("note: {note}");

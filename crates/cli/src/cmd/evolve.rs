@@ -52,6 +52,7 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Alone => None,
     };
     let role: Role = a.behaviour.into();
+    crate::provenance::folder(&a.out);
     let run = a.run;
     let spec = RunSpec {
         role,

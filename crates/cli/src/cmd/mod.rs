@@ -4,10 +4,12 @@
 
 pub mod bench;
 pub mod budget;
+pub mod completions;
 pub mod config;
 pub mod evaluate;
 pub mod evolve;
 pub mod heatmap;
+pub mod man;
 pub mod posteval;
 pub mod replay;
 pub mod reproduce;

@@ -24,6 +24,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
     let _lock = experiment::study::lock(&a.study)?;
+    crate::provenance::folder(&a.study);
     use experiment::{report, study};
     let setup = study::load(&a.study)?;
     let bars = crate::progress::StudyBars::new("posteval");

@@ -69,6 +69,7 @@ pub fn run(a: Args) -> Result<()> {
         None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(utc_stamp()),
     };
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     reproduce(&setup, &dir, a.runner.threads, a.runner.resume, master)
 }

@@ -59,6 +59,7 @@ pub fn run(a: Args) -> Result<()> {
         None if a.runner.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
         None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
     };
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);

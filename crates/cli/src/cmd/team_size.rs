@@ -70,6 +70,7 @@ pub fn run(a: Args) -> Result<()> {
     use experiment::{report, study};
     global_threads(a.threads)?;
     let start = std::time::Instant::now();
+    crate::provenance::folder(&a.out);
     // On resume, flags not given take the folder's values (given ones must agree).
     let found = if a.resume {
         Manifest::read(&a.out)?

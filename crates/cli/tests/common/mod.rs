@@ -33,14 +33,15 @@ pub fn fails(args: &[&str]) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// All files below `dir` (relative path → bytes), skipping names in `skip`.
+/// All files below `dir` (relative path → bytes), skipping names in `skip` and every
+/// `provenance.jsonl` (it records times and the host: docs/folders.md).
 pub fn tree(dir: &Path, skip: &[&str]) -> BTreeMap<PathBuf, Vec<u8>> {
     let mut out = BTreeMap::new();
     fn walk(base: &Path, d: &Path, skip: &[&str], out: &mut BTreeMap<PathBuf, Vec<u8>>) {
         for e in std::fs::read_dir(d).unwrap().flatten() {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
-            if skip.contains(&name.as_str()) {
+            if skip.contains(&name.as_str()) || name == "provenance.jsonl" {
                 continue;
             }
             if p.is_dir() {

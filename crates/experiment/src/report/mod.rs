@@ -196,13 +196,13 @@ impl TeamWords {
         }
     }
 
-    /// The post-evaluation figure's legend: generalist teams, same-run specialist teams,
+    /// The post-evaluation figure's legend: generalist teams, in-order specialist teams,
     /// other specialist teams.
     pub fn posteval_legend(&self) -> [String; 3] {
         let same = match self.specialist_counts() {
-            _ if self.pairs() => "dropper–collector (same run)".to_string(),
-            Some(c) => format!("dropper–collector (same run, {c})"),
-            None => "dropper–collector (same run)".to_string(),
+            _ if self.pairs() => "in-order dropper–collector (Di+Ci)".to_string(),
+            Some(c) => format!("in-order dropper–collector ({c})"),
+            None => "in-order dropper–collector".to_string(),
         };
         [
             self.generalists(),
@@ -279,8 +279,8 @@ mod tests {
             .say(TEST_METHOD)
             .contains("P(a generalist team's mean is higher)"));
         assert_eq!(
-            four.say("the same-run dropper–collector pairs (Di+Ci)"),
-            "the same-run dropper–collector teams (Di×1+Ci×3)"
+            four.say("the in-order dropper–collector pairs (Di+Ci)"),
+            "the in-order dropper–collector teams (Di×1+Ci×3)"
         );
         // Cells of several sizes: plain "teams".
         let mixed = TeamWords::common([pairs, four]);

@@ -139,7 +139,7 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
         let (n, scores) = pool(&|t| t.kind == kind);
         out.push((format!("{label} ({n} teams)"), kind_group(kind), scores));
     }
-    // The best pair in the colour of what it is (a same-run pair or another combination),
+    // The best pair in the colour of what it is (a in-order pair or another combination),
     // and not counted again among the other combinations.
     let (_, best) = pool(&|t| t.best_pair);
     let best_group = s

@@ -101,7 +101,7 @@ pub fn summary_table(s: &SweepSummary) -> String {
         ));
     }
     out.push_str(&words(s).say(&format!(
-        "(keys: {}; G from: median first generation from which a generalist run scores in every later one; G, D+C: mean team score of generalist pairs and same-run dropper-collector pairs)\n",
+        "(keys: {}; G from: median first generation from which a generalist run scores in every later one; G, D+C: mean team score of generalist pairs and in-order dropper-collector pairs Di+Ci)\n",
         keys.join(", ")
     )));
     out
@@ -125,7 +125,7 @@ pub fn summary_markdown(s: &SweepSummary) -> String {
     md.push_str("- **final best**: mean over runs of the best fitness of the last generation, generalist / dropper / collector.\n");
     let words = words(s);
     md.push_str(&format!(
-        "- **{}, {}**: mean team score of the {} and of the same-run {}; **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
+        "- **{}, {}**: mean team score of the {} and of the in-order {}; **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
         words.g(),
         words.dc(),
         words.say("generalist pairs"),
@@ -212,7 +212,7 @@ pub fn write(
         &dir.join("figures"),
         &cells,
         &words.say(&format!(
-            "Team score per cell: generalist pairs vs same-run dropper–collector pairs ({}, {})",
+            "Team score per cell: generalist pairs vs in-order dropper–collector pairs ({}, {})",
             seeds_and_runs(s, "runs", "study.runs", s.sweep.runs as u64, ""),
             seeds_and_runs(s, "seed", "study.seed", s.sweep.seed, "")
         )),
@@ -220,7 +220,7 @@ pub fn write(
         y_top,
         &[
             words.say("generalist pairs (one dot per run)"),
-            words.say("dropper–collector pairs, same run"),
+            words.say("in-order dropper–collector pairs (Di+Ci)"),
         ],
     )?;
     progress.advance(1);

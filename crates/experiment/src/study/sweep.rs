@@ -1,6 +1,6 @@
 //! The `sweep` protocol: the `reproduce` protocol for every cell of a grid of `--set`
 //! overrides ([`crate::overrides::Grid`]), then one comparison per cell of generalist
-//! pairs with same-run dropper–collector pairs on team means, Holm-corrected across the
+//! pairs with in-order dropper–collector pairs on team means, Holm-corrected across the
 //! cells. The summary and the figure are written by [`crate::report::sweep`].
 //!
 //! ```text
@@ -188,9 +188,9 @@ pub struct CellSummary {
     pub final_best: Vec<FinalBest>,
     /// Team score (mean over its trials) of each generalist pair, in run order.
     pub generalist_pairs: Vec<f64>,
-    /// Team score of each same-run dropper–collector pair, in run order.
+    /// Team score of each in-order dropper–collector pair, in run order.
     pub dropper_collector_pairs: Vec<f64>,
-    /// Generalist pairs vs same-run dropper–collector pairs on team means; `p_holm` is
+    /// Generalist pairs vs in-order dropper–collector pairs on team means; `p_holm` is
     /// Holm-corrected across the cells of the sweep.
     pub comparison: Comparison,
     /// `generalists better`, `specialists better`, `no significant difference` or
