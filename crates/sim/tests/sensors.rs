@@ -457,3 +457,78 @@ fn ir_hits_are_the_distances_behind_noiseless_ir_readings() {
     }
     assert!(seen > 20, "the scenes should have IR hits ({seen})");
 }
+
+/// The range from a LiDAR at the origin, over directions at angle `off` or more from the
+/// bearing of a robot `d` away, to that robot's body (`off` ≤ asin(r/d)): the ray at `off`
+/// meets the circle at d·cos(off) − √(r² − d²·sin²(off)).
+fn ray_at_offset(d: f64, off: f64) -> f64 {
+    let perp = d * off.sin();
+    d * off.cos() - (R * R - perp * perp).sqrt()
+}
+
+#[test]
+fn a_robot_straddling_two_lidar_sectors_is_seen_by_both() {
+    // docs/model.md: each sector reads the minimum range over *all* its directions, so a
+    // robot whose body crosses a sector edge is seen by both sectors (a reading of only
+    // the sector nearest its bearing would leave the other at 1).
+    for bp in [sim::BroadPhase::AllPairs, sim::BroadPhase::Grid] {
+        let mut w = world();
+        w.set_broad_phase(bp);
+        let me = Pose {
+            x: 4.0,
+            y: 2.0,
+            theta: 0.3,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        // 0.6 m away at 30° from the heading: in sector 1 (22.5°–67.5°), 7.5° past the
+        // edge with sector 0; its body (half-width asin(r/d) = 16.6°) crosses that edge.
+        let (d, bearing) = (0.6, 30f64.to_radians());
+        let at = |b: f64, d: f64| Pose {
+            x: me.x + d * (me.theta + b).cos(),
+            y: me.y + d * (me.theta + b).sin(),
+            theta: 0.0,
+        };
+        w.add_robot(at(bearing, d), Role::Dropper).unwrap();
+        let s = w.observe(0);
+        assert!((s[LIDAR + 1] - (d - R)).abs() < 1e-12, "{:?}", &s[LIDAR..]);
+        let edge = ray_at_offset(d, 7.5f64.to_radians());
+        assert!(
+            (s[LIDAR] - edge).abs() < 1e-12,
+            "sector 0 reads {} (expected {edge})",
+            s[LIDAR]
+        );
+        // Every other sector's directions stay more than 16.6° from the bearing: 1.
+        for k in 2..8 {
+            assert_eq!(s[LIDAR + k], 1.0, "sector {k}: {:?}", &s[LIDAR..]);
+        }
+        // Exactly on the edge (22.5°): both sectors see the nearest point, d − r.
+        let mut w = world();
+        w.set_broad_phase(bp);
+        w.add_robot(me, Role::Dropper).unwrap();
+        w.add_robot(at(22.5f64.to_radians(), d), Role::Dropper)
+            .unwrap();
+        let s = w.observe(0);
+        assert!((s[LIDAR] - (d - R)).abs() < 1e-12 && (s[LIDAR + 1] - (d - R)).abs() < 1e-12);
+        // A robot close beside (0.35 m at 90°, body half-width asin(r/d) = 29.2°) spans
+        // three sectors: 90° reads d − r, 45° and 135° its edge at 22.5° from the bearing.
+        let mut w = world();
+        w.set_broad_phase(bp);
+        w.add_robot(me, Role::Dropper).unwrap();
+        let d = 0.35;
+        w.add_robot(at(90f64.to_radians(), d), Role::Dropper)
+            .unwrap();
+        let s = w.observe(0);
+        assert!((s[LIDAR + 2] - (d - R)).abs() < 1e-12, "{:?}", &s[LIDAR..]);
+        let edge = ray_at_offset(d, 22.5f64.to_radians());
+        for k in [1, 3] {
+            assert!(
+                (s[LIDAR + k] - edge).abs() < 1e-12,
+                "sector {k}: {:?}",
+                &s[LIDAR..]
+            );
+        }
+        for k in [0, 4, 5, 6, 7] {
+            assert_eq!(s[LIDAR + k], 1.0, "sector {k}: {:?}", &s[LIDAR..]);
+        }
+    }
+}
