@@ -81,9 +81,11 @@ pub mod glibc_exp {
     const C5: f64 = f64::from_bits(0x3f81111167a4d017);
     const SHIFT: f64 = f64::from_bits(0x4338000000000000);
 
-    /// Whether this CPU runs glibc's FMA `exp` (FMA and AVX2), so [`exp`] may be called.
+    /// Whether [`exp`] may be called and is glibc's `exp` bit for bit: the CPU has the
+    /// x86-64-v3 features (`cpu::has_v3`), which include FMA and AVX2, where glibc runs
+    /// its FMA variant.
     pub fn available() -> bool {
-        std::is_x86_feature_detected!("fma") && std::is_x86_feature_detected!("avx2")
+        cpu::has_v3()
     }
 
     /// e^x, bit for bit as glibc's `exp` on a CPU where [`available`] holds.
@@ -253,23 +255,6 @@ pub mod glibc_exp {
     ];
 }
 
-/// Whether [`Network::forward`] may run its FMA/AVX2 copy (and BMI1/2, LZCNT, POPCNT, the
-/// rest of x86-64-v3, which the simulator's copy uses too).
-fn fma_available() -> bool {
-    #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
-    {
-        glibc_exp::available()
-            && std::is_x86_feature_detected!("bmi1")
-            && std::is_x86_feature_detected!("bmi2")
-            && std::is_x86_feature_detected!("lzcnt")
-            && std::is_x86_feature_detected!("popcnt")
-    }
-    #[cfg(not(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu")))]
-    {
-        false
-    }
-}
-
 /// A network ready to run. Weights are stored input-major (transposed from the genome
 /// order) so the hidden layer is computed as independent per-unit sums that vectorise;
 /// each unit still sums its inputs in genome order, so results equal the textbook loop.
@@ -323,7 +308,7 @@ impl Network {
             ow_t,
             ob: ob.to_vec(),
             hidden: vec![0.0; hidden],
-            fma: fma_available(),
+            fma: cfg!(all(target_os = "linux", target_env = "gnu")) && cpu::has_v3(),
         })
     }
 
@@ -348,7 +333,7 @@ impl Network {
             // The study's layout, with sizes known at compile time (same arithmetic).
             #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
             if self.fma {
-                // SAFETY: the CPU has the features (`fma_available`).
+                // SAFETY: the CPU has the features (`cpu::has_v3`).
                 return unsafe { self.forward_fma(input, out) };
             }
             return self.forward_fixed::<8, 2, false>(input, out);
@@ -374,16 +359,18 @@ impl Network {
         }
     }
 
-    /// The study's layout compiled for FMA and AVX2: wider vectors for the sums (Rust never
-    /// fuses a multiply and an add by itself, so the sums are the same) and the inline
-    /// glibc `exp`.
-    ///
-    /// # Safety
-    /// The CPU must support FMA, AVX2, BMI1/2, LZCNT and POPCNT (`fma_available`).
-    #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
-    #[target_feature(enable = "fma,avx2,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn forward_fma(&mut self, input: &[f64], out: &mut [f64]) {
-        self.forward_fixed::<8, 2, true>(input, out)
+    cpu::v3_copy! {
+        /// The study's layout compiled for x86-64-v3 (FMA and AVX2 among them): wider
+        /// vectors for the sums (Rust never fuses a multiply and an add by itself, so the
+        /// sums are the same) and the inline glibc `exp`. Everything `forward_fixed`
+        /// reaches must be `#[inline(always)]` (the inline rule, `cpu`).
+        ///
+        /// # Safety
+        /// The CPU must have the features (`cpu::has_v3`).
+        #[cfg(all(target_os = "linux", target_env = "gnu"))]
+        unsafe fn forward_fma(&mut self, input: &[f64], out: &mut [f64]) {
+            self.forward_fixed::<8, 2, true>(input, out)
+        }
     }
 
     /// `FMA`: use [`glibc_exp::tanh`] (only from [`Network::forward_fma`]).
@@ -564,7 +551,7 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
         // Through the network (every CPU): hidden units as the scalar activation makes them.
         let act = |a: f64| {
-            if fma_available() {
+            if cpu::has_v3() {
                 // SAFETY: the CPU has the features.
                 unsafe { glibc_exp::tanh(a) }
             } else {
@@ -585,10 +572,8 @@ mod tests {
                 assert_eq!(f.to_bits(), act(a).to_bits());
             }
         }
-        // Directly, where the CPU runs it.
-        if !glibc_exp::available() {
-            return;
-        }
+        // Directly: this compares the four lanes with the scalar code, so it needs the CPU.
+        cpu::require_v3("four_lane_tanh_is_the_scalar_tanh_bit_for_bit");
         let check = |x: [f64; 4]| {
             // SAFETY: available() holds.
             let (four, one) = unsafe { (glibc_exp::tanh4(x), x.map(|v| glibc_exp::tanh(v))) };

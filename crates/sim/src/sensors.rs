@@ -130,20 +130,21 @@ impl World {
     pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         #[cfg(target_arch = "x86_64")]
         if self.v3 {
-            // SAFETY: the CPU has the features (`world::cpu_has_v3`).
+            // SAFETY: the CPU has the features (`cpu::has_v3`).
             return unsafe { self.observe_v3(robot, out) };
         }
         self.observe_any(robot, out)
     }
 
-    /// [`World::observe_into`] compiled for x86-64-v3 (same results, see `world::cpu_has_v3`).
-    ///
-    /// # Safety
-    /// The CPU must have the features.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn observe_v3(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        self.observe_any(robot, out)
+    cpu::v3_copy! {
+        /// [`World::observe_into`] compiled for x86-64-v3 (same results). Everything
+        /// `observe_any` reaches must be `#[inline(always)]` (the inline rule, `cpu`).
+        ///
+        /// # Safety
+        /// The CPU must have the features (`cpu::has_v3`).
+        unsafe fn observe_v3(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
+            self.observe_any(robot, out)
+        }
     }
 
     #[inline(always)]

@@ -181,32 +181,11 @@ pub struct World {
     /// Grid: per robot, the bodies near it this control step (see `neighbours`).
     pub(crate) neighbours: Neighbours,
     /// The CPU has the x86-64-v3 features: `step` and `observe_into` run their copies
-    /// compiled for them (`cpu_has_v3`).
+    /// compiled for them (`cpu::has_v3`).
     pub(crate) v3: bool,
     /// Per robot, the last half-turn angle of a sub-step and its (sin, cos): consecutive
     /// sub-steps at a steady turning rate reuse them (the same numbers, not recomputed).
     pub(crate) half_turns: Vec<(f64, f64, f64)>,
-}
-
-/// The x86-64-v3 instruction-set extensions the hot loop is compiled for a second time
-/// (chosen at run time; the shipped build stays generic). They change no result: Rust never
-/// fuses a multiply and an add by itself, libm is called either way, and every other
-/// operation is the same IEEE operation in another encoding (VEX, three operands) or with
-/// wider vectors.
-#[cfg(target_arch = "x86_64")]
-pub(crate) fn cpu_has_v3() -> bool {
-    std::is_x86_feature_detected!("avx2")
-        && std::is_x86_feature_detected!("fma")
-        && std::is_x86_feature_detected!("bmi1")
-        && std::is_x86_feature_detected!("bmi2")
-        && std::is_x86_feature_detected!("lzcnt")
-        && std::is_x86_feature_detected!("popcnt")
-}
-
-/// Without x86-64: no second copy.
-#[cfg(not(target_arch = "x86_64"))]
-pub(crate) fn cpu_has_v3() -> bool {
-    false
 }
 
 /// Slack added to every grid query, m: far larger than the rounding of the coordinates,
@@ -313,7 +292,7 @@ impl World {
             ir_near: Vec::with_capacity(crate::sensors::IR_NEAR_MAX),
             clearance: Clearance::default(),
             neighbours: Neighbours::default(),
-            v3: cpu_has_v3(),
+            v3: cpu::has_v3(),
             half_turns: Vec::new(),
         }
     }
@@ -454,20 +433,22 @@ impl World {
     pub fn step(&mut self, commands: &[Command]) {
         #[cfg(target_arch = "x86_64")]
         if self.v3 {
-            // SAFETY: the CPU has the features (`cpu_has_v3`).
+            // SAFETY: the CPU has the features (`cpu::has_v3`).
             return unsafe { self.step_v3(commands) };
         }
         self.step_any(commands)
     }
 
-    /// [`World::step`] compiled for x86-64-v3 (same results).
-    ///
-    /// # Safety
-    /// The CPU must have the features (`cpu_has_v3`).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma,bmi1,bmi2,lzcnt,popcnt")]
-    unsafe fn step_v3(&mut self, commands: &[Command]) {
-        self.step_any(commands)
+    cpu::v3_copy! {
+        /// [`World::step`] compiled for x86-64-v3 (same results). Everything `step_any`
+        /// reaches on the hot path must be `#[inline(always)]`, or it runs the generic
+        /// code (the inline rule, `cpu`).
+        ///
+        /// # Safety
+        /// The CPU must have the features (`cpu::has_v3`).
+        unsafe fn step_v3(&mut self, commands: &[Command]) {
+            self.step_any(commands)
+        }
     }
 
     #[inline(always)]
@@ -774,18 +755,20 @@ mod tests {
     }
 
     #[test]
+    #[cfg(target_arch = "x86_64")]
     fn the_x86_64_v3_copy_gives_the_same_bits_as_the_generic_code() {
         use crate::clearance::tests::{bits, world};
         use crate::Command;
-        // On a CPU without the features both worlds run the generic code.
-        for seed in 0..6 {
-            for robots in 1..=2 {
+        cpu::require_v3("the_x86_64_v3_copy_gives_the_same_bits_as_the_generic_code");
+        // Small worlds (all pairs) and one of 30 robots (the grid and the lists).
+        for seed in 0..4 {
+            for (robots, steps) in [(1, 1500), (2, 1500), (3, 1000), (30, 150)] {
                 let mut v3 = world(seed, robots);
                 let mut any = v3.clone();
                 any.v3 = false;
-                assert_eq!(v3.v3, super::cpu_has_v3());
+                assert!(v3.v3);
                 let mut cmds = vec![Command::default(); robots];
-                for step in 0..1500 {
+                for step in 0..steps {
                     for (i, c) in cmds.iter_mut().enumerate() {
                         let (a, b) = (v3.observe(i), any.observe(i));
                         assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "step {step}");
