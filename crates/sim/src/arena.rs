@@ -7,6 +7,19 @@ use serde::{Deserialize, Serialize};
 
 use crate::params::ArenaParams;
 
+/// The angle `a` wrapped into (−π, π].
+#[inline(always)]
+pub(crate) fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI {
+        a - TAU * ((a + PI) / TAU).floor()
+    } else if a <= -PI {
+        a + TAU * ((PI - a) / TAU).floor()
+    } else {
+        a
+    }
+}
+
 /// One of the four areas along the arena's length, in order of increasing x.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

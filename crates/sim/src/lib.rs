@@ -23,19 +23,18 @@
 //! assert_eq!(world.objects_per_area().iter().sum::<usize>(), 7);
 //! ```
 
+mod accel;
 pub mod arena;
-mod clearance;
-mod contacts;
-mod grid;
-mod neighbours;
+mod bodies;
 mod noise;
 pub mod params;
 pub mod placement;
 pub mod sensors;
+mod step;
 pub mod world;
 
+pub use accel::{BroadPhase, SpeedUps, GRID_MIN_BODIES};
 pub use arena::Area;
-pub use grid::{BroadPhase, GRID_MIN_BODIES};
 pub use params::{ArenaParams, ConfigError, RobotParams, SensorParams, WorldConfig};
 pub use placement::PlacementError;
 pub use sensors::N_INPUTS;

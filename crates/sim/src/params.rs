@@ -396,6 +396,14 @@ impl WorldConfig {
     pub fn substep(&self) -> f64 {
         self.dt
     }
+    /// Largest distance from a robot's centre to the edge of its shape (with a held
+    /// object), m.
+    #[inline(always)]
+    pub(crate) fn robot_extent(&self) -> f64 {
+        self.robot
+            .radius
+            .max(self.hold_distance + self.arena.object_radius)
+    }
     /// Distance from a robot's centre to the centre of the object it holds, m.
     pub fn hold_distance(&self) -> f64 {
         self.hold_distance

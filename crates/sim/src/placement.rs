@@ -115,7 +115,7 @@ impl World {
                 y: pose.y,
             });
         }
-        let theta = crate::world::wrap_angle(pose.theta);
+        let theta = crate::arena::wrap_angle(pose.theta);
         self.robots.push(Robot {
             x: pose.x,
             y: pose.y,
@@ -126,7 +126,7 @@ impl World {
             role,
             held: None,
         });
-        self.choose_broad_phase();
+        self.bodies_added();
         Ok(self.robots.len() - 1)
     }
 
@@ -147,7 +147,7 @@ impl World {
             held_by: None,
         });
         self.dirty.push(false);
-        self.choose_broad_phase();
+        self.bodies_added();
         Ok(self.objects.len() - 1)
     }
 

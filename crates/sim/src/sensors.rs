@@ -9,13 +9,18 @@
 //! | 20 | s21 | grasp flag |
 //!
 //! Reading the sensors draws noise from the world's RNG, so it takes `&mut World`; it
-//! never changes the physical state.
+//! never changes the physical state. The bodies a ray or a sector can see come from the
+//! positional index (`accel::near`, reach `Sense`); the all-pairs or the grid copy of a
+//! reading is chosen once, in `observe_any`. The inline rule (`cpu`): everything
+//! `observe_any` reaches is `#[inline(always)]`.
 
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_8, PI};
 
-use crate::arena::{ray_to_circle, ray_to_walls_within};
+use crate::accel::near::Reach;
+use crate::accel::{IR_NEAR_MAX, QUERY_MARGIN};
+use crate::arena::{ray_to_circle, ray_to_walls_within, wrap_angle};
 use crate::noise;
-use crate::world::{wrap_angle, World, QUERY_MARGIN};
+use crate::world::World;
 
 /// Number of network inputs.
 pub const N_INPUTS: usize = 21;
@@ -31,10 +36,6 @@ pub const LIGHT: usize = 19;
 pub const GRASP: usize = 20;
 /// Number of LiDAR sectors (45° each).
 pub const LIDAR_SECTORS: usize = 8;
-
-/// Bodies gathered as IR candidates before a scene counts as crowded (then every body is
-/// tested against every ray).
-pub(crate) const IR_NEAR_MAX: usize = 16;
 
 /// Half-width of a LiDAR sector, rad (22.5°).
 const SECTOR_HALF: f64 = FRAC_PI_8;
@@ -129,7 +130,7 @@ impl World {
     /// If `robot` is not a robot index of this world.
     pub fn observe_into(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         #[cfg(target_arch = "x86_64")]
-        if self.v3 {
+        if self.accel.v3 {
             // SAFETY: the CPU has the features (`cpu::has_v3`).
             return unsafe { self.observe_v3(robot, out) };
         }
@@ -175,6 +176,20 @@ impl World {
     /// # Panics
     /// If `robot` is not a robot index of this world.
     pub fn ir_hits(&self, robot: usize) -> [Option<f64>; 7] {
+        // The index's candidates when it can tell without linking robots, else every body.
+        if self.uses_grid()
+            && self
+                .accel
+                .index
+                .can_sense_unlinked(self.robots.len(), self.objects.len())
+        {
+            self.ir_hits_with::<true>(robot)
+        } else {
+            self.ir_hits_with::<false>(robot)
+        }
+    }
+
+    fn ir_hits_with<const GRID: bool>(&self, robot: usize) -> [Option<f64>; 7] {
         let cfg = &self.cfg;
         let me = &self.robots[robot];
         let (c, s) = me.heading;
@@ -182,35 +197,37 @@ impl World {
         let ro = cfg.arena.object_radius;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         let range = cfg.sensors.ir_range;
-        // The bodies a ray can hit within range: with a current grid its candidates (a
-        // superset of the bodies within reach), else every body. A body out of reach can
-        // only give a hit beyond the range, which reads as no hit either way, and the
-        // minimum does not depend on the order: the same result.
+        // The bodies a ray can hit within range: the index's candidates (a superset of
+        // the bodies within reach). A body out of reach can only give a hit beyond the
+        // range, which reads as no hit either way, and the minimum does not depend on the
+        // order: the same result.
         let mut bodies: Vec<(f64, f64, f64)> = Vec::new();
-        if self.grid_on
-            && !self.grid_stale
-            && !self.robots_unlinked
-            && self.robot_grid.len() == self.robots.len()
-            && self.object_grid.len() == self.objects.len()
-        {
-            let reach = rr + range + QUERY_MARGIN;
-            self.robot_grid.for_each_near(me.x, me.y, reach + rr, |j| {
+        let reach = rr + range + QUERY_MARGIN;
+        let index = &self.accel.index;
+        index.robots_near_robot_linked::<GRID>(
+            &self.robots,
+            robot,
+            reach + rr,
+            Reach::Sense,
+            |j| {
                 if j != robot {
                     bodies.push((self.robots[j].x, self.robots[j].y, rr));
                 }
-            });
-            self.object_grid.for_each_near(me.x, me.y, reach + ro, |k| {
+            },
+        );
+        index.objects_near_robot::<GRID>(
+            &self.robots,
+            self.objects.len(),
+            robot,
+            reach + ro,
+            Reach::Sense,
+            |k| {
                 let o = &self.objects[k];
                 if o.held_by != Some(robot) {
                     bodies.push((o.x, o.y, ro));
                 }
-            });
-        } else {
-            let others = self.robots.iter().enumerate().filter(|&(j, _)| j != robot);
-            bodies.extend(others.map(|(_, r)| (r.x, r.y, rr)));
-            let free = self.objects.iter().filter(|o| o.held_by != Some(robot));
-            bodies.extend(free.map(|o| (o.x, o.y, ro)));
-        }
+            },
+        );
         let mut hits = [None; 7];
         for (k, d) in cfg.ir_dirs.iter().enumerate() {
             let ux = c * d[0] - s * d[1];
@@ -230,34 +247,30 @@ impl World {
 
     #[inline(always)]
     fn read_ir<const GRID: bool>(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let grid = GRID;
-        if grid {
-            self.ensure_grids();
-            if !self.neighbours.fresh {
-                self.link_robots();
-            }
+        if GRID {
+            self.accel
+                .ensure_grids(&self.cfg, &self.robots, &self.objects);
         }
         let World {
             cfg,
             robots,
             objects,
-            ir_near: near,
-            robot_grid,
-            object_grid,
-            neighbours,
+            accel,
             ..
         } = self;
-        // Between steps the neighbour lists hold every body within reach, where it is.
-        let lists = grid && neighbours.fresh;
         let me = &robots[robot];
         let (c, s) = me.heading;
         let rr = cfg.robot.radius;
         let ro = cfg.arena.object_radius;
         let range = cfg.sensors.ir_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        let index = &mut accel.index;
+        let near = &mut accel.ir_near;
         // Only bodies within reach of some ray can be hit: gather them once (up to
-        // IR_NEAR_MAX of them; beyond that every body is tested).
+        // IR_NEAR_MAX of them; beyond that, or with the prefilter off, every candidate is
+        // tested against every ray).
         let reach = rr + range;
+        let (robot_half, object_half) = (reach + rr + QUERY_MARGIN, reach + ro + QUERY_MARGIN);
         near.clear();
         let mut n_near = 0;
         let mut consider = |x: f64, y: f64, r: f64| {
@@ -270,44 +283,26 @@ impl World {
                 n_near += 1;
             }
         };
-        if lists {
-            for &j in neighbours.robots_near(robot) {
-                let other = &robots[j as usize];
-                consider(other.x, other.y, rr);
+        index.robots_near_robot::<GRID>(robots, objects, robot, robot_half, Reach::Sense, |j| {
+            if j != robot {
+                consider(robots[j].x, robots[j].y, rr);
             }
-            for &k in neighbours.objects_near(robot) {
-                let o = &objects[k as usize];
-                if o.held_by != Some(robot) {
-                    consider(o.x, o.y, ro);
-                }
-            }
-        } else if grid {
-            // The grid's candidates: a superset of the bodies that pass `consider`.
-            let m = QUERY_MARGIN;
-            robot_grid.for_each_near(me.x, me.y, reach + rr + m, |j| {
-                if j != robot {
-                    consider(robots[j].x, robots[j].y, rr);
-                }
-            });
-            object_grid.for_each_near(me.x, me.y, reach + ro + m, |k| {
+        });
+        let index = &*index;
+        index.objects_near_robot::<GRID>(
+            robots,
+            objects.len(),
+            robot,
+            object_half,
+            Reach::Sense,
+            |k| {
                 let o = &objects[k];
                 if o.held_by != Some(robot) {
                     consider(o.x, o.y, ro);
                 }
-            });
-        } else {
-            for (j, other) in robots.iter().enumerate() {
-                if j != robot {
-                    consider(other.x, other.y, rr);
-                }
-            }
-            for o in objects.iter() {
-                if o.held_by != Some(robot) {
-                    consider(o.x, o.y, ro);
-                }
-            }
-        }
-        let overflow = n_near > IR_NEAR_MAX;
+            },
+        );
+        let overflow = n_near > IR_NEAR_MAX || !accel.speed_ups.ir_prefilter;
         let near_walls = me.x < reach || me.y < reach || lx - me.x < reach || ly - me.y < reach;
         // Nothing within reach of any ray: every ray's distance is infinite, so every
         // noise-free reading is 0 (what the loop below would compute).
@@ -327,42 +322,41 @@ impl World {
             } else {
                 f64::INFINITY
             };
-            if overflow && lists {
-                // Crowded scene: test every body within reach (one farther away can only
-                // be hit beyond the range, which reads as no hit either way).
-                for &j in neighbours.robots_near(robot) {
-                    let other = &robots[j as usize];
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
-                        best = best.min(t);
-                    }
+            let mut ray = |x: f64, y: f64, r: f64| {
+                if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
+                    best = best.min(t);
                 }
-                for &k in neighbours.objects_near(robot) {
-                    let o = &objects[k as usize];
-                    if o.held_by != Some(robot) {
-                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
-                            best = best.min(t);
+            };
+            if overflow {
+                // Crowded scene: test every candidate (one out of reach can only be hit
+                // beyond the range, which reads as no hit either way).
+                index.robots_near_robot_linked::<GRID>(
+                    robots,
+                    robot,
+                    robot_half,
+                    Reach::Sense,
+                    |j| {
+                        if j != robot {
+                            ray(robots[j].x, robots[j].y, rr);
                         }
-                    }
-                }
-            } else if overflow {
-                // Crowded scene: test every body.
-                for (j, other) in robots.iter().enumerate() {
-                    if j != robot {
-                        if let Some(t) = ray_to_circle(ox, oy, ux, uy, other.x, other.y, rr) {
-                            best = best.min(t);
+                    },
+                );
+                index.objects_near_robot::<GRID>(
+                    robots,
+                    objects.len(),
+                    robot,
+                    object_half,
+                    Reach::Sense,
+                    |k| {
+                        let o = &objects[k];
+                        if o.held_by != Some(robot) {
+                            ray(o.x, o.y, ro);
                         }
-                    }
-                }
-                for o in objects.iter().filter(|o| o.held_by != Some(robot)) {
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, o.x, o.y, ro) {
-                        best = best.min(t);
-                    }
-                }
+                    },
+                );
             } else {
                 for &(x, y, r) in near.iter() {
-                    if let Some(t) = ray_to_circle(ox, oy, ux, uy, x, y, r) {
-                        best = best.min(t);
-                    }
+                    ray(x, y, r);
                 }
             }
             out[IR + k] = if best <= range {
@@ -384,15 +378,13 @@ impl World {
 
     #[inline(always)]
     fn read_lidar<const GRID: bool>(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
-        let grid = GRID;
-        if grid {
-            self.ensure_grids();
-            if !self.neighbours.fresh {
-                self.link_robots();
-            }
+        if GRID {
+            self.accel
+                .ensure_grids(&self.cfg, &self.robots, &self.objects);
         }
         let cfg = &self.cfg;
         let me = &self.robots[robot];
+        let near_bearing = self.accel.speed_ups.lidar_near_bearing;
         let cap = cfg.sensors.lidar_range;
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         let (c, s) = me.heading;
@@ -431,7 +423,7 @@ impl World {
         // matter (all robots, or the grid's candidates).
         let rr = cfg.robot.radius;
         let far2 = ((cap + rr) * (1.0 + 1e-6)).powi(2);
-        let mut robot_in_sectors = |j: usize| {
+        let robot_in_sectors = |j: usize| {
             if j == robot {
                 return;
             }
@@ -452,7 +444,7 @@ impl World {
             // 3π/8 off the centre, so `off` ≥ π/4, where the sine bound of
             // `sector_circle` already gives infinity (dist · off · (1 − off²/6) ≥
             // 1.5 r · 0.704 > r), the value that leaves the minimum as it is.
-            let (first, count) = if dist >= 1.5 * rr {
+            let (first, count) = if dist >= 1.5 * rr && near_bearing {
                 ((wrap_angle(bearing) / (PI / 4.0)).round() as i64 - 1, 3)
             } else {
                 (0, LIDAR_SECTORS as i64)
@@ -463,17 +455,15 @@ impl World {
                 *b = b.min(sector_circle(dist, wrap_angle(bearing - centre), rr));
             }
         };
-        if grid && self.neighbours.fresh {
-            for &j in self.neighbours.robots_near(robot) {
-                robot_in_sectors(j as usize);
-            }
-        } else if grid {
-            let half = cap + rr + QUERY_MARGIN;
-            self.robot_grid
-                .for_each_near(me.x, me.y, half, &mut robot_in_sectors);
-        } else {
-            (0..self.robots.len()).for_each(robot_in_sectors);
-        }
+        let half = cap + rr + QUERY_MARGIN;
+        self.accel.index.robots_near_robot::<GRID>(
+            &self.robots,
+            &self.objects,
+            robot,
+            half,
+            Reach::Sense,
+            robot_in_sectors,
+        );
         // b / cap; for a power-of-two range (the default 1 m) the product with its exact
         // reciprocal is the same number, without the division.
         let pow2 = cap.to_bits() & ((1 << 52) - 1) == 0 && cap.is_normal();
@@ -609,7 +599,7 @@ mod tests {
     #[test]
     fn lidar_sectors_far_from_a_robots_bearing_cannot_see_it() {
         use super::{sector_circle, LIDAR_SECTORS};
-        use crate::world::wrap_angle;
+        use crate::arena::wrap_angle;
         use std::f64::consts::PI;
         // What `read_lidar` skips: for a robot at least 1.5 radii away, every sector but
         // the nearest to its bearing and that one's two neighbours gives infinity.

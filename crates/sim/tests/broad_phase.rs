@@ -1,6 +1,6 @@
 //! The grid broad phase gives the same bits as the all-pairs code: random worlds of 1–300
-//! robots (fixed seeds, so every run tests the same worlds), stepped side by side with
-//! the sensors read every step; and a large grid world keeps the invariants and is
+//! robots (fixed seeds, so every run tests the same worlds), each copy with a random
+//! combination of the speed-ups, stepped side by side with the sensors read every step; and a large grid world keeps the invariants and is
 //! deterministic.
 
 mod common;
@@ -10,8 +10,26 @@ use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use sim::{
-    Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams, World, WorldConfig,
+    Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams, SpeedUps, World,
+    WorldConfig,
 };
+
+/// The speed-ups whose bits are set in `bits` (bit 0: v3, 1: clearance, 2: neighbour
+/// lists, 3: woken sets, 4: pass journal, 5: IR prefilter, 6: LiDAR near bearing, 7: turn
+/// memo).
+fn speed_ups(bits: u8) -> SpeedUps {
+    let on = |k: u32| bits & (1 << k) != 0;
+    SpeedUps {
+        v3: on(0),
+        clearance: on(1),
+        neighbour_lists: on(2),
+        woken_sets: on(3),
+        pass_journal: on(4),
+        ir_prefilter: on(5),
+        lidar_near_bearing: on(6),
+        turn_memo: on(7),
+    }
+}
 
 /// A world `width_per_robot` m wide per robot with `objects_per_robot` objects per robot,
 /// robots spread over all four areas with every role, objects in the source, the slope
@@ -68,13 +86,22 @@ fn bits_of(w: &World) -> Vec<u64> {
     v
 }
 
-/// Steps an all-pairs and a grid copy of the same world side by side; every reading and
-/// every state bit must agree.
-fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps: usize) {
+/// Steps an all-pairs and a grid copy of the same world side by side, each with the
+/// speed-ups of `switches` (all pairs, grid); every reading and every state bit must agree.
+fn same_bits_with(
+    seed: u64,
+    robots: usize,
+    width_per_robot: f64,
+    objects: f64,
+    steps: usize,
+    switches: (u8, u8),
+) {
     let mut a = swarm(seed, robots, width_per_robot, objects);
     let mut g = a.clone();
     a.set_broad_phase(BroadPhase::AllPairs);
     g.set_broad_phase(BroadPhase::Grid);
+    a.set_speed_ups(speed_ups(switches.0));
+    g.set_speed_ups(speed_ups(switches.1));
     assert!(!a.uses_grid() && g.uses_grid());
     let mut cmds = vec![Command::default(); robots];
     for step in 0..steps {
@@ -105,8 +132,21 @@ fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps
     }
 }
 
+/// `same_bits_with` every speed-up on.
+fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps: usize) {
+    same_bits_with(
+        seed,
+        robots,
+        width_per_robot,
+        objects,
+        steps,
+        (u8::MAX, u8::MAX),
+    );
+}
+
 #[test]
 fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
+    // Each world runs with its own random combination of speed-ups on each copy.
     // A fixed-seed runner: the same 48 worlds on every run.
     let mut runner = TestRunner::new_with_rng(
         Config {
@@ -122,12 +162,16 @@ fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
         0.5f64..2.5,
         0.5f64..4.0,
         20usize..60,
+        any::<(u8, u8)>(),
     );
     runner
-        .run(&strategy, |(seed, robots, width, objects, steps)| {
-            same_bits(seed, robots, width, objects, steps);
-            Ok(())
-        })
+        .run(
+            &strategy,
+            |(seed, robots, width, objects, steps, switches)| {
+                same_bits_with(seed, robots, width, objects, steps, switches);
+                Ok(())
+            },
+        )
         .unwrap();
 }
 

@@ -14,7 +14,8 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use sim::{
-    Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams, World, WorldConfig,
+    Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams, SpeedUps, World,
+    WorldConfig,
 };
 
 /// One frozen world: its name in the expected file, how it is built and how long it runs.
@@ -156,6 +157,45 @@ fn run(s: &Scenario, mut w: World) -> u64 {
     h.0
 }
 
+/// The configurations a scenario runs under. Small worlds (`every`): every combination of
+/// the speed-ups each broad phase uses (the others stay on): all pairs 2^5, the grid 2^7.
+/// Large worlds: all on, each one off alone, and all off (the random worlds of
+/// `broad_phase.rs` draw further combinations).
+fn configurations(every: bool) -> Vec<(BroadPhase, SpeedUps)> {
+    let mut out = Vec::new();
+    for bp in [BroadPhase::AllPairs, BroadPhase::Grid] {
+        let switches = if bp == BroadPhase::Grid { 7 } else { 5 };
+        let all = (1u32 << switches) - 1;
+        let combinations: Vec<u32> = if every {
+            (0..=all).collect()
+        } else {
+            std::iter::once(0)
+                .chain((0..switches).map(|k| 1 << k))
+                .chain([all])
+                .collect()
+        };
+        for bits in combinations {
+            let on = |k: u32| bits & (1 << k) == 0;
+            let mut s = SpeedUps {
+                v3: on(0),
+                ir_prefilter: on(1),
+                lidar_near_bearing: on(2),
+                turn_memo: on(3),
+                ..SpeedUps::ALL
+            };
+            if bp == BroadPhase::Grid {
+                s.neighbour_lists = on(4);
+                s.woken_sets = on(5);
+                s.pass_journal = on(6);
+            } else {
+                s.clearance = on(4);
+            }
+            out.push((bp, s));
+        }
+    }
+    out
+}
+
 /// The hash of each scenario under every configuration of the speed-ups; every one must
 /// agree, and (unless blessing) equal the frozen value.
 #[test]
@@ -172,10 +212,11 @@ fn frozen_hashes_of_state_and_readings() {
     for s in &SCENARIOS {
         let base = build(s);
         let mut hashes = Vec::new();
-        for bp in [BroadPhase::AllPairs, BroadPhase::Grid] {
+        for (bp, speed_ups) in configurations(s.robots <= 2) {
             let mut w = base.clone();
             w.set_broad_phase(bp);
-            hashes.push((format!("{bp:?}"), run(s, w)));
+            w.set_speed_ups(speed_ups);
+            hashes.push((format!("{bp:?} {speed_ups:?}"), run(s, w)));
         }
         let (first_name, first) = hashes[0].clone();
         for (what, hash) in &hashes {

@@ -25,9 +25,11 @@
 //!
 //! When a fresh certificate still shows a robot touching something, certification pauses
 //! for a few passes (`RETRY_AFTER`), so scenes in lasting contact pay little for it.
-//! Only the all-pairs path (small worlds) uses it; the grid has its own woken sets.
+//! Only the all-pairs path (small worlds) uses it; the grid has its own woken sets. It
+//! never moves a body; it reads positions and the dirty flags.
 
-use crate::world::World;
+use crate::bodies::{Object, Robot};
+use crate::params::WorldConfig;
 
 /// Safety margin of every certified gap, m per m of arena size (length + width), and at
 /// least this many metres: rounding errors of the positions are ~1e-16 of their size.
@@ -53,29 +55,26 @@ pub(crate) struct Clearance {
     object_moved: f64,
     /// Some free object may have moved (and be marked dirty) since the last fold.
     pub(crate) unfolded: bool,
-    /// Switch for tests: off, the robots pass always runs.
-    #[cfg(test)]
-    pub(crate) disabled: bool,
     /// Tests: robots passes the certificate skipped.
     #[cfg(test)]
     pub(crate) skipped: u64,
 }
 
-impl World {
+impl Clearance {
     /// Measures the clearances now (see the module docs).
-    fn certify(&mut self) {
-        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
+    fn certify(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) {
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         let margin = MARGIN_M * (lx + ly).max(1.0);
-        let ro = self.cfg.arena.object_radius;
-        let rr = self.cfg.robot.radius;
-        let ext = self.robot_extent();
+        let ro = cfg.arena.object_radius;
+        let rr = cfg.robot.radius;
+        let ext = cfg.robot_extent();
         // The radius around a robot's centre that holds its shape (with a held object).
         let reach_of = |held: Option<usize>| if held.is_some() { ext } else { rr };
-        let c = &mut self.clearance;
+        let c = self;
         c.robot_at.clear();
-        c.robot_at.extend(self.robots.iter().map(|r| (r.x, r.y)));
+        c.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
         c.object_at.clear();
-        c.object_at.extend(self.objects.iter().map(|o| (o.x, o.y)));
+        c.object_at.extend(objects.iter().map(|o| (o.x, o.y)));
         c.object_moved = 0.0;
         c.robot_gap.clear();
         // A body at a non-finite position (never produced by the model) never certifies:
@@ -85,10 +84,10 @@ impl World {
             .iter()
             .chain(&c.object_at)
             .all(|&(x, y)| (x + y).is_finite());
-        for (i, r) in self.robots.iter().enumerate() {
+        for (i, r) in robots.iter().enumerate() {
             let reach = reach_of(r.held);
             let mut gap = f64::INFINITY;
-            for (j, other) in self.robots.iter().enumerate() {
+            for (j, other) in robots.iter().enumerate() {
                 if j != i {
                     let d = (other.x - r.x).hypot(other.y - r.y);
                     gap = gap.min(d - reach - reach_of(other.held));
@@ -96,7 +95,7 @@ impl World {
             }
             // Every free object has the same radius: the nearest centre gives the gap.
             let mut d2 = f64::INFINITY;
-            for o in self.objects.iter().filter(|o| o.held_by.is_none()) {
+            for o in objects.iter().filter(|o| o.held_by.is_none()) {
                 let (dx, dy) = (o.x - r.x, o.y - r.y);
                 d2 = d2.min(dx * dx + dy * dy);
             }
@@ -113,8 +112,8 @@ impl World {
     /// Folds the displacement of the dirty (moved) free objects into the objects' maximum,
     /// if objects moved since the last fold; must run before the dirty flags are cleared.
     #[inline(always)]
-    pub(crate) fn fold_object_moves(&mut self) {
-        let c = &mut self.clearance;
+    pub(crate) fn fold_object_moves(&mut self, objects: &[Object], dirty: &[bool]) {
+        let c = self;
         if !c.unfolded {
             return;
         }
@@ -122,7 +121,7 @@ impl World {
         if !c.valid {
             return;
         }
-        for ((o, &d), &(x0, y0)) in self.objects.iter().zip(&self.dirty).zip(&c.object_at) {
+        for ((o, &d), &(x0, y0)) in objects.iter().zip(dirty).zip(&c.object_at) {
             if d {
                 let moved = (o.x - x0).abs() + (o.y - y0).abs();
                 // A NaN displacement counts as infinite (`max` would drop it).
@@ -137,44 +136,46 @@ impl World {
     /// now, so the robot–robot and robot–object part of a robots pass would change nothing
     /// and find nothing.
     #[inline(always)]
-    pub(crate) fn robots_clear(&mut self) -> bool {
-        #[cfg(test)]
-        if self.clearance.disabled {
-            return false;
-        }
-        if self.clearance.valid {
-            if self.certified_clear() {
+    pub(crate) fn robots_clear(
+        &mut self,
+        cfg: &WorldConfig,
+        robots: &[Robot],
+        objects: &[Object],
+        dirty: &[bool],
+    ) -> bool {
+        if self.valid {
+            if self.certified_clear(robots, objects, dirty) {
                 #[cfg(test)]
                 {
-                    self.clearance.skipped += 1;
+                    self.skipped += 1;
                 }
                 return true;
             }
-        } else if self.clearance.wait > 0 {
-            self.clearance.wait -= 1;
+        } else if self.wait > 0 {
+            self.wait -= 1;
             return false;
         }
-        self.certify();
-        if self.certified_clear() {
+        self.certify(cfg, robots, objects);
+        if self.certified_clear(robots, objects, dirty) {
             #[cfg(test)]
             {
-                self.clearance.skipped += 1;
+                self.skipped += 1;
             }
             return true;
         }
-        self.clearance.valid = false;
-        self.clearance.wait = RETRY_AFTER;
+        self.valid = false;
+        self.wait = RETRY_AFTER;
         false
     }
 
     /// The test of the module docs on the stored certificate.
     #[inline(always)]
-    fn certified_clear(&mut self) -> bool {
-        self.fold_object_moves();
-        let c = &self.clearance;
+    fn certified_clear(&mut self, robots: &[Robot], objects: &[Object], dirty: &[bool]) -> bool {
+        self.fold_object_moves(objects, dirty);
+        let c = &*self;
         let mut robot_moved = 0.0f64;
         let mut tightest = f64::INFINITY;
-        for ((r, &(x0, y0)), &gap) in self.robots.iter().zip(&c.robot_at).zip(&c.robot_gap) {
+        for ((r, &(x0, y0)), &gap) in robots.iter().zip(&c.robot_at).zip(&c.robot_gap) {
             let moved = (r.x - x0).abs() + (r.y - y0).abs();
             let moved = if moved >= 0.0 { moved } else { f64::INFINITY };
             robot_moved = robot_moved.max(moved);
@@ -189,7 +190,7 @@ pub(crate) mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    use crate::{Area, Command, Role, World, WorldConfig};
+    use crate::{Area, Command, Role, SpeedUps, World, WorldConfig};
 
     /// A study-sized world: `robots` robots of every role spread over the areas, 7 objects
     /// in the source, the slope and the cache (so they slide, get pushed, picked, dropped).
@@ -227,7 +228,10 @@ pub(crate) mod tests {
     fn same_bits(seed: u64, robots: usize, steps: usize) -> u64 {
         let mut on = world(seed, robots);
         let mut off = on.clone();
-        off.clearance.disabled = true;
+        off.set_speed_ups(SpeedUps {
+            clearance: false,
+            ..SpeedUps::ALL
+        });
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 77);
         let mut cmds = vec![Command::default(); robots];
         for step in 0..steps {
@@ -254,8 +258,8 @@ pub(crate) mod tests {
                 "seed {seed}, {robots} robots, step {step}"
             );
         }
-        assert_eq!(off.clearance.skipped, 0);
-        on.clearance.skipped
+        assert_eq!(off.accel.clearance.skipped, 0);
+        on.accel.clearance.skipped
     }
 
     #[test]

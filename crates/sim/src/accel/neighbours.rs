@@ -1,4 +1,4 @@
-//! Neighbour lists (grid path only): per robot, the robots and the free objects that can
+//! Neighbour lists (grid path only; asked only through `near`): per robot, the robots and the free objects that can
 //! touch it during one control step, so the contact passes of that step scan a short list
 //! instead of walking the grid, without changing a single bit.
 //!
@@ -7,9 +7,9 @@
 //! and the free objects within `extent + radius + SKIN` (`extent`: the largest distance
 //! from a robot's centre to the edge of its shape with a held object). The object lists
 //! are also stored transposed (per object, the robots that list it). Bodies then move, and
-//! how far is *measured*, never predicted: every piece of grid code that moves a body
-//! already re-links it in the grid (`robot_moved`, `object_moved`, the kinematic update),
-//! and there the body's distance from where it was at the build is folded into the
+//! how far is *measured*, never predicted: every move of a body is reported to the index
+//! (`World::robot_moved`, `World::object_moved`, the kinematic update), and there the
+//! body's distance from where it was at the build is folded into the
 //! largest displacement of its kind. While the two largest displacements of the kinds of
 //! a pair sum to at most `SKIN`, two bodies that can touch now were within the list
 //! distance at the build, so the lists hold every partner a contact check can find — a
@@ -27,8 +27,10 @@
 //! neighbours); each grid query visits 4–9 cells, mostly empty, while a list holds the few
 //! bodies actually around. Measurements: docs/performance.md.
 
-use crate::grid::Grid;
-use crate::world::{World, QUERY_MARGIN};
+use crate::accel::grid::Grid;
+use crate::accel::QUERY_MARGIN;
+use crate::bodies::{Object, Robot};
+use crate::params::WorldConfig;
 
 /// How much farther than contact distance the lists reach, m: more than robots (0.031 m
 /// per control step at full speed) and sliding objects (0.05 m at 0.5 m/s) move in a
@@ -83,9 +85,9 @@ pub(crate) struct Neighbours {
     /// makes them unusable mid-step, so the grid fallbacks run).
     #[cfg(test)]
     pub(crate) test_skin: Option<f64>,
-    /// Tests: never build lists (every query walks the grid).
-    #[cfg(test)]
-    pub(crate) disabled: bool,
+    /// Switched off (`SpeedUps::neighbour_lists`): never build lists (every query walks
+    /// the grid).
+    pub(crate) off: bool,
     /// Tests: builds, and lists that became unusable after a build.
     #[cfg(test)]
     pub(crate) builds: u64,
@@ -300,13 +302,13 @@ impl Neighbours {
     }
 }
 
-impl World {
-    /// Builds every robot's lists from the current positions (grids current).
-    pub(crate) fn build_neighbours(&mut self) {
-        let ext = self.robot_extent();
-        let ro = self.cfg.arena.object_radius;
-        let rr = self.cfg.robot.radius;
-        let (ir, lidar) = (self.cfg.sensors.ir_range, self.cfg.sensors.lidar_range);
+impl Neighbours {
+    /// Builds every robot's lists from the current positions.
+    pub(crate) fn build(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) {
+        let ext = cfg.robot_extent();
+        let ro = cfg.arena.object_radius;
+        let rr = cfg.robot.radius;
+        let (ir, lidar) = (cfg.sensors.ir_range, cfg.sensors.lidar_range);
         // Contact distance plus the skin, and at least the sensors' reach: a LiDAR sees
         // robots whose centre is within its range plus a radius; an IR ray starts on the
         // body's edge.
@@ -314,24 +316,19 @@ impl World {
         let contact_object = ext + ro;
         let near_robot = (contact_robot + SKIN).max(lidar + rr).max(rr + ir + rr);
         let near_object = (contact_object + SKIN).max(rr + ir + ro);
-        self.neighbours.skin_robots = near_robot - contact_robot;
-        self.neighbours.skin_objects = near_object - contact_object;
+        self.skin_robots = near_robot - contact_robot;
+        self.skin_objects = near_object - contact_object;
         #[cfg(test)]
-        if let Some(skin) = self.neighbours.test_skin {
+        if let Some(skin) = self.test_skin {
             // Less room than the lists have: set aside sooner, never wrong.
-            self.neighbours.skin_robots = skin;
-            self.neighbours.skin_objects = skin;
+            self.skin_robots = skin;
+            self.skin_objects = skin;
         }
-        self.neighbours.pick_fits = self.cfg.pick_distance <= contact_object;
+        self.pick_fits = cfg.pick_distance <= contact_object;
         let near_robot = near_robot + QUERY_MARGIN;
         let near_object = near_object + QUERY_MARGIN;
-        let (lx, ly) = (self.cfg.arena.length, self.cfg.arena.width);
-        let World {
-            robots,
-            objects,
-            neighbours: nb,
-            ..
-        } = self;
+        let (lx, ly) = (cfg.arena.length, cfg.arena.width);
+        let nb = self;
         let (rr2, ro2) = (near_robot * near_robot, near_object * near_object);
         // Strips across the arena's longer side, as wide as the robot lists reach: the
         // bodies within reach of a point lie in the strips of [y − reach, y + reach], one
@@ -399,8 +396,9 @@ impl World {
         #[cfg(test)]
         let usable = {
             nb.builds += 1;
-            usable && !nb.disabled
+            usable
         };
+        let usable = usable && !nb.off;
         nb.valid = usable;
         nb.moved2_robot = 0.0;
         nb.moved2_object = 0.0;
@@ -417,9 +415,9 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    use crate::clearance::tests::bits;
+    use crate::accel::clearance::tests::bits;
     use crate::{Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams};
-    use crate::{World, WorldConfig};
+    use crate::{SpeedUps, World, WorldConfig};
 
     /// A crowded grid world: 24 robots of every role over all areas of a 7.5 m × 12 m
     /// arena, 90 objects in the source, the slope and the cache (they slide, get pushed,
@@ -453,8 +451,11 @@ mod tests {
     fn side_by_side(seed: u64, steps: usize) -> [World; 3] {
         let lists = crowded(seed);
         let mut worlds = [lists.clone(), lists.clone(), lists.clone(), lists];
-        worlds[1].neighbours.disabled = true;
-        worlds[2].neighbours.test_skin = Some(0.004);
+        worlds[1].set_speed_ups(SpeedUps {
+            neighbour_lists: false,
+            ..SpeedUps::ALL
+        });
+        worlds[2].accel.index.lists.test_skin = Some(0.004);
         worlds[3].set_broad_phase(BroadPhase::AllPairs);
         let n = worlds[0].robots().len();
         let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 31);
@@ -496,12 +497,12 @@ mod tests {
         for seed in 0..4 {
             let [lists, off, thin] = side_by_side(seed, 600);
             assert!(lists.uses_grid() && lists.robots().len() + lists.objects().len() > 100);
-            assert!(!off.neighbours.valid && off.neighbours.set_aside == 0);
-            built += lists.neighbours.builds;
-            thin_set_aside += thin.neighbours.set_aside;
-            thin_builds += thin.neighbours.builds;
+            assert!(!off.accel.index.lists.valid && off.accel.index.lists.set_aside == 0);
+            built += lists.accel.index.lists.builds;
+            thin_set_aside += thin.accel.index.lists.set_aside;
+            thin_builds += thin.accel.index.lists.builds;
             picks += lists.robots().iter().filter(|r| r.held.is_some()).count();
-            ended += lists.journal.ended;
+            ended += lists.accel.journal.ended;
         }
         // Jams came to rest in a loop and their phases ended early (`Journal`), with the
         // same bits as the all-pairs copy, which runs every pass.
