@@ -209,20 +209,19 @@ impl World {
             robot,
             reach + rr,
             Reach::Sense,
-            |j| {
+            |j, other| {
                 if j != robot {
-                    bodies.push((self.robots[j].x, self.robots[j].y, rr));
+                    bodies.push((other.x, other.y, rr));
                 }
             },
         );
         index.objects_near_robot::<GRID>(
             &self.robots,
-            self.objects.len(),
+            &self.objects,
             robot,
             reach + ro,
             Reach::Sense,
-            |k| {
-                let o = &self.objects[k];
+            |_, o| {
                 if o.held_by != Some(robot) {
                     bodies.push((o.x, o.y, ro));
                 }
@@ -283,20 +282,26 @@ impl World {
                 n_near += 1;
             }
         };
-        index.robots_near_robot::<GRID>(robots, objects, robot, robot_half, Reach::Sense, |j| {
-            if j != robot {
-                consider(robots[j].x, robots[j].y, rr);
-            }
-        });
+        index.robots_near_robot::<GRID>(
+            robots,
+            objects,
+            robot,
+            robot_half,
+            Reach::Sense,
+            |j, other| {
+                if j != robot {
+                    consider(other.x, other.y, rr);
+                }
+            },
+        );
         let index = &*index;
         index.objects_near_robot::<GRID>(
             robots,
-            objects.len(),
+            objects,
             robot,
             object_half,
             Reach::Sense,
-            |k| {
-                let o = &objects[k];
+            |_, o| {
                 if o.held_by != Some(robot) {
                     consider(o.x, o.y, ro);
                 }
@@ -335,20 +340,19 @@ impl World {
                     robot,
                     robot_half,
                     Reach::Sense,
-                    |j| {
+                    |j, other| {
                         if j != robot {
-                            ray(robots[j].x, robots[j].y, rr);
+                            ray(other.x, other.y, rr);
                         }
                     },
                 );
                 index.objects_near_robot::<GRID>(
                     robots,
-                    objects.len(),
+                    objects,
                     robot,
                     object_half,
                     Reach::Sense,
-                    |k| {
-                        let o = &objects[k];
+                    |_, o| {
                         if o.held_by != Some(robot) {
                             ray(o.x, o.y, ro);
                         }
@@ -423,11 +427,10 @@ impl World {
         // matter (all robots, or the grid's candidates).
         let rr = cfg.robot.radius;
         let far2 = ((cap + rr) * (1.0 + 1e-6)).powi(2);
-        let robot_in_sectors = |j: usize| {
+        let robot_in_sectors = |j: usize, other: &crate::bodies::Robot| {
             if j == robot {
                 return;
             }
-            let other = &self.robots[j];
             let dx = other.x - me.x;
             let dy = other.y - me.y;
             // Clearly out of range (a margin far above rounding): skip the square root.

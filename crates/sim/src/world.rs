@@ -268,7 +268,7 @@ impl World {
             i,
             half,
             Reach::Contact,
-            |j| wake.insert(j),
+            |j, _| wake.insert(j),
         );
     }
 

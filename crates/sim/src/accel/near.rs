@@ -207,7 +207,7 @@ impl Index {
         i: usize,
         half: f64,
         reach: Reach,
-        f: impl FnMut(usize),
+        f: impl FnMut(usize, &Robot),
     ) {
         if GRID && !self.lists_hold_robots(reach) {
             self.link_robots(robots, objects);
@@ -223,17 +223,20 @@ impl Index {
         i: usize,
         half: f64,
         reach: Reach,
-        mut f: impl FnMut(usize),
+        mut f: impl FnMut(usize, &Robot),
     ) {
         if !GRID {
-            (0..robots.len()).for_each(f);
+            for (j, r) in robots.iter().enumerate() {
+                f(j, r);
+            }
         } else if self.lists_hold_robots(reach) {
             for &j in self.lists.robots_near(i) {
-                f(j as usize);
+                f(j as usize, &robots[j as usize]);
             }
         } else {
             let r = &robots[i];
-            self.robot_grid.for_each_near(r.x, r.y, half, f);
+            self.robot_grid
+                .for_each_near(r.x, r.y, half, |j| f(j, &robots[j]));
         }
     }
 
@@ -266,21 +269,24 @@ impl Index {
     pub(crate) fn objects_near_robot<const GRID: bool>(
         &self,
         robots: &[Robot],
-        objects: usize,
+        objects: &[Object],
         i: usize,
         half: f64,
         reach: Reach,
-        mut f: impl FnMut(usize),
+        mut f: impl FnMut(usize, &Object),
     ) {
         if !GRID {
-            (0..objects).for_each(f);
+            for (k, o) in objects.iter().enumerate() {
+                f(k, o);
+            }
         } else if self.lists_hold_objects(reach) {
             for &k in self.lists.objects_near(i) {
-                f(k as usize);
+                f(k as usize, &objects[k as usize]);
             }
         } else {
             let r = &robots[i];
-            self.object_grid.for_each_near(r.x, r.y, half, f);
+            self.object_grid
+                .for_each_near(r.x, r.y, half, |k| f(k, &objects[k]));
         }
     }
 
@@ -319,7 +325,7 @@ impl Index {
             return (from..robots.len()).find(|&j| test(j));
         }
         let mut best: Option<usize> = None;
-        self.robots_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |j| {
+        self.robots_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |j, _| {
             if j >= from && best.is_none_or(|b| j < b) && test(j) {
                 best = Some(j);
             }
@@ -333,18 +339,23 @@ impl Index {
     pub(crate) fn first_object_near_robot<const GRID: bool>(
         &self,
         robots: &[Robot],
-        objects: usize,
+        objects: &[Object],
         i: usize,
         half: f64,
         from: usize,
-        mut test: impl FnMut(usize) -> bool,
+        mut test: impl FnMut(usize, &Object) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            return (from..objects).find(|&k| test(k));
+            let rest = objects.get(from..)?;
+            return rest
+                .iter()
+                .enumerate()
+                .position(|(k, o)| test(from + k, o))
+                .map(|k| from + k);
         }
         let mut best: Option<usize> = None;
-        self.objects_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |k| {
-            if k >= from && best.is_none_or(|b| k < b) && test(k) {
+        self.objects_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |k, o| {
+            if k >= from && best.is_none_or(|b| k < b) && test(k, o) {
                 best = Some(k);
             }
         });
@@ -357,19 +368,24 @@ impl Index {
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn first_object_near<const GRID: bool>(
         &self,
-        objects: usize,
+        objects: &[Object],
         x: f64,
         y: f64,
         half: f64,
         from: usize,
-        mut test: impl FnMut(usize) -> bool,
+        mut test: impl FnMut(usize, &Object) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            return (from..objects).find(|&k| test(k));
+            let rest = objects.get(from..)?;
+            return rest
+                .iter()
+                .enumerate()
+                .position(|(k, o)| test(from + k, o))
+                .map(|k| from + k);
         }
         let mut best: Option<usize> = None;
-        self.objects_near::<GRID>(objects, x, y, half, |k| {
-            if k >= from && best.is_none_or(|b| k < b) && test(k) {
+        self.objects_near::<GRID>(objects.len(), x, y, half, |k| {
+            if k >= from && best.is_none_or(|b| k < b) && test(k, &objects[k]) {
                 best = Some(k);
             }
         });

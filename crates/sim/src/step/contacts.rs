@@ -242,12 +242,11 @@ impl World {
         let half = self.cfg.robot_extent() + ro + QUERY_MARGIN;
         self.accel.index.first_object_near_robot::<GRID>(
             &self.robots,
-            objects.len(),
+            objects,
             i,
             half,
             from,
-            |k| {
-                let o = &objects[k];
+            |_, o| {
                 o.held_by.is_none()
                     && circles.iter().any(|&(cx, cy, rr2)| {
                         let (dx, dy) = (o.x - cx, o.y - cy);
@@ -271,10 +270,11 @@ impl World {
         let half = 2.0 * self.cfg.arena.object_radius + QUERY_MARGIN;
         self.accel
             .index
-            .first_object_near::<GRID>(objects.len(), oa.x, oa.y, half, from, |b| {
-                let ob = &objects[b];
+            .first_object_near::<GRID>(objects, oa.x, oa.y, half, from, |b, ob| {
                 let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                ob.held_by.is_none() && (da || dirty[b]) && not_apart(dx * dx + dy * dy, rr2)
+                // The terms have no side effects: testing the dirty flag last reads it only
+                // for the rare overlapping pair.
+                ob.held_by.is_none() && not_apart(dx * dx + dy * dy, rr2) && (da || dirty[b])
             })
     }
 

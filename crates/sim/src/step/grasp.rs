@@ -4,6 +4,7 @@
 
 use crate::accel::near::Reach;
 use crate::accel::QUERY_MARGIN;
+use crate::bodies::Object;
 use crate::world::World;
 
 impl World {
@@ -38,8 +39,7 @@ impl World {
             // The nearest pickable object, the lowest index on a tie: the order the
             // candidates come in does not matter.
             let mut best: Option<(f64, usize)> = None;
-            let consider = |k: usize| {
-                let o = &objects[k];
+            let consider = |k: usize, o: &Object| {
                 if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
                     return;
                 }
@@ -55,7 +55,7 @@ impl World {
             };
             self.accel.index.objects_near_robot::<GRID>(
                 &self.robots,
-                objects.len(),
+                objects,
                 i,
                 half,
                 Reach::Pick,
