@@ -73,6 +73,16 @@ fn two_generations_resumed_to_four_equal_four_straight() {
     let out = evolve(&a, &[&SMALL[..], &["--resume"]].concat());
     assert!(out.contains("(0 evaluated now)"), "{out}");
     assert_eq!(before, tree(&a, &["timing.csv"]));
+    // The folder records its behaviour and run: --resume needs neither flag.
+    let out = ok(&["evolve", "--out", s(&a), "--resume"]);
+    assert!(
+        out.starts_with("dropper run 1: 4 generations (0 evaluated now)"),
+        "{out}"
+    );
+    assert_eq!(before, tree(&a, &["timing.csv"]));
+    // Without --resume the behaviour is required.
+    let err = fails(&["evolve", "--out", s(&d.path().join("new"))]);
+    assert!(err.contains("--behaviour"), "{err}");
 }
 
 #[test]

@@ -387,8 +387,9 @@ fn the_page_plays_in_headless_chromium_without_errors() {
         "--out",
         s(&page),
     ]);
+    // A speed in the address is the speed at load (0.75× is not offered: it is added).
     let r = chromium_report(
-        &format!("file://{}#selftest", page.display()),
+        &format!("file://{}#selftest&speed=0.75", page.display()),
         &d.path().join("chromium-profile"),
     );
     let (coloured, total) = (
@@ -429,9 +430,12 @@ fn the_page_plays_in_headless_chromium_without_errors() {
     );
     assert_eq!(r["step_right"], 1, "{r}");
     assert_eq!(r["step_left"], -1, "{r}");
-    assert_eq!(f(&r["speed_up"], 0), 1.0, "{r}");
-    assert_eq!(f(&r["speed_up"], 1), 2.0, "{r}");
+    assert_eq!(r["speed_at_load"], 0.75, "{r}");
+    assert_eq!(f(&r["speed_up"], 0), 0.75, "{r}");
+    assert_eq!(f(&r["speed_up"], 1), 1.0, "{r}");
     assert_eq!(r["speed_down"], 0.5, "{r}");
+    // The changed speed is written back into the address (a shared link plays at it).
+    assert!(r["address"].as_str().unwrap().contains("speed=0.5"), "{r}");
     // The sensor panel of the clicked robot shows its 2 motor outputs and 21 inputs of
     // the current frame.
     assert_eq!(r["selected"], 1, "{r}");
@@ -919,14 +923,15 @@ fn a_thousand_robot_page_draws_every_robot_in_headless_chromium() {
         &format!("file://{}#selftest", page.display()),
         &d.path().join("profile"),
     );
-    // Every robot and object is drawn, with its sensors (each robot's 8 LiDAR wedges and
-    // 7 IR rays), in one path per layer; numbers are left out (too small to read).
+    // Every robot and object is drawn, in one path per layer, with the sensors (8 LiDAR
+    // wedges and 7 IR rays) of the selected robot only (a team's rays would wash the
+    // arena); numbers are left out (too small to read).
     let drawn = &r["drawn_at_load"];
     assert_eq!(r["robots"], 1000, "{r}");
     assert_eq!(drawn["robots"], 1000, "{r}");
     assert_eq!(drawn["objects"], 3500, "{r}");
-    assert_eq!(drawn["lidar_wedges"], 8000, "{r}");
-    assert_eq!(drawn["ir_rays"], 7000, "{r}");
+    assert_eq!(drawn["lidar_wedges"], 8, "{r}");
+    assert_eq!(drawn["ir_rays"], 7, "{r}");
     assert_eq!(drawn["labels"], 0, "{r}");
     assert!(r["coloured_pixels"].as_f64().unwrap() > 0.0, "{r}");
     // It played: space started the clock.

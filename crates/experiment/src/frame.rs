@@ -15,9 +15,9 @@ const AREA_COLOURS: [RGBColor; 4] = [
 
 fn role_colour(role: Role) -> RGBColor {
     match role {
-        Role::Generalist => RGBColor(0x1f, 0x77, 0xb4),
-        Role::Dropper => RGBColor(0xff, 0x7f, 0x0e),
-        Role::Collector => RGBColor(0x2c, 0xa0, 0x2c),
+        Role::Generalist => RGBColor(0x00, 0x72, 0xb2),
+        Role::Dropper => RGBColor(0xd5, 0x5e, 0x00),
+        Role::Collector => RGBColor(0x00, 0x9e, 0x73),
     }
 }
 

@@ -634,6 +634,7 @@ h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
 #slider {{ flex: 1 1 200px; min-width: 120px; }}
 #counts {{ min-height: 2.8em; }}
 #counts span {{ margin-right: 12px; }}
+#counts span.swatch {{ display: inline-block; width: 0.8em; height: 0.8em; border-radius: 50%; margin: 0 0.3em 0 0.6em; vertical-align: -0.1em; }}
 #panel {{ flex: 0 0 250px; overflow-y: auto; font-size: 12px; }}
 #panel table {{ border-collapse: collapse; width: 100%; }}
 #panel td {{ padding: 1px 4px; border-bottom: 1px solid #eee; }}
@@ -659,8 +660,9 @@ h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
 <button id="play" title="space">play</button>
 <input id="slider" type="range" min="0" max="0" value="0" aria-label="time">
 <span>t = <span id="time" class="mono">0.0</span> s</span>
-<label>speed <select id="speed"><option>0.5</option><option selected>1</option><option>2</option><option>5</option><option>10</option><option>30</option></select>×</label>
+<label>speed <select id="speed"><option>0.5</option><option selected>1</option><option>2</option><option>5</option><option>10</option><option>30</option><option>60</option></select>×</label>
 <label><input id="rays" type="checkbox" checked> sensor rays</label>
+<label><input id="rays-all" type="checkbox"> of all robots</label>
 <label><input id="trails" type="checkbox" checked> trails</label>
 <span class="keys">space play/pause · ←/→ one step · +/− speed · click a robot</span>
 </div>

@@ -24,6 +24,9 @@ pub enum UnitArg {
 /// Team performance against evaluation budget: generalists get the whole budget, droppers
 /// and collectors F and 1 − F of it.
 #[derive(clap::Args)]
+// The generations of every run follow from --budgets: the shared flag is refused, so not
+// offered.
+#[command(mut_arg("generations", |a| a.hide(true)))]
 pub struct Args {
     /// Study folder (default: results/budget-<UTC date-time>; never overwritten).
     #[arg(long)]
@@ -32,7 +35,8 @@ pub struct Args {
     /// evaluations; with --unit sim-seconds those times the generalist's eval_time).
     #[arg(long, value_delimiter = ',')]
     budgets: Option<Vec<u64>>,
-    /// Runs per behaviour and budget [default: 10].
+    /// Runs per behaviour and budget [default: `study.runs` of --config if it sets it,
+    /// else 10].
     #[arg(long)]
     runs: Option<usize>,
     /// What a budget counts [default: evaluations].
@@ -87,7 +91,19 @@ pub fn run(a: Args) -> Result<()> {
                 budgets,
                 unit,
                 split: a.split.unwrap_or(0.5),
-                runs: a.runs.unwrap_or(10),
+                // --runs, else `study.runs` when the --config file sets it, else 10.
+                runs: a.runs.unwrap_or_else(|| {
+                    let sets_runs = a.cfg.config.as_ref().is_some_and(|p| {
+                        std::fs::read_to_string(p).is_ok_and(|text| {
+                            experiment::config::locate_key(&text, "study.runs").is_some()
+                        })
+                    });
+                    if sets_runs {
+                        setup.config.study.runs
+                    } else {
+                        10
+                    }
+                }),
                 independent: a.independent,
             };
             (setup, plan)

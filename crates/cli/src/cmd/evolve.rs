@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use experiment::run::{Existing, RunSpec};
 use sim::Role;
 
@@ -12,14 +12,15 @@ use crate::{cluster, progress};
 /// Evolve controllers for one behaviour (one run) into a run folder.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Behaviour to evolve.
-    #[arg(long, value_enum)]
-    behaviour: Behaviour,
+    /// Behaviour to evolve (with --resume: the folder's, by default).
+    #[arg(long, value_enum, required_unless_present = "resume")]
+    behaviour: Option<Behaviour>,
     #[command(flatten)]
     cfg: ConfigArgs,
-    /// Run number (1-based); a study's run k is reproduced by `--run k`.
-    #[arg(long, default_value_t = 1)]
-    run: u64,
+    /// Run number (1-based); a study's run k is reproduced by `--run k` [default: 1; with
+    /// --resume the folder's].
+    #[arg(long)]
+    run: Option<u64>,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
     threads: usize,
@@ -51,9 +52,25 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
-    let role: Role = a.behaviour.into();
+    // A resumed run's behaviour and run number come from its folder unless given (a given
+    // one that differs is refused by the resume's checks, naming both).
+    let recorded = if a.resume {
+        std::fs::read_to_string(a.out.join("manifest.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<experiment::run::Manifest>(&t).ok())
+    } else {
+        None
+    };
+    let role: Role = match (a.behaviour, &recorded) {
+        (Some(b), _) => b.into(),
+        (None, Some(m)) => m.behaviour,
+        (None, None) => bail!(
+            "--behaviour: {} has no readable manifest.json to take it from; give --behaviour",
+            a.out.display()
+        ),
+    };
     crate::provenance::folder(&a.out);
-    let run = a.run;
+    let run = a.run.or(recorded.as_ref().map(|m| m.run)).unwrap_or(1);
     let spec = RunSpec {
         role,
         run,

@@ -163,7 +163,8 @@ fn sweep(
         report::sweep::write(dir, &s, y_top, &bars)?;
         Ok(s)
     });
-    let what = format!("sweep of {} cells", plan.cells.len());
+    let n = plan.cells.len();
+    let what = format!("sweep of {n} cell{}", if n == 1 { "" } else { "s" });
     super::finish_study(
         &bars,
         result,

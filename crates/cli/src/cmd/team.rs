@@ -141,11 +141,12 @@ pub fn run(a: Args) -> Result<()> {
     }
     let n = team.robots.len();
     println!(
-        "team {} ({n} robots, {objects} objects, {trials} trials of {} s, seed {}): mean {mean} objects in the nest, {} per robot",
+        "team {} ({n} robots, {objects} objects, {trials} trials of {} s, seed {}): mean {} objects in the nest, {} per robot",
         team.name,
         setup.config.posteval.time,
         setup.config.study.seed,
-        mean / n as f64
+        short(mean),
+        short(mean / n as f64)
     );
     println!(
         "scores: {}",
@@ -159,4 +160,27 @@ pub fn run(a: Args) -> Result<()> {
         println!("wrote {}", out.display());
     }
     Ok(())
+}
+
+/// `x` with at most three decimals, trailing zeros dropped ("1.667", "2", "0.5"): what a
+/// reader needs of a mean over a few trials (the CSV keeps every digit).
+fn short(x: f64) -> String {
+    let s = format!("{x:.3}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn means_print_with_at_most_three_decimals() {
+        assert_eq!(super::short(5.0 / 3.0), "1.667");
+        assert_eq!(super::short(2.0), "2");
+        assert_eq!(super::short(0.5), "0.5");
+        assert_eq!(super::short(-0.0001), "0");
+    }
 }

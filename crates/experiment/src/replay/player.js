@@ -37,7 +37,8 @@ const panel = document.getElementById("panel");
 const A = data.arena;
 const AREAS = ["nest", "cache", "slope", "source"];
 const AREA_COLOURS = ["#dce8fb", "#fbf0d0", "#efe2d6", "#dcf2dc"];
-const ROLE_COLOURS = { generalist: "#1f77b4", dropper: "#ff7f0e", collector: "#2ca02c" };
+// Okabe–Ito colours (colour-blind safe), as in the figures.
+const ROLE_COLOURS = { generalist: "#0072B2", dropper: "#D55E00", collector: "#009E73" };
 const INPUT_NAMES = [
   "IR −65.5°", "IR −38°", "IR −20°", "IR −3°", "IR +14.3°", "IR +34°", "IR +65.3°",
   "LiDAR 0° front", "LiDAR 45°", "LiDAR 90° left", "LiDAR 135°", "LiDAR 180° back",
@@ -56,13 +57,20 @@ const LABEL_MIN_RADIUS_PX = 5;
 const TRAIL_POINTS_MAX = 40000;
 const N_ROBOTS = data.roles.length;
 const TRAIL_STRIDE = Math.max(1, Math.ceil(N_ROBOTS * (TRAIL_FRAMES + 1) / TRAIL_POINTS_MAX));
-// The team under the counts: every robot's role for a few robots, counts per role else.
+// The role legend under the counts: per role its colour, then its robots (a few) or
+// their number.
 const TEAM_LINE = (() => {
-  if (N_ROBOTS <= 12) return data.roles.map((r, i) => `robot ${i} = ${r}`).join(", ");
   const per = new Map();
-  for (const r of data.roles) per.set(r, (per.get(r) || 0) + 1);
-  return N_ROBOTS + " robots: " + Array.from(per, ([r, n]) => `${n} ${r}`).join(", ");
+  data.roles.forEach((r, i) => { if (!per.has(r)) per.set(r, []); per.get(r).push(i); });
+  const swatch = (r) => `<span class="swatch" style="background:${ROLE_COLOURS[r] || "#777"}"></span>`;
+  return Array.from(per, ([r, ids]) => swatch(r) + r + (N_ROBOTS <= 12
+    ? ` (robot${ids.length > 1 ? "s" : ""} ${ids.join(", ")})`
+    : ` × ${ids.length}`)).join(" ");
 })();
+// Sensor rays of every robot for pairs, of the selected robot only for bigger teams
+// (rays of 8 robots wash the arena); the "all robots" box switches.
+const raysAllBox = document.getElementById("rays-all");
+raysAllBox.checked = N_ROBOTS <= 2;
 // What the last draw() put on the canvas.
 const drawn = { frame: 0, robots: 0, objects: 0, labels: 0, trail_points: 0, ir_rays: 0, lidar_wedges: 0 };
 window.attaDrawn = drawn;
@@ -173,6 +181,7 @@ function drawSensors(f) {
   const freeRays = new Path2D();
   f.r.forEach(([x, y, th], i) => {
     if (!(f.s.length > i)) return;
+    if (!raysAllBox.checked && i !== selected) return;
     const s = f.s[i];
     const cx = px(x);
     const cy = py(y);
@@ -341,12 +350,49 @@ function step(by) {
 function changeSpeed(by) {
   const i = Math.max(0, Math.min(speedSelect.options.length - 1, speedSelect.selectedIndex + by));
   speedSelect.selectedIndex = i;
+  speedToAddress();
 }
+
+// The playback speed: `#speed=X` in the address, else the smallest offered speed at which
+// the whole trial plays in at most 30 s (a 300 s trial at 10×). A changed speed is written
+// back into the address, so a shared link plays at it.
+function initialSpeed() {
+  const offered = Array.from(speedSelect.options).map((o) => Number(o.value));
+  const asked = Array.from(hashWords).map((w) => /^speed=([0-9]*\.?[0-9]+)$/.exec(w)).find((m) => m);
+  if (asked && Number(asked[1]) > 0) {
+    const v = Number(asked[1]);
+    if (!offered.includes(v)) {
+      const o = document.createElement("option");
+      o.textContent = String(v);
+      const at = offered.findIndex((x) => x > v);
+      speedSelect.insertBefore(o, at < 0 ? null : speedSelect.options[at]);
+    }
+    speedSelect.value = String(v);
+    return;
+  }
+  const seconds = Math.max(0, data.frames.length - 1) * data.dt;
+  const i = offered.findIndex((x) => seconds / x <= 30);
+  speedSelect.selectedIndex = i < 0 ? offered.length - 1 : i;
+}
+
+function speedToAddress() {
+  const words = Array.from(hashWords).filter((w) => !w.startsWith("speed="));
+  words.push("speed=" + speedSelect.value);
+  try {
+    history.replaceState(null, "", "#" + words.join("&"));
+  } catch (e) {
+    // Some file:// contexts refuse; the speed still applies.
+  }
+}
+
+initialSpeed();
+speedSelect.addEventListener("change", speedToAddress);
 
 playButton.addEventListener("click", () => setPlaying(!playing));
 slider.max = data.frames.length - 1;
 slider.addEventListener("input", () => { frame = Number(slider.value); draw(); });
 raysBox.addEventListener("change", draw);
+raysAllBox.addEventListener("change", draw);
 trailsBox.addEventListener("change", draw);
 document.addEventListener("keydown", (e) => {
   if (e.ctrlKey || e.metaKey || e.altKey) return;
@@ -459,10 +505,12 @@ if (selftest) {
     key("ArrowLeft"); key("ArrowLeft");
     report.step_left = frame - before;
     const speed0 = Number(speedSelect.value);
+    report.speed_at_load = speed0;
     key("+");
     report.speed_up = [speed0, Number(speedSelect.value)];
     key("-"); key("-");
     report.speed_down = Number(speedSelect.value);
+    report.address = location.hash;
     // Select the last robot by clicking on it, step to a frame, compare the panel with the data.
     frame = Math.min(25, data.frames.length - 2); draw();
     const last = data.frames[frame].r.length - 1;

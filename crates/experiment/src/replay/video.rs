@@ -108,9 +108,9 @@ const MARGIN: f64 = 12.0;
 
 fn role_colour(role: sim::Role) -> &'static str {
     match role {
-        sim::Role::Generalist => "#1f77b4",
-        sim::Role::Dropper => "#ff7f0e",
-        sim::Role::Collector => "#2ca02c",
+        sim::Role::Generalist => "#0072B2",
+        sim::Role::Dropper => "#D55E00",
+        sim::Role::Collector => "#009E73",
     }
 }
 
@@ -262,7 +262,7 @@ fn render(
 /// text): they go first into the GIF palette so they are shown unchanged.
 const DRAWING_COLOURS: [u32; 16] = [
     0xffffff, 0xdce8fb, 0xfbf0d0, 0xefe2d6, 0xdcf2dc, 0x333333, 0x555555, 0x222222, 0x111111,
-    0xffd400, 0xb08d00, 0xc48a4a, 0x8b4513, 0x5a3210, 0x1f77b4, 0xff7f0e,
+    0xffd400, 0xb08d00, 0xc48a4a, 0x8b4513, 0x5a3210, 0x0072b2, 0xd55e00,
 ];
 
 /// The fixed GIF palette: the drawing colours, the collector green, then a 6 × 6 × 6
@@ -271,7 +271,7 @@ const DRAWING_COLOURS: [u32; 16] = [
 fn palette() -> Vec<[u8; 3]> {
     let mut p: Vec<[u8; 3]> = DRAWING_COLOURS
         .iter()
-        .chain(&[0x2ca02c])
+        .chain(&[0x009e73])
         .map(|&c| [(c >> 16) as u8, (c >> 8) as u8, c as u8])
         .collect();
     for r in 0..6u32 {
