@@ -318,6 +318,12 @@ fn chromium() -> String {
 /// Opens `url` in headless Chromium with an 800×600 window and returns the self-test
 /// report the page appends to its DOM.
 fn chromium_report(url: &str, profile: &Path) -> serde_json::Value {
+    chromium_report_at(url, profile, (800, 600))
+}
+
+/// [`chromium_report`] in a window of `size` CSS pixels.
+fn chromium_report_at(url: &str, profile: &Path, size: (u32, u32)) -> serde_json::Value {
+    let window = format!("--window-size={},{}", size.0, size.1);
     let out = std::process::Command::new(chromium())
         .args([
             "--headless",
@@ -329,7 +335,7 @@ fn chromium_report(url: &str, profile: &Path) -> serde_json::Value {
             "--disable-component-update",
             "--disable-sync",
             "--enable-logging=stderr",
-            "--window-size=800,600",
+            &window,
             "--virtual-time-budget=8000",
             &format!("--user-data-dir={}", profile.display()),
             "--dump-dom",
@@ -369,6 +375,73 @@ fn chromium_report(url: &str, profile: &Path) -> serde_json::Value {
         "console errors: {r}"
     );
     r
+}
+
+#[test]
+fn arena_controls_and_panel_stay_together_from_800x600_to_2560x1440() {
+    let d = tempfile::tempdir().unwrap();
+    let st = study(d.path());
+    let page = d.path().join("team.html");
+    ok(&[
+        "replay",
+        "--study",
+        s(&st),
+        "--team",
+        "D1+C2",
+        "--trial",
+        "0",
+        "--out",
+        s(&page),
+    ]);
+    let url = format!("file://{}#selftest", page.display());
+    let f = |v: &serde_json::Value, i: usize| v[i].as_f64().unwrap();
+    for size in [
+        (800, 600),
+        (1280, 800),
+        (1920, 1080),
+        (2560, 1440),
+        (800, 1400),
+    ] {
+        let r = chromium_report_at(&url, &d.path().join(format!("p{}", size.0 * size.1)), size);
+        let (w, h) = (f(&r["window"], 0), f(&r["window"], 1));
+        let (canvas, controls, panel) = (&r["canvas"], &r["controls"], &r["panel"]);
+        let at = format!("{size:?}: {r}");
+        // The arena inside the window and using it (most of its width or height).
+        assert!(f(canvas, 0) >= 0.0 && f(canvas, 2) <= w + 0.5, "{at}");
+        assert!(
+            f(canvas, 2) - f(canvas, 0) > 0.55 * w || f(canvas, 3) - f(canvas, 1) > 0.45 * h,
+            "arena too small: {at}"
+        );
+        // The controls right under the arena (not a screen away) and in view.
+        let gap = f(controls, 1) - f(canvas, 3);
+        assert!(
+            (-1.0..=24.0).contains(&gap),
+            "controls {gap} px below the arena: {at}"
+        );
+        assert!(
+            f(&r["play_button"], 3) <= h,
+            "play button out of view: {at}"
+        );
+        // The panel beside the arena (wide windows) or right under the counts (narrow),
+        // starting in view.
+        if w >= 900.0 {
+            assert!(
+                f(panel, 0) >= f(canvas, 2) - 1.0 && f(panel, 2) <= w + 0.5,
+                "{at}"
+            );
+            assert!(f(panel, 1) < f(canvas, 3), "{at}");
+        } else {
+            assert!(f(panel, 1) >= f(controls, 3) - 1.0, "{at}");
+            if h >= 1000.0 {
+                assert!(f(panel, 1) < h, "panel out of view: {at}");
+            }
+        }
+        // The lights (just behind the nest wall) inside the canvas.
+        for l in r["lights_px"].as_array().unwrap() {
+            let cw = f(canvas, 2) - f(canvas, 0);
+            assert!(f(l, 0) >= 0.0 && f(l, 2) <= cw, "a light is cut: {at}");
+        }
+    }
 }
 
 #[test]
@@ -503,7 +576,9 @@ fn the_gif_has_one_frame_per_half_second_and_is_deterministic() {
         assert!(out.contains("(81 frames)"), "{out}");
     }
     // 40 s at 10× real time and 20 frames/s: one frame per 0.5 s of simulation, 80
-    // intervals, 81 frames; 5 cs each; 480 px wide with the arena's 7.5 : 4 aspect.
+    // intervals, 81 frames; 5 cs each; 480 px wide with the arena's 7.5 : 4 aspect (plus
+    // the lights 0.16 m behind the nest wall), a 40 px title above and a 24 px legend
+    // strip below: (480 − 24) / 7.66 × 4 + 24 + 64 ≈ 326.
     let bytes = std::fs::read(&gif_a).unwrap();
     assert_eq!(
         bytes,
@@ -515,7 +590,7 @@ fn the_gif_has_one_frame_per_half_second_and_is_deterministic() {
     let mut dec = opts.read_info(bytes.as_slice()).unwrap();
     assert_eq!(dec.width(), 480);
     let h = dec.height();
-    assert!((280..=300).contains(&h), "height {h}");
+    assert!((320..=332).contains(&h), "height {h}");
     let mut frames = 0;
     let mut first: Option<Vec<u8>> = None;
     let mut changed = false;

@@ -487,6 +487,25 @@ fn with_legend<DB: DrawingBackend>(
     Ok(plot)
 }
 
+/// The y-axis title for a plot in `area`: `label` beside the axis when it fits along the
+/// plot's height, else `""` and the label as a line above the plot (returned area below
+/// it), so a long label is never cut.
+fn y_title<'l, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    label: &'l str,
+) -> Result<(DrawingArea<DB, Shift>, &'l str), DrawingAreaErrorKind<DB::ErrorType>> {
+    let (_, h) = area.dim_in_pixel();
+    let font = ("sans-serif", FONT_LABEL).into_font().color(&BLACK);
+    let w = area
+        .estimate_text_size(label, &font)
+        .map_or(0, |(w, _)| w);
+    if w + 2 * MARGIN + X_LABEL_AREA <= h {
+        Ok((area.clone(), label))
+    } else {
+        Ok((text_block(area, label, FONT_LABEL, Some(MARGIN as i32))?, ""))
+    }
+}
+
 /// The shared style of every axis: outward tick marks, labels off the axis line, print
 /// fonts, a thin black axis line.
 fn print_mesh<X, Y, DB>(mesh: &mut plotters::chart::MeshStyle<'_, '_, X, Y, DB>)
@@ -1160,6 +1179,7 @@ fn draw_lines<DB: DrawingBackend>(
         })
         .collect();
     let plot = with_legend(&rest, &items, (MARGIN + Y_LABEL_AREA) as i32)?;
+    let (plot, y_label) = y_title(&plot, c.y_label)?;
     let mut chart = ChartBuilder::on(&plot)
         .margin(MARGIN)
         .x_label_area_size(X_LABEL_AREA)
@@ -1168,7 +1188,7 @@ fn draw_lines<DB: DrawingBackend>(
     let mut mesh = chart.configure_mesh();
     print_mesh(&mut mesh);
     mesh.x_desc(c.x_label)
-        .y_desc(c.y_label)
+        .y_desc(y_label)
         .x_labels(xs.len().max(1))
         .y_labels(6)
         .x_label_formatter(&|x| value_label(*x))
@@ -1503,6 +1523,7 @@ fn draw_team_size<DB: DrawingBackend>(
         })
         .collect();
     let plot = with_legend(&rest, &items, (MARGIN + Y_LABEL_AREA) as i32)?;
+    let (plot, y_label) = y_title(&plot, "objects in the nest per robot")?;
     let ticks: Vec<f64> = sizes.iter().map(|&n| log2(n)).collect();
     let mut chart = ChartBuilder::on(&plot)
         .margin(MARGIN)
@@ -1512,7 +1533,7 @@ fn draw_team_size<DB: DrawingBackend>(
     let mut mesh = chart.configure_mesh();
     print_mesh(&mut mesh);
     mesh.x_desc("team size (robots, logarithmic)")
-        .y_desc("objects in the nest per robot")
+        .y_desc(y_label)
         .x_labels(sizes.len().max(1))
         .y_labels(6)
         .x_label_formatter(&|x| power_of_two_label(*x))
@@ -2155,6 +2176,26 @@ mod tests {
             below.iter().all(|t| label_top - t.2 as f64 >= TICK as f64),
             "{ticks:?} {ys:?}"
         );
+    }
+
+    #[test]
+    fn a_y_label_longer_than_the_plot_is_high_goes_above_it_whole() {
+        let d = tempfile::tempdir().unwrap();
+        let long = "objects in the nest (team mean over its trials)";
+        let c = LineChart {
+            y_label: long,
+            ..chart()
+        };
+        lines(d.path(), &c, &budget_series(2)).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("budget.svg")).unwrap();
+        // One line, unrotated, inside the figure.
+        let (x, _) = text_at(&svg, long)[0];
+        assert!(x >= 0.0, "{x}");
+        assert!(!svg.contains("rotate"), "the long label is drawn rotated");
+        // A short one stays beside the axis (rotated).
+        lines(d.path(), &chart(), &budget_series(2)).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("budget.svg")).unwrap();
+        assert!(svg.contains("rotate"));
     }
 
     #[test]

@@ -1222,6 +1222,38 @@ mod tests {
         (rec, genomes, setup.layout)
     }
 
+    #[test]
+    fn video_frames_carry_title_legend_scale_bar_downhill_hint_and_whole_lights() {
+        let (mut rec, _, _) = small_recording(2, 20);
+        rec.title = "team G1: post-evaluation trial 3, seed 7 <x>".into();
+        let opts = video::VideoOptions::default();
+        let svg = video::frame_svg(&rec, 5, &opts);
+        assert!(svg.contains("team G1: post-evaluation trial 3, seed 7 &lt;x&gt; · final score"));
+        assert!(svg.contains(">generalist</text>"), "role legend");
+        assert!(svg.contains(" m</text></svg>"), "scale bar");
+        assert!(svg.contains(">downhill</text>"));
+        // Area names are drawn after the objects and robots (on top).
+        assert!(svg.rfind(">nest</text>").unwrap() > svg.rfind("#5a3210").unwrap());
+        // Every light lies inside the frame.
+        let (w, _) = video::video_size(&rec, &opts);
+        for c in svg
+            .split("<circle")
+            .skip(1)
+            .filter(|c| c.contains("#ffd400"))
+        {
+            let attr = |n: &str| -> f64 {
+                let a = &c[c.find(&format!(" {n}=\"")).unwrap() + n.len() + 3..];
+                a[..a.find('"').unwrap()].parse().unwrap()
+            };
+            assert!(
+                attr("cx") - attr("r") >= 0.0 && attr("cx") + attr("r") <= w as f64,
+                "{c}"
+            );
+        }
+        // The frame still renders.
+        assert!(crate::figures::rasterize(&svg, 1.0).is_ok());
+    }
+
     fn csv_of(
         write: impl FnOnce(&mut Vec<u8>) -> csv::Result<()>,
     ) -> (Vec<String>, Vec<Vec<String>>) {

@@ -84,28 +84,57 @@ let lastTick = null;
 let carry = 0; // fractional frames not yet shown
 let selected = 0;
 
-// World (m, y up) to canvas (CSS px, y down).
-const px = (x) => MARGIN + x * scale;
-const py = (y) => MARGIN + (A.width - y) * scale;
+// The drawing extends past the walls where lights stand outside the arena (they sit just
+// behind the nest wall): extra metres on each side, so no light is cut by the canvas edge.
+const LIGHT_R = 0.06;
+const EXTRA = (() => {
+  const e = { left: 0, right: 0, bottom: 0, top: 0 };
+  for (const [x, y] of A.lights) {
+    e.left = Math.max(e.left, LIGHT_R - x);
+    e.right = Math.max(e.right, x + LIGHT_R - A.length);
+    e.bottom = Math.max(e.bottom, LIGHT_R - y);
+    e.top = Math.max(e.top, y + LIGHT_R - A.width);
+  }
+  return e;
+})();
+const SPAN_X = A.length + EXTRA.left + EXTRA.right;
+const SPAN_Y = A.width + EXTRA.bottom + EXTRA.top;
 
-// Sizes the canvas to the space the page leaves it, keeping the arena's aspect ratio.
-// In a narrow window the panel goes below the view (scroll down to it), and the view
-// (canvas, controls, counts) takes the window's height.
+// World (m, y up) to canvas (CSS px, y down).
+const px = (x) => MARGIN + (x + EXTRA.left) * scale;
+const py = (y) => MARGIN + (A.width + EXTRA.top - y) * scale;
+
+// Sizes the canvas to the space the page leaves it, keeping the arena's aspect ratio, and
+// shrinks the stage to the canvas so the controls and the counts sit right under the
+// arena. In a narrow window the panel goes below the controls, and the arena takes the
+// width (at most 70 % of the window's height, so the controls stay in view).
 function layout() {
   const view = document.getElementById("view");
   const narrow = window.matchMedia("(max-width: 899px)").matches;
-  view.style.height = narrow ? Math.max(240, window.innerHeight - view.getBoundingClientRect().top - window.scrollY - 6) + "px" : "";
+  view.style.height = "";
+  stage.style.height = "";
+  stage.style.flex = "";
   const w = Math.max(160, stage.clientWidth);
-  const h = Math.max(100, stage.clientHeight);
-  scale = Math.max(1, Math.min((w - 2 * MARGIN - 2) / A.length, (h - 2 * MARGIN - 2) / A.width));
-  cssWidth = Math.floor(A.length * scale + 2 * MARGIN);
-  cssHeight = Math.floor(A.width * scale + 2 * MARGIN);
+  let h;
+  if (narrow) {
+    h = 0.7 * window.innerHeight;
+  } else {
+    // The stage's share of the window: all of it minus what the controls, the counts and
+    // the title need.
+    const rest = view.getBoundingClientRect().height - stage.clientHeight;
+    h = Math.max(100, window.innerHeight - view.getBoundingClientRect().top - rest - 12);
+  }
+  scale = Math.max(1, Math.min((w - 2 * MARGIN - 2) / SPAN_X, (h - 2 * MARGIN - 2) / SPAN_Y));
+  cssWidth = Math.floor(SPAN_X * scale + 2 * MARGIN);
+  cssHeight = Math.floor(SPAN_Y * scale + 2 * MARGIN);
   const dpr = window.devicePixelRatio || 1;
   canvas.style.width = cssWidth + "px";
   canvas.style.height = cssHeight + "px";
   canvas.width = Math.round(cssWidth * dpr);
   canvas.height = Math.round(cssHeight * dpr);
   ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  stage.style.flex = "none";
+  stage.style.height = (cssHeight + 2) + "px";
 }
 
 // A circle of radius r m; below SMALL_PX on screen a square of the same area (cheaper
@@ -477,6 +506,8 @@ if (selftest) {
     coloured_pixels: coloured, distinct_colours: colours.size, total_pixels: pixels.length / 4,
     window: [window.innerWidth, window.innerHeight], dpr,
     canvas: box(canvas), controls: box(document.getElementById("controls")), play_button: box(playButton),
+    panel: box(panel), counts: box(countsBox),
+    lights_px: A.lights.map(([x, y]) => [px(x) - LIGHT_R * scale, py(y) - LIGHT_R * scale, px(x) + LIGHT_R * scale, py(y) + LIGHT_R * scale]),
     playing_at_load: playing, frames: data.frames.length, dt: data.dt, errors,
     drawn_at_load: drawnAtLoad, robots: N_ROBOTS,
   };

@@ -103,8 +103,11 @@ pub fn frame_indices(rec: &Recording, opts: &VideoOptions) -> Vec<usize> {
 
 const AREA_COLOURS: [&str; 4] = ["#dce8fb", "#fbf0d0", "#efe2d6", "#dcf2dc"];
 const AREA_NAMES: [&str; 4] = ["nest", "cache", "slope", "source"];
-const HEADER: f64 = 30.0;
+/// Title and counts (two lines) above the arena, legend strip under it, px.
+const HEADER: f64 = 40.0;
+const FOOTER: f64 = 24.0;
 const MARGIN: f64 = 12.0;
+const LIGHT_R: f64 = 0.06;
 
 fn role_colour(role: sim::Role) -> &'static str {
     match role {
@@ -114,21 +117,64 @@ fn role_colour(role: sim::Role) -> &'static str {
     }
 }
 
+/// Metres the drawing needs beyond the walls on the left and right: lights stand behind
+/// the nest wall, and none may be cut by the frame's edge.
+fn extra_x(a: &super::ArenaInfo) -> (f64, f64) {
+    a.lights.iter().fold((0.0f64, 0.0f64), |(l, r), p| {
+        (l.max(LIGHT_R - p[0]), r.max(p[0] + LIGHT_R - a.length))
+    })
+}
+
+/// Metres beyond the walls below and above (lights outside the width).
+fn extra_y(a: &super::ArenaInfo) -> (f64, f64) {
+    a.lights.iter().fold((0.0f64, 0.0f64), |(b, t), p| {
+        (b.max(LIGHT_R - p[1]), t.max(p[1] + LIGHT_R - a.width))
+    })
+}
+
+/// Pixels per metre of the video for `opts`.
+fn video_scale(a: &super::ArenaInfo, opts: &VideoOptions) -> f64 {
+    let (l, r) = extra_x(a);
+    (opts.width as f64 - 2.0 * MARGIN) / (a.length + l + r)
+}
+
 /// Pixel size of the video for `opts` (even, as video encoders want).
 pub fn video_size(rec: &Recording, opts: &VideoOptions) -> (u32, u32) {
     let a = &rec.arena;
-    let scale = (opts.width as f64 - 2.0 * MARGIN) / a.length;
-    let h = (a.width * scale + 2.0 * MARGIN + HEADER).ceil() as u32;
+    let scale = video_scale(a, opts);
+    let (b, t) = extra_y(a);
+    let h = ((a.width + b + t) * scale + 2.0 * MARGIN + HEADER + FOOTER).ceil() as u32;
     (opts.width & !1, (h + 1) & !1)
 }
 
-/// The SVG of recording frame `k`.
+/// XML text: `&`, `<`, `>` escaped.
+fn xml(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+/// A length for a scale bar of about `target` m: 1, 2 or 5 times a power of ten.
+fn nice_length(target: f64) -> f64 {
+    let p = 10f64.powf(target.max(1e-9).log10().floor());
+    [5.0, 2.0, 1.0]
+        .into_iter()
+        .map(|k| k * p)
+        .find(|&l| l <= target)
+        .unwrap_or(p)
+}
+
+/// The SVG of recording frame `k`: a title (team or genome, trial, seed, final score) and
+/// the counts above the arena; under it the role legend, a scale bar and where the slope
+/// runs down.
 pub fn frame_svg(rec: &Recording, k: usize, opts: &VideoOptions) -> String {
     let a = &rec.arena;
     let (w, h) = video_size(rec, opts);
-    let scale = (opts.width as f64 - 2.0 * MARGIN) / a.length;
-    let px = |x: f64| MARGIN + x * scale;
-    let py = |y: f64| HEADER + MARGIN + (a.width - y) * scale;
+    let scale = video_scale(a, opts);
+    let (ex_l, _) = extra_x(a);
+    let (_, ex_t) = extra_y(a);
+    let px = |x: f64| MARGIN + (x + ex_l) * scale;
+    let py = |y: f64| HEADER + MARGIN + (a.width + ex_t - y) * scale;
     let f = &rec.frames[k];
     let mut s = String::with_capacity(8192);
     let _ = write!(
@@ -139,15 +185,12 @@ pub fn frame_svg(rec: &Recording, k: usize, opts: &VideoOptions) -> String {
     for i in 0..4 {
         let _ = write!(
             s,
-            r##"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}"/><text x="{:.2}" y="{:.2}" font-size="13" fill="#555">{}</text>"##,
+            r##"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}"/>"##,
             px(xs[i]),
             py(a.width),
             (xs[i + 1] - xs[i]) * scale,
             a.width * scale,
             AREA_COLOURS[i],
-            px(xs[i]) + 5.0,
-            py(a.width) + 16.0,
-            AREA_NAMES[i]
         );
     }
     let _ = write!(
@@ -164,7 +207,7 @@ pub fn frame_svg(rec: &Recording, k: usize, opts: &VideoOptions) -> String {
             r##"<circle cx="{:.2}" cy="{:.2}" r="{:.2}" fill="#ffd400" stroke="#b08d00"/>"##,
             px(l[0]),
             py(l[1]),
-            0.06 * scale
+            LIGHT_R * scale
         );
     }
     // Trails: the last 20 s of each robot.
@@ -212,6 +255,28 @@ pub fn frame_svg(rec: &Recording, k: usize, opts: &VideoOptions) -> String {
             py(y) + 0.35 * font
         );
     }
+    // Area names over everything (a white halo keeps them readable over objects).
+    for i in 0..4 {
+        let _ = write!(
+            s,
+            r##"<text x="{:.2}" y="{:.2}" font-size="13" fill="#444" stroke="#fff" stroke-width="3" paint-order="stroke">{}</text>"##,
+            px(xs[i]) + 5.0,
+            py(a.width) + 16.0,
+            AREA_NAMES[i]
+        );
+    }
+    // The slope runs down towards the cache (−x): an arrow along the slope's bottom edge.
+    let (s0, s1) = (px(a.borders[1]), px(a.borders[2]));
+    let ya = py(0.0) - 10.0;
+    let _ = write!(
+        s,
+        r##"<line x1="{:.2}" y1="{ya:.2}" x2="{:.2}" y2="{ya:.2}" stroke="#8a6d55" stroke-width="2"/><path d="M {:.2} {ya:.2} l 9 -5 l 0 10 z" fill="#8a6d55"/><text x="{:.2}" y="{:.2}" font-size="12" text-anchor="middle" fill="#6b5443" stroke="#fff" stroke-width="3" paint-order="stroke">downhill</text>"##,
+        s1 - 8.0,
+        s0 + 12.0,
+        s0 + 4.0,
+        (s0 + s1) / 2.0,
+        ya - 5.0
+    );
     let counts: String = AREA_NAMES
         .iter()
         .zip(f.counts)
@@ -219,10 +284,41 @@ pub fn frame_svg(rec: &Recording, k: usize, opts: &VideoOptions) -> String {
         .collect();
     let _ = write!(
         s,
-        r##"<text x="{MARGIN}" y="21" font-size="16" fill="#222">t = {:.1} s · {counts}score {} (final {})</text></svg>"##,
+        r##"<text x="{MARGIN}" y="16" font-size="13" font-weight="bold" fill="#222">{} · final score {}</text><text x="{MARGIN}" y="34" font-size="13" fill="#222">t = {:.1} s · {counts}score {}</text>"##,
+        xml(&rec.title),
+        rec.score,
         f.t,
         f.counts[rec.score_area.index()],
-        rec.score
+    );
+    // Legend strip: one swatch per role present, then a scale bar.
+    let y0 = h as f64 - FOOTER / 2.0;
+    let mut x = MARGIN;
+    let mut roles: Vec<sim::Role> = Vec::new();
+    for r in &rec.roles {
+        if !roles.contains(r) {
+            roles.push(*r);
+        }
+    }
+    for r in roles {
+        let _ = write!(
+            s,
+            r##"<circle cx="{:.2}" cy="{y0:.2}" r="6" fill="{}" stroke="#222"/><text x="{:.2}" y="{:.2}" font-size="12" fill="#222">{r}</text>"##,
+            x + 6.0,
+            role_colour(r),
+            x + 16.0,
+            y0 + 4.0
+        );
+        x += 26.0 + 7.0 * r.to_string().len() as f64;
+    }
+    let bar = nice_length(0.15 * a.length);
+    let bx = w as f64 - MARGIN - bar * scale;
+    let _ = write!(
+        s,
+        r##"<line x1="{bx:.2}" y1="{y0:.2}" x2="{:.2}" y2="{y0:.2}" stroke="#222" stroke-width="3"/><text x="{:.2}" y="{:.2}" font-size="12" text-anchor="end" fill="#222">{} m</text></svg>"##,
+        bx + bar * scale,
+        bx - 6.0,
+        y0 + 4.0,
+        bar
     );
     s
 }
