@@ -515,6 +515,25 @@ fn the_page_plays_in_headless_chromium_without_errors() {
     let panel = r["panel"].as_array().unwrap();
     assert_eq!(panel.len(), 23, "{r}");
     assert_eq!(r["panel"], r["expected_panel"], "{r}");
+    // Every input has a bar and its meaning: ground codes as areas, the light code as a
+    // direction, the grasp flag in words, ranges in metres.
+    assert_eq!(r["bars"], 21, "{r}");
+    let decoded: Vec<&str> = r["decoded"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(decoded.len(), 21, "{r}");
+    for d in &decoded[15..19] {
+        assert!(["nest", "cache", "slope", "source"].contains(d), "{r}");
+    }
+    assert!(
+        ["lights front", "lights right", "lights left", "lights back"].contains(&decoded[19]),
+        "{r}"
+    );
+    assert!(["carrying", "empty"].contains(&decoded[20]), "{r}");
+    assert!(decoded[7].ends_with(" m"), "{r}");
     assert!(
         panel
             .iter()

@@ -639,6 +639,9 @@ h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
 #panel table {{ border-collapse: collapse; width: 100%; }}
 #panel td {{ padding: 1px 4px; border-bottom: 1px solid #eee; }}
 #panel td.v {{ text-align: right; font-family: monospace; }}
+#panel small {{ color: #555; margin-left: 6px; }}
+#panel .bar {{ display: inline-block; width: 40px; height: 7px; margin-left: 6px; background: #e4e4e4; vertical-align: middle; }}
+#panel .bar span {{ display: block; height: 100%; background: #56B4E9; }}
 #panel th {{ text-align: left; padding: 4px 4px 2px 4px; }}
 .mono {{ font-family: monospace; }}
 .keys {{ color: #666; font-size: 12px; }}

@@ -335,9 +335,29 @@ function drawPanel(f) {
   rows += `<tr><th colspan="2">inputs</th></tr>`;
   const s = f.s.length > i ? f.s[i] : null;
   INPUT_NAMES.forEach((name, k) => {
-    rows += `<tr class="input"><td>s${k + 1} ${name}</td><td class="v">${s ? fmt(s[k]) : "–"}</td></tr>`;
+    const v = s ? s[k] : 0;
+    const bar = `<span class="bar"><span style="width:${(100 * Math.max(0, Math.min(1, v))).toFixed(0)}%"></span></span>`;
+    rows += `<tr class="input"><td>s${k + 1} ${name}${s ? bar : ""}<small>${s ? decode(k, v) : ""}</small></td><td class="v">${s ? fmt(v) : "–"}</td></tr>`;
   });
   panel.innerHTML = `<table>${rows}</table>`;
+}
+
+// What an input's value means (the model's codes, docs/model.md): IR as the distance to
+// the obstacle, LiDAR as the range, ground codes as the area, the light code as the
+// direction of the lights, the grasp flag.
+const GROUND_CODES = [0.2, 0.4, 0.6, 0.8];
+const LIGHT_WORDS = ["front", "right", "left", "back"];
+function nearestCode(v) {
+  let best = 0;
+  GROUND_CODES.forEach((c, k) => { if (Math.abs(v - c) < Math.abs(v - GROUND_CODES[best])) best = k; });
+  return best;
+}
+function decode(k, v) {
+  if (k < 7) return v > 0 ? `obstacle ${(-Math.log(v) / A.ir_decay).toFixed(2)} m` : "nothing";
+  if (k < 15) return `${(v * A.lidar_range).toFixed(2)} m`;
+  if (k < 19) return AREAS[nearestCode(v)];
+  if (k === 19) return "lights " + LIGHT_WORDS[nearestCode(v)];
+  return v > 0.5 ? "carrying" : "empty";
 }
 
 // Playback runs on a 30 ms timer (not requestAnimationFrame, which headless browsers
@@ -550,6 +570,8 @@ if (selftest) {
     canvas.dispatchEvent(new MouseEvent("click", { clientX: r.left + px(x), clientY: r.top + py(y), bubbles: true }));
     report.selected = selected;
     report.panel = panelValues();
+    report.decoded = Array.from(panel.querySelectorAll("tr.input small")).map((e) => e.textContent);
+    report.bars = panel.querySelectorAll("tr.input .bar").length;
     // Document order: the 2 outputs, then the 21 inputs.
     report.expected_panel = data.frames[frame].m[last].map((v) => v.toFixed(4))
       .concat(data.frames[frame].s[last].map((v) => v.toFixed(4)));
