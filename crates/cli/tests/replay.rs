@@ -404,7 +404,7 @@ fn arena_controls_and_panel_stay_together_from_800x600_to_2560x1440() {
     ] {
         let r = chromium_report_at(&url, &d.path().join(format!("p{}", size.0 * size.1)), size);
         let (w, h) = (f(&r["window"], 0), f(&r["window"], 1));
-        let (canvas, controls, panel) = (&r["canvas"], &r["controls"], &r["panel"]);
+        let (canvas, controls, panel) = (&r["canvas"], &r["controls"], &r["panel_box"]);
         let at = format!("{size:?}: {r}");
         // The arena inside the window and using it (most of its width or height).
         assert!(f(canvas, 0) >= 0.0 && f(canvas, 2) <= w + 0.5, "{at}");
@@ -921,7 +921,7 @@ fn replay_outputs_are_byte_identical_between_runs() {
     }
     assert_same_tree(&outputs[0], &outputs[1], &[]);
     let names: Vec<_> = tree(&outputs[0], &[]).into_keys().collect();
-    assert_eq!(names.len(), 5, "{names:?}");
+    assert_eq!(names.len(), 6, "{names:?}");
 }
 
 /// A recording of `robots` generalists with random controllers (genes uniform in

@@ -526,7 +526,7 @@ if (selftest) {
     coloured_pixels: coloured, distinct_colours: colours.size, total_pixels: pixels.length / 4,
     window: [window.innerWidth, window.innerHeight], dpr,
     canvas: box(canvas), controls: box(document.getElementById("controls")), play_button: box(playButton),
-    panel: box(panel), counts: box(countsBox),
+    panel_box: box(panel), counts: box(countsBox),
     lights_px: A.lights.map(([x, y]) => [px(x) - LIGHT_R * scale, py(y) - LIGHT_R * scale, px(x) + LIGHT_R * scale, py(y) + LIGHT_R * scale]),
     playing_at_load: playing, frames: data.frames.length, dt: data.dt, errors,
     drawn_at_load: drawnAtLoad, robots: N_ROBOTS,
