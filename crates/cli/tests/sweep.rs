@@ -59,10 +59,7 @@ fn is_png(p: &Path) -> bool {
 
 fn is_svg(p: &Path) -> bool {
     let t = std::fs::read_to_string(p).unwrap();
-    t.len() > 5_000
-        && t.contains("<svg")
-        && t.trim_end().ends_with("</svg>")
-        && t.contains("<text")
+    t.len() > 5_000 && t.contains("<svg") && t.trim_end().ends_with("</svg>") && t.contains("<text")
 }
 
 #[test]

@@ -487,13 +487,16 @@ fn with_legend<DB: DrawingBackend>(
     Ok(plot)
 }
 
+/// What drawing into an area gives: `T`, or the backend's error.
+type AreaResult<DB, T> = Result<T, DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
 /// The y-axis title for a plot in `area`: `label` beside the axis when it fits along the
 /// plot's height, else `""` and the label as a line above the plot (returned area below
 /// it), so a long label is never cut.
 fn y_title<'l, DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     label: &'l str,
-) -> Result<(DrawingArea<DB, Shift>, &'l str), DrawingAreaErrorKind<DB::ErrorType>> {
+) -> AreaResult<DB, (DrawingArea<DB, Shift>, &'l str)> {
     let (_, h) = area.dim_in_pixel();
     let font = ("sans-serif", FONT_LABEL).into_font().color(&BLACK);
     let w = area.estimate_text_size(label, &font).map_or(0, |(w, _)| w);
