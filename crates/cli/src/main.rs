@@ -1,6 +1,8 @@
 //! `atta`: the command line. Parses arguments and dispatches to one module per subcommand
 //! (`cmd/`); the work is done by the `sim`, `evo` and `experiment` crates.
 
+#[macro_use]
+mod out;
 mod bench;
 mod cluster;
 mod cmd;

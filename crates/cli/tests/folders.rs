@@ -201,7 +201,7 @@ fn resume_checks_what_the_checkpoint_committed() {
     .unwrap();
     let err = fails(&evolve_args(&cfg, &r, &["--resume"]));
     assert!(
-        err.contains("not the files checkpoint.json committed"),
+        err.contains("is not the file checkpoint.json committed"),
         "{err}"
     );
     // generations.csv edited or deleted: rebuilt from history.bin, and said.

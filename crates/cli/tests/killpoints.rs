@@ -1,6 +1,7 @@
-//! Kill-point harness: `atta evolve` and `atta reproduce` are stopped before each of their
-//! file operations in turn, `atta budget` before every third one (each create, write,
-//! fsync, rename, truncate and unlink; the `ATTA_FAILPOINT` hook of `experiment::files`,
+//! Kill-point harness: `atta evolve`, `atta reproduce` and `atta team-size` are stopped
+//! before each of their file operations in turn, `atta budget` before every third one and
+//! a sweep's array task before every fifth (each create, write, fsync, rename, truncate
+//! and unlink; the `ATTA_FAILPOINT` hook of `experiment::files`,
 //! which exits like `kill -9`: no clean-up), then resumed (some resumes are stopped
 //! again), and every file is compared with an uninterrupted run.
 
@@ -169,6 +170,124 @@ selection_trials = 1
         study_points >= 220,
         "reproduce: only {study_points} kill points"
     );
+}
+
+/// The tiny study of the sweep and team-size harnesses: 1 run per behaviour of 2
+/// generations of 4, 2 post-evaluation trials of 5 s.
+const STUDY: &str = r#"
+[evolution]
+population = 4
+generations = 2
+
+[study]
+runs = 1
+
+[generalist]
+eval_time = 5.0
+
+[dropper]
+eval_time = 5.0
+
+[collector]
+eval_time = 5.0
+
+[posteval]
+time = 5.0
+trials = 2
+selection_trials = 1
+"#;
+
+#[test]
+fn a_sweep_task_stopped_at_every_fifth_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "study.toml", STUDY);
+    let (out, clean) = (d.path().join("sweep"), d.path().join("clean-sweep"));
+    let args = |dir: &Path, resume: bool| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "sweep",
+            "--config",
+            s(&cfg),
+            "--threads",
+            "1",
+            "--set",
+            "robot.grasp_reach=0.02",
+            "--cells",
+            "1",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(["--out".to_string(), s(dir).to_string()]);
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    assert!(!run_until(&refs(&args(&clean, false)), 0));
+    // The cell's seal is its last file: the cell counts once it is in place.
+    assert!(clean
+        .join("cells/01-grasp_reach=0.02/posteval.json")
+        .is_file());
+    let (ops, tried) = kill_points(
+        &refs(&args(&out, false)),
+        &refs(&args(&out, true)),
+        &out,
+        &clean,
+        5,
+    );
+    eprintln!("sweep task: {tried} kill points of {ops} operations");
+    assert!(tried >= 50, "sweep task: only {tried} kill points");
+}
+
+#[test]
+fn team_size_stopped_at_every_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "study.toml", STUDY);
+    let study = d.path().join("study");
+    assert!(!run_until(
+        &[
+            "reproduce",
+            "--config",
+            s(&cfg),
+            "--threads",
+            "1",
+            "--out",
+            s(&study)
+        ],
+        0
+    ));
+    let (out, clean) = (d.path().join("sizes"), d.path().join("clean-sizes"));
+    let args = |dir: &Path, resume: bool| -> Vec<String> {
+        let mut v: Vec<String> = [
+            "team-size",
+            "--study",
+            s(&study),
+            "--sizes",
+            "2,4",
+            "--arena",
+            "fixed",
+            "--trials",
+            "1",
+        ]
+        .iter()
+        .map(|x| x.to_string())
+        .collect();
+        v.extend(["--out".to_string(), s(dir).to_string()]);
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    assert!(!run_until(&refs(&args(&clean, false)), 0));
+    let points = every_kill_point(
+        &refs(&args(&out, false)),
+        &refs(&args(&out, true)),
+        &out,
+        &clean,
+    );
+    eprintln!("team-size: {points} kill points");
+    // The manifest, two cells and their seals, the tables and the figure.
+    assert!(points >= 40, "team-size: only {points} kill points");
 }
 
 #[test]

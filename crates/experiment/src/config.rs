@@ -334,10 +334,53 @@ pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
     None
 }
 
+/// Refuses an array in `text` longer than the value it was read into (a fixed-length
+/// value such as `world.area_codes` or a light's coordinates: the deserialiser takes the
+/// first values and would drop the rest without a word). Too short is refused by the
+/// deserialiser itself.
+fn check_array_lengths(cfg: &Config, text: &str, origin: &str) -> Result<(), ConfigFileError> {
+    fn walk(key: &str, given: &toml::Value, read: &toml::Value) -> Option<(String, usize, usize)> {
+        match (given, read) {
+            (toml::Value::Table(g), toml::Value::Table(r)) => g.iter().find_map(|(k, v)| {
+                let sub = if key.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{key}.{k}")
+                };
+                r.get(k).and_then(|rv| walk(&sub, v, rv))
+            }),
+            (toml::Value::Array(g), toml::Value::Array(r)) => {
+                if g.len() > r.len() {
+                    return Some((key.to_string(), g.len(), r.len()));
+                }
+                g.iter()
+                    .zip(r)
+                    .enumerate()
+                    .find_map(|(i, (gv, rv))| walk(&format!("{key}[{i}]"), gv, rv))
+            }
+            _ => None,
+        }
+    }
+    let (Ok(given), Ok(read)) = (text.parse::<toml::Table>(), toml::Value::try_from(cfg)) else {
+        return Ok(());
+    };
+    match walk("", &toml::Value::Table(given), &read) {
+        None => Ok(()),
+        Some((key, found, takes)) => Err(ConfigFileError::Invalid {
+            origin: origin.to_string(),
+            line: locate_key(text, &key)
+                .map(|l| format!(", line {l}"))
+                .unwrap_or_default(),
+            message: format!("has {found} values; it takes {takes}"),
+            key,
+        }),
+    }
+}
+
 impl Config {
     /// Parses TOML `text` coming from `origin` (a file name, used in errors).
     pub fn from_toml(text: &str, origin: &str) -> Result<Config, ConfigFileError> {
-        toml::from_str(text).map_err(|e: toml::de::Error| {
+        let cfg: Config = toml::from_str(text).map_err(|e: toml::de::Error| {
             // One line: "line L, column C: message" (toml's own text has a code snippet).
             let at = e
                 .span()
@@ -354,14 +397,33 @@ impl Config {
                 origin: origin.to_string(),
                 message: format!("{at}{message}{hint}"),
             }
-        })
+        })?;
+        check_array_lengths(&cfg, text, origin)?;
+        Ok(cfg)
     }
 
-    /// Reads and parses a file.
+    /// Reads and parses a file (at most [`limits::CONFIG_BYTES`]).
     pub fn load(path: &Path) -> Result<(Config, String), ConfigFileError> {
-        let text = std::fs::read_to_string(path).map_err(|error| ConfigFileError::Read {
+        use std::io::Read;
+        let read = |error| ConfigFileError::Read {
             path: path.to_path_buf(),
             error,
+        };
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(limits::CONFIG_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(read)?;
+        if bytes.len() as u64 > limits::CONFIG_BYTES {
+            return Err(read(std::io::Error::other(format!(
+                "it is larger than {} bytes, the limit of a configuration file",
+                limits::CONFIG_BYTES
+            ))));
+        }
+        let text = String::from_utf8(bytes).map_err(|e| {
+            read(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("it is not UTF-8 text ({e})"),
+            ))
         })?;
         let cfg = Config::from_toml(&text, &path.display().to_string())?;
         Ok((cfg, text))
@@ -396,6 +458,16 @@ impl Config {
                 message,
             }
         };
+        if self.world.lights.len() > limits::LIGHTS {
+            return Err(invalid(
+                "world.lights",
+                format!(
+                    "at most {} lights are allowed, got {}",
+                    limits::LIGHTS,
+                    self.world.lights.len()
+                ),
+            ));
+        }
         let world = WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
             .map_err(|e| invalid(&e.key, e.message))?;
         let c = &self.controller;
@@ -606,6 +678,10 @@ pub mod limits {
     pub const TEAM_SIZE: (usize, usize) = (1, 1_000);
     /// Worker threads (`--threads`; 0 = all cores).
     pub const THREADS: usize = 1024;
+    /// Point lights of the arena (`world.lights`).
+    pub const LIGHTS: usize = 1_000;
+    /// Bytes of a configuration file (a study's file is a few kilobytes).
+    pub const CONFIG_BYTES: u64 = 1 << 20;
 }
 
 /// A validated configuration: what runs, evaluations and studies are built from.

@@ -64,6 +64,12 @@ pub enum FolderError {
         /// Who holds it (from the lock file).
         holder: String,
     },
+    /// `--force` on a folder that holds the working directory.
+    #[error("refusing to replace {dir}: it holds the working directory; run atta from outside it")]
+    HoldsWorkingDir {
+        /// The folder.
+        dir: PathBuf,
+    },
     /// `--force` on a folder atta did not make.
     #[error("refusing to delete {dir}: it is not an atta run or study folder ({why})")]
     NotAtta {
@@ -418,11 +424,14 @@ pub fn is_non_empty_dir(dir: &Path) -> bool {
 
 /// An exclusive lock on a run or study folder, held while this value lives (an OS file
 /// lock on `DIR/.atta.lock`, which names the holder; the kernel releases it when the
-/// process ends, however it ends). Dropping it removes the lock file.
+/// process ends, however it ends), and a shared lock on every folder above it (so
+/// `--force` of a folder that holds it is refused, [`replace_folder`]). Dropping it
+/// removes the lock file.
 #[derive(Debug)]
 pub struct FolderLock {
     file: fs::File,
     path: PathBuf,
+    _above: Above,
 }
 
 impl FolderLock {
@@ -474,7 +483,11 @@ impl FolderLock {
                 .and_then(|()| file.rewind())
                 .and_then(|()| file.write_all(me.as_bytes()))
                 .map_err(|e| FileError::new("cannot write", &path, e))?;
-            return Ok(FolderLock { file, path });
+            return Ok(FolderLock {
+                file,
+                path,
+                _above: Above::lock(dir),
+            });
         }
     }
 
@@ -494,68 +507,189 @@ impl Drop for FolderLock {
     }
 }
 
-/// Deletes the atta folder `dir` so it can be made anew (`--force`): locks it, checks with
-/// `is_atta` that atta made it (else [`FolderError::NotAtta`], nothing touched), moves it
-/// aside to a hidden sibling (`.NAME.atta-old`), then deletes that. Killed before the move
+/// Replaces the atta folder `dir` by an empty one so it can be made anew (`--force`).
+/// `dir` is resolved first (a symbolic link is followed: the folder it points to is
+/// replaced and the link kept). Refused, with nothing touched: a folder that holds the
+/// working directory, one `is_atta` says atta did not make ([`FolderError::NotAtta`]), one
+/// another process writes ([`FolderError::Busy`]: its own lock, or the lock of any folder
+/// inside it, see [`FolderLock`]). The empty replacement is made beside it first
+/// (`.NAME.atta-new`); then the old folder is moved aside (`.NAME.atta-old`), the new one
+/// moved into its place, and only then the old one deleted. Killed before the first move
 /// the folder is untouched; after it, the old content is whole under the hidden name until
-/// it is deleted (a later `--force` of the same folder removes a left-over one).
+/// it is deleted (a later `--force` of the same folder removes left-overs of both names).
 pub fn replace_folder(
     dir: &Path,
     is_atta: impl FnOnce(&Path) -> Result<(), String>,
 ) -> Result<(), FolderError> {
     let _op = in_flight();
-    if !dir.exists() {
-        // A left-over of a `--force` killed after its move.
-        if let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) {
-            let aside = parent.join(format!(".{}.atta-old", name.to_string_lossy()));
-            if aside.is_dir() {
-                failpoint();
-                fs::remove_dir_all(&aside)
-                    .map_err(|e| FileError::new("cannot remove", &aside, e))?;
-            }
-        }
-        return Ok(());
-    }
-    let canonical = fs::canonicalize(dir).map_err(|e| FileError::new("cannot resolve", dir, e))?;
-    let (Some(parent), Some(name)) = (canonical.parent(), canonical.file_name()) else {
-        return Err(FolderError::NotAtta {
-            dir: dir.into(),
-            why: "it is a file-system root".into(),
-        });
-    };
-    if !canonical.is_dir() {
-        return Err(FolderError::NotAtta {
-            dir: dir.into(),
-            why: "it is not a folder".into(),
-        });
-    }
-    is_atta(&canonical).map_err(|why| FolderError::NotAtta {
+    let refuse = |why: &str| FolderError::NotAtta {
         dir: dir.into(),
-        why,
-    })?;
-    let mut lock = FolderLock::acquire(&canonical)?;
-    let aside = parent.join(format!(".{}.atta-old", name.to_string_lossy()));
-    if entries(&canonical).is_empty() {
-        // Nothing to delete (and an empty folder, e.g. `.`, stays where it is).
-        if aside.is_dir() {
-            failpoint();
-            fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
+        why: why.into(),
+    };
+    let target = match fs::canonicalize(dir) {
+        Ok(c) => c,
+        Err(_) if fs::symlink_metadata(dir).is_ok() => {
+            return Err(refuse("it is a symbolic link to nothing"))
         }
+        Err(_) => {
+            // Nothing there: only left-overs of a `--force` killed half-way to clear.
+            if let (Some(parent), Some(name)) = (dir.parent(), dir.file_name()) {
+                let parent = if parent.as_os_str().is_empty() {
+                    Path::new(".")
+                } else {
+                    parent
+                };
+                remove_leftovers(parent, &name.to_string_lossy())?;
+            }
+            return Ok(());
+        }
+    };
+    let (Some(parent), Some(name)) = (target.parent(), target.file_name()) else {
+        return Err(refuse("it is a file-system root"));
+    };
+    let name = name.to_string_lossy().into_owned();
+    if !target.is_dir() {
+        return Err(refuse("it is not a folder"));
+    }
+    if let Ok(cwd) = std::env::current_dir().and_then(fs::canonicalize) {
+        if cwd.starts_with(&target) {
+            return Err(FolderError::HoldsWorkingDir { dir: dir.into() });
+        }
+    }
+    is_atta(&target).map_err(|why| refuse(&why))?;
+    let mut lock = FolderLock::acquire(&target)?;
+    check_no_writers_inside(&target)?;
+    remove_leftovers(parent, &name)?;
+    if entries(&target).is_empty() {
+        // Nothing to delete (and an empty folder stays where it is).
         return Ok(());
     }
-    if aside.exists() {
-        failpoint();
-        fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
-    }
+    let new = parent.join(format!(".{name}.atta-new"));
+    let aside = parent.join(format!(".{name}.atta-old"));
     failpoint();
-    fs::rename(&canonical, &aside).map_err(|e| FileError::new("cannot move aside", dir, e))?;
+    fs::create_dir(&new).map_err(|e| FileError::new("cannot create folder", &new, e))?;
+    failpoint();
+    fs::rename(&target, &aside).map_err(|e| FileError::new("cannot move aside", dir, e))?;
+    failpoint();
+    if let Err(e) = fs::rename(&new, &target) {
+        // Put the old folder back: nothing is lost.
+        let _ = fs::rename(&aside, &target);
+        let _ = fs::remove_dir(&new);
+        return Err(FileError::new("cannot move into place", dir, e).into());
+    }
     sync_dir(parent)?;
-    // The lock file moved with the folder: release it there.
+    // The lock file moved with the old folder: release it there.
     lock.path = aside.join(LOCK_FILE);
     drop(lock);
     failpoint();
     fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
     Ok(sync_dir(parent)?)
+}
+
+/// Removes what a `--force` of `parent/name` killed half-way left: the old folder moved
+/// aside (whole, being deleted), an empty replacement not yet moved into place.
+fn remove_leftovers(parent: &Path, name: &str) -> Result<(), FileError> {
+    let aside = parent.join(format!(".{name}.atta-old"));
+    if aside.is_dir() {
+        failpoint();
+        fs::remove_dir_all(&aside).map_err(|e| FileError::new("cannot remove", &aside, e))?;
+    }
+    let new = parent.join(format!(".{name}.atta-new"));
+    if new.is_dir() && entries(&new).is_empty() {
+        failpoint();
+        fs::remove_dir_all(&new).map_err(|e| FileError::new("cannot remove", &new, e))?;
+    }
+    Ok(())
+}
+
+/// Refuses a folder inside which a process holds a folder lock (a job-array task writing
+/// its cell, a run being evolved): such writers hold a shared lock on every folder above
+/// theirs ([`FolderLock`]).
+fn check_no_writers_inside(dir: &Path) -> Result<(), FolderError> {
+    let d = fs::File::open(dir).map_err(|e| FileError::new("cannot open", dir, e))?;
+    match d.try_lock() {
+        Ok(()) => {
+            let _ = d.unlock();
+            Ok(())
+        }
+        Err(fs::TryLockError::WouldBlock) => Err(FolderError::Busy {
+            dir: dir.into(),
+            holder: "writing a folder inside it, e.g. a job-array task".into(),
+        }),
+        Err(fs::TryLockError::Error(e)) => Err(FileError::new("cannot lock", dir, e).into()),
+    }
+}
+
+/// Shared locks on the folders above a locked folder, one open folder per path per
+/// process however many of its locks are below it, so `--force` of a folder sees that
+/// something inside is being written ([`replace_folder`]).
+#[derive(Debug, Default)]
+struct Above(Vec<PathBuf>);
+
+static ABOVE: std::sync::Mutex<Vec<(PathBuf, fs::File, usize)>> = std::sync::Mutex::new(Vec::new());
+
+impl Above {
+    /// Holds a shared lock on every folder above `dir` (best effort: a folder that cannot
+    /// be opened or locked is skipped).
+    fn lock(dir: &Path) -> Above {
+        let Ok(canonical) = fs::canonicalize(dir) else {
+            return Above::default();
+        };
+        let Ok(mut held) = ABOVE.lock() else {
+            return Above::default();
+        };
+        let mut mine = Vec::new();
+        for a in canonical.ancestors().skip(1) {
+            if let Some(entry) = held.iter_mut().find(|(p, _, _)| p == a) {
+                entry.2 += 1;
+            } else {
+                let Ok(f) = fs::File::open(a) else { continue };
+                if f.try_lock_shared().is_err() {
+                    continue;
+                }
+                held.push((a.to_path_buf(), f, 1));
+            }
+            mine.push(a.to_path_buf());
+        }
+        Above(mine)
+    }
+}
+
+impl Drop for Above {
+    fn drop(&mut self) {
+        if let Ok(mut held) = ABOVE.lock() {
+            for p in &self.0 {
+                if let Some(i) = held.iter().position(|(q, _, _)| q == p) {
+                    held[i].2 -= 1;
+                    if held[i].2 == 0 {
+                        held.swap_remove(i);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// A process writing inside `dir` without holding its [`FolderLock`] (a job-array task in
+/// a study folder other tasks share): while it lives, `--force` of `dir` or any folder
+/// above it is refused as busy ([`replace_folder`]).
+#[derive(Debug)]
+pub struct WritingInside {
+    _dir: fs::File,
+    _above: Above,
+}
+
+impl WritingInside {
+    /// Marks `dir` as written inside.
+    pub fn mark(dir: &Path) -> Result<WritingInside, FileError> {
+        let d = fs::File::open(dir).map_err(|e| FileError::new("cannot open", dir, e))?;
+        d.try_lock_shared()
+            .map_err(|e| FileError::new("cannot lock", dir, std::io::Error::from(e)))?;
+        Ok(WritingInside {
+            _dir: d,
+            _above: Above::lock(dir),
+        })
+    }
 }
 
 /// The host name, for timing logs.

@@ -42,7 +42,18 @@ pub enum OverrideError {
     /// A wrong type or an out-of-range value (the configuration file's message).
     #[error(transparent)]
     Config(#[from] ConfigFileError),
+    /// More cells than a sweep may have.
+    #[error("the --set flags span {cells} cells; a sweep may have at most {max} (each cell is a whole study)")]
+    TooManyCells {
+        /// Cells of the grid (saturated).
+        cells: String,
+        /// [`MAX_CELLS`].
+        max: usize,
+    },
 }
+
+/// Cells a grid may have.
+pub const MAX_CELLS: usize = 10_000;
 
 /// Every `section.key` of the configuration, in the order `atta config` prints them.
 pub fn known_keys() -> Vec<String> {
@@ -177,8 +188,11 @@ fn parse_value(raw: &str) -> Option<toml::Value> {
     if raw.is_empty() {
         return None;
     }
+    if raw.contains(['\n', '\r']) {
+        return None;
+    }
     if let Ok(mut t) = toml::from_str::<toml::Table>(&format!("v = {raw}")) {
-        return t.remove("v");
+        return if t.len() == 1 { t.remove("v") } else { None };
     }
     let bare = raw
         .chars()
@@ -289,6 +303,15 @@ impl Grid {
                 return Err(OverrideError::Duplicate { key: axis.key });
             }
             axes.push(axis);
+        }
+        let cells = axes
+            .iter()
+            .try_fold(1usize, |n, a| n.checked_mul(a.values.len()));
+        if cells.is_none_or(|n| n > MAX_CELLS) {
+            return Err(OverrideError::TooManyCells {
+                cells: cells.map_or_else(|| "more than 2^64".into(), |n| n.to_string()),
+                max: MAX_CELLS,
+            });
         }
         Ok(Grid { axes })
     }

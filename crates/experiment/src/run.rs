@@ -197,6 +197,32 @@ pub struct Checkpoint {
     pub generations_csv: Seal,
     /// `best/gen-0000.genome` … `best/gen-(next_generation - 1).genome`, one after another.
     pub best_genomes: Seal,
+    /// The seal of this record itself ([`Checkpoint::own_seal`]), so that a changed value
+    /// (a fitness, a gene, a seal) is refused. Checkpoints of older atta versions lack it
+    /// and are trusted as they are.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seal: Option<Seal>,
+}
+
+impl Checkpoint {
+    /// The seal of the record's other fields: `population.json`'s content (the evaluated
+    /// generation as pretty JSON), then one line `format next_generation` and the two seals.
+    pub fn own_seal(&self, population_json: &[u8]) -> Seal {
+        let mut seal = Seal::of(population_json);
+        seal.extend(
+            format!(
+                "{} {} {} {:016x} {} {:016x}\n",
+                self.format,
+                self.next_generation,
+                self.generations_csv.bytes,
+                self.generations_csv.fnv1a,
+                self.best_genomes.bytes,
+                self.best_genomes.fnv1a
+            )
+            .as_bytes(),
+        );
+        seal
+    }
 }
 
 /// `population.json`.
@@ -442,14 +468,14 @@ pub fn check_atta_folder(dir: &Path) -> Result<(), String> {
         return Ok(());
     }
     // A study folder: its manifest (`study.json`, `budget.json`) is a JSON object.
-    for name in ["study.json", "budget.json"] {
+    for name in ["study.json", "budget.json", "sweep.json"] {
         if read_json::<serde_json::Map<String, serde_json::Value>>(&dir.join(name)).is_ok() {
             return Ok(());
         }
     }
     let shown: Vec<&str> = names.iter().take(3).map(String::as_str).collect();
     Err(format!(
-        "no valid manifest.json, study.json or budget.json; it holds {}{}",
+        "no valid manifest.json, study.json, budget.json or sweep.json; it holds {}{}",
         shown.join(", "),
         if names.len() > 3 { ", …" } else { "" }
     ))
@@ -538,6 +564,15 @@ fn check_committed(
             why: "inconsistent with the configuration".into(),
         });
     }
+    if let Some(seal) = c.seal {
+        if c.own_seal(&files::pretty_json(&c.evaluated)) != seal {
+            return Err(RunError::Damaged {
+                path: cp_path,
+                why: "its content is not what its seal says was written (a value was changed)"
+                    .into(),
+            });
+        }
+    }
     let n = c.next_generation;
     let changed = |path: PathBuf, what: String| RunError::Changed { path, what };
     let gpath = dir.join("generations.csv");
@@ -597,11 +632,21 @@ fn check_committed(
         best.extend(&b);
     }
     if best != c.best_genomes {
+        // The last one can be told apart: the checkpoint holds its generation.
+        let last = best_path(dir, n - 1);
+        let expected = best_genome_text(setup, spec, &c.evaluated);
+        if std::fs::read(&last).ok().as_deref() != Some(expected.as_bytes()) {
+            return Err(changed(
+                last,
+                "it is not the best genome of its generation as checkpoint.json committed it"
+                    .into(),
+            ));
+        }
         return Err(changed(
             dir.join("best"),
             format!(
-                "gen-0000.genome … gen-{:04}.genome are not the files checkpoint.json committed",
-                n - 1
+                "one of gen-0000.genome … gen-{:04}.genome is not the file checkpoint.json committed",
+                n.saturating_sub(2)
             ),
         ));
     }
@@ -624,6 +669,34 @@ fn check_committed(
         history_extra,
         stale,
     })
+}
+
+/// The text of `best/gen-XXXX.genome` of `generation` (its best individual, with the
+/// header naming it).
+fn best_text(
+    setup: &Setup,
+    spec: &RunSpec,
+    generation: usize,
+    population: &[Genome],
+    fitness: &[f64],
+) -> String {
+    let best = ea::ranking(fitness)[0];
+    let header = format!(
+        "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}",
+        spec.role,
+        spec.run,
+        spec.seed,
+        fitness[best],
+        setup.layout.describe()
+    );
+    population[best].to_text(&header)
+}
+
+/// [`best_text`] of an evaluated generation as a checkpoint holds it.
+fn best_genome_text(setup: &Setup, spec: &RunSpec, p: &PopulationFile) -> String {
+    let genomes: Vec<Genome> = p.individuals.iter().map(|i| i.genome.clone()).collect();
+    let fitness: Vec<f64> = p.individuals.iter().map(|i| i.fitness).collect();
+    best_text(setup, spec, p.generation, &genomes, &fitness)
 }
 
 /// The population of generation `generation + 1`, bred from generation `generation`
@@ -672,6 +745,38 @@ fn stray_best_files(dir: &Path, from: usize) -> Vec<PathBuf> {
         })
         .map(|n| dir.join("best").join(n))
         .collect()
+}
+
+/// Refuses a started run folder without `checkpoint.json` that shows a generation was
+/// committed (a line of `timing.csv`, written after a commit; a best genome or a row
+/// beyond the first generation): its checkpoint was deleted, and starting over would
+/// silently drop the committed generations. Without such traces the run was stopped
+/// before its first commit and starts from generation 0.
+fn refuse_lost_checkpoint(dir: &Path) -> Result<(), RunError> {
+    let lines = |name: &str| {
+        std::fs::read(dir.join(name))
+            .map(|b| b.iter().filter(|&&c| c == b'\n').count())
+            .unwrap_or(0)
+    };
+    let history_records = std::fs::metadata(dir.join(HISTORY))
+        .map(|m| (m.len() as usize).saturating_sub(HISTORY_MAGIC.len()) / HISTORY_RECORD)
+        .unwrap_or(0);
+    let trace = if lines("timing.csv") > 1 {
+        Some("timing.csv has a line of a committed generation")
+    } else if !stray_best_files(dir, 1).is_empty() {
+        Some("best/ holds genomes of generations after the first")
+    } else if lines("generations.csv") > 2 || history_records > 1 {
+        Some("the history has rows of generations after the first")
+    } else {
+        None
+    };
+    match trace {
+        Some(t) => Err(RunError::Damaged {
+            path: dir.join("checkpoint.json"),
+            why: format!("it is missing, but generations were committed: {t}"),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Checks that the folder's manifest is this run's and its configuration this one's
@@ -770,6 +875,7 @@ fn verify_committed(
     check_identity(setup, spec, dir, false)?;
     let cp_path = dir.join("checkpoint.json");
     if !cp_path.exists() {
+        refuse_lost_checkpoint(dir)?;
         return Err(RunError::Unfinished {
             dir: dir.into(),
             why: "no generation is done".into(),
@@ -866,6 +972,7 @@ pub fn checked_history(
     check_identity(setup, spec, dir, false)?;
     let cp_path = dir.join("checkpoint.json");
     if !cp_path.exists() {
+        refuse_lost_checkpoint(dir)?;
         return Ok(Some(CheckedHistory {
             history: Vec::new(),
             stale: Vec::new(),
@@ -985,6 +1092,7 @@ impl<'a> RunState<'a> {
                         }
                         c
                     } else {
+                        refuse_lost_checkpoint(dir)?;
                         fresh(setup, spec)
                     }
                 }
@@ -1121,16 +1229,7 @@ impl<'a> RunState<'a> {
         }
         let (setup, spec, generation) = (self.setup, self.spec, self.generation);
         let stats = GenerationStats::of(generation, fitness);
-        let best = ea::ranking(fitness)[0];
-        let header = format!(
-            "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}",
-            spec.role,
-            spec.run,
-            spec.seed,
-            fitness[best],
-            setup.layout.describe()
-        );
-        let best_text = self.population[best].to_text(&header);
+        let best_text = best_text(setup, &spec, generation, &self.population, fitness);
         let row = generations_row(&stats);
         self.generations_seal.extend(row.as_bytes());
         self.best_seal.extend(best_text.as_bytes());
@@ -1146,20 +1245,24 @@ impl<'a> RunState<'a> {
                 .map(|(genome, &fitness)| Individual { fitness, genome })
                 .collect(),
         };
+        let population_json = files::pretty_json(&population);
+        let mut checkpoint = Checkpoint {
+            format: FORMAT,
+            next_generation: self.generation,
+            evaluated: population,
+            generations_csv: self.generations_seal,
+            best_genomes: self.best_seal,
+            seal: None,
+        };
+        checkpoint.seal = Some(checkpoint.own_seal(&population_json));
         Ok(GenerationFiles {
             dir: self.dir.clone(),
             generation,
             best_text,
             history_record: history_record(&stats),
             generations_row: row,
-            population: files::pretty_json(&population),
-            checkpoint: files::pretty_json(&Checkpoint {
-                format: FORMAT,
-                next_generation: self.generation,
-                evaluated: population,
-                generations_csv: self.generations_seal,
-                best_genomes: self.best_seal,
-            }),
+            population: population_json,
+            checkpoint: files::pretty_json(&checkpoint),
             timing: self.timing.clone(),
             timing_line: format!(",{},{},{}", fitness.len(), parallelism, self.host),
             started,

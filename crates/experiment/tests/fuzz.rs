@@ -1,7 +1,9 @@
 //! Bounded fuzzing of the readers of user-controlled files: the TOML configuration (parse
 //! and validation), genome files, a run folder's `checkpoint.json` and `manifest.json`
-//! (through the checks a study applies to a finished run), and its two copies of the
-//! history (`generations.csv`, `history.bin`: a mutated one is never used and is rebuilt). A seeded
+//! (through the checks a study applies to a finished run; a checkpoint that still reads
+//! but holds other values is refused by its seal), its two copies of the history
+//! (`generations.csv`, `history.bin`: a mutated one is never used and is rebuilt), and the
+//! seals of budget and sweep cells (`posteval.json`) and of team-size cells. A seeded
 //! byte-mutation loop over valid files (flip, insert, delete, duplicate, truncate, splice
 //! in tokens); every reader must return a value or an error, never panic. Deterministic:
 //! the same mutations on every run.
@@ -197,5 +199,126 @@ fn a_mutated_copy_of_the_history_is_never_used_and_is_rebuilt_from_the_other() {
         });
         // Nearly every mutation changes the file (a few restore it by chance).
         assert!(rebuilt > 350, "{name}: only {rebuilt} rebuilds");
+    }
+}
+
+#[test]
+fn a_checkpoint_that_still_reads_but_holds_other_values_is_always_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path().join("run");
+    let setup = tiny_run(&dir);
+    let path = dir.join("checkpoint.json");
+    let valid = std::fs::read(&path).unwrap();
+    let original: run::Checkpoint = serde_json::from_slice(&valid).unwrap();
+    assert!(original.seal.is_some());
+    let same_values = |c: &run::Checkpoint| {
+        let mut c = c.clone();
+        c.seal = original.seal;
+        c == original
+    };
+    let (mut refused, mut other_values, mut same_accepted) = (0, 0, 0);
+    fuzz("checkpoint values", &valid, 600, |bytes| {
+        std::fs::write(&path, bytes).unwrap();
+        let parsed = serde_json::from_slice::<run::Checkpoint>(bytes).ok();
+        let changed = parsed.as_ref().is_some_and(|c| !same_values(c));
+        other_values += usize::from(changed);
+        match run::verify(&dir, &setup, &spec()) {
+            Err(_) => refused += 1,
+            Ok(_) => {
+                assert!(!changed, "a checkpoint with changed values was accepted");
+                same_accepted += 1;
+            }
+        }
+    });
+    std::fs::write(&path, &valid).unwrap();
+    eprintln!(
+        "checkpoint.json: {refused} of 600 mutations refused ({other_values} read as a checkpoint with other values), {same_accepted} accepted (same values)"
+    );
+    assert!(other_values > 0, "no mutation kept the file readable");
+    assert!(run::verify(&dir, &setup, &spec()).is_ok());
+}
+
+#[test]
+fn a_budget_or_sweep_cell_counts_only_while_its_files_are_what_its_seal_says() {
+    use experiment::study::budget;
+    let d = tempfile::tempdir().unwrap();
+    let setup = tiny_run(&d.path().join("run"));
+    let g = run::final_best(&d.path().join("run"), &setup).unwrap();
+    let genomes = experiment::study::posteval::Genomes {
+        generalist: vec![g.clone()],
+        dropper: vec![g.clone()],
+        collector: vec![g],
+    };
+    let cell = d.path().join("cell");
+    std::fs::create_dir_all(cell.join("posteval")).unwrap();
+    let scores = b"team,trial,score\nG1,0,2\nG1,1,3\nD1+C1,0,1\nD1+C1,1,4\n".to_vec();
+    std::fs::write(cell.join("posteval/scores.csv"), &scores).unwrap();
+    std::fs::write(cell.join("posteval/selection.csv"), b"behaviour,run,mean\n").unwrap();
+    budget::commit_cell(&cell, &genomes).unwrap();
+    assert!(budget::cell_is_committed(&cell, &genomes));
+    for name in ["posteval/scores.csv", "posteval.json"] {
+        let path = cell.join(name);
+        let valid = std::fs::read(&path).unwrap();
+        let (mut refused, mut accepted) = (0, 0);
+        fuzz(name, &valid, 400, |bytes| {
+            std::fs::write(&path, bytes).unwrap();
+            if budget::cell_is_committed(&cell, &genomes) {
+                accepted += 1;
+                // Only an unchanged file, or a seal that reads as the same seal.
+                if name.ends_with(".csv") {
+                    assert_eq!(bytes, valid, "a changed {name} was accepted");
+                }
+            } else {
+                refused += 1;
+            }
+        });
+        std::fs::write(&path, &valid).unwrap();
+        eprintln!("cell {name}: {refused} of 400 mutations refused, {accepted} accepted");
+        assert!(refused > 350, "{name}: only {refused} refused");
+    }
+    // Other genomes than the sealed ones: not this cell's post-evaluation.
+    let mut other = genomes.clone();
+    other.generalist.clear();
+    assert!(!budget::cell_is_committed(&cell, &other));
+}
+
+#[test]
+fn a_team_size_cell_counts_only_while_its_csv_is_what_its_seal_says() {
+    use experiment::study::team_size::{self, Arena, CellSeal};
+    let d = tempfile::tempdir().unwrap();
+    let dir = d.path();
+    let csv = team_size::cell_path(dir, Arena::Fixed, 2, 1);
+    std::fs::create_dir_all(csv.parent().unwrap()).unwrap();
+    let valid = b"team,trial,score\nG1x2,0,2\nD1x1+C1x1,0,3\n".to_vec();
+    std::fs::write(&csv, &valid).unwrap();
+    let seal = CellSeal {
+        scores_csv: experiment::files::Seal::of(&valid),
+    };
+    let seal_path = team_size::cell_seal_path(dir, Arena::Fixed, 2, 1);
+    std::fs::write(&seal_path, experiment::files::pretty_json(&seal)).unwrap();
+    assert_eq!(
+        team_size::cell_committed(dir, Arena::Fixed, 2, 1),
+        Some(true)
+    );
+    for path in [csv.clone(), seal_path.clone()] {
+        let original = std::fs::read(&path).unwrap();
+        let (mut refused, mut accepted) = (0, 0);
+        fuzz("team-size cell", &original, 400, |bytes| {
+            std::fs::write(&path, bytes).unwrap();
+            if team_size::cell_committed(dir, Arena::Fixed, 2, 1) == Some(true) {
+                accepted += 1;
+                if path == csv {
+                    assert_eq!(bytes, original, "a changed cell was accepted");
+                }
+            } else {
+                refused += 1;
+            }
+        });
+        std::fs::write(&path, &original).unwrap();
+        eprintln!(
+            "team-size {}: {refused} of 400 mutations refused, {accepted} accepted",
+            path.file_name().unwrap().to_string_lossy()
+        );
+        assert!(refused > 350, "only {refused} refused");
     }
 }

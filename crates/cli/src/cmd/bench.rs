@@ -40,6 +40,9 @@ pub struct Args {
     broad_phase: BroadPhaseArg,
 }
 
+/// The most `--seconds` a case may take (an hour).
+const MAX_SECONDS: f64 = 3600.0;
+
 /// `--broad-phase`.
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum BroadPhaseArg {
@@ -52,6 +55,12 @@ enum BroadPhaseArg {
 }
 
 pub fn run(a: Args) -> Result<()> {
+    if !(a.seconds.is_finite() && a.seconds > 0.0 && a.seconds <= MAX_SECONDS) {
+        anyhow::bail!(
+            "--seconds {}: must be a number of seconds above 0 and at most {MAX_SECONDS}",
+            a.seconds
+        );
+    }
     let setup = experiment::load_setup(a.config.as_deref())?;
     let episodes = a.episodes.map(|n| n as usize);
     if !a.robots.is_empty() {
@@ -80,14 +89,14 @@ pub fn run(a: Args) -> Result<()> {
                 "parallel_efficiency": one / (2.0 * two),
             });
         }
-        println!("{}", serde_json::to_string_pretty(&obj).context("json")?);
+        outln!("{}", serde_json::to_string_pretty(&obj).context("json")?);
     } else {
-        println!(
+        outln!(
             "case                 episodes  control steps/s  real-time factor  ms/episode  wall s   CPU s"
         );
         for c in &cases {
             let cpu = c.cpu_s.map_or("-".to_string(), |s| format!("{s:.3}"));
-            println!(
+            outln!(
                 "{:<20} {:>8}  {:>15.0}  {:>16.0}  {:>10.3}  {:>6.3}  {cpu:>6}",
                 c.name,
                 c.episodes,
@@ -98,7 +107,7 @@ pub fn run(a: Args) -> Result<()> {
             );
         }
         if let Some((one, two)) = evo_times {
-            println!(
+            outln!(
                 "generalist run {}x{}: {one:.2} s on 1 thread, {two:.2} s on 2 threads, parallel efficiency {:.1} %",
                 setup.ea.population,
                 setup.ea.generations,
@@ -165,9 +174,9 @@ fn swarms(a: &Args, setup: &experiment::Setup, episodes: Option<usize>) -> Resul
             "objects_per_robot": a.objects_per_robot,
             "swarms": list,
         });
-        println!("{}", serde_json::to_string_pretty(&obj).context("json")?);
+        outln!("{}", serde_json::to_string_pretty(&obj).context("json")?);
     } else {
-        println!(
+        outln!(
             "robots  objects  arena m        episodes  µs/robot-step  CPU µs/robot-step  real-time factor  ratio to N=2"
         );
         for c in &cases {
@@ -177,7 +186,7 @@ fn swarms(a: &Args, setup: &experiment::Setup, episodes: Option<usize>) -> Resul
             let ratio = base.map_or("-".to_string(), |b| {
                 format!("{:.2}", c.us_per_robot_step() / b)
             });
-            println!(
+            outln!(
                 "{:>6}  {:>7}  {:>13}  {:>8}  {:>13.3}  {cpu:>17}  {:>16.0}  {ratio:>12}",
                 c.robots,
                 c.objects,

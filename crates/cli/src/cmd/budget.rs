@@ -94,6 +94,21 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     plan.check()?;
+    // A budget that buys more generations than a run may have is the budget's fault.
+    let (_, max_gens) = experiment::config::limits::GENERATIONS;
+    for &b in &plan.budgets {
+        if let Some(a) = budget::allocate(&setup, &plan, b)
+            .iter()
+            .find(|a| a.generations > max_gens)
+        {
+            bail!(
+                "--budgets: budget {b} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
+                a.behaviour,
+                a.generations,
+                setup.ea.population
+            );
+        }
+    }
     let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
     let mode = a.array.mode(
         cells,
@@ -105,14 +120,19 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
+    let chosen = a.out.is_none();
     let dir = match a.out {
         Some(d) => d,
         None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
     };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(a.runner.resume, &dir);
     global_threads(a.runner.threads)?;
     for note in budget::rounding_notes(&setup, &plan) {
-        println!("note: {note}");
+        outln!("note: {note}");
     }
     let start = std::time::Instant::now();
     let bars = progress::StudyBars::new("budget");
@@ -134,7 +154,7 @@ pub fn run(a: Args) -> Result<()> {
         bars.finish();
         result?;
         let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
-        println!(
+        outln!(
             "budget run(s) {} of {cells} done in {:.1} s; in {}; when every run is done, the same command with --merge instead of --cells/--array-task post-evaluates every budget and writes the results",
             list.join(","),
             start.elapsed().as_secs_f64(),

@@ -7,6 +7,6 @@ use anyhow::Result;
 pub struct Args {}
 
 pub fn run(_: Args) -> Result<()> {
-    print!("{}", experiment::DEFAULT_TOML);
+    out!("{}", experiment::DEFAULT_TOML);
     Ok(())
 }

@@ -37,8 +37,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let mut setup = cfg.setup()?;
     if let Some(t) = a.trials {
-        if t == 0 {
-            bail!("--trials must be at least 1");
+        let (lo, hi) = experiment::config::limits::TRIALS;
+        if !(lo..=hi).contains(&t) {
+            bail!("--trials {t}: must be in {lo}..={hi}");
         }
         setup.config.posteval.selection_trials = t;
     }
@@ -66,11 +67,11 @@ pub fn run(a: Args) -> Result<()> {
     let scores =
         experiment::post_eval::selection_scores(&setup, role, &[g], setup.config.study.seed);
     let scores = &scores[0];
-    println!("trial,fitness");
+    outln!("trial,fitness");
     for (t, f) in scores.iter().enumerate() {
-        println!("{t},{f}");
+        outln!("{t},{f}");
     }
     let mean = scores.iter().sum::<f64>() / scores.len() as f64;
-    println!("# {role} mean fitness over {} trials: {mean}", scores.len());
+    outln!("# {role} mean fitness over {} trials: {mean}", scores.len());
     Ok(())
 }

@@ -18,7 +18,7 @@ pub struct Args {
     #[command(flatten)]
     cfg: ConfigArgs,
     /// Run number (1-based); a study's run k is reproduced by `--run k`.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
     run: u64,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
@@ -58,6 +58,7 @@ pub fn run(a: Args) -> Result<()> {
         run,
         seed: setup.config.study.seed,
     };
+    super::note_new_folder(a.resume, &a.out);
     let existing = if a.resume {
         Existing::Resume
     } else if a.force {
@@ -78,7 +79,7 @@ pub fn run(a: Args) -> Result<()> {
     bar.finish();
     let result = result?;
     let last = result.history.last().context("no generation")?;
-    println!(
+    outln!(
         "{role} run {run}: {} generations ({} evaluated now), final best fitness {}, mean {:.3}; results in {}",
         result.history.len(),
         result.evaluated_now,

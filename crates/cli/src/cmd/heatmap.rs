@@ -37,7 +37,7 @@ pub fn run(a: Args) -> Result<()> {
     super::team::check_fits(&setup, &t, objects)?;
     let trials = replay::write_team_heatmap(&setup, &t, Some(objects), &a.out)?;
     let what = format!("team {}, {trials} post-evaluation trials", t.name);
-    println!(
+    outln!(
         "wrote {} and {} ({what})",
         a.out.with_extension("png").display(),
         a.out.with_extension("svg").display()

@@ -204,6 +204,18 @@ pub fn validate_blaming_flags(
     }
 }
 
+/// Says so when `--resume` names a folder that does not exist: there is nothing to
+/// continue and a new run or study starts there (how job scripts that always pass
+/// `--resume` start; a mistyped path shows here).
+pub fn note_new_folder(resume: bool, dir: &Path) {
+    if resume && std::fs::symlink_metadata(dir).is_err() {
+        eprintln!(
+            "note: {} does not exist, so --resume has nothing to continue: starting anew there",
+            dir.display()
+        );
+    }
+}
+
 /// Refuses a `--threads` value above [`experiment::config::limits::THREADS`].
 pub fn check_threads(threads: usize) -> Result<()> {
     let max = experiment::config::limits::THREADS;
@@ -315,8 +327,8 @@ where
 {
     bars.finish();
     let done = result?;
-    print!("{}", table(&done));
-    println!(
+    out!("{}", table(&done));
+    outln!(
         "{what} done in {:.1} s; results in {} ({files})",
         start.elapsed().as_secs_f64(),
         dir.display()

@@ -26,7 +26,24 @@ pub fn run(a: Args) -> Result<()> {
     let _lock = experiment::study::lock(&a.study)?;
     use experiment::{report, study};
     let setup = study::load(&a.study)?;
+    if !a.study.join("study.json").is_file() {
+        return Err(study::StudyError::NotAStudy(
+            a.study.clone(),
+            "no study.json; `atta posteval` post-evaluates a folder made by `atta reproduce`"
+                .into(),
+        )
+        .into());
+    }
     let bars = crate::progress::StudyBars::new("posteval");
+    // A changed derived file of a run is read around (the sealed copy is used), and said.
+    for job in study::reproduce::jobs(&setup, &a.study) {
+        if let Ok(f) = experiment::run::verify(&job.dir, &setup, &job.spec) {
+            let history = |d: &experiment::run::Derived| *d != experiment::run::Derived::Population;
+            for d in f.stale.into_iter().filter(history) {
+                study::Progress::note(&bars, &experiment::run::stale_note(&job.dir, d));
+            }
+        }
+    }
     let k = setup.config.study.runs;
     study::Progress::total(&bars, study::posteval::units(&setup, k));
     let result =
@@ -36,8 +53,8 @@ pub fn run(a: Args) -> Result<()> {
         });
     bars.finish();
     let summary = result?;
-    print!("{}", report::reproduce::summary_table(&summary));
-    println!(
+    out!("{}", report::reproduce::summary_table(&summary));
+    outln!(
         "wrote {}/posteval, summary.md, summary.json and figures/",
         a.study.display()
     );

@@ -341,7 +341,7 @@ pub fn run(a: Args) -> Result<()> {
         let n = replay::video::write_mp4(&rec, m, &video)?;
         wrote.push(format!("{} ({n} frames)", m.display()));
     }
-    println!(
+    outln!(
         "{}: score {}; wrote {}",
         rec.title,
         rec.score,

@@ -64,11 +64,16 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
+    let chosen = a.out.is_none();
     let dir = match a.out {
         Some(d) => d,
         None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(utc_stamp()),
     };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(a.runner.resume, &dir);
     global_threads(a.runner.threads)?;
     reproduce(&setup, &dir, a.runner.threads, a.runner.resume, master)
 }

@@ -54,11 +54,16 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
+    let chosen = a.out.is_none();
     let dir = match a.out {
         Some(d) => d,
         None if a.runner.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
         None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
     };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(a.runner.resume, &dir);
     global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
@@ -109,7 +114,7 @@ fn run_cells(
     bars.finish();
     result?;
     let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
-    println!(
+    outln!(
         "sweep cell(s) {} of {} done in {:.1} s; in {}; when every cell is done, the same command with --merge instead of --cells/--array-task writes sweep.csv and the summary",
         list.join(","),
         plan.cells.len(),
@@ -129,8 +134,8 @@ fn merge(plan: &Plan, dir: &std::path::Path, y_top: f64) -> Result<()> {
     });
     bars.finish();
     let summary = result?;
-    print!("{}", report::sweep::summary_table(&summary));
-    println!(
+    out!("{}", report::sweep::summary_table(&summary));
+    outln!(
         "sweep of {} cells merged; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
         plan.cells.len(),
         dir.display()

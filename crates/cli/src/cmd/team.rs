@@ -140,14 +140,14 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     let n = team.robots.len();
-    println!(
+    outln!(
         "team {} ({n} robots, {objects} objects, {trials} trials of {} s, seed {}): mean {mean} objects in the nest, {} per robot",
         team.name,
         setup.config.posteval.time,
         setup.config.study.seed,
         mean / n as f64
     );
-    println!(
+    outln!(
         "scores: {}",
         scores
             .iter()
@@ -156,7 +156,7 @@ pub fn run(a: Args) -> Result<()> {
             .join(" ")
     );
     if let Some(out) = &a.out {
-        println!("wrote {}", out.display());
+        outln!("wrote {}", out.display());
     }
     Ok(())
 }

@@ -99,6 +99,7 @@ pub fn run(a: Args) -> Result<()> {
     } else if !a.resume && a.out.exists() && !a.out.is_dir() {
         bail!("--out {}: is a file; give a folder", a.out.display());
     }
+    super::note_new_folder(a.resume, &a.out);
     let bars = crate::progress::StudyBars::new("team-size");
     let result = design::run(&plan, &a.out, a.resume, &bars).and_then(|r| {
         report::team_size::write(&a.out, &r, &bars)?;

@@ -5,8 +5,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The `atta` binary under test (`ATTA_TEST_BIN` runs the tests against another build,
+/// e.g. an older one, to see which of them it fails).
 pub fn atta() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_atta"))
+    match std::env::var_os("ATTA_TEST_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_atta")),
+    }
 }
 
 /// Runs atta with `args`, returning the output.

@@ -61,13 +61,17 @@ pub enum VideoError {
     File(#[from] FileError),
 }
 
+/// The video speeds allowed (× real time): below 0.1 a video shows every control step
+/// for longer than it lasted, which only makes huge files.
+pub const SPEEDS: (f64, f64) = (0.1, 10_000.0);
+
 impl VideoOptions {
     /// Refuses a speed, frame rate or width that cannot make a video.
     pub fn check(&self) -> Result<(), VideoError> {
-        if !(self.speed.is_finite() && self.speed > 0.0) {
+        if !(SPEEDS.0..=SPEEDS.1).contains(&self.speed) {
             return Err(VideoError::Options(format!(
-                "the video speed must be a positive number (× real time), not {}",
-                self.speed
+                "the video speed must be {} to {} × real time, not {}",
+                SPEEDS.0, SPEEDS.1, self.speed
             )));
         }
         if !(1..=100).contains(&self.fps) {

@@ -10,14 +10,16 @@
 //!
 //! Concurrency: a task holds the study folder's lock only while it creates or checks the
 //! folder's `config.toml` and manifest (other tasks wait for it, [`JOIN_PATIENCE`]); then
-//! it writes only folders it owns — its cells' — each under that folder's own lock. The
+//! it writes only folders it owns — its cells' — each under that folder's own lock, and
+//! keeps the study folder marked as written inside ([`WritingInside`]: `--force` of it is
+//! refused while any task runs). The
 //! merge holds the study folder's lock and each cell's while it reads it.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::StudyError;
-use crate::files::{FolderError, FolderLock};
+use crate::files::{FolderError, FolderLock, WritingInside};
 
 /// How long a task waits for another task that holds the study folder's lock while it
 /// creates or checks the folder (milliseconds of work; a longer hold is a whole study
@@ -116,8 +118,12 @@ fn remove_temp_files_in(dir: &Path) -> Result<(), crate::files::FileError> {
 
 /// Runs `prepare` (which locks the study folder, creates or checks it and returns the
 /// lock), waiting up to [`JOIN_PATIENCE`] while another process holds the lock, and
-/// releases the lock at once: the task then writes only its own cells' folders.
-pub fn join(prepare: impl Fn() -> Result<FolderLock, StudyError>) -> Result<(), StudyError> {
+/// releases the lock at once: the task then writes only its own cells' folders. The
+/// returned marker keeps the study folder busy for `--force` while the task writes
+/// inside it (the task holds it until it ends).
+pub fn join(
+    prepare: impl Fn() -> Result<FolderLock, StudyError>,
+) -> Result<WritingInside, StudyError> {
     let deadline = Instant::now() + JOIN_PATIENCE;
     loop {
         match prepare() {
@@ -125,7 +131,10 @@ pub fn join(prepare: impl Fn() -> Result<FolderLock, StudyError>) -> Result<(), 
                 std::thread::sleep(Duration::from_millis(20));
             }
             Err(e) => return Err(e),
-            Ok(_lock) => return Ok(()),
+            Ok(lock) => {
+                let inside = WritingInside::mark(lock.dir())?;
+                return Ok(inside);
+            }
         }
     }
 }

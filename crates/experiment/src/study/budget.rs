@@ -425,9 +425,9 @@ fn snapshots(
     Ok((g, fitness))
 }
 
-/// `posteval.json` of a budget cell: the commit record of its post-evaluation, written
-/// after `posteval/`. It seals the genomes evaluated (their text, generalists, droppers,
-/// collectors in run order) and both result files.
+/// `posteval.json` of a budget cell (and of a sweep cell): the commit record of its
+/// post-evaluation, written after `posteval/`. It seals the genomes evaluated (their
+/// text, generalists, droppers, collectors in run order) and both result files.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CellSeal {
@@ -448,7 +448,7 @@ fn genomes_seal(g: &Genomes) -> Seal {
 }
 
 /// The seal of a cell folder's post-evaluation as it is on disk.
-fn cell_seal(cdir: &Path, genomes: &Genomes) -> Option<CellSeal> {
+pub(crate) fn cell_seal(cdir: &Path, genomes: &Genomes) -> Option<CellSeal> {
     let seal = |name: &str| {
         std::fs::read(cdir.join("posteval").join(name))
             .ok()
@@ -462,11 +462,24 @@ fn cell_seal(cdir: &Path, genomes: &Genomes) -> Option<CellSeal> {
 }
 
 /// Whether the cell's `posteval/` is what its `posteval.json` committed for `genomes`.
-fn cell_is_committed(cdir: &Path, genomes: &Genomes) -> bool {
+pub fn cell_is_committed(cdir: &Path, genomes: &Genomes) -> bool {
     let committed = std::fs::read(cdir.join("posteval.json"))
         .ok()
         .and_then(|b| serde_json::from_slice::<CellSeal>(&b).ok());
     committed.is_some() && committed == cell_seal(cdir, genomes)
+}
+
+/// Writes the cell's `posteval.json` sealing its `posteval/` as it is on disk now (the
+/// commit of the cell's post-evaluation).
+pub fn commit_cell(cdir: &Path, genomes: &Genomes) -> Result<(), StudyError> {
+    let seal = cell_seal(cdir, genomes).ok_or_else(|| {
+        StudyError::BadResult(
+            cdir.join("posteval"),
+            "cannot read back what was written".into(),
+        )
+    })?;
+    files::write_atomic(&cdir.join("posteval.json"), &files::pretty_json(&seal))?;
+    Ok(())
 }
 
 /// Reads a cell's post-evaluation back from its `selection.csv` and `scores.csv` (Rust
@@ -673,7 +686,7 @@ pub fn run_cells(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     plan.check()?;
-    super::array::join(|| prepare_shared(setup, plan, dir))?;
+    let _inside = super::array::join(|| prepare_shared(setup, plan, dir))?;
     let chosen: Vec<RunJob> = jobs(setup, plan, dir)?
         .into_iter()
         .enumerate()
@@ -799,10 +812,7 @@ fn post_evaluate_budgets(
                 trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
             )?;
             posteval::write_cell(&pdir, &cell)?;
-            let seal = cell_seal(&cdir, &genomes).ok_or_else(|| {
-                StudyError::BadResult(pdir.clone(), "cannot read back what was written".into())
-            })?;
-            files::write_atomic(&cdir.join("posteval.json"), &files::pretty_json(&seal))?;
+            commit_cell(&cdir, &genomes)?;
             cell
         };
         cells.push(CellResult {

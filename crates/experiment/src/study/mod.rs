@@ -63,9 +63,20 @@ pub enum StudyError {
     /// The folder is locked by another process.
     #[error(transparent)]
     Folder(#[from] files::FolderError),
-    /// Not a study folder.
-    #[error("{0} is not a study folder (no config.toml); create one with `atta reproduce`")]
-    NotAStudy(PathBuf),
+    /// Not a study folder: the folder and why.
+    #[error("{0} is not a study folder ({1}); create one with `atta reproduce`")]
+    NotAStudy(PathBuf, String),
+    /// Resume with other settings than the folder's manifest holds, or a damaged manifest.
+    #[error("cannot resume study {dir}: its {name} {what}")]
+    ManifestDiffers {
+        /// The folder.
+        dir: PathBuf,
+        /// The manifest's file name.
+        name: String,
+        /// "differs from the current settings: key: … in the folder, … now" or why it
+        /// cannot be read.
+        what: String,
+    },
     /// A placement failed (cannot happen after validation).
     #[error("post-evaluation start placement failed: {0}")]
     Placement(#[from] sim::PlacementError),
@@ -271,13 +282,25 @@ fn prepare_with(
         }
         let found = std::fs::read(dir.join(manifest_name)).unwrap_or_default();
         if found != manifest {
-            return Err(StudyError::Mismatch(dir.into(), "manifest"));
+            return Err(StudyError::ManifestDiffers {
+                dir: dir.into(),
+                name: manifest_name.into(),
+                what: manifest_differences(&found, &manifest),
+            });
         }
         clean(dir)?;
     } else if !names.is_empty() {
         if !only_startup_leftovers(&names) {
             return Err(if resume {
-                StudyError::NotAStudy(dir.into())
+                let shown: Vec<&str> = names.iter().take(3).map(String::as_str).collect();
+                StudyError::NotAStudy(
+                    dir.into(),
+                    format!(
+                        "no {manifest_name}; it holds {}{}",
+                        shown.join(", "),
+                        if names.len() > 3 { ", …" } else { "" }
+                    ),
+                )
             } else {
                 StudyError::NotEmpty(dir.into())
             });
@@ -299,10 +322,59 @@ fn prepare_with(
     Ok(lock)
 }
 
+/// What differs between a manifest found in a folder and the one of the current settings
+/// (both JSON): the keys with both values, or that the found one does not read.
+fn manifest_differences(found: &[u8], now: &[u8]) -> String {
+    fn walk(prefix: &str, a: &serde_json::Value, b: &serde_json::Value, out: &mut Vec<String>) {
+        use serde_json::Value;
+        match (a, b) {
+            (Value::Object(x), Value::Object(y)) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                for k in keys {
+                    let sub = if prefix.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{prefix}.{k}")
+                    };
+                    match (x.get(k), y.get(k)) {
+                        (Some(p), Some(q)) => walk(&sub, p, q, out),
+                        (p, q) => out.push(format!(
+                            "{sub}: {} in the folder, {} now",
+                            p.map_or("(missing)".into(), Value::to_string),
+                            q.map_or("(missing)".into(), Value::to_string)
+                        )),
+                    }
+                }
+            }
+            _ if a != b => out.push(format!("{prefix}: {a} in the folder, {b} now")),
+            _ => {}
+        }
+    }
+    let found: serde_json::Value = match serde_json::from_slice(found) {
+        Ok(v) => v,
+        Err(e) => return format!("cannot be read ({e}); restore it or start a new folder"),
+    };
+    let Ok(now) = serde_json::from_slice::<serde_json::Value>(now) else {
+        return "differs from the current settings".into();
+    };
+    let mut out = Vec::new();
+    walk("", &found, &now, &mut out);
+    if out.is_empty() {
+        return "differs from the current settings in its layout; restore it or start a new folder"
+            .into();
+    }
+    format!(
+        "differs from the current settings (use the same --config, flags and options as when it was started): {}",
+        out.join("; ")
+    )
+}
+
 /// Locks an existing study folder for writing (post-evaluation).
 pub fn lock(dir: &Path) -> Result<FolderLock, StudyError> {
     if !dir.join("config.toml").is_file() {
-        return Err(StudyError::NotAStudy(dir.into()));
+        return Err(StudyError::NotAStudy(dir.into(), "no config.toml".into()));
     }
     Ok(FolderLock::acquire(dir)?)
 }

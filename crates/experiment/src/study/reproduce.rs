@@ -103,7 +103,7 @@ pub fn run(
 pub fn load(dir: &Path) -> Result<Setup, StudyError> {
     let path = dir.join("config.toml");
     if !path.is_file() {
-        return Err(StudyError::NotAStudy(dir.into()));
+        return Err(StudyError::NotAStudy(dir.into(), "no config.toml".into()));
     }
     let (cfg, text) = Config::load(&path)?;
     Ok(cfg.validate(&path.display().to_string(), Some(&text))?)

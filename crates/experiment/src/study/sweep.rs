@@ -7,6 +7,7 @@
 //! DIR/config.toml                      the base configuration (before the overrides)
 //! DIR/sweep.json                       atta version, seed, runs, the axes, every cell's folder
 //! DIR/cells/<NN-key=value+…>/          one full study folder per cell (as `atta reproduce`)
+//! DIR/cells/<NN-key=value+…>/posteval.json   the cell's commit: seals of its genomes and posteval/
 //! DIR/sweep.csv                        one row per cell
 //! DIR/summary.md, DIR/summary.json     the sweep's tables
 //! DIR/figures/sweep.{png,svg}          team score per cell
@@ -14,7 +15,9 @@
 //!
 //! Every cell uses the same master seed, so cells differ only by their overrides (common
 //! random numbers). A cell's folder is byte-identical to what `atta reproduce` writes with
-//! the cell's configuration.
+//! the cell's configuration, plus `posteval.json`, which seals the cell's post-evaluation
+//! as a budget cell's does: a resumed or merged sweep reads a cell back only if it
+//! matches (otherwise the post-evaluation is computed again, or the merge refuses).
 
 use std::path::{Path, PathBuf};
 
@@ -394,6 +397,7 @@ pub fn run(
     for (cell, setup, cdir) in &plan.cells {
         let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
         write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+        commit_cell(setup, cdir)?;
         cells.push(cell_summary(cell, &folder_name(cdir), setup, &summary));
     }
     evaluators.finish();
@@ -474,7 +478,7 @@ pub fn run_cells(
     progress: &dyn Progress,
     write_cell: &mut WriteCell<'_>,
 ) -> Result<(), StudyError> {
-    super::array::join(|| prepare_shared(plan, dir))?;
+    let _inside = super::array::join(|| prepare_shared(plan, dir))?;
     let chosen: Vec<&(Cell, Setup, PathBuf)> = plan
         .cells
         .iter()
@@ -487,17 +491,39 @@ pub fn run_cells(
             .sum(),
     );
     for (cell, setup, cdir) in chosen {
-        if resume && finished_cell(setup, cdir, report_files)?.is_ok() {
-            progress.message(&format!("cell {} already finished", cell.index));
-            progress.skip(reproduce::units(setup, cdir));
-            continue;
+        if resume {
+            match finished_cell(setup, cdir, report_files)? {
+                Ok(_) => {
+                    progress.message(&format!("cell {} already finished", cell.index));
+                    progress.skip(reproduce::units(setup, cdir));
+                    continue;
+                }
+                Err(why) if why.starts_with(UNCOMMITTED) => progress.note(&format!(
+                    "cell {}: {why}; computing its post-evaluation again",
+                    cell.index
+                )),
+                Err(_) => {}
+            }
         }
         let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
         write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+        commit_cell(setup, cdir)?;
     }
     evaluators.finish();
     Ok(())
 }
+
+/// Seals a finished cell's post-evaluation (`posteval.json` in the cell folder, as a
+/// budget cell's: the genomes evaluated and `posteval/selection.csv`, `scores.csv`),
+/// written after the cell's report: a cell counts as finished once it is in place.
+fn commit_cell(setup: &Setup, cdir: &Path) -> Result<(), StudyError> {
+    let _lock = super::lock(cdir)?;
+    super::budget::commit_cell(cdir, &reproduce::genomes(setup, cdir)?)
+}
+
+/// The start of the reason a finished-looking cell is not: its post-evaluation is not
+/// what its `posteval.json` sealed.
+const UNCOMMITTED: &str = "its post-evaluation";
 
 /// Whether the cell study in `cdir` is finished, and its summary if so (read back from
 /// its files: the runs' sealed histories, `posteval/selection.csv` and `scores.csv`;
@@ -533,6 +559,14 @@ fn finished_cell(
         if !cdir.join(f).is_file() {
             return Ok(Err(format!("{f} not written yet")));
         }
+    }
+    if !cdir.join("posteval.json").is_file() {
+        return Ok(Err("posteval.json not written yet".into()));
+    }
+    if !super::budget::cell_is_committed(cdir, &reproduce::genomes(setup, cdir)?) {
+        return Ok(Err(format!(
+            "{UNCOMMITTED} (posteval/selection.csv, scores.csv) is not what posteval.json sealed"
+        )));
     }
     let seed = setup.config.study.seed;
     let cell = super::budget::load_cell(setup, &cdir.join("posteval"))?;

@@ -15,13 +15,15 @@
 //! ```text
 //! OUT/team_size.json                  atta version, the study, its fingerprint, sizes, arenas, trials
 //! OUT/cells/<arena>-n<N>-run<i>.csv   one cell: both teams' trials (the `atta team` CSV columns)
+//! OUT/cells/<arena>-n<N>-run<i>.json  the cell's commit: the seal of its CSV
 //! OUT/team_size.csv                   one row per team and arena
 //! OUT/team_size.md                    the table and the tests
 //! OUT/team_size.{svg,png}             score per robot against team size
 //! ```
 //!
-//! A cell is written atomically once both its teams are scored, so a killed run resumes
-//! with the missing cells only; the tables and the figure ([`crate::report::team_size`])
+//! A cell is written atomically once both its teams are scored, then its seal (the
+//! commit), so a killed run resumes with the missing cells only (a cell whose CSV is not
+//! what its seal committed is scored again, and said); the tables and the figure ([`crate::report::team_size`])
 //! are rebuilt from the cells. Results do not depend on the thread count: every trial is
 //! a function of (study seed, team name, trial).
 
@@ -344,6 +346,31 @@ pub fn cell_path(dir: &Path, arena: Arena, size: usize, run: usize) -> PathBuf {
         .join(format!("{}-n{size}-run{run}.csv", arena.name()))
 }
 
+/// The seal file of a cell (`cell_path` with `.json`): the cell's commit, written after
+/// its CSV. A cell counts as scored only while the seal matches its CSV.
+pub fn cell_seal_path(dir: &Path, arena: Arena, size: usize, run: usize) -> PathBuf {
+    cell_path(dir, arena, size, run).with_extension("json")
+}
+
+/// A cell's seal file: the length and hash of its CSV ([`files::Seal`], as a budget
+/// cell's `posteval.json` seals its files).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellSeal {
+    /// The cell's CSV.
+    pub scores_csv: files::Seal,
+}
+
+/// Whether the cell's CSV is there and is what its seal committed (`None`: no CSV;
+/// `Some(false)`: a CSV its seal does not cover).
+pub fn cell_committed(dir: &Path, arena: Arena, size: usize, run: usize) -> Option<bool> {
+    let csv = std::fs::read(cell_path(dir, arena, size, run)).ok()?;
+    let seal = std::fs::read(cell_seal_path(dir, arena, size, run))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<CellSeal>(&b).ok());
+    Some(seal.is_some_and(|s| s.scores_csv == files::Seal::of(&csv)))
+}
+
 /// One team's score in one arena.
 #[derive(Clone, Debug, Serialize)]
 pub struct TeamScore {
@@ -514,7 +541,21 @@ pub fn run(
     for (i, c) in plan.cells.iter().enumerate() {
         progress.message(&format!("{}/{}", i + 1, plan.cells.len()));
         let done: Vec<bool> = (1..=c.teams.len())
-            .map(|run| cell_path(dir, c.arena, c.size, run).is_file())
+            .map(|run| match cell_committed(dir, c.arena, c.size, run) {
+                Some(true) => true,
+                Some(false) => {
+                    progress.note(&format!(
+                        "{} is not what its seal ({}) committed; scoring the cell again",
+                        cell_path(dir, c.arena, c.size, run).display(),
+                        cell_seal_path(dir, c.arena, c.size, run)
+                            .file_name()
+                            .map(|n| n.to_string_lossy().into_owned())
+                            .unwrap_or_default()
+                    ));
+                    false
+                }
+                None => false,
+            })
             .collect();
         let n_done = done.iter().filter(|&&d| d).count() as u64;
         let weight = plan.trial_weight(c);
@@ -550,7 +591,15 @@ pub fn run(
                 for s in scored {
                     all.extend(s?);
                 }
-                files::write_atomic(&path, study_posteval::scores_csv(&all).as_bytes())?;
+                let csv = study_posteval::scores_csv(&all);
+                files::write_atomic(&path, csv.as_bytes())?;
+                let seal = CellSeal {
+                    scores_csv: files::Seal::of(csv.as_bytes()),
+                };
+                files::write_atomic(
+                    &cell_seal_path(dir, c.arena, c.size, run),
+                    &files::pretty_json(&seal),
+                )?;
                 cell_scores(&all, teams, trials).map_err(|e| StudyError::BadResult(path, e))?
             };
             for (k, team) in teams.iter().enumerate() {
