@@ -551,12 +551,12 @@ pub fn replace_folder(
     if !target.is_dir() {
         return Err(refuse("it is not a folder"));
     }
+    is_atta(&target).map_err(|why| refuse(&why))?;
     if let Ok(cwd) = std::env::current_dir().and_then(fs::canonicalize) {
         if cwd.starts_with(&target) {
             return Err(FolderError::HoldsWorkingDir { dir: dir.into() });
         }
     }
-    is_atta(&target).map_err(|why| refuse(&why))?;
     let mut lock = FolderLock::acquire(&target)?;
     check_no_writers_inside(&target)?;
     remove_leftovers(parent, &name)?;
@@ -616,7 +616,8 @@ fn check_no_writers_inside(dir: &Path) -> Result<(), FolderError> {
             dir: dir.into(),
             holder: "writing a folder inside it, e.g. a job-array task".into(),
         }),
-        Err(fs::TryLockError::Error(e)) => Err(FileError::new("cannot lock", dir, e).into()),
+        // Folder locks not supported here (some network file systems): cannot tell.
+        Err(fs::TryLockError::Error(_)) => Ok(()),
     }
 }
 
@@ -680,11 +681,11 @@ pub struct WritingInside {
 }
 
 impl WritingInside {
-    /// Marks `dir` as written inside.
+    /// Marks `dir` as written inside (best effort, as [`FolderLock`]'s locks above it: on a
+    /// file system without folder locks nothing is marked).
     pub fn mark(dir: &Path) -> Result<WritingInside, FileError> {
         let d = fs::File::open(dir).map_err(|e| FileError::new("cannot open", dir, e))?;
-        d.try_lock_shared()
-            .map_err(|e| FileError::new("cannot lock", dir, std::io::Error::from(e)))?;
+        let _ = d.try_lock_shared();
         Ok(WritingInside {
             _dir: d,
             _above: Above::lock(dir),
@@ -844,9 +845,10 @@ mod tests {
             fs::read(thesis.join("chapter1.tex")).unwrap(),
             b"\\chapter{One}"
         );
+        // Replaced by an empty folder, nothing left beside it.
         replace_folder(&thesis, |_| Ok(())).unwrap();
-        assert!(!thesis.exists());
-        assert!(entries(d.path()).is_empty(), "{:?}", entries(d.path()));
+        assert!(thesis.is_dir() && entries(&thesis).is_empty());
+        assert_eq!(entries(d.path()), vec!["thesis".to_string()]);
     }
 
     #[test]

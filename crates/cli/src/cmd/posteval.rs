@@ -23,7 +23,7 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
-    let _lock = experiment::study::lock(&a.study)?;
+    let lock = experiment::study::lock(&a.study)?;
     use experiment::{report, study};
     let setup = study::load(&a.study)?;
     if !a.study.join("study.json").is_file() {
@@ -52,6 +52,7 @@ pub fn run(a: Args) -> Result<()> {
             Ok(summary)
         });
     bars.finish();
+    drop(lock);
     let summary = result?;
     out!("{}", report::reproduce::summary_table(&summary));
     outln!(
