@@ -174,10 +174,13 @@ fn tiny_sweep_writes_every_output_and_each_cell_is_a_reproduce_study() {
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("sweep.json")).unwrap()).unwrap();
     assert_eq!(manifest["cells"][1]["folder"], cells[1]);
-    // Cell 1 (the default grasp reach) is exactly the study `atta reproduce` makes.
+    // Cell 1 (the default grasp reach) is exactly the study `atta reproduce` makes, plus
+    // the seal of its post-evaluation.
     let study = d.path().join("study");
     reproduce_tiny(&cfg, &study, "11", &[]);
-    assert_same_tree(&study, &out.join("cells").join(cells[0]), &["timing.csv"]);
+    let cell = out.join("cells").join(cells[0]);
+    assert_same_tree(&study, &cell, &["timing.csv", "posteval.json"]);
+    assert!(cell.join("posteval.json").is_file() && !study.join("posteval.json").exists());
     // An existing sweep folder is refused without --resume.
     let err = fails(&sweep_args(&cfg, &out, &[]));
     assert!(err.contains("--resume"), "{err}");

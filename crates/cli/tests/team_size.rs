@@ -23,6 +23,13 @@ fn team_size<'a>(study: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a s
     args
 }
 
+/// 64-bit FNV-1a, the hash of atta's seals (`experiment::files::Seal`).
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf29ce484222325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x100000001b3)
+    })
+}
+
 /// Rows of a CSV file (header first).
 fn rows(p: &Path) -> Vec<Vec<String>> {
     std::fs::read_to_string(p)
@@ -231,12 +238,19 @@ fn a_killed_team_size_study_resumes_to_the_same_files() {
     ok(&team_size(&study, &killed, &["--resume", "--sizes", "2,4"]));
     assert_same_tree(&whole, &killed, &[]);
 
-    // A cell that is not what the folder's teams and trials give is refused by name.
-    std::fs::write(
-        killed.join("cells/fixed-n2-run1.csv"),
-        "team,trial,score\nG1,0,1\n",
-    )
-    .unwrap();
+    // An edited cell is not what its seal committed: scored again.
+    let bad = "team,trial,score\nG1,0,1\n";
+    std::fs::write(killed.join("cells/fixed-n2-run1.csv"), bad).unwrap();
+    ok(&team_size(&study, &killed, &["--resume"]));
+    assert_same_tree(&whole, &killed, &[]);
+    // A sealed cell that is not what the folder's teams and trials give is refused by name.
+    std::fs::write(killed.join("cells/fixed-n2-run1.csv"), bad).unwrap();
+    let seal = format!(
+        "{{\n  \"scores_csv\": {{\n    \"bytes\": {},\n    \"fnv1a\": \"{:016x}\"\n  }}\n}}\n",
+        bad.len(),
+        fnv1a(bad.as_bytes())
+    );
+    std::fs::write(killed.join("cells/fixed-n2-run1.json"), seal).unwrap();
     let e = fails(&team_size(&study, &killed, &["--resume"]));
     assert!(
         e.contains("fixed-n2-run1.csv") && e.contains("delete it to score the cell again"),
