@@ -64,15 +64,23 @@ fn fails_without_hanging(args: &[&str]) -> String {
     stderr(&o)
 }
 
+/// Whether a file named `name` exists below `dir` (a folder being written: entries may
+/// vanish while it is walked).
+fn has_file(dir: &Path, name: &str) -> bool {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        let p = e.path();
+        e.file_name() == name || (p.is_dir() && has_file(&p, name))
+    })
+}
+
 /// Waits until a file named `name` exists below `dir`.
 fn wait_for(dir: &Path, name: &str) {
     let deadline = Instant::now() + Duration::from_secs(120);
     while Instant::now() < deadline {
-        if dir.is_dir()
-            && tree(dir, &[])
-                .keys()
-                .any(|k| k.file_name().is_some_and(|n| n == name))
-        {
+        if has_file(dir, name) {
             return;
         }
         std::thread::sleep(Duration::from_millis(5));
@@ -600,6 +608,37 @@ fn interrupted_studies_print_a_command_that_continues_them() {
         hint.starts_with("atta budget ") && hint.ends_with(" --resume"),
         "{hint}"
     );
+    // sweep.
+    let out = d.path().join("sw");
+    let child = spawn(
+        &[
+            "sweep",
+            "--config",
+            s(&cfg),
+            "--runs",
+            "1",
+            "--threads",
+            "1",
+            "--set",
+            "robot.grasp_reach=0.02",
+            "--out",
+            s(&out),
+        ],
+        None,
+    );
+    wait_for(&out, "checkpoint.json");
+    signal(&child, "-INT");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    let err = stderr(&o);
+    let hint = err
+        .lines()
+        .find_map(|l| l.strip_prefix("interrupted; continue with: "))
+        .unwrap_or_else(|| panic!("no hint: {err}"));
+    assert!(
+        hint.starts_with("atta sweep ") && hint.ends_with(" --resume"),
+        "{hint}"
+    );
     // reproduce without --out: the hint names the folder it chose.
     let child = spawn(
         &[
@@ -624,7 +663,7 @@ fn interrupted_studies_print_a_command_that_continues_them() {
         .unwrap_or_else(|| panic!("no hint: {err}"))
         .to_string();
     assert!(
-        hint.contains(" --out results/") && hint.ends_with(" --resume"),
+        hint.starts_with("atta reproduce --out results/") && hint.ends_with(" --resume"),
         "{hint}"
     );
     // The hint is a command that works: its folder exists and is this study.
