@@ -29,8 +29,16 @@ pub struct ArenaParams {
     pub object_radius: f64,
     /// Height of the objects, m (informational: objects are below the LiDAR plane).
     pub object_height: f64,
-    /// Mass of an object, kg (informational: contacts are kinematic).
+    /// Mass of an object, kg (felt by a pushing robot in proportion to
+    /// `object_inertia`).
     pub object_mass: f64,
+    /// How much of `object_mass` a robot feels when it pushes objects (dimensionless,
+    /// 0 ..= 1): a pushing robot's progress is scaled by m / (m + object_inertia · M)
+    /// (0: massless objects, robots push them at full speed).
+    pub object_inertia: f64,
+    /// Angle of the slope, degrees (it rises towards the source). Robots feel it only
+    /// through `robot.slope_effect`; objects slide by `slide_accel`.
+    pub slope_deg: f64,
     /// Downhill acceleration of a free object on the slope, m/s².
     pub slide_accel: f64,
     /// Maximum sliding speed of a free object on the slope, m/s.
@@ -52,6 +60,8 @@ impl Default for ArenaParams {
             object_radius: 0.10,
             object_height: 0.06,
             object_mass: 1.0,
+            object_inertia: 0.0,
+            slope_deg: 4.0,
             slide_accel: 0.2,
             slide_speed_max: 0.5,
             cache_friction: 0.25,
@@ -93,6 +103,20 @@ pub struct RobotParams {
     pub substeps: u32,
     /// Grasp reach, m: an object is pickable when its edge is within this of the body.
     pub grasp_reach: f64,
+    /// Grasp cone half-angle, degrees: an object is pickable when its centre lies within
+    /// this angle of the heading (90: the front half-plane).
+    pub grasp_half_angle_deg: f64,
+    /// Mass of the robot, kg (TurtleBot 4: 3.945 kg); against it a pushing robot feels
+    /// the objects' mass (`world.object_inertia`).
+    pub mass: f64,
+    /// Tangential friction against walls (dimensionless, 0 ..= 1): the share of its own
+    /// motion along a wall that a robot pressing into the wall loses (0: it slides).
+    pub wall_friction: f64,
+    /// How much the slope slows a robot driving uphill (dimensionless, 0 ..= 1): its
+    /// target speed is scaled by 1 − slope_effect · g·sin(world.slope_deg)·cos φ /
+    /// linear_accel_max (φ: heading against the uphill direction), at least 0
+    /// (0: robots drive on the slope as on flat ground).
+    pub slope_effect: f64,
 }
 
 impl Default for RobotParams {
@@ -106,6 +130,10 @@ impl Default for RobotParams {
             control_period: 0.1,
             substeps: 2,
             grasp_reach: 0.02,
+            grasp_half_angle_deg: 90.0,
+            mass: 3.945,
+            wall_friction: 0.0,
+            slope_effect: 0.0,
         }
     }
 }
@@ -132,6 +160,13 @@ pub struct SensorParams {
     pub ground_correct_prob: f64,
     /// Light-direction codes for front, right, left and back.
     pub light_codes: [f64; 4],
+    /// Standard deviation of the Gaussian noise on the light bearing, degrees (added
+    /// before quantisation; 0: noise-free).
+    pub light_noise_deg: f64,
+    /// Whether other robots' bodies block the light: a light whose line of sight from
+    /// the robot's centre crosses another robot contributes nothing; with every light
+    /// blocked the reading is 0 (false: lights are never blocked).
+    pub light_occlusion: bool,
 }
 
 impl Default for SensorParams {
@@ -146,6 +181,8 @@ impl Default for SensorParams {
             ground_positions: [[0.16, 0.045], [0.16, -0.045], [0.06, 0.145], [0.06, -0.145]],
             ground_correct_prob: 0.85,
             light_codes: [0.2, 0.4, 0.6, 0.8],
+            light_noise_deg: 0.0,
+            light_occlusion: false,
         }
     }
 }
@@ -156,6 +193,7 @@ impl SensorParams {
         self.ir_noise_sd = 0.0;
         self.lidar_noise_sd = 0.0;
         self.ground_correct_prob = 1.0;
+        self.light_noise_deg = 0.0;
         self
     }
 }
@@ -198,7 +236,18 @@ pub struct WorldConfig {
     pub(crate) pick_distance: f64,
     /// Per true area, the cumulative misreading weights over the 4 areas.
     pub(crate) ground_misread_cdf: [[f64; 4]; 4],
+    /// cos of the grasp cone half-angle (exactly 0 at 90°).
+    pub(crate) grasp_cos: f64,
+    /// A pushing robot's share of a robot–object overlap, M / (m + M) with
+    /// M = object_inertia · object_mass (0: the object takes all of it).
+    pub(crate) push_share: f64,
+    /// The uphill slow-down per unit of the heading's uphill component:
+    /// slope_effect · g · sin(slope) / linear_accel_max (0: none).
+    pub(crate) slope_drag: f64,
 }
+
+/// Standard gravity, m/s².
+pub const GRAVITY: f64 = 9.81;
 
 fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
@@ -227,6 +276,17 @@ fn finite(key: &str, v: f64) -> Result<(), ConfigError> {
         Ok(())
     } else {
         Err(ConfigError::new(key, format!("must be finite, got {v}")))
+    }
+}
+
+fn unit_interval(key: &str, v: f64) -> Result<(), ConfigError> {
+    if (0.0..=1.0).contains(&v) {
+        Ok(())
+    } else {
+        Err(ConfigError::new(
+            key,
+            format!("must be a number in [0, 1], got {v}"),
+        ))
     }
 }
 
@@ -281,6 +341,13 @@ impl WorldConfig {
         non_negative("world.slide_accel", a.slide_accel)?;
         non_negative("world.slide_speed_max", a.slide_speed_max)?;
         non_negative("world.cache_friction", a.cache_friction)?;
+        unit_interval("world.object_inertia", a.object_inertia)?;
+        if !(a.slope_deg.is_finite() && (0.0..45.0).contains(&a.slope_deg)) {
+            return Err(ConfigError::new(
+                "world.slope_deg",
+                format!("must be in [0, 45) degrees, got {}", a.slope_deg),
+            ));
+        }
 
         let r = &robot;
         positive("robot.radius", r.radius)?;
@@ -290,6 +357,18 @@ impl WorldConfig {
         positive("robot.angular_accel_max", r.angular_accel_max)?;
         positive("robot.control_period", r.control_period)?;
         non_negative("robot.grasp_reach", r.grasp_reach)?;
+        if !(r.grasp_half_angle_deg > 0.0 && r.grasp_half_angle_deg <= 180.0) {
+            return Err(ConfigError::new(
+                "robot.grasp_half_angle_deg",
+                format!(
+                    "must be in (0, 180] degrees, got {}",
+                    r.grasp_half_angle_deg
+                ),
+            ));
+        }
+        positive("robot.mass", r.mass)?;
+        unit_interval("robot.wall_friction", r.wall_friction)?;
+        unit_interval("robot.slope_effect", r.slope_effect)?;
         if r.substeps == 0 || r.substeps > 1000 {
             return Err(ConfigError::new(
                 "robot.substeps",
@@ -335,6 +414,7 @@ impl WorldConfig {
         for (i, c) in s.light_codes.iter().enumerate() {
             finite(&format!("sensors.light_codes[{i}]"), *c)?;
         }
+        non_negative("sensors.light_noise_deg", s.light_noise_deg)?;
 
         let dt = r.control_period / f64::from(r.substeps);
         let ir_dirs = s.ir_angles_deg.map(|d| {
@@ -364,6 +444,17 @@ impl WorldConfig {
             hold_distance,
             pick_distance: hold_distance + r.grasp_reach,
             ground_misread_cdf,
+            grasp_cos: if r.grasp_half_angle_deg == 90.0 {
+                0.0
+            } else {
+                r.grasp_half_angle_deg.to_radians().cos()
+            },
+            push_share: {
+                let m = a.object_inertia * a.object_mass;
+                m / (r.mass + m)
+            },
+            slope_drag: r.slope_effect * GRAVITY * a.slope_deg.to_radians().sin()
+                / r.linear_accel_max,
             arena,
             robot,
             sensors,

@@ -507,11 +507,22 @@ impl World {
         }
     }
 
+    /// The light direction (s20): the intensity-weighted direction to the lights
+    /// (intensity ∝ 1/distance²), with `light_occlusion` only through lights whose line
+    /// of sight no other robot's body crosses (0 when every light is blocked), quantised
+    /// into front, right, left, back; with `light_noise_deg` > 0 the bearing gets
+    /// Gaussian noise before quantisation (one draw per reading).
     #[inline(always)]
-    fn read_light(&self, robot: usize) -> f64 {
+    fn read_light(&mut self, robot: usize) -> f64 {
         let me = &self.robots[robot];
+        let occlusion = self.cfg.sensors.light_occlusion;
         let (mut fx, mut fy) = (0.0, 0.0);
+        let mut seen = false;
         for l in &self.cfg.arena.lights {
+            if occlusion && self.light_blocked(robot, l) {
+                continue;
+            }
+            seen = true;
             let dx = l[0] - me.x;
             let dy = l[1] - me.y;
             let d2 = dx * dx + dy * dy;
@@ -521,8 +532,16 @@ impl World {
         }
         let (c, s) = me.heading;
         // Into the robot frame: forward, left.
-        let f = c * fx + s * fy;
-        let l = -s * fx + c * fy;
+        let mut f = c * fx + s * fy;
+        let mut l = -s * fx + c * fy;
+        let sd = self.cfg.sensors.light_noise_deg;
+        if sd > 0.0 {
+            let bearing = l.atan2(f) + sd.to_radians() * noise::standard_normal(&mut self.rng);
+            (l, f) = bearing.sin_cos();
+        }
+        if !seen {
+            return 0.0;
+        }
         let codes = &self.cfg.sensors.light_codes;
         if f >= l.abs() {
             codes[0]
@@ -533,6 +552,26 @@ impl World {
         } else {
             codes[1]
         }
+    }
+
+    /// Whether another robot's body crosses the segment from robot `robot`'s centre to
+    /// light `l` (the light sensors sit on top of the robot, above objects). Every robot
+    /// is tested: occlusion is off by default and costs O(robots) per light.
+    #[inline(always)]
+    fn light_blocked(&self, robot: usize, l: &[f64; 2]) -> bool {
+        let me = &self.robots[robot];
+        let (dx, dy) = (l[0] - me.x, l[1] - me.y);
+        let len2 = dx * dx + dy * dy;
+        let r2 = self.cfg.robot.radius * self.cfg.robot.radius;
+        self.robots.iter().enumerate().any(|(j, o)| {
+            if j == robot {
+                return false;
+            }
+            let (px, py) = (o.x - me.x, o.y - me.y);
+            let t = ((px * dx + py * dy) / len2).clamp(0.0, 1.0);
+            let (qx, qy) = (px - t * dx, py - t * dy);
+            qx * qx + qy * qy < r2
+        })
     }
 }
 

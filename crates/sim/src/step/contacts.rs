@@ -1,8 +1,9 @@
 //! Contact resolution: no body ends a sub-step inside another or outside the arena.
 //!
 //! Contacts are kinematic (positional projection, Gauss–Seidel): walls never move; a robot
-//! and the object it holds form one rigid shape; robots push free objects fully out of their
-//! way; robot–robot and object–object overlaps are shared half and half. A second phase then
+//! and the object it holds form one rigid shape; robots push free objects out of their
+//! way (fully when objects are massless, the default; with `world.object_inertia` > 0 the
+//! overlap is shared in inverse proportion to the masses, so a pushing robot is slowed); robot–robot and object–object overlaps are shared half and half. A second phase then
 //! treats free objects as fixed and moves robots back, so an object pinned against a wall
 //! or another object blocks the robot instead of being driven into it.
 //!
@@ -204,6 +205,7 @@ impl World {
     #[inline(always)]
     fn robot_objects<const GRID: bool>(&mut self, i: usize, push: bool) -> bool {
         let ro = self.cfg.arena.object_radius;
+        let share = self.cfg.push_share;
         let mut any = false;
         let mut k = 0;
         while let Some(hit) = self.next_overlapping_object::<GRID>(i, k) {
@@ -212,7 +214,13 @@ impl World {
                 let (rx, ry) = (self.robots[i].x + p.dx, self.robots[i].y + p.dy);
                 let o = &self.objects[hit];
                 if let Some((nx, ny, depth)) = overlap(rx, ry, p.r, o.x, o.y, ro) {
-                    if push {
+                    if push && share > 0.0 {
+                        // Objects with mass (`world.object_inertia`): the overlap is
+                        // shared in inverse proportion to the masses.
+                        let (o, r) = (depth * (1.0 - share), depth * share);
+                        self.move_object::<GRID>(hit, nx * o, ny * o);
+                        self.move_robot::<GRID>(i, -nx * r, -ny * r);
+                    } else if push {
                         self.move_object::<GRID>(hit, nx * depth, ny * depth);
                     } else {
                         self.move_robot::<GRID>(i, -nx * depth, -ny * depth);

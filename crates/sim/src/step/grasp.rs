@@ -16,6 +16,7 @@ impl World {
                 .ensure_grids(&self.cfg, &self.robots, &self.objects);
         }
         let pick2 = self.cfg.pick_distance * self.cfg.pick_distance;
+        let cone = self.cfg.grasp_cos;
         let half = self.cfg.pick_distance + QUERY_MARGIN;
         let mut picked = false;
         for i in 0..self.robots.len() {
@@ -46,7 +47,14 @@ impl World {
                 let dx = o.x - r.x;
                 let dy = o.y - r.y;
                 let d2 = dx * dx + dy * dy;
-                if d2 > pick2 || dx * c + dy * s < 0.0 {
+                // Within the grasp cone: in front of the robot (the half-plane at 90°).
+                let dot = dx * c + dy * s;
+                let outside = if cone == 0.0 {
+                    dot < 0.0
+                } else {
+                    dot < cone * d2.sqrt()
+                };
+                if d2 > pick2 || outside {
                     return;
                 }
                 if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
