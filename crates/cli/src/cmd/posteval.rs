@@ -24,6 +24,7 @@ pub struct Args {
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
     let lock = experiment::study::lock(&a.study)?;
+    crate::provenance::folder(&a.study);
     use experiment::{report, study};
     let setup = study::load(&a.study)?;
     if !a.study.join("study.json").is_file() {

@@ -74,6 +74,7 @@ pub fn run(a: Args) -> Result<()> {
         crate::interrupt::use_out(&dir);
     }
     super::note_new_folder(a.runner.resume, &dir);
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     reproduce(&setup, &dir, a.runner.threads, a.runner.resume, master)
 }

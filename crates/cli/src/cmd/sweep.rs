@@ -64,6 +64,7 @@ pub fn run(a: Args) -> Result<()> {
         crate::interrupt::use_out(&dir);
     }
     super::note_new_folder(a.runner.resume, &dir);
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
@@ -167,7 +168,8 @@ fn sweep(
         report::sweep::write(dir, &s, y_top, &bars)?;
         Ok(s)
     });
-    let what = format!("sweep of {} cells", plan.cells.len());
+    let n = plan.cells.len();
+    let what = format!("sweep of {n} cell{}", if n == 1 { "" } else { "s" });
     super::finish_study(
         &bars,
         result,
