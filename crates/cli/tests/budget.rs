@@ -102,21 +102,41 @@ fn tiny_budget_study_writes_every_output_and_they_parse() {
     assert_eq!(summary["plan"]["unit"], "evaluations");
     assert_eq!(summary["cells"][2]["allocations"][0]["generations"], 6);
     assert_eq!(summary["cells"][2]["allocations"][0]["rounded"], true);
-    let main = &summary["cells"][0]["comparisons"][0];
+    let answer = &summary["answer"];
+    let main = &answer["cells"][0]["main"];
     assert_eq!(
-        (main["a"]["n"].as_u64(), main["b"]["n"].as_u64()),
+        (
+            main["generalist"]["n"].as_u64(),
+            main["in_order"]["n"].as_u64()
+        ),
         (Some(3), Some(3))
     );
     let holm = main["p_holm"].as_f64().unwrap();
     assert!(holm >= main["mann_whitney"]["p_value"].as_f64().unwrap());
-    assert_eq!(summary["conclusion"]["test_can_reach_significance"], false);
+    assert_eq!(main["mann_whitney"]["method"], "exact");
+    // 3 vs 3: exact p ≥ 2 / C(6, 3) = 0.1, the 95 % shift interval reaches only 90 %.
+    assert!(main["mann_whitney"]["p_value"].as_f64().unwrap() >= 0.1 - 1e-12);
+    assert!((main["shift_ci95"]["level"].as_f64().unwrap() - 0.9).abs() < 1e-12);
+    assert_eq!(answer["margin"], 0.5);
+    assert_eq!(answer["test_can_reach_significance"], false);
+    assert_eq!(answer["break_even"].as_array().unwrap().len(), 3);
+    // Combinations: a crossed interval, no p-value.
+    let comb = &answer["cells"][0]["combinations"];
+    assert_eq!(
+        (comb["droppers"].as_u64(), comb["collectors"].as_u64()),
+        (Some(3), Some(3))
+    );
+    assert!(comb.get("p_value").is_none() && comb["ci95"]["lo"].is_number());
+    assert!(summary["accounting"]["sim_seconds_ratio"].as_f64().unwrap() > 0.0);
     let manifest: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap()).unwrap();
     assert_eq!(manifest["plan"]["budgets"], serde_json::json!([12, 24, 40]));
     let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
     assert!(
         md.contains("Cells share runs")
-            && md.contains("Holm p")
+            && md.contains("Holm TOST p")
+            && md.contains("Break-even budget and cost ratio")
+            && md.contains("Budgets count genome evaluations")
             && md.contains("| 40 | dropper | 20 | 3 | 18 | 18 (rounded) |"),
         "{md}"
     );

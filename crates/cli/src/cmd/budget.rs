@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
+use experiment::study::budget_answer;
 use sim::Role;
 
 use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
@@ -44,6 +45,11 @@ pub struct Args {
     /// Fresh runs for every budget instead of snapshots of runs shared by all budgets.
     #[arg(long)]
     independent: bool,
+    /// Equivalence margin of the TOST that decides whether specialists catch up, in
+    /// objects in the nest (team mean over its trials). Not part of the study's plan: a
+    /// resumed study may be answered with another margin [default: 0.5].
+    #[arg(long)]
+    margin: Option<f64>,
     #[command(flatten)]
     cfg: ConfigArgs,
     #[command(flatten)]
@@ -94,6 +100,10 @@ pub fn run(a: Args) -> Result<()> {
         }
     };
     plan.check()?;
+    let margin = a.margin.unwrap_or(budget_answer::DEFAULT_MARGIN);
+    if !(margin.is_finite() && margin > 0.0) {
+        bail!("--margin must be a positive number of objects, got {margin}");
+    }
     let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
     let mode = a.array.mode(
         cells,
@@ -143,8 +153,8 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     let result = match mode {
-        CellMode::Merge => budget::merge(&setup, &plan, &dir, &bars),
-        _ => budget::run(&setup, &plan, &dir, resume, &mut evaluators, &bars),
+        CellMode::Merge => budget::merge(&setup, &plan, margin, &dir, &bars),
+        _ => budget::run(&setup, &plan, margin, &dir, resume, &mut evaluators, &bars),
     }
     .and_then(|r| {
         report::budget::write(&setup, &dir, &r, &bars)?;

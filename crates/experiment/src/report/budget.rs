@@ -7,13 +7,16 @@ use std::path::Path;
 use evo::seed::{self, Purpose};
 use sim::Role;
 
-use super::{comparison_row, num, p_value, unreachable_note, TeamWords, TEST_METHOD};
+use super::{num, p_value, TeamWords};
 use crate::config::Setup;
 use crate::figures::{self, LineChart, Series};
 use crate::files;
+use crate::inference::Reach;
 use crate::stats::{self, Describe};
+use crate::study::budget::Unit;
 use crate::study::budget::{self, BudgetResults};
-use crate::study::posteval::{TeamSummary, BOOTSTRAP_RESAMPLES, MAIN_COMPARISON};
+use crate::study::budget_answer::{self, BreakEvenRow};
+use crate::study::posteval::{TeamSummary, BOOTSTRAP_RESAMPLES};
 use crate::study::{Progress, StudyError};
 
 /// Seed-derivation tag of the figure bands' bootstrap streams.
@@ -183,6 +186,70 @@ pub fn budget_csv(r: &BudgetResults) -> String {
     s
 }
 
+/// How a break-even or a bound reads: "4000", "≤ 1000" (reached at or below the
+/// smallest budget), "not reached".
+fn reach(r: Reach) -> String {
+    match r {
+        Reach::AtOrBelow(b) => format!("≤ {}", num(b.round())),
+        Reach::At(b) => format!("{:.0}", b),
+        Reach::NotReached => "not reached".into(),
+    }
+}
+
+/// A cost ratio or its bound.
+fn ratio(r: Option<f64>, missing: &str) -> String {
+    r.map_or(missing.into(), |v| format!("{v:.2}"))
+}
+
+/// The break-even of one reference budget in words: "4000 [2500, 9000]" (budgets) and
+/// "4.00 [2.50, 9.00]" (cost ratio).
+fn break_even_cells(row: &BreakEvenRow) -> (String, String) {
+    let be = &row.break_even;
+    let lo_ratio = match be.lo {
+        Reach::AtOrBelow(_) => {
+            "≤ ".to_string()
+                + &ratio(
+                    Some(be.lo.budget().unwrap_or(0.0) / row.reference as f64),
+                    "",
+                )
+        }
+        _ => ratio(row.cost_ratio_ci95[0], "not reached"),
+    };
+    let est_ratio = match be.estimate {
+        Reach::AtOrBelow(_) => format!("≤ {}", ratio(row.cost_ratio, "")),
+        _ => ratio(row.cost_ratio, "not reached"),
+    };
+    (
+        format!(
+            "{} [{}, {}]",
+            reach(be.estimate),
+            reach(be.lo),
+            reach(be.hi)
+        ),
+        format!(
+            "{} [{}, {}]",
+            est_ratio,
+            lo_ratio,
+            ratio(row.cost_ratio_ci95[1], "not reached")
+        ),
+    )
+}
+
+/// What the study's accounting means, and the other one a flag away.
+pub fn accounting_text(r: &BudgetResults) -> String {
+    let a = &r.accounting;
+    match r.plan.unit {
+        Unit::Evaluations => format!(
+            "Budgets count genome evaluations (`--unit evaluations`): the dropper and the collector together get as many evaluations as the generalist, which at their shorter episodes is {:.2}× the generalist's simulated time. Counted in simulated robot-seconds (`--unit sim-seconds`, the cost of compute) they get the generalist's simulated time, i.e. {:.2}× its evaluations; the answer can differ (docs/budget.md shows both).",
+            a.sim_seconds_ratio, 1.0 / a.sim_seconds_ratio.max(1e-300)
+        ),
+        Unit::SimSeconds => format!(
+            "Budgets count simulated robot-seconds (`--unit sim-seconds`): the dropper and the collector together get the generalist's simulated time, which at their shorter episodes is {:.2}× its evaluations. Counted in genome evaluations (`--unit evaluations`, the original study's accounting) they get as many evaluations as the generalist, i.e. {:.2}× its simulated time; the answer can differ (docs/budget.md shows both).",
+            a.evaluations_ratio, 1.0 / a.evaluations_ratio.max(1e-300)
+        ),
+    }
+}
+
 /// The conclusion sentence of a budget study.
 pub fn conclusion_text(r: &BudgetResults) -> String {
     words(r).say(&conclusion_pairs(r))
@@ -191,35 +258,62 @@ pub fn conclusion_text(r: &BudgetResults) -> String {
 /// [`conclusion_text`] in the words for pairs.
 fn conclusion_pairs(r: &BudgetResults) -> String {
     let unit = r.plan.unit.name();
-    let c = &r.conclusion;
-    let mut text = match c.smallest_budget_not_worse {
-        Some(b) if b == r.plan.budgets[0] && !c.significantly_worse.iter().any(|&w| w) => format!(
-            "In-order dropper–collector pairs are not significantly worse than generalist pairs at any budget in the range ({}–{} {unit}; Holm-corrected Mann–Whitney on team means, α = 0.05).",
-            r.plan.budgets[0],
-            r.plan.budgets.last().copied().unwrap_or(0)
+    let a = &r.answer;
+    let first = r.plan.budgets[0];
+    let last = r.plan.budgets.last().copied().unwrap_or(0);
+    let worse: Vec<String> = a
+        .cells
+        .iter()
+        .filter(|c| c.main.verdict == "worse")
+        .map(|c| c.budget.to_string())
+        .collect();
+    let rule = format!(
+        "catching up = equivalent within ±{} objects (TOST on team means, Holm across budgets, α = 0.05) or significantly better",
+        num(a.margin)
+    );
+    let mut text = match a.catches_up_from {
+        Some(b) if b == first => format!(
+            "In-order dropper–collector pairs match generalist pairs at every budget in the range ({first}–{last} {unit}; {rule})."
         ),
         Some(b) => format!(
-            "From {b} {unit} on, in-order dropper–collector pairs are no longer significantly worse than generalist pairs (Holm-corrected Mann–Whitney on team means, α = 0.05); below that they are."
+            "In-order dropper–collector pairs catch up with generalist pairs from {b} {unit} on ({rule}); below that they do not."
         ),
         None => format!(
-            "In-order dropper–collector pairs are significantly worse than generalist pairs up to the largest budget ({} {unit}): there is no budget in the range at which they catch up.",
-            r.plan.budgets.last().copied().unwrap_or(0)
+            "In-order dropper–collector pairs do not catch up with generalist pairs in the range ({first}–{last} {unit}; {rule})."
         ),
     };
-    if !c.test_can_reach_significance {
+    if !worse.is_empty() {
         text.push_str(&format!(
-            " With {} runs per behaviour the test cannot reach p < 0.05 at all, so \"not significantly worse\" says nothing here: use more runs (e.g. `--runs 10`).",
-            r.plan.runs
+            " They are significantly worse (exact Mann–Whitney, Holm) at {} {unit}.",
+            worse.join(", ")
+        ));
+    }
+    if let Some(row) = a.break_even.first() {
+        let (b, ratio) = break_even_cells(row);
+        text.push_str(&format!(
+            " To reach what generalist pairs score at {} {unit} ({:.2} objects) they need {b} {unit} (95 % CI over runs): a cost ratio of {ratio}.",
+            row.reference, row.break_even.target
+        ));
+    }
+    if !a.test_can_reach_significance {
+        text.push_str(&format!(
+            " With {} runs per behaviour the exact test cannot reach p < 0.05 at all (smallest possible p = {:.3}), so neither \"worse\" nor \"equivalent\" can be shown: use more runs (e.g. `--runs 10`).",
+            r.plan.runs,
+            a.cells.first().map_or(1.0, |c| c.main.min_p)
         ));
     }
     text
 }
 
+/// The method paragraph of the summary.
+const METHOD: &str = "The unit of replication is the evolutionary run: each team's value is its mean score over its trials. Generalist pairs (G1..GK) are compared with in-order pairs (Di+Ci) on those K vs K team means: the exact two-sided Mann–Whitney test (the permutation distribution of U conditional on ties; normal approximation above 100 values), the Hodges–Lehmann shift with its exact distribution-free interval (the level it reaches is given: 3 vs 3 cannot reach 95 %), the mean difference with a BCa bootstrap interval (approximate: it under-covers below about 10 runs), Vargha–Delaney A12, and a TOST equivalence test (two one-sided exact Mann–Whitney tests of the shift against ±margin). Holm's correction is across the budgets, one family for the test of difference and one for the TOST. All Di+Cj combinations share K droppers and K collectors: they get a crossed-bootstrap interval (resampling generalist, dropper and collector runs) and no p-value.";
+
 fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
     let unit = r.plan.unit.name();
+    let a = &r.answer;
     let mut md = String::from("# atta budget study\n\n");
     md.push_str(&format!(
-        "Seed {}, {} runs per behaviour and budget, population {}, budgets in {unit}: {}; dropper share F = {}, collector 1 − F. {}\nPost-evaluation per budget: {} trials of {} s per team (every team faces the same trials at every budget).\n\n",
+        "Seed {}, {} runs per behaviour and budget, population {}, budgets in {unit}: {}; dropper share F = {}, collector 1 − F. {}\nPost-evaluation per budget: {} trials of {} s per team (every team faces the same trials at every budget).\n\n{}\n\n",
         r.seed,
         r.plan.runs,
         r.population,
@@ -231,7 +325,8 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
             "Cells share runs: each run was evolved once to the largest budget, and each cell post-evaluates its snapshot at the cell's generation count (exactly what a shorter run with the same seed ends with)."
         },
         setup.config.posteval.trials,
-        setup.config.posteval.time
+        setup.config.posteval.time,
+        accounting_text(r)
     ));
     md.push_str(&format!("**{}**\n\n", conclusion_text(r)));
     md.push_str(&format!("## Allocations\n\n| budget | behaviour | share ({unit}) | generations | evaluations | used ({unit}) |\n|---|---|---|---|---|---|\n"));
@@ -257,21 +352,76 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
         }
     }
     let words = words(r);
-    md.push_str(&format!("\n## Generalists vs specialists per budget\n\n{} Holm's correction is across the {} budgets, per comparison.\n\n", words.say(TEST_METHOD), r.cells.len()));
-    md.push_str("| budget | comparison | teams | mean | teams | mean | difference [95 % CI] | U | p | Holm p | A12 |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
-    let mut all = Vec::new();
-    for c in &r.cells {
-        for x in &c.comparisons {
-            md.push_str(&format!(
-                "| {} {}",
-                c.budget,
-                comparison_row(x, true, &words)
-            ));
-            all.push(x);
-        }
+    md.push_str(&format!(
+        "\n## Generalist pairs vs in-order pairs per budget\n\n{} Equivalence margin ±{} objects (`--margin`).\n\n",
+        words.say(METHOD),
+        num(a.margin)
+    ));
+    md.push_str(&words.say("| budget | G pairs | mean | Di+Ci | mean | mean difference [BCa 95 %] | shift [exact CI, level] | U | p (exact) | Holm p | TOST p | Holm TOST p | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"));
+    for c in &a.cells {
+        let m = &c.main;
+        md.push_str(&format!(
+            "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {:+.2} [{:+.2}, {:+.2}, {:.1} %] | {} | {} | {} | {} | {} | {:.3} | {} |\n",
+            c.budget,
+            m.generalist.n,
+            m.generalist.mean,
+            m.in_order.n,
+            m.in_order.mean,
+            m.mean_difference,
+            m.mean_difference_bca95.lo,
+            m.mean_difference_bca95.hi,
+            m.shift,
+            m.shift_ci95.lo,
+            m.shift_ci95.hi,
+            100.0 * m.shift_ci95.level,
+            num(m.mann_whitney.u_x),
+            p_value(m.mann_whitney.p_value),
+            p_value(m.p_holm),
+            p_value(m.tost.p_value),
+            p_value(m.tost_p_holm),
+            m.a12,
+            m.verdict
+        ));
     }
-    if let Some(note) = unreachable_note(&all) {
-        md.push_str(&format!("\n{note}\n"));
+    if !a.test_can_reach_significance {
+        md.push_str(&format!(
+            "\nWith {} vs {} runs the exact test cannot reach p < 0.05 whatever the scores (smallest possible p = {:.3}).\n",
+            r.plan.runs,
+            r.plan.runs,
+            a.cells.first().map_or(1.0, |c| c.main.min_p)
+        ));
+    }
+    md.push_str(&words.say(&format!(
+        "\n## Break-even budget and cost ratio\n\nFrom the per-run curves of in-order pairs (run k's Dk+Ck at every budget, linear in log budget between budgets), the budget at which their mean first reaches the generalist pairs' mean at a reference budget, and the cost ratio (that budget / the reference budget, both in {unit}). 95 % percentile bootstrap intervals over runs ({} resamples of the generalist runs and the curves{}); \"not reached\" when it is not reached in the range, \"≤\" when already reached at the smallest budget.\n\n| reference ({unit}) | G pairs' score | break-even ({unit}) [95 % CI] | cost ratio [95 % CI] | resamples not reached |\n|---|---|---|---|---|\n",
+        budget_answer::RESAMPLES,
+        if r.plan.independent { ", each budget's runs on their own with --independent" } else { ", whole" }
+    )));
+    for row in &a.break_even {
+        let (b, ratio) = break_even_cells(row);
+        md.push_str(&format!(
+            "| {} | {:.2} | {b} | {ratio} | {:.1} % |\n",
+            row.reference,
+            row.break_even.target,
+            100.0 * row.break_even.share_not_reached
+        ));
+    }
+    md.push_str(&words.say("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works.\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank |\n|---|---|---|---|---|---|---|\n"));
+    for c in &a.cells {
+        let k = &c.combinations;
+        let (bp, bm, rank) = c.best_pair.as_ref().map_or(
+            ("n/a".to_string(), "n/a".to_string(), "n/a".to_string()),
+            |b| {
+                (
+                    b.team.clone(),
+                    format!("{:.2}", b.mean),
+                    format!("{} of {}", b.rank, b.of),
+                )
+            },
+        );
+        md.push_str(&format!(
+            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} | {rank} |\n",
+            c.budget, k.droppers, k.collectors, k.mean, k.mean_difference, k.ci95.lo, k.ci95.hi
+        ));
     }
     md.push_str("\n## Evolution: best fitness of the snapshots\n\n| budget | behaviour | generations | mean | min | max |\n|---|---|---|---|---|---|\n");
     for c in &r.cells {
@@ -295,51 +445,57 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
 /// The table printed at the end of `atta budget`.
 pub fn summary_table(r: &BudgetResults) -> String {
     let words = words(r);
+    let a = &r.answer;
     let mut out = format!(
-        "{:>8} {:>8} {:>8} {:>8} {:>8} {:>22} {:>9} {:>9}\n",
+        "{:>11} {:>8} {:>8} {:>8} {:>24} {:>9} {:>9} {:>9}  {}\n",
         r.plan.unit.name(),
         words.g(),
         words.in_order(),
-        "best",
         "all D+C",
-        format!("G − {} [95% CI]", words.in_order()),
-        "p",
-        "Holm p"
+        format!("shift G − {} [CI]", words.in_order()),
+        "p exact",
+        "Holm p",
+        "TOST p",
+        "verdict"
     );
-    for c in &r.cells {
-        let m = |f: fn(&TeamSummary) -> bool| {
-            let v: Vec<f64> = c
-                .teams
-                .iter()
-                .filter(|t| f(t))
-                .map(|t| t.stats.mean)
-                .collect();
-            Describe::of(&v).mean
-        };
-        let main = c.comparisons.iter().find(|x| x.label == MAIN_COMPARISON);
-        let (diff, p, h) = main.map_or((String::new(), f64::NAN, f64::NAN), |x| {
-            (
-                format!(
-                    "{:+.2} [{:+.2}, {:+.2}]",
-                    x.mean_difference, x.ci95[0], x.ci95[1]
-                ),
-                x.mann_whitney.p_value,
-                x.p_holm,
-            )
-        });
+    for c in &a.cells {
+        let m = &c.main;
         out.push_str(&format!(
-            "{:>8} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>22} {:>9} {:>9}\n",
+            "{:>11} {:>8.2} {:>8.2} {:>8.2} {:>24} {:>9} {:>9} {:>9}  {}\n",
             c.budget,
-            m(GROUPS[0].1),
-            m(GROUPS[1].1),
-            m(GROUPS[2].1),
-            m(GROUPS[3].1),
-            diff,
-            p_value(p),
-            p_value(h)
+            m.generalist.mean,
+            m.in_order.mean,
+            c.combinations.mean,
+            format!(
+                "{:+.2} [{:+.2}, {:+.2}]",
+                m.shift, m.shift_ci95.lo, m.shift_ci95.hi
+            ),
+            p_value(m.mann_whitney.p_value),
+            p_value(m.p_holm),
+            p_value(m.tost_p_holm),
+            m.verdict
         ));
     }
-    out.push_str("(team means, objects in the nest; tests on team means, Holm across budgets)\n");
+    out.push_str(&format!(
+        "(team means, objects in the nest; exact tests on team means, Holm across budgets; TOST within ±{} objects)\n",
+        num(a.margin)
+    ));
+    out.push_str(&format!(
+        "{:>11} {:>8} {:>30} {:>30}\n",
+        "reference",
+        words.g(),
+        "break-even [95% CI]",
+        "cost ratio [95% CI]"
+    ));
+    for row in &a.break_even {
+        let (b, ratio) = break_even_cells(row);
+        out.push_str(&format!(
+            "{:>11} {:>8.2} {:>30} {:>30}\n",
+            row.reference, row.break_even.target, b, ratio
+        ));
+    }
+    out.push_str(&accounting_text(r));
+    out.push('\n');
     out.push_str(&conclusion_text(r));
     out.push('\n');
     out

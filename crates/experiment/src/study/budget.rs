@@ -39,7 +39,8 @@ use evo::Genome;
 use serde::{Deserialize, Serialize};
 use sim::{Pose, Role};
 
-use super::posteval::{self, Cell, Comparison, Genomes, TeamSummary, MAIN_COMPARISON};
+use super::budget_answer::{self, Answer, CellTeams};
+use super::posteval::{self, Cell, Genomes, TeamSummary};
 use super::{Evaluators, Progress, RunJob, StudyError};
 use crate::config::Setup;
 use crate::files::{self, Seal};
@@ -328,25 +329,9 @@ pub struct CellResult {
     pub snapshot_fitness: Vec<Vec<f64>>,
     /// Best pair of the cell.
     pub best_pair: String,
-    /// Generalist pairs vs in-order pairs, vs the best pair, vs all combinations (team
-    /// means; `p_holm` corrected across the budgets).
-    pub comparisons: Vec<Comparison>,
     /// The cell's teams.
     #[serde(skip)]
     pub teams: Vec<TeamSummary>,
-}
-
-/// The answer to the study's question.
-#[derive(Clone, Debug, Serialize)]
-pub struct Conclusion {
-    /// Per budget: whether in-order pairs are significantly worse than generalist pairs
-    /// (Holm-adjusted p < 0.05 and a positive mean difference).
-    pub significantly_worse: Vec<bool>,
-    /// The smallest budget from which on (at it and every larger budget of the range)
-    /// in-order pairs are not significantly worse; `None` if they are at the largest.
-    pub smallest_budget_not_worse: Option<u64>,
-    /// Whether the test can reach p < 0.05 at all with K runs.
-    pub test_can_reach_significance: bool,
 }
 
 /// Everything a budget study found (`summary.json`).
@@ -360,8 +345,40 @@ pub struct BudgetResults {
     pub population: usize,
     /// Per budget.
     pub cells: Vec<CellResult>,
-    /// The answer.
-    pub conclusion: Conclusion,
+    /// What the specialists get against the generalist in both accountings.
+    pub accounting: Accounting,
+    /// The answer: per-budget tests, break-even budgets and cost ratios, catch-up
+    /// ([`budget_answer`]).
+    pub answer: Answer,
+}
+
+/// What the dropper and the collector together get, relative to the generalist, at the
+/// largest budget, counted in both accountings (whatever the study's unit).
+#[derive(Clone, Debug, Serialize)]
+pub struct Accounting {
+    /// Specialists' evaluations / the generalist's.
+    pub evaluations_ratio: f64,
+    /// Specialists' simulated robot-seconds / the generalist's.
+    pub sim_seconds_ratio: f64,
+}
+
+impl Accounting {
+    /// Of the allocations of one budget (Role::ALL order).
+    pub fn of(setup: &Setup, allocations: &[Allocation]) -> Accounting {
+        let evals = |a: &Allocation| a.evaluations as f64;
+        let secs =
+            |a: &Allocation| a.evaluations as f64 * Unit::SimSeconds.cost(setup, a.behaviour);
+        let (g, s) = allocations
+            .split_first()
+            .map_or((&[][..], &[][..]), |(g, s)| (std::slice::from_ref(g), s));
+        let ratio = |f: &dyn Fn(&Allocation) -> f64| {
+            s.iter().map(f).sum::<f64>() / g.iter().map(f).sum::<f64>()
+        };
+        Accounting {
+            evaluations_ratio: ratio(&evals),
+            sim_seconds_ratio: ratio(&secs),
+        }
+    }
 }
 
 fn read_genome(dir: &Path, generation: usize, len: usize) -> Result<Genome, StudyError> {
@@ -574,6 +591,7 @@ pub(crate) fn load_cell(setup: &Setup, dir: &Path) -> Result<Cell, StudyError> {
 pub fn run(
     setup: &Setup,
     plan: &Plan,
+    margin: f64,
     dir: &Path,
     resume: bool,
     evaluators: &mut dyn Evaluators,
@@ -583,7 +601,7 @@ pub fn run(
     let _lock = prepare(setup, plan, dir, resume)?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
-    let results = post_evaluate_budgets(setup, plan, dir, progress, evaluators);
+    let results = post_evaluate_budgets(setup, plan, margin, dir, progress, evaluators);
     evaluators.finish();
     results
 }
@@ -705,6 +723,7 @@ pub fn run_cells(
 pub fn merge(
     setup: &Setup,
     plan: &Plan,
+    margin: f64,
     dir: &Path,
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
@@ -754,6 +773,7 @@ pub fn merge(
     post_evaluate_budgets(
         setup,
         plan,
+        margin,
         dir,
         progress,
         &mut super::LocalEvaluators { threads: 0 },
@@ -765,6 +785,7 @@ pub fn merge(
 fn post_evaluate_budgets(
     setup: &Setup,
     plan: &Plan,
+    margin: f64,
     dir: &Path,
     progress: &dyn Progress,
     evaluators: &mut dyn Evaluators,
@@ -809,49 +830,27 @@ fn post_evaluate_budgets(
             budget: b,
             allocations: allocate(setup, plan, b),
             snapshot_fitness,
-            comparisons: posteval::comparisons(&cell, seed),
             best_pair: cell.best_pair,
             teams: cell.teams,
         });
     }
-    for label in cells
-        .first()
-        .map(|c| {
-            c.comparisons
-                .iter()
-                .map(|c| c.label.clone())
-                .collect::<Vec<_>>()
+    let teams: Vec<CellTeams<'_>> = cells
+        .iter()
+        .map(|c| CellTeams {
+            budget: c.budget,
+            teams: &c.teams,
         })
-        .unwrap_or_default()
-    {
-        posteval::holm_across(cells.iter_mut().map(|c| &mut c.comparisons), &label);
-    }
-    let conclusion = conclude(&cells);
+        .collect();
+    let answer = budget_answer::answer(&teams, margin, plan.independent, seed);
+    let accounting = Accounting::of(setup, cells.last().map_or(&[][..], |c| &c.allocations[..]));
     Ok(BudgetResults {
         seed,
         plan: plan.clone(),
         population: setup.ea.population,
         cells,
-        conclusion,
+        accounting,
+        answer,
     })
-}
-
-/// The conclusion from the cells' main comparisons.
-pub fn conclude(cells: &[CellResult]) -> Conclusion {
-    let main: Vec<&Comparison> = cells
-        .iter()
-        .filter_map(|c| c.comparisons.iter().find(|x| x.label == MAIN_COMPARISON))
-        .collect();
-    let worse: Vec<bool> = main
-        .iter()
-        .map(|c| c.p_holm < 0.05 && c.mean_difference > 0.0)
-        .collect();
-    let from = worse.iter().rposition(|&w| w).map_or(0, |i| i + 1);
-    Conclusion {
-        smallest_budget_not_worse: cells.get(from).map(|c| c.budget),
-        significantly_worse: worse,
-        test_can_reach_significance: main.iter().all(|c| c.can_reach_significance),
-    }
 }
 
 #[cfg(test)]

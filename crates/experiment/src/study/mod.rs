@@ -19,6 +19,7 @@
 
 pub mod array;
 pub mod budget;
+pub mod budget_answer;
 pub mod posteval;
 pub mod reproduce;
 pub mod sweep;
