@@ -8,7 +8,7 @@ use std::path::Path;
 use super::p_value;
 use crate::figures::{self, TeamSizeLine};
 use crate::files;
-use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, KINDS};
+use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, INTERACTION_FAMILY, KINDS};
 use crate::study::{Progress, StudyError};
 
 /// The files [`write`] writes.
@@ -93,11 +93,46 @@ pub fn markdown(r: &Results) -> String {
     for c in &r.comparisons {
         md.push_str(&row(c));
     }
+    md.push_str(&interaction_markdown(r));
     if let Some(c) = r.comparisons.iter().find(|c| c.min_p >= ALPHA) {
         md.push_str(&format!(
             "\nWith {} runs per kind the test cannot reach p < {ALPHA} whatever the scores (smallest possible p = {:.3}); use a study with more runs.\n",
             c.generalist.n, c.min_p
         ));
+    }
+    md
+}
+
+/// The size × kind interaction section of `team_size.md`.
+fn interaction_markdown(r: &Results) -> String {
+    let mut md = format!(
+        "\n## Do specialists degrade less as teams grow? (size × kind interaction)\n\nPer run and kind, the least-squares slope of the score per robot against log2 N (objects per robot per doubling of the team, over the sizes of the study); specialist slopes against generalist slopes on runs: Hodges–Lehmann shift (specialist − generalist; positive = specialists lose less) with its exact interval, exact two-sided Mann–Whitney test, Holm over a fixed family of {INTERACTION_FAMILY} tests (one per arena kind, fixed and density, whatever `--sizes` and `--arena` are). The per-size rows above are description: their p-values are Holm-adjusted within the arena's sizes only. At N = 2 both arenas are the same arena: that row is one cell, listed under each arena for the slopes.\n\n| arena | G slope (mean) | D+C slope (mean) | shift [exact CI, level] | p (exact) | p Holm | verdict |\n|---|---|---|---|---|---|---|\n"
+    );
+    for i in &r.interactions {
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+        let verdict = if i.p_holm >= ALPHA {
+            "no significant interaction"
+        } else if i.shift > 0.0 {
+            "specialists degrade less"
+        } else {
+            "specialists degrade more"
+        };
+        md.push_str(&format!(
+            "| {} | {:+.3} | {:+.3} | {:+.3} [{:+.3}, {:+.3}, {:.1} %] | {} | {} | {} |\n",
+            i.arena.name(),
+            mean(&i.generalist_slopes),
+            mean(&i.specialist_slopes),
+            i.shift,
+            i.shift_ci95.lo,
+            i.shift_ci95.hi,
+            100.0 * i.shift_ci95.level,
+            p_value(i.mann_whitney.p_value),
+            p_value(i.p_holm),
+            verdict
+        ));
+    }
+    if r.interactions.is_empty() {
+        md.push_str("| (fewer than two sizes: no slope) | | | | | | |\n");
     }
     md
 }
@@ -173,6 +208,17 @@ pub fn summary_table(r: &Results) -> String {
             p_value(c.mann_whitney.p_value),
             p_value(c.p_holm),
             c.a12
+        ));
+    }
+    for i in &r.interactions {
+        s.push_str(&format!(
+            "size × kind, {} arena: specialist − generalist slope of score per robot per doubling {:+.3} [{:+.3}, {:+.3}], exact p {}, Holm p {} (family: {INTERACTION_FAMILY} arena kinds)\n",
+            i.arena.name(),
+            i.shift,
+            i.shift_ci95.lo,
+            i.shift_ci95.hi,
+            p_value(i.mann_whitney.p_value),
+            p_value(i.p_holm)
         ));
     }
     s

@@ -390,6 +390,84 @@ pub struct SizeComparison {
     pub min_p: f64,
 }
 
+/// The size × kind interaction in one arena: does the score per robot of specialist
+/// teams change with the team size differently from that of generalist teams? Tested on
+/// runs: each run's slope of score per robot against log2 N (objects per robot per
+/// doubling of the team, least squares over the sizes of the study), generalist runs'
+/// slopes against specialist runs' slopes by the exact Mann–Whitney test.
+#[derive(Clone, Debug, Serialize)]
+pub struct Interaction {
+    /// The arena.
+    pub arena: Arena,
+    /// Per-run slopes of the generalist teams.
+    pub generalist_slopes: Vec<f64>,
+    /// Per-run slopes of the in-order specialist teams.
+    pub specialist_slopes: Vec<f64>,
+    /// Hodges–Lehmann shift of the specialist slopes over the generalist ones (positive:
+    /// specialists lose less per robot as teams grow).
+    pub shift: f64,
+    /// Its exact interval at ≥ 95 % (the level reached is given).
+    pub shift_ci95: crate::inference::Interval,
+    /// Two-sided exact Mann–Whitney test of the slopes.
+    pub mann_whitney: crate::inference::RankTest,
+    /// Holm-adjusted p in the family of [`INTERACTION_FAMILY`] tests (one per arena
+    /// kind, whatever `--sizes` and `--arena` are; an arena not studied counts as a test
+    /// with p = 1).
+    pub p_holm: f64,
+}
+
+/// The Holm family of the interaction tests: one per arena kind (fixed, density).
+pub const INTERACTION_FAMILY: usize = 2;
+
+/// The interaction tests of `rows`, one per arena of `arenas` that has at least two
+/// sizes; Holm over a family of [`INTERACTION_FAMILY`].
+pub fn interactions(rows: &[TeamScore], arenas: &[Arena]) -> Vec<Interaction> {
+    use crate::inference::{self, Alternative};
+    let mut out: Vec<Interaction> = Vec::new();
+    for &arena in arenas {
+        let of = |kind: &str| -> Vec<f64> {
+            let mut runs: Vec<usize> = rows
+                .iter()
+                .filter(|t| t.arena == arena && t.kind == kind)
+                .map(|t| t.run)
+                .collect();
+            runs.sort_unstable();
+            runs.dedup();
+            runs.iter()
+                .map(|&r| {
+                    let pts: Vec<&TeamScore> = rows
+                        .iter()
+                        .filter(|t| t.arena == arena && t.kind == kind && t.run == r)
+                        .collect();
+                    let x: Vec<f64> = pts.iter().map(|t| (t.size as f64).log2()).collect();
+                    let y: Vec<f64> = pts.iter().map(|t| t.score_per_robot).collect();
+                    inference::slope(&x, &y)
+                })
+                .collect()
+        };
+        let (g, d) = (of(KINDS[0]), of(KINDS[1]));
+        if g.is_empty() || g.iter().chain(&d).any(|v| v.is_nan()) {
+            continue;
+        }
+        let mw = inference::mann_whitney(&d, &g, Alternative::TwoSided);
+        out.push(Interaction {
+            arena,
+            shift: inference::hodges_lehmann(&d, &g),
+            shift_ci95: inference::hodges_lehmann_ci(&d, &g, 1.0 - ALPHA),
+            p_holm: mw.p_value,
+            mann_whitney: mw,
+            generalist_slopes: g,
+            specialist_slopes: d,
+        });
+    }
+    let mut p: Vec<f64> = out.iter().map(|i| i.mann_whitney.p_value).collect();
+    p.resize(INTERACTION_FAMILY.max(p.len()), 1.0);
+    for (i, h) in out.iter_mut().zip(stats::holm(&p)) {
+        i.p_holm = h;
+    }
+    out
+}
+
 /// A finished team-size study.
 #[derive(Clone, Debug)]
 pub struct Results {
@@ -399,6 +477,9 @@ pub struct Results {
     pub rows: Vec<TeamScore>,
     /// One per (arena, size), in plan order.
     pub comparisons: Vec<SizeComparison>,
+    /// The size × kind interaction per arena (the study's test of "specialists degrade
+    /// less as teams grow").
+    pub interactions: Vec<Interaction>,
 }
 
 /// The team scores (mean over trials) of a cell's rows, checked against its two teams and
@@ -594,16 +675,59 @@ pub fn run(
             comparisons[i].p_holm = h;
         }
     }
+    let interactions = interactions(&rows, &plan.manifest.arenas);
     Ok(Results {
         manifest: plan.manifest.clone(),
         rows,
         comparisons,
+        interactions,
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_size_by_kind_interaction_is_tested_on_per_run_slopes() {
+        // Per robot: generalists lose 0.4 per doubling, specialists 0.1 (run noise ±0.03):
+        // every specialist slope is above every generalist slope, 6 vs 6 runs.
+        let mut rows = Vec::new();
+        for run in 1..=6 {
+            for (k, kind) in KINDS.iter().enumerate() {
+                for &size in &[2usize, 4, 8] {
+                    let slope = if k == 0 { -0.4 } else { -0.1 };
+                    let noise = 0.01 * (run as f64 - 3.5);
+                    let per_robot = 1.5 + (slope + noise) * (size as f64).log2();
+                    rows.push(TeamScore {
+                        arena: Arena::Fixed,
+                        size,
+                        kind,
+                        run,
+                        team: String::new(),
+                        objects: 7,
+                        trials: 1,
+                        score: per_robot * size as f64,
+                        score_per_robot: per_robot,
+                    });
+                }
+            }
+        }
+        let i = interactions(&rows, &[Arena::Fixed]);
+        assert_eq!(i.len(), 1);
+        assert!((i[0].generalist_slopes[0] - (-0.4 - 0.025)).abs() < 1e-12);
+        assert!((i[0].shift - 0.3).abs() < 1e-12, "{}", i[0].shift);
+        // Exact: complete separation of 6 vs 6 = 2 / C(12, 6); Holm over the two arena
+        // kinds even though only one was studied.
+        assert!((i[0].mann_whitney.p_value - 2.0 / 924.0).abs() < 1e-15);
+        assert!((i[0].p_holm - 4.0 / 924.0).abs() < 1e-15);
+        // No interaction: equal slopes give a large p.
+        for r in rows.iter_mut().filter(|r| r.kind == KINDS[1]) {
+            r.score_per_robot = 1.5 + (-0.4 + 0.01 * (r.run as f64 - 3.2)) * (r.size as f64).log2();
+        }
+        let j = interactions(&rows, &[Arena::Fixed]);
+        assert!(j[0].mann_whitney.p_value > 0.5, "{:?}", j[0].mann_whitney);
+    }
 
     #[test]
     fn sizes_are_even_at_least_two_sorted_and_without_repeats() {
