@@ -362,30 +362,27 @@ impl Index {
         best
     }
 
-    /// The lowest object index from `from` on among the candidates near (x, y) that
-    /// passes `test`.
+    /// The lowest object index from `from` on among the candidates near (x, y) whose
+    /// object and flag (`flags[k]`, one per object, such as the dirty flags) pass `test`.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn first_object_near<const GRID: bool>(
         &self,
         objects: &[Object],
+        flags: &[bool],
         x: f64,
         y: f64,
         half: f64,
         from: usize,
-        mut test: impl FnMut(usize, &Object) -> bool,
+        mut test: impl FnMut(&Object, bool) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            let rest = objects.get(from..)?;
-            return rest
-                .iter()
-                .enumerate()
-                .position(|(k, o)| test(from + k, o))
-                .map(|k| from + k);
+            let mut rest = objects.get(from..)?.iter().zip(flags.get(from..)?);
+            return rest.position(|(o, &f)| test(o, f)).map(|k| from + k);
         }
         let mut best: Option<usize> = None;
         self.objects_near::<GRID>(objects.len(), x, y, half, |k| {
-            if k >= from && best.is_none_or(|b| k < b) && test(k, &objects[k]) {
+            if k >= from && best.is_none_or(|b| k < b) && test(&objects[k], flags[k]) {
                 best = Some(k);
             }
         });

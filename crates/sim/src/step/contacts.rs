@@ -129,6 +129,23 @@ fn overlap(ax: f64, ay: f64, ar: f64, bx: f64, by: f64, br: f64) -> Option<(f64,
     }
 }
 
+/// Runs `$body` for each body whose check a pass visits: with the grid (`GRID`) the members
+/// of woken set `$set`, in index order, each taken out as it is visited (one woken again
+/// ahead of the cursor is visited in this pass); with all pairs every body `0..$n`.
+macro_rules! for_each_woken {
+    ($self:ident, $set:ident, $n:expr, |$i:ident| $body:block) => {
+        if GRID {
+            let mut from = 0;
+            while let Some($i) = $self.accel.wake.$set.take_from(from) {
+                from = $i + 1;
+                $body
+            }
+        } else {
+            for $i in 0..$n $body
+        }
+    };
+}
+
 impl World {
     /// Keeps robot `i` (with its held object) inside the walls; returns whether it moved.
     ///
@@ -268,14 +285,18 @@ impl World {
         let (objects, dirty) = (&self.objects, &self.dirty);
         let (oa, da) = (&objects[a], dirty[a]);
         let half = 2.0 * self.cfg.arena.object_radius + QUERY_MARGIN;
-        self.accel
-            .index
-            .first_object_near::<GRID>(objects, oa.x, oa.y, half, from, |b, ob| {
+        self.accel.index.first_object_near::<GRID>(
+            objects,
+            dirty,
+            oa.x,
+            oa.y,
+            half,
+            from,
+            |ob, db| {
                 let (dx, dy) = (ob.x - oa.x, ob.y - oa.y);
-                // The terms have no side effects: testing the dirty flag last reads it only
-                // for the rare overlapping pair.
-                ob.held_by.is_none() && not_apart(dx * dx + dy * dy, rr2) && (da || dirty[b])
-            })
+                ob.held_by.is_none() && (da || db) && not_apart(dx * dx + dy * dy, rr2)
+            },
+        )
     }
 
     /// Object pairs where one of the two moved, then objects against the walls; returns
@@ -295,9 +316,7 @@ impl World {
         let rr2 = (ro + ro) * (ro + ro);
         let m = self.objects.len();
         let mut any = false;
-        let mut from = 0;
-        while let Some(a) = next::<GRID>(&mut self.accel.wake.pairs, from, m) {
-            from = a + 1;
+        for_each_woken!(self, pairs, m, |a| {
             if self.objects[a].held_by.is_some() {
                 continue;
             }
@@ -311,10 +330,8 @@ impl World {
                 }
                 next = b + 1;
             }
-        }
-        let mut from = 0;
-        while let Some(k) = next::<GRID>(&mut self.accel.wake.object_walls, from, m) {
-            from = k + 1;
+        });
+        for_each_woken!(self, object_walls, m, |k| {
             let o = &self.objects[k];
             if !self.dirty[k] || o.held_by.is_some() {
                 continue;
@@ -324,7 +341,7 @@ impl World {
                 self.move_object::<GRID>(k, sx, sy);
                 any = true;
             }
-        }
+        });
         any
     }
 
@@ -335,11 +352,9 @@ impl World {
     fn robots_pass<const GRID: bool>(&mut self, push_objects: bool) -> bool {
         let n = self.robots.len();
         let mut any = false;
-        let mut from = 0;
-        while let Some(i) = next::<GRID>(&mut self.accel.wake.walls, from, n) {
+        for_each_woken!(self, walls, n, |i| {
             any |= self.robot_walls::<GRID>(i);
-            from = i + 1;
-        }
+        });
         if !GRID
             && self.accel.speed_ups.clearance
             && self.accel.clearance.robots_clear(
@@ -354,26 +369,20 @@ impl World {
             return any;
         }
         let mut pushed = false;
-        let mut from = 0;
-        while let Some(i) = next::<GRID>(&mut self.accel.wake.robots, from, n) {
+        for_each_woken!(self, robots, n, |i| {
             let mut partner = i + 1;
             while let Some(j) = self.next_overlapping_robot::<GRID>(i, partner) {
                 pushed |= self.robot_robot::<GRID>(i, j);
                 partner = j + 1;
             }
-            from = i + 1;
-        }
-        let mut from = 0;
-        while let Some(i) = next::<GRID>(&mut self.accel.wake.robot_objects, from, n) {
+        });
+        for_each_woken!(self, robot_objects, n, |i| {
             pushed |= self.robot_objects::<GRID>(i, push_objects);
-            from = i + 1;
-        }
+        });
         if pushed {
-            let mut from = 0;
-            while let Some(i) = next::<GRID>(&mut self.accel.wake.walls, from, n) {
+            for_each_woken!(self, walls, n, |i| {
                 self.robot_walls::<GRID>(i);
-                from = i + 1;
-            }
+            });
         }
         any | pushed
     }
@@ -407,8 +416,8 @@ impl World {
     fn resolve_phases<const GRID: bool>(&mut self) {
         for _ in 0..ITERATIONS {
             self.begin_pass::<GRID>();
-            let robots = self.robots_pass::<GRID>(true);
-            let objects = self.objects_pass::<GRID>();
+            let robots = self.robots_pass_of::<GRID>(true);
+            let objects = self.objects_pass_of::<GRID>();
             if !robots && !objects {
                 return;
             }
@@ -418,8 +427,8 @@ impl World {
         }
         for _ in 0..BLOCK_ITERATIONS {
             self.begin_pass::<GRID>();
-            let objects = self.objects_pass::<GRID>();
-            let robots = self.robots_pass::<GRID>(false);
+            let objects = self.objects_pass_of::<GRID>();
+            let robots = self.robots_pass_of::<GRID>(false);
             if !robots && !objects {
                 return;
             }
@@ -427,6 +436,35 @@ impl World {
                 return;
             }
         }
+    }
+
+    /// `robots_pass`; with the grid out of line (the grid copy's passes are large, and
+    /// inlined into the step they make the all-pairs copy slower; measured).
+    #[inline(always)]
+    fn robots_pass_of<const GRID: bool>(&mut self, push_objects: bool) -> bool {
+        if GRID {
+            self.robots_pass_grid(push_objects)
+        } else {
+            self.robots_pass::<false>(push_objects)
+        }
+    }
+
+    fn robots_pass_grid(&mut self, push_objects: bool) -> bool {
+        self.robots_pass::<true>(push_objects)
+    }
+
+    /// `objects_pass`; with the grid out of line (see `robots_pass_of`).
+    #[inline(always)]
+    fn objects_pass_of<const GRID: bool>(&mut self) -> bool {
+        if GRID {
+            self.objects_pass_grid()
+        } else {
+            self.objects_pass::<false>()
+        }
+    }
+
+    fn objects_pass_grid(&mut self) -> bool {
+        self.objects_pass::<true>()
     }
 
     /// Grid: starts the journal of a pass (and, with the woken sets off, wakes every
@@ -451,20 +489,5 @@ impl World {
         GRID && a.speed_ups.pass_journal
             && a.journal
                 .pass_changed_nothing(&a.wake, &self.robots, &self.objects)
-    }
-}
-
-/// The next body from `from` on whose check a pass visits: with the grid the next member
-/// of its woken set (taken out), else every body in turn.
-#[inline(always)]
-fn next<const GRID: bool>(
-    woken: &mut crate::accel::wake::Active,
-    from: usize,
-    n: usize,
-) -> Option<usize> {
-    if GRID {
-        woken.take_from(from)
-    } else {
-        (from < n).then_some(from)
     }
 }
