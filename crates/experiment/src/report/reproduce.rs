@@ -17,8 +17,10 @@ pub const FILES: &[&str] = &[
     "summary.json",
     "summary.md",
     "figures/fitness.svg",
+    "figures/fitness.pdf",
     "figures/fitness.png",
     "figures/posteval.svg",
+    "figures/posteval.pdf",
     "figures/posteval.png",
 ];
 
@@ -41,7 +43,11 @@ pub fn write(
     let panels: Vec<FitnessPanel> = summary
         .evolution
         .iter()
-        .map(|e| fitness_panel(setup, e.behaviour, e.histories.clone()))
+        .map(|e| {
+            let mut p = fitness_panel(setup, e.behaviour, e.histories.clone());
+            p.population = e.population_means.clone();
+            p
+        })
         .collect();
     figures::fitness(&fig_dir, &panels)?;
     progress.advance(1);
@@ -96,7 +102,7 @@ pub fn fitness_panel(setup: &Setup, role: sim::Role, runs: Vec<Vec<f64>>) -> Fit
         ),
         y_label: format!("best fitness (objects in {})", b.params.fitness_area),
         runs,
-        y_max: b.params.objects as f64 + 1.6,
+        population: Vec::new(),
         y_top: b.params.objects as f64,
     }
 }
@@ -133,7 +139,7 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
         let (n, scores) = pool(&|t| t.kind == kind);
         out.push((format!("{label} ({n} teams)"), kind_group(kind), scores));
     }
-    // The best pair in the colour of what it is (a same-run pair or another combination),
+    // The best pair in the colour of what it is (a in-order pair or another combination),
     // and not counted again among the other combinations.
     let (_, best) = pool(&|t| t.best_pair);
     let best_group = s
