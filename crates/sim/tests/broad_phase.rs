@@ -321,3 +321,19 @@ fn large_grid_world_keeps_the_invariants_and_is_deterministic() {
     assert!(first == second, "same seed, different final state");
     assert!(r1 == r2, "same seed, different readings");
 }
+
+#[test]
+fn switching_the_broad_phase_back_and_forth_keeps_the_bits() {
+    // Grid, then all pairs (the grid goes stale while bodies move without it), then the
+    // grid again with the same bodies: the grid must be rebuilt, not reused.
+    let start = swarm(31, 30, 0.8, 2.0);
+    let mut worlds = [start.clone(), start];
+    worlds[0].set_broad_phase(BroadPhase::AllPairs);
+    worlds[1].set_broad_phase(BroadPhase::Grid);
+    step_alike(&mut worlds, 40, "grid");
+    worlds[1].set_broad_phase(BroadPhase::AllPairs);
+    step_alike(&mut worlds, 40, "grid set to all pairs");
+    worlds[1].set_broad_phase(BroadPhase::Grid);
+    assert!(worlds[1].uses_grid());
+    step_alike(&mut worlds, 60, "all pairs set back to the grid");
+}
