@@ -496,13 +496,14 @@ fn y_title<'l, DB: DrawingBackend>(
 ) -> Result<(DrawingArea<DB, Shift>, &'l str), DrawingAreaErrorKind<DB::ErrorType>> {
     let (_, h) = area.dim_in_pixel();
     let font = ("sans-serif", FONT_LABEL).into_font().color(&BLACK);
-    let w = area
-        .estimate_text_size(label, &font)
-        .map_or(0, |(w, _)| w);
+    let w = area.estimate_text_size(label, &font).map_or(0, |(w, _)| w);
     if w + 2 * MARGIN + X_LABEL_AREA <= h {
         Ok((area.clone(), label))
     } else {
-        Ok((text_block(area, label, FONT_LABEL, Some(MARGIN as i32))?, ""))
+        Ok((
+            text_block(area, label, FONT_LABEL, Some(MARGIN as i32))?,
+            "",
+        ))
     }
 }
 

@@ -88,8 +88,10 @@ fn wall_friction_does_not_touch_a_robot_away_from_walls() {
 /// A robot in the nest driving for `seconds`, with an object touching its front if
 /// `object`; returns the distance it drove.
 fn push(inertia: f64, object: bool, seconds: f64) -> f64 {
-    let mut a = ArenaParams::default();
-    a.object_inertia = inertia;
+    let a = ArenaParams {
+        object_inertia: inertia,
+        ..Default::default()
+    };
     let mut w = world_with(a, RobotParams::default(), SensorParams::default());
     // A dropper: the nest is neither its pick nor its drop area.
     w.add_robot(pose(0.3, 2.0, 0.0), Role::Dropper).unwrap();
@@ -154,8 +156,10 @@ fn a_robot_climbs_the_slope_slower_than_it_drives_on_flat_ground() {
 
 /// One light at (−0.1, 2.0) only, so the bearing is known exactly.
 fn one_light(sensors: SensorParams) -> World {
-    let mut a = ArenaParams::default();
-    a.lights = vec![[-0.1, 2.0]];
+    let a = ArenaParams {
+        lights: vec![[-0.1, 2.0]],
+        ..Default::default()
+    };
     let mut w = World::new(
         WorldConfig::new(a, RobotParams::default(), sensors).unwrap(),
         7,
@@ -172,8 +176,10 @@ const LIGHT: usize = 19;
 fn light_noise_moves_a_bearing_of_40_degrees_across_the_45_degree_border_as_a_normal_law_says() {
     let mut exact = one_light(SensorParams::default());
     assert_eq!(exact.observe(0)[LIGHT], 0.2, "front, noise-free");
-    let mut s = SensorParams::default();
-    s.light_noise_deg = 10.0;
+    let s = SensorParams {
+        light_noise_deg: 10.0,
+        ..Default::default()
+    };
     let mut w = one_light(s);
     let n = 4000;
     let mut left = 0;
@@ -190,8 +196,10 @@ fn light_noise_moves_a_bearing_of_40_degrees_across_the_45_degree_border_as_a_no
 #[test]
 fn a_robot_between_a_robot_and_the_light_blocks_it_with_occlusion_on() {
     for occlusion in [false, true] {
-        let mut s = SensorParams::default();
-        s.light_occlusion = occlusion;
+        let s = SensorParams {
+            light_occlusion: occlusion,
+            ..Default::default()
+        };
         let mut w = one_light(s);
         // Another robot on the line of sight, and a third far off it.
         w.add_robot(pose(0.4, 2.0, 0.0), Role::Generalist).unwrap();
@@ -247,12 +255,12 @@ fn the_grasp_cone_half_angle_bounds_the_bearing_of_pickable_objects() {
     assert!(picks_at(180.0, 170.0) && picks_at(180.0, -120.0));
 }
 
+/// Sets one parameter of a world's three parameter sets.
+type Setter = Box<dyn Fn(&mut ArenaParams, &mut RobotParams, &mut SensorParams)>;
+
 #[test]
 fn structural_settings_out_of_range_are_refused_by_key() {
-    let cases: [(
-        &str,
-        Box<dyn Fn(&mut ArenaParams, &mut RobotParams, &mut SensorParams)>,
-    ); 7] = [
+    let cases: [(&str, Setter); 7] = [
         (
             "robot.wall_friction",
             Box::new(|_, r, _| r.wall_friction = 1.5),
@@ -290,13 +298,17 @@ fn crowded(robots: usize) -> World {
     use rand::SeedableRng;
     let mut a = ArenaParams::default().with_width((0.5 * robots as f64).max(4.0));
     a.object_inertia = 1.0;
-    let mut r = RobotParams::default();
-    r.wall_friction = 0.7;
-    r.slope_effect = 1.0;
-    r.grasp_half_angle_deg = 60.0;
-    let mut s = SensorParams::default();
-    s.light_noise_deg = 5.0;
-    s.light_occlusion = true;
+    let r = RobotParams {
+        wall_friction: 0.7,
+        slope_effect: 1.0,
+        grasp_half_angle_deg: 60.0,
+        ..Default::default()
+    };
+    let s = SensorParams {
+        light_noise_deg: 5.0,
+        light_occlusion: true,
+        ..Default::default()
+    };
     let mut w = World::new(WorldConfig::new(a, r, s).unwrap(), 11);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
     let areas = [sim::Area::Source, sim::Area::Slope, sim::Area::Cache];
