@@ -11,6 +11,10 @@ pub struct Args {
 }
 
 pub fn run(a: Args, mut cli: clap::Command) -> Result<()> {
-    clap_complete::generate(a.shell, &mut cli, "atta", &mut std::io::stdout());
+    // Into memory first: written to stdout, a closed pipe or a full disk would panic in
+    // clap_complete; `out!` ends cleanly instead.
+    let mut text = Vec::new();
+    clap_complete::generate(a.shell, &mut cli, "atta", &mut text);
+    out!("{}", String::from_utf8_lossy(&text));
     Ok(())
 }

@@ -19,7 +19,7 @@ pub struct Args {
     cfg: ConfigArgs,
     /// Run number (1-based); a study's run k is reproduced by `--run k` [default: 1; with
     /// --resume the folder's].
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     run: Option<u64>,
     /// Worker threads (0 = all cores).
     #[arg(long, default_value_t = 0)]
@@ -76,6 +76,7 @@ pub fn run(a: Args) -> Result<()> {
         run,
         seed: setup.config.study.seed,
     };
+    super::note_new_folder(a.resume, &a.out);
     let existing = if a.resume {
         Existing::Resume
     } else if a.force {
@@ -96,7 +97,7 @@ pub fn run(a: Args) -> Result<()> {
     bar.finish();
     let result = result?;
     let last = result.history.last().context("no generation")?;
-    println!(
+    outln!(
         "{role} run {run}: {} generations ({} evaluated now), final best fitness {}, mean {:.3}; results in {}",
         result.history.len(),
         result.evaluated_now,

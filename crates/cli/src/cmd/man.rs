@@ -33,6 +33,6 @@ pub fn run(a: Args, cli: clap::Command) -> Result<()> {
         experiment::files::write_atomic(&a.out.join(format!("{name}.1")), &page(sub)?)?;
         written.push(format!("{name}.1"));
     }
-    println!("wrote {} man pages into {}", written.len(), a.out.display());
+    outln!("wrote {} man pages into {}", written.len(), a.out.display());
     Ok(())
 }

@@ -140,7 +140,7 @@ pub fn run(a: Args) -> Result<()> {
         )?;
     }
     let n = team.robots.len();
-    println!(
+    outln!(
         "team {} ({n} robots, {objects} objects, {trials} trials of {} s, seed {}): mean {} objects in the nest, {} per robot",
         team.name,
         setup.config.posteval.time,
@@ -148,7 +148,7 @@ pub fn run(a: Args) -> Result<()> {
         short(mean),
         short(mean / n as f64)
     );
-    println!(
+    outln!(
         "scores: {}",
         scores
             .iter()
@@ -157,7 +157,7 @@ pub fn run(a: Args) -> Result<()> {
             .join(" ")
     );
     if let Some(out) = &a.out {
-        println!("wrote {}", out.display());
+        outln!("wrote {}", out.display());
     }
     Ok(())
 }
