@@ -506,6 +506,13 @@ pub struct LineChart<'a> {
     pub y_label: &'a str,
     /// Upper end of the y axis.
     pub y_max: f64,
+    /// Tick positions of the x axis (the budgets used); `None`: 1, 2, 5 × powers of ten.
+    pub x_ticks: Option<&'a [f64]>,
+    /// Text marks `(x, y, text)` drawn centred at data coordinates (per-budget verdicts).
+    pub marks: &'a [(f64, f64, String)],
+    /// A horizontal interval `(y, estimate, lo, hi, label)` in x (a break-even budget and
+    /// its confidence interval); a bound that is not finite runs to the axis' end.
+    pub interval: Option<(f64, f64, f64, f64, &'a str)>,
 }
 
 fn draw_lines<DB: DrawingBackend>(
@@ -521,21 +528,74 @@ fn draw_lines<DB: DrawingBackend>(
     } else {
         (1.0, 10.0)
     };
+    match c.x_ticks {
+        // Ticks at the given positions (the budgets used), labelled as they are.
+        Some(t) => draw_lines_on(
+            root,
+            c,
+            series,
+            (lo, hi),
+            (lo..hi).log_scale().with_key_points(t.to_vec()),
+            &|x| format!("{x:.0}"),
+        ),
+        None => draw_lines_on(root, c, series, (lo, hi), (lo..hi).log_scale(), &|x| {
+            one_two_five(*x)
+        }),
+    }
+}
+
+fn draw_lines_on<DB: DrawingBackend, X>(
+    root: &DrawingArea<DB, Shift>,
+    c: &LineChart,
+    series: &[Series],
+    (lo, hi): (f64, f64),
+    x_axis: X,
+    x_label: &dyn Fn(&f64) -> String,
+) -> DrawResult<DB>
+where
+    X: plotters::coord::ranged1d::AsRangedCoord<Value = f64>,
+    X::CoordDescType: plotters::coord::ranged1d::ValueFormatter<f64>,
+{
     let mut chart = ChartBuilder::on(root)
         .caption(c.title, ("sans-serif", 20))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(55)
-        .build_cartesian_2d((lo..hi).log_scale(), 0f64..c.y_max)?;
+        .build_cartesian_2d(x_axis, 0f64..c.y_max)?;
     chart
         .configure_mesh()
         .x_desc(c.x_label)
         .y_desc(c.y_label)
-        .x_label_formatter(&|x| one_two_five(*x))
+        .x_label_formatter(x_label)
         .light_line_style(WHITE)
         .label_style(("sans-serif", 14))
         .axis_desc_style(("sans-serif", 15))
         .draw()?;
+    if let Some((y, est, a, b, label)) = c.interval {
+        let clamp = |x: f64, end: f64| if x.is_finite() { x.clamp(lo, hi) } else { end };
+        let (a, b) = (clamp(a, lo), clamp(b, hi));
+        let style = BLACK.stroke_width(2);
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                vec![(a, y), (b, y)],
+                style,
+            )))?
+            .label(label)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+        for x in [a, b] {
+            chart.draw_series(std::iter::once(PathElement::new(
+                vec![(x, y - 0.12), (x, y + 0.12)],
+                style,
+            )))?;
+        }
+        if est.is_finite() {
+            chart.draw_series(std::iter::once(Cross::new(
+                (est.clamp(lo, hi), y),
+                6,
+                style,
+            )))?;
+        }
+    }
     for (k, s) in series.iter().enumerate() {
         let col = RUN_COLOURS[k % RUN_COLOURS.len()];
         let band: Vec<(f64, f64)> = s
@@ -560,6 +620,16 @@ fn draw_lines<DB: DrawingBackend>(
             .label(s.name.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2)));
         chart.draw_series(line.into_iter().map(|p| Circle::new(p, 4, col.filled())))?;
+    }
+    for (x, y, text) in c.marks {
+        chart.draw_series(std::iter::once(Text::new(
+            text.clone(),
+            (*x, *y),
+            ("sans-serif", 13)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Bottom)),
+        )))?;
     }
     draw_legend(&mut chart, SeriesLabelPosition::UpperLeft, 0.85, None)?;
     root.present()

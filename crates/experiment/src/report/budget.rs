@@ -38,19 +38,41 @@ pub fn write(
         summary_markdown(setup, r).as_bytes(),
     )?;
     let fig = dir.join("figures");
+    let budgets: Vec<f64> = r.plan.budgets.iter().map(|&b| b as f64).collect();
+    let series = team_series(r);
+    let marks = verdict_marks(r, &series);
+    let label = break_even_label(r);
     figures::lines(
         &fig,
         &LineChart {
             name: "budget",
             title: &format!(
-                "Team score against budget ({} runs per behaviour; mean, 95 % bootstrap band)",
-                r.plan.runs
+                "Team score vs budget ({} runs, 95 % bands; marks on in-order: worse, ≈ within ±{}, ? unclear)",
+                r.plan.runs,
+                num(r.answer.margin)
             ),
             x_label: &format!("budget ({}; log scale)", r.plan.unit.name()),
             y_label: "objects in the nest (team mean over its trials)",
             y_max: setup.config.posteval.objects as f64 + 1.0,
+            x_ticks: Some(&budgets),
+            marks: &marks,
+            interval: r.answer.break_even.first().map(|row| {
+                let key = |x: Reach, missing: f64| match x {
+                    Reach::At(b) => b,
+                    Reach::AtOrBelow(_) => f64::NEG_INFINITY,
+                    Reach::NotReached => missing,
+                };
+                let be = &row.break_even;
+                (
+                    be.target,
+                    key(be.estimate, f64::NAN),
+                    key(be.lo, f64::INFINITY),
+                    key(be.hi, f64::INFINITY),
+                    label.as_str(),
+                )
+            }),
         },
-        &team_series(r),
+        &series,
     )?;
     progress.advance(1);
     figures::lines(
@@ -66,6 +88,9 @@ pub fn write(
                 .max()
                 .unwrap_or(1) as f64
                 + 1.0,
+            x_ticks: None,
+            marks: &[],
+            interval: None,
         },
         &fitness_series(r),
     )?;
@@ -87,7 +112,10 @@ type Group = (&'static str, fn(&TeamSummary) -> bool);
 const GROUPS: [Group; 4] = [
     ("generalist pairs", |t| t.kind == "generalist"),
     ("in-order dropper-collector pairs", |t| t.kind == "in-order"),
-    ("best dropper + best collector", |t| t.best_pair),
+    (
+        "best dropper + best collector (band over its trials)",
+        |t| t.best_pair,
+    ),
     ("all dropper-collector combinations", |t| {
         t.kind != "generalist"
     }),
@@ -117,7 +145,20 @@ fn team_series(r: &BudgetResults) -> Vec<Series> {
                     } else {
                         teams.iter().map(|t| t.stats.mean).collect()
                     };
-                    let ci95 = band(&values, r.seed, &[ci as u64, gi as u64]);
+                    // All combinations: the crossed interval (they share their runs).
+                    let ci95 = if gi == 3 {
+                        let table = crossed_table(&c.teams);
+                        let x = crate::inference::crossed_bootstrap_ci(
+                            &[],
+                            &table,
+                            BOOTSTRAP_RESAMPLES,
+                            0.95,
+                            seed::derive(r.seed, Purpose::Conditions, &[BAND_TAG, ci as u64, 3]),
+                        );
+                        [x.lo, x.hi]
+                    } else {
+                        band(&values, r.seed, &[ci as u64, gi as u64])
+                    };
                     [
                         c.budget as f64,
                         Describe::of(&values).mean,
@@ -128,6 +169,49 @@ fn team_series(r: &BudgetResults) -> Vec<Series> {
                 .collect(),
         })
         .collect()
+}
+
+/// The dropper × collector table of a cell's team means (row = dropper run).
+fn crossed_table(teams: &[TeamSummary]) -> Vec<Vec<f64>> {
+    let spec: Vec<f64> = teams
+        .iter()
+        .filter(|t| t.kind != "generalist")
+        .map(|t| t.stats.mean)
+        .collect();
+    let k = teams.iter().filter(|t| t.kind == "in-order").count().max(1);
+    spec.chunks(spec.len().div_ceil(k).max(1))
+        .map(<[f64]>::to_vec)
+        .collect()
+}
+
+/// Per budget, the verdict on in-order pairs above their point: "worse", "≈" (equivalent
+/// within the margin), "better", "?" (inconclusive).
+fn verdict_marks(r: &BudgetResults, series: &[Series]) -> Vec<(f64, f64, String)> {
+    r.answer
+        .cells
+        .iter()
+        .zip(series.get(1).map_or(&[][..], |s| &s.points[..]))
+        .map(|(c, p)| {
+            let text = match c.main.verdict {
+                "equivalent" => "≈",
+                "worse" => "worse",
+                "better" => "better",
+                _ => "?",
+            };
+            (p[0], p[3].max(p[1]) + 0.1, text.to_string())
+        })
+        .collect()
+}
+
+/// The legend label of the break-even interval.
+fn break_even_label(r: &BudgetResults) -> String {
+    r.answer.break_even.first().map_or(String::new(), |row| {
+        let (b, ratio) = break_even_cells(row);
+        format!(
+            "in-order pairs reach G at {}: {b} (cost ratio {ratio})",
+            row.reference
+        )
+    })
 }
 
 fn fitness_series(r: &BudgetResults) -> Vec<Series> {
