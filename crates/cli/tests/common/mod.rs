@@ -5,8 +5,13 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The `atta` binary under test (`ATTA_TEST_BIN` runs the tests against another build,
+/// e.g. an older one, to see which of them it fails).
 pub fn atta() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_atta"))
+    match std::env::var_os("ATTA_TEST_BIN") {
+        Some(bin) => Command::new(bin),
+        None => Command::new(env!("CARGO_BIN_EXE_atta")),
+    }
 }
 
 /// Runs atta with `args`, returning the output.
@@ -33,14 +38,15 @@ pub fn fails(args: &[&str]) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// All files below `dir` (relative path → bytes), skipping names in `skip`.
+/// All files below `dir` (relative path → bytes), skipping names in `skip` and every
+/// `provenance.jsonl` (it records times and the host: docs/folders.md).
 pub fn tree(dir: &Path, skip: &[&str]) -> BTreeMap<PathBuf, Vec<u8>> {
     let mut out = BTreeMap::new();
     fn walk(base: &Path, d: &Path, skip: &[&str], out: &mut BTreeMap<PathBuf, Vec<u8>>) {
         for e in std::fs::read_dir(d).unwrap().flatten() {
             let p = e.path();
             let name = e.file_name().to_string_lossy().into_owned();
-            if skip.contains(&name.as_str()) {
+            if skip.contains(&name.as_str()) || name == "provenance.jsonl" {
                 continue;
             }
             if p.is_dir() {

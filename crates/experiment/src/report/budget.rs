@@ -38,7 +38,6 @@ pub fn write(
         summary_markdown(setup, r).as_bytes(),
     )?;
     let fig = dir.join("figures");
-    let budgets: Vec<f64> = r.plan.budgets.iter().map(|&b| b as f64).collect();
     let series = team_series(r);
     let marks = verdict_marks(r, &series);
     let label = break_even_label(r);
@@ -54,7 +53,6 @@ pub fn write(
             x_label: &format!("budget ({}; log scale)", r.plan.unit.name()),
             y_label: "objects in the nest (team mean over its trials)",
             y_max: setup.config.posteval.objects as f64 + 1.0,
-            x_ticks: Some(&budgets),
             marks: &marks,
             interval: r.answer.break_even.first().map(|row| {
                 let key = |x: Reach, missing: f64| match x {
@@ -88,7 +86,6 @@ pub fn write(
                 .max()
                 .unwrap_or(1) as f64
                 + 1.0,
-            x_ticks: None,
             marks: &[],
             interval: None,
         },

@@ -38,6 +38,25 @@ fn values(c: &CellSummary) -> String {
     }
 }
 
+/// The facet of a cell in the sweep figure: every swept key but the last, `key=value`.
+fn facet(c: &CellSummary) -> String {
+    let n = c.values.len().saturating_sub(1);
+    c.values[..n]
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// `key (unit)` with the unit its comment in the printed defaults states (`, m`, `, s`,
+/// `, m/s^2`, …), or `key` alone.
+fn with_unit(key: &str) -> String {
+    match crate::config::key_unit(key) {
+        Some(u) => format!("{key} ({u})"),
+        None => key.to_string(),
+    }
+}
+
 /// "seed 1 in every cell" or, when an axis sets `key`, "seed per cell (`study.seed`)";
 /// for runs: "5 runs per behaviour".
 fn seeds_and_runs(s: &SweepSummary, what: &str, key: &str, base: u64, every: &str) -> String {
@@ -82,7 +101,7 @@ pub fn summary_table(s: &SweepSummary) -> String {
         ));
     }
     out.push_str(&words(s).say(&format!(
-        "(keys: {}; G from: median first generation from which a generalist run scores in every later one; G, D+C: mean team score of generalist pairs and same-run dropper-collector pairs)\n",
+        "(keys: {}; G from: median first generation from which a generalist run scores in every later one; G, D+C: mean team score of generalist pairs and in-order dropper-collector pairs Di+Ci)\n",
         keys.join(", ")
     )));
     out
@@ -106,7 +125,7 @@ pub fn summary_markdown(s: &SweepSummary) -> String {
     md.push_str("- **final best**: mean over runs of the best fitness of the last generation, generalist / dropper / collector.\n");
     let words = words(s);
     md.push_str(&format!(
-        "- **{}, {}**: mean team score of the {} and of the same-run {}; **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
+        "- **{}, {}**: mean team score of the {} and of the in-order {}; **verdict** from the Holm-adjusted p (across the {} cells of this sweep) at α = {}.\n\n",
         words.g(),
         words.dc(),
         words.say("generalist pairs"),
@@ -163,16 +182,12 @@ pub fn write(
     progress.phase("sweep figures", "files", 2, 1, 0);
     files::write_atomic(&dir.join("summary.md"), summary_markdown(s).as_bytes())?;
     progress.advance(1);
-    let single = s.sweep.axes.len() == 1;
     let cells: Vec<SweepCellScores> = s
         .cells
         .iter()
         .map(|c| SweepCellScores {
-            label: if single {
-                values(c)
-            } else {
-                format!("cell {}", c.cell)
-            },
+            facet: facet(c),
+            label: c.values.last().map(|(_, v)| v.clone()).unwrap_or_default(),
             generalist: c.generalist_pairs.clone(),
             specialist: c.dropper_collector_pairs.clone(),
             note: format!(
@@ -186,17 +201,18 @@ pub fn write(
             ),
         })
         .collect();
-    let x_desc = if single {
-        s.sweep.axes[0].key.clone()
-    } else {
-        "cell (values in summary.md)".into()
-    };
+    let x_desc = s
+        .sweep
+        .axes
+        .last()
+        .map(|a| with_unit(&a.key))
+        .unwrap_or_default();
     let words = words(s);
     figures::sweep(
         &dir.join("figures"),
         &cells,
         &words.say(&format!(
-            "Team score per cell: generalist pairs vs same-run dropper–collector pairs ({}, {})",
+            "Team score per cell: generalist pairs vs in-order dropper–collector pairs ({}, {})",
             seeds_and_runs(s, "runs", "study.runs", s.sweep.runs as u64, ""),
             seeds_and_runs(s, "seed", "study.seed", s.sweep.seed, "")
         )),
@@ -204,7 +220,7 @@ pub fn write(
         y_top,
         &[
             words.say("generalist pairs (one dot per run)"),
-            words.say("dropper–collector pairs, same run"),
+            words.say("in-order dropper–collector pairs (Di+Ci)"),
         ],
     )?;
     progress.advance(1);
