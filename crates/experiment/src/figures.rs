@@ -2080,6 +2080,8 @@ mod tests {
             x_label: "budget (evaluations per run)",
             y_label: "team score (objects)",
             y_max: 8.0,
+            marks: &[],
+            interval: None,
         }
     }
 
