@@ -1127,6 +1127,12 @@ pub struct LineChart<'a> {
     /// Highest value the y axis may need (e.g. the objects in the arena): the axis ends
     /// a little above the highest value of the data, at most here.
     pub y_max: f64,
+    /// Text marks `(x, y, text)` drawn centred above data coordinates (per-budget verdicts).
+    pub marks: &'a [(f64, f64, String)],
+    /// A horizontal interval `(y, estimate, lo, hi, label)` in x (a break-even budget and
+    /// its confidence interval), black, with its label in the legend; a bound that is not
+    /// finite runs to the axis' end, an estimate that is not finite is not marked.
+    pub interval: Option<(f64, f64, f64, f64, &'a str)>,
 }
 
 /// The x positions of every point of `series`, sorted, without repeats.
@@ -1181,6 +1187,10 @@ fn draw_lines<DB: DrawingBackend>(
             label: s.name.clone(),
             sample: Sample::Line(SeriesStyle::nth(k)),
         })
+        .chain(c.interval.map(|i| LegendItem {
+            label: i.4.to_string(),
+            sample: Sample::Line(interval_style()),
+        }))
         .collect();
     let plot = with_legend(&rest, &items, (MARGIN + Y_LABEL_AREA) as i32)?;
     let (plot, y_label) = y_title(&plot, c.y_label)?;
@@ -1224,7 +1234,54 @@ fn draw_lines<DB: DrawingBackend>(
         let line: Vec<(f64, f64)> = s.points.iter().map(|p| (p[0], p[1])).collect();
         draw_styled(&mut chart, &line, SeriesStyle::nth(k))?;
     }
+    if let Some((y, est, a, b, _)) = c.interval {
+        let clamp = |x: f64, end: f64| if x.is_finite() { x.clamp(lo, hi) } else { end };
+        let (a, b) = (clamp(a, lo), clamp(b, hi));
+        let style = interval_style();
+        draw_styled(
+            &mut chart,
+            &[(a, y), (b, y)],
+            SeriesStyle {
+                marker: None,
+                ..style
+            },
+        )?;
+        let whisker = 0.03 * y_hi;
+        for x in [a, b] {
+            draw_styled(
+                &mut chart,
+                &[(x, y - whisker), (x, y + whisker)],
+                SeriesStyle {
+                    marker: None,
+                    ..style
+                },
+            )?;
+        }
+        if est.is_finite() {
+            draw_styled(&mut chart, &[(est.clamp(lo, hi), y)], style)?;
+        }
+    }
+    for (x, y, text) in c.marks {
+        chart.draw_series(std::iter::once(Text::new(
+            text.clone(),
+            (*x, y.min(y_hi)),
+            ("sans-serif", FONT_TICK)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Center, VPos::Bottom)),
+        )))?;
+    }
     root.present()
+}
+
+/// The style of a [`LineChart::interval`]: black, solid, a diamond at the estimate.
+fn interval_style() -> SeriesStyle {
+    SeriesStyle {
+        colour: BLACK,
+        marker: Some(Marker::Diamond),
+        dash: None,
+        width: SeriesStyle::nth(0).width,
+    }
 }
 
 /// Writes `NAME.{svg,pdf,png}` into `dir` (a column wide): each series as a line of means
@@ -2026,6 +2083,8 @@ mod tests {
             x_label: "budget (evaluations per run)",
             y_label: "team score (objects)",
             y_max: 8.0,
+            marks: &[],
+            interval: None,
         }
     }
 
