@@ -33,10 +33,64 @@ pub struct EaParams {
     /// caller's fitness function, not by the EA). Written only when it is not 1.
     #[serde(skip_serializing_if = "is_one")]
     pub team_size: usize,
+    /// The optimiser (`crate::optimiser`): `ga` (this module's EA), `cmaes`,
+    /// `mu-plus-lambda` or `openai-es`. This and the keys below are written only when
+    /// they differ from their defaults.
+    #[serde(skip_serializing_if = "is_default")]
+    pub algorithm: crate::optimiser::Algorithm,
+    /// `mu-plus-lambda`: parents μ kept each generation (1 ≤ μ < population).
+    #[serde(skip_serializing_if = "is_default_parents")]
+    pub parents: usize,
+    /// `cmaes`: initial step size σ₀.
+    #[serde(skip_serializing_if = "is_default_sigma0")]
+    pub cmaes_sigma0: f64,
+    /// `cmaes`: sep-CMA-ES (diagonal covariance) instead of the full covariance.
+    #[serde(skip_serializing_if = "is_default")]
+    pub cmaes_separable: bool,
+    /// `openai-es`: noise standard deviation σ.
+    #[serde(skip_serializing_if = "is_default_es_sigma")]
+    pub es_sigma: f64,
+    /// `openai-es`: Adam learning rate.
+    #[serde(skip_serializing_if = "is_default_es_lr")]
+    pub es_learning_rate: f64,
+    /// `openai-es`: L2 weight-decay coefficient.
+    #[serde(skip_serializing_if = "is_default_es_decay")]
+    pub es_weight_decay: f64,
 }
 
 fn is_one(n: &usize) -> bool {
     *n == 1
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
+}
+
+/// Defaults of the optimiser keys (docs/optimisers.md).
+pub const DEFAULT_PARENTS: usize = 20;
+/// Default CMA-ES σ₀.
+pub const DEFAULT_CMAES_SIGMA0: f64 = 0.5;
+/// Default OpenAI-ES σ (Salimans et al. 2017).
+pub const DEFAULT_ES_SIGMA: f64 = 0.02;
+/// Default OpenAI-ES Adam learning rate (Salimans et al. 2017).
+pub const DEFAULT_ES_LEARNING_RATE: f64 = 0.01;
+/// Default OpenAI-ES L2 coefficient (Salimans et al. 2017).
+pub const DEFAULT_ES_WEIGHT_DECAY: f64 = 0.005;
+
+fn is_default_parents(v: &usize) -> bool {
+    *v == DEFAULT_PARENTS
+}
+fn is_default_sigma0(v: &f64) -> bool {
+    *v == DEFAULT_CMAES_SIGMA0
+}
+fn is_default_es_sigma(v: &f64) -> bool {
+    *v == DEFAULT_ES_SIGMA
+}
+fn is_default_es_lr(v: &f64) -> bool {
+    *v == DEFAULT_ES_LEARNING_RATE
+}
+fn is_default_es_decay(v: &f64) -> bool {
+    *v == DEFAULT_ES_WEIGHT_DECAY
 }
 
 impl Default for EaParams {
@@ -50,6 +104,13 @@ impl Default for EaParams {
             mutation_prob: 0.02,
             mutation_sd: 0.2,
             team_size: 1,
+            algorithm: crate::optimiser::Algorithm::Ga,
+            parents: DEFAULT_PARENTS,
+            cmaes_sigma0: DEFAULT_CMAES_SIGMA0,
+            cmaes_separable: false,
+            es_sigma: DEFAULT_ES_SIGMA,
+            es_learning_rate: DEFAULT_ES_LEARNING_RATE,
+            es_weight_decay: DEFAULT_ES_WEIGHT_DECAY,
         }
     }
 }

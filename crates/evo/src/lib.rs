@@ -5,14 +5,19 @@
 //! Nothing here knows about the arena: a fitness function is anything implementing
 //! [`FitnessFn`]. No IO apart from parsing and formatting genome text held in memory.
 
+pub mod cmaes;
 pub mod distributed;
 pub mod ea;
+pub mod eigen;
+pub mod es;
 pub mod evaluator;
 pub mod genome;
 pub mod network;
+pub mod optimiser;
 pub mod seed;
 
 pub use ea::{EaParams, GenerationStats};
 pub use evaluator::{EvalError, EvalKey, Evaluator, FitnessFn, LocalEvaluator, Task};
 pub use genome::{Genome, GenomeError};
 pub use network::{Layout, Network};
+pub use optimiser::{Algorithm, OptimiserState};

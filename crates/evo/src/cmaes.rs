@@ -1,0 +1,538 @@
+//! CMA-ES (Hansen 2016, "The CMA Evolution Strategy: A Tutorial") and its separable
+//! variant sep-CMA-ES (Ros & Hansen 2008), as an ask/tell pair over a plain,
+//! serialisable state, for `evolution.algorithm = "cmaes"` (docs/optimisers.md).
+//!
+//! The update is that of Hansen's reference implementation `purecma` (shipped with pycma,
+//! `cma.purecma`), term for term: log-linear positive recombination weights over the best
+//! μ = ⌊λ/2⌋ samples; cumulation constants cc = (4 + μeff/n)/(n + 4 + 2μeff/n),
+//! cσ = (μeff + 2)/(n + μeff + 5); learning rates c1 = 2/((n + 1.3)² + μeff),
+//! cμ = min(1 − c1, 2(μeff − 2 + 1/μeff)/((n + 2)² + μeff)); damping
+//! dσ = 2μeff/λ + 0.3 + cσ; the stall of the rank-one path (h_σ) with its variance
+//! correction; and the step-size rule σ ← σ·exp(min(1, (cσ/dσ)(‖pσ‖²/n − 1)/2)). Two
+//! differences, neither of which changes an update: the eigendecomposition is redone after
+//! every update (purecma postpones it for speed), and fitness is maximised (the ranking
+//! is by decreasing fitness, ties by index). sep-CMA-ES keeps only the diagonal of C and
+//! scales c1 and cμ by (n + 2)/3 (cμ capped at 1 − c1), so for n = 1 the two coincide.
+//!
+//! Everything is a pure function of the state, the fitnesses and the caller's RNG: no
+//! clock, no global state, no threads, no IO. The eigendecomposition is a cache rebuilt
+//! from C when needed (it is not serialised), so a state read back from a checkpoint
+//! samples the same bits.
+
+use rand::Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::ea::ranking;
+use crate::eigen::symmetric_eigen;
+
+/// The strategy parameters of CMA-ES for a dimension and a population size (the
+/// defaults of the module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CmaParams {
+    /// Dimension n.
+    pub n: usize,
+    /// Samples per generation λ.
+    pub lambda: usize,
+    /// Parents μ = ⌊λ/2⌋.
+    pub mu: usize,
+    /// Recombination weights of the μ best (positive, summing to 1).
+    pub weights: Vec<f64>,
+    /// Variance-effective selection mass μeff = 1/Σw².
+    pub mueff: f64,
+    /// Cumulation constant of the rank-one path.
+    pub cc: f64,
+    /// Cumulation constant of the step-size path.
+    pub cs: f64,
+    /// Rank-one learning rate.
+    pub c1: f64,
+    /// Rank-μ learning rate.
+    pub cmu: f64,
+    /// Step-size damping.
+    pub damps: f64,
+    /// sep-CMA-ES (diagonal covariance).
+    pub separable: bool,
+}
+
+impl CmaParams {
+    /// The default strategy parameters for dimension `n` ≥ 1 and `lambda` ≥ 2 samples.
+    pub fn new(n: usize, lambda: usize, separable: bool) -> CmaParams {
+        let nf = n as f64;
+        let mu = lambda / 2;
+        let raw: Vec<f64> = (0..mu)
+            .map(|i| (lambda as f64 / 2.0 + 0.5).ln() - ((i + 1) as f64).ln())
+            .collect();
+        let sum: f64 = raw.iter().sum();
+        let weights: Vec<f64> = raw.iter().map(|w| w / sum).collect();
+        let mueff =
+            weights.iter().sum::<f64>().powi(2) / weights.iter().map(|w| w * w).sum::<f64>();
+        let cc = (4.0 + mueff / nf) / (nf + 4.0 + 2.0 * mueff / nf);
+        let cs = (mueff + 2.0) / (nf + mueff + 5.0);
+        let mut c1 = 2.0 / ((nf + 1.3).powi(2) + mueff);
+        let mut cmu =
+            (1.0 - c1).min(2.0 * (mueff - 2.0 + 1.0 / mueff) / ((nf + 2.0).powi(2) + mueff));
+        if separable {
+            let scale = (nf + 2.0) / 3.0;
+            c1 *= scale;
+            cmu = (1.0 - c1).min(cmu * scale);
+        }
+        let damps = 2.0 * mueff / lambda as f64 + 0.3 + cs;
+        CmaParams {
+            n,
+            lambda,
+            mu,
+            weights,
+            mueff,
+            cc,
+            cs,
+            c1,
+            cmu,
+            damps,
+            separable,
+        }
+    }
+}
+
+/// The dynamic state of CMA-ES: what a checkpoint holds.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CmaState {
+    /// Distribution mean m.
+    pub mean: Vec<f64>,
+    /// Step size σ.
+    pub sigma: f64,
+    /// Covariance C: row-major `n × n`, or its diagonal (`n` values) for sep-CMA-ES.
+    pub cov: Vec<f64>,
+    /// Evolution path of C.
+    pub pc: Vec<f64>,
+    /// Evolution path of σ.
+    pub ps: Vec<f64>,
+    /// Updates done so far.
+    pub updates: u64,
+    /// Cache: eigenvectors B (row-major, columns are vectors) and the square roots of the
+    /// eigenvalues D of C, rebuilt from `cov` when missing.
+    #[serde(skip)]
+    eigen: Option<(Vec<f64>, Vec<f64>)>,
+}
+
+impl PartialEq for CmaState {
+    fn eq(&self, o: &Self) -> bool {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        bits(&self.mean) == bits(&o.mean)
+            && self.sigma.to_bits() == o.sigma.to_bits()
+            && bits(&self.cov) == bits(&o.cov)
+            && bits(&self.pc) == bits(&o.pc)
+            && bits(&self.ps) == bits(&o.ps)
+            && self.updates == o.updates
+    }
+}
+
+/// Smallest eigenvalue of C used in sampling and in C^{-1/2} (rounding can make a
+/// nearly singular C slightly indefinite; the state's C itself is never changed).
+const MIN_EIGENVALUE: f64 = 1e-300;
+
+impl CmaState {
+    /// The start: mean `mean`, step size `sigma`, C = I, paths zero.
+    pub fn new(mean: Vec<f64>, sigma: f64, separable: bool) -> CmaState {
+        let n = mean.len();
+        let cov = if separable {
+            vec![1.0; n]
+        } else {
+            let mut c = vec![0.0; n * n];
+            for i in 0..n {
+                c[i * n + i] = 1.0;
+            }
+            c
+        };
+        CmaState {
+            mean,
+            sigma,
+            cov,
+            pc: vec![0.0; n],
+            ps: vec![0.0; n],
+            updates: 0,
+            eigen: None,
+        }
+    }
+
+    /// Whether the state fits `p` (sizes), for states read from files.
+    pub fn fits(&self, p: &CmaParams) -> bool {
+        let n = p.n;
+        let cov = if p.separable { n } else { n * n };
+        self.mean.len() == n && self.pc.len() == n && self.ps.len() == n && self.cov.len() == cov
+    }
+
+    fn eigen(&mut self, p: &CmaParams) -> &(Vec<f64>, Vec<f64>) {
+        if self.eigen.is_none() {
+            let n = p.n;
+            let (b, ev) = if p.separable {
+                (Vec::new(), self.cov.clone())
+            } else {
+                let e = symmetric_eigen(&self.cov, n);
+                (e.vectors, e.values)
+            };
+            let d = ev.iter().map(|&v| v.max(MIN_EIGENVALUE).sqrt()).collect();
+            self.eigen = Some((b, d));
+        }
+        self.eigen.as_ref().expect("just built")
+    }
+
+    /// λ samples m + σ B D z, z ~ N(0, I), drawn from `rng` sample by sample, coordinate
+    /// by coordinate.
+    pub fn ask(&mut self, p: &CmaParams, rng: &mut impl Rng) -> Vec<Vec<f64>> {
+        let n = p.n;
+        let sigma = self.sigma;
+        let mean = self.mean.clone();
+        let (b, d) = self.eigen(p).clone();
+        (0..p.lambda)
+            .map(|_| {
+                let z: Vec<f64> = d
+                    .iter()
+                    .map(|&di| {
+                        let z: f64 = StandardNormal.sample(rng);
+                        sigma * di * z
+                    })
+                    .collect();
+                if p.separable {
+                    mean.iter().zip(&z).map(|(m, y)| m + y).collect()
+                } else {
+                    (0..n)
+                        .map(|i| {
+                            let row = &b[i * n..(i + 1) * n];
+                            mean[i] + row.iter().zip(&z).map(|(bij, zj)| bij * zj).sum::<f64>()
+                        })
+                        .collect()
+                }
+            })
+            .collect()
+    }
+
+    /// C^{-1/2} y = B D⁻¹ Bᵀ y.
+    fn invsqrt_times(&mut self, p: &CmaParams, y: &[f64]) -> Vec<f64> {
+        let n = p.n;
+        let (b, d) = self.eigen(p);
+        if p.separable {
+            return y.iter().zip(d).map(|(yi, di)| yi / di).collect();
+        }
+        let t: Vec<f64> = (0..n)
+            .map(|k| (0..n).map(|i| b[i * n + k] * y[i]).sum::<f64>() / d[k])
+            .collect();
+        (0..n)
+            .map(|i| {
+                b[i * n..(i + 1) * n]
+                    .iter()
+                    .zip(&t)
+                    .map(|(bik, tk)| bik * tk)
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// The update from the samples `x` (any order) and their fitnesses (maximised).
+    ///
+    /// # Panics
+    /// If `x` and `fitness` do not hold λ entries of length n.
+    pub fn tell(&mut self, p: &CmaParams, x: &[&[f64]], fitness: &[f64]) {
+        let n = p.n;
+        let nf = n as f64;
+        assert!(x.len() == p.lambda && fitness.len() == p.lambda);
+        assert!(x.iter().all(|xi| xi.len() == n));
+        self.updates += 1;
+        let order = ranking(fitness);
+        let best: Vec<&[f64]> = order.iter().take(p.mu).map(|&k| x[k]).collect();
+        let xold = self.mean.clone();
+        let mean: Vec<f64> = (0..n)
+            .map(|i| best.iter().zip(&p.weights).map(|(xk, w)| xk[i] * w).sum())
+            .collect();
+        let y: Vec<f64> = mean.iter().zip(&xold).map(|(a, b)| a - b).collect();
+        let z = self.invsqrt_times(p, &y);
+        let csn = (p.cs * (2.0 - p.cs) * p.mueff).sqrt() / self.sigma;
+        for (ps, zi) in self.ps.iter_mut().zip(&z) {
+            *ps = (1.0 - p.cs) * *ps + csn * zi;
+        }
+        let ccn = (p.cc * (2.0 - p.cc) * p.mueff).sqrt() / self.sigma;
+        let ps2: f64 = self.ps.iter().map(|v| v * v).sum();
+        let hsig = ps2 / nf / (1.0 - (1.0 - p.cs).powf(2.0 * self.updates as f64))
+            < 2.0 + 4.0 / (nf + 1.0);
+        let h = if hsig { 1.0 } else { 0.0 };
+        for (pc, yi) in self.pc.iter_mut().zip(&y) {
+            *pc = (1.0 - p.cc) * *pc + ccn * h * yi;
+        }
+        let c1a = p.c1 * (1.0 - (1.0 - h * h) * p.cc * (2.0 - p.cc));
+        let wsum: f64 = p.weights.iter().sum();
+        let keep = 1.0 - c1a - p.cmu * wsum;
+        let dx: Vec<Vec<f64>> = best
+            .iter()
+            .map(|xk| xk.iter().zip(&xold).map(|(a, b)| a - b).collect())
+            .collect();
+        let rank_mu: Vec<f64> = p
+            .weights
+            .iter()
+            .map(|w| w * p.cmu / (self.sigma * self.sigma))
+            .collect();
+        if p.separable {
+            for i in 0..n {
+                let mut c = self.cov[i] * keep + p.c1 * self.pc[i] * self.pc[i];
+                for (d, f) in dx.iter().zip(&rank_mu) {
+                    c += f * d[i] * d[i];
+                }
+                self.cov[i] = c;
+            }
+        } else {
+            for i in 0..n {
+                for j in 0..=i {
+                    let mut c = self.cov[i * n + j] * keep + p.c1 * self.pc[i] * self.pc[j];
+                    for (d, f) in dx.iter().zip(&rank_mu) {
+                        c += f * d[i] * d[j];
+                    }
+                    self.cov[i * n + j] = c;
+                    self.cov[j * n + i] = c;
+                }
+            }
+        }
+        self.sigma *= (1f64).min(p.cs / p.damps * (ps2 / nf - 1.0) / 2.0).exp();
+        self.mean = mean;
+        self.eigen = None;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_parameters_are_hansens() {
+        // n = 10, λ = 10 (pycma's 4 + ⌊3 ln 10⌋): μ = 5. Reference values from pycma 4.5.0:
+        //   from cma.more_algorithms.purecma import CMAESParameters
+        //   p = CMAESParameters(10, 10); print(p.mueff, p.cc, p.cs, p.c1, p.cmu, p.damps)
+        let p = CmaParams::new(10, 10, false);
+        assert_eq!(p.mu, 5);
+        assert!((p.weights.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+        assert!(p.weights.windows(2).all(|w| w[0] > w[1]));
+        for (got, want) in [
+            (p.mueff, 3.1672992814107035),
+            (p.cc, 0.29499038303562225),
+            (p.cs, 0.2844285879463675),
+            (p.c1, 0.015283824524751714),
+            (p.cmu, 0.02015428276120839),
+            (p.damps, 1.2178884442285083),
+        ] {
+            assert!((got - want).abs() < 1e-14 * want, "{got} vs {want}");
+        }
+        // sep-CMA-ES: learning rates × (n + 2)/3 = 4.
+        let s = CmaParams::new(10, 10, true);
+        assert!((s.c1 - 4.0 * p.c1).abs() < 1e-15 && (s.cmu - 4.0 * p.cmu).abs() < 1e-15);
+    }
+
+    /// One update from a given state and given samples, against purecma (pycma 4.5.0) on
+    /// the same numbers. The reference values were computed once with:
+    ///
+    /// ```python
+    /// import math
+    /// from cma.more_algorithms.purecma import CMAES
+    /// def case(n, lam, ps_scale, counteval):
+    ///     es = CMAES([0.0]*n, 1.0, popsize=lam)
+    ///     es.xmean = [math.sin(i + 1.0) for i in range(n)]
+    ///     es.sigma = 0.3
+    ///     for i in range(n):
+    ///         for j in range(n):
+    ///             es.C[i][j] = (1.0 if i == j else 0.0) + 0.2 * math.cos(i + j) / (1 + abs(i - j))
+    ///     es.pc = [0.1 * math.cos(2.0 * i) for i in range(n)]
+    ///     es.ps = [ps_scale * math.sin(3.0 * i + 0.5) for i in range(n)]
+    ///     es.counteval = counteval
+    ///     es.C.updated_eval = -10**9
+    ///     es.C.update_eigensystem(0, 0)
+    ///     arx = [[es.xmean[i] + 0.3 * math.sin(7.0 * k + 3.0 * i + 1.0) for i in range(n)]
+    ///            for k in range(lam)]
+    ///     f = [math.cos(5.0 * k) + 0.01 * k for k in range(lam)]
+    ///     es.tell(arx, f)  # minimised: atta maximises -f
+    ///     print(es.xmean, es.sigma, es.pc, es.ps, es.C)
+    /// case(4, 8, 0.5, 16)   # h_sigma = 1
+    /// case(4, 8, 10.0, 0)   # h_sigma = 0 (a long step-size path on the first update)
+    /// ```
+    #[test]
+    fn one_update_equals_purecma() {
+        struct Want {
+            ps_scale: f64,
+            updates: u64,
+            mean: [f64; 4],
+            sigma: f64,
+            pc: [f64; 4],
+            ps: [f64; 4],
+            cov: [f64; 16],
+        }
+        let cases = [
+            Want {
+                ps_scale: 0.5,
+                updates: 2,
+                mean: [
+                    0.8447633012837434,
+                    0.9134255084287338,
+                    0.1296541519592683,
+                    -0.7382283538975936,
+                ],
+                sigma: 0.25926523211649216,
+                pc: [
+                    0.06532542619825484,
+                    -0.0015915068940905337,
+                    -0.08605467204112927,
+                    0.1344694106249398,
+                ],
+                ps: [
+                    0.15803484594009684,
+                    -0.08895613390849433,
+                    0.012170065988600785,
+                    0.051514487993705546,
+                ],
+                cov: [
+                    1.0703400584869163,
+                    0.03623763514072754,
+                    -0.011592017658502238,
+                    -0.057989564092725106,
+                    0.03623763514072754,
+                    0.8245599794231365,
+                    -0.10431321346205287,
+                    -0.019522333553647346,
+                    -0.011592017658502238,
+                    -0.10431321346205287,
+                    0.7887728011641664,
+                    0.0015010689608080936,
+                    -0.0579895640927251,
+                    -0.019522333553647346,
+                    0.0015010689608080936,
+                    1.0808772418246095,
+                ],
+            },
+            Want {
+                ps_scale: 10.0,
+                updates: 0,
+                mean: [
+                    0.8447633012837434,
+                    0.9134255084287338,
+                    0.1296541519592683,
+                    -0.7382283538975936,
+                ],
+                sigma: 0.4423939334636421,
+                pc: [
+                    0.05,
+                    -0.02080734182735712,
+                    -0.032682181043180596,
+                    0.0480085143325183,
+                ],
+                ps: [
+                    2.906423366073109,
+                    -2.09988070593734,
+                    1.245382020931627,
+                    -0.37930210420057403,
+                ],
+                cov: [
+                    1.128875565482903,
+                    0.038817370628043364,
+                    -0.012688126798001086,
+                    -0.060824905308044006,
+                    0.038817370628043364,
+                    0.8693957160277244,
+                    -0.10911646762057946,
+                    -0.021703298467999108,
+                    -0.012688126798001086,
+                    -0.10911646762057946,
+                    0.8308459463814732,
+                    0.003539334176584084,
+                    -0.060824905308044006,
+                    -0.021703298467999108,
+                    0.003539334176584084,
+                    1.1381104266182334,
+                ],
+            },
+        ];
+        let (n, lambda) = (4usize, 8usize);
+        let p = CmaParams::new(n, lambda, false);
+        for w in cases {
+            let mut s = CmaState::new((0..n).map(|i| (i as f64 + 1.0).sin()).collect(), 0.3, false);
+            for i in 0..n {
+                for j in 0..n {
+                    let d = if i == j { 1.0 } else { 0.0 };
+                    s.cov[i * n + j] =
+                        d + 0.2 * ((i + j) as f64).cos() / (1.0 + (i as f64 - j as f64).abs());
+                }
+            }
+            s.pc = (0..n).map(|i| 0.1 * (2.0 * i as f64).cos()).collect();
+            s.ps = (0..n)
+                .map(|i| w.ps_scale * (3.0 * i as f64 + 0.5).sin())
+                .collect();
+            s.updates = w.updates;
+            let x: Vec<Vec<f64>> = (0..lambda)
+                .map(|k| {
+                    (0..n)
+                        .map(|i| s.mean[i] + 0.3 * (7.0 * k as f64 + 3.0 * i as f64 + 1.0).sin())
+                        .collect()
+                })
+                .collect();
+            let fitness: Vec<f64> = (0..lambda)
+                .map(|k| -((5.0 * k as f64).cos() + 0.01 * k as f64))
+                .collect();
+            let refs: Vec<&[f64]> = x.iter().map(Vec::as_slice).collect();
+            s.tell(&p, &refs, &fitness);
+            let close = |a: &[f64], b: &[f64], what: &str| {
+                for (x, y) in a.iter().zip(b) {
+                    assert!(
+                        (x - y).abs() <= 1e-12 * (1.0 + y.abs()),
+                        "{what}: {a:?} vs {b:?}"
+                    );
+                }
+            };
+            close(&s.mean, &w.mean, "mean");
+            close(&[s.sigma], &[w.sigma], "sigma");
+            close(&s.pc, &w.pc, "pc");
+            close(&s.ps, &w.ps, "ps");
+            close(&s.cov, &w.cov, "C");
+            assert_eq!(s.updates, w.updates + 1);
+        }
+    }
+
+    fn sphere(x: &[f64]) -> f64 {
+        x.iter().map(|v| v * v).sum()
+    }
+    fn rosenbrock(x: &[f64]) -> f64 {
+        x.windows(2)
+            .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
+            .sum()
+    }
+    #[test]
+    fn one_dimension_sep_equals_full() {
+        use rand::SeedableRng;
+        let (pf, ps) = (CmaParams::new(1, 6, false), CmaParams::new(1, 6, true));
+        assert_eq!((pf.c1, pf.cmu), (ps.c1, ps.cmu));
+        let mut full = CmaState::new(vec![3.0], 0.7, false);
+        let mut sep = CmaState::new(vec![3.0], 0.7, true);
+        let mut r1 = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+        let mut r2 = r1.clone();
+        for _ in 0..30 {
+            let (a, b) = (full.ask(&pf, &mut r1), sep.ask(&ps, &mut r2));
+            assert_eq!(a, b);
+            let fit: Vec<f64> = a.iter().map(|x| -sphere(x)).collect();
+            let refs: Vec<&[f64]> = a.iter().map(Vec::as_slice).collect();
+            full.tell(&pf, &refs, &fit);
+            sep.tell(&ps, &refs, &fit);
+        }
+        assert_eq!(full, sep);
+    }
+
+    #[test]
+    fn a_state_read_back_samples_the_same_bits() {
+        use rand::SeedableRng;
+        let p = CmaParams::new(6, 8, false);
+        let mut s = CmaState::new(vec![0.5; 6], 0.4, false);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for _ in 0..5 {
+            let x = s.ask(&p, &mut rng);
+            let fit: Vec<f64> = x.iter().map(|x| -rosenbrock(x)).collect();
+            let refs: Vec<&[f64]> = x.iter().map(Vec::as_slice).collect();
+            s.tell(&p, &refs, &fit);
+        }
+        let text = serde_json::to_string(&s).unwrap();
+        let mut back: CmaState = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, s);
+        let mut r2 = rng.clone();
+        assert_eq!(back.ask(&p, &mut r2), s.ask(&p, &mut rng));
+    }
+}
