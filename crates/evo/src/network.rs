@@ -1,10 +1,24 @@
-//! The controller: a fully connected feed-forward network with one hidden layer, tanh on
-//! hidden and output units, with biases (docs/model.md).
+//! The controller: a fully connected network with one hidden layer, tanh on hidden and
+//! output units, with biases (docs/model.md). Its [`Kind`] (`controller.kind`):
 //!
-//! Genome order: hidden weights row by row (`hidden × inputs`, row h holds the weights
-//! into hidden unit h), hidden biases (`hidden`), output weights row by row
-//! (`outputs × hidden`), output biases (`outputs`). For 21-8-2 that is
-//! 168 + 8 + 16 + 2 = 194 genes.
+//! - `ffnn` (the study's): feed-forward. Genome order: hidden weights row by row
+//!   (`hidden × inputs`, row h holds the weights into hidden unit h), hidden biases
+//!   (`hidden`), output weights row by row (`outputs × hidden`), output biases
+//!   (`outputs`). For 21-8-2 that is 168 + 8 + 16 + 2 = 194 genes.
+//! - `elman`: the hidden layer also reads its own previous activations (context units,
+//!   zero at the start of an episode): h(t) = tanh(W x(t) + R h(t−1) + b). Genes: hidden
+//!   weights, then recurrent weights row by row (`hidden × hidden`, row h into unit h),
+//!   then as `ffnn` (21-8-2: 258 genes).
+//! - `ctrnn`: a continuous-time recurrent hidden layer (Beer 1995) with state s (zero at
+//!   the start), integrated by one forward-Euler step per control step:
+//!   s ← s + (−s + W x + R tanh(s + θ)) / τ, hidden outputs h = tanh(s + θ), where the
+//!   time constant τ_h = 10^(1 + tanh g_h) control periods lies in (1, 100) — 0.1 s to
+//!   10 s at 10 Hz — so the Euler step (1/τ ≤ 1) never overshoots. Genes: hidden (input)
+//!   weights, recurrent weights (as `elman`), biases θ, time-constant genes g, then the
+//!   output layer as `ffnn` (21-8-2: 266 genes).
+//!
+//! A network carries its recurrent state; [`Network::new`] starts it at zero, so a fresh
+//! network per episode (as every evaluation and replay makes) starts every episode alike.
 //!
 //! Speed: the study's 21-8-2 layout runs with compile-time sizes; on x86-64 Linux (glibc) CPUs with
 //! FMA and AVX2 it runs in a copy compiled for those features (chosen at run time, the
@@ -15,7 +29,33 @@
 
 use crate::genome::{Genome, GenomeError};
 
-/// Sizes of the network's layers.
+/// `controller.kind`: how the hidden layer works (module docs).
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Kind {
+    /// Feed-forward (the study's controller).
+    #[default]
+    Ffnn,
+    /// Elman network: the hidden layer reads its previous activations.
+    Elman,
+    /// Continuous-time recurrent hidden layer, one Euler step per control step.
+    Ctrnn,
+}
+
+impl Kind {
+    /// The name in configuration files and genome headers.
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Ffnn => "ffnn",
+            Kind::Elman => "elman",
+            Kind::Ctrnn => "ctrnn",
+        }
+    }
+}
+
+/// Sizes of the network's layers, and its kind.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Layout {
     /// Input units.
@@ -24,6 +64,9 @@ pub struct Layout {
     pub hidden: usize,
     /// Output units.
     pub outputs: usize,
+    /// How the hidden layer works.
+    #[serde(default)]
+    pub kind: Kind,
 }
 
 impl Layout {
@@ -32,15 +75,46 @@ impl Layout {
         inputs: 21,
         hidden: 8,
         outputs: 2,
+        kind: Kind::Ffnn,
     };
+
+    /// A feed-forward layout.
+    pub const fn ffnn(inputs: usize, hidden: usize, outputs: usize) -> Layout {
+        Layout {
+            inputs,
+            hidden,
+            outputs,
+            kind: Kind::Ffnn,
+        }
+    }
 
     /// Genome length for this layout.
     pub fn genome_len(&self) -> usize {
-        self.hidden * self.inputs + self.hidden + self.outputs * self.hidden + self.outputs
+        let ff =
+            self.hidden * self.inputs + self.hidden + self.outputs * self.hidden + self.outputs;
+        match self.kind {
+            Kind::Ffnn => ff,
+            Kind::Elman => ff + self.hidden * self.hidden,
+            Kind::Ctrnn => ff + self.hidden * self.hidden + self.hidden,
+        }
     }
 
-    /// One-line description of the gene order, for file headers and manifests.
+    /// One-line description of the kind and gene order, for file headers and manifests.
     pub fn describe(&self) -> String {
+        let (i, h, o, n) = (self.inputs, self.hidden, self.outputs, self.genome_len());
+        match self.kind {
+            Kind::Ffnn => {}
+            Kind::Elman => {
+                return format!(
+                    "{i}-{h}-{o} elman network, {n} genes: hidden weights row by row ({h}x{i}), recurrent weights row by row ({h}x{h}), hidden biases ({h}), output weights row by row ({o}x{h}), output biases ({o})"
+                )
+            }
+            Kind::Ctrnn => {
+                return format!(
+                    "{i}-{h}-{o} ctrnn network, {n} genes: hidden weights row by row ({h}x{i}), recurrent weights row by row ({h}x{h}), hidden biases ({h}), time-constant genes ({h}), output weights row by row ({o}x{h}), output biases ({o})"
+                )
+            }
+        }
         format!(
             "{}-{}-{} tanh network, {} genes: hidden weights row by row ({}x{}), hidden biases ({}), output weights row by row ({}x{}), output biases ({})",
             self.inputs,
@@ -283,6 +357,14 @@ pub struct Network {
     ow_t: Vec<f64>,
     ob: Vec<f64>,
     hidden: Vec<f64>,
+    /// Recurrent weights, row-major (`rec[h * hidden + k]` = weight from unit k's previous
+    /// output into unit h); empty for `ffnn`.
+    rec: Vec<f64>,
+    /// `ctrnn`: 1/τ per hidden unit.
+    rate: Vec<f64>,
+    /// Recurrent state: `elman` the previous hidden activations, `ctrnn` the unit
+    /// states s; zero at construction.
+    state: Vec<f64>,
     /// The CPU runs [`glibc_exp`] and the FMA/AVX2 copy (checked once, at construction).
     fma: bool,
 }
@@ -300,9 +382,18 @@ impl Network {
             inputs,
             hidden,
             outputs,
+            kind,
         } = layout;
         let (hw, rest) = genome.0.split_at(hidden * inputs);
+        let (rec, rest) = match kind {
+            Kind::Ffnn => rest.split_at(0),
+            Kind::Elman | Kind::Ctrnn => rest.split_at(hidden * hidden),
+        };
         let (hb, rest) = rest.split_at(hidden);
+        let (tau_genes, rest) = match kind {
+            Kind::Ctrnn => rest.split_at(hidden),
+            Kind::Ffnn | Kind::Elman => rest.split_at(0),
+        };
         let (ow, ob) = rest.split_at(outputs * hidden);
         let mut hw_t = vec![0.0; hidden * inputs];
         for h in 0..hidden {
@@ -323,6 +414,16 @@ impl Network {
             ow_t,
             ob: ob.to_vec(),
             hidden: vec![0.0; hidden],
+            rec: rec.to_vec(),
+            rate: tau_genes
+                .iter()
+                .map(|&g| 1.0 / 10f64.powf(1.0 + tanh(g)))
+                .collect(),
+            state: if kind == Kind::Ffnn {
+                Vec::new()
+            } else {
+                vec![0.0; hidden]
+            },
             fma: fma_available(),
         })
     }
@@ -341,9 +442,13 @@ impl Network {
             inputs,
             hidden,
             outputs,
+            kind,
         } = self.layout;
         assert_eq!(input.len(), inputs);
         assert_eq!(out.len(), outputs);
+        if kind != Kind::Ffnn {
+            return self.forward_recurrent(input, out);
+        }
         if hidden == 8 && outputs == 2 {
             // The study's layout, with sizes known at compile time (same arithmetic).
             #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
@@ -362,6 +467,64 @@ impl Network {
         }
         for a in acc.iter_mut() {
             *a = tanh(*a);
+        }
+        out.copy_from_slice(&self.ob);
+        for (h, col) in acc.iter().zip(self.ow_t.chunks_exact(outputs)) {
+            for (o, w) in out.iter_mut().zip(col) {
+                *o += w * h;
+            }
+        }
+        for o in out.iter_mut() {
+            *o = tanh(*o);
+        }
+    }
+
+    /// `elman` and `ctrnn`: the hidden layer with its recurrent state, then the output
+    /// layer as `ffnn` (plain loops in genome order).
+    fn forward_recurrent(&mut self, input: &[f64], out: &mut [f64]) {
+        let Layout {
+            hidden, outputs, ..
+        } = self.layout;
+        // The input part W x, then the recurrent part.
+        let acc = &mut self.hidden;
+        match self.layout.kind {
+            Kind::Ctrnn => acc.iter_mut().for_each(|a| *a = 0.0),
+            _ => acc.copy_from_slice(&self.hb),
+        }
+        for (x, col) in input.iter().zip(self.hw_t.chunks_exact(hidden)) {
+            for (a, w) in acc.iter_mut().zip(col) {
+                *a += w * x;
+            }
+        }
+        match self.layout.kind {
+            Kind::Elman => {
+                for (a, row) in acc.iter_mut().zip(self.rec.chunks_exact(hidden)) {
+                    for (w, prev) in row.iter().zip(&self.state) {
+                        *a += w * prev;
+                    }
+                }
+                for a in acc.iter_mut() {
+                    *a = tanh(*a);
+                }
+                self.state.copy_from_slice(acc);
+            }
+            Kind::Ctrnn => {
+                // Outputs of the units before the step: tanh(s + θ).
+                let before: Vec<f64> = self
+                    .state
+                    .iter()
+                    .zip(&self.hb)
+                    .map(|(s, b)| tanh(s + b))
+                    .collect();
+                for (h, a) in acc.iter_mut().enumerate() {
+                    let row = &self.rec[h * hidden..(h + 1) * hidden];
+                    let r: f64 = row.iter().zip(&before).map(|(w, y)| w * y).sum();
+                    let s = &mut self.state[h];
+                    *s += (-*s + *a + r) * self.rate[h];
+                    *a = tanh(*s + self.hb[h]);
+                }
+            }
+            Kind::Ffnn => unreachable!("forward runs ffnn itself"),
         }
         out.copy_from_slice(&self.ob);
         for (h, col) in acc.iter().zip(self.ow_t.chunks_exact(outputs)) {
@@ -452,11 +615,7 @@ mod tests {
     #[test]
     fn forward_follows_the_documented_gene_order() {
         // 2 inputs, 2 hidden, 1 output: genes = [w00 w01 w10 w11 | b0 b1 | v0 v1 | c].
-        let layout = Layout {
-            inputs: 2,
-            hidden: 2,
-            outputs: 1,
-        };
+        let layout = Layout::ffnn(2, 2, 1);
         let g = Genome(vec![0.5, -1.0, 2.0, 0.0, 0.1, -0.2, 1.5, -0.5, 0.3]);
         let mut n = Network::new(layout, &g).unwrap();
         let mut out = [0.0];
@@ -465,6 +624,83 @@ mod tests {
         let h1 = tanh(2.0 * 1.0 + 0.0 * 2.0 - 0.2f64);
         let o = tanh(1.5 * h0 - 0.5 * h1 + 0.3f64);
         assert!((out[0] - o).abs() < 1e-15, "{} vs {o}", out[0]);
+    }
+
+    #[test]
+    fn recurrent_kinds_by_hand() {
+        // 1 input, 2 hidden, 1 output.
+        // elman genes: [w0 w1 | r00 r01 r10 r11 | b0 b1 | v0 v1 | c].
+        let layout = Layout {
+            kind: Kind::Elman,
+            ..Layout::ffnn(1, 2, 1)
+        };
+        assert_eq!(layout.genome_len(), 2 + 4 + 2 + 2 + 1);
+        let g = Genome(vec![
+            0.5, -1.0, 0.3, -0.2, 0.7, 0.1, 0.05, 0.2, 1.0, -1.5, 0.1,
+        ]);
+        let mut n = Network::new(layout, &g).unwrap();
+        let mut out = [0.0];
+        // Step 1: no context yet.
+        n.forward(&[1.0], &mut out);
+        let (h0, h1) = (tanh(0.5 + 0.05f64), tanh(-1.0 + 0.2f64));
+        let o1 = tanh(1.0 * h0 - 1.5 * h1 + 0.1);
+        assert!((out[0] - o1).abs() < 1e-15);
+        // Step 2 reads step 1's hidden outputs.
+        n.forward(&[-2.0], &mut out);
+        let k0 = tanh(0.5 * -2.0 + 0.3 * h0 - 0.2 * h1 + 0.05);
+        let k1 = tanh(-1.0 * -2.0 + 0.7 * h0 + 0.1 * h1 + 0.2);
+        let o2 = tanh(1.0 * k0 - 1.5 * k1 + 0.1);
+        assert!((out[0] - o2).abs() < 1e-15, "{} vs {o2}", out[0]);
+        // A fresh network starts from zero context again.
+        let mut fresh = Network::new(layout, &g).unwrap();
+        fresh.forward(&[1.0], &mut out);
+        assert!((out[0] - o1).abs() < 1e-15);
+
+        // ctrnn genes: [w0 w1 | r00 r01 r10 r11 | θ0 θ1 | g0 g1 | v0 v1 | c].
+        let layout = Layout {
+            kind: Kind::Ctrnn,
+            ..Layout::ffnn(1, 2, 1)
+        };
+        assert_eq!(layout.genome_len(), 13);
+        // g0 = 0 → τ0 = 10 control periods; g1 = −40 → tanh = −1, τ1 = 1.
+        let g = Genome(vec![
+            0.5, -1.0, 0.3, -0.2, 0.7, 0.1, 0.05, 0.2, 0.0, -40.0, 1.0, -1.5, 0.1,
+        ]);
+        let mut n = Network::new(layout, &g).unwrap();
+        n.forward(&[1.0], &mut out);
+        // s starts at 0: tanh(s + θ) = (tanh 0.05, tanh 0.2) before the step.
+        let (y0, y1) = (tanh(0.05f64), tanh(0.2f64));
+        let s0 = (0.5 + 0.3 * y0 - 0.2 * y1) / 10.0;
+        let s1 = -1.0 + 0.7 * y0 + 0.1 * y1; // τ = 1: s jumps to its target
+        let (h0, h1) = (tanh(s0 + 0.05), tanh(s1 + 0.2));
+        let o1 = tanh(1.0 * h0 - 1.5 * h1 + 0.1);
+        assert!((out[0] - o1).abs() < 1e-14, "{} vs {o1}", out[0]);
+        n.forward(&[0.0], &mut out);
+        let t0 = s0 + (-s0 + 0.3 * h0 - 0.2 * h1) / 10.0;
+        let t1 = 0.7 * h0 + 0.1 * h1;
+        let o2 = tanh(1.0 * tanh(t0 + 0.05) - 1.5 * tanh(t1 + 0.2) + 0.1);
+        assert!((out[0] - o2).abs() < 1e-14, "{} vs {o2}", out[0]);
+    }
+
+    #[test]
+    fn layouts_describe_kind_and_shape() {
+        let ff = Layout::SPEC.describe();
+        assert!(
+            ff.starts_with("21-8-2 tanh network, 194 genes: hidden weights"),
+            "{ff}"
+        );
+        let el = Layout {
+            kind: Kind::Elman,
+            ..Layout::SPEC
+        };
+        assert_eq!(el.genome_len(), 258);
+        assert!(el.describe().starts_with("21-8-2 elman network, 258 genes"));
+        let ct = Layout {
+            kind: Kind::Ctrnn,
+            ..Layout::SPEC
+        };
+        assert_eq!(ct.genome_len(), 266);
+        assert!(ct.describe().starts_with("21-8-2 ctrnn network, 266 genes"));
     }
 
     #[test]

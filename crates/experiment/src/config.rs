@@ -19,11 +19,34 @@ pub const DEFAULT_TOML: &str = include_str!("default.toml");
 pub struct ControllerParams {
     /// Hidden units.
     pub hidden: usize,
+    /// `ffnn` (feed-forward, the study's), `elman` or `ctrnn` (`evo::network`; written
+    /// only when it is not `ffnn`).
+    #[serde(skip_serializing_if = "is_ffnn")]
+    pub kind: evo::network::Kind,
+}
+
+fn is_ffnn(k: &evo::network::Kind) -> bool {
+    *k == evo::network::Kind::Ffnn
 }
 
 impl Default for ControllerParams {
     fn default() -> Self {
-        ControllerParams { hidden: 8 }
+        ControllerParams {
+            hidden: 8,
+            kind: evo::network::Kind::Ffnn,
+        }
+    }
+}
+
+impl ControllerParams {
+    /// The network layout: 21 sensor inputs, `hidden` units of `kind`, 2 motor outputs.
+    pub fn layout(&self) -> evo::Layout {
+        evo::Layout {
+            inputs: sim::N_INPUTS,
+            hidden: self.hidden,
+            outputs: 2,
+            kind: self.kind,
+        }
     }
 }
 
@@ -473,6 +496,7 @@ impl Config {
                 format!("must be finite and ≥ 0, got {}", e.mutation_sd),
             ));
         }
+        self.validate_optimiser(&invalid)?;
         within("study.runs", self.study.runs, limits::RUNS)?;
         for role in Role::ALL {
             let b = self.behaviour(role);
@@ -574,13 +598,85 @@ impl Config {
         Ok(Setup {
             config: self.clone(),
             world,
-            layout: evo::Layout {
-                inputs: sim::N_INPUTS,
-                hidden: c.hidden,
-                outputs: 2,
-            },
+            layout: c.layout(),
             ea: e.clone(),
         })
+    }
+}
+
+impl Config {
+    /// The keys of the optimiser (`evolution.algorithm` and its parameters).
+    fn validate_optimiser(
+        &self,
+        invalid: &dyn Fn(&str, String) -> ConfigFileError,
+    ) -> Result<(), ConfigFileError> {
+        use evo::Algorithm;
+        let e = &self.evolution;
+        let positive = |key: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, format!("must be finite and > 0, got {v}")))
+            }
+        };
+        let non_negative = |key: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(key, format!("must be finite and ≥ 0, got {v}")))
+            }
+        };
+        positive("evolution.cmaes_sigma0", e.cmaes_sigma0)?;
+        positive("evolution.es_sigma", e.es_sigma)?;
+        non_negative("evolution.es_learning_rate", e.es_learning_rate)?;
+        non_negative("evolution.es_weight_decay", e.es_weight_decay)?;
+        match e.algorithm {
+            Algorithm::Ga => {}
+            Algorithm::MuPlusLambda => {
+                if e.parents == 0 || e.parents >= e.population {
+                    return Err(invalid(
+                        "evolution.parents",
+                        format!(
+                            "mu-plus-lambda keeps 1..population−1 parents (population {}), got {}",
+                            e.population, e.parents
+                        ),
+                    ));
+                }
+            }
+            Algorithm::Cmaes => {
+                if e.population < 4 {
+                    return Err(invalid(
+                        "evolution.population",
+                        format!(
+                            "cmaes needs at least 4 samples per generation, got {}",
+                            e.population
+                        ),
+                    ));
+                }
+                let genes = self.controller.layout().genome_len();
+                if !e.cmaes_separable && genes > limits::CMAES_FULL_GENES {
+                    return Err(invalid(
+                        "evolution.cmaes_separable",
+                        format!(
+                            "full CMA-ES keeps a {genes}×{genes} covariance; above {} genes set evolution.cmaes_separable = true (sep-CMA-ES)",
+                            limits::CMAES_FULL_GENES
+                        ),
+                    ));
+                }
+            }
+            Algorithm::OpenaiEs => {
+                if !e.population.is_multiple_of(2) {
+                    return Err(invalid(
+                        "evolution.population",
+                        format!(
+                            "openai-es evaluates antithetic pairs: the population must be even, got {}",
+                            e.population
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
     }
 }
 
@@ -606,6 +702,9 @@ pub mod limits {
     pub const TEAM_SIZE: (usize, usize) = (1, 1_000);
     /// Worker threads (`--threads`; 0 = all cores).
     pub const THREADS: usize = 1024;
+    /// Genes of a full-covariance CMA-ES (its covariance holds the square of this many
+    /// numbers, and every generation decomposes it); larger genomes use sep-CMA-ES.
+    pub const CMAES_FULL_GENES: usize = 2_000;
 }
 
 /// A validated configuration: what runs, evaluations and studies are built from.
@@ -661,7 +760,15 @@ mod tests {
         let mut written: toml::Value = toml::from_str(DEFAULT_TOML).unwrap();
         let full: toml::Value = toml::from_str(&Config::default().to_toml()).unwrap();
         for (section, key) in [
+            ("controller", "kind"),
             ("evolution", "team_size"),
+            ("evolution", "algorithm"),
+            ("evolution", "parents"),
+            ("evolution", "cmaes_sigma0"),
+            ("evolution", "cmaes_separable"),
+            ("evolution", "es_sigma"),
+            ("evolution", "es_learning_rate"),
+            ("evolution", "es_weight_decay"),
             ("posteval", "team_size"),
             ("posteval", "droppers"),
         ] {

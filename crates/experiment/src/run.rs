@@ -197,6 +197,11 @@ pub struct Checkpoint {
     pub generations_csv: Seal,
     /// `best/gen-0000.genome` … `best/gen-(next_generation - 1).genome`, one after another.
     pub best_genomes: Seal,
+    /// The optimiser's state that sampled generation `next_generation - 1` (`cmaes`,
+    /// `openai-es`; absent for `ga` and `mu-plus-lambda`): sealed by the checkpoint like
+    /// the rest of the commit; the next population is sampled from it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimiser: Option<evo::OptimiserState>,
 }
 
 /// `population.json`.
@@ -459,6 +464,8 @@ pub fn check_atta_folder(dir: &Path) -> Result<(), String> {
 struct Committed {
     next_generation: usize,
     population: Vec<Genome>,
+    /// The optimiser's state that sampled `population`.
+    optimiser: Option<evo::OptimiserState>,
     /// `None` before the first generation.
     evaluated: Option<PopulationFile>,
     history: Vec<GenerationStats>,
@@ -538,6 +545,12 @@ fn check_committed(
             why: "inconsistent with the configuration".into(),
         });
     }
+    if let Err(e) = evo::optimiser::check_state(&setup.ea, len, c.optimiser.as_ref()) {
+        return Err(RunError::BadCheckpoint {
+            path: cp_path,
+            why: e.to_string(),
+        });
+    }
     let n = c.next_generation;
     let changed = |path: PathBuf, what: String| RunError::Changed { path, what };
     let gpath = dir.join("generations.csv");
@@ -612,10 +625,18 @@ fn check_committed(
         .map(|i| i.genome.clone())
         .collect();
     let fitness: Vec<f64> = c.evaluated.individuals.iter().map(|i| i.fitness).collect();
-    let population = breed(setup, spec, c.evaluated.generation, &genomes, &fitness);
+    let (population, optimiser) = breed(
+        setup,
+        spec,
+        c.evaluated.generation,
+        c.optimiser.as_ref(),
+        &genomes,
+        &fitness,
+    );
     Ok(Committed {
         next_generation: n,
         population,
+        optimiser,
         evaluated: Some(c.evaluated),
         history,
         generations_seal: c.generations_csv,
@@ -626,30 +647,36 @@ fn check_committed(
     })
 }
 
-/// The population of generation `generation + 1`, bred from generation `generation`
-/// (its genomes and fitnesses) with that step's own random stream.
+/// The population of generation `generation + 1` and the optimiser's state that sampled
+/// it, bred from generation `generation` (its genomes and fitnesses, and the state that
+/// sampled it, checked by the caller) with that step's own random stream.
 fn breed(
     setup: &Setup,
     spec: &RunSpec,
     generation: usize,
+    state: Option<&evo::OptimiserState>,
     population: &[Genome],
     fitness: &[f64],
-) -> Vec<Genome> {
+) -> (Vec<Genome>, Option<evo::OptimiserState>) {
     let mut rng = seed::rng(
         spec.seed,
         Purpose::Breed,
         &[role_index(spec.role), spec.run, generation as u64 + 1],
     );
-    ea::breed(population, fitness, &setup.ea, &mut rng)
+    evo::optimiser::next(&setup.ea, state, population, fitness, &mut rng)
+        .expect("the optimiser state was checked when the run was opened")
 }
 
 /// The start of a run (nothing committed yet).
 fn fresh(setup: &Setup, spec: &RunSpec) -> Committed {
     let r = role_index(spec.role);
     let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
+    let (population, optimiser) =
+        evo::optimiser::initial(&setup.ea, setup.layout.genome_len(), &mut rng);
     Committed {
         next_generation: 0,
-        population: ea::initial_population(&setup.ea, setup.layout.genome_len(), &mut rng),
+        population,
+        optimiser,
         evaluated: None,
         history: Vec::new(),
         generations_seal: Seal::of(GENERATIONS_HEADER.as_bytes()),
@@ -923,6 +950,8 @@ pub struct RunState<'a> {
     first: usize,
     generation: usize,
     population: Vec<Genome>,
+    /// The optimiser's state that sampled `population`.
+    optimiser: Option<evo::OptimiserState>,
     history: Vec<GenerationStats>,
     generations_seal: Seal,
     best_seal: Seal,
@@ -1037,6 +1066,7 @@ impl<'a> RunState<'a> {
             first: committed.next_generation,
             generation: committed.next_generation,
             population: committed.population,
+            optimiser: committed.optimiser,
             history: committed.history,
             generations_seal: committed.generations_seal,
             best_seal: committed.best_seal,
@@ -1135,8 +1165,16 @@ impl<'a> RunState<'a> {
         self.generations_seal.extend(row.as_bytes());
         self.best_seal.extend(best_text.as_bytes());
         self.history.push(stats.clone());
-        let next = breed(setup, &spec, generation, &self.population, fitness);
+        let (next, next_state) = breed(
+            setup,
+            &spec,
+            generation,
+            self.optimiser.as_ref(),
+            &self.population,
+            fitness,
+        );
         let evaluated = std::mem::replace(&mut self.population, next);
+        let evaluated_state = std::mem::replace(&mut self.optimiser, next_state);
         self.generation += 1;
         let population = PopulationFile {
             generation,
@@ -1159,6 +1197,7 @@ impl<'a> RunState<'a> {
                 evaluated: population,
                 generations_csv: self.generations_seal,
                 best_genomes: self.best_seal,
+                optimiser: evaluated_state,
             }),
             timing: self.timing.clone(),
             timing_line: format!(",{},{},{}", fitness.len(), parallelism, self.host),

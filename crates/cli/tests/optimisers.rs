@@ -1,0 +1,222 @@
+//! `evolution.algorithm` end to end (docs/optimisers.md): every optimiser's run folder is
+//! byte-identical on 1 and 2 threads, resumed or not, and after being stopped at its file
+//! operations (`ATTA_FAILPOINT`); its checkpoint carries the optimiser's state; each
+//! generation counts `population` evaluations; frozen hashes guard the results.
+
+mod common;
+use common::*;
+
+use std::path::Path;
+
+/// A run small enough for a test: 8 individuals, 4 generations of (default, 60 s)
+/// collector evaluations, with the optimiser keys `extra`.
+fn config(dir: &Path, name: &str, extra: &str) -> std::path::PathBuf {
+    config_file(
+        dir,
+        name,
+        &format!(
+            "[evolution]\npopulation = 8\ngenerations = 4\nparents = 3\n{extra}\n"
+        ),
+    )
+}
+
+const ALGORITHMS: [(&str, &str); 4] = [
+    ("cmaes", "algorithm = \"cmaes\""),
+    ("sep-cmaes", "algorithm = \"cmaes\"\ncmaes_separable = true"),
+    ("mu-plus-lambda", "algorithm = \"mu-plus-lambda\""),
+    ("openai-es", "algorithm = \"openai-es\"\nes_sigma = 0.1"),
+];
+
+fn evolve(cfg: &Path, out: &Path, extra: &[&str]) -> String {
+    let mut args = vec![
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--seed",
+        "5",
+        "--config",
+        s(cfg),
+        "--out",
+        s(out),
+    ];
+    args.extend_from_slice(extra);
+    ok(&args)
+}
+
+/// FNV-1a of the files that hold a run's results.
+fn results_hash(dir: &Path) -> u64 {
+    let mut bytes = std::fs::read(dir.join("generations.csv")).unwrap();
+    bytes.extend(std::fs::read(dir.join("best/gen-0003.genome")).unwrap());
+    bytes.extend(std::fs::read(dir.join("checkpoint.json")).unwrap());
+    evo::seed::fnv1a(bytes)
+}
+
+#[test]
+fn every_optimiser_is_deterministic_across_threads_and_resumes() {
+    let d = tempfile::tempdir().unwrap();
+    let mut hashes = Vec::new();
+    for (name, keys) in ALGORITHMS {
+        let cfg = config(d.path(), &format!("{name}.toml"), keys);
+        let (a, b, c) = (
+            d.path().join(format!("{name}-t1")),
+            d.path().join(format!("{name}-t2")),
+            d.path().join(format!("{name}-resumed")),
+        );
+        evolve(&cfg, &a, &["--threads", "1"]);
+        evolve(&cfg, &b, &["--threads", "2"]);
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        evolve(&cfg, &c, &["--threads", "2", "--generations", "2"]);
+        let out = evolve(&cfg, &c, &["--threads", "1", "--generations", "4", "--resume"]);
+        assert!(out.contains("(2 evaluated now)"), "{name}: {out}");
+        assert_same_tree(&a, &c, &["timing.csv"]);
+        // Every generation counts `population` evaluations.
+        let csv = std::fs::read_to_string(a.join("generations.csv")).unwrap();
+        assert_eq!(csv.lines().count(), 5, "{name}");
+        for row in csv.lines().skip(1) {
+            assert!(row.ends_with(",8"), "{name}: {row}");
+        }
+        // The configuration records the algorithm; the checkpoint its state (CMA-ES and
+        // OpenAI-ES) or none.
+        let toml = std::fs::read_to_string(a.join("config.toml")).unwrap();
+        assert!(toml.contains("algorithm = "), "{name}: {toml}");
+        let cp = std::fs::read_to_string(a.join("checkpoint.json")).unwrap();
+        let state = match name {
+            "cmaes" | "sep-cmaes" => Some("\"cmaes\""),
+            "openai-es" => Some("\"openai-es\""),
+            _ => None,
+        };
+        match state {
+            Some(tag) => assert!(cp.contains("\"optimiser\"") && cp.contains(tag), "{name}"),
+            None => assert!(!cp.contains("\"optimiser\""), "{name}"),
+        }
+        if name == "sep-cmaes" {
+            // A diagonal covariance: 194 numbers, not 194².
+            let v: serde_json::Value = serde_json::from_str(&cp).unwrap();
+            assert_eq!(
+                v["optimiser"]["cmaes"]["cov"].as_array().unwrap().len(),
+                194
+            );
+        }
+        hashes.push((name, results_hash(&a)));
+    }
+    // Frozen results (re-bless only on purpose: a change here changes every run of that
+    // optimiser).
+    let want: [(&str, u64); 4] = [
+        ("cmaes", 18229876951270219431),
+        ("sep-cmaes", 12272520735222457648),
+        ("mu-plus-lambda", 9755299822525472760),
+        ("openai-es", 13428937832211291987),
+    ];
+    assert_eq!(hashes, want);
+}
+
+/// Exit code of a process stopped at a kill point (`experiment::files::FAILPOINT_EXIT`).
+const KILLED: i32 = 86;
+
+#[test]
+fn stopped_at_file_operations_and_resumed_equals_uninterrupted() {
+    let d = tempfile::tempdir().unwrap();
+    for (name, keys) in [ALGORITHMS[0], ALGORITHMS[3]] {
+        let cfg = config(d.path(), &format!("{name}.toml"), keys);
+        let clean = d.path().join(format!("{name}-clean"));
+        evolve(&cfg, &clean, &["--threads", "1"]);
+        let out = d.path().join(format!("{name}-killed"));
+        let args = [
+            "evolve",
+            "--behaviour",
+            "collector",
+            "--seed",
+            "5",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+            "--threads",
+            "1",
+        ];
+        // Every fifth file operation of the whole run (config, manifest, each
+        // generation's genome, history, rows, population, checkpoint, timing).
+        let mut stopped = 0;
+        for n in (1..200).step_by(5) {
+            let _ = std::fs::remove_dir_all(&out);
+            let o = atta()
+                .args(args)
+                .env("ATTA_NO_FSYNC", "1")
+                .env("ATTA_FAILPOINT", n.to_string())
+                .output()
+                .unwrap();
+            match o.status.code() {
+                Some(KILLED) => stopped += 1,
+                Some(0) => break,
+                other => panic!("{name} kill point {n}: exit {other:?}"),
+            }
+            ok(&[&args[..], &["--resume"]].concat());
+            assert_same_tree(&clean, &out, &["timing.csv"]);
+        }
+        assert!(stopped >= 5, "{name}: only {stopped} kill points");
+    }
+}
+
+#[test]
+fn bad_optimiser_keys_are_refused_by_name() {
+    let d = tempfile::tempdir().unwrap();
+    for (keys, key, words) in [
+        ("algorithm = \"cma\"", "line 3", "expected one of `ga`, `cmaes`"),
+        (
+            "algorithm = \"openai-es\"\npopulation = 7",
+            "evolution.population",
+            "even",
+        ),
+        (
+            "algorithm = \"mu-plus-lambda\"\nparents = 8",
+            "evolution.parents",
+            "1..population",
+        ),
+        ("cmaes_sigma0 = 0.0", "evolution.cmaes_sigma0", "> 0"),
+        ("es_sigma = -1.0", "evolution.es_sigma", "> 0"),
+    ] {
+        let size = if keys.contains("population") {
+            ""
+        } else {
+            "population = 8\n"
+        };
+        let text = format!("[evolution]\n{size}{keys}\n");
+        let cfg = config_file(d.path(), "bad.toml", &text);
+        let out = d.path().join("never");
+        let err = fails(&[
+            "evolve",
+            "--behaviour",
+            "collector",
+            "--config",
+            s(&cfg),
+            "--out",
+            s(&out),
+        ]);
+        assert!(err.contains(key) && err.contains(words), "{keys}: {err}");
+        assert!(!out.exists());
+    }
+    // A checkpoint whose optimiser state was removed is refused by name.
+    let cfg = config(d.path(), "cma.toml", ALGORITHMS[0].1);
+    let run = d.path().join("run");
+    evolve(&cfg, &run, &["--generations", "2"]);
+    let cp = run.join("checkpoint.json");
+    let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&cp).unwrap()).unwrap();
+    v.as_object_mut().unwrap().remove("optimiser");
+    std::fs::write(&cp, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--seed",
+        "5",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&run),
+        "--resume",
+    ]);
+    assert!(
+        err.contains("checkpoint.json") && err.contains("optimiser state"),
+        "{err}"
+    );
+}
