@@ -14,9 +14,7 @@ fn config(dir: &Path, name: &str, extra: &str) -> std::path::PathBuf {
     config_file(
         dir,
         name,
-        &format!(
-            "[evolution]\npopulation = 8\ngenerations = 4\nparents = 3\n{extra}\n"
-        ),
+        &format!("[evolution]\npopulation = 8\ngenerations = 4\nparents = 3\n{extra}\n"),
     )
 }
 
@@ -66,7 +64,11 @@ fn every_optimiser_is_deterministic_across_threads_and_resumes() {
         evolve(&cfg, &b, &["--threads", "2"]);
         assert_same_tree(&a, &b, &["timing.csv"]);
         evolve(&cfg, &c, &["--threads", "2", "--generations", "2"]);
-        let out = evolve(&cfg, &c, &["--threads", "1", "--generations", "4", "--resume"]);
+        let out = evolve(
+            &cfg,
+            &c,
+            &["--threads", "1", "--generations", "4", "--resume"],
+        );
         assert!(out.contains("(2 evaluated now)"), "{name}: {out}");
         assert_same_tree(&a, &c, &["timing.csv"]);
         // Every generation counts `population` evaluations.
@@ -161,7 +163,11 @@ fn stopped_at_file_operations_and_resumed_equals_uninterrupted() {
 fn bad_optimiser_keys_are_refused_by_name() {
     let d = tempfile::tempdir().unwrap();
     for (keys, key, words) in [
-        ("algorithm = \"cma\"", "line 3", "expected one of `ga`, `cmaes`"),
+        (
+            "algorithm = \"cma\"",
+            "line 3",
+            "expected one of `ga`, `cmaes`",
+        ),
         (
             "algorithm = \"openai-es\"\npopulation = 7",
             "evolution.population",

@@ -1,0 +1,124 @@
+//! `controller.kind` end to end (docs/model.md, "Controller"): recurrent controllers
+//! evolve deterministically across threads, their genome files name the kind and shape,
+//! a best genome replays to its recorded fitness and evaluates, and a genome of another
+//! kind is refused by name.
+
+mod common;
+use common::*;
+
+/// "…: score X; wrote …" → X.
+fn printed_score(stdout: &str) -> f64 {
+    let after = stdout.split(": score ").nth(1).expect("score in output");
+    after.split(';').next().unwrap().trim().parse().unwrap()
+}
+
+#[test]
+fn recurrent_controllers_evolve_replay_and_evaluate() {
+    let d = tempfile::tempdir().unwrap();
+    for (kind, genes) in [("elman", 258), ("ctrnn", 266)] {
+        let cfg = config_file(
+            d.path(),
+            &format!("{kind}.toml"),
+            &format!(
+                "[controller]\nkind = \"{kind}\"\n\n[evolution]\npopulation = 8\ngenerations = 3\n"
+            ),
+        );
+        let (a, b) = (
+            d.path().join(format!("{kind}-1")),
+            d.path().join(format!("{kind}-2")),
+        );
+        for (out, threads) in [(&a, "1"), (&b, "2")] {
+            ok(&[
+                "evolve",
+                "--behaviour",
+                "collector",
+                "--seed",
+                "4",
+                "--config",
+                s(&cfg),
+                "--out",
+                s(out),
+                "--threads",
+                threads,
+            ]);
+        }
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        assert!(std::fs::read_to_string(a.join("config.toml"))
+            .unwrap()
+            .contains(&format!("kind = \"{kind}\"")));
+        let manifest = std::fs::read_to_string(a.join("manifest.json")).unwrap();
+        assert!(
+            manifest.contains(&format!("21-8-2 {kind} network, {genes} genes")),
+            "{manifest}"
+        );
+        // Every generation's best replays to the fitness evolution recorded.
+        for g in 0..3 {
+            let genome = a.join(format!("best/gen-{g:04}.genome"));
+            let text = std::fs::read_to_string(&genome).unwrap();
+            assert!(text.contains(&format!("# 21-8-2 {kind} network, {genes} genes")));
+            assert_eq!(text.lines().filter(|l| !l.starts_with('#')).count(), genes);
+            let fitness: f64 = text
+                .lines()
+                .find_map(|l| l.split(", fitness ").nth(1))
+                .unwrap()
+                .trim()
+                .parse()
+                .unwrap();
+            let page = d.path().join(format!("{kind}-{g}.html"));
+            let out = ok(&["replay", "--genome", s(&genome), "--out", s(&page)]);
+            assert_eq!(printed_score(&out), fitness, "{kind} generation {g}");
+            // The trajectory's motor outputs are those of the recurrent network run
+            // along the replay (the page's sensor panel shows them).
+            let csv = std::fs::read_to_string(d.path().join(format!("{kind}-{g}.csv"))).unwrap();
+            assert!(csv.lines().count() > 100);
+        }
+        // evaluate reads the run's configuration for a genome in a run folder.
+        let best = a.join("best/gen-0002.genome");
+        let out = ok(&["evaluate", "--genome", s(&best), "--trials", "2"]);
+        assert!(
+            out.contains("# collector mean fitness over 2 trials"),
+            "{out}"
+        );
+        // Outside the run folder, with the default (ffnn) configuration: refused by kind.
+        let loose = d.path().join(format!("{kind}.genome"));
+        std::fs::copy(&best, &loose).unwrap();
+        let err = fails(&["evaluate", "--genome", s(&loose), "--trials", "2"]);
+        assert!(
+            err.contains(&format!("evolved for a 21-8-2 {kind} network"))
+                && err.contains("21-8-2 tanh network")
+                && err.contains("controller.kind"),
+            "{err}"
+        );
+        let out = ok(&[
+            "evaluate",
+            "--genome",
+            s(&loose),
+            "--trials",
+            "2",
+            "--config",
+            s(&cfg),
+        ]);
+        assert!(out.contains("mean fitness over 2 trials"), "{out}");
+    }
+}
+
+#[test]
+fn a_bad_controller_kind_is_refused_with_the_line() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "bad.toml", "[controller]\nkind = \"lstm\"\n");
+    let out = d.path().join("never");
+    let err = fails(&[
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&out),
+    ]);
+    assert!(
+        err.contains("line 2") && err.contains("`ffnn`, `elman`, `ctrnn`"),
+        "{err}"
+    );
+    assert!(!out.exists());
+}
