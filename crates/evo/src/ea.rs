@@ -56,6 +56,33 @@ pub struct EaParams {
     /// `openai-es`: L2 weight-decay coefficient.
     #[serde(skip_serializing_if = "is_default_es_decay")]
     pub es_weight_decay: f64,
+    /// Fresh trials on which each generation's `reevaluate_top` best candidates are
+    /// re-evaluated to pick its champion (the best mean); 0 = off (the best single
+    /// evaluation is the champion).
+    #[serde(skip_serializing_if = "is_default")]
+    pub reevaluate: usize,
+    /// Candidates re-evaluated per generation with `reevaluate` > 0.
+    #[serde(skip_serializing_if = "is_default_top")]
+    pub reevaluate_top: usize,
+}
+
+impl EaParams {
+    /// Evaluations per generation: the population, plus the fresh trials of its
+    /// re-evaluated candidates.
+    pub fn evaluations_per_generation(&self) -> usize {
+        if self.reevaluate == 0 {
+            self.population
+        } else {
+            self.population + self.reevaluate_top.clamp(1, self.population) * self.reevaluate
+        }
+    }
+}
+
+/// Default `reevaluate_top`.
+pub const DEFAULT_REEVALUATE_TOP: usize = 5;
+
+fn is_default_top(v: &usize) -> bool {
+    *v == DEFAULT_REEVALUATE_TOP
 }
 
 fn is_one(n: &usize) -> bool {
@@ -111,6 +138,8 @@ impl Default for EaParams {
             es_sigma: DEFAULT_ES_SIGMA,
             es_learning_rate: DEFAULT_ES_LEARNING_RATE,
             es_weight_decay: DEFAULT_ES_WEIGHT_DECAY,
+            reevaluate: 0,
+            reevaluate_top: DEFAULT_REEVALUATE_TOP,
         }
     }
 }

@@ -143,11 +143,22 @@ impl Behaviour {
     }
 }
 
-/// Seeds (conditions, noise) of an evolution evaluation under `master`.
+/// Seeds (conditions, noise) of an evolution evaluation under `master`: a generation's
+/// evaluations (trial 0) share their initial conditions; the fresh trials of
+/// `evolution.reevaluate` (trial t ≥ 1) draw their own, the same for every candidate.
 pub fn evolution_seeds(master: u64, role: Role, key: EvalKey) -> (u64, u64) {
     let r = role_index(role);
+    let conditions = if key.trial == 0 {
+        seed::derive(master, Purpose::Conditions, &[r, key.run, key.generation])
+    } else {
+        seed::derive(
+            master,
+            Purpose::Conditions,
+            &[r, key.run, key.generation, key.trial],
+        )
+    };
     (
-        seed::derive(master, Purpose::Conditions, &[r, key.run, key.generation]),
+        conditions,
         seed::derive(
             master,
             Purpose::Noise,

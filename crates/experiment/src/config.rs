@@ -626,6 +626,21 @@ impl Config {
                 Err(invalid(key, format!("must be finite and ≥ 0, got {v}")))
             }
         };
+        if e.reevaluate > limits::TRIALS.1 {
+            return Err(invalid(
+                "evolution.reevaluate",
+                format!("must be in 0..={}, got {}", limits::TRIALS.1, e.reevaluate),
+            ));
+        }
+        if e.reevaluate > 0 && (e.reevaluate_top == 0 || e.reevaluate_top > e.population) {
+            return Err(invalid(
+                "evolution.reevaluate_top",
+                format!(
+                    "must be in 1..=population ({}), got {}",
+                    e.population, e.reevaluate_top
+                ),
+            ));
+        }
         positive("evolution.cmaes_sigma0", e.cmaes_sigma0)?;
         positive("evolution.es_sigma", e.es_sigma)?;
         non_negative("evolution.es_learning_rate", e.es_learning_rate)?;
@@ -769,6 +784,8 @@ mod tests {
             ("evolution", "es_sigma"),
             ("evolution", "es_learning_rate"),
             ("evolution", "es_weight_decay"),
+            ("evolution", "reevaluate"),
+            ("evolution", "reevaluate_top"),
             ("posteval", "team_size"),
             ("posteval", "droppers"),
         ] {

@@ -952,6 +952,10 @@ pub struct RunState<'a> {
     population: Vec<Genome>,
     /// The optimiser's state that sampled `population`.
     optimiser: Option<evo::OptimiserState>,
+    /// With `evolution.reevaluate`: the generation's fitnesses, its candidates (the best
+    /// individuals, best first) and when its evaluation began, while their fresh trials
+    /// are evaluated.
+    reevaluating: Option<(Vec<f64>, Vec<usize>, Instant)>,
     history: Vec<GenerationStats>,
     generations_seal: Seal,
     best_seal: Seal,
@@ -1067,6 +1071,7 @@ impl<'a> RunState<'a> {
             generation: committed.next_generation,
             population: committed.population,
             optimiser: committed.optimiser,
+            reevaluating: None,
             history: committed.history,
             generations_seal: committed.generations_seal,
             best_seal: committed.best_seal,
@@ -1107,10 +1112,29 @@ impl<'a> RunState<'a> {
         self.generation >= self.setup.ea.generations
     }
 
-    /// The evaluations of the next generation, in individual order (empty when done).
+    /// The evaluations of the next generation, in individual order (empty when done);
+    /// with `evolution.reevaluate = K`, after [`RunState::absorb`] took the generation's
+    /// fitnesses, its candidates' fresh trials (candidate by candidate, trials 1..=K).
     pub fn tasks(&self) -> Vec<Task<'_>> {
         if self.is_done() {
             return Vec::new();
+        }
+        if let Some((_, candidates, _)) = &self.reevaluating {
+            let k = self.setup.ea.reevaluate as u64;
+            return candidates
+                .iter()
+                .flat_map(|&i| {
+                    (1..=k).map(move |trial| Task {
+                        genome: &self.population[i],
+                        key: EvalKey {
+                            run: self.spec.run,
+                            generation: self.generation as u64,
+                            individual: i as u64,
+                            trial,
+                        },
+                    })
+                })
+                .collect();
         }
         self.population
             .iter()
@@ -1127,10 +1151,15 @@ impl<'a> RunState<'a> {
             .collect()
     }
 
-    /// Takes the fitnesses of the generation [`RunState::tasks`] gave (in its order),
-    /// breeds the next generation (the state moves on to it) and returns that
-    /// generation's files, to be written with [`GenerationFiles::write`] — possibly while
-    /// the next generation is being evaluated. `started` (when the generation's evaluation
+    /// Takes the fitnesses of the tasks [`RunState::tasks`] gave (in its order). For a
+    /// generation's evaluations: breeds the next generation (the state moves on to it)
+    /// and returns that generation's files, to be written with
+    /// [`GenerationFiles::write`] — possibly while the next generation is being
+    /// evaluated; with `evolution.reevaluate = K` it returns `None` instead and
+    /// [`RunState::tasks`] then gives the fresh trials of the generation's best
+    /// `reevaluate_top` candidates, whose fitnesses complete the generation (its champion,
+    /// the best genome written, is the candidate with the best mean over the K trials,
+    /// ties by the generation's ranking). `started` (when the generation's evaluation
     /// began) and `parallelism` go to `timing.csv`. The work does not grow with the
     /// number of generations done.
     pub fn absorb(
@@ -1138,26 +1167,76 @@ impl<'a> RunState<'a> {
         fitness: &[f64],
         started: Instant,
         parallelism: usize,
-    ) -> Result<GenerationFiles, RunError> {
-        if self.is_done() || fitness.len() != self.population.len() {
+    ) -> Result<Option<GenerationFiles>, RunError> {
+        let k = self.setup.ea.reevaluate;
+        let expected = match &self.reevaluating {
+            _ if self.is_done() => 0,
+            Some((_, candidates, _)) => candidates.len() * k,
+            None => self.population.len(),
+        };
+        if self.is_done() || fitness.len() != expected {
             return Err(RunError::FitnessCount {
-                expected: if self.is_done() {
-                    0
-                } else {
-                    self.population.len()
-                },
+                expected,
                 found: fitness.len(),
             });
         }
-        let (setup, spec, generation) = (self.setup, self.spec, self.generation);
-        let stats = GenerationStats::of(generation, fitness);
+        if let Some((population_fitness, candidates, started)) = self.reevaluating.take() {
+            // The best mean over the fresh trials; ties by the generation's ranking.
+            let mut champion = (candidates[0], f64::NEG_INFINITY);
+            for (c, trials) in candidates.iter().zip(fitness.chunks_exact(k)) {
+                let mean = trials.iter().sum::<f64>() / k as f64;
+                if mean > champion.1 {
+                    champion = (*c, mean);
+                }
+            }
+            let note = format!(
+                "champion: mean fitness {} over {k} fresh trials (the best of the generation's {} best)",
+                champion.1,
+                candidates.len()
+            );
+            return self
+                .complete(
+                    &population_fitness,
+                    champion.0,
+                    Some(&note),
+                    fitness.len(),
+                    started,
+                    parallelism,
+                )
+                .map(Some);
+        }
+        if k > 0 {
+            let top = self.setup.ea.reevaluate_top.clamp(1, fitness.len());
+            let candidates = ea::ranking(fitness)[..top].to_vec();
+            self.reevaluating = Some((fitness.to_vec(), candidates, started));
+            return Ok(None);
+        }
         let best = ea::ranking(fitness)[0];
+        self.complete(fitness, best, None, 0, started, parallelism)
+            .map(Some)
+    }
+
+    /// Completes the generation: `best` is the individual written as its best genome
+    /// (with `note` as a header line), `extra` the evaluations beyond the population's.
+    fn complete(
+        &mut self,
+        fitness: &[f64],
+        best: usize,
+        note: Option<&str>,
+        extra: usize,
+        started: Instant,
+        parallelism: usize,
+    ) -> Result<GenerationFiles, RunError> {
+        let (setup, spec, generation) = (self.setup, self.spec, self.generation);
+        let mut stats = GenerationStats::of(generation, fitness);
+        stats.evaluations += extra;
         let header = format!(
-            "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}",
+            "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}{}",
             spec.role,
             spec.run,
             spec.seed,
             fitness[best],
+            note.map(|n| format!("{n}\n")).unwrap_or_default(),
             setup.layout.describe()
         );
         let best_text = self.population[best].to_text(&header);
@@ -1200,7 +1279,7 @@ impl<'a> RunState<'a> {
                 optimiser: evaluated_state,
             }),
             timing: self.timing.clone(),
-            timing_line: format!(",{},{},{}", fitness.len(), parallelism, self.host),
+            timing_line: format!(",{},{},{}", stats.evaluations, parallelism, self.host),
             started,
             stats,
         })
@@ -1360,8 +1439,10 @@ pub fn evolve(
         for stats in written? {
             progress.generation(&stats);
         }
-        let files = state.absorb(&fitness?, t0, evaluator.parallelism())?;
-        pending = vec![files];
+        pending = state
+            .absorb(&fitness?, t0, evaluator.parallelism())?
+            .into_iter()
+            .collect();
     }
     for files in pending {
         progress.generation(&files.write()?);
@@ -1473,18 +1554,20 @@ pub fn evolve_lockstep(
             shares
         };
         let parallelism = evaluator.parallelism();
-        pending_runs = states
-            .iter()
-            .zip(&shares)
-            .filter(|(_, share)| !share.is_empty())
-            .map(|(state, _)| *state.spec())
-            .collect();
-        pending = states
+        let absorbed = states
             .par_iter_mut()
             .zip(shares)
             .filter(|(_, share)| !share.is_empty())
-            .map(|(state, share)| state.absorb(&share, t0, parallelism))
+            .map(|(state, share)| {
+                let spec = *state.spec();
+                state.absorb(&share, t0, parallelism).map(|f| (spec, f))
+            })
             .collect::<Result<Vec<_>, _>>()?;
+        // Runs between a generation's evaluation and its fresh trials write nothing yet.
+        (pending_runs, pending) = absorbed
+            .into_iter()
+            .filter_map(|(spec, f)| f.map(|f| (spec, f)))
+            .unzip();
     }
     for (files, spec) in pending.into_iter().zip(&pending_runs) {
         progress.run_generation(spec, &files.write()?);
@@ -1800,5 +1883,115 @@ mod tests {
         );
         // Another run's folder is refused.
         assert!(checked_history(&dir, &s, &spec(2)).is_err());
+    }
+
+    #[test]
+    fn reevaluated_champions_are_the_best_mean_over_fresh_trials() {
+        let d = tempfile::tempdir().unwrap();
+        let setup_of = |generations: usize| {
+            let mut c = Config::default();
+            c.evolution.population = 6;
+            c.evolution.generations = generations;
+            c.evolution.reevaluate = 3;
+            c.evolution.reevaluate_top = 3;
+            c.collector.eval_time = 40.0;
+            c.validate("test", None).unwrap()
+        };
+        let s3 = setup_of(3);
+        let f = crate::behaviour::BehaviourFitness::new(&s3, Role::Collector, 5);
+        let mut ev = evo::LocalEvaluator::new(f.clone(), 2).unwrap();
+        let spec = |run| RunSpec {
+            role: Role::Collector,
+            run,
+            seed: 5,
+        };
+        let a = d.path().join("a");
+        evolve(&s3, &spec(1), &a, &mut ev, Existing::Refuse, &mut ()).unwrap();
+        // Each generation counts its population and the candidates' fresh trials.
+        let csv = std::fs::read_to_string(a.join("generations.csv")).unwrap();
+        assert!(csv.lines().skip(1).all(|l| l.ends_with(",15")), "{csv}");
+        // The final champion, recomputed: the 3 best of the last generation, each on
+        // trials 1..=3 of its own key; the best mean (first on ties) is the best genome.
+        let cp: Checkpoint = read_json(&a.join("checkpoint.json")).unwrap();
+        let fitness: Vec<f64> = cp.evaluated.individuals.iter().map(|i| i.fitness).collect();
+        let mut order: Vec<usize> = (0..6).collect();
+        order.sort_by(|&x, &y| fitness[y].total_cmp(&fitness[x]).then(x.cmp(&y)));
+        let means: Vec<(usize, f64)> = order[..3]
+            .iter()
+            .map(|&i| {
+                let g = &cp.evaluated.individuals[i].genome;
+                let sum: f64 = (1..=3)
+                    .map(|trial| {
+                        let key = EvalKey {
+                            run: 1,
+                            generation: 2,
+                            individual: i as u64,
+                            trial,
+                        };
+                        evo::FitnessFn::fitness(&f, g, key)
+                    })
+                    .sum();
+                (i, sum / 3.0)
+            })
+            .collect();
+        let (champion, mean) = means
+            .iter()
+            .fold((usize::MAX, f64::NEG_INFINITY), |b, &(i, m)| {
+                if m > b.1 {
+                    (i, m)
+                } else {
+                    b
+                }
+            });
+        // With this seed the re-evaluation changes the champion (not the first ranked).
+        assert_ne!(champion, order[0], "{means:?}");
+        let (best, text) = read_best(&a, 2, s3.layout.genome_len()).unwrap();
+        assert_eq!(best, cp.evaluated.individuals[champion].genome);
+        let text = String::from_utf8(text).unwrap();
+        assert!(
+            text.contains(&format!(
+                "individual {champion}, fitness {}",
+                fitness[champion]
+            )) && text.contains(&format!(
+                "champion: mean fitness {mean} over 3 fresh trials"
+            )),
+            "{text}"
+        );
+        // Fresh trials draw their own initial conditions.
+        let key = |trial| EvalKey {
+            run: 1,
+            generation: 2,
+            individual: 0,
+            trial,
+        };
+        let seeds = |t| crate::behaviour::evolution_seeds(5, Role::Collector, key(t));
+        assert_ne!(seeds(0).0, seeds(1).0);
+        assert_ne!(seeds(1).0, seeds(2).0);
+        // One thread, lockstep with another run, and a resume give the same files.
+        let mut one = evo::LocalEvaluator::new(f.clone(), 1).unwrap();
+        let runs: Vec<(RunSpec, PathBuf)> =
+            vec![(spec(1), d.path().join("b")), (spec(2), d.path().join("c"))];
+        evolve(
+            &setup_of(1),
+            &spec(1),
+            &runs[0].1,
+            &mut one,
+            Existing::Refuse,
+            &mut (),
+        )
+        .unwrap();
+        evolve_lockstep(&s3, &runs, &mut one, Existing::Resume, &mut ()).unwrap();
+        assert_eq!(files_of(&a), files_of(&runs[0].1));
+        assert_ne!(files_of(&a), files_of(&runs[1].1));
+        // Without re-evaluation the best is the best single evaluation, as before.
+        let mut c = setup_of(3).config;
+        c.evolution.reevaluate = 0;
+        let plain = c.validate("test", None).unwrap();
+        let p = d.path().join("plain");
+        evolve(&plain, &spec(1), &p, &mut ev, Existing::Refuse, &mut ()).unwrap();
+        let csv = std::fs::read_to_string(p.join("generations.csv")).unwrap();
+        assert!(csv.lines().skip(1).all(|l| l.ends_with(",6")), "{csv}");
+        let text = std::fs::read_to_string(p.join("best/gen-0000.genome")).unwrap();
+        assert!(!text.contains("champion"));
     }
 }

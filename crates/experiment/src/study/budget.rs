@@ -140,7 +140,7 @@ pub struct Allocation {
 
 /// What each behaviour (in [`Role::ALL`] order) gets of `budget`.
 pub fn allocate(setup: &Setup, plan: &Plan, budget: u64) -> Vec<Allocation> {
-    let pop = setup.ea.population as f64;
+    let pop = setup.ea.evaluations_per_generation() as f64;
     Role::ALL
         .iter()
         .map(|&role| {
@@ -152,7 +152,7 @@ pub fn allocate(setup: &Setup, plan: &Plan, budget: u64) -> Vec<Allocation> {
             let share = budget as f64 * fraction;
             let cost = plan.unit.cost(setup, role);
             let generations = ((share / (pop * cost) + 1e-9).floor() as usize).max(1);
-            let evaluations = (generations * setup.ea.population) as u64;
+            let evaluations = (generations * setup.ea.evaluations_per_generation()) as u64;
             let used = evaluations as f64 * cost;
             Allocation {
                 behaviour: role,
@@ -184,7 +184,7 @@ pub fn rounding_notes(setup: &Setup, plan: &Plan) -> Vec<String> {
                     a.behaviour,
                     a.share,
                     a.generations,
-                    setup.ea.population,
+                    setup.ea.evaluations_per_generation(),
                     if a.used < a.share { "down" } else { "up to the minimum of one generation" }
                 ));
             }
@@ -893,6 +893,22 @@ mod tests {
             (2500.0, 2500, false)
         );
         assert!(rounding_notes(&s, &q).is_empty());
+    }
+
+    #[test]
+    fn reevaluations_count_against_the_budget() {
+        // Population 100 plus 5 candidates × 2 fresh trials: 110 evaluations a generation.
+        let mut c = crate::Config::default();
+        c.evolution.reevaluate = 2;
+        let s = c.validate("test", None).unwrap();
+        assert_eq!(s.ea.evaluations_per_generation(), 110);
+        let p = plan(&[2200], Unit::Evaluations, 0.5);
+        assert_eq!(generations(&s, &p, 2200), [20, 10, 10]);
+        let a = allocate(&s, &p, 2200);
+        assert_eq!((a[0].evaluations, a[1].evaluations), (2200, 1100));
+        // In simulated seconds each fresh trial costs its behaviour's evaluation time.
+        let t = plan(&[264_000], Unit::SimSeconds, 0.5);
+        assert_eq!(generations(&s, &t, 264_000), [10, 20, 20]);
     }
 
     #[test]

@@ -187,10 +187,10 @@ pub struct RunJob {
 }
 
 impl RunJob {
-    /// Work units of one generation: population × evaluation time.
+    /// Work units of one generation: evaluations × evaluation time.
     pub fn units_per_generation(&self) -> u64 {
-        (self.setup.ea.population as f64 * self.setup.behaviour(self.spec.role).params.eval_time)
-            as u64
+        (self.setup.ea.evaluations_per_generation() as f64
+            * self.setup.behaviour(self.spec.role).params.eval_time) as u64
     }
 
     /// Work units of the whole run.
