@@ -376,7 +376,10 @@ class Network:
     """A genome's controller: the evolved robots' network (21-8-2 tanh by default, gene
     order in docs/formats.md) as a policy. ``net(obs)`` maps observations of shape
     ``(..., 21)`` to actions ``(..., 2)``, so it drives :class:`ForagingEnv`,
-    :class:`TeamEnv` (per agent) and :class:`VecEnv` alike."""
+    :class:`TeamEnv` (per agent) and :class:`VecEnv` alike. With a recurrent
+    ``controller.kind`` (``elman``, ``ctrnn``) each observation row (robot) keeps its own
+    state from call to call, from zero; :meth:`reset` starts them over (call it when an
+    episode ends)."""
 
     def __init__(self, genes, config: Optional[PathLike] = None) -> None:
         g = np.ascontiguousarray(genes, dtype=np.float64)
@@ -388,6 +391,10 @@ class Network:
         x = np.asarray(obs, dtype=np.float64)
         out = self._net.forward(np.ascontiguousarray(x.reshape(-1, x.shape[-1])))
         return out.reshape(x.shape[:-1] + (2,))
+
+    def reset(self) -> None:
+        """Sets every row's recurrent state back to zero (nothing to do for ``ffnn``)."""
+        self._net.reset()
 
 
 def genome_length(config: Optional[PathLike] = None) -> int:

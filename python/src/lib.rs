@@ -409,9 +409,12 @@ impl Batch {
 }
 
 /// A genome's controller network (21-8-2 tanh by default), for driving the environments.
+/// Row i of a batch of inputs is robot i: recurrent kinds (`controller.kind`) keep one
+/// state per row across calls, from zero until `reset`.
 #[pyclass(module = "atta._atta")]
 struct Controller {
     net: evo::Network,
+    rows: Vec<evo::Network>,
 }
 
 #[pymethods]
@@ -432,7 +435,15 @@ impl Controller {
         let mut g = genomes_from_rows(&g, len)?;
         let net = evo::Network::new(s.layout, &g.remove(0))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
-        Ok(Controller { net })
+        Ok(Controller {
+            net,
+            rows: Vec::new(),
+        })
+    }
+
+    /// Starts every row's recurrent state from zero again.
+    fn reset(&mut self) {
+        self.rows.clear();
     }
 
     /// Outputs (y1, y2) for each row of inputs (rows × 21 → rows × 2).
@@ -452,8 +463,15 @@ impl Controller {
         }
         let x: Vec<f64> = inputs.as_array().iter().copied().collect();
         let mut out = vec![0.0; rows * layout.outputs];
-        for (i, o) in x.chunks(layout.inputs).zip(out.chunks_mut(layout.outputs)) {
-            self.net.forward(i, o);
+        while self.rows.len() < rows {
+            self.rows.push(self.net.clone());
+        }
+        for ((i, o), net) in x
+            .chunks(layout.inputs)
+            .zip(out.chunks_mut(layout.outputs))
+            .zip(&mut self.rows)
+        {
+            net.forward(i, o);
         }
         PyArray1::from_vec(py, out).reshape([rows, layout.outputs])
     }

@@ -248,3 +248,36 @@ def test_an_episode_driven_by_a_network_returns_its_evaluation_fitness(behaviour
             obs, r, _, truncated, _ = env.step(net(obs))
             total += r
         assert total == atta.evaluate_episode(g, behaviour, seed=8, episode=episode)
+
+
+def test_recurrent_networks_keep_one_state_per_row_and_drive_episodes(tmp_path):
+    cfg = tmp_path / "elman.toml"
+    cfg.write_text('[controller]\nkind = "elman"\n\n[collector]\neval_time = 20.0\n')
+    assert atta.genome_length(cfg) == 258
+    rng = np.random.default_rng(5)
+    g = rng.uniform(-1, 1, 258)
+    # docs/formats.md: hidden weights, recurrent weights (row h into unit h), biases, output.
+    w1, r = g[:168].reshape(8, 21), g[168:232].reshape(8, 8)
+    b1, w2, b2 = g[232:240], g[240:256].reshape(2, 8), g[256:258]
+    x = rng.uniform(0, 1, (3, 2, 21))  # 3 steps of 2 robots
+    h = np.zeros((2, 8))
+    expected = []
+    for t in range(3):
+        h = np.tanh(x[t] @ w1.T + h @ r.T + b1)
+        expected.append(np.tanh(h @ w2.T + b2))
+    net = atta.Network(g, cfg)
+    got = [net(x[t]) for t in range(3)]
+    assert np.allclose(got, expected, rtol=0, atol=1e-12)
+    net.reset()
+    assert np.allclose(net(x[0]), expected[0], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="elman network"):
+        atta.Network(g[:194], cfg)
+    # A recurrent network drives an episode to its evaluation fitness.
+    env = atta.ForagingEnv("collector", config=cfg, dtype=np.float64)
+    net = atta.Network(g, cfg)
+    obs, info = env.reset(seed=3)
+    total, truncated = float(info["score"]), False
+    while not truncated:
+        obs, rew, _, truncated, _ = env.step(net(obs))
+        total += rew
+    assert total == atta.evaluate_episode(g, "collector", seed=3, config=cfg)

@@ -428,6 +428,12 @@ impl Network {
         })
     }
 
+    /// Sets the recurrent state back to zero (as after [`Network::new`]); nothing to do for
+    /// `ffnn`.
+    pub fn reset(&mut self) {
+        self.state.iter_mut().for_each(|s| *s = 0.0);
+    }
+
     /// The layout.
     pub fn layout(&self) -> Layout {
         self.layout
@@ -651,9 +657,12 @@ mod tests {
         let k1 = tanh(-1.0 * -2.0 + 0.7 * h0 + 0.1 * h1 + 0.2);
         let o2 = tanh(1.0 * k0 - 1.5 * k1 + 0.1);
         assert!((out[0] - o2).abs() < 1e-15, "{} vs {o2}", out[0]);
-        // A fresh network starts from zero context again.
+        // A fresh network starts from zero context again, and so does a reset one.
         let mut fresh = Network::new(layout, &g).unwrap();
         fresh.forward(&[1.0], &mut out);
+        assert!((out[0] - o1).abs() < 1e-15);
+        n.reset();
+        n.forward(&[1.0], &mut out);
         assert!((out[0] - o1).abs() < 1e-15);
 
         // ctrnn genes: [w0 w1 | r00 r01 r10 r11 | θ0 θ1 | g0 g1 | v0 v1 | c].
