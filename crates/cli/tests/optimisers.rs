@@ -207,7 +207,30 @@ fn bad_optimiser_keys_are_refused_by_name() {
     evolve(&cfg, &run, &["--generations", "2"]);
     let cp = run.join("checkpoint.json");
     let mut v: serde_json::Value = serde_json::from_slice(&std::fs::read(&cp).unwrap()).unwrap();
+    let resume = [
+        "evolve",
+        "--behaviour",
+        "collector",
+        "--seed",
+        "5",
+        "--config",
+        s(&cfg),
+        "--out",
+        s(&run),
+        "--resume",
+    ];
+    // The checkpoint's own seal covers the state: a changed state is refused.
+    let mut changed = v.clone();
+    changed["optimiser"]["cmaes"]["sigma"] = serde_json::json!(0.25);
+    std::fs::write(&cp, serde_json::to_vec_pretty(&changed).unwrap()).unwrap();
+    let err = fails(&resume);
+    assert!(
+        err.contains("checkpoint.json") && err.contains("seal"),
+        "{err}"
+    );
+    // Without its seal (an older checkpoint) and without its state: refused by name.
     v.as_object_mut().unwrap().remove("optimiser");
+    v.as_object_mut().unwrap().remove("seal");
     std::fs::write(&cp, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
     let err = fails(&[
         "evolve",

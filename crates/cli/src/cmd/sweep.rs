@@ -54,11 +54,17 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
+    let chosen = a.out.is_none();
     let dir = match a.out {
         Some(d) => d,
         None if a.runner.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
         None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
     };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(a.runner.resume, &dir);
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
@@ -109,7 +115,7 @@ fn run_cells(
     bars.finish();
     result?;
     let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
-    println!(
+    outln!(
         "sweep cell(s) {} of {} done in {:.1} s; in {}; when every cell is done, the same command with --merge instead of --cells/--array-task writes sweep.csv and the summary",
         list.join(","),
         plan.cells.len(),
@@ -129,8 +135,8 @@ fn merge(plan: &Plan, dir: &std::path::Path, y_top: f64) -> Result<()> {
     });
     bars.finish();
     let summary = result?;
-    print!("{}", report::sweep::summary_table(&summary));
-    println!(
+    out!("{}", report::sweep::summary_table(&summary));
+    outln!(
         "sweep of {} cells merged; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
         plan.cells.len(),
         dir.display()
@@ -162,7 +168,8 @@ fn sweep(
         report::sweep::write(dir, &s, y_top, &bars)?;
         Ok(s)
     });
-    let what = format!("sweep of {} cells", plan.cells.len());
+    let n = plan.cells.len();
+    let what = format!("sweep of {n} cell{}", if n == 1 { "" } else { "s" });
     super::finish_study(
         &bars,
         result,
