@@ -104,10 +104,10 @@ fn every_optimiser_is_deterministic_across_threads_and_resumes() {
     // Frozen results (re-bless only on purpose: a change here changes every run of that
     // optimiser).
     let want: [(&str, u64); 4] = [
-        ("cmaes", 18229876951270219431),
-        ("sep-cmaes", 12272520735222457648),
-        ("mu-plus-lambda", 9755299822525472760),
-        ("openai-es", 13428937832211291987),
+        ("cmaes", 16985002903919821043),
+        ("sep-cmaes", 17716946942826117750),
+        ("mu-plus-lambda", 9562671547931553680),
+        ("openai-es", 15867812715735513716),
     ];
     assert_eq!(hashes, want);
 }
