@@ -1,0 +1,244 @@
+//! The 21 sensor inputs at the dynamic level, in the kinematic level's order and with its
+//! angles, reaches and noise: IR rays and the LiDAR's sectors as ray casts and point
+//! projections through rapier's query pipeline (horizontal, at their heights above the
+//! robot's base; objects are below the LiDAR plane and invisible to it), ground and light
+//! sensors on the floor plan as at the kinematic level.
+//!
+//! Reading the sensors draws noise from the world's generator (the same generator and draw
+//! order as the kinematic level); it never changes the physical state.
+
+use rand::RngExt;
+use rand_distr::{Distribution, StandardNormal};
+use rapier3d_f64::parry::bounding_volume::Aabb;
+use rapier3d_f64::prelude::*;
+use sim::sensors::{GRASP, GROUND, IR, LIDAR, LIDAR_SECTORS, LIGHT, N_INPUTS};
+
+use crate::world::{World, OBJECT, ROBOT, WALL};
+
+/// Angle between two LiDAR sector centres, rad.
+const SECTOR: f64 = std::f64::consts::FRAC_PI_4;
+
+impl World {
+    /// The horizontal heading (cos θ, sin θ) of robot `i`.
+    fn heading(&self, i: usize) -> (f64, f64) {
+        let b = &self.physics.bodies[self.robots[i].body];
+        let f = b.rotation() * Vector::X;
+        let n = f.x.hypot(f.y);
+        (f.x / n, f.y / n)
+    }
+
+    /// A query filter for robot `i`'s sensors: colliders in `groups`, never its own body
+    /// or the object it holds.
+    fn sensor_filter(&self, i: usize, groups: Group) -> QueryFilter<'static> {
+        let mut f = QueryFilter::new()
+            .groups(InteractionGroups::new(
+                Group::ALL,
+                groups,
+                InteractionTestMode::And,
+            ))
+            .exclude_rigid_body(self.robots[i].body);
+        if let Some(k) = self.robots[i].held {
+            f = f.exclude_collider(self.objects[k].collider);
+        }
+        f
+    }
+
+    /// Noise-free IR hit distances of robot `i`: per ray, the distance from the body edge
+    /// to the first wall, robot or object it hits within `ir_range`, or `None`.
+    pub fn ir_hits(&self, i: usize) -> [Option<f64>; 7] {
+        let pose = self.robot_pose(i);
+        let (c, s) = self.heading(i);
+        let rr = self.cfg.robot().radius;
+        let range = self.cfg.sensors().ir_range;
+        let z = self.robot_base_z(i) + self.params.ir_height;
+        let query = self
+            .physics
+            .query_pipeline_with_filter(self.sensor_filter(i, WALL | ROBOT | OBJECT));
+        let mut hits = [None; 7];
+        for (k, deg) in self.cfg.sensors().ir_angles_deg.iter().enumerate() {
+            let (ds, dc) = deg.to_radians().sin_cos();
+            let ux = c * dc - s * ds;
+            let uy = s * dc + c * ds;
+            let ray = Ray::new(
+                Vector::new(pose.x + rr * ux, pose.y + rr * uy, z),
+                Vector::new(ux, uy, 0.0),
+            );
+            hits[k] = query
+                .cast_ray(&ray, range, true)
+                .map(|(h, toi)| exact_toi(&self.physics.colliders[h], &ray, toi))
+                .filter(|&t| t <= range);
+        }
+        hits
+    }
+
+    /// Noise-free LiDAR ranges of robot `i`, m: per sector (0 = front, counter-clockwise),
+    /// the minimum range from the robot's centre over the sector's directions to walls and
+    /// other robots, capped at `lidar_range`. Exact: the minimum over a sector of the range
+    /// to a convex body is either its nearest point (when that lies in the sector) or
+    /// where a sector edge ray meets it.
+    pub fn lidar_ranges(&self, i: usize) -> [f64; LIDAR_SECTORS] {
+        let pose = self.robot_pose(i);
+        let (c, s) = self.heading(i);
+        let cap = self.cfg.sensors().lidar_range;
+        let o = Vector::new(
+            pose.x,
+            pose.y,
+            self.robot_base_z(i) + self.params.lidar_height,
+        );
+        let query = self
+            .physics
+            .query_pipeline_with_filter(self.sensor_filter(i, WALL | ROBOT));
+        let mut best = [cap; LIDAR_SECTORS];
+        // Sector edge rays: edge e lies at (e − ½) · 45° and bounds sectors e − 1 and e.
+        for e in 0..LIDAR_SECTORS {
+            let (es, ec) = ((e as f64 - 0.5) * SECTOR).sin_cos();
+            let dir = Vector::new(c * ec - s * es, s * ec + c * es, 0.0);
+            let ray = Ray::new(o, dir);
+            if let Some((h, toi)) = query.cast_ray(&ray, cap, true) {
+                let toi = exact_toi(&self.physics.colliders[h], &ray, toi);
+                let before = (e + LIDAR_SECTORS - 1) % LIDAR_SECTORS;
+                best[e] = best[e].min(toi);
+                best[before] = best[before].min(toi);
+            }
+        }
+        // Nearest points of the walls and robots within reach.
+        let reach = Vector::splat(cap + self.cfg.robot().radius);
+        let near = Aabb::new(o - reach, o + reach);
+        for (_, co) in query.intersect_aabb_conservative(near) {
+            let p = co.shape().project_point(co.position(), o, true);
+            if p.is_inside {
+                best = [0.0; LIDAR_SECTORS];
+                continue;
+            }
+            let d = p.point - o;
+            let dist = d.length();
+            if dist >= cap {
+                continue;
+            }
+            // Bearing of the nearest point relative to the heading, in [0, 2π).
+            let (fx, fy) = (c * d.x + s * d.y, -s * d.x + c * d.y);
+            let bearing = fy.atan2(fx).rem_euclid(std::f64::consts::TAU);
+            let k = ((bearing / SECTOR).round() as usize) % LIDAR_SECTORS;
+            best[k] = best[k].min(dist);
+        }
+        best
+    }
+
+    /// The 21 sensor readings of robot `i`, in the documented order (docs/model.md).
+    ///
+    /// # Panics
+    /// If `i` is not a robot index of this world.
+    pub fn observe_into(&mut self, i: usize, out: &mut [f64; N_INPUTS]) {
+        let sp = self.cfg.sensors().clone();
+        for (k, hit) in self.ir_hits(i).into_iter().enumerate() {
+            out[IR + k] = match hit {
+                Some(d) => (-sp.ir_decay * d).exp(),
+                None => 0.0,
+            };
+        }
+        if sp.ir_noise_sd > 0.0 {
+            for v in &mut out[IR..IR + 7] {
+                let n: f64 = StandardNormal.sample(&mut self.rng);
+                *v = (*v + sp.ir_noise_sd * n).clamp(0.0, 1.0);
+            }
+        }
+        let cap = sp.lidar_range;
+        for (k, r) in self.lidar_ranges(i).into_iter().enumerate() {
+            out[LIDAR + k] = r.min(cap) / cap;
+        }
+        if sp.lidar_noise_sd > 0.0 {
+            for v in &mut out[LIDAR..LIDAR + LIDAR_SECTORS] {
+                let n: f64 = StandardNormal.sample(&mut self.rng);
+                *v = (*v + sp.lidar_noise_sd * n).clamp(0.0, 1.0);
+            }
+        }
+        let pose = self.robot_pose(i);
+        let (c, s) = self.heading(i);
+        let p = sp.ground_correct_prob;
+        let arena = self.cfg.arena().clone();
+        for k in 0..4 {
+            let [f, l] = sp.ground_positions[k];
+            let gx = pose.x + c * f - s * l;
+            let truth = arena.area_of(gx).index();
+            let area = if p >= 1.0 || self.rng.random::<f64>() < p {
+                truth
+            } else {
+                let u: f64 = self.rng.random();
+                let cdf = &self.ground_misread_cdf[truth];
+                cdf.iter().position(|&c| u < c).unwrap_or(3)
+            };
+            out[GROUND + k] = arena.area_codes[area];
+        }
+        out[LIGHT] = self.light(pose.x, pose.y, c, s);
+        out[GRASP] = if self.robots[i].held.is_some() {
+            1.0
+        } else {
+            0.0
+        };
+    }
+
+    /// The 21 readings of robot `i` (see [`World::observe_into`]).
+    pub fn observe(&mut self, i: usize) -> [f64; N_INPUTS] {
+        let mut out = [0.0; N_INPUTS];
+        self.observe_into(i, &mut out);
+        out
+    }
+
+    /// Quantised direction of the intensity-weighted light vector (as the kinematic level).
+    fn light(&self, x: f64, y: f64, c: f64, s: f64) -> f64 {
+        let (mut fx, mut fy) = (0.0, 0.0);
+        for l in &self.cfg.arena().lights {
+            let dx = l[0] - x;
+            let dy = l[1] - y;
+            let d2 = dx * dx + dy * dy;
+            let w = 1.0 / (d2 * d2.sqrt());
+            fx += dx * w;
+            fy += dy * w;
+        }
+        let f = c * fx + s * fy;
+        let l = -s * fx + c * fy;
+        let codes = &self.cfg.sensors().light_codes;
+        if f >= l.abs() {
+            codes[0]
+        } else if -f >= l.abs() {
+            codes[3]
+        } else if l > 0.0 {
+            codes[2]
+        } else {
+            codes[1]
+        }
+    }
+}
+
+/// The distance along `ray` (horizontal, unit direction) to collider `co` that rapier's
+/// ray cast found as `toi`, made exact for cylinders: parry casts rays on cylinders by an
+/// iterative support-map method that converges to about 1e-9 m, so a horizontal ray
+/// through a vertical cylinder's side is solved here as the ray–circle intersection it is
+/// (the kinematic level's formula). Other shapes (the boxes of walls) are exact already.
+fn exact_toi(co: &Collider, ray: &Ray, toi: f64) -> f64 {
+    let Some(cyl) = co.shape().as_cylinder() else {
+        return toi;
+    };
+    // In the collider's frame the cylinder's axis is y; the ray stays (nearly) horizontal.
+    let pos = co.position();
+    let o = pos.inverse_transform_point(ray.origin);
+    let d = pos.inverse_transform_vector(ray.dir);
+    if o.y.abs() > cyl.half_height || d.y.abs() > 1e-9 {
+        return toi;
+    }
+    let (wx, wz) = (-o.x, -o.z);
+    let r = cyl.radius;
+    let c2 = wx * wx + wz * wz - r * r;
+    if c2 <= 0.0 {
+        return 0.0;
+    }
+    let b = wx * d.x + wz * d.z;
+    let disc = b * b - c2;
+    if b <= 0.0 || disc < 0.0 {
+        return toi;
+    }
+    b - disc.sqrt()
+}
+
+/// Objects are not in the LiDAR's groups (they are lower than its plane).
+const _: () = assert!(OBJECT.bits() & (WALL.bits() | ROBOT.bits()) == 0);

@@ -1,0 +1,249 @@
+//! The dynamic level against the kinematic level's geometry and rules: sensors in static
+//! scenes, the slope, the grasp, the drive, determinism.
+
+use dynamic::{DynamicParams, World};
+use sim::{Area, ArenaParams, Command, Pose, RobotParams, Role, SensorParams, WorldConfig};
+
+fn config(noise: bool) -> WorldConfig {
+    let sensors = if noise {
+        SensorParams::default()
+    } else {
+        SensorParams::default().noiseless()
+    };
+    WorldConfig::new(ArenaParams::default(), RobotParams::default(), sensors).unwrap()
+}
+
+fn kinematic(noise: bool, robots: &[(f64, f64, f64)], objects: &[(f64, f64)]) -> sim::World {
+    let mut w = sim::World::new(config(noise), 99);
+    for &(x, y) in objects {
+        w.add_object(x, y).unwrap();
+    }
+    for &(x, y, theta) in robots {
+        w.add_robot(Pose { x, y, theta }, Role::Generalist).unwrap();
+    }
+    w
+}
+
+/// Robot poses (x, y, θ) and object centres of a scene.
+type Scene = (Vec<(f64, f64, f64)>, Vec<(f64, f64)>);
+
+/// Static scenes: walls near, robots near, objects in front of IR rays, on flat ground.
+fn scenes() -> Vec<Scene> {
+    vec![
+        // Facing the nest wall 0.3 m away, an object to its right.
+        (vec![(0.471, 2.0, std::f64::consts::PI)], vec![(0.6, 1.65)]),
+        // In a corner, turned 30°.
+        (vec![(0.25, 0.3, 0.52)], vec![]),
+        // Two robots face to face, 0.15 m apart, an object beside them.
+        (
+            vec![(1.0, 2.0, 0.0), (1.492, 2.0, std::f64::consts::PI)],
+            vec![(1.25, 2.4)],
+        ),
+        // Three robots around one in the cache, objects all around it.
+        (
+            vec![
+                (2.0, 2.0, 1.0),
+                (2.0, 2.6, -2.0),
+                (1.6, 1.7, 0.3),
+                (2.25, 1.3, 2.9),
+            ],
+            vec![(2.35, 2.05), (1.75, 2.25), (2.2, 1.75)],
+        ),
+        // Near the side wall in the cache.
+        (vec![(1.9, 3.7, 1.2)], vec![(2.2, 3.6), (1.7, 3.3)]),
+    ]
+}
+
+#[test]
+fn ir_and_lidar_in_static_scenes_equal_the_kinematic_readings() {
+    let params = DynamicParams::default();
+    let mut hits = 0;
+    for noise in [false, true] {
+        for (robots, objects) in scenes() {
+            let mut k = kinematic(noise, &robots, &objects);
+            let mut d = World::from_kinematic(&k, &params, 99);
+            for i in 0..robots.len() {
+                let a = k.observe(i);
+                let b = d.observe(i);
+                for (j, (x, y)) in a.iter().zip(&b).enumerate() {
+                    assert!(
+                        (x - y).abs() <= 1e-9,
+                        "robot {i} input {j}: kinematic {x}, dynamic {y} ({robots:?})"
+                    );
+                    if j < 15 && *x > 0.0 && *x < 1.0 {
+                        hits += 1;
+                    }
+                }
+                // Noise-free hit distances too.
+                for (p, q) in k.ir_hits(i).iter().zip(d.ir_hits(i)) {
+                    match (p, q) {
+                        (Some(p), Some(q)) => assert!((p - q).abs() <= 1e-9, "{p} {q}"),
+                        (None, None) => {}
+                        _ => panic!("robot {i}: IR hit {p:?} vs {q:?}"),
+                    }
+                }
+            }
+        }
+    }
+    // The scenes exercise many readings strictly between the extremes.
+    assert!(hits > 60, "{hits}");
+}
+
+#[test]
+fn a_wall_half_a_metre_ahead_reads_half_in_the_front_lidar_sector() {
+    let k = kinematic(false, &[(7.0, 2.0, 0.0)], &[]);
+    let d = World::from_kinematic(&k, &DynamicParams::default(), 1);
+    let r = d.lidar_ranges(0);
+    assert!((r[0] - 0.5).abs() < 1e-12, "{r:?}");
+    // Objects are invisible to the LiDAR, visible to the IR.
+    let k = kinematic(false, &[(5.0, 2.0, 0.0)], &[(5.35, 2.0)]);
+    let mut d = World::from_kinematic(&k, &DynamicParams::default(), 1);
+    assert_eq!(d.lidar_ranges(0), [1.0; 8]);
+    assert!(d.ir_hits(0)[3].is_some(), "{:?}", d.ir_hits(0));
+    assert!(d.observe(0)[3] > 0.0);
+}
+
+/// Runs `seconds` of world time, robot 0 obeying `command`.
+fn run(w: &mut World, seconds: f64, command: impl Fn(&World) -> Command) {
+    let steps = (seconds / w.config().robot().control_period).round() as u64;
+    for _ in 0..steps {
+        let c = command(w);
+        w.step(&[c]);
+    }
+}
+
+#[test]
+fn a_released_object_on_the_slope_reaches_the_cache() {
+    let params = DynamicParams::default();
+    // Free objects at rest, from the top to the bottom of the slope.
+    for x in [6.35, 5.0, 3.5] {
+        let k = kinematic(false, &[], &[(x, 2.0)]);
+        let mut d = World::from_kinematic(&k, &params, 1);
+        let steps = (30.0 / 0.1) as u64;
+        for _ in 0..steps {
+            d.step(&[]);
+        }
+        let [ox, oy, _] = d.object_position(0);
+        assert_eq!(
+            d.count_in(Area::Cache),
+            1,
+            "object from x = {x} ended at ({ox}, {oy})"
+        );
+        assert!((oy - 2.0).abs() < 0.05, "it slid straight down: y = {oy}");
+    }
+    // A dropper picks an object in the source, drives down, releases it on the slope
+    // (its drop area) and stops: the object slides into the cache.
+    let mut k = sim::World::new(config(false), 3);
+    k.add_object(6.75, 2.0).unwrap();
+    k.add_robot(
+        Pose {
+            x: 7.03,
+            y: 2.0,
+            theta: std::f64::consts::PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let mut d = World::from_kinematic(&k, &params, 3);
+    d.step(&[Command {
+        linear: 0.0,
+        angular: 0.0,
+    }]);
+    assert_eq!(d.held(0), Some(0), "picked at the end of the first step");
+    run(&mut d, 40.0, |w| {
+        if w.held(0).is_some() {
+            Command {
+                linear: 1.0,
+                angular: 0.0,
+            }
+        } else {
+            Command::default()
+        }
+    });
+    assert_eq!(d.held(0), None);
+    assert_eq!(d.count_in(Area::Cache), 1, "{:?}", d.object_position(0));
+    let x = d.robot_pose(0).x;
+    assert!(
+        x < 6.5 && x > 5.5,
+        "the dropper stopped on the slope after releasing: {x}"
+    );
+}
+
+#[test]
+fn a_robot_reaches_top_speed_on_flat_ground_and_climbs_the_slope_slower() {
+    let params = DynamicParams::default();
+    // Flat: from rest, full speed ahead for 2 s along the cache.
+    let k = kinematic(false, &[(1.7, 1.0, std::f64::consts::FRAC_PI_2)], &[]);
+    let mut d = World::from_kinematic(&k, &params, 1);
+    let go = |_: &World| Command {
+        linear: 1.0,
+        angular: 0.0,
+    };
+    run(&mut d, 2.0, go);
+    let v = d.robot_speed(0);
+    assert!((v - 0.31).abs() < 0.01, "flat speed {v}");
+    let moved_flat = d.robot_pose(0).y - 1.0;
+    // Uphill from the cache onto the slope: it gains height and covers less ground in the
+    // same time than on the flat (its motors need torque against gravity).
+    let k = kinematic(false, &[(2.8, 2.0, 0.0)], &[]);
+    let mut d = World::from_kinematic(&k, &params, 1);
+    run(&mut d, 2.0, go);
+    let moved_up = d.robot_pose(0).x - 2.8;
+    assert!(d.robot_base_z(0) > 0.03, "{}", d.robot_base_z(0));
+    assert!(
+        moved_up < moved_flat,
+        "uphill {moved_up} vs flat {moved_flat}"
+    );
+    assert!(
+        moved_up > 0.5 * moved_flat,
+        "uphill {moved_up} vs flat {moved_flat}"
+    );
+    // Turning on the spot at full rate: about ω_max.
+    let k = kinematic(false, &[(1.0, 2.0, 0.0)], &[]);
+    let mut d = World::from_kinematic(&k, &params, 1);
+    run(&mut d, 1.0, |_| Command {
+        linear: 0.0,
+        angular: 1.0,
+    });
+    let theta = d.robot_pose(0).theta;
+    assert!(theta > 1.5 && theta < 1.9, "turned {theta} rad in 1 s");
+}
+
+#[test]
+fn an_episode_is_identical_when_re_run() {
+    let params = DynamicParams::default();
+    let once = || {
+        let mut k = sim::World::new(config(true), 5);
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(8);
+        k.place_objects(Area::Source, 7, &mut rng).unwrap();
+        k.place_robot(Area::Nest, Role::Generalist, &mut rng)
+            .unwrap();
+        k.place_robot(Area::Source, Role::Generalist, &mut rng)
+            .unwrap();
+        let mut d = World::from_kinematic(&k, &params, 5);
+        let mut trace = Vec::new();
+        for t in 0..300 {
+            let mut cmds = Vec::new();
+            for i in 0..2 {
+                let obs = d.observe(i);
+                trace.extend(obs.iter().map(|v| v.to_bits()));
+                cmds.push(Command {
+                    linear: 1.0 - obs[3] - obs[4],
+                    angular: (t as f64 * 0.07 + i as f64).sin(),
+                });
+            }
+            d.step(&cmds);
+            for i in 0..2 {
+                let p = d.robot_pose(i);
+                trace.extend([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
+            }
+            for k in 0..d.object_count() {
+                trace.extend(d.object_position(k).map(f64::to_bits));
+            }
+        }
+        trace
+    };
+    let a = once();
+    assert_eq!(a, once());
+    assert!(a.len() > 300 * 40);
+}
