@@ -24,6 +24,9 @@ pub struct DynamicParams {
     pub robot_height: f64,
     /// Height of the robot's centre of mass above the floor, m.
     pub robot_com_height: f64,
+    /// How far the centre of mass lies ahead of the wheel axle, m (the front caster carries
+    /// the rest of the weight).
+    pub robot_com_ahead: f64,
     /// Distance between the two drive wheels, m (iRobot Create 3: 0.233 m).
     pub wheel_base: f64,
     /// Drive wheel radius, m (Create 3: 0.036 m).
@@ -48,6 +51,7 @@ impl Default for DynamicParams {
             robot_mass: 3.945,
             robot_height: 0.342,
             robot_com_height: 0.05,
+            robot_com_ahead: 0.03,
             wheel_base: 0.233,
             wheel_radius: 0.036,
             wheel_friction: 0.8,
@@ -106,6 +110,16 @@ impl DynamicParams {
         positive("model.robot_mass", self.robot_mass)?;
         positive("model.robot_height", self.robot_height)?;
         positive("model.robot_com_height", self.robot_com_height)?;
+        let caster = world.robot().radius - 0.02;
+        if !(self.robot_com_ahead > 0.0 && self.robot_com_ahead < caster) {
+            return Err(ConfigError::new(
+                "model.robot_com_ahead",
+                format!(
+                    "must lie between the axle and the front caster (0 < d < {caster} m), or the robot tips over; got {}",
+                    self.robot_com_ahead
+                ),
+            ));
+        }
         positive("model.wheel_radius", self.wheel_radius)?;
         positive("model.wheel_base", self.wheel_base)?;
         if self.wheel_base >= 2.0 * world.robot().radius {

@@ -43,6 +43,20 @@ impl World {
         f
     }
 
+    /// The colliders in `groups` whose boxes in rapier's broad phase meet `aabb` (one query
+    /// of the query pipeline per sensor; a superset of what the sensor can see), never robot
+    /// `i`'s own body or the object it holds, in the broad phase's order.
+    fn near(&self, i: usize, groups: Group, aabb: Aabb) -> Vec<&Collider> {
+        let query = self
+            .physics
+            .query_pipeline_with_filter(self.sensor_filter(i, groups));
+        let handles: Vec<ColliderHandle> = query
+            .intersect_aabb_conservative(aabb)
+            .map(|(h, _)| h)
+            .collect();
+        handles.iter().map(|&h| &self.physics.colliders[h]).collect()
+    }
+
     /// Noise-free IR hit distances of robot `i`: per ray, the distance from the body edge
     /// to the first wall, robot or object it hits within `ir_range`, or `None`.
     pub fn ir_hits(&self, i: usize) -> [Option<f64>; 7] {
@@ -51,9 +65,9 @@ impl World {
         let rr = self.cfg.robot().radius;
         let range = self.cfg.sensors().ir_range;
         let z = self.robot_base_z(i) + self.params.ir_height;
-        let query = self
-            .physics
-            .query_pipeline_with_filter(self.sensor_filter(i, WALL | ROBOT | OBJECT));
+        let reach = Vector::splat(rr + range);
+        let centre = Vector::new(pose.x, pose.y, z);
+        let near = self.near(i, WALL | ROBOT | OBJECT, Aabb::new(centre - reach, centre + reach));
         let mut hits = [None; 7];
         for (k, deg) in self.cfg.sensors().ir_angles_deg.iter().enumerate() {
             let (ds, dc) = deg.to_radians().sin_cos();
@@ -63,10 +77,7 @@ impl World {
                 Vector::new(pose.x + rr * ux, pose.y + rr * uy, z),
                 Vector::new(ux, uy, 0.0),
             );
-            hits[k] = query
-                .cast_ray(&ray, range, true)
-                .map(|(h, toi)| exact_toi(&self.physics.colliders[h], &ray, toi))
-                .filter(|&t| t <= range);
+            hits[k] = first_hit(&near, &ray, range);
         }
         hits
     }
@@ -85,26 +96,21 @@ impl World {
             pose.y,
             self.robot_base_z(i) + self.params.lidar_height,
         );
-        let query = self
-            .physics
-            .query_pipeline_with_filter(self.sensor_filter(i, WALL | ROBOT));
+        let reach = Vector::splat(cap + self.cfg.robot().radius);
+        let near = self.near(i, WALL | ROBOT, Aabb::new(o - reach, o + reach));
         let mut best = [cap; LIDAR_SECTORS];
         // Sector edge rays: edge e lies at (e − ½) · 45° and bounds sectors e − 1 and e.
         for e in 0..LIDAR_SECTORS {
             let (es, ec) = ((e as f64 - 0.5) * SECTOR).sin_cos();
             let dir = Vector::new(c * ec - s * es, s * ec + c * es, 0.0);
-            let ray = Ray::new(o, dir);
-            if let Some((h, toi)) = query.cast_ray(&ray, cap, true) {
-                let toi = exact_toi(&self.physics.colliders[h], &ray, toi);
+            if let Some(toi) = first_hit(&near, &Ray::new(o, dir), cap) {
                 let before = (e + LIDAR_SECTORS - 1) % LIDAR_SECTORS;
                 best[e] = best[e].min(toi);
                 best[before] = best[before].min(toi);
             }
         }
         // Nearest points of the walls and robots within reach.
-        let reach = Vector::splat(cap + self.cfg.robot().radius);
-        let near = Aabb::new(o - reach, o + reach);
-        for (_, co) in query.intersect_aabb_conservative(near) {
+        for co in &near {
             let p = co.shape().project_point(co.position(), o, true);
             if p.is_inside {
                 best = [0.0; LIDAR_SECTORS];
@@ -210,34 +216,42 @@ impl World {
     }
 }
 
-/// The distance along `ray` (horizontal, unit direction) to collider `co` that rapier's
-/// ray cast found as `toi`, made exact for cylinders: parry casts rays on cylinders by an
-/// iterative support-map method that converges to about 1e-9 m, so a horizontal ray
-/// through a vertical cylinder's side is solved here as the ray–circle intersection it is
-/// (the kinematic level's formula). Other shapes (the boxes of walls) are exact already.
-fn exact_toi(co: &Collider, ray: &Ray, toi: f64) -> f64 {
+/// The nearest hit of `ray` within `max` among `near`, if any.
+fn first_hit(near: &[&Collider], ray: &Ray, max: f64) -> Option<f64> {
+    near.iter()
+        .filter_map(|co| ray_toi(co, ray, max))
+        .min_by(f64::total_cmp)
+}
+
+/// Where `ray` (horizontal, unit direction) meets collider `co` within `max`. Boxes (walls)
+/// by parry's exact ray cast; cylinders (robots, objects) standing upright, met on their
+/// side, as the ray–circle intersection they are (the kinematic level's formula: parry
+/// casts rays on cylinders by an iterative support-map method good to about 1e-9 m).
+fn ray_toi(co: &Collider, ray: &Ray, max: f64) -> Option<f64> {
+    let exact = |toi: Option<f64>| toi.filter(|&t| t <= max);
     let Some(cyl) = co.shape().as_cylinder() else {
-        return toi;
+        return exact(co.shape().cast_ray(co.position(), ray, max, true));
     };
+    let toi = || co.shape().cast_ray(co.position(), ray, max, true);
     // In the collider's frame the cylinder's axis is y; the ray stays (nearly) horizontal.
     let pos = co.position();
     let o = pos.inverse_transform_point(ray.origin);
     let d = pos.inverse_transform_vector(ray.dir);
     if o.y.abs() > cyl.half_height || d.y.abs() > 1e-9 {
-        return toi;
+        return exact(toi());
     }
     let (wx, wz) = (-o.x, -o.z);
     let r = cyl.radius;
     let c2 = wx * wx + wz * wz - r * r;
     if c2 <= 0.0 {
-        return 0.0;
+        return Some(0.0);
     }
     let b = wx * d.x + wz * d.z;
     let disc = b * b - c2;
     if b <= 0.0 || disc < 0.0 {
-        return toi;
+        return None;
     }
-    b - disc.sqrt()
+    exact(Some(b - disc.sqrt()))
 }
 
 /// Objects are not in the LiDAR's groups (they are lower than its plane).

@@ -99,6 +99,13 @@ impl World {
         let ip = &mut physics.integration_parameters;
         ip.dt = cfg.robot().control_period / f64::from(params.physics_steps);
         ip.num_solver_iterations = params.solver_iterations;
+        // No continuous collision detection: nothing moves more than a few centimetres
+        // per step (0.5 m/s at most, 0.05 s), far less than any body's size.
+        ip.max_ccd_substeps = 0;
+        // Penetrations are corrected within the velocity iterations (soft contacts), with no
+        // separate stabilisation pass: about an eighth of the step's cost (measured), and the
+        // convergence check (docs/model.md) holds.
+        ip.num_internal_stabilization_iterations = 0;
         let ground_mu = params.wheel_friction.max(1.0);
         let a = cfg.arena().clone();
         let slope = params.slope_deg.to_radians();
@@ -278,8 +285,8 @@ impl World {
             ))
             .mass_properties(MassProperties::new(
                 // In the collider's frame (its axis is y there): the centre of mass lies
-                // `robot_com_height` above the floor.
-                Vector::new(0.0, p.robot_com_height - hh, 0.0),
+                // `robot_com_height` above the floor, `robot_com_ahead` ahead of the axle.
+                Vector::new(p.robot_com_ahead, p.robot_com_height - hh, 0.0),
                 m,
                 Vector::new(ixy, iz, ixy),
             ))
@@ -292,16 +299,11 @@ impl World {
                 InteractionTestMode::And,
             ));
         self.physics.insert_collider(shell, Some(body));
-        // Supports: the two wheels and a caster in front and behind, frictionless (the
-        // wheels' traction and side grip are the wheel model's forces).
+        // Supports: the two wheels and the caster in front, frictionless (the wheels'
+        // traction and side grip are the wheel model's forces).
         let half_base = p.wheel_base / 2.0;
         let caster = rr - 2.0 * SUPPORT_RADIUS;
-        for (sx, sy) in [
-            (0.0, half_base),
-            (0.0, -half_base),
-            (caster, 0.0),
-            (-caster, 0.0),
-        ] {
+        for (sx, sy) in [(0.0, half_base), (0.0, -half_base), (caster, 0.0)] {
             self.physics.insert_collider(
                 ColliderBuilder::ball(SUPPORT_RADIUS)
                     .translation(Vector::new(sx, sy, SUPPORT_RADIUS))
@@ -472,7 +474,7 @@ impl World {
         // the set-points in one step against the slope's pull.
         let common = (m * dv / dt - m * g.dot(fwd)) / 2.0;
         let diff = iz * dw / dt / p.wheel_base;
-        let lateral = -(m * body.linvel().dot(left) / dt + m * g.dot(left)) / 2.0;
+        let lateral = -(m * body.velocity_at_point(base).dot(left) / dt + m * g.dot(left)) / 2.0;
         body.reset_forces(false);
         body.reset_torques(false);
         for (k, point) in wheels.into_iter().enumerate() {
