@@ -47,6 +47,7 @@ impl Case {
             "ms_per_episode": self.ms_per_episode(),
             "wall_s": self.wall_s,
             "cpu_s": self.cpu_s,
+            "realtime_factor_cpu": self.cpu_s.map(|c| self.episodes as f64 * self.sim_seconds_per_episode / c),
         })
     }
 }
@@ -163,7 +164,8 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
             name: format!("bench{episodes}"),
             robots: vec![robot(Area::Nest), robot(Area::Source)],
         };
-        if let Ok((s, _)) = post_eval::run_trial(setup, &t, 99, episodes % 10, &mut |_, _| {}) {
+        let objects = setup.config.posteval.objects;
+        if let Ok(s) = post_eval::trial_score(setup, &t, objects, 99, episodes % 10) {
             sink += s.score;
         }
         episodes += 1;

@@ -5,10 +5,13 @@
 //! Everything the two levels share (arena, areas, lights, object size, robot radius and
 //! speeds, sensors) comes from `sim::WorldConfig`, the one source of truth. Never does IO.
 
+use serde::{Deserialize, Serialize};
 use sim::ConfigError;
 
-/// Physical parameters of the dynamic level (defaults: a TurtleBot 4 in the study's arena).
-#[derive(Clone, Debug, PartialEq)]
+/// Physical parameters of the dynamic level (defaults: a TurtleBot 4 in the study's arena);
+/// the `[dynamic]` section of a configuration file.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct DynamicParams {
     /// Physics steps per control step (the step is `robot.control_period / physics_steps`).
     pub physics_steps: u32,
@@ -86,45 +89,45 @@ fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
 
 impl DynamicParams {
     /// Checks the parameters against each other and against the shared world; the error
-    /// names the first offending key (`model.*`).
+    /// names the first offending key (`dynamic.*`).
     pub fn validate(&self, world: &sim::WorldConfig) -> Result<(), ConfigError> {
         if self.physics_steps == 0 || self.physics_steps > 1000 {
             return Err(ConfigError::new(
-                "model.physics_steps",
+                "dynamic.physics_steps",
                 format!("must be between 1 and 1000, got {}", self.physics_steps),
             ));
         }
         if self.solver_iterations == 0 || self.solver_iterations > 100 {
             return Err(ConfigError::new(
-                "model.solver_iterations",
+                "dynamic.solver_iterations",
                 format!("must be between 1 and 100, got {}", self.solver_iterations),
             ));
         }
-        positive("model.gravity", self.gravity)?;
+        positive("dynamic.gravity", self.gravity)?;
         if !(self.slope_deg.is_finite() && (0.0..45.0).contains(&self.slope_deg)) {
             return Err(ConfigError::new(
-                "model.slope_deg",
+                "dynamic.slope_deg",
                 format!("must be in [0, 45) degrees, got {}", self.slope_deg),
             ));
         }
-        positive("model.robot_mass", self.robot_mass)?;
-        positive("model.robot_height", self.robot_height)?;
-        positive("model.robot_com_height", self.robot_com_height)?;
+        positive("dynamic.robot_mass", self.robot_mass)?;
+        positive("dynamic.robot_height", self.robot_height)?;
+        positive("dynamic.robot_com_height", self.robot_com_height)?;
         let caster = world.robot().radius - 0.02;
         if !(self.robot_com_ahead > 0.0 && self.robot_com_ahead < caster) {
             return Err(ConfigError::new(
-                "model.robot_com_ahead",
+                "dynamic.robot_com_ahead",
                 format!(
                     "must lie between the axle and the front caster (0 < d < {caster} m), or the robot tips over; got {}",
                     self.robot_com_ahead
                 ),
             ));
         }
-        positive("model.wheel_radius", self.wheel_radius)?;
-        positive("model.wheel_base", self.wheel_base)?;
+        positive("dynamic.wheel_radius", self.wheel_radius)?;
+        positive("dynamic.wheel_base", self.wheel_base)?;
         if self.wheel_base >= 2.0 * world.robot().radius {
             return Err(ConfigError::new(
-                "model.wheel_base",
+                "dynamic.wheel_base",
                 format!(
                     "the wheels must lie under the body (< 2 × robot.radius = {} m), got {}",
                     2.0 * world.robot().radius,
@@ -132,13 +135,13 @@ impl DynamicParams {
                 ),
             ));
         }
-        non_negative("model.wheel_friction", self.wheel_friction)?;
-        non_negative("model.robot_friction", self.robot_friction)?;
+        non_negative("dynamic.wheel_friction", self.wheel_friction)?;
+        non_negative("dynamic.robot_friction", self.robot_friction)?;
         let pull = self.slope_deg.to_radians().sin() * self.gravity;
         let a = world.arena();
         if pull <= a.slide_accel || a.slide_speed_max <= 0.0 {
             return Err(ConfigError::new(
-                "model.slope_deg",
+                "dynamic.slope_deg",
                 format!(
                     "a slope of {}° pulls objects at {pull:.3} m/s², not more than world.slide_accel = {} m/s² (with world.slide_speed_max = {} m/s > 0): objects could not slide as the kinematic level's do",
                     self.slope_deg, a.slide_accel, a.slide_speed_max
@@ -148,7 +151,7 @@ impl DynamicParams {
         let h = world.arena().object_height;
         if !(self.ir_height > 0.0 && self.ir_height < h) {
             return Err(ConfigError::new(
-                "model.ir_height",
+                "dynamic.ir_height",
                 format!(
                     "must lie between the floor and the objects' top (0 < h < {h} m), got {}",
                     self.ir_height
@@ -157,7 +160,7 @@ impl DynamicParams {
         }
         if !(self.lidar_height > h && self.lidar_height < self.robot_height) {
             return Err(ConfigError::new(
-                "model.lidar_height",
+                "dynamic.lidar_height",
                 format!(
                     "must lie above the objects ({h} m) and below the robots' top ({} m), got {}",
                     self.robot_height, self.lidar_height

@@ -54,7 +54,10 @@ impl World {
             .intersect_aabb_conservative(aabb)
             .map(|(h, _)| h)
             .collect();
-        handles.iter().map(|&h| &self.physics.colliders[h]).collect()
+        handles
+            .iter()
+            .map(|&h| &self.physics.colliders[h])
+            .collect()
     }
 
     /// Noise-free IR hit distances of robot `i`: per ray, the distance from the body edge
@@ -67,7 +70,11 @@ impl World {
         let z = self.robot_base_z(i) + self.params.ir_height;
         let reach = Vector::splat(rr + range);
         let centre = Vector::new(pose.x, pose.y, z);
-        let near = self.near(i, WALL | ROBOT | OBJECT, Aabb::new(centre - reach, centre + reach));
+        let near = self.near(
+            i,
+            WALL | ROBOT | OBJECT,
+            Aabb::new(centre - reach, centre + reach),
+        );
         let mut hits = [None; 7];
         for (k, deg) in self.cfg.sensors().ir_angles_deg.iter().enumerate() {
             let (ds, dc) = deg.to_radians().sin_cos();

@@ -209,41 +209,73 @@ fn a_robot_reaches_top_speed_on_flat_ground_and_climbs_the_slope_slower() {
     assert!(theta > 1.5 && theta < 1.9, "turned {theta} rad in 1 s");
 }
 
-#[test]
-fn an_episode_is_identical_when_re_run() {
+/// The bits of an episode from placement seed `seed`: every reading, robot pose and
+/// object position of 300 control steps of two robots driven by their readings.
+fn episode_trace(seed: u64) -> Vec<u64> {
     let params = DynamicParams::default();
-    let once = || {
-        let mut k = sim::World::new(config(true), 5);
-        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(8);
-        k.place_objects(Area::Source, 7, &mut rng).unwrap();
-        k.place_robot(Area::Nest, Role::Generalist, &mut rng)
-            .unwrap();
-        k.place_robot(Area::Source, Role::Generalist, &mut rng)
-            .unwrap();
-        let mut d = World::from_kinematic(&k, &params, 5);
-        let mut trace = Vec::new();
-        for t in 0..300 {
-            let mut cmds = Vec::new();
-            for i in 0..2 {
-                let obs = d.observe(i);
-                trace.extend(obs.iter().map(|v| v.to_bits()));
-                cmds.push(Command {
-                    linear: 1.0 - obs[3] - obs[4],
-                    angular: (t as f64 * 0.07 + i as f64).sin(),
-                });
-            }
-            d.step(&cmds);
-            for i in 0..2 {
-                let p = d.robot_pose(i);
-                trace.extend([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
-            }
-            for k in 0..d.object_count() {
-                trace.extend(d.object_position(k).map(f64::to_bits));
-            }
+    let mut k = sim::World::new(config(true), seed);
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(seed);
+    k.place_objects(Area::Source, 7, &mut rng).unwrap();
+    k.place_robot(Area::Nest, Role::Generalist, &mut rng)
+        .unwrap();
+    k.place_robot(Area::Source, Role::Generalist, &mut rng)
+        .unwrap();
+    let mut d = World::from_kinematic(&k, &params, seed);
+    let mut trace = Vec::new();
+    for t in 0..300 {
+        let mut cmds = Vec::new();
+        for i in 0..2 {
+            let obs = d.observe(i);
+            trace.extend(obs.iter().map(|v| v.to_bits()));
+            cmds.push(Command {
+                linear: 1.0 - obs[3] - obs[4],
+                angular: (t as f64 * 0.07 + i as f64).sin(),
+            });
         }
-        trace
-    };
-    let a = once();
-    assert_eq!(a, once());
+        d.step(&cmds);
+        for i in 0..2 {
+            let p = d.robot_pose(i);
+            trace.extend([p.x.to_bits(), p.y.to_bits(), p.theta.to_bits()]);
+        }
+        for k in 0..d.object_count() {
+            trace.extend(d.object_position(k).map(f64::to_bits));
+        }
+    }
+    trace
+}
+
+/// FNV-1a over a trace's words.
+fn fnv(trace: &[u64]) -> u64 {
+    trace.iter().fold(0xcbf29ce484222325, |h, w| {
+        w.to_le_bytes()
+            .iter()
+            .fold(h, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100000001b3))
+    })
+}
+
+#[test]
+fn an_episode_is_identical_when_re_run_and_on_any_thread() {
+    let a = episode_trace(8);
     assert!(a.len() > 300 * 40);
+    assert_eq!(a, episode_trace(8));
+    assert_ne!(a, episode_trace(9));
+    // Worlds stepped at once on 1 and on 2 threads give the same bits as alone.
+    let run = |threads: usize| {
+        use rayon::prelude::*;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| {
+                (5..9)
+                    .into_par_iter()
+                    .map(episode_trace)
+                    .collect::<Vec<_>>()
+            })
+    };
+    let one = run(1);
+    assert_eq!(one, run(2));
+    assert_eq!(one[3], a);
+    // Frozen: a change of the dynamic level's results shows here (re-bless on purpose).
+    assert_eq!(fnv(&a), 9127435997294848846, "trace hash");
 }

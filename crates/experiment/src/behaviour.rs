@@ -11,6 +11,7 @@ use sim::{PlacementError, Role, World, WorldConfig};
 
 use crate::config::{BehaviourParams, Setup};
 use crate::episode;
+use crate::level::Level;
 
 /// Stable index of a role in seed derivations and file layouts.
 pub fn role_index(role: Role) -> u64 {
@@ -30,6 +31,8 @@ pub struct Behaviour {
     pub params: BehaviourParams,
     /// Robots per evaluation (`evolution.team_size`): clones of the evaluated genome.
     pub robots: usize,
+    /// The fidelity level its evaluations run at.
+    pub level: Level,
 }
 
 impl Behaviour {
@@ -39,7 +42,14 @@ impl Behaviour {
             role,
             params,
             robots: 1,
+            level: Level::Kinematic,
         }
+    }
+
+    /// The same behaviour evaluated at `level`.
+    pub fn at_level(mut self, level: Level) -> Self {
+        self.level = level;
+        self
     }
 
     /// The same behaviour evaluated as `robots` clones.
@@ -86,6 +96,7 @@ impl Behaviour {
                     ..self.params.clone()
                 },
                 robots: self.robots,
+                level: self.level.clone(),
             };
             for s in 0..8 {
                 b.build_world(cfg, s, 0)?;
@@ -99,8 +110,8 @@ impl Behaviour {
         world.count_in(self.params.fitness_area) as f64
     }
 
-    /// One evaluation of `genome` with the given seeds; `None` if the start placement
-    /// failed (validation makes this practically impossible).
+    /// One evaluation of `genome` with the given seeds, at the behaviour's level; `None`
+    /// if the start placement failed (validation makes this practically impossible).
     pub fn evaluate(
         &self,
         cfg: &WorldConfig,
@@ -109,6 +120,16 @@ impl Behaviour {
         conditions_seed: u64,
         noise_seed: u64,
     ) -> Option<f64> {
+        if let Level::Dynamic(_) = self.level {
+            let start = self.build_world(cfg, conditions_seed, noise_seed).ok()?;
+            let Ok(net) = Network::new(layout, genome) else {
+                return Some(0.0);
+            };
+            let mut nets = vec![net; self.robots];
+            let steps = self.steps(cfg);
+            let area = self.params.fitness_area;
+            return Some(self.level.run(start, noise_seed, &mut nets, steps, area) as f64);
+        }
         self.evaluate_observed(
             cfg,
             layout,
@@ -120,8 +141,9 @@ impl Behaviour {
         .ok()
     }
 
-    /// As [`Behaviour::evaluate`], calling `observe` with the start world (no readings) and
-    /// after every step (see [`episode::run`]); placement errors are returned.
+    /// As [`Behaviour::evaluate`] at the kinematic level (whatever the behaviour's level),
+    /// calling `observe` with the start world (no readings) and after every step (see
+    /// [`episode::run`]); placement errors are returned.
     pub fn evaluate_observed(
         &self,
         cfg: &WorldConfig,

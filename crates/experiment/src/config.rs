@@ -212,6 +212,17 @@ pub struct Config {
     /// `[posteval]`.
     #[serde(default)]
     pub posteval: PostEvalParams,
+    /// `[model]`: the fidelity level (written only when not the default).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub model: crate::level::ModelParams,
+    /// `[dynamic]`: the dynamic level's physical parameters (written only when not the
+    /// defaults).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub dynamic: dynamic::DynamicParams,
+}
+
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
 }
 
 impl Default for Config {
@@ -227,6 +238,8 @@ impl Default for Config {
             dropper: dropper_default(),
             collector: collector_default(),
             posteval: PostEvalParams::default(),
+            model: crate::level::ModelParams::default(),
+            dynamic: dynamic::DynamicParams::default(),
         }
     }
 }
@@ -398,6 +411,11 @@ impl Config {
         };
         let world = WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
             .map_err(|e| invalid(&e.key, e.message))?;
+        if self.model.fidelity == crate::level::Fidelity::Dynamic {
+            self.dynamic
+                .validate(&world)
+                .map_err(|e| invalid(&e.key, e.message))?;
+        }
         let c = &self.controller;
         if !(limits::HIDDEN.0..=limits::HIDDEN.1).contains(&c.hidden) {
             return Err(invalid(
@@ -633,6 +651,17 @@ impl Setup {
     pub fn behaviour(&self, role: Role) -> crate::behaviour::Behaviour {
         crate::behaviour::Behaviour::new(role, self.config.behaviour(role).clone())
             .with_robots(self.config.evolution.team_size)
+            .at_level(self.level())
+    }
+
+    /// The fidelity level evaluations run at (`model.fidelity`, with `[dynamic]`).
+    pub fn level(&self) -> crate::level::Level {
+        match self.config.model.fidelity {
+            crate::level::Fidelity::Kinematic => crate::level::Level::Kinematic,
+            crate::level::Fidelity::Dynamic => {
+                crate::level::Level::Dynamic(self.config.dynamic.clone())
+            }
+        }
     }
 }
 
@@ -668,6 +697,12 @@ mod tests {
             let t = written[section].as_table_mut().unwrap();
             assert!(t.remove(key).is_some(), "{section}.{key} is documented");
             assert!(full[section].get(key).is_none());
+        }
+        // Whole sections written only when not at their defaults.
+        for section in ["model", "dynamic"] {
+            let t = written.as_table_mut().unwrap();
+            assert!(t.remove(section).is_some(), "[{section}] is documented");
+            assert!(full.get(section).is_none());
         }
         assert_eq!(written, full);
         // Set to other values, they are written and read back.

@@ -1,7 +1,10 @@
-//! Running robots with their neural controllers in the loop at the control rate.
+//! Running robots with their neural controllers in the loop at the control rate, in a
+//! world of either fidelity level ([`Foraging`]).
 
 use evo::Network;
-use sim::{Command, World, N_INPUTS};
+use sim::{Command, N_INPUTS};
+
+use crate::level::Foraging;
 
 /// Sensor readings of every robot in one step.
 pub type Readings = [[f64; N_INPUTS]];
@@ -10,13 +13,13 @@ pub type Readings = [[f64; N_INPUTS]];
 /// (y₁, y₂), then the world advances. `controllers[i]` drives robot `i`. `observe` is
 /// called after every step with the new world and the readings the robots acted on (a
 /// no-op closure costs nothing).
-pub fn run(
-    world: &mut World,
+pub fn run<W: Foraging>(
+    world: &mut W,
     controllers: &mut [Network],
     steps: u64,
-    observe: &mut impl FnMut(&World, &Readings),
+    observe: &mut impl FnMut(&W, &Readings),
 ) {
-    let n = world.robots().len();
+    let n = world.robot_count();
     let mut commands = vec![Command::default(); n];
     let mut readings = vec![[0.0; N_INPUTS]; n];
     let mut out = [0.0; 2];

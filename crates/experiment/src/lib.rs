@@ -9,6 +9,7 @@ pub mod episode;
 pub mod figures;
 pub mod files;
 pub mod frame;
+pub mod level;
 pub mod overrides;
 pub mod post_eval;
 pub mod replay;

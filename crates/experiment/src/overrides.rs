@@ -345,9 +345,11 @@ impl Grid {
                 .find(|v| &v.text == text)
                 .expect("cell values come from the axes");
             let (section, key) = axis.key.split_once('.').expect("known keys are dotted");
+            // Sections written only when not at their defaults (`[model]`) may be absent.
             table
-                .get_mut(section)
-                .and_then(toml::Value::as_table_mut)
+                .entry(section)
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+                .as_table_mut()
                 .expect("known sections are tables")
                 .insert(key.to_string(), value.value.clone());
         }

@@ -308,6 +308,44 @@ pub fn run_trial_with(
     ))
 }
 
+/// The score of one team trial at the setup's level ([`Setup::level`]) with `objects`
+/// objects in the source: at the kinematic level exactly [`run_trial_with`]'s; at the
+/// dynamic level the same start world, noise seed and score, simulated by the rigid-body
+/// world.
+pub fn trial_score(
+    setup: &Setup,
+    team: &Team,
+    objects: usize,
+    master: u64,
+    trial: usize,
+) -> Result<TrialScore, PlacementError> {
+    let level = setup.level();
+    if level == crate::level::Level::Kinematic {
+        return run_trial_with(setup, team, objects, master, trial, &mut |_, _| {}).map(|r| r.0);
+    }
+    let cfg = &setup.world;
+    let noise = seed::derive(
+        master,
+        Purpose::Noise,
+        &[POSTEVAL_TAG, name_hash(&team.name), trial as u64],
+    );
+    let w = TeamStart::build(cfg, objects, &team.starts(), master, trial as u64, noise)?;
+    let starts = w.robots().iter().map(|r| r.pose()).collect();
+    let mut nets: Vec<Network> = team
+        .robots
+        .iter()
+        .map(|r| Network::new(setup.layout, &r.genome).expect("genome length checked when loaded"))
+        .collect();
+    let steps = cfg.steps_for(setup.config.posteval.time);
+    let score = level.run(w, noise, &mut nets, steps, Area::Nest) as f64;
+    Ok(TrialScore {
+        team: team.name.clone(),
+        trial,
+        score,
+        starts,
+    })
+}
+
 /// All trials of all teams, in (team, trial) order, evaluated in parallel.
 pub fn evaluate_teams(
     setup: &Setup,
@@ -331,7 +369,8 @@ pub fn evaluate_teams_with(
     jobs.par_iter()
         .with_max_len(1)
         .map(|&(t, k)| {
-            let r = run_trial(setup, &teams[t], master, k, &mut |_, _| {}).map(|r| r.0);
+            let objects = setup.config.posteval.objects;
+            let r = trial_score(setup, &teams[t], objects, master, k);
             tick();
             r
         })
@@ -353,7 +392,7 @@ pub fn evaluate_team(
         .into_par_iter()
         .with_max_len(1)
         .map(|k| {
-            let r = run_trial_with(setup, team, objects, master, k, &mut |_, _| {}).map(|r| r.0);
+            let r = trial_score(setup, team, objects, master, k);
             tick();
             r
         })

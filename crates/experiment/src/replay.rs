@@ -59,6 +59,19 @@ pub enum ReplayError {
     /// Video export problem.
     #[error(transparent)]
     Video(#[from] video::VideoError),
+    /// Replays re-simulate the kinematic level only.
+    #[error(
+        "replays re-simulate the kinematic level; this configuration sets model.fidelity = \"dynamic\" (set it to \"kinematic\" to replay the kinematic level)"
+    )]
+    DynamicLevel,
+}
+
+/// Refuses a setup at the dynamic level (replays record kinematic worlds).
+fn kinematic_only(setup: &Setup) -> Result<(), ReplayError> {
+    match setup.level() {
+        crate::level::Level::Kinematic => Ok(()),
+        crate::level::Level::Dynamic(_) => Err(ReplayError::DynamicLevel),
+    }
 }
 
 /// What atta writes in the header of a `best/gen-XXXX.genome` file: which evaluation
@@ -318,6 +331,7 @@ pub fn record_evaluation_with(
     key: EvalKey,
     sink: FrameSink,
 ) -> Result<Recording, ReplayError> {
+    kinematic_only(setup)?;
     let b = setup.behaviour(role);
     let (c, n) = evolution_seeds(master, role, key);
     let title = format!(
@@ -393,6 +407,7 @@ pub fn record_team_trial_with(
     objects: Option<usize>,
     sink: FrameSink,
 ) -> Result<Recording, ReplayError> {
+    kinematic_only(setup)?;
     let p = &setup.config.posteval;
     let objects = objects.unwrap_or(p.objects);
     let study_team = objects == p.objects && is_study_team(setup, &team.name);

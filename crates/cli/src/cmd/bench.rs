@@ -25,6 +25,10 @@ pub struct Args {
     /// Configuration file (default: the embedded defaults).
     #[arg(long)]
     config: Option<PathBuf>,
+    /// Change a configuration key: `--set KEY=VALUE` (repeatable; one value each), e.g.
+    /// `--set model.fidelity=dynamic` to measure the rigid-body level.
+    #[arg(long, value_name = "KEY=VALUE")]
+    set: Vec<String>,
     /// Measure swarms of these sizes instead (comma-separated robot counts, e.g.
     /// 1,2,10,100,1000): µs per robot-step and real-time factor at constant density.
     #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(u64).range(1..=100_000))]
@@ -52,7 +56,15 @@ enum BroadPhaseArg {
 }
 
 pub fn run(a: Args) -> Result<()> {
-    let setup = experiment::load_setup(a.config.as_deref())?;
+    let mut setup = experiment::load_setup(a.config.as_deref())?;
+    if !a.set.is_empty() {
+        let grid = experiment::overrides::Grid::parse(&a.set)?;
+        if let Some(axis) = grid.axes.iter().find(|x| x.values.len() != 1) {
+            anyhow::bail!("--set {}: give one value", axis.key);
+        }
+        let cell = grid.cells().remove(0);
+        setup = grid.setup(&setup.config, &cell)?;
+    }
     let episodes = a.episodes.map(|n| n as usize);
     if !a.robots.is_empty() {
         return swarms(&a, &setup, episodes);

@@ -36,8 +36,9 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Evaluate in a changed world: `--set KEY=VALUE` for a `world.`, `robot.`,
-    /// `sensors.` or `posteval.` key (repeatable; one value each), e.g.
-    /// `--set world.width=16` for a wider arena. The genomes stay the study's.
+    /// `sensors.`, `posteval.`, `model.` or `dynamic.` key (repeatable; one value each),
+    /// e.g. `--set world.width=16` for a wider arena, `--set model.fidelity=dynamic` for
+    /// the rigid-body level. The genomes stay the study's.
     #[arg(long, value_name = "KEY=VALUE")]
     set: Vec<String>,
     /// Worker threads (0 = all cores).
@@ -53,9 +54,9 @@ pub fn evaluation_setup(study: &Setup, sets: &[String]) -> Result<Setup> {
     let grid = experiment::overrides::Grid::parse(sets)?;
     for axis in &grid.axes {
         let section = axis.key.split('.').next().unwrap_or("");
-        if !["world", "robot", "sensors", "posteval"].contains(&section) {
+        if !["world", "robot", "sensors", "posteval", "model", "dynamic"].contains(&section) {
             bail!(
-                "--set {}: only world., robot., sensors. and posteval. keys change how a team is evaluated",
+                "--set {}: only world., robot., sensors., posteval., model. and dynamic. keys change how a team is evaluated",
                 axis.key
             );
         }

@@ -209,14 +209,14 @@ impl evo::FitnessFn for TrialFitness {
                 let Some(team) = team_of(genome, key, len) else {
                     return f64::NAN;
                 };
-                post_eval::run_trial(
+                post_eval::trial_score(
                     &self.setup,
                     &team,
+                    self.setup.config.posteval.objects,
                     self.master,
                     key.trial as usize,
-                    &mut |_, _| {},
                 )
-                .map_or(f64::NAN, |r| r.0.score)
+                .map_or(f64::NAN, |r| r.score)
             }
         }
     }
