@@ -150,7 +150,6 @@ fn replays_refuse_the_dynamic_level() {
         trial: 0,
     };
     let e = experiment::replay::record_evaluation(&setup, Role::Dropper, &g, 1, key)
-        .err()
-        .expect("refused");
+        .expect_err("refused");
     assert!(e.to_string().contains("model.fidelity"), "{e}");
 }
