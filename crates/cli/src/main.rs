@@ -49,6 +49,9 @@ enum Command {
     /// and specialist teams Dix(N/2)+Cix(N/2) of every run, in the study's arena and at
     /// constant density; a table, the tests and a figure.
     TeamSize(cmd::team_size::Args),
+    /// Re-score a finished study's champions and teams at the other fidelity level
+    /// (`model.fidelity`): transfer.csv, summary, figure.
+    Transfer(cmd::transfer::Args),
     /// Print the complete default configuration as commented TOML.
     Config(cmd::config::Args),
     /// Measure simulator throughput on one thread.
@@ -70,6 +73,7 @@ fn main() -> ExitCode {
         Command::Heatmap(a) => cmd::heatmap::run(a),
         Command::Team(a) => cmd::team::run(a),
         Command::TeamSize(a) => cmd::team_size::run(a),
+        Command::Transfer(a) => cmd::transfer::run(a),
         Command::Config(a) => cmd::config::run(a),
         Command::Bench(a) => cmd::bench::run(a),
     };

@@ -14,6 +14,7 @@ pub mod reproduce;
 pub mod sweep;
 pub mod team;
 pub mod team_size;
+pub mod transfer;
 
 use std::path::{Path, PathBuf};
 

@@ -23,6 +23,7 @@ pub mod posteval;
 pub mod reproduce;
 pub mod sweep;
 pub mod team_size;
+pub mod transfer;
 
 use std::path::{Path, PathBuf};
 
