@@ -649,6 +649,7 @@ h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
 #slider {{ flex: 1 1 200px; min-width: 120px; }}
 #counts {{ min-height: 2.8em; }}
 #counts span {{ margin-right: 12px; }}
+#counts span.swatch {{ display: inline-block; width: 0.8em; height: 0.8em; border-radius: 50%; margin: 0 0.3em 0 0.6em; vertical-align: -0.1em; }}
 #panel {{ flex: 0 0 250px; overflow-y: auto; font-size: 12px; }}
 #panel table {{ border-collapse: collapse; width: 100%; }}
 #panel td {{ padding: 1px 4px; border-bottom: 1px solid #eee; }}
@@ -674,8 +675,9 @@ h1 {{ font-size: 15px; margin: 0 0 4px 0; font-weight: 600; }}
 <button id="play" title="space">play</button>
 <input id="slider" type="range" min="0" max="0" value="0" aria-label="time">
 <span>t = <span id="time" class="mono">0.0</span> s</span>
-<label>speed <select id="speed"><option>0.5</option><option selected>1</option><option>2</option><option>5</option><option>10</option><option>30</option></select>×</label>
+<label>speed <select id="speed"><option>0.5</option><option selected>1</option><option>2</option><option>5</option><option>10</option><option>30</option><option>60</option></select>×</label>
 <label><input id="rays" type="checkbox" checked> sensor rays</label>
+<label><input id="rays-all" type="checkbox"> of all robots</label>
 <label><input id="trails" type="checkbox" checked> trails</label>
 <span class="keys">space play/pause · ←/→ one step · +/− speed · click a robot</span>
 </div>
@@ -1233,6 +1235,38 @@ mod tests {
         let refs: Vec<&Genome> = genomes.iter().collect();
         let rec = record_world(world, setup.layout, &refs, steps, "test".into(), Area::Nest);
         (rec, genomes, setup.layout)
+    }
+
+    #[test]
+    fn video_frames_carry_title_legend_scale_bar_downhill_hint_and_whole_lights() {
+        let (mut rec, _, _) = small_recording(2, 20);
+        rec.title = "team G1: post-evaluation trial 3, seed 7 <x>".into();
+        let opts = video::VideoOptions::default();
+        let svg = video::frame_svg(&rec, 5, &opts);
+        assert!(svg.contains("team G1: post-evaluation trial 3, seed 7 &lt;x&gt; · final score"));
+        assert!(svg.contains(">generalist</text>"), "role legend");
+        assert!(svg.contains(" m</text></svg>"), "scale bar");
+        assert!(svg.contains(">downhill</text>"));
+        // Area names are drawn after the objects and robots (on top).
+        assert!(svg.rfind(">nest</text>").unwrap() > svg.rfind("#5a3210").unwrap());
+        // Every light lies inside the frame.
+        let (w, _) = video::video_size(&rec, &opts);
+        for c in svg
+            .split("<circle")
+            .skip(1)
+            .filter(|c| c.contains("#ffd400"))
+        {
+            let attr = |n: &str| -> f64 {
+                let a = &c[c.find(&format!(" {n}=\"")).unwrap() + n.len() + 3..];
+                a[..a.find('"').unwrap()].parse().unwrap()
+            };
+            assert!(
+                attr("cx") - attr("r") >= 0.0 && attr("cx") + attr("r") <= w as f64,
+                "{c}"
+            );
+        }
+        // The frame still renders.
+        assert!(crate::figures::rasterize(&svg, 1.0).is_ok());
     }
 
     fn csv_of(

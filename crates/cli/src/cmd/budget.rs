@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
+use experiment::study::budget_answer;
 use sim::Role;
 
 use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
@@ -24,6 +25,9 @@ pub enum UnitArg {
 /// Team performance against evaluation budget: generalists get the whole budget, droppers
 /// and collectors F and 1 − F of it.
 #[derive(clap::Args)]
+// The generations of every run follow from --budgets: the shared flag is refused, so not
+// offered.
+#[command(mut_arg("generations", |a| a.hide(true)))]
 pub struct Args {
     /// Study folder (default: results/budget-<UTC date-time>; never overwritten).
     #[arg(long)]
@@ -32,7 +36,8 @@ pub struct Args {
     /// evaluations; with --unit sim-seconds those times the generalist's eval_time).
     #[arg(long, value_delimiter = ',')]
     budgets: Option<Vec<u64>>,
-    /// Runs per behaviour and budget [default: 10].
+    /// Runs per behaviour and budget [default: `study.runs` of --config if it sets it,
+    /// else 10].
     #[arg(long)]
     runs: Option<usize>,
     /// What a budget counts [default: evaluations].
@@ -44,6 +49,11 @@ pub struct Args {
     /// Fresh runs for every budget instead of snapshots of runs shared by all budgets.
     #[arg(long)]
     independent: bool,
+    /// Equivalence margin of the TOST that decides whether specialists catch up, in
+    /// objects in the nest (team mean over its trials). Not part of the study's plan: a
+    /// resumed study may be answered with another margin [default: 0.5].
+    #[arg(long)]
+    margin: Option<f64>,
     #[command(flatten)]
     cfg: ConfigArgs,
     #[command(flatten)]
@@ -87,13 +97,44 @@ pub fn run(a: Args) -> Result<()> {
                 budgets,
                 unit,
                 split: a.split.unwrap_or(0.5),
-                runs: a.runs.unwrap_or(10),
+                // --runs, else `study.runs` when the --config file sets it, else 10.
+                runs: a.runs.unwrap_or_else(|| {
+                    let sets_runs = a.cfg.config.as_ref().is_some_and(|p| {
+                        std::fs::read_to_string(p).is_ok_and(|text| {
+                            experiment::config::locate_key(&text, "study.runs").is_some()
+                        })
+                    });
+                    if sets_runs {
+                        setup.config.study.runs
+                    } else {
+                        10
+                    }
+                }),
                 independent: a.independent,
             };
             (setup, plan)
         }
     };
     plan.check()?;
+    // A budget that buys more generations than a run may have is the budget's fault.
+    let (_, max_gens) = experiment::config::limits::GENERATIONS;
+    for &b in &plan.budgets {
+        if let Some(a) = budget::allocate(&setup, &plan, b)
+            .iter()
+            .find(|a| a.generations > max_gens)
+        {
+            bail!(
+                "--budgets: budget {b} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
+                a.behaviour,
+                a.generations,
+                setup.ea.population
+            );
+        }
+    }
+    let margin = a.margin.unwrap_or(budget_answer::DEFAULT_MARGIN);
+    if !(margin.is_finite() && margin > 0.0) {
+        bail!("--margin must be a positive number of objects, got {margin}");
+    }
     let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
     let mode = a.array.mode(
         cells,
@@ -105,14 +146,20 @@ pub fn run(a: Args) -> Result<()> {
         cluster::Node::Master(m) => Some(m),
         cluster::Node::Alone => None,
     };
+    let chosen = a.out.is_none();
     let dir = match a.out {
         Some(d) => d,
         None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
         None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
     };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(a.runner.resume, &dir);
+    crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
     for note in budget::rounding_notes(&setup, &plan) {
-        println!("note: {note}");
+        outln!("note: {note}");
     }
     let start = std::time::Instant::now();
     let bars = progress::StudyBars::new("budget");
@@ -134,7 +181,7 @@ pub fn run(a: Args) -> Result<()> {
         bars.finish();
         result?;
         let list: Vec<String> = selected.iter().map(|c| c.to_string()).collect();
-        println!(
+        outln!(
             "budget run(s) {} of {cells} done in {:.1} s; in {}; when every run is done, the same command with --merge instead of --cells/--array-task post-evaluates every budget and writes the results",
             list.join(","),
             start.elapsed().as_secs_f64(),
@@ -143,8 +190,8 @@ pub fn run(a: Args) -> Result<()> {
         return Ok(());
     }
     let result = match mode {
-        CellMode::Merge => budget::merge(&setup, &plan, &dir, &bars),
-        _ => budget::run(&setup, &plan, &dir, resume, &mut evaluators, &bars),
+        CellMode::Merge => budget::merge(&setup, &plan, margin, &dir, &bars),
+        _ => budget::run(&setup, &plan, margin, &dir, resume, &mut evaluators, &bars),
     }
     .and_then(|r| {
         report::budget::write(&setup, &dir, &r, &bars)?;
