@@ -10,6 +10,7 @@ pub mod figures;
 pub mod files;
 pub mod frame;
 pub mod inference;
+pub mod level;
 pub mod overrides;
 pub mod post_eval;
 pub mod replay;
