@@ -19,10 +19,6 @@ pub struct DynamicParams {
     pub solver_iterations: usize,
     /// Gravity, m/s².
     pub gravity: f64,
-    /// Angle of the slope, degrees: it rises along its 4 m towards the source.
-    pub slope_deg: f64,
-    /// Robot mass, kg (TurtleBot 4: 3.945 kg).
-    pub robot_mass: f64,
     /// Robot height, m (TurtleBot 4: 0.342 m); its collision cylinder.
     pub robot_height: f64,
     /// Height of the robot's centre of mass above the floor, m.
@@ -50,8 +46,6 @@ impl Default for DynamicParams {
             physics_steps: 2,
             solver_iterations: 2,
             gravity: 9.81,
-            slope_deg: 4.0,
-            robot_mass: 3.945,
             robot_height: 0.342,
             robot_com_height: 0.05,
             robot_com_ahead: 0.03,
@@ -104,13 +98,6 @@ impl DynamicParams {
             ));
         }
         positive("dynamic.gravity", self.gravity)?;
-        if !(self.slope_deg.is_finite() && (0.0..45.0).contains(&self.slope_deg)) {
-            return Err(ConfigError::new(
-                "dynamic.slope_deg",
-                format!("must be in [0, 45) degrees, got {}", self.slope_deg),
-            ));
-        }
-        positive("dynamic.robot_mass", self.robot_mass)?;
         positive("dynamic.robot_height", self.robot_height)?;
         positive("dynamic.robot_com_height", self.robot_com_height)?;
         let caster = world.robot().radius - 0.02;
@@ -137,14 +124,14 @@ impl DynamicParams {
         }
         non_negative("dynamic.wheel_friction", self.wheel_friction)?;
         non_negative("dynamic.robot_friction", self.robot_friction)?;
-        let pull = self.slope_deg.to_radians().sin() * self.gravity;
         let a = world.arena();
+        let pull = a.slope_deg.to_radians().sin() * self.gravity;
         if pull <= a.slide_accel || a.slide_speed_max <= 0.0 {
             return Err(ConfigError::new(
-                "dynamic.slope_deg",
+                "world.slope_deg",
                 format!(
-                    "a slope of {}° pulls objects at {pull:.3} m/s², not more than world.slide_accel = {} m/s² (with world.slide_speed_max = {} m/s > 0): objects could not slide as the kinematic level's do",
-                    self.slope_deg, a.slide_accel, a.slide_speed_max
+                    "at the dynamic level a slope of {}° pulls objects at {pull:.3} m/s², not more than world.slide_accel = {} m/s² (with world.slide_speed_max = {} m/s > 0): objects could not slide as the kinematic level's do",
+                    a.slope_deg, a.slide_accel, a.slide_speed_max
                 ),
             ));
         }
@@ -174,7 +161,7 @@ impl DynamicParams {
     /// makes a free object start sliding down the slope with the kinematic level's
     /// acceleration, g · (sin α − μ cos α) = `world.slide_accel`.
     pub fn object_friction(&self, world: &sim::WorldConfig) -> f64 {
-        let (s, c) = self.slope_deg.to_radians().sin_cos();
+        let (s, c) = world.arena().slope_deg.to_radians().sin_cos();
         ((s - world.arena().slide_accel / self.gravity) / c).max(0.0)
     }
 
@@ -186,9 +173,9 @@ impl DynamicParams {
         a.slide_accel / a.slide_speed_max
     }
 
-    /// Tangent of the slope angle.
-    pub fn slope_tan(&self) -> f64 {
-        self.slope_deg.to_radians().tan()
+    /// Tangent of the slope angle (`world.slope_deg`).
+    pub fn slope_tan(&self, world: &sim::WorldConfig) -> f64 {
+        world.arena().slope_deg.to_radians().tan()
     }
 
     /// The largest traction force of one wheel's motor, N: the torque limit over the
@@ -200,6 +187,6 @@ impl DynamicParams {
 
     /// Torque limit of one wheel motor, N·m (see [`DynamicParams::wheel_force_max`]).
     pub fn wheel_torque_max(&self, world: &sim::WorldConfig) -> f64 {
-        self.robot_mass * world.robot().linear_accel_max * self.wheel_radius / 2.0
+        world.robot().mass * world.robot().linear_accel_max * self.wheel_radius / 2.0
     }
 }

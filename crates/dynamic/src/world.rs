@@ -108,7 +108,7 @@ impl World {
         ip.num_internal_stabilization_iterations = 0;
         let ground_mu = params.wheel_friction.max(1.0);
         let a = cfg.arena().clone();
-        let slope = params.slope_deg.to_radians();
+        let slope = cfg.arena().slope_deg.to_radians();
         let static_part = |shape: ColliderBuilder, group: Group, filter: Group, mu: f64| {
             shape
                 .friction(mu)
@@ -210,7 +210,7 @@ impl World {
     /// Height of the floor at abscissa `x`, m.
     pub fn floor_height(&self, x: f64) -> f64 {
         let a = self.cfg.arena();
-        let t = self.params.slope_tan();
+        let t = self.params.slope_tan(&self.cfg);
         if x < a.cache_end {
             0.0
         } else if x < a.slope_end {
@@ -264,6 +264,7 @@ impl World {
     pub(crate) fn add_robot(&mut self, pose: sim::Pose, role: Role) -> usize {
         let p = &self.params;
         let rr = self.cfg.robot().radius;
+        let m = self.cfg.robot().mass;
         let z = self.floor_under(pose.x, rr) + DROP;
         let body = self.physics.insert_body(
             RigidBodyBuilder::dynamic()
@@ -273,7 +274,7 @@ impl World {
                 ))
                 .can_sleep(false),
         );
-        let m = p.robot_mass;
+        let m = self.cfg.robot().mass;
         let hh = p.robot_height / 2.0;
         // A solid cylinder's inertia, its mass centre lowered to the battery's height.
         let iz = m * rr * rr / 2.0;
@@ -451,7 +452,6 @@ impl World {
         let p = &self.params;
         let dt = self.physics.integration_parameters.dt;
         let g = self.physics.gravity;
-        let m = p.robot_mass;
         let rr = self.cfg.robot().radius;
         let iz = m * rr * rr / 2.0;
         let half_base = p.wheel_base / 2.0;

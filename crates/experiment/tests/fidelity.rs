@@ -58,9 +58,9 @@ fn model_fidelity_selects_the_level_and_the_default_writes_nothing_new() {
     assert!(e.to_string().contains("gazebo"), "{e}");
     let mut c = Config::default();
     c.model.fidelity = Fidelity::Dynamic;
-    c.dynamic.slope_deg = 0.5;
+    c.world.slope_deg = 0.5;
     let e = c.validate("f.toml", None).unwrap_err().to_string();
-    assert!(e.contains("dynamic.slope_deg"), "{e}");
+    assert!(e.contains("world.slope_deg"), "{e}");
     // At the kinematic level the [dynamic] section is not checked.
     c.model.fidelity = Fidelity::Kinematic;
     assert!(c.validate("f.toml", None).is_ok());
