@@ -274,7 +274,6 @@ impl World {
                 ))
                 .can_sleep(false),
         );
-        let m = self.cfg.robot().mass;
         let hh = p.robot_height / 2.0;
         // A solid cylinder's inertia, its mass centre lowered to the battery's height.
         let iz = m * rr * rr / 2.0;
@@ -452,6 +451,7 @@ impl World {
         let p = &self.params;
         let dt = self.physics.integration_parameters.dt;
         let g = self.physics.gravity;
+        let m = self.cfg.robot().mass;
         let rr = self.cfg.robot().radius;
         let iz = m * rr * rr / 2.0;
         let half_base = p.wheel_base / 2.0;
