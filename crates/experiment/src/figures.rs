@@ -2124,6 +2124,18 @@ mod tests {
     }
 
     /// (x, y) of every `<text>` whose content is `label`.
+    /// The opening tag of the first `<text>` element whose content is `label`.
+    fn text_element<'s>(svg: &'s str, label: &str) -> &'s str {
+        svg.split("<text")
+            .skip(1)
+            .find(|t| {
+                let body = &t[t.find('>').unwrap() + 1..];
+                body[..body.find("</text>").unwrap()].trim() == label
+            })
+            .map(|t| &t[..t.find('>').unwrap()])
+            .unwrap_or_else(|| panic!("no text {label:?}"))
+    }
+
     fn text_at(svg: &str, label: &str) -> Vec<(f64, f64)> {
         svg.split("<text")
             .skip(1)
@@ -2335,11 +2347,14 @@ mod tests {
         // One line, unrotated, inside the figure.
         let (x, _) = text_at(&svg, long)[0];
         assert!(x >= 0.0, "{x}");
-        assert!(!svg.contains("rotate"), "the long label is drawn rotated");
+        assert!(
+            !text_element(&svg, long).contains("rotate"),
+            "the long label is drawn rotated"
+        );
         // A short one stays beside the axis (rotated).
         lines(d.path(), &chart(), &budget_series(2)).unwrap();
         let svg = std::fs::read_to_string(d.path().join("budget.svg")).unwrap();
-        assert!(svg.contains("rotate"));
+        assert!(text_element(&svg, chart().y_label).contains("rotate"));
     }
 
     #[test]

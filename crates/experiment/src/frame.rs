@@ -129,6 +129,9 @@ mod tests {
         assert_eq!(source, [0xdc, 0xf2, 0xdc]);
         // The robot body, below its centre (the heading line points up).
         let below = pixel(&buf, width, col(3.0), h / 2 + 3);
-        assert_eq!(below, [0xff, 0x7f, 0x0e]);
+        // The dropper's colour: Okabe–Ito vermillion.
+        let RGBColor(r, g, b) = role_colour(Role::Dropper);
+        assert_eq!(below, [r, g, b]);
+        assert_eq!(below, [0xd5, 0x5e, 0x00]);
     }
 }
