@@ -7,31 +7,6 @@ use common::*;
 
 use std::path::Path;
 
-const TINY: &str = r#"
-[evolution]
-population = 4
-generations = 3
-
-[dropper]
-eval_time = 5.0
-"#;
-
-fn evolve_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut v = vec![
-        "evolve",
-        "--behaviour",
-        "dropper",
-        "--config",
-        s(cfg),
-        "--threads",
-        "1",
-        "--out",
-        s(out),
-    ];
-    v.extend_from_slice(extra);
-    v
-}
-
 #[test]
 fn a_folder_killed_before_its_manifest_counts_as_empty() {
     let d = tempfile::tempdir().unwrap();

@@ -12,31 +12,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};
 use std::time::{Duration, Instant};
 
-const TINY: &str = r#"
-[evolution]
-population = 4
-generations = 3
-
-[dropper]
-eval_time = 5.0
-"#;
-
-fn evolve_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut v = vec![
-        "evolve",
-        "--behaviour",
-        "dropper",
-        "--config",
-        s(cfg),
-        "--threads",
-        "1",
-        "--out",
-        s(out),
-    ];
-    v.extend_from_slice(extra);
-    v
-}
-
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }

@@ -6,6 +6,7 @@
 //! speeds, sensors) comes from `sim::WorldConfig`, the one source of truth. Never does IO.
 
 use serde::{Deserialize, Serialize};
+use sim::params::{non_negative, positive};
 use sim::ConfigError;
 
 /// Physical parameters of the dynamic level (defaults: a TurtleBot 4 in the study's arena);
@@ -56,28 +57,6 @@ impl Default for DynamicParams {
             ir_height: 0.03,
             lidar_height: 0.19,
         }
-    }
-}
-
-fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            format!("must be a finite number > 0, got {v}"),
-        ))
-    }
-}
-
-fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(ConfigError::new(
-            key,
-            format!("must be a finite number ≥ 0, got {v}"),
-        ))
     }
 }
 

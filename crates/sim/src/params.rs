@@ -249,7 +249,8 @@ pub struct WorldConfig {
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.81;
 
-fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
+/// `Ok` when `v` is finite and > 0, else an error naming `key`.
+pub fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v > 0.0 {
         Ok(())
     } else {
@@ -260,7 +261,8 @@ fn positive(key: &str, v: f64) -> Result<(), ConfigError> {
     }
 }
 
-fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
+/// `Ok` when `v` is finite and ≥ 0, else an error naming `key`.
+pub fn non_negative(key: &str, v: f64) -> Result<(), ConfigError> {
     if v.is_finite() && v >= 0.0 {
         Ok(())
     } else {

@@ -168,3 +168,30 @@ pub fn sweep_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'
     args.extend_from_slice(extra);
     args
 }
+
+/// A tiny dropper run: 4 genomes, 3 generations, 5 s evaluations (the folder tests).
+pub const TINY: &str = r#"
+[evolution]
+population = 4
+generations = 3
+
+[dropper]
+eval_time = 5.0
+"#;
+
+/// `atta evolve` of a dropper with `cfg` into `out` on one thread, then `extra`.
+pub fn evolve_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut v = vec![
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        s(cfg),
+        "--threads",
+        "1",
+        "--out",
+        s(out),
+    ];
+    v.extend_from_slice(extra);
+    v
+}
