@@ -386,3 +386,31 @@ fn with_every_structural_setting_on_all_pairs_and_the_grid_give_the_same_bits() 
     // The settings are exercised: robots carry objects, some of the time.
     assert!(picks > 0, "no robot ever carried anything");
 }
+
+#[test]
+fn occlusion_on_a_slanted_line_of_sight_blocks_within_a_body_radius_of_it() {
+    // Robot 0 at (1.5, 1.0) sees the one light at (−0.1, 2.0) along d = (−1.6, 1.0). A
+    // robot centred 0.8 radii from the middle of that segment blocks it; one 1.2 radii
+    // away does not.
+    let (dx, dy) = (-1.6f64, 1.0f64);
+    let len = dx.hypot(dy);
+    let (nx, ny) = (-dy / len, dx / len);
+    for (offset, blocked) in [(0.8, true), (1.2, false), (-0.8, true), (-1.2, false)] {
+        let s = SensorParams {
+            light_occlusion: true,
+            ..Default::default()
+        };
+        let a = ArenaParams {
+            lights: vec![[-0.1, 2.0]],
+            ..Default::default()
+        };
+        let mut w = World::new(WorldConfig::new(a, RobotParams::default(), s).unwrap(), 1);
+        w.add_robot(pose(1.5, 1.0, PI), Role::Generalist).unwrap();
+        let (mx, my) = (1.5 + dx / 2.0, 1.0 + dy / 2.0);
+        let k = offset * R;
+        w.add_robot(pose(mx + k * nx, my + k * ny, 0.0), Role::Generalist)
+            .unwrap();
+        let v = w.observe(0)[LIGHT];
+        assert_eq!(v == 0.0, blocked, "offset {offset} R: reading {v}");
+    }
+}
