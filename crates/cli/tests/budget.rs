@@ -43,7 +43,7 @@ fn tiny_budget_study_writes_every_output_and_they_parse() {
     let d = tempfile::tempdir().unwrap();
     let cfg = tiny(d.path());
     let out = d.path().join("b");
-    let stdout = budget(&cfg, &out, &[]);
+    let stdout = budget(&cfg, &out, &["--unit", "evaluations"]);
     // 40 evaluations do not make whole generations of 6: said, with what is used.
     assert!(
         stdout.contains("note: budget 40 evaluations: the generalist share of 40 evaluations buys 6 generation(s) of 6 (36 evaluations, rounded down)"),
@@ -337,6 +337,107 @@ fn snapshots_equal_fresh_shorter_runs_and_a_cell_equals_reproduce() {
     assert!(md.contains("own fresh runs"), "{md}");
 }
 
+/// The rows of `budget.csv` of one unit.
+fn csv_rows(dir: &Path, unit: &str) -> Vec<String> {
+    std::fs::read_to_string(dir.join("budget.csv"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.split(',').nth(1) == Some(unit))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn both_accountings_from_one_study_equal_the_two_single_accounting_studies() {
+    // The default (`--unit both`) answers in evaluations and in sim-seconds from the same
+    // runs: each accounting's rows must be what a study of that accounting alone gives
+    // (same genomes, same trials), at the budgets times the generalist's eval_time (30 s).
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let both = d.path().join("both");
+    let stdout = budget(&cfg, &both, &[]);
+    assert!(
+        stdout.contains("counted in evaluations:") && stdout.contains("counted in sim-seconds:"),
+        "{stdout}"
+    );
+    let evals = d.path().join("evals");
+    budget(&cfg, &evals, &["--unit", "evaluations"]);
+    let secs = d.path().join("secs");
+    ok(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--budgets",
+        "360,720,1200",
+        "--unit",
+        "sim-seconds",
+        "--runs",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(&secs),
+    ]);
+    let e = csv_rows(&both, "evaluations");
+    assert_eq!(e.len(), 3 * (9 + 12));
+    assert_eq!(e, csv_rows(&evals, "evaluations"));
+    let t = csv_rows(&both, "sim-seconds");
+    assert_eq!(t.len(), 3 * (9 + 12));
+    assert_eq!(t, csv_rows(&secs, "sim-seconds"));
+    for b in [360, 720, 1200] {
+        for f in ["scores.csv", "selection.csv"] {
+            assert_eq!(
+                std::fs::read(both.join(format!("cells/sim-seconds/budget-{b}/posteval/{f}")))
+                    .unwrap(),
+                std::fs::read(secs.join(format!("cells/budget-{b}/posteval/{f}"))).unwrap(),
+                "{b} {f}"
+            );
+        }
+    }
+    // The runs are shared: no generalist run twice, specialists evolved to what the
+    // sim-seconds accounting needs (20 s episodes: 600 s of 1200 buy 30 evaluations = 5
+    // generations of 6).
+    assert!(!both.join("cells/sim-seconds/budget-360/evolution").exists());
+    let g = std::fs::read_to_string(both.join("evolution/dropper/run-1/generations.csv")).unwrap();
+    assert_eq!(g.lines().count(), 1 + 5);
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(both.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["plan"]["both"], true);
+    assert_eq!(summary["plan"]["unit"], "evaluations");
+    assert_eq!(summary["sim_seconds"]["plan"]["unit"], "sim-seconds");
+    assert_eq!(
+        summary["sim_seconds"]["plan"]["budgets"],
+        serde_json::json!([360, 720, 1200])
+    );
+    let single: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(secs.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["sim_seconds"]["answer"], single["answer"]);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(both.join("budget.json")).unwrap()).unwrap();
+    assert_eq!(manifest["sim_seconds_cells"].as_array().unwrap().len(), 3);
+    let md = std::fs::read_to_string(both.join("summary.md")).unwrap();
+    assert!(
+        md.contains("## Both accountings side by side")
+            && md.contains("# Counted in evaluations")
+            && md.contains("# Counted in sim-seconds")
+            && md.contains("figures/budget-sim-seconds.png"),
+        "{md}"
+    );
+    for f in [
+        "budget",
+        "budget-fitness",
+        "budget-sim-seconds",
+        "budget-fitness-sim-seconds",
+    ] {
+        assert!(is_png(&both.join(format!("figures/{f}.png"))), "{f}.png");
+        assert!(is_svg(&both.join(format!("figures/{f}.svg"))), "{f}.svg");
+    }
+    // The evaluations figure of a study of both is the single study's but for its title.
+    assert!(std::fs::read_to_string(both.join("figures/budget.svg"))
+        .unwrap()
+        .contains("in evaluations"));
+}
+
 #[test]
 fn same_budget_study_on_one_and_two_threads() {
     let d = tempfile::tempdir().unwrap();
@@ -428,7 +529,7 @@ fn resume_takes_the_plan_and_configuration_from_the_folder_and_names_contradicti
     budget(
         &cfg,
         &out,
-        &["--resume", "--split", "0.5", "--unit", "evaluations"],
+        &["--resume", "--split", "0.5", "--unit", "both"],
     );
     // Flags that contradict: one error naming each, nothing written.
     let err = fails(&[
@@ -451,7 +552,7 @@ fn resume_takes_the_plan_and_configuration_from_the_folder_and_names_contradicti
         "--runs 4 but the folder has runs 3",
         "--split 0.3 but the folder has split 0.5",
         "--budgets 12,24 but the folder has budgets 12,24,40",
-        "--unit sim-seconds but the folder has unit evaluations",
+        "--unit sim-seconds but the folder has unit both",
         "--independent but the folder's cells share runs",
     ] {
         assert!(err.contains(part), "{part}: {err}");

@@ -14,8 +14,11 @@ use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEv
 use crate::{cluster, progress};
 
 /// What a budget counts.
-#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, clap::ValueEnum)]
 pub enum UnitArg {
+    /// Both accountings from the same runs: budgets in evaluations, and the same budgets
+    /// times the generalist's eval_time in simulated robot-seconds.
+    Both,
     /// Genome evaluations.
     Evaluations,
     /// Simulated robot-seconds (an evaluation costs its behaviour's eval_time).
@@ -40,7 +43,8 @@ pub struct Args {
     /// else 10].
     #[arg(long)]
     runs: Option<usize>,
-    /// What a budget counts [default: evaluations].
+    /// What a budget counts; `both` answers in evaluations and in sim-seconds from the
+    /// same runs (budgets given in evaluations) [default: both].
     #[arg(long, value_enum)]
     unit: Option<UnitArg>,
     /// The dropper's share F of a budget (the collector gets 1 − F) [default: 0.5].
@@ -69,9 +73,10 @@ pub fn run(a: Args) -> Result<()> {
         bail!("--generations: `atta budget` derives the generations of every run from --budgets");
     }
     let unit = a.unit.map(|u| match u {
-        UnitArg::Evaluations => Unit::Evaluations,
+        UnitArg::Evaluations | UnitArg::Both => Unit::Evaluations,
         UnitArg::SimSeconds => Unit::SimSeconds,
     });
+    let both = a.unit.map(|u| u == UnitArg::Both);
     let resumed = a
         .out
         .as_ref()
@@ -80,12 +85,13 @@ pub fn run(a: Args) -> Result<()> {
         // A resumed (or merged) study keeps the configuration and the plan of its folder.
         Some(d) => {
             let setup = a.cfg.setup_resumed(&d.join("config.toml"), false)?;
-            let plan = resumed_plan(d, &a.budgets, a.runs, unit, a.split, a.independent)?;
+            let plan = resumed_plan(d, &a.budgets, a.runs, (unit, both), a.split, a.independent)?;
             (setup, plan)
         }
         None => {
             let setup = a.cfg.setup()?;
             let unit = unit.unwrap_or(Unit::Evaluations);
+            let both = both.unwrap_or(true);
             let budgets = a.budgets.unwrap_or_else(|| {
                 let scale = unit.cost(&setup, Role::Generalist);
                 DEFAULT_BUDGETS
@@ -111,6 +117,7 @@ pub fn run(a: Args) -> Result<()> {
                     }
                 }),
                 independent: a.independent,
+                both,
             };
             (setup, plan)
         }
@@ -118,17 +125,20 @@ pub fn run(a: Args) -> Result<()> {
     plan.check()?;
     // A budget that buys more generations than a run may have is the budget's fault.
     let (_, max_gens) = experiment::config::limits::GENERATIONS;
-    for &b in &plan.budgets {
-        if let Some(a) = budget::allocate(&setup, &plan, b)
-            .iter()
-            .find(|a| a.generations > max_gens)
-        {
-            bail!(
-                "--budgets: budget {b} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
-                a.behaviour,
-                a.generations,
-                setup.ea.population
-            );
+    for p in plan.accountings(&setup) {
+        for &b in &p.budgets {
+            if let Some(a) = budget::allocate(&setup, &p, b)
+                .iter()
+                .find(|a| a.generations > max_gens)
+            {
+                bail!(
+                    "--budgets: budget {b} {} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
+                    p.unit.name(),
+                    a.behaviour,
+                    a.generations,
+                    setup.ea.population
+                );
+            }
         }
     }
     let margin = a.margin.unwrap_or(budget_answer::DEFAULT_MARGIN);
@@ -158,8 +168,10 @@ pub fn run(a: Args) -> Result<()> {
     super::note_new_folder(a.runner.resume, &dir);
     crate::provenance::folder(&dir);
     global_threads(a.runner.threads)?;
-    for note in budget::rounding_notes(&setup, &plan) {
-        outln!("note: {note}");
+    for p in plan.accountings(&setup) {
+        for note in budget::rounding_notes(&setup, &p) {
+            outln!("note: {note}");
+        }
     }
     let start = std::time::Instant::now();
     let bars = progress::StudyBars::new("budget");
@@ -215,7 +227,7 @@ fn resumed_plan(
     dir: &Path,
     budgets: &Option<Vec<u64>>,
     runs: Option<usize>,
-    unit: Option<Unit>,
+    (unit, both): (Option<Unit>, Option<bool>),
     split: Option<f64>,
     independent: bool,
 ) -> Result<Plan> {
@@ -237,11 +249,12 @@ fn resumed_plan(
     if let Some(k) = runs.filter(|&k| k != plan.runs) {
         conflicts.push(format!("--runs {k} but the folder has runs {}", plan.runs));
     }
-    if let Some(u) = unit.filter(|&u| u != plan.unit) {
+    let name = |u: Unit, both: bool| if both { "both" } else { u.name() };
+    if let Some(u) = unit.filter(|&u| u != plan.unit || both != Some(plan.both)) {
         conflicts.push(format!(
             "--unit {} but the folder has unit {}",
-            u.name(),
-            plan.unit.name()
+            name(u, both == Some(true)),
+            name(plan.unit, plan.both)
         ));
     }
     if let Some(f) = split.filter(|&f| f != plan.split) {

@@ -30,23 +30,49 @@ pub fn write(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     progress.message("report");
-    progress.phase("figures", "files", 2, 0, 0);
+    progress.phase("figures", "files", r.accountings().len() as u64, 0, 0);
     files::write_atomic(&dir.join("budget.csv"), budget_csv(r).as_bytes())?;
     files::write_atomic(&dir.join("summary.json"), &files::pretty_json(r))?;
     files::write_atomic(
         &dir.join("summary.md"),
         summary_markdown(setup, r).as_bytes(),
     )?;
-    let fig = dir.join("figures");
+    for acc in r.accountings() {
+        // The study's own accounting keeps the figures' names; the sim-seconds twin of a
+        // study of both gets a suffix.
+        let (suffix, unit) = if std::ptr::eq(acc, r) {
+            (String::new(), r.sim_seconds.is_some())
+        } else {
+            (format!("-{}", acc.plan.unit.name()), true)
+        };
+        figures_of(setup, &dir.join("figures"), acc, &suffix, unit)?;
+        progress.advance(1);
+    }
+    Ok(())
+}
+
+/// The two figures of one accounting: `budget{suffix}` and `budget-fitness{suffix}`.
+fn figures_of(
+    setup: &Setup,
+    fig: &Path,
+    r: &BudgetResults,
+    suffix: &str,
+    say_unit: bool,
+) -> Result<(), StudyError> {
+    let unit = if say_unit {
+        format!(" in {}", r.plan.unit.name())
+    } else {
+        String::new()
+    };
     let series = team_series(r);
     let marks = verdict_marks(r, &series);
     let label = break_even_label(r);
     figures::lines(
-        &fig,
+        fig,
         &LineChart {
-            name: "budget",
+            name: &format!("budget{suffix}"),
             title: &format!(
-                "Team score vs budget ({} runs, 95 % bands; marks on in-order: worse, ≈ within ±{}, ? unclear)",
+                "Team score vs budget{unit} ({} runs, 95 % bands; marks on in-order: worse, ≈ within ±{}, ? unclear)",
                 r.plan.runs,
                 num(r.answer.margin)
             ),
@@ -72,12 +98,13 @@ pub fn write(
         },
         &series,
     )?;
-    progress.advance(1);
     figures::lines(
-        &fig,
+        fig,
         &LineChart {
-            name: "budget-fitness",
-            title: "Best fitness of the runs against evaluations used (mean, 95 % bootstrap band)",
+            name: &format!("budget-fitness{suffix}"),
+            title: &format!(
+                "Best fitness of the runs against evaluations used{unit} (mean, 95 % bootstrap band)"
+            ),
             x_label: "evaluations used (log scale)",
             y_label: "best fitness (objects)",
             y_max: Role::ALL
@@ -91,7 +118,6 @@ pub fn write(
         },
         &fitness_series(r),
     )?;
-    progress.advance(1);
     Ok(())
 }
 
@@ -239,10 +265,18 @@ fn fitness_series(r: &BudgetResults) -> Vec<Series> {
 /// `budget.csv`: per budget, one `team` row per team (value: its mean score over its
 /// trials) and one `evolution` row per run (value: the best fitness of its snapshot).
 pub fn budget_csv(r: &BudgetResults) -> String {
-    let unit = r.plan.unit.name();
     let mut s = String::from(
         "budget,unit,record,kind,team,run,generations,evaluations,best_pair,trials,value\n",
     );
+    for acc in r.accountings() {
+        accounting_csv(acc, &mut s);
+    }
+    s
+}
+
+/// The rows of one accounting of [`budget_csv`].
+fn accounting_csv(r: &BudgetResults, s: &mut String) {
+    let unit = r.plan.unit.name();
     for c in &r.cells {
         for (ri, a) in c.allocations.iter().enumerate() {
             for (k, v) in c.snapshot_fitness[ri].iter().enumerate() {
@@ -264,7 +298,6 @@ pub fn budget_csv(r: &BudgetResults) -> String {
             ));
         }
     }
-    s
 }
 
 /// How a break-even or a bound reads: "4000", "≤ 1000" (reached at or below the
@@ -390,9 +423,81 @@ fn conclusion_pairs(r: &BudgetResults) -> String {
 const METHOD: &str = "The unit of replication is the evolutionary run: each team's value is its mean score over its trials. Generalist pairs (G1..GK) are compared with in-order pairs (Di+Ci) on those K vs K team means: the exact two-sided Mann–Whitney test (the permutation distribution of U conditional on ties; normal approximation above 100 values), the Hodges–Lehmann shift with its exact distribution-free interval (the level it reaches is given: 3 vs 3 cannot reach 95 %), the mean difference with a BCa bootstrap interval (approximate: it under-covers below about 10 runs), Vargha–Delaney A12, and a TOST equivalence test (two one-sided exact Mann–Whitney tests of the shift against ±margin). Holm's correction is across the budgets, one family for the test of difference and one for the TOST. All Di+Cj combinations share K droppers and K collectors: they get a crossed-bootstrap interval (resampling generalist, dropper and collector runs) and no p-value.";
 
 fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
+    let mut md = String::from("# atta budget study\n\n");
+    let Some(twin) = r.sim_seconds.as_deref() else {
+        md.push_str(&accounting_markdown(setup, r, None));
+        return md;
+    };
+    md.push_str(&format!(
+        "Both accountings from the same runs (`--unit both`, the default): budgets counted in genome evaluations ({}) and in simulated robot-seconds ({}: the same budgets times the generalist's evaluation time, so the generalist gets the same evaluations, runs and snapshots in both, and each specialist four times as many evaluations in sim-seconds as in evaluations at the default episode lengths). Each accounting has its own cells, tests, Holm families (across its budgets) and break-even.\n\n",
+        join(&r.plan.budgets),
+        join(&twin.plan.budgets)
+    ));
+    for acc in [r, twin] {
+        md.push_str(&format!(
+            "**Counted in {}:** {}\n\n",
+            acc.plan.unit.name(),
+            conclusion_text(acc)
+        ));
+    }
+    md.push_str(&side_by_side_markdown(r, twin));
+    for (acc, suffix) in [(r, ""), (twin, "-sim-seconds")] {
+        md.push_str(&format!("\n# Counted in {}\n\n", acc.plan.unit.name()));
+        md.push_str(&accounting_markdown(setup, acc, Some(suffix)));
+    }
+    md
+}
+
+fn join(budgets: &[u64]) -> String {
+    budgets
+        .iter()
+        .map(u64::to_string)
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The two accountings' verdicts and break-even per budget, side by side.
+fn side_by_side_markdown(e: &BudgetResults, s: &BudgetResults) -> String {
+    let words = words(e);
+    let mut md = words.say("## Both accountings side by side\n\n| evaluations | shift G − Di+Ci [exact CI] | Holm p | Holm TOST p | verdict | cost ratio [95 % CI] | sim-seconds | shift G − Di+Ci [exact CI] | Holm p | Holm TOST p | verdict | cost ratio [95 % CI] |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    let cell = |r: &BudgetResults, i: usize| {
+        let c = &r.answer.cells[i];
+        let m = &c.main;
+        let ratio = r
+            .answer
+            .break_even
+            .get(i)
+            .map_or("n/a".to_string(), |row| break_even_cells(row).1);
+        format!(
+            "{} | {:+.2} [{:+.2}, {:+.2}] | {} | {} | {} | {ratio}",
+            c.budget,
+            m.shift,
+            m.shift_ci95.lo,
+            m.shift_ci95.hi,
+            p_value(m.p_holm),
+            p_value(m.tost_p_holm),
+            m.verdict
+        )
+    };
+    for i in 0..e.answer.cells.len().min(s.answer.cells.len()) {
+        md.push_str(&format!("| {} | {} |\n", cell(e, i), cell(s, i)));
+    }
+    md.push_str("\n(The cost ratio is that of the row's budget as the reference: the specialists' budget that matches the generalist pairs' score there, over that budget, in the row's accounting.)\n");
+    md
+}
+
+/// The summary of one accounting (without the title); `figures` is the figures' suffix
+/// in a study of both accountings (`None`: a single-accounting study).
+fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) -> String {
     let unit = r.plan.unit.name();
     let a = &r.answer;
-    let mut md = String::from("# atta budget study\n\n");
+    let mut md = String::new();
+    let accounting = match figures {
+        None => accounting_text(r),
+        Some(_) => format!(
+            "This part counts budgets in {unit}; the other accounting, from the same runs, has its own part."
+        ),
+    };
     md.push_str(&format!(
         "Seed {}, {} runs per behaviour and budget, population {}, budgets in {unit}: {}; dropper share F = {}, collector 1 − F. {}\nPost-evaluation per budget: {} trials of {} s per team (every team faces the same trials at every budget).\n\n{}\n\n",
         r.seed,
@@ -407,7 +512,7 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
         },
         setup.config.posteval.trials,
         setup.config.posteval.time,
-        accounting_text(r)
+        accounting
     ));
     md.push_str(&format!("**{}**\n\n", conclusion_text(r)));
     md.push_str(&format!("## Allocations\n\n| budget | behaviour | share ({unit}) | generations | evaluations | used ({unit}) |\n|---|---|---|---|---|---|\n"));
@@ -519,12 +624,28 @@ fn summary_markdown(setup: &Setup, r: &BudgetResults) -> String {
             ));
         }
     }
-    md.push_str("\n![team score against budget](figures/budget.png)\n\n![best fitness against evaluations](figures/budget-fitness.png)\n");
+    let suffix = figures.unwrap_or("");
+    md.push_str(&format!("\n![team score against budget](figures/budget{suffix}.png)\n\n![best fitness against evaluations](figures/budget-fitness{suffix}.png)\n"));
     md
 }
 
-/// The table printed at the end of `atta budget`.
+/// The table printed at the end of `atta budget` (one per accounting).
 pub fn summary_table(r: &BudgetResults) -> String {
+    let Some(twin) = r.sim_seconds.as_deref() else {
+        return accounting_table(r, true);
+    };
+    let mut out = String::new();
+    for acc in [r, twin] {
+        out.push_str(&format!("counted in {}:\n", acc.plan.unit.name()));
+        out.push_str(&accounting_table(acc, false));
+        out.push_str(&format!("{}\n\n", conclusion_text(acc)));
+    }
+    out.push_str("Both accountings come from the same runs (summary.md has them side by side).\n");
+    out
+}
+
+/// [`summary_table`] of one accounting; `alone` adds its accounting text and conclusion.
+fn accounting_table(r: &BudgetResults, alone: bool) -> String {
     let words = words(r);
     let a = &r.answer;
     let mut out = format!(
@@ -575,9 +696,11 @@ pub fn summary_table(r: &BudgetResults) -> String {
             row.reference, row.break_even.target, b, ratio
         ));
     }
-    out.push_str(&accounting_text(r));
-    out.push('\n');
-    out.push_str(&conclusion_text(r));
-    out.push('\n');
+    if alone {
+        out.push_str(&accounting_text(r));
+        out.push('\n');
+        out.push_str(&conclusion_text(r));
+        out.push('\n');
+    }
     out
 }

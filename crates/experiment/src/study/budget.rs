@@ -94,6 +94,11 @@ pub struct Plan {
     pub runs: usize,
     /// Fresh runs per cell instead of snapshots of shared runs.
     pub independent: bool,
+    /// Both accountings from one study: `budgets` count evaluations, and the same runs
+    /// also answer in simulated robot-seconds at the budgets times the generalist's
+    /// `eval_time` ([`Plan::sim_seconds`]). Absent in a single-accounting plan.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub both: bool,
 }
 
 impl Plan {
@@ -118,7 +123,52 @@ impl Plan {
         if self.runs == 0 {
             return bad("--runs must be at least 1".into());
         }
+        if self.both && self.unit != Unit::Evaluations {
+            return bad("--unit both: the budgets count evaluations (the sim-seconds budgets follow from them)".into());
+        }
         Ok(())
+    }
+
+    /// The study's accountings: the plan itself (single accounting), or with `both` the
+    /// evaluations plan and its [`Plan::sim_seconds`] twin.
+    pub fn accountings(&self, setup: &Setup) -> Vec<Plan> {
+        if self.both {
+            let own = Plan {
+                both: false,
+                ..self.clone()
+            };
+            vec![own, self.sim_seconds(setup)]
+        } else {
+            vec![self.clone()]
+        }
+    }
+
+    /// The sim-seconds twin of an evaluations plan: every budget times the generalist's
+    /// `eval_time`, so the generalist gets the same evaluations (the same runs and
+    /// snapshots) in both accountings and each specialist its cheaper episodes' worth.
+    pub fn sim_seconds(&self, setup: &Setup) -> Plan {
+        let scale = Unit::SimSeconds.cost(setup, Role::Generalist);
+        Plan {
+            budgets: self
+                .budgets
+                .iter()
+                .map(|&b| (b as f64 * scale).round() as u64)
+                .collect(),
+            unit: Unit::SimSeconds,
+            both: false,
+            ..self.clone()
+        }
+    }
+
+    /// Folder of the cells of this (single-accounting) plan inside a study of `both`:
+    /// the evaluations cells at `DIR/cells/budget-B`, the sim-seconds twin's at
+    /// `DIR/cells/sim-seconds/budget-B`.
+    fn cells_base(&self, dir: &Path, both: bool) -> PathBuf {
+        if both && self.unit == Unit::SimSeconds {
+            dir.join("cells").join("sim-seconds")
+        } else {
+            dir.join("cells")
+        }
     }
 }
 
@@ -214,6 +264,9 @@ pub struct BudgetManifest {
     pub plan: Plan,
     /// Allocations per budget.
     pub cells: Vec<CellPlan>,
+    /// Allocations per budget of the sim-seconds accounting (with `plan.both`).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub sim_seconds_cells: Vec<CellPlan>,
 }
 
 /// Folder of the cell of `budget`.
@@ -233,13 +286,15 @@ struct CellRuns {
     runs: Vec<(Role, Vec<PathBuf>, usize)>,
 }
 
-fn cell_runs(setup: &Setup, plan: &Plan, dir: &Path, ci: usize) -> CellRuns {
+/// The runs of cell `ci` of `plan` (one accounting of `study`): with `independent` they
+/// live in the study's (evaluations) cell of the same index, shared by both accountings.
+fn cell_runs(setup: &Setup, study: &Plan, plan: &Plan, dir: &Path, ci: usize) -> CellRuns {
     let b = plan.budgets[ci];
     let runs = allocate(setup, plan, b)
         .into_iter()
         .map(|a| {
             let base = if plan.independent {
-                cell_dir(dir, b)
+                cell_dir(dir, study.budgets[ci])
             } else {
                 dir.to_path_buf()
             };
@@ -257,10 +312,20 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
     let seed = setup.config.study.seed;
     let k = plan.runs as u64;
     let mut out = Vec::new();
+    let accountings = plan.accountings(setup);
+    // Generations of `role` (Role::ALL index) at cell `ci`: the most any accounting needs
+    // (each accounting post-evaluates its own snapshot of the same run).
+    let most_at = |ci: usize, i: usize| {
+        accountings
+            .iter()
+            .map(|p| allocate(setup, p, p.budgets[ci])[i].generations)
+            .max()
+            .unwrap_or(1)
+    };
     if plan.independent {
         for (ci, &b) in plan.budgets.iter().enumerate() {
-            for a in allocate(setup, plan, b) {
-                let s = setup_with(setup, a.generations)?;
+            for (i, a) in allocate(setup, plan, b).into_iter().enumerate() {
+                let s = setup_with(setup, most_at(ci, i))?;
                 for r in 1..=k {
                     out.push(RunJob {
                         spec: RunSpec {
@@ -276,10 +341,8 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
         }
     } else {
         for (i, &role) in Role::ALL.iter().enumerate() {
-            let most = plan
-                .budgets
-                .iter()
-                .map(|&b| allocate(setup, plan, b)[i].generations)
+            let most = (0..plan.budgets.len())
+                .map(|ci| most_at(ci, i))
                 .max()
                 .unwrap_or(1);
             let s = setup_with(setup, most)?;
@@ -309,13 +372,31 @@ pub fn manifest(setup: &Setup, plan: &Plan) -> BudgetManifest {
                 allocations: allocate(setup, plan, b),
             })
             .collect(),
+        sim_seconds_cells: if plan.both {
+            let twin = plan.sim_seconds(setup);
+            twin.budgets
+                .iter()
+                .map(|&b| CellPlan {
+                    budget: b,
+                    allocations: allocate(setup, &twin, b),
+                })
+                .collect()
+        } else {
+            Vec::new()
+        },
     }
 }
 
 /// Work units of the whole study.
 pub fn units(setup: &Setup, plan: &Plan, dir: &Path) -> Result<u64, StudyError> {
-    Ok(super::evolution_units(&jobs(setup, plan, dir)?)
-        + plan.budgets.len() as u64 * posteval::units(setup, plan.runs))
+    Ok(super::evolution_units(&jobs(setup, plan, dir)?) + posteval_units(setup, plan))
+}
+
+/// Work units of the post-evaluation of every cell of every accounting.
+fn posteval_units(setup: &Setup, plan: &Plan) -> u64 {
+    plan.accountings(setup).len() as u64
+        * plan.budgets.len() as u64
+        * posteval::units(setup, plan.runs)
 }
 
 /// The results of one budget cell.
@@ -350,6 +431,19 @@ pub struct BudgetResults {
     /// The answer: per-budget tests, break-even budgets and cost ratios, catch-up
     /// ([`budget_answer`]).
     pub answer: Answer,
+    /// With both accountings (`plan.both`): the same runs answered in simulated
+    /// robot-seconds (its own cells, tests, Holm families and break-even).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sim_seconds: Option<Box<BudgetResults>>,
+}
+
+impl BudgetResults {
+    /// Every accounting's results: this one, then the sim-seconds twin if any.
+    pub fn accountings(&self) -> Vec<&BudgetResults> {
+        std::iter::once(self)
+            .chain(self.sim_seconds.as_deref())
+            .collect()
+    }
 }
 
 /// What the dropper and the collector together get, relative to the generalist, at the
@@ -638,10 +732,14 @@ fn prepare_shared(
     dir: &Path,
 ) -> Result<crate::files::FolderLock, StudyError> {
     let mut own = vec![PathBuf::from("figures")];
-    for &b in &plan.budgets {
-        let cell = Path::new("cells").join(format!("budget-{b}"));
-        own.push(cell.join("posteval"));
-        own.push(cell);
+    for p in plan.accountings(setup) {
+        for &b in &p.budgets {
+            let cell = p
+                .cells_base(Path::new(""), plan.both)
+                .join(format!("budget-{b}"));
+            own.push(cell.join("posteval"));
+            own.push(cell);
+        }
     }
     super::array::prepare_shared(
         setup,
@@ -782,7 +880,7 @@ pub fn merge(
     if !missing.is_empty() {
         return Err(super::array::refuse_merge(dir, jobs.len(), &missing));
     }
-    progress.total(plan.budgets.len() as u64 * posteval::units(setup, plan.runs));
+    progress.total(posteval_units(setup, plan));
     post_evaluate_budgets(
         setup,
         plan,
@@ -793,8 +891,9 @@ pub fn merge(
     )
 }
 
-/// Post-evaluates every budget cell of a study whose runs are finished (cells already
-/// post-evaluated are read back), tests per cell, Holm across cells.
+/// Post-evaluates every budget cell of every accounting of a study whose runs are
+/// finished (cells already post-evaluated are read back), tests per cell, Holm across the
+/// cells of each accounting.
 fn post_evaluate_budgets(
     setup: &Setup,
     plan: &Plan,
@@ -805,30 +904,70 @@ fn post_evaluate_budgets(
 ) -> Result<BudgetResults, StudyError> {
     // Every run checked like a resumed run: manifest, configuration and files.
     let histories = verified_histories(&jobs(setup, plan, dir)?)?;
+    let mut out: Option<BudgetResults> = None;
+    for p in plan.accountings(setup) {
+        let r = post_evaluate_accounting(
+            setup, plan, &p, margin, dir, &histories, progress, evaluators,
+        )?;
+        match out.as_mut() {
+            // The first accounting's results carry the study's plan (`both` says a twin
+            // follows).
+            None => {
+                out = Some(BudgetResults {
+                    plan: plan.clone(),
+                    ..r
+                })
+            }
+            Some(first) => first.sim_seconds = Some(Box::new(r)),
+        }
+    }
+    out.ok_or_else(|| StudyError::Invalid("a budget study needs an accounting".into()))
+}
+
+/// [`post_evaluate_budgets`] for one accounting `plan` of the study `study`.
+#[allow(clippy::too_many_arguments)]
+fn post_evaluate_accounting(
+    setup: &Setup,
+    study: &Plan,
+    plan: &Plan,
+    margin: f64,
+    dir: &Path,
+    histories: &HashMap<PathBuf, Vec<evo::GenerationStats>>,
+    progress: &dyn Progress,
+    evaluators: &mut dyn Evaluators,
+) -> Result<BudgetResults, StudyError> {
     let seed = setup.config.study.seed;
+    let unit = plan.unit.name();
+    let base = plan.cells_base(dir, study.both);
     let mut cells = Vec::new();
     for (ci, &b) in plan.budgets.iter().enumerate() {
-        let runs = cell_runs(setup, plan, dir, ci);
-        let (genomes, snapshot_fitness) = snapshots(setup, &runs, &histories)?;
-        let cdir = cell_dir(dir, b);
+        let runs = cell_runs(setup, study, plan, dir, ci);
+        let (genomes, snapshot_fitness) = snapshots(setup, &runs, histories)?;
+        let cdir = base.join(format!("budget-{b}"));
         let pdir = cdir.join("posteval");
+        // One accounting keeps the messages of a single-accounting study.
+        let name = if study.both {
+            format!("budget {b} {unit}")
+        } else {
+            format!("budget {b}")
+        };
         let cell = if cell_is_committed(&cdir, &genomes) {
             progress.skip(posteval::units(setup, plan.runs));
             load_cell(setup, &pdir)?
         } else {
             if pdir.join("scores.csv").is_file() {
                 progress.note(&format!(
-                    "budget {b}: {} is not what its post-evaluation committed (posteval.json); computing it again",
+                    "{name}: {} is not what its post-evaluation committed (posteval.json); computing it again",
                     pdir.display()
                 ));
             }
-            progress.message(&format!("budget {b}: post-evaluation"));
+            progress.message(&format!("{name}: post-evaluation"));
             let mut trials = evaluators.trials(setup, seed)?;
             let cell = posteval::post_evaluate_on(
                 setup,
                 &genomes,
                 seed,
-                &format!("budget {b}"),
+                &name,
                 progress,
                 trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
             )?;
@@ -860,6 +999,7 @@ fn post_evaluate_budgets(
         cells,
         accounting,
         answer,
+        sim_seconds: None,
     })
 }
 
@@ -880,6 +1020,7 @@ mod tests {
             split,
             runs: 2,
             independent: false,
+            both: false,
         }
     }
 
@@ -997,5 +1138,74 @@ mod tests {
             Path::new("D/cells/budget-400/evolution/generalist/run-1")
         );
         assert_eq!(j[6].setup.ea.generations, 40);
+    }
+
+    #[test]
+    fn both_accountings_share_the_runs_evolved_to_what_either_needs() {
+        // Defaults: generalist evaluations 240 s, specialist ones 60 s; population 100.
+        let s = setup(100);
+        let mut p = plan(&[1000, 2000], Unit::Evaluations, 0.5);
+        p.both = true;
+        let acc = p.accountings(&s);
+        assert_eq!(acc.len(), 2);
+        assert_eq!(acc[0].unit, Unit::Evaluations);
+        assert_eq!(acc[1].unit, Unit::SimSeconds);
+        assert_eq!(acc[1].budgets, [240_000, 480_000]);
+        assert!(!acc[0].both && !acc[1].both);
+        // The generalist gets the same generations in both; each specialist 4× (half of
+        // 480 000 s at 60 s an evaluation = 4000 evaluations = 40 generations).
+        assert_eq!(generations(&s, &acc[0], 2000), [20, 10, 10]);
+        assert_eq!(generations(&s, &acc[1], 480_000), [20, 40, 40]);
+        let j = jobs(&s, &p, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 6, "no extra runs: the accountings share them");
+        let gens: Vec<usize> = j.iter().map(|j| j.setup.ea.generations).collect();
+        assert_eq!(gens, [20, 20, 40, 40, 40, 40]);
+        // Independent: each cell's runs are evolved to what either accounting needs there,
+        // under the evaluations cell; the sim-seconds cells only post-evaluate.
+        p.independent = true;
+        let j = jobs(&s, &p, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 12);
+        let first: Vec<(u64, usize)> = j[..6]
+            .iter()
+            .map(|j| (j.spec.run, j.setup.ea.generations))
+            .collect();
+        assert_eq!(
+            first,
+            [(1, 10), (2, 10), (1, 20), (2, 20), (1, 20), (2, 20)]
+        );
+        assert_eq!(
+            j[11].dir,
+            Path::new("D/cells/budget-2000/evolution/collector/run-2")
+        );
+        let runs = cell_runs(&s, &p, &acc[1], Path::new("D"), 1);
+        assert_eq!(
+            runs.runs[1],
+            (
+                Role::Dropper,
+                vec![
+                    PathBuf::from("D/cells/budget-2000/evolution/dropper/run-1"),
+                    PathBuf::from("D/cells/budget-2000/evolution/dropper/run-2")
+                ],
+                40
+            )
+        );
+        assert_eq!(
+            acc[1].cells_base(Path::new("D"), true),
+            Path::new("D/cells/sim-seconds")
+        );
+        let m = manifest(&s, &p);
+        assert_eq!(m.sim_seconds_cells.len(), 2);
+        assert_eq!(m.sim_seconds_cells[1].budget, 480_000);
+        // A plan of one accounting keeps its budget.json without the new keys.
+        p.both = false;
+        let text = String::from_utf8(crate::files::pretty_json(&manifest(&s, &p))).unwrap();
+        assert!(
+            !text.contains("both") && !text.contains("sim_seconds_cells"),
+            "{text}"
+        );
+        // Both accountings need budgets in evaluations.
+        let mut q = plan(&[1000], Unit::SimSeconds, 0.5);
+        q.both = true;
+        assert!(q.check().unwrap_err().to_string().contains("--unit both"));
     }
 }
