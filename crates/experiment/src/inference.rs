@@ -413,6 +413,64 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
+/// Percentile bootstrap interval at `level` of the score of the pair a study *picks*,
+/// over its selection and its trials: each resample draws K_d dropper runs and K_c
+/// collector runs with replacement, picks among the drawn runs the dropper and the
+/// collector with the best selection fitness (`dropper_selection`, `collector_selection`;
+/// ties to the lower run number, as the study's pick), and takes the mean of a resample
+/// (with replacement) of that pair's trial scores (`trials[i][j]`: dropper run i with
+/// collector run j). An interval over the picked pair's trials alone ignores that
+/// another sample of runs would have picked another pair.
+pub fn selected_pair_ci(
+    dropper_selection: &[f64],
+    collector_selection: &[f64],
+    trials: &[Vec<Vec<f64>>],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> Interval {
+    let (kd, kc) = (dropper_selection.len(), collector_selection.len());
+    let shaped = trials.len() == kd
+        && trials
+            .iter()
+            .all(|row| row.len() == kc && row.iter().all(|t| !t.is_empty()));
+    if kd == 0 || kc == 0 || resamples == 0 || !shaped {
+        return Interval {
+            lo: f64::NAN,
+            hi: f64::NAN,
+            level,
+        };
+    }
+    let pick = |draw: &mut Draw, fitness: &[f64]| {
+        let mut best: Option<usize> = None;
+        for _ in 0..fitness.len() {
+            let i = draw.below(fitness.len());
+            best = match best {
+                Some(b) if fitness[b] > fitness[i] || (fitness[b] == fitness[i] && b <= i) => {
+                    Some(b)
+                }
+                _ => Some(i),
+            };
+        }
+        best.unwrap_or(0)
+    };
+    let mut draw = Draw::new(seed);
+    let mut stats: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let d = pick(&mut draw, dropper_selection);
+            let c = pick(&mut draw, collector_selection);
+            mean(&draw.resample(&trials[d][c]))
+        })
+        .collect();
+    stats.sort_by(f64::total_cmp);
+    let tail = (1.0 - level) / 2.0;
+    Interval {
+        lo: quantile(&stats, tail),
+        hi: quantile(&stats, 1.0 - tail),
+        level,
+    }
+}
+
 /// BCa (bias-corrected and accelerated) bootstrap interval of mean(x) − mean(y) at
 /// `level`: `resamples` independent resamples of each group, the bias correction from
 /// the share of resampled differences below the estimate (ties counting ½) and the
@@ -959,5 +1017,43 @@ mod tests {
     fn slope_of_a_line() {
         assert!(close(slope(&[1., 2., 3.], &[2., 4., 6.]), 2.0, 1e-15));
         assert!(slope(&[1., 1.], &[2., 3.]).is_nan());
+    }
+
+    #[test]
+    fn the_selected_pairs_interval_repeats_the_selection() {
+        // Two droppers and two collectors; selection picks D1 and C2 (0-based 0 and 1).
+        // Only that pair scores (5 objects in every trial), the others 0: a resample picks
+        // D1 when it draws it (probability 1 − (1/2)² = 3/4), C2 likewise, so the picked
+        // pair scores 5 with probability 9/16 and 0 with 7/16 — by hand, not from the code.
+        let sel_d = [1.0, 0.0];
+        let sel_c = [0.0, 1.0];
+        let t = |v: f64| vec![v; 10];
+        let trials = vec![vec![t(0.0), t(5.0)], vec![t(0.0), t(0.0)]];
+        // Quantiles 0.40 and 0.60 (level 0.2): below and above 7/16 = 0.4375.
+        let wide = selected_pair_ci(&sel_d, &sel_c, &trials, 10_000, 0.2, 7);
+        assert_eq!((wide.lo, wide.hi), (0.0, 5.0));
+        // Quantiles 0.47 and 0.53 (level 0.06): both above 7/16 (6 standard errors).
+        let narrow = selected_pair_ci(&sel_d, &sel_c, &trials, 10_000, 0.06, 7);
+        assert_eq!((narrow.lo, narrow.hi), (5.0, 5.0));
+        // The interval over the picked pair's trials alone is a point: it ignores the pick.
+        let trials_only = crate::stats::bootstrap_mean_ci(&t(5.0), 10_000, 0.95, 7);
+        assert_eq!(trials_only, [5.0, 5.0]);
+        // Ties in selection fitness go to the lower run number, as the study's pick: with
+        // equal fitness, D1 is picked whenever drawn, and D2 only when drawn twice.
+        let tie = selected_pair_ci(&[1.0, 1.0], &[1.0, 0.0], &trials, 10_000, 0.2, 7);
+        // C1 picked with probability 3/4, and every pair with C1 scores 0: the 0.6
+        // quantile is 0 (P(5) = P(D1) · P(C2) = 3/4 · 1/4 = 3/16).
+        assert_eq!((tie.lo, tie.hi), (0.0, 0.0));
+        // Trial noise widens it: one pair, selection certain, normal-ish trial scores.
+        let noisy = vec![vec![vec![1.0, 2.0, 3.0, 4.0, 5.0]]];
+        let n = selected_pair_ci(&[0.0], &[0.0], &noisy, 10_000, 0.95, 3);
+        assert!(
+            n.lo < 3.0 && n.hi > 3.0 && n.lo >= 1.0 && n.hi <= 5.0,
+            "{n:?}"
+        );
+        // Bad shapes give no interval.
+        assert!(selected_pair_ci(&sel_d, &sel_c, &[], 100, 0.95, 1)
+            .lo
+            .is_nan());
     }
 }

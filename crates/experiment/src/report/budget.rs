@@ -136,7 +136,7 @@ const GROUPS: [Group; 4] = [
     ("generalist pairs", |t| t.kind == "generalist"),
     ("in-order dropper-collector pairs", |t| t.kind == "in-order"),
     (
-        "best dropper + best collector (band over its trials)",
+        "best dropper + best collector (band over its selection and trials)",
         |t| t.best_pair,
     ),
     ("all dropper-collector combinations", |t| {
@@ -168,8 +168,17 @@ fn team_series(r: &BudgetResults) -> Vec<Series> {
                     } else {
                         teams.iter().map(|t| t.stats.mean).collect()
                     };
+                    // The best pair: over its selection and its trials (the pick repeated
+                    // in every resample), when the selection is known.
+                    let picked = r.answer.cells[ci]
+                        .best_pair
+                        .as_ref()
+                        .and_then(|b| b.ci95_with_selection)
+                        .filter(|_| gi == 2);
                     // All combinations: the crossed interval (they share their runs).
-                    let ci95 = if gi == 3 {
+                    let ci95 = if let Some(x) = picked {
+                        [x.lo, x.hi]
+                    } else if gi == 3 {
                         let table = crossed_table(&c.teams);
                         let x = crate::inference::crossed_bootstrap_ci(
                             &[],
@@ -591,21 +600,28 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             100.0 * row.break_even.share_not_reached
         ));
     }
-    md.push_str(&words.say("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works.\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank |\n|---|---|---|---|---|---|---|\n"));
+    md.push_str(&words.say("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|---|---|\n"));
     for c in &a.cells {
         let k = &c.combinations;
-        let (bp, bm, rank) = c.best_pair.as_ref().map_or(
-            ("n/a".to_string(), "n/a".to_string(), "n/a".to_string()),
+        let (bp, bm, rank, sel) = c.best_pair.as_ref().map_or(
+            (
+                "n/a".to_string(),
+                "n/a".to_string(),
+                "n/a".to_string(),
+                "n/a".to_string(),
+            ),
             |b| {
                 (
                     b.team.clone(),
                     format!("{:.2}", b.mean),
                     format!("{} of {}", b.rank, b.of),
+                    b.ci95_with_selection
+                        .map_or("n/a".into(), |x| format!("[{:.2}, {:.2}]", x.lo, x.hi)),
                 )
             },
         );
         md.push_str(&format!(
-            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} | {rank} |\n",
+            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} | {rank} | {sel} |\n",
             c.budget, k.droppers, k.collectors, k.mean, k.mean_difference, k.ci95.lo, k.ci95.hi
         ));
     }

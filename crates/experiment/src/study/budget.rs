@@ -413,6 +413,10 @@ pub struct CellResult {
     /// The cell's teams.
     #[serde(skip)]
     pub teams: Vec<TeamSummary>,
+    /// Selection fitness of the dropper and the collector runs (which picked the best
+    /// pair).
+    #[serde(skip)]
+    pub selection: (Vec<f64>, Vec<f64>),
 }
 
 /// Everything a budget study found (`summary.json`).
@@ -981,6 +985,7 @@ fn post_evaluate_accounting(
             snapshot_fitness,
             best_pair: cell.best_pair,
             teams: cell.teams,
+            selection: (cell.dropper_selection, cell.collector_selection),
         });
     }
     let teams: Vec<CellTeams<'_>> = cells
@@ -988,6 +993,7 @@ fn post_evaluate_accounting(
         .map(|c| CellTeams {
             budget: c.budget,
             teams: &c.teams,
+            selection: Some((&c.selection.0, &c.selection.1)),
         })
         .collect();
     let answer = budget_answer::answer(&teams, margin, plan.independent, seed);
@@ -1177,6 +1183,7 @@ mod tests {
             j[11].dir,
             Path::new("D/cells/budget-2000/evolution/collector/run-2")
         );
+        let acc = p.accountings(&s);
         let runs = cell_runs(&s, &p, &acc[1], Path::new("D"), 1);
         assert_eq!(
             runs.runs[1],

@@ -27,6 +27,7 @@ pub const RESAMPLES: usize = 10_000;
 const CROSSED_TAG: u64 = 32;
 const BREAK_EVEN_TAG: u64 = 33;
 const BCA_TAG: u64 = 34;
+const SELECTION_TAG: u64 = 35;
 
 /// Generalist pairs against in-order pairs at one budget (K vs K team means).
 #[derive(Clone, Debug, Serialize)]
@@ -90,6 +91,11 @@ pub struct BestPair {
     pub rank: usize,
     /// Number of combinations.
     pub of: usize,
+    /// 95 % percentile bootstrap interval of the picked pair's score over its selection
+    /// and its trials ([`inference::selected_pair_ci`]); absent without the selection
+    /// fitness.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ci95_with_selection: Option<Interval>,
 }
 
 /// Everything tested at one budget.
@@ -161,6 +167,9 @@ pub struct CellTeams<'a> {
     pub budget: u64,
     /// Teams (G1..GK, then Di+Cj dropper-major).
     pub teams: &'a [TeamSummary],
+    /// Single-robot selection fitness of the dropper runs and the collector runs (run
+    /// order), which picked the best pair; `None` when not known.
+    pub selection: Option<(&'a [f64], &'a [f64])>,
 }
 
 fn means(teams: &[TeamSummary], kind: &str) -> Vec<f64> {
@@ -313,6 +322,20 @@ fn cell_tests(c: &CellTeams<'_>, margin: f64, master: u64, ci: u64) -> CellTests
         mean: b.stats.mean,
         rank: 1 + all.iter().filter(|&&v| v > b.stats.mean).count(),
         of: all.len(),
+        ci95_with_selection: c.selection.map(|(sd, sc)| {
+            let trials: Vec<Vec<Vec<f64>>> = specialists
+                .chunks(kc.max(1))
+                .map(|row| row.iter().map(|t| t.scores.clone()).collect())
+                .collect();
+            inference::selected_pair_ci(
+                sd,
+                sc,
+                &trials,
+                RESAMPLES,
+                1.0 - ALPHA,
+                stream(master, SELECTION_TAG, ci),
+            )
+        }),
     });
     CellTests {
         budget: c.budget,
@@ -363,10 +386,12 @@ mod tests {
             CellTeams {
                 budget: 1000,
                 teams: &cells[0],
+                selection: None,
             },
             CellTeams {
                 budget: 10000,
                 teams: &cells[1],
+                selection: None,
             },
         ];
         let a = answer(&teams, 0.5, false, 1);
@@ -405,7 +430,11 @@ mod tests {
         let teams: Vec<CellTeams> = [1000, 2000, 8000]
             .iter()
             .zip(&cells)
-            .map(|(&budget, t)| CellTeams { budget, teams: t })
+            .map(|(&budget, t)| CellTeams {
+                budget,
+                teams: t,
+                selection: None,
+            })
             .collect();
         let a = answer(&teams, 0.5, false, 3);
         let r = &a.break_even[0];
@@ -423,6 +452,7 @@ mod tests {
         let one = [CellTeams {
             budget: 1000,
             teams: &low[0],
+            selection: None,
         }];
         let b = answer(&one, 0.5, false, 3);
         assert_eq!(
