@@ -196,3 +196,77 @@ fn docs_name_no_commits_branches_or_rounds() {
         }
     }
 }
+
+/// The value of `key = "…"` in a TOML table, or `key: …` in CITATION.cff (first match).
+fn first_value<'a>(text: &'a str, key: &str) -> Option<&'a str> {
+    text.lines().find_map(|line| {
+        let line = line.trim();
+        let rest = line.strip_prefix(key)?.trim_start();
+        let rest = rest.strip_prefix('=').or_else(|| rest.strip_prefix(':'))?;
+        Some(
+            rest.trim()
+                .trim_matches(|c| c == '"' || c == ',' || c == '{' || c == '}'),
+        )
+    })
+}
+
+#[test]
+fn citation_files_agree_with_the_package() {
+    let root = repo();
+    let cargo = std::fs::read_to_string(root.join("Cargo.toml")).unwrap();
+    let version = first_value(&cargo, "version").expect("workspace version in Cargo.toml");
+    let license = first_value(&cargo, "license").expect("workspace licence in Cargo.toml");
+    let cff = std::fs::read_to_string(root.join("CITATION.cff")).unwrap();
+    assert!(
+        cff.starts_with("cff-version: 1.2.0\n"),
+        "CITATION.cff: not CFF 1.2.0"
+    );
+    assert_eq!(
+        first_value(&cff, "version"),
+        Some(version),
+        "CITATION.cff version"
+    );
+    for id in license.split(" OR ") {
+        assert!(
+            cff.contains(&format!("  - {id}\n")),
+            "CITATION.cff lacks licence {id}"
+        );
+        assert!(root
+            .join(format!(
+                "LICENSE-{}",
+                id.split('-').next().unwrap().to_uppercase()
+            ))
+            .exists());
+    }
+    for key in ["title:", "authors:", "references:"] {
+        assert!(cff.contains(key), "CITATION.cff lacks {key}");
+    }
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let bib = readme
+        .split("@software{atta,")
+        .nth(1)
+        .expect("README: BibTeX @software entry");
+    let bib = &bib[..bib.find("\n}").expect("README: BibTeX entry closed")];
+    assert_eq!(
+        first_value(bib, "version"),
+        Some(version),
+        "README BibTeX version"
+    );
+    assert_eq!(
+        first_value(bib, "license"),
+        Some(license),
+        "README BibTeX licence"
+    );
+    for field in ["author", "title", "year"] {
+        assert!(
+            first_value(bib, field).is_some(),
+            "README BibTeX lacks {field}"
+        );
+    }
+    // The task's reference carries the same DOI in both files.
+    let doi = "10.1371/journal.pcbi.1004273";
+    assert!(
+        cff.contains(&format!("doi: {doi}")) && readme.contains(doi),
+        "Ferrante DOI"
+    );
+}
