@@ -314,8 +314,12 @@ fn on_master<'s, F: evo::FitnessFn>(
         .map_err(|e| StudyError::Evaluator(format!("{e:#}")))
 }
 
+/// Width at which the printed summaries' long lines wrap (tables are narrower).
+pub const SUMMARY_WIDTH: usize = 100;
+
 /// The end of a study command: stops the progress bars, then on success prints the
-/// summary table and "`what` done in … s; results in `dir` (`files`)".
+/// summary table (long lines wrapped at [`SUMMARY_WIDTH`]) and "`what` done in … s;
+/// results in `dir` (`files`)".
 pub fn finish_study<T, E>(
     bars: &crate::progress::StudyBars,
     result: std::result::Result<T, E>,
@@ -330,7 +334,10 @@ where
 {
     bars.finish();
     let done = result?;
-    out!("{}", table(&done));
+    out!(
+        "{}",
+        experiment::report::wrap_long_lines(&table(&done), SUMMARY_WIDTH)
+    );
     outln!(
         "{what} done in {:.1} s; results in {} ({files})",
         start.elapsed().as_secs_f64(),

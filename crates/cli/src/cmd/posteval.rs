@@ -55,7 +55,13 @@ pub fn run(a: Args) -> Result<()> {
     bars.finish();
     drop(lock);
     let summary = result?;
-    out!("{}", report::reproduce::summary_table(&summary));
+    out!(
+        "{}",
+        report::wrap_long_lines(
+            &report::reproduce::summary_table(&summary),
+            super::SUMMARY_WIDTH
+        )
+    );
     outln!(
         "wrote {}/posteval, summary.md, summary.json and figures/",
         a.study.display()

@@ -135,7 +135,13 @@ fn merge(plan: &Plan, dir: &std::path::Path, y_top: f64) -> Result<()> {
     });
     bars.finish();
     let summary = result?;
-    out!("{}", report::sweep::summary_table(&summary));
+    out!(
+        "{}",
+        report::wrap_long_lines(
+            &report::sweep::summary_table(&summary),
+            super::SUMMARY_WIDTH
+        )
+    );
     outln!(
         "sweep of {} cells merged; results in {} (sweep.csv, summary.md, summary.json, figures/, cells/)",
         plan.cells.len(),

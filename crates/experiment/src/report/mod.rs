@@ -247,6 +247,73 @@ impl TeamWords {
     }
 }
 
+/// Terminal text with every line longer than `width` characters broken at spaces into
+/// lines of at most `width`, each continuation indented 4 spaces more than its line (a
+/// unit longer than the width stays whole). A line is never broken inside a number or
+/// a word, inside a bracketed interval such as `[95% CI -0.10, +0.00]`, or around a
+/// lone operator (`U = 3`, `p < 0.05` stay together). Lines that fit, and table rows
+/// (lines with two spaces in a row after their indent), are unchanged: tables keep
+/// their columns.
+pub fn wrap_long_lines(text: &str, width: usize) -> String {
+    let mut out = String::with_capacity(text.len() + text.len() / 16);
+    for (i, line) in text.split('\n').enumerate() {
+        if i > 0 {
+            out.push('\n');
+        }
+        let body = line.trim_start_matches(' ');
+        if line.chars().count() <= width || body.contains("  ") {
+            out.push_str(line);
+            continue;
+        }
+        let indent = &line[..line.len() - body.len()];
+        let continuation = format!("{indent}    ");
+        let mut current = indent.to_string();
+        let mut current_len = indent.len();
+        let mut fresh = true;
+        for unit in wrap_units(body) {
+            let len = unit.chars().count();
+            if !fresh && current_len + 1 + len > width {
+                out.push_str(&current);
+                out.push('\n');
+                current = continuation.clone();
+                current_len = continuation.len();
+                fresh = true;
+            }
+            if !fresh {
+                current.push(' ');
+                current_len += 1;
+            }
+            current.push_str(&unit);
+            current_len += len;
+            fresh = false;
+        }
+        out.push_str(&current);
+    }
+    out
+}
+
+/// The unbreakable units of a line for [`wrap_long_lines`]: words, with a bracketed
+/// group kept whole and a lone operator glued to the words on both sides.
+fn wrap_units(body: &str) -> Vec<String> {
+    const OPERATORS: [&str; 7] = ["=", "<", ">", "≤", "≥", "±", "−"];
+    let mut units: Vec<String> = Vec::new();
+    let mut depth = 0usize;
+    let mut glue_next = false;
+    for word in body.split(' ').filter(|w| !w.is_empty()) {
+        let operator = OPERATORS.contains(&word);
+        match units.last_mut() {
+            Some(last) if depth > 0 || glue_next || operator => {
+                last.push(' ');
+                last.push_str(word);
+            }
+            _ => units.push(word.to_string()),
+        }
+        depth = (depth + word.matches('[').count()).saturating_sub(word.matches(']').count());
+        glue_next = operator;
+    }
+    units
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -307,6 +374,55 @@ mod tests {
         assert_eq!(
             words(&["G1x8", "D1x3+C2x5", "D1x3+C1x5"]),
             TeamWords::new(8, 3)
+        );
+    }
+
+    #[test]
+    fn long_lines_wrap_at_spaces_outside_intervals_and_operators() {
+        let line = "generalist pairs vs in-order dropper-collector pairs: 3 vs 3 teams, mean 0.00 vs 0.03, difference -0.03 [95% CI -0.10, +0.00], U = 3, p = 0.5050, A12 = 0.333 (medium)";
+        let wrapped = wrap_long_lines(line, 60);
+        let lines: Vec<&str> = wrapped.lines().collect();
+        assert!(lines.len() >= 3, "{wrapped}");
+        for l in &lines {
+            assert!(l.chars().count() <= 60, "too long: {l:?}");
+        }
+        for l in &lines[1..] {
+            assert!(
+                l.starts_with("    ") && !l.starts_with("     "),
+                "indent: {l:?}"
+            );
+        }
+        // Nothing lost or reordered, and the kept-together groups are on one line.
+        let words: Vec<&str> = wrapped.split_whitespace().collect();
+        assert_eq!(words, line.split_whitespace().collect::<Vec<_>>());
+        for group in [
+            "[95% CI -0.10, +0.00],",
+            "U = 3,",
+            "p = 0.5050,",
+            "A12 = 0.333",
+        ] {
+            assert!(
+                lines.iter().any(|l| l.contains(group)),
+                "{group} split: {wrapped}"
+            );
+        }
+    }
+
+    #[test]
+    fn lines_that_fit_and_table_rows_are_unchanged() {
+        let table = "  evaluations  G pairs\n         1000     3.50\n";
+        assert_eq!(wrap_long_lines(table, 30), table);
+        assert_eq!(wrap_long_lines(table, 10), table);
+        // A unit longer than the width stays whole on its own line.
+        let long = format!("a {} b", "x".repeat(40));
+        assert_eq!(
+            wrap_long_lines(&long, 20),
+            format!("a\n    {}\n    b", "x".repeat(40))
+        );
+        // An indented line keeps its indent and continues 4 further in.
+        assert_eq!(
+            wrap_long_lines("  one two three", 9),
+            "  one two\n      three"
         );
     }
 }

@@ -219,7 +219,7 @@ pub fn summary_table(s: &Summary) -> String {
     let words = TeamWords::of_teams(&s.teams);
     for c in &s.comparisons {
         out.push_str(&format!(
-            "{}: {} vs {} teams, mean {:.2} vs {:.2}, difference {:+.2} [95% CI {:+.2}, {:+.2}], U = {}, p = {}{}, A12 = {:.3} ({})\n",
+            "{}: {} vs {} teams\n    mean {:.2} vs {:.2}, difference {:+.2} [95% CI {:+.2}, {:+.2}]\n    U = {}, p = {}{}, A12 = {:.3} ({})\n",
             words.say(&c.label),
             c.a.n,
             c.b.n,
