@@ -49,7 +49,9 @@ fn tiny_budget_study_writes_every_output_and_they_parse() {
         stdout.contains("note: budget 40 evaluations: the generalist share of 40 evaluations buys 6 generation(s) of 6 (36 evaluations, rounded down)"),
         "{stdout}"
     );
-    assert!(stdout.contains("cannot reach p < 0.05 at all"), "{stdout}");
+    // (Long lines are wrapped for the terminal: compare words.)
+    let words = stdout.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(words.contains("cannot reach p < 0.05 at all"), "{stdout}");
     // Shared runs evolved to the largest budget: 6 generalist, 3 specialist generations.
     for (role, gens) in [("generalist", 6), ("dropper", 3), ("collector", 3)] {
         for k in 1..=3 {
@@ -144,6 +146,27 @@ fn tiny_budget_study_writes_every_output_and_they_parse() {
         assert!(is_png(&out.join(format!("figures/{f}.png"))), "{f}.png");
         assert!(is_svg(&out.join(format!("figures/{f}.svg"))), "{f}.svg");
     }
+    // The three behaviours' fitness definitions count different things: one panel each,
+    // with its own y axis, in behaviour order.
+    let svg = std::fs::read_to_string(out.join("figures/budget-fitness.svg")).unwrap();
+    let at = |text: &str| {
+        svg.find(text)
+            .unwrap_or_else(|| panic!("{text:?} not in budget-fitness.svg"))
+    };
+    assert!(
+        at("generalist runs (30 s") < at("dropper runs (20 s")
+            && at("dropper runs (20 s") < at("collector runs (20 s")
+    );
+    assert_eq!(
+        svg.matches("best fitness (objects in nest)").count(),
+        2,
+        "generalist, collector"
+    );
+    assert_eq!(
+        svg.matches("best fitness (objects in cache)").count(),
+        1,
+        "dropper"
+    );
     assert!(tree(&out, &[])
         .keys()
         .all(|k| !k.to_string_lossy().contains(".tmp")));

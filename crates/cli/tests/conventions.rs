@@ -178,7 +178,11 @@ fn printed_summaries_fit_in_100_columns_and_their_tables_line_up() {
         let lines: Vec<&str> = out.lines().collect();
         assert!(lines.len() > 5, "{out}");
         for l in &lines[..lines.len() - 1] {
-            let width = if l.trim_start().contains("  ") { 120 } else { 100 };
+            let width = if l.trim_start().contains("  ") {
+                120
+            } else {
+                100
+            };
             assert!(
                 l.chars().count() <= width,
                 "{} characters: {l:?}",

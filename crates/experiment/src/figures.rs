@@ -1164,6 +1164,16 @@ fn draw_lines<DB: DrawingBackend>(
     series: &[Series],
 ) -> DrawResult<DB> {
     root.fill(&WHITE)?;
+    draw_line_chart(root, c, series)?;
+    root.present()
+}
+
+/// Draws one line chart into `root` (filled white by the caller; not presented).
+fn draw_line_chart<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    c: &LineChart,
+    series: &[Series],
+) -> DrawResult<DB> {
     let xs = xs_of(series);
     let (lo, hi) = match (xs.first(), xs.last()) {
         (Some(&a), Some(&b)) => (a / 1.25, b * 1.25),
@@ -1271,7 +1281,7 @@ fn draw_lines<DB: DrawingBackend>(
                 .pos(Pos::new(HPos::Center, VPos::Bottom)),
         )))?;
     }
-    root.present()
+    Ok(())
 }
 
 /// The style of a [`LineChart::interval`]: black, solid, a diamond at the estimate.
@@ -1290,6 +1300,26 @@ fn interval_style() -> SeriesStyle {
 pub fn lines(dir: &Path, chart: &LineChart, series: &[Series]) -> Result<(), FigureError> {
     write_figure(dir, chart.name, (Width::Column.units(), inches(3.0)), |r| {
         draw_lines(r, chart, series).map_err(|e| e.to_string())
+    })
+}
+
+/// Writes `NAME.{svg,pdf,png}` into `dir` (a column wide): one [`lines`] chart per
+/// panel, stacked, each with its own title, y axis and legend (for quantities that do
+/// not share a unit, e.g. the three behaviours' fitness definitions). `name` is the file
+/// stem; the panels' own `name`s are not used.
+pub fn line_panels(
+    dir: &Path,
+    name: &str,
+    panels: &[(LineChart, Vec<Series>)],
+) -> Result<(), FigureError> {
+    let height = inches(2.4) * panels.len().max(1) as u32;
+    write_figure(dir, name, (Width::Column.units(), height), |root| {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let areas = root.split_evenly((panels.len().max(1), 1));
+        for (area, (chart, series)) in areas.iter().zip(panels) {
+            draw_line_chart(area, chart, series).map_err(|e| e.to_string())?;
+        }
+        root.present().map_err(|e| e.to_string())
     })
 }
 

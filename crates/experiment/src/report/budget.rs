@@ -73,24 +73,41 @@ pub fn write(
         &series,
     )?;
     progress.advance(1);
-    figures::lines(
-        &fig,
-        &LineChart {
-            name: "budget-fitness",
-            title: "Best fitness of the runs against evaluations used (mean, 95 % bootstrap band)",
-            x_label: "evaluations used (log scale)",
-            y_label: "best fitness (objects)",
-            y_max: Role::ALL
-                .iter()
-                .map(|&role| setup.behaviour(role).params.objects)
-                .max()
-                .unwrap_or(1) as f64
-                + 1.0,
-            marks: &[],
-            interval: None,
-        },
-        &fitness_series(r),
-    )?;
+    // One panel per behaviour: their fitness definitions count different things.
+    let titles: Vec<(String, String)> = Role::ALL
+        .iter()
+        .map(|&role| {
+            let b = setup.behaviour(role);
+            (
+                format!(
+                    "{role} runs ({} s, {} objects)",
+                    b.params.eval_time, b.params.objects
+                ),
+                format!("best fitness (objects in {})", b.params.fitness_area),
+            )
+        })
+        .collect();
+    let panels: Vec<(LineChart, Vec<Series>)> = fitness_series(r)
+        .into_iter()
+        .zip(Role::ALL.iter().zip(&titles))
+        .map(|(series, (&role, (title, y_label)))| {
+            let chart = LineChart {
+                name: "budget-fitness",
+                title,
+                x_label: "evaluations used (log scale)",
+                y_label,
+                y_max: setup.behaviour(role).params.objects as f64 + 1.0,
+                marks: &[],
+                interval: None,
+            };
+            let series = Series {
+                name: format!("{role}: mean of runs, 95 % bootstrap band"),
+                ..series
+            };
+            (chart, vec![series])
+        })
+        .collect();
+    figures::line_panels(&fig, "budget-fitness", &panels)?;
     progress.advance(1);
     Ok(())
 }

@@ -23,7 +23,7 @@
 //! DIR/budget.csv                           one row per (budget, team) and (budget, run)
 //! DIR/summary.md, DIR/summary.json         per-budget tests, Holm-corrected, conclusion
 //! DIR/figures/budget.{png,svg}             team score against budget
-//! DIR/figures/budget-fitness.{png,svg}     best fitness against evaluations used
+//! DIR/figures/budget-fitness.{png,svg}     best fitness against evaluations used (a panel per behaviour)
 //! ```
 //! (the last four are written by [`crate::report::budget`]).
 //!
