@@ -436,6 +436,19 @@ fn arena_controls_and_panel_stay_together_from_800x600_to_2560x1440() {
                 assert!(f(panel, 1) < h, "panel out of view: {at}");
             }
         }
+        // Without `#speed=` the page plays at the smallest offered speed at which the
+        // whole trial takes at most 30 s: this 40 s trial at 2× (a 300 s one at 10×).
+        assert_eq!(r["trial_seconds"], 40.0, "{at}");
+        assert_eq!(r["speed_at_load"], 2.0, "{at}");
+        let offered: Vec<f64> = r["speeds_offered"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect();
+        let smallest = |seconds: f64| offered.iter().copied().find(|x| seconds / x <= 30.0);
+        assert_eq!(smallest(40.0), Some(2.0), "{at}");
+        assert_eq!(smallest(300.0), Some(10.0), "{at}");
         // The lights (just behind the nest wall) inside the canvas.
         for l in r["lights_px"].as_array().unwrap() {
             let cw = f(canvas, 2) - f(canvas, 0);

@@ -557,6 +557,8 @@ if (selftest) {
     report.step_left = frame - before;
     const speed0 = Number(speedSelect.value);
     report.speed_at_load = speed0;
+    report.trial_seconds = Math.max(0, data.frames.length - 1) * data.dt;
+    report.speeds_offered = Array.from(speedSelect.options).map((o) => Number(o.value));
     key("+");
     report.speed_up = [speed0, Number(speedSelect.value)];
     key("-"); key("-");
