@@ -170,7 +170,11 @@ pub fn run(a: Args) -> Result<()> {
     global_threads(a.runner.threads)?;
     for p in plan.accountings(&setup) {
         for note in budget::rounding_notes(&setup, &p) {
-            outln!("note: {note}");
+            let line = format!("note: {note}");
+            outln!(
+                "{}",
+                report::wrap_long_lines(&line, super::SUMMARY_WIDTH).trim_end()
+            );
         }
     }
     let start = std::time::Instant::now();
