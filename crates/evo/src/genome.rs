@@ -30,6 +30,12 @@ pub enum GenomeError {
         /// The value.
         value: f64,
     },
+    /// An `arbitrated` controller was built without its subtask controllers.
+    #[error("an arbitrated controller needs its subtask controllers (controller.dropper and controller.collector)")]
+    NoSubtasks,
+    /// A subtask controller does not fit the arbitrated controller.
+    #[error("subtask controller: {0}")]
+    Subtask(String),
     /// Wrong number of values.
     #[error("expected {expected} weights, found {found}")]
     WrongLength {

@@ -19,5 +19,5 @@ pub mod seed;
 pub use ea::{EaParams, GenerationStats};
 pub use evaluator::{EvalError, EvalKey, Evaluator, FitnessFn, LocalEvaluator, Task};
 pub use genome::{Genome, GenomeError};
-pub use network::{Layout, Network};
+pub use network::{Controller, Layout, Network, Subtasks};
 pub use optimiser::{Algorithm, OptimiserState};

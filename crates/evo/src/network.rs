@@ -17,6 +17,16 @@
 //!   weights, recurrent weights (as `elman`), biases θ, time-constant genes g, then the
 //!   output layer as `ffnn` (21-8-2: 266 genes).
 //!
+//! - `arbitrated` (after Hiraga et al. 2018: evolved subtask controllers plus an
+//!   arbitrator): two fixed subtask networks — the dropper's and the collector's, in that
+//!   order, from a finished study ([`Subtasks`]) — and an evolved feed-forward arbitrator
+//!   network `inputs`-`hidden`-2 reading the same inputs. Each control step all three run
+//!   on the step's inputs (so recurrent subtask networks keep their state whichever is
+//!   chosen); the arbitrator's two outputs score the subtask controllers and the motor
+//!   outputs are those of the higher-scoring one (a tie chooses the dropper's). The genome
+//!   holds the arbitrator only, in `ffnn` order (21-8-2: 194 genes); the subtask networks
+//!   are not evolved. Built with [`Network::arbitrated`] (or [`Controller::network`]).
+//!
 //! A network carries its recurrent state; [`Network::new`] starts it at zero, so a fresh
 //! network per episode (as every evaluation and replay makes) starts every episode alike.
 //!
@@ -42,6 +52,8 @@ pub enum Kind {
     Elman,
     /// Continuous-time recurrent hidden layer, one Euler step per control step.
     Ctrnn,
+    /// An evolved feed-forward arbitrator choosing between two fixed subtask networks.
+    Arbitrated,
 }
 
 impl Kind {
@@ -51,6 +63,7 @@ impl Kind {
             Kind::Ffnn => "ffnn",
             Kind::Elman => "elman",
             Kind::Ctrnn => "ctrnn",
+            Kind::Arbitrated => "arbitrated",
         }
     }
 }
@@ -93,7 +106,7 @@ impl Layout {
         let ff =
             self.hidden * self.inputs + self.hidden + self.outputs * self.hidden + self.outputs;
         match self.kind {
-            Kind::Ffnn => ff,
+            Kind::Ffnn | Kind::Arbitrated => ff,
             Kind::Elman => ff + self.hidden * self.hidden,
             Kind::Ctrnn => ff + self.hidden * self.hidden + self.hidden,
         }
@@ -104,6 +117,11 @@ impl Layout {
         let (i, h, o, n) = (self.inputs, self.hidden, self.outputs, self.genome_len());
         match self.kind {
             Kind::Ffnn => {}
+            Kind::Arbitrated => {
+                return format!(
+                    "{i}-{h}-{o} arbitrator network, {n} genes: hidden weights row by row ({h}x{i}), hidden biases ({h}), output weights row by row ({o}x{h}), output biases ({o}); outputs score the subtask controllers (dropper, collector)"
+                )
+            }
             Kind::Elman => {
                 return format!(
                     "{i}-{h}-{o} elman network, {n} genes: hidden weights row by row ({h}x{i}), recurrent weights row by row ({h}x{h}), hidden biases ({h}), output weights row by row ({o}x{h}), output biases ({o})"
@@ -128,6 +146,36 @@ impl Layout {
             self.hidden,
             self.outputs
         )
+    }
+}
+
+impl Layout {
+    /// The layout a [`Layout::describe`] line names, read from its start
+    /// (`I-H-O KIND network, N genes`: KIND `tanh`, `elman`, `ctrnn` or `arbitrator`);
+    /// `None` if the line is not such a description or its gene count does not match.
+    pub fn from_description(line: &str) -> Option<Layout> {
+        let (shape, rest) = line.trim().split_once(' ')?;
+        let (kind, rest) = rest.split_once(" network, ")?;
+        let genes: usize = rest.split_once(" genes")?.0.parse().ok()?;
+        let kind = match kind {
+            "tanh" => Kind::Ffnn,
+            "elman" => Kind::Elman,
+            "ctrnn" => Kind::Ctrnn,
+            "arbitrator" => Kind::Arbitrated,
+            _ => return None,
+        };
+        let mut sizes = shape.split('-').map(|v| v.parse::<usize>().ok());
+        let (inputs, hidden, outputs) = (sizes.next()??, sizes.next()??, sizes.next()??);
+        if sizes.next().is_some() {
+            return None;
+        }
+        let layout = Layout {
+            inputs,
+            hidden,
+            outputs,
+            kind,
+        };
+        (layout.genome_len() == genes).then_some(layout)
     }
 }
 
@@ -352,11 +400,96 @@ pub struct Network {
     state: Vec<f64>,
     /// The CPU runs [`glibc_exp`] and the FMA/AVX2 copy (checked once, at construction).
     fma: bool,
+    /// `arbitrated`: the arbitrator and the subtask networks (the fields above are then
+    /// empty); `None` for every other kind.
+    arbitration: Option<Box<Arbitration>>,
+}
+
+/// The fixed subtask controllers of an `arbitrated` controller: the dropper's and the
+/// collector's networks (module docs), as built from their genomes (fresh state).
+#[derive(Clone, Debug)]
+pub struct Subtasks {
+    /// Subtask networks in arbitrator-output order: dropper, collector.
+    nets: [Network; 2],
+}
+
+impl Subtasks {
+    /// The subtask controllers; both must read the same inputs and drive the same motor
+    /// outputs, and neither may itself be arbitrated.
+    pub fn new(dropper: Network, collector: Network) -> Result<Subtasks, GenomeError> {
+        for (name, n) in [("dropper", &dropper), ("collector", &collector)] {
+            if n.layout.kind == Kind::Arbitrated {
+                return Err(GenomeError::Subtask(format!(
+                    "the {name} controller is itself arbitrated"
+                )));
+            }
+        }
+        let (d, c) = (dropper.layout, collector.layout);
+        if (d.inputs, d.outputs) != (c.inputs, c.outputs) {
+            return Err(GenomeError::Subtask(format!(
+                "the dropper network has {} inputs and {} outputs, the collector's {} and {}",
+                d.inputs, d.outputs, c.inputs, c.outputs
+            )));
+        }
+        Ok(Subtasks {
+            nets: [dropper, collector],
+        })
+    }
+
+    /// The subtask networks' layouts (dropper, collector).
+    pub fn layouts(&self) -> [Layout; 2] {
+        [self.nets[0].layout, self.nets[1].layout]
+    }
+}
+
+/// An arbitrated controller's parts ([`Network::arbitrated`]).
+#[derive(Clone, Debug)]
+struct Arbitration {
+    /// The evolved arbitrator: a feed-forward network with one output per subtask.
+    arbitrator: Network,
+    subtasks: Subtasks,
+    /// The subtask networks' motor outputs of the last step.
+    motor: [Vec<f64>; 2],
+    /// The subtask chosen in the last step (0 dropper, 1 collector).
+    choice: usize,
+}
+
+/// What builds a controller from a genome: its layout and, for `arbitrated`, the shared
+/// subtask controllers. Cheap to clone.
+#[derive(Clone, Debug)]
+pub struct Controller {
+    /// The evolved network's layout (for `arbitrated`: the arbitrator's).
+    pub layout: Layout,
+    /// The subtask controllers of an `arbitrated` layout (`None` otherwise).
+    pub subtasks: Option<std::sync::Arc<Subtasks>>,
+}
+
+impl Controller {
+    /// A controller of a kind without subtasks.
+    pub fn plain(layout: Layout) -> Controller {
+        Controller {
+            layout,
+            subtasks: None,
+        }
+    }
+
+    /// The network of `genome`: [`Network::new`], or [`Network::arbitrated`] with the
+    /// subtask controllers.
+    pub fn network(&self, genome: &Genome) -> Result<Network, GenomeError> {
+        match (&self.subtasks, self.layout.kind) {
+            (Some(s), Kind::Arbitrated) => Network::arbitrated(self.layout, genome, s),
+            _ => Network::new(self.layout, genome),
+        }
+    }
 }
 
 impl Network {
-    /// A network with `genome`'s weights; fails if the length does not match `layout`.
+    /// A network with `genome`'s weights; fails if the length does not match `layout`, or
+    /// if the layout is `arbitrated` (which needs [`Network::arbitrated`]).
     pub fn new(layout: Layout, genome: &Genome) -> Result<Network, GenomeError> {
+        if layout.kind == Kind::Arbitrated {
+            return Err(GenomeError::NoSubtasks);
+        }
         if genome.len() != layout.genome_len() {
             return Err(GenomeError::WrongLength {
                 expected: layout.genome_len(),
@@ -371,13 +504,13 @@ impl Network {
         } = layout;
         let (hw, rest) = genome.0.split_at(hidden * inputs);
         let (rec, rest) = match kind {
-            Kind::Ffnn => rest.split_at(0),
+            Kind::Ffnn | Kind::Arbitrated => rest.split_at(0),
             Kind::Elman | Kind::Ctrnn => rest.split_at(hidden * hidden),
         };
         let (hb, rest) = rest.split_at(hidden);
         let (tau_genes, rest) = match kind {
             Kind::Ctrnn => rest.split_at(hidden),
-            Kind::Ffnn | Kind::Elman => rest.split_at(0),
+            Kind::Ffnn | Kind::Elman | Kind::Arbitrated => rest.split_at(0),
         };
         let (ow, ob) = rest.split_at(outputs * hidden);
         let mut hw_t = vec![0.0; hidden * inputs];
@@ -410,13 +543,89 @@ impl Network {
                 vec![0.0; hidden]
             },
             fma: cfg!(all(target_os = "linux", target_env = "gnu")) && cpu::has_v3(),
+            arbitration: None,
+        })
+    }
+
+    /// An `arbitrated` controller (module docs): `genome` is the arbitrator's, a
+    /// feed-forward network of `layout`'s sizes whose `outputs` (2) score the subtask
+    /// controllers; the subtask networks are copied (fresh state) from `subtasks`. Fails
+    /// if the layout is not `arbitrated`, the genome's length does not match, or the
+    /// subtask networks do not read `layout.inputs` inputs.
+    pub fn arbitrated(
+        layout: Layout,
+        genome: &Genome,
+        subtasks: &Subtasks,
+    ) -> Result<Network, GenomeError> {
+        if layout.kind != Kind::Arbitrated {
+            return Err(GenomeError::Subtask(format!(
+                "a {} controller has no subtask controllers",
+                layout.kind.name()
+            )));
+        }
+        let [d, _] = subtasks.layouts();
+        if d.inputs != layout.inputs || layout.outputs != subtasks.nets.len() {
+            return Err(GenomeError::Subtask(format!(
+                "the arbitrator reads {} inputs and scores {} subtasks; the subtask networks read {} inputs and there are {}",
+                layout.inputs,
+                layout.outputs,
+                d.inputs,
+                subtasks.nets.len()
+            )));
+        }
+        let arbitrator = Network::new(
+            Layout {
+                kind: Kind::Ffnn,
+                ..layout
+            },
+            genome,
+        )?;
+        let mut subtasks = subtasks.clone();
+        subtasks.nets.iter_mut().for_each(Network::reset);
+        let motor = [vec![0.0; d.outputs], vec![0.0; d.outputs]];
+        Ok(Network {
+            layout,
+            hw_t: Vec::new(),
+            hb: Vec::new(),
+            ow_t: Vec::new(),
+            ob: Vec::new(),
+            hidden: Vec::new(),
+            rec: Vec::new(),
+            rate: Vec::new(),
+            state: Vec::new(),
+            fma: arbitrator.fma,
+            arbitration: Some(Box::new(Arbitration {
+                arbitrator,
+                subtasks,
+                motor,
+                choice: 0,
+            })),
         })
     }
 
     /// Sets the recurrent state back to zero (as after [`Network::new`]); nothing to do for
-    /// `ffnn`.
+    /// `ffnn`. An arbitrated controller resets its subtask networks.
     pub fn reset(&mut self) {
         self.state.iter_mut().for_each(|s| *s = 0.0);
+        if let Some(a) = &mut self.arbitration {
+            a.subtasks.nets.iter_mut().for_each(Network::reset);
+            a.choice = 0;
+        }
+    }
+
+    /// The subtask an `arbitrated` controller chose in its last step (0 = dropper,
+    /// 1 = collector; 0 before the first step); `None` for other kinds.
+    pub fn choice(&self) -> Option<usize> {
+        self.arbitration.as_ref().map(|a| a.choice)
+    }
+
+    /// The number of motor outputs [`Network::forward`] writes: the layout's outputs, or
+    /// for `arbitrated` the subtask networks'.
+    pub fn motor_outputs(&self) -> usize {
+        match &self.arbitration {
+            Some(a) => a.motor[0].len(),
+            None => self.layout.outputs,
+        }
     }
 
     /// The layout.
@@ -424,7 +633,8 @@ impl Network {
         self.layout
     }
 
-    /// Computes the outputs for `input` (length `inputs`) into `out` (length `outputs`).
+    /// Computes the outputs for `input` (length `inputs`) into `out` (length `outputs`;
+    /// for `arbitrated`, the subtask networks' outputs: [`Network::motor_outputs`]).
     ///
     /// # Panics
     /// If the slice lengths do not match the layout.
@@ -435,11 +645,11 @@ impl Network {
             outputs,
             kind,
         } = self.layout;
-        assert_eq!(input.len(), inputs);
-        assert_eq!(out.len(), outputs);
         if kind != Kind::Ffnn {
             return self.forward_recurrent(input, out);
         }
+        assert_eq!(input.len(), inputs);
+        assert_eq!(out.len(), outputs);
         if hidden == 8 && outputs == 2 {
             // The study's layout, with sizes known at compile time (same arithmetic).
             #[cfg(all(target_arch = "x86_64", target_os = "linux", target_env = "gnu"))]
@@ -474,8 +684,16 @@ impl Network {
     /// layer as `ffnn` (plain loops in genome order).
     fn forward_recurrent(&mut self, input: &[f64], out: &mut [f64]) {
         let Layout {
-            hidden, outputs, ..
+            inputs,
+            hidden,
+            outputs,
+            kind,
         } = self.layout;
+        assert_eq!(input.len(), inputs);
+        if kind == Kind::Arbitrated {
+            return self.forward_arbitrated(input, out);
+        }
+        assert_eq!(out.len(), outputs);
         // The input part W x, then the recurrent part.
         let acc = &mut self.hidden;
         match self.layout.kind {
@@ -515,7 +733,7 @@ impl Network {
                     *a = tanh(*s + self.hb[h]);
                 }
             }
-            Kind::Ffnn => unreachable!("forward runs ffnn itself"),
+            Kind::Ffnn | Kind::Arbitrated => unreachable!("forward runs these itself"),
         }
         out.copy_from_slice(&self.ob);
         for (h, col) in acc.iter().zip(self.ow_t.chunks_exact(outputs)) {
@@ -526,6 +744,24 @@ impl Network {
         for o in out.iter_mut() {
             *o = tanh(*o);
         }
+    }
+
+    /// `arbitrated`: the arbitrator's scores, every subtask network's outputs, then the
+    /// chosen subtask's outputs into `out` (module docs).
+    fn forward_arbitrated(&mut self, input: &[f64], out: &mut [f64]) {
+        let a = self
+            .arbitration
+            .as_mut()
+            .expect("an arbitrated network has its parts");
+        assert_eq!(out.len(), a.motor[0].len());
+        let mut scores = [0.0; 2];
+        a.arbitrator.forward(input, &mut scores);
+        for (net, m) in a.subtasks.nets.iter_mut().zip(a.motor.iter_mut()) {
+            net.forward(input, m);
+        }
+        // The higher score wins; a tie (or NaN) chooses the dropper's network.
+        a.choice = usize::from(scores[1] > scores[0]);
+        out.copy_from_slice(&a.motor[a.choice]);
     }
 
     cpu::v3_copy! {
@@ -676,6 +912,142 @@ mod tests {
         let t1 = 0.7 * h0 + 0.1 * h1;
         let o2 = tanh(1.0 * tanh(t0 + 0.05) - 1.5 * tanh(t1 + 0.2) + 0.1);
         assert!((out[0] - o2).abs() < 1e-14, "{} vs {o2}", out[0]);
+    }
+
+    /// Subtasks for the hand-computed arbitrated cases: 1 input, 2 motor outputs.
+    fn hand_subtasks(dropper_kind: Kind) -> (Subtasks, Genome, Genome) {
+        // dropper: [w | (r) | b | v0 v1 | c0 c1]; collector ffnn: w 2, b 0.5, v 0.5 0.5,
+        // c 0.1 −0.1.
+        let dl = Layout {
+            kind: dropper_kind,
+            ..Layout::ffnn(1, 1, 2)
+        };
+        let dg = match dropper_kind {
+            Kind::Elman => Genome(vec![1.0, 0.8, 0.0, 1.0, -1.0, 0.0, 0.0]),
+            _ => Genome(vec![1.0, 0.0, 1.0, -1.0, 0.0, 0.0]),
+        };
+        let cg = Genome(vec![2.0, 0.5, 0.5, 0.5, 0.1, -0.1]);
+        let s = Subtasks::new(
+            Network::new(dl, &dg).unwrap(),
+            Network::new(Layout::ffnn(1, 1, 2), &cg).unwrap(),
+        )
+        .unwrap();
+        (s, dg, cg)
+    }
+
+    #[test]
+    fn arbitrated_forward_by_hand() {
+        let (subtasks, _, _) = hand_subtasks(Kind::Ffnn);
+        let layout = Layout {
+            kind: Kind::Arbitrated,
+            ..Layout::ffnn(1, 1, 2)
+        };
+        assert_eq!(layout.genome_len(), 6);
+        // Arbitrator: hidden tanh(x), scores (tanh(−h), tanh(h)): x > 0 → collector.
+        let ag = Genome(vec![1.0, 0.0, -1.0, 1.0, 0.0, 0.0]);
+        assert_eq!(
+            Network::new(layout, &ag).unwrap_err(),
+            GenomeError::NoSubtasks
+        );
+        let mut n = Network::arbitrated(layout, &ag, &subtasks).unwrap();
+        assert_eq!(n.choice(), Some(0));
+        let mut out = [0.0; 2];
+        n.forward(&[1.0], &mut out);
+        let h = tanh(2.0 * 1.0 + 0.5f64);
+        let want = [tanh(0.5 * h + 0.1), tanh(0.5 * h - 0.1)];
+        assert_eq!(n.choice(), Some(1));
+        assert!((out[0] - want[0]).abs() < 1e-15 && (out[1] - want[1]).abs() < 1e-15);
+        n.forward(&[-0.5], &mut out);
+        let h = tanh(-0.5f64);
+        assert_eq!(n.choice(), Some(0));
+        assert!((out[0] - tanh(h)).abs() < 1e-15 && (out[1] - tanh(-h)).abs() < 1e-15);
+        // x = 0: both scores are 0, the tie chooses the dropper (outputs tanh 0 = 0).
+        n.forward(&[0.0], &mut out);
+        assert_eq!((n.choice(), out), (Some(0), [0.0, 0.0]));
+        // The layout's genome length is checked, and a wrong kind is refused.
+        assert!(Network::arbitrated(layout, &Genome(vec![0.0; 5]), &subtasks).is_err());
+        assert!(Network::arbitrated(Layout::ffnn(1, 1, 2), &ag, &subtasks).is_err());
+        // Through a Controller, and a wrong input count is refused.
+        let c = Controller {
+            layout,
+            subtasks: Some(std::sync::Arc::new(subtasks.clone())),
+        };
+        let mut m = c.network(&ag).unwrap();
+        m.forward(&[-0.5], &mut out);
+        assert!((out[0] - tanh(h)).abs() < 1e-15);
+        let wide = Layout {
+            inputs: 2,
+            ..layout
+        };
+        assert!(Network::arbitrated(wide, &Genome(vec![0.0; 9]), &subtasks).is_err());
+    }
+
+    #[test]
+    fn arbitrated_subtasks_keep_their_state_when_not_chosen() {
+        // An elman dropper runs in every step, chosen or not: in step 2 (chosen) its
+        // output is that of the same network fed both steps' inputs alone.
+        let (subtasks, dg, _) = hand_subtasks(Kind::Elman);
+        let layout = Layout {
+            kind: Kind::Arbitrated,
+            ..Layout::ffnn(1, 1, 2)
+        };
+        let ag = Genome(vec![1.0, 0.0, -1.0, 1.0, 0.0, 0.0]);
+        let mut n = Network::arbitrated(layout, &ag, &subtasks).unwrap();
+        let mut alone = Network::new(
+            Layout {
+                kind: Kind::Elman,
+                ..Layout::ffnn(1, 1, 2)
+            },
+            &dg,
+        )
+        .unwrap();
+        let (mut out, mut want) = ([0.0; 2], [0.0; 2]);
+        n.forward(&[1.0], &mut out);
+        assert_eq!(n.choice(), Some(1));
+        alone.forward(&[1.0], &mut want);
+        n.forward(&[-1.0], &mut out);
+        alone.forward(&[-1.0], &mut want);
+        assert_eq!(n.choice(), Some(0));
+        assert_eq!(out, want);
+        // By hand: h1 = tanh 1, h2 = tanh(−1 + 0.8 h1), outputs (tanh h2, tanh −h2).
+        let h2 = tanh(-1.0 + 0.8 * tanh(1.0f64));
+        assert!((out[0] - tanh(h2)).abs() < 1e-15);
+        // A reset starts the subtask networks again.
+        n.reset();
+        n.forward(&[-1.0], &mut out);
+        assert!((out[0] - tanh(tanh(-1.0f64))).abs() < 1e-15);
+        // Nested arbitration and mismatched subtasks are refused.
+        let arb = Network::arbitrated(layout, &ag, &subtasks).unwrap();
+        assert!(Subtasks::new(arb, alone.clone()).is_err());
+        let other = Network::new(Layout::ffnn(2, 1, 2), &Genome(vec![0.0; 7])).unwrap();
+        assert!(Subtasks::new(other, alone).is_err());
+    }
+
+    #[test]
+    fn descriptions_name_their_layout() {
+        for kind in [Kind::Ffnn, Kind::Elman, Kind::Ctrnn, Kind::Arbitrated] {
+            for (i, h, o) in [(21, 8, 2), (3, 1, 1), (21, 16, 2)] {
+                let l = Layout {
+                    inputs: i,
+                    hidden: h,
+                    outputs: o,
+                    kind,
+                };
+                assert_eq!(Layout::from_description(&l.describe()), Some(l));
+            }
+        }
+        assert_eq!(
+            Layout::from_description("21-8-2 tanh network, 195 genes: x"),
+            None
+        );
+        assert_eq!(Layout::from_description("atta genome"), None);
+        assert_eq!(Layout::from_description("21-8 tanh network, 1 genes"), None);
+        assert!(Layout {
+            kind: Kind::Arbitrated,
+            ..Layout::SPEC
+        }
+        .describe()
+        .starts_with("21-8-2 arbitrator network, 194 genes"));
     }
 
     #[test]
