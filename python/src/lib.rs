@@ -433,7 +433,9 @@ impl Controller {
             )));
         }
         let mut g = genomes_from_rows(&g, len)?;
-        let net = evo::Network::new(s.layout, &g.remove(0))
+        let net = s
+            .controller()
+            .network(&g.remove(0))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Controller {
             net,
@@ -553,7 +555,7 @@ fn evaluate_episode(
     let g = genomes_from_rows(&g, len)?.remove(0);
     let (c, n) = experiment::env::behaviour_episode_seeds(seed, r, episode);
     s.behaviour(r)
-        .evaluate(&s.world, s.layout, &g, c, n)
+        .evaluate(&s.world, &s.controller(), &g, c, n)
         .ok_or_else(|| PyRuntimeError::new_err("start placement failed"))
 }
 

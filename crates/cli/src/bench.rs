@@ -126,7 +126,7 @@ pub fn single(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
         sink += b
             .evaluate(
                 &setup.world,
-                setup.layout,
+                &setup.controller(),
                 g,
                 episodes as u64,
                 episodes as u64 + 7,
@@ -339,7 +339,11 @@ pub fn swarm(
         let b = Instant::now();
         let mut world = swarm_world(setup, robots, density, episodes as u64)?;
         let mut nets = (0..robots)
-            .map(|i| evo::Network::new(setup.layout, &pool[(episodes + i) % pool.len()]))
+            .map(|i| {
+                setup
+                    .controller()
+                    .network(&pool[(episodes + i) % pool.len()])
+            })
             .collect::<Result<Vec<_>, _>>()?;
         build_s += b.elapsed().as_secs_f64();
         objects = world.objects().len();

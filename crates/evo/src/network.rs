@@ -464,6 +464,12 @@ pub struct Controller {
     pub subtasks: Option<std::sync::Arc<Subtasks>>,
 }
 
+impl From<Layout> for Controller {
+    fn from(layout: Layout) -> Controller {
+        Controller::plain(layout)
+    }
+}
+
 impl Controller {
     /// A controller of a kind without subtasks.
     pub fn plain(layout: Layout) -> Controller {

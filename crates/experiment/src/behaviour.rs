@@ -5,7 +5,7 @@
 //! behaviour by [`tag_key`]).
 
 use evo::seed::{self, Purpose};
-use evo::{EvalKey, FitnessFn, Genome, Layout, Network};
+use evo::{Controller, EvalKey, FitnessFn, Genome};
 use rand::{RngExt, SeedableRng};
 use sim::{PlacementError, Role, World, WorldConfig};
 
@@ -115,14 +115,14 @@ impl Behaviour {
     pub fn evaluate(
         &self,
         cfg: &WorldConfig,
-        layout: Layout,
+        controller: &Controller,
         genome: &Genome,
         conditions_seed: u64,
         noise_seed: u64,
     ) -> Option<f64> {
         if let Level::Dynamic(_) = self.level {
             let start = self.build_world(cfg, conditions_seed, noise_seed).ok()?;
-            let Ok(net) = Network::new(layout, genome) else {
+            let Ok(net) = controller.network(genome) else {
                 return Some(0.0);
             };
             let mut nets = vec![net; self.robots];
@@ -132,7 +132,7 @@ impl Behaviour {
         }
         self.evaluate_observed(
             cfg,
-            layout,
+            controller,
             genome,
             conditions_seed,
             noise_seed,
@@ -147,7 +147,7 @@ impl Behaviour {
     pub fn evaluate_observed(
         &self,
         cfg: &WorldConfig,
-        layout: Layout,
+        controller: &Controller,
         genome: &Genome,
         conditions_seed: u64,
         noise_seed: u64,
@@ -155,7 +155,7 @@ impl Behaviour {
     ) -> Result<f64, PlacementError> {
         let mut world = self.build_world(cfg, conditions_seed, noise_seed)?;
         // The caller checked the genome length against the layout.
-        let Ok(net) = Network::new(layout, genome) else {
+        let Ok(net) = controller.network(genome) else {
             return Ok(0.0);
         };
         observe(&world, &[]);
@@ -194,7 +194,7 @@ pub fn evolution_seeds(master: u64, role: Role, key: EvalKey) -> (u64, u64) {
 #[derive(Clone, Debug)]
 pub struct BehaviourFitness {
     world: WorldConfig,
-    layout: Layout,
+    controller: Controller,
     behaviour: Behaviour,
     master: u64,
 }
@@ -204,7 +204,7 @@ impl BehaviourFitness {
     pub fn new(setup: &Setup, role: Role, master: u64) -> Self {
         BehaviourFitness {
             world: setup.world.clone(),
-            layout: setup.layout,
+            controller: setup.controller(),
             behaviour: setup.behaviour(role),
             master,
         }
@@ -220,7 +220,7 @@ impl FitnessFn for BehaviourFitness {
     fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
         let (c, n) = evolution_seeds(self.master, self.behaviour.role, key);
         self.behaviour
-            .evaluate(&self.world, self.layout, genome, c, n)
+            .evaluate(&self.world, &self.controller, genome, c, n)
             .unwrap_or(0.0)
     }
 }

@@ -23,6 +23,13 @@ pub struct ControllerParams {
     /// only when it is not `ffnn`).
     #[serde(skip_serializing_if = "is_ffnn")]
     pub kind: evo::network::Kind,
+    /// `arbitrated`: the dropper subtask controller's genome file ("" = none; written
+    /// only when set; [`crate::subtasks`]).
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub dropper: String,
+    /// `arbitrated`: the collector subtask controller's genome file.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub collector: String,
 }
 
 fn is_ffnn(k: &evo::network::Kind) -> bool {
@@ -34,6 +41,8 @@ impl Default for ControllerParams {
         ControllerParams {
             hidden: 8,
             kind: evo::network::Kind::Ffnn,
+            dropper: String::new(),
+            collector: String::new(),
         }
     }
 }
@@ -485,7 +494,8 @@ impl Config {
                 format!("it is not UTF-8 text ({e})"),
             ))
         })?;
-        let cfg = Config::from_toml(&text, &path.display().to_string())?;
+        let mut cfg = Config::from_toml(&text, &path.display().to_string())?;
+        crate::subtasks::resolve_paths(&mut cfg.controller, path.parent());
         Ok((cfg, text))
     }
 
@@ -709,11 +719,15 @@ impl Config {
                 ));
             }
         }
+        let mut config = self.clone();
+        crate::subtasks::resolve_paths(&mut config.controller, None);
+        let subtasks = crate::subtasks::load(&config.controller).map_err(|(k, m)| invalid(k, m))?;
         Ok(Setup {
-            config: self.clone(),
+            config,
             world,
             layout: c.layout(),
             ea: e.clone(),
+            subtasks,
         })
     }
 }
@@ -851,6 +865,9 @@ pub struct Setup {
     pub layout: evo::Layout,
     /// EA parameters.
     pub ea: evo::EaParams,
+    /// `controller.kind = "arbitrated"`: the subtask controllers, loaded from
+    /// `controller.dropper` and `controller.collector` (`None` for other kinds).
+    pub subtasks: Option<crate::subtasks::Loaded>,
 }
 
 impl Setup {
@@ -859,6 +876,24 @@ impl Setup {
         Config::default()
             .validate("defaults", None)
             .expect("defaults are valid")
+    }
+
+    /// What builds the evolved controller from a genome (with the subtask controllers
+    /// of an `arbitrated` kind).
+    pub fn controller(&self) -> evo::Controller {
+        evo::Controller {
+            layout: self.layout,
+            subtasks: self.subtasks.as_ref().map(|s| s.nets.clone()),
+        }
+    }
+
+    /// The layout lines of a genome file's header: [`evo::Layout::describe`], and for
+    /// `arbitrated` the line naming the subtask controllers ([`crate::subtasks::Loaded::note`]).
+    pub fn genome_layout(&self) -> String {
+        match &self.subtasks {
+            Some(s) => format!("{}\n{}", self.layout.describe(), s.note),
+            None => self.layout.describe(),
+        }
     }
 
     /// The behaviour of `role`.
@@ -920,6 +955,8 @@ mod tests {
         let full: toml::Value = toml::from_str(&Config::default().to_toml()).unwrap();
         for (section, key) in [
             ("controller", "kind"),
+            ("controller", "dropper"),
+            ("controller", "collector"),
             ("evolution", "team_size"),
             ("evolution", "algorithm"),
             ("evolution", "parents"),

@@ -397,7 +397,7 @@ mod tests {
                 assert_eq!(steps, b.steps(&setup.world));
                 let (c, n) = behaviour_episode_seeds(7, role, k);
                 let fitness = b
-                    .evaluate(&setup.world, setup.layout, &genome(), c, n)
+                    .evaluate(&setup.world, &setup.controller(), &genome(), c, n)
                     .unwrap();
                 assert_eq!(ret, fitness, "{role} episode {k}");
                 assert_eq!(e.score() as f64, fitness);

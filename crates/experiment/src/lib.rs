@@ -18,6 +18,7 @@ pub mod report;
 pub mod run;
 pub mod stats;
 pub mod study;
+pub mod subtasks;
 pub mod team;
 
 pub use config::{load_setup, Config, ConfigFileError, Setup, DEFAULT_TOML};

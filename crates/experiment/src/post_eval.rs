@@ -9,7 +9,7 @@
 //! noise depends on the team's name and the trial.
 
 use evo::seed::{self, Purpose};
-use evo::{Genome, Layout, Network};
+use evo::{Genome, Network};
 use rand::SeedableRng;
 use rayon::prelude::*;
 use sim::{Area, PlacementError, Pose, Role, World, WorldConfig};
@@ -284,11 +284,15 @@ pub fn run_trial_with(
     let mut w = TeamStart::build(cfg, objects, &team.starts(), master, trial as u64, noise)?;
     let starts = w.robots().iter().map(|r| r.pose()).collect();
     observe(&w, &[]);
-    let layout = setup.layout;
+    let controller = setup.controller();
     let mut nets: Vec<Network> = team
         .robots
         .iter()
-        .map(|r| Network::new(layout, &r.genome).expect("genome length checked when loaded"))
+        .map(|r| {
+            controller
+                .network(&r.genome)
+                .expect("genome length checked when loaded")
+        })
         .collect();
     episode::run(
         &mut w,
@@ -334,7 +338,12 @@ pub fn trial_score(
     let mut nets: Vec<Network> = team
         .robots
         .iter()
-        .map(|r| Network::new(setup.layout, &r.genome).expect("genome length checked when loaded"))
+        .map(|r| {
+            setup
+                .controller()
+                .network(&r.genome)
+                .expect("genome length checked when loaded")
+        })
         .collect();
     let steps = cfg.steps_for(setup.config.posteval.time);
     let score = level.run(w, noise, &mut nets, steps, Area::Nest) as f64;
@@ -445,7 +454,7 @@ pub fn selection_scores_with(
     master: u64,
     tick: &(dyn Fn() + Sync),
 ) -> Vec<Vec<f64>> {
-    let layout: Layout = setup.layout;
+    let controller = setup.controller();
     let b = setup.behaviour(role);
     let n = setup.config.posteval.selection_trials;
     let tag = SELECTION_TAG + role_index(role);
@@ -463,7 +472,7 @@ pub fn selection_scores_with(
                 &[tag, genome_hash(&genomes[g]), t as u64],
             );
             let f = b
-                .evaluate(&setup.world, layout, &genomes[g], c, noise)
+                .evaluate(&setup.world, &controller, &genomes[g], c, noise)
                 .unwrap_or(0.0);
             tick();
             f
@@ -530,7 +539,7 @@ pub fn argmax(v: &[f64]) -> usize {
 #[cfg(test)]
 pub(crate) fn input_driven_genome() -> Genome {
     let mut g = Genome(
-        (0..Layout::SPEC.genome_len())
+        (0..evo::Layout::SPEC.genome_len())
             .map(|i| ((i * 37 % 11) as f64 - 5.0) / 10.0)
             .collect(),
     );
@@ -544,7 +553,7 @@ mod tests {
     use super::*;
 
     fn genome(v: f64) -> Genome {
-        Genome(vec![v; Layout::SPEC.genome_len()])
+        Genome(vec![v; evo::Layout::SPEC.genome_len()])
     }
 
     fn tiny_setup() -> Setup {

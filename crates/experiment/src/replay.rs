@@ -18,7 +18,7 @@ pub mod video;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use evo::{EvalKey, Genome, Layout, Network};
+use evo::{Controller, EvalKey, Genome, Network};
 use serde::Serialize;
 use sim::{Area, Role, World, N_INPUTS};
 
@@ -238,10 +238,19 @@ struct Recorder<'a> {
 }
 
 impl<'a> Recorder<'a> {
-    fn new(rec: Recording, layout: Layout, genomes: &[&Genome], sink: FrameSink<'a>) -> Self {
+    fn new(
+        rec: Recording,
+        controller: &Controller,
+        genomes: &[&Genome],
+        sink: FrameSink<'a>,
+    ) -> Self {
         let nets = genomes
             .iter()
-            .map(|g| Network::new(layout, g).expect("genome length checked when loaded"))
+            .map(|g| {
+                controller
+                    .network(g)
+                    .expect("genome length checked when loaded")
+            })
             .collect();
         Recorder {
             rec,
@@ -339,8 +348,9 @@ pub fn record_evaluation_with(
         key.run, key.generation, key.individual, b.params.eval_time, b.params.fitness_area
     );
     let rec = Recording::new(&setup.world, title, b.params.fitness_area);
-    let mut r = Recorder::new(rec, setup.layout, &[genome], sink);
-    let score = b.evaluate_observed(&setup.world, setup.layout, genome, c, n, &mut |w, x| {
+    let controller = setup.controller();
+    let mut r = Recorder::new(rec, &controller, &[genome], sink);
+    let score = b.evaluate_observed(&setup.world, &controller, genome, c, n, &mut |w, x| {
         r.push(w, x)
     })?;
     Ok(r.finish(score))
@@ -432,7 +442,7 @@ pub fn record_team_trial_with(
     );
     let rec = Recording::new(&setup.world, title, Area::Nest);
     let genomes: Vec<&Genome> = team.robots.iter().map(|r| &r.genome).collect();
-    let mut r = Recorder::new(rec, setup.layout, &genomes, sink);
+    let mut r = Recorder::new(rec, &setup.controller(), &genomes, sink);
     let (score, _) =
         post_eval::run_trial_with(setup, team, objects, master, trial, &mut |w, x| {
             r.push(w, x)
@@ -465,10 +475,10 @@ fn is_study_team(setup: &Setup, name: &str) -> bool {
 ///
 /// # Panics
 /// If `genomes` has fewer entries than the world has robots, or a genome does not fit
-/// `layout`.
+/// `controller` (an [`evo::Layout`] or a [`Controller`]).
 pub fn record_world(
     mut world: World,
-    layout: Layout,
+    controller: impl Into<Controller>,
     genomes: &[&Genome],
     steps: u64,
     title: String,
@@ -481,11 +491,12 @@ pub fn record_world(
         keep: true,
         each: &mut |_, _| {},
     };
-    let mut r = Recorder::new(rec, layout, &genomes[..n], sink);
+    let controller = controller.into();
+    let mut r = Recorder::new(rec, &controller, &genomes[..n], sink);
     r.push(&world, &[]);
     let mut nets: Vec<Network> = genomes[..n]
         .iter()
-        .map(|g| Network::new(layout, g).expect("genome fits the layout"))
+        .map(|g| controller.network(g).expect("genome fits the layout"))
         .collect();
     crate::episode::run(&mut world, &mut nets, steps, &mut |w, x| r.push(w, x));
     r.finish(world.count_in(score_area) as f64)
@@ -1218,7 +1229,7 @@ mod tests {
 
     /// A recording of `robots` generalists with seeded random controllers for `steps`
     /// steps, with 3 objects per robot in the source.
-    fn small_recording(robots: usize, steps: u64) -> (Recording, Vec<Genome>, Layout) {
+    fn small_recording(robots: usize, steps: u64) -> (Recording, Vec<Genome>, evo::Layout) {
         use rand::SeedableRng;
         let setup = Setup::spec_default();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(robots as u64);

@@ -716,7 +716,7 @@ fn best_text(
         spec.run,
         spec.seed,
         fitness[best],
-        setup.layout.describe()
+        setup.genome_layout()
     );
     population[best].to_text(&header)
 }
@@ -1353,7 +1353,7 @@ impl<'a> RunState<'a> {
             spec.seed,
             fitness[best],
             note.map(|n| format!("{n}\n")).unwrap_or_default(),
-            setup.layout.describe()
+            setup.genome_layout()
         );
         let best_text = self.population[best].to_text(&header);
         let row = generations_row(&stats);

@@ -425,6 +425,29 @@ pub fn load_genome(path: &Path, setup: &Setup) -> Result<evo::Genome> {
             );
         }
     }
+    // An arbitrator's genome names the subtask controllers it was evolved with.
+    let note = |t: &str| {
+        t.lines()
+            .filter_map(|l| l.trim().strip_prefix('#'))
+            .map(str::trim)
+            .find(|l| l.starts_with(experiment::subtasks::NOTE_PREFIX))
+            .map(str::to_string)
+    };
+    let hashes = |n: &str| -> Vec<String> {
+        n.split("genome hash ")
+            .skip(1)
+            .map(|h| h.chars().take_while(char::is_ascii_hexdigit).collect())
+            .collect()
+    };
+    if let (Some(found), Some(s)) = (note(&text), &setup.subtasks) {
+        if hashes(&found) != hashes(&s.note) {
+            bail!(
+                "genome file {} was evolved with other subtask controllers than the configuration's:\n  file:          {found}\n  configuration: {}",
+                path.display(),
+                s.note
+            );
+        }
+    }
     evo::Genome::parse(&text, setup.layout.genome_len()).with_context(|| {
         format!(
             "genome file {} is not a valid {}-gene genome",
