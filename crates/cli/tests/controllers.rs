@@ -207,7 +207,11 @@ fn an_arbitrated_controller_evolves_over_a_finished_studys_specialists() {
     // Frozen: the run's fitness history (the hash of generations.csv; re-blessed only
     // when the arbitrated controller or the evaluation changes on purpose).
     let history = std::fs::read(a.join("generations.csv")).unwrap();
-    assert_eq!(evo::seed::fnv1a(history), 11731761728596054153, "generations.csv");
+    assert_eq!(
+        evo::seed::fnv1a(history),
+        11731761728596054153,
+        "generations.csv"
+    );
     // Another dropper: the arbitrator's genome is refused, naming both hash lines.
     let other = config_file(
         d.path(),

@@ -12,6 +12,7 @@ pub mod frame;
 pub mod inference;
 pub mod level;
 pub mod overrides;
+pub mod partition;
 pub mod post_eval;
 pub mod replay;
 pub mod report;

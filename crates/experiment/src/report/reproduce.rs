@@ -258,6 +258,32 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
             num(e.final_max)
         ));
     }
+    if !s.partition.is_empty() {
+        md.push_str(&format!(
+            "\n## Division of labour in the evolved teams\n\nEach generalist run's final genome as its team of {} clones, {} trials of the generalist's setup: objects each robot let go of on the slope and picked up in the cache, and the partition index ½ Σ|slope share − cache share| (1: the robots that drop never pick and vice versa; 0: no division; docs/model.md).\n\n| run | slope drops per robot | cache picks per robot | index |\n|---|---|---|---|\n",
+            setup.config.evolution.team_size, setup.config.posteval.selection_trials
+        ));
+        for r in &s.partition {
+            let per = |f: fn(&crate::partition::RobotEvents) -> usize| {
+                let v: Vec<String> = r
+                    .partition
+                    .robots
+                    .iter()
+                    .map(|e| f(e).to_string())
+                    .collect();
+                v.join(", ")
+            };
+            md.push_str(&format!(
+                "| {} | {} | {} | {} |\n",
+                r.run,
+                per(|e| e.slope_drops),
+                per(|e| e.cache_picks),
+                r.partition
+                    .index
+                    .map_or("undefined".to_string(), |i| format!("{i:.2}"))
+            ));
+        }
+    }
     md.push_str(&format!(
         "\n## Selection of the best dropper and collector\n\nMean single-robot fitness over {} fresh trials of their own setup.\n\n| run | dropper | collector |\n|---|---|---|\n",
         setup.config.posteval.selection_trials
@@ -346,6 +372,7 @@ mod tests {
             best_pair: "D2+C1".into(),
             teams,
             comparisons: Vec::new(),
+            partition: Vec::new(),
         }
     }
 

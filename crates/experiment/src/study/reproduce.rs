@@ -188,6 +188,10 @@ pub struct Summary {
     /// Generalist pairs vs in-order dropper–collector pairs (the study's question), then
     /// vs the best pair and vs all combinations; on team means.
     pub comparisons: Vec<Comparison>,
+    /// With `evolution.team_size` > 1: whether each generalist run's team of clones
+    /// partitions the task ([`crate::partition`]); absent otherwise.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub partition: Vec<crate::partition::RunPartition>,
 }
 
 /// The evolution summary of the runs of `role` (best fitness per generation, per run).
@@ -253,9 +257,11 @@ pub fn post_evaluate_on(
     let k = setup.config.study.runs;
     progress.message("post-evaluation");
     let mut trials = trials;
+    let genomes = genomes(setup, dir)?;
+    let partition = crate::partition::runs(setup, &genomes.generalist);
     let cell = posteval::post_evaluate_on(
         setup,
-        &genomes(setup, dir)?,
+        &genomes,
         seed,
         "",
         progress,
@@ -287,5 +293,6 @@ pub fn post_evaluate_on(
         best_pair: cell.best_pair,
         teams: cell.teams,
         comparisons,
+        partition,
     })
 }

@@ -589,6 +589,7 @@ fn finished_cell(
         best_pair: cell.best_pair,
         teams: cell.teams,
         comparisons,
+        partition: Vec::new(),
     }))
 }
 
