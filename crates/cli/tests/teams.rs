@@ -359,3 +359,40 @@ fn a_tiny_study_evolved_in_pairs_replays_its_genomes_with_two_robots() {
         assert_eq!(robots.into_iter().collect::<Vec<_>>(), ["0", "1"], "{role}");
     }
 }
+
+#[test]
+fn a_study_of_teams_of_clones_reports_its_division_of_labour() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(
+        d.path(),
+        "clones.toml",
+        &tiny_config(2, 20.0).replace("[evolution]\n", "[evolution]\nteam_size = 2\n"),
+    );
+    let out = d.path().join("study");
+    reproduce_tiny(&cfg, &out, "7", &[]);
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let runs = json["partition"]
+        .as_array()
+        .expect("partition in summary.json");
+    assert_eq!(runs.len(), 2);
+    for (i, r) in runs.iter().enumerate() {
+        assert_eq!(r["run"], i + 1);
+        assert_eq!(r["robots"].as_array().unwrap().len(), 2);
+    }
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("## Division of labour in the evolved teams"),
+        "{md}"
+    );
+    // A study of single robots has no such section.
+    let single = d.path().join("single");
+    reproduce_tiny(
+        &config_file(d.path(), "one.toml", &tiny_config(2, 20.0)),
+        &single,
+        "7",
+        &[],
+    );
+    let text = std::fs::read_to_string(single.join("summary.json")).unwrap();
+    assert!(!text.contains("\"partition\""));
+}
