@@ -12,12 +12,14 @@ pub mod frame;
 pub mod inference;
 pub mod level;
 pub mod overrides;
+pub mod partition;
 pub mod post_eval;
 pub mod replay;
 pub mod report;
 pub mod run;
 pub mod stats;
 pub mod study;
+pub mod subtasks;
 pub mod team;
 
 pub use config::{load_setup, Config, ConfigFileError, Setup, DEFAULT_TOML};
