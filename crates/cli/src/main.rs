@@ -55,6 +55,10 @@ enum Command {
     /// Re-score a finished study's champions and teams at the other fidelity level
     /// (`model.fidelity`): transfer.csv, summary, figure.
     Transfer(cmd::transfer::Args),
+    /// What each modelling choice does: per fidelity level and structural setting, the
+    /// random genomes that score, the first generation that scores, the default study's
+    /// transfer gaps and the cost per level (the page docs/fidelity.md).
+    Fidelity(cmd::fidelity::Args),
     /// Print the complete default configuration as commented TOML.
     Config(cmd::config::Args),
     /// Measure simulator throughput (one thread; `--evolution` also times evaluation on
@@ -83,6 +87,7 @@ fn main() -> ExitCode {
         Command::Team(a) => cmd::team::run(a),
         Command::TeamSize(a) => cmd::team_size::run(a),
         Command::Transfer(a) => cmd::transfer::run(a),
+        Command::Fidelity(a) => cmd::fidelity::run(a),
         Command::Config(a) => cmd::config::run(a),
         Command::Bench(a) => cmd::bench::run(a),
         Command::Completions(a) => cmd::completions::run(a, Cli::command()),

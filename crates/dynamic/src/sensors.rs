@@ -182,7 +182,7 @@ impl World {
             };
             out[GROUND + k] = arena.area_codes[area];
         }
-        out[LIGHT] = self.light(pose.x, pose.y, c, s);
+        out[LIGHT] = self.light(i, pose.x, pose.y, c, s);
         out[GRASP] = if self.robots[i].held.is_some() {
             1.0
         } else {
@@ -197,10 +197,23 @@ impl World {
         out
     }
 
-    /// Quantised direction of the intensity-weighted light vector (as the kinematic level).
-    fn light(&self, x: f64, y: f64, c: f64, s: f64) -> f64 {
+    /// Quantised direction of the intensity-weighted light vector of robot `i` at
+    /// (`x`, `y`) heading (`c`, `s`), by the kinematic level's rules: with
+    /// `sensors.light_occlusion` only through lights whose line of sight (in the floor
+    /// plan, from the robot's centre) no other robot's body crosses (0 when every light is
+    /// blocked); with `sensors.light_noise_deg` > 0 one Gaussian draw on the bearing before
+    /// quantisation, drawn even when every light is blocked, as at the kinematic level.
+    fn light(&mut self, i: usize, x: f64, y: f64, c: f64, s: f64) -> f64 {
+        let sp = self.cfg.sensors();
+        let occlusion = sp.light_occlusion;
+        let sd = sp.light_noise_deg;
         let (mut fx, mut fy) = (0.0, 0.0);
+        let mut seen = false;
         for l in &self.cfg.arena().lights {
+            if occlusion && self.light_blocked(i, x, y, l) {
+                continue;
+            }
+            seen = true;
             let dx = l[0] - x;
             let dy = l[1] - y;
             let d2 = dx * dx + dy * dy;
@@ -208,8 +221,16 @@ impl World {
             fx += dx * w;
             fy += dy * w;
         }
-        let f = c * fx + s * fy;
-        let l = -s * fx + c * fy;
+        let mut f = c * fx + s * fy;
+        let mut l = -s * fx + c * fy;
+        if sd > 0.0 {
+            let n: f64 = StandardNormal.sample(&mut self.rng);
+            let bearing = l.atan2(f) + sd.to_radians() * n;
+            (l, f) = bearing.sin_cos();
+        }
+        if !seen {
+            return 0.0;
+        }
         let codes = &self.cfg.sensors().light_codes;
         if f >= l.abs() {
             codes[0]
@@ -220,6 +241,26 @@ impl World {
         } else {
             codes[1]
         }
+    }
+
+    /// Whether another robot's body (its footprint, a disc of the robot radius around its
+    /// centre) crosses the floor-plan segment from robot `i`'s centre (`x`, `y`) to light
+    /// `l`: the kinematic level's occlusion rule.
+    fn light_blocked(&self, i: usize, x: f64, y: f64, l: &[f64; 2]) -> bool {
+        let (dx, dy) = (l[0] - x, l[1] - y);
+        let len2 = dx * dx + dy * dy;
+        let r = self.cfg.robot().radius;
+        let r2 = r * r;
+        (0..self.robots.len()).any(|j| {
+            if j == i {
+                return false;
+            }
+            let t = self.physics.bodies[self.robots[j].body].translation();
+            let (px, py) = (t.x - x, t.y - y);
+            let u = ((px * dx + py * dy) / len2).clamp(0.0, 1.0);
+            let (qx, qy) = (px - u * dx, py - u * dy);
+            qx * qx + qy * qy < r2
+        })
     }
 }
 

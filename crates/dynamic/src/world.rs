@@ -512,6 +512,14 @@ impl World {
         let a = self.cfg.arena().clone();
         let rr = self.cfg.robot().radius;
         let reach = rr + a.object_radius + self.cfg.robot().grasp_reach;
+        // The grasp cone (`robot.grasp_half_angle_deg`), as at the kinematic level: the
+        // front half-plane at 90°, else within the half-angle of the heading.
+        let half_angle = self.cfg.robot().grasp_half_angle_deg;
+        let cone = if half_angle == 90.0 {
+            0.0
+        } else {
+            half_angle.to_radians().cos()
+        };
         for i in 0..self.robots.len() {
             let pose = self.robot_pose(i);
             let here = a.area_of(pose.x);
@@ -537,7 +545,13 @@ impl World {
                 }
                 let (dx, dy) = (ox - pose.x, oy - pose.y);
                 let d = dx.hypot(dy);
-                if d > reach || dx * c + dy * s < 0.0 {
+                let dot = dx * c + dy * s;
+                let outside = if cone == 0.0 {
+                    dot < 0.0
+                } else {
+                    dot < cone * d
+                };
+                if d > reach || outside {
                     continue;
                 }
                 if best.is_none_or(|(bd, _)| d < bd) {

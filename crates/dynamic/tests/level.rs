@@ -279,3 +279,105 @@ fn an_episode_is_identical_when_re_run_and_on_any_thread() {
     // Frozen: a change of the dynamic level's results shows here (re-bless on purpose).
     assert_eq!(fnv(&a), 9127435997294848846, "trace hash");
 }
+
+/// A kinematic world of `cfg` with these robots (generalists) and objects.
+fn kinematic_with(
+    cfg: WorldConfig,
+    robots: &[(f64, f64, f64)],
+    objects: &[(f64, f64)],
+) -> sim::World {
+    let mut w = sim::World::new(cfg, 99);
+    for &(x, y) in objects {
+        w.add_object(x, y).unwrap();
+    }
+    for &(x, y, theta) in robots {
+        w.add_robot(Pose { x, y, theta }, Role::Generalist).unwrap();
+    }
+    w
+}
+
+#[test]
+fn light_noise_and_occlusion_give_the_kinematic_readings_draw_for_draw() {
+    // The default lights at (−0.1, 0.5), (−0.1, 2.0), (−0.1, 3.5). Robot 0 at (1.2, 0.5)
+    // facing +y sees the nearest light to its left (bearing +90°: code 0.6) and the others
+    // ahead-left; robot 1 at (0.55, 0.5) sits on its line of sight to the nearest light,
+    // so with occlusion the farther lights (ahead) decide: front (0.2). Robot 1 faces +x
+    // with every light behind it (0.8).
+    let robots = [
+        (1.2, 0.5, std::f64::consts::FRAC_PI_2),
+        (0.55, 0.5, 0.0),
+        (2.2, 3.2, 1.0),
+    ];
+    for (noise_deg, occlusion) in [(0.0, false), (0.0, true), (40.0, false), (40.0, true)] {
+        let sensors = SensorParams {
+            light_noise_deg: noise_deg,
+            light_occlusion: occlusion,
+            ..SensorParams::default()
+        };
+        let cfg =
+            WorldConfig::new(ArenaParams::default(), RobotParams::default(), sensors).unwrap();
+        let mut k = kinematic_with(cfg.clone(), &robots, &[]);
+        let mut d = World::from_kinematic(&k, &DynamicParams::default(), 99);
+        if noise_deg == 0.0 {
+            let light = |w: &mut World, i| w.observe(i)[sim::sensors::LIGHT];
+            assert_eq!(light(&mut d, 0), if occlusion { 0.2 } else { 0.6 });
+            assert_eq!(light(&mut d, 1), 0.8);
+            d = World::from_kinematic(&k, &DynamicParams::default(), 99);
+        }
+        let mut codes = std::collections::BTreeSet::new();
+        // Many readings: the noise draws stay in step (IR, LiDAR, ground, light).
+        for _ in 0..40 {
+            for i in 0..robots.len() {
+                let a = k.observe(i);
+                let b = d.observe(i);
+                for (j, (x, y)) in a.iter().zip(&b).enumerate() {
+                    assert!(
+                        (x - y).abs() <= 1e-9,
+                        "{noise_deg}° {occlusion}: robot {i} input {j}: kinematic {x}, dynamic {y}"
+                    );
+                }
+                codes.insert((i, (b[sim::sensors::LIGHT] * 10.0).round() as i64));
+            }
+        }
+        // Without noise each robot always reads one code; 40° of noise moves robot 0's
+        // bearing (near a quantisation border) across it.
+        let robot0 = codes.iter().filter(|(i, _)| *i == 0).count();
+        assert_eq!(robot0 > 1, noise_deg > 0.0, "{codes:?}");
+    }
+}
+
+#[test]
+fn the_grasp_cone_is_the_kinematic_levels() {
+    // A generalist in the source, an object at 60° to its left within reach: picked with
+    // the default ±90° cone and with 75°, not with 45° (the kinematic level agrees).
+    let (rx, ry) = (7.0, 2.0);
+    let d0 = 0.171 + 0.1 + 0.01;
+    let bearing = 60f64.to_radians();
+    let object = (rx + d0 * bearing.cos(), ry + d0 * bearing.sin());
+    for (half, picks) in [(90.0, true), (75.0, true), (45.0, false)] {
+        let robot = RobotParams {
+            grasp_half_angle_deg: half,
+            ..RobotParams::default()
+        };
+        let cfg = WorldConfig::new(
+            ArenaParams::default(),
+            robot,
+            SensorParams::default().noiseless(),
+        )
+        .unwrap();
+        let mut k = kinematic_with(cfg, &[(rx, ry, 0.0)], &[object]);
+        let mut d = World::from_kinematic(&k, &DynamicParams::default(), 1);
+        let stop = [Command {
+            linear: 0.0,
+            angular: 0.0,
+        }];
+        d.step(&stop);
+        k.step(&stop);
+        assert_eq!(d.held(0).is_some(), picks, "dynamic, half-angle {half}°");
+        assert_eq!(
+            k.robots()[0].held.is_some(),
+            picks,
+            "kinematic, half-angle {half}°"
+        );
+    }
+}

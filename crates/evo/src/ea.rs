@@ -64,6 +64,12 @@ pub struct EaParams {
     /// Candidates re-evaluated per generation with `reevaluate` > 0.
     #[serde(skip_serializing_if = "is_default_top")]
     pub reevaluate_top: usize,
+    /// Multi-level evolution: generations `0..G` are evaluated at the kinematic level and
+    /// the same run (population and optimiser state) continues at the configured level
+    /// from generation `G` on. Read by the caller's fitness function, never by the
+    /// optimiser; `None` (the default, written only when set) = one level throughout.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub fidelity_switch: Option<usize>,
 }
 
 impl EaParams {
@@ -140,6 +146,7 @@ impl Default for EaParams {
             es_weight_decay: DEFAULT_ES_WEIGHT_DECAY,
             reevaluate: 0,
             reevaluate_top: DEFAULT_REEVALUATE_TOP,
+            fidelity_switch: None,
         }
     }
 }

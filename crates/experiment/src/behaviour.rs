@@ -190,36 +190,58 @@ pub fn evolution_seeds(master: u64, role: Role, key: EvalKey) -> (u64, u64) {
 }
 
 /// The fitness function of evolution for one behaviour: one evaluation in its setup,
-/// initial conditions shared by the generation, noise per individual.
+/// initial conditions shared by the generation, noise per individual. With
+/// `evolution.fidelity_switch = G` the generations before `G` are evaluated at the
+/// kinematic level and the later ones at the setup's level (the key's generation decides,
+/// so any evaluator, thread count or resume gives the same fitness).
 #[derive(Clone, Debug)]
 pub struct BehaviourFitness {
     world: WorldConfig,
     layout: Layout,
     behaviour: Behaviour,
+    /// With a fidelity switch at generation `G`: `G` and the behaviour at the kinematic
+    /// level, for the generations before it.
+    before_switch: Option<(u64, Behaviour)>,
     master: u64,
 }
 
 impl BehaviourFitness {
     /// The fitness function of `role` under `setup` with master seed `master`.
     pub fn new(setup: &Setup, role: Role, master: u64) -> Self {
+        let behaviour = setup.behaviour(role);
+        let before_switch = setup
+            .config
+            .evolution
+            .fidelity_switch
+            .map(|g| (g as u64, behaviour.clone().at_level(Level::Kinematic)));
         BehaviourFitness {
             world: setup.world.clone(),
             layout: setup.layout,
-            behaviour: setup.behaviour(role),
+            behaviour,
+            before_switch,
             master,
         }
     }
 
-    /// The behaviour.
+    /// The behaviour (at the level of the generations after any fidelity switch).
     pub fn behaviour(&self) -> &Behaviour {
         &self.behaviour
+    }
+
+    /// The behaviour generation `generation` is evaluated as (its level:
+    /// [`Setup::level_at`]).
+    pub fn behaviour_at(&self, generation: u64) -> &Behaviour {
+        match &self.before_switch {
+            Some((g, kinematic)) if generation < *g => kinematic,
+            _ => &self.behaviour,
+        }
     }
 }
 
 impl FitnessFn for BehaviourFitness {
     fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
         let (c, n) = evolution_seeds(self.master, self.behaviour.role, key);
-        self.behaviour
+        self.behaviour_at(key.generation)
             .evaluate(&self.world, self.layout, genome, c, n)
             .unwrap_or(0.0)
     }

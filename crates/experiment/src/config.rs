@@ -755,6 +755,20 @@ impl Config {
                 ),
             ));
         }
+        if let Some(g) = e.fidelity_switch {
+            if g == 0 {
+                return Err(invalid(
+                    "evolution.fidelity_switch",
+                    "must be ≥ 1 (the generations evolved at the kinematic level); omit it to evolve at model.fidelity throughout".into(),
+                ));
+            }
+            if self.model.fidelity != crate::level::Fidelity::Dynamic {
+                return Err(invalid(
+                    "evolution.fidelity_switch",
+                    format!("= {g} continues evolution at the dynamic level from generation {g}: it needs model.fidelity = \"dynamic\" (the level after the switch and of everything evaluated after evolution)"),
+                ));
+            }
+        }
         positive("evolution.cmaes_sigma0", e.cmaes_sigma0)?;
         positive("evolution.es_sigma", e.es_sigma)?;
         non_negative("evolution.es_learning_rate", e.es_learning_rate)?;
@@ -868,7 +882,19 @@ impl Setup {
             .at_level(self.level())
     }
 
-    /// The fidelity level evaluations run at (`model.fidelity`, with `[dynamic]`).
+    /// The level generation `generation` of an evolution is evaluated at: the kinematic
+    /// level before `evolution.fidelity_switch`, [`Setup::level`] from it on (and always
+    /// without a switch).
+    pub fn level_at(&self, generation: usize) -> crate::level::Level {
+        match self.config.evolution.fidelity_switch {
+            Some(g) if generation < g => crate::level::Level::Kinematic,
+            _ => self.level(),
+        }
+    }
+
+    /// The fidelity level evaluations run at (`model.fidelity`, with `[dynamic]`): after
+    /// evolution (post-evaluation, teams, transfer) and in evolution from
+    /// `evolution.fidelity_switch` on.
     pub fn level(&self) -> crate::level::Level {
         match self.config.model.fidelity {
             crate::level::Fidelity::Kinematic => crate::level::Level::Kinematic,

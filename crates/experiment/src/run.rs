@@ -313,22 +313,79 @@ fn read_json<T: for<'de> Deserialize<'de>>(path: &Path) -> Result<T, RunError> {
     })
 }
 
-/// Header of `generations.csv`.
+/// Header of `generations.csv` at the kinematic level.
 pub const GENERATIONS_HEADER: &str = "generation,best,mean,median,worst,evaluations\n";
 
+/// Header of `generations.csv` of a run with the dynamic level in it
+/// (`model.fidelity = "dynamic"`, with or without `evolution.fidelity_switch`): the
+/// kinematic header and the level each generation was evaluated at.
+pub const GENERATIONS_HEADER_LEVEL: &str = "generation,best,mean,median,worst,evaluations,level\n";
+
+/// The levels of a run's generations, as `generations.csv` records them: a run wholly at
+/// the kinematic level has no `level` column (its files are those of a kinematic run),
+/// any other run a `level` column naming each generation's level ([`Setup::level_at`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Levels {
+    /// Whether `generations.csv` has the `level` column.
+    column: bool,
+    /// `evolution.fidelity_switch`.
+    switch: Option<usize>,
+}
+
+impl Levels {
+    /// The levels of `setup`'s runs.
+    pub fn of(setup: &Setup) -> Self {
+        Levels {
+            column: setup.config.model.fidelity != crate::level::Fidelity::Kinematic,
+            switch: setup.config.evolution.fidelity_switch,
+        }
+    }
+
+    /// A run wholly at the kinematic level (no `level` column).
+    pub fn kinematic() -> Self {
+        Levels {
+            column: false,
+            switch: None,
+        }
+    }
+
+    /// The header of `generations.csv`.
+    pub fn header(self) -> &'static str {
+        if self.column {
+            GENERATIONS_HEADER_LEVEL
+        } else {
+            GENERATIONS_HEADER
+        }
+    }
+
+    /// The level generation `generation` is evaluated at (without a column: kinematic).
+    pub fn at(self, generation: usize) -> crate::level::Fidelity {
+        match self.switch {
+            _ if !self.column => crate::level::Fidelity::Kinematic,
+            Some(g) if generation < g => crate::level::Fidelity::Kinematic,
+            _ => crate::level::Fidelity::Dynamic,
+        }
+    }
+}
+
 /// The `generations.csv` row of one generation.
-pub fn generations_row(h: &GenerationStats) -> String {
+pub fn generations_row(h: &GenerationStats, levels: Levels) -> String {
+    let level = if levels.column {
+        format!(",{}", levels.at(h.generation))
+    } else {
+        String::new()
+    };
     format!(
-        "{},{},{},{},{},{}\n",
+        "{},{},{},{},{},{}{level}\n",
         h.generation, h.best, h.mean, h.median, h.worst, h.evaluations
     )
 }
 
 /// `generations.csv` for a history.
-pub fn generations_csv(history: &[GenerationStats]) -> String {
-    let mut s = String::from(GENERATIONS_HEADER);
+pub fn generations_csv(history: &[GenerationStats], levels: Levels) -> String {
+    let mut s = String::from(levels.header());
     for h in history {
-        s.push_str(&generations_row(h));
+        s.push_str(&generations_row(h, levels));
     }
     s
 }
@@ -605,7 +662,7 @@ fn check_committed(
         let history = parse_generations(&gpath, &csv_bytes[..sealed])?;
         if history.len() != n
             || history.iter().enumerate().any(|(g, h)| h.generation != g)
-            || generations_csv(&history).as_bytes() != &csv_bytes[..sealed]
+            || generations_csv(&history, Levels::of(setup)).as_bytes() != &csv_bytes[..sealed]
         {
             return Err(RunError::BadCheckpoint {
                 path: cp_path,
@@ -618,8 +675,9 @@ fn check_committed(
     };
     // history.bin: n records that render to the sealed generations.csv.
     let bin_bytes = std::fs::read(&hpath).unwrap_or_default();
-    let from_bin = parse_history(&bin_bytes, n)
-        .filter(|h| Seal::of(generations_csv(h).as_bytes()) == c.generations_csv);
+    let from_bin = parse_history(&bin_bytes, n).filter(|h| {
+        Seal::of(generations_csv(h, Levels::of(setup)).as_bytes()) == c.generations_csv
+    });
     let bin_len = HISTORY_MAGIC.len() + n * HISTORY_RECORD;
     let mut stale = Vec::new();
     let (history, generations_extra, history_extra) = match (from_csv, from_bin) {
@@ -760,7 +818,7 @@ fn fresh(setup: &Setup, spec: &RunSpec) -> Committed {
         optimiser,
         evaluated: None,
         history: Vec::new(),
-        generations_seal: Seal::of(GENERATIONS_HEADER.as_bytes()),
+        generations_seal: Seal::of(Levels::of(setup).header().as_bytes()),
         best_seal: Seal::default(),
         generations_extra: false,
         history_extra: false,
@@ -953,9 +1011,9 @@ fn verify_committed(
 }
 
 /// Rewrites the derived file `d` of run folder `dir` from the commit.
-fn rebuild(dir: &Path, d: Derived, c: &Committed) -> Result<(), FileError> {
+fn rebuild(dir: &Path, d: Derived, c: &Committed, levels: Levels) -> Result<(), FileError> {
     let bytes = match d {
-        Derived::GenerationsCsv => generations_csv(&c.history).into_bytes(),
+        Derived::GenerationsCsv => generations_csv(&c.history, levels).into_bytes(),
         Derived::History => history_bin(&c.history),
         Derived::Population => match &c.evaluated {
             Some(p) => files::pretty_json(p),
@@ -1044,7 +1102,7 @@ pub fn verify_locked(dir: &Path, setup: &Setup, spec: &RunSpec) -> Result<Finish
     let _lock = FolderLock::acquire(dir)?;
     let (mut finished, committed) = verify_committed(dir, setup, spec)?;
     for &d in &finished.stale {
-        rebuild(dir, d, &committed)?;
+        rebuild(dir, d, &committed, Levels::of(setup))?;
     }
     finished.rebuilt = std::mem::take(&mut finished.stale);
     Ok(finished)
@@ -1152,10 +1210,10 @@ impl<'a> RunState<'a> {
         let mut rebuilt = Vec::new();
         if committed.evaluated.is_none() {
             write_if_changed(&hpath, HISTORY_MAGIC)?;
-            write_if_changed(&gpath, GENERATIONS_HEADER.as_bytes())?;
+            write_if_changed(&gpath, Levels::of(setup).header().as_bytes())?;
         } else {
             for &d in &committed.stale {
-                rebuild(dir, d, &committed)?;
+                rebuild(dir, d, &committed, Levels::of(setup))?;
                 rebuilt.push(d);
             }
             if committed.history_extra {
@@ -1356,7 +1414,7 @@ impl<'a> RunState<'a> {
             setup.layout.describe()
         );
         let best_text = self.population[best].to_text(&header);
-        let row = generations_row(&stats);
+        let row = generations_row(&stats, Levels::of(setup));
         self.generations_seal.extend(row.as_bytes());
         self.best_seal.extend(best_text.as_bytes());
         self.history.push(stats.clone());
@@ -1824,7 +1882,10 @@ mod tests {
             assert_eq!(a.median.to_bits(), b.median.to_bits());
             assert_eq!(a.mean.to_bits(), b.mean.to_bits());
         }
-        assert_eq!(generations_csv(&back), generations_csv(&h));
+        assert_eq!(
+            generations_csv(&back, Levels::kinematic()),
+            generations_csv(&h, Levels::kinematic())
+        );
         // A prefix: the first records only; too few, a wrong magic or a record out of
         // place: none.
         assert_eq!(parse_history(&bin, 2).unwrap(), h[..2].to_vec());

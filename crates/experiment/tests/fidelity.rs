@@ -153,3 +153,93 @@ fn replays_refuse_the_dynamic_level() {
         .expect_err("refused");
     assert!(e.to_string().contains("model.fidelity"), "{e}");
 }
+
+/// `short` with `evolution.fidelity_switch = g` (at the dynamic level after it).
+fn switched(g: usize) -> Setup {
+    let mut c = short("dynamic").config;
+    c.evolution.fidelity_switch = Some(g);
+    c.validate("test", None).unwrap()
+}
+
+#[test]
+fn a_fidelity_switch_evaluates_earlier_generations_kinematically_and_later_ones_dynamically() {
+    let setup = switched(2);
+    let kinematic = short("kinematic");
+    let dynamic = short("dynamic");
+    assert!(setup.config.to_toml().contains("fidelity_switch = 2"));
+    assert!(!Setup::spec_default()
+        .config
+        .to_toml()
+        .contains("fidelity_switch"));
+    for g in 0..4 {
+        let want = if g < 2 {
+            Fidelity::Kinematic
+        } else {
+            Fidelity::Dynamic
+        };
+        assert_eq!(setup.level_at(g).fidelity(), want, "generation {g}");
+        assert_eq!(dynamic.level_at(g).fidelity(), Fidelity::Dynamic);
+        assert_eq!(kinematic.level_at(g).fidelity(), Fidelity::Kinematic);
+    }
+    // Everything after evolution runs at the level after the switch.
+    assert_eq!(setup.level().fidelity(), Fidelity::Dynamic);
+    let pool = genomes(4);
+    for role in [Role::Dropper, Role::Collector] {
+        let f = BehaviourFitness::new(&setup, role, 3);
+        let fk = BehaviourFitness::new(&kinematic, role, 3);
+        let fd = BehaviourFitness::new(&dynamic, role, 3);
+        for generation in 0..4u64 {
+            assert_eq!(
+                f.behaviour_at(generation).level.fidelity(),
+                if generation < 2 {
+                    Fidelity::Kinematic
+                } else {
+                    Fidelity::Dynamic
+                }
+            );
+            for (i, genome) in pool.iter().enumerate() {
+                let key = EvalKey {
+                    run: 1,
+                    generation,
+                    individual: i as u64,
+                    trial: 0,
+                };
+                let own = if generation < 2 { &fk } else { &fd };
+                assert_eq!(
+                    f.fitness(genome, key).to_bits(),
+                    own.fitness(genome, key).to_bits(),
+                    "{role} generation {generation} individual {i}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_sim_seconds_budget_counts_both_levels_episodes_alike() {
+    use experiment::study::budget::{allocate, Plan, Unit};
+    // An episode costs its eval_time whatever level runs it: a switch changes no
+    // allocation (the generations a budget buys, its evaluations and sim-seconds used).
+    for unit in [Unit::SimSeconds, Unit::Evaluations] {
+        let plan = Plan {
+            budgets: vec![3000, 9000],
+            unit,
+            split: 0.5,
+            runs: 2,
+            independent: false,
+        };
+        let one = short("dynamic");
+        let two = switched(3);
+        for &b in &plan.budgets {
+            assert_eq!(allocate(&one, &plan, b), allocate(&two, &plan, b), "{b}");
+            assert_eq!(
+                allocate(&short("kinematic"), &plan, b),
+                allocate(&two, &plan, b)
+            );
+        }
+        // Generalist: 30 s episodes, 100 per generation: 9000 sim-seconds buy 3 generations.
+        if unit == Unit::SimSeconds {
+            assert_eq!(allocate(&two, &plan, 9000)[0].generations, 3);
+        }
+    }
+}

@@ -8,6 +8,7 @@ pub mod completions;
 pub mod config;
 pub mod evaluate;
 pub mod evolve;
+pub mod fidelity;
 pub mod heatmap;
 pub mod man;
 pub mod posteval;
