@@ -24,8 +24,21 @@ fn config(generations: usize, switch: Option<usize>, algorithm: &str) -> String 
 
 fn evolve(dir: &std::path::Path, name: &str, text: &str, out: &std::path::Path, extra: &[&str]) {
     let cfg = config_file(dir, name, text);
-    let mut args = evolve_args(&cfg, out, &["--seed", "5"]);
+    let mut args = vec![
+        "evolve",
+        "--behaviour",
+        "dropper",
+        "--config",
+        s(&cfg),
+        "--seed",
+        "5",
+        "--out",
+        s(out),
+    ];
     args.extend_from_slice(extra);
+    if !extra.contains(&"--threads") {
+        args.extend_from_slice(&["--threads", "1"]);
+    }
     ok(&args);
 }
 
