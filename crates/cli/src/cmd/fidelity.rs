@@ -106,9 +106,11 @@ pub fn run(a: Args) -> Result<()> {
         &setup.config,
         &a.out,
         a.resume,
-        a.transfer.as_deref(),
-        &cpu,
-        a.threads,
+        &fidelity::Inputs {
+            transfer: a.transfer.as_deref(),
+            cpu_s: &cpu,
+            threads: a.threads,
+        },
         &bars,
     );
     bars.finish();

@@ -300,6 +300,21 @@ pub fn first_scoring_generation(mean_best: &[f64]) -> Option<usize> {
     first
 }
 
+/// One behaviour's evolutions in one cell: the mean best fitness per generation and the
+/// first generation from which it stays above zero.
+pub type Curve = (Vec<f64>, Option<usize>);
+
+/// How [`run`] runs: an `atta transfer` folder of a default study (its summary goes on
+/// the page), the process's CPU-time reading (for the cost) and the worker threads.
+pub struct Inputs<'a> {
+    /// The transfer folder, if any.
+    pub transfer: Option<&'a Path>,
+    /// Reads the process's CPU time, s.
+    pub cpu_s: &'a dyn Fn() -> f64,
+    /// Worker threads (0 = all cores).
+    pub threads: usize,
+}
+
 /// Everything the page shows, from the unit files.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Results {
@@ -309,7 +324,7 @@ pub struct Results {
     pub random: Vec<(String, Fidelity, String, Vec<Shares>)>,
     /// Per evolved cell: stem, level, setting, per behaviour the mean best fitness per
     /// generation and the first generation it stays above zero.
-    pub evolution: Vec<(String, Fidelity, String, Vec<(Vec<f64>, Option<usize>)>)>,
+    pub evolution: Vec<(String, Fidelity, String, Vec<Curve>)>,
     /// Per level: the summed cost of its random-genome cells.
     pub cost: Vec<(Fidelity, Cost)>,
     /// Per evolved cell (its level): the CPU cost of its evolutions, where measured.
@@ -318,18 +333,16 @@ pub struct Results {
     pub transfer: Option<(String, String)>,
 }
 
-/// Runs (or resumes) the measurement into `out`. `cpu_s` reads the process's CPU time
-/// (for the cost); `transfer` is an `atta transfer` folder of a default study, if any.
+/// Runs (or resumes) the measurement into `out`.
 pub fn run(
     plan: &Plan,
     base: &Config,
     out: &Path,
     resume: bool,
-    transfer: Option<&Path>,
-    cpu_s: &dyn Fn() -> f64,
-    threads: usize,
+    inputs: &Inputs,
     progress: &dyn Progress,
 ) -> Result<Results, StudyError> {
+    let (transfer, cpu_s, threads) = (inputs.transfer, inputs.cpu_s, inputs.threads);
     if plan.genomes == 0 || plan.trials == 0 || plan.runs == 0 || plan.generations == 0 {
         return Err(StudyError::Invalid(
             "--genomes, --trials, --runs and --generations must be ≥ 1".into(),
@@ -511,8 +524,7 @@ pub fn run(
         if !started_done {
             // Measured by the invocation that evolved them (runs resumed from an earlier
             // invocation count only what this one did).
-            let episodes =
-                (Role::ALL.len() * plan.runs * plan.generations * plan.population) as usize;
+            let episodes = Role::ALL.len() * plan.runs * plan.generations * plan.population;
             let cost = Cost {
                 episodes,
                 sim_seconds: (plan.runs * plan.generations * plan.population) as f64
