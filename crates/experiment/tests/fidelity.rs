@@ -227,6 +227,7 @@ fn a_sim_seconds_budget_counts_both_levels_episodes_alike() {
             split: 0.5,
             runs: 2,
             independent: false,
+            both: false,
         };
         let one = short("dynamic");
         let two = switched(3);
