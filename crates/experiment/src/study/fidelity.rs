@@ -305,6 +305,21 @@ pub fn first_scoring_generation(mean_best: &[f64]) -> Option<usize> {
 /// first generation from which it stays above zero.
 pub type Curve = (Vec<f64>, Option<usize>);
 
+/// A line of transfer's summary with the study it names (`Study `PATH`, …`) named by
+/// its folder's name only: the page is read on other machines than the one that made it.
+fn study_by_name(line: &str) -> String {
+    let Some(rest) = line.strip_prefix("Study `") else {
+        return line.to_string();
+    };
+    let Some((path, tail)) = rest.split_once('`') else {
+        return line.to_string();
+    };
+    let name = Path::new(path)
+        .file_name()
+        .map_or_else(|| path.to_string(), |n| n.to_string_lossy().into_owned());
+    format!("Study `{name}`{tail}")
+}
+
 /// How [`run`] runs: an `atta transfer` folder of a default study (its summary goes on
 /// the page), the process's CPU-time reading (for the cost) and the worker threads.
 pub struct Inputs<'a> {
@@ -702,7 +717,7 @@ pub fn page(r: &Results, command: &str, machine: &str, date: &str) -> String {
                 if let Some(rest) = line.strip_prefix("# ") {
                     s.push_str(&format!("### {rest}\n"));
                 } else {
-                    s.push_str(line);
+                    s.push_str(&study_by_name(line));
                     s.push('\n');
                 }
             }
@@ -755,6 +770,16 @@ pub fn page(r: &Results, command: &str, machine: &str, date: &str) -> String {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_embedded_transfer_summary_names_the_study_by_its_folder_name() {
+        assert_eq!(
+            super::study_by_name("Study `/work/x/default-study`, 10 trials per item."),
+            "Study `default-study`, 10 trials per item."
+        );
+        assert_eq!(super::study_by_name("Study `s`, 3"), "Study `s`, 3");
+        assert_eq!(super::study_by_name("| a | b |"), "| a | b |");
+    }
+
     use super::*;
 
     #[test]
