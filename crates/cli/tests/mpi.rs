@@ -233,9 +233,12 @@ mod with_mpi {
             "{stdout}"
         );
         assert_same_tree(&a, &b, &["timing.csv"]);
+        // Both accountings (the default): the dropper evolves to the sim-seconds share of
+        // the largest budget, 24 × 30 s / 2 = 360 s of 20 s episodes = 18 evaluations, i.e.
+        // 3 generations of 6, every one spread over both ranks.
         assert_eq!(
             threads_logged(&b.join("evolution/dropper/run-2")),
-            vec!["2"; 2]
+            vec!["2"; 3]
         );
         // Independent cells too (runs of one behaviour and length advance in lockstep).
         let (c, e) = (d.path().join("single-ind"), d.path().join("mpi-ind"));
