@@ -5,11 +5,33 @@
 
 mod common;
 use common::*;
+use std::path::Path;
 
 /// "…: score X; wrote …" → X.
 fn printed_score(stdout: &str) -> f64 {
     let after = stdout.split(": score ").nth(1).expect("score in output");
     after.split(';').next().unwrap().trim().parse().unwrap()
+}
+
+/// `atta evolve` of `behaviour` (seed 4) with `cfg` into `a` on one thread and into `b`
+/// on two; asserts the two folders are the same bytes (timings aside).
+fn evolve_on_one_and_two_threads(behaviour: &str, cfg: &Path, a: &Path, b: &Path) {
+    for (out, threads) in [(a, "1"), (b, "2")] {
+        ok(&[
+            "evolve",
+            "--behaviour",
+            behaviour,
+            "--seed",
+            "4",
+            "--config",
+            s(cfg),
+            "--out",
+            s(out),
+            "--threads",
+            threads,
+        ]);
+    }
+    assert_same_tree(a, b, &["timing.csv"]);
 }
 
 #[test]
@@ -27,22 +49,7 @@ fn recurrent_controllers_evolve_replay_and_evaluate() {
             d.path().join(format!("{kind}-1")),
             d.path().join(format!("{kind}-2")),
         );
-        for (out, threads) in [(&a, "1"), (&b, "2")] {
-            ok(&[
-                "evolve",
-                "--behaviour",
-                "collector",
-                "--seed",
-                "4",
-                "--config",
-                s(&cfg),
-                "--out",
-                s(out),
-                "--threads",
-                threads,
-            ]);
-        }
-        assert_same_tree(&a, &b, &["timing.csv"]);
+        evolve_on_one_and_two_threads("collector", &cfg, &a, &b);
         assert!(std::fs::read_to_string(a.join("config.toml"))
             .unwrap()
             .contains(&format!("kind = \"{kind}\"")));
@@ -150,22 +157,7 @@ fn an_arbitrated_controller_evolves_over_a_finished_studys_specialists() {
         &arb(&sub("dropper", 1), &sub("collector", 1)),
     );
     let (a, b) = (d.path().join("arb-1"), d.path().join("arb-2"));
-    for (out, threads) in [(&a, "1"), (&b, "2")] {
-        ok(&[
-            "evolve",
-            "--behaviour",
-            "generalist",
-            "--seed",
-            "4",
-            "--config",
-            s(&cfg),
-            "--out",
-            s(out),
-            "--threads",
-            threads,
-        ]);
-    }
-    assert_same_tree(&a, &b, &["timing.csv"]);
+    evolve_on_one_and_two_threads("generalist", &cfg, &a, &b);
     // The run's configuration holds the resolved (absolute) paths, so it works anywhere.
     let run_cfg = std::fs::read_to_string(a.join("config.toml")).unwrap();
     let abs = d.path().join(sub("dropper", 1));

@@ -232,18 +232,7 @@ fn bad_optimiser_keys_are_refused_by_name() {
     v.as_object_mut().unwrap().remove("optimiser");
     v.as_object_mut().unwrap().remove("seal");
     std::fs::write(&cp, serde_json::to_vec_pretty(&v).unwrap()).unwrap();
-    let err = fails(&[
-        "evolve",
-        "--behaviour",
-        "collector",
-        "--seed",
-        "5",
-        "--config",
-        s(&cfg),
-        "--out",
-        s(&run),
-        "--resume",
-    ]);
+    let err = fails(&resume);
     assert!(
         err.contains("checkpoint.json") && err.contains("optimiser state"),
         "{err}"

@@ -11,7 +11,10 @@ use rand::RngExt;
 use rand_distr::{Distribution, StandardNormal};
 use rapier3d_f64::parry::bounding_volume::Aabb;
 use rapier3d_f64::prelude::*;
-use sim::sensors::{GRASP, GROUND, IR, LIDAR, LIDAR_SECTORS, LIGHT, N_INPUTS};
+use sim::sensors::{
+    disc_crosses_segment, light_code, noisy_bearing, GRASP, GROUND, IR, LIDAR, LIDAR_SECTORS,
+    LIGHT, N_INPUTS,
+};
 
 use crate::world::{World, OBJECT, ROBOT, WALL};
 
@@ -221,45 +224,24 @@ impl World {
             fx += dx * w;
             fy += dy * w;
         }
-        let mut f = c * fx + s * fy;
-        let mut l = -s * fx + c * fy;
+        let (mut f, mut l) = (c * fx + s * fy, -s * fx + c * fy);
         if sd > 0.0 {
-            let n: f64 = StandardNormal.sample(&mut self.rng);
-            let bearing = l.atan2(f) + sd.to_radians() * n;
-            (l, f) = bearing.sin_cos();
+            (f, l) = noisy_bearing(f, l, sd, StandardNormal.sample(&mut self.rng));
         }
         if !seen {
             return 0.0;
         }
-        let codes = &self.cfg.sensors().light_codes;
-        if f >= l.abs() {
-            codes[0]
-        } else if -f >= l.abs() {
-            codes[3]
-        } else if l > 0.0 {
-            codes[2]
-        } else {
-            codes[1]
-        }
+        light_code(f, l, &self.cfg.sensors().light_codes)
     }
 
     /// Whether another robot's body (its footprint, a disc of the robot radius around its
     /// centre) crosses the floor-plan segment from robot `i`'s centre (`x`, `y`) to light
     /// `l`: the kinematic level's occlusion rule.
     fn light_blocked(&self, i: usize, x: f64, y: f64, l: &[f64; 2]) -> bool {
-        let (dx, dy) = (l[0] - x, l[1] - y);
-        let len2 = dx * dx + dy * dy;
         let r = self.cfg.robot().radius;
-        let r2 = r * r;
         (0..self.robots.len()).any(|j| {
-            if j == i {
-                return false;
-            }
             let t = self.physics.bodies[self.robots[j].body].translation();
-            let (px, py) = (t.x - x, t.y - y);
-            let u = ((px * dx + py * dy) / len2).clamp(0.0, 1.0);
-            let (qx, qy) = (px - u * dx, py - u * dy);
-            qx * qx + qy * qy < r2
+            j != i && disc_crosses_segment([x, y], *l, [t.x, t.y], r * r)
         })
     }
 }

@@ -398,11 +398,19 @@ pub struct Network {
     /// Recurrent state: `elman` the previous hidden activations, `ctrnn` the unit
     /// states s; zero at construction.
     state: Vec<f64>,
+    /// `ctrnn`: the units' outputs tanh(s + θ) of the current state (what the next step's
+    /// recurrent term reads; the last step computed them); empty for other kinds.
+    unit_out: Vec<f64>,
     /// The CPU runs [`glibc_exp`] and the FMA/AVX2 copy (checked once, at construction).
     fma: bool,
     /// `arbitrated`: the arbitrator and the subtask networks (the fields above are then
     /// empty); `None` for every other kind.
     arbitration: Option<Box<Arbitration>>,
+}
+
+/// The outputs tanh(s + θ) of `ctrnn` units in state `state` with biases `theta`.
+fn ctrnn_outputs(state: &[f64], theta: &[f64]) -> Vec<f64> {
+    state.iter().zip(theta).map(|(s, b)| tanh(s + b)).collect()
 }
 
 /// The fixed subtask controllers of an `arbitrated` controller: the dropper's and the
@@ -548,9 +556,19 @@ impl Network {
             } else {
                 vec![0.0; hidden]
             },
+            unit_out: Vec::new(),
             fma: cfg!(all(target_os = "linux", target_env = "gnu")) && cpu::has_v3(),
             arbitration: None,
-        })
+        }
+        .with_fresh_unit_outputs())
+    }
+
+    /// Sets `unit_out` to the outputs of the current (zero) `ctrnn` state.
+    fn with_fresh_unit_outputs(mut self) -> Self {
+        if self.layout.kind == Kind::Ctrnn {
+            self.unit_out = ctrnn_outputs(&self.state, &self.hb);
+        }
+        self
     }
 
     /// An `arbitrated` controller (module docs): `genome` is the arbitrator's, a
@@ -599,6 +617,7 @@ impl Network {
             rec: Vec::new(),
             rate: Vec::new(),
             state: Vec::new(),
+            unit_out: Vec::new(),
             fma: arbitrator.fma,
             arbitration: Some(Box::new(Arbitration {
                 arbitrator,
@@ -613,6 +632,9 @@ impl Network {
     /// `ffnn`. An arbitrated controller resets its subtask networks.
     pub fn reset(&mut self) {
         self.state.iter_mut().for_each(|s| *s = 0.0);
+        if self.layout.kind == Kind::Ctrnn {
+            self.unit_out = ctrnn_outputs(&self.state, &self.hb);
+        }
         if let Some(a) = &mut self.arbitration {
             a.subtasks.nets.iter_mut().for_each(Network::reset);
             a.choice = 0;
@@ -724,20 +746,16 @@ impl Network {
                 self.state.copy_from_slice(acc);
             }
             Kind::Ctrnn => {
-                // Outputs of the units before the step: tanh(s + θ).
-                let before: Vec<f64> = self
-                    .state
-                    .iter()
-                    .zip(&self.hb)
-                    .map(|(s, b)| tanh(s + b))
-                    .collect();
+                // The recurrent term reads the units' outputs before the step, tanh(s + θ)
+                // (`unit_out`); the step's new outputs become the next step's.
                 for (h, a) in acc.iter_mut().enumerate() {
                     let row = &self.rec[h * hidden..(h + 1) * hidden];
-                    let r: f64 = row.iter().zip(&before).map(|(w, y)| w * y).sum();
+                    let r: f64 = row.iter().zip(&self.unit_out).map(|(w, y)| w * y).sum();
                     let s = &mut self.state[h];
                     *s += (-*s + *a + r) * self.rate[h];
                     *a = tanh(*s + self.hb[h]);
                 }
+                self.unit_out.copy_from_slice(acc);
             }
             Kind::Ffnn | Kind::Arbitrated => unreachable!("forward runs these itself"),
         }

@@ -535,26 +535,15 @@ impl World {
         }
         let (c, s) = me.heading;
         // Into the robot frame: forward, left.
-        let mut f = c * fx + s * fy;
-        let mut l = -s * fx + c * fy;
+        let (mut f, mut l) = (c * fx + s * fy, -s * fx + c * fy);
         let sd = self.cfg.sensors.light_noise_deg;
         if sd > 0.0 {
-            let bearing = l.atan2(f) + sd.to_radians() * noise::standard_normal(&mut self.rng);
-            (l, f) = bearing.sin_cos();
+            (f, l) = noisy_bearing(f, l, sd, noise::standard_normal(&mut self.rng));
         }
         if !seen {
             return 0.0;
         }
-        let codes = &self.cfg.sensors.light_codes;
-        if f >= l.abs() {
-            codes[0]
-        } else if -f >= l.abs() {
-            codes[3]
-        } else if l > 0.0 {
-            codes[2]
-        } else {
-            codes[1]
-        }
+        light_code(f, l, &self.cfg.sensors.light_codes)
     }
 
     /// Whether another robot's body crosses the segment from robot `robot`'s centre to
@@ -563,19 +552,50 @@ impl World {
     #[inline(always)]
     fn light_blocked(&self, robot: usize, l: &[f64; 2]) -> bool {
         let me = &self.robots[robot];
-        let (dx, dy) = (l[0] - me.x, l[1] - me.y);
-        let len2 = dx * dx + dy * dy;
         let r2 = self.cfg.robot.radius * self.cfg.robot.radius;
-        self.robots.iter().enumerate().any(|(j, o)| {
-            if j == robot {
-                return false;
-            }
-            let (px, py) = (o.x - me.x, o.y - me.y);
-            let t = ((px * dx + py * dy) / len2).clamp(0.0, 1.0);
-            let (qx, qy) = (px - t * dx, py - t * dy);
-            qx * qx + qy * qy < r2
-        })
+        self.robots
+            .iter()
+            .enumerate()
+            .any(|(j, o)| j != robot && disc_crosses_segment([me.x, me.y], *l, [o.x, o.y], r2))
     }
+}
+
+/// The light direction (forward `f`, left `l`, robot frame) after Gaussian bearing noise:
+/// the bearing moved by `sd_deg` degrees × `standard_normal`, as a unit vector. Both
+/// fidelity levels read the light through this and [`light_code`].
+#[inline(always)]
+pub fn noisy_bearing(f: f64, l: f64, sd_deg: f64, standard_normal: f64) -> (f64, f64) {
+    let (sin, cos) = (l.atan2(f) + sd_deg.to_radians() * standard_normal).sin_cos();
+    (cos, sin)
+}
+
+/// The light reading of a direction (forward `f`, left `l`, robot frame) quantised into
+/// front, right, left, back: `codes` in that order of quadrants (front and back take the
+/// diagonals).
+#[inline(always)]
+pub fn light_code(f: f64, l: f64, codes: &[f64; 4]) -> f64 {
+    if f >= l.abs() {
+        codes[0]
+    } else if -f >= l.abs() {
+        codes[3]
+    } else if l > 0.0 {
+        codes[2]
+    } else {
+        codes[1]
+    }
+}
+
+/// Whether a disc of squared radius `r2` around `centre` comes closer than its radius to
+/// the segment `from`–`to` (the floor-plan line of sight of a light sensor): the light
+/// occlusion rule of both fidelity levels.
+#[inline(always)]
+pub fn disc_crosses_segment(from: [f64; 2], to: [f64; 2], centre: [f64; 2], r2: f64) -> bool {
+    let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+    let len2 = dx * dx + dy * dy;
+    let (px, py) = (centre[0] - from[0], centre[1] - from[1]);
+    let t = ((px * dx + py * dy) / len2).clamp(0.0, 1.0);
+    let (qx, qy) = (px - t * dx, py - t * dy);
+    qx * qx + qy * qy < r2
 }
 
 #[cfg(test)]

@@ -230,6 +230,22 @@ pub struct Cost {
     pub cpu_s: f64,
 }
 
+impl Cost {
+    /// `episodes_per_behaviour` episodes of each behaviour of `setup` (each at its own
+    /// `eval_time`) that took `cpu_s` CPU seconds.
+    fn measured(setup: &Setup, episodes_per_behaviour: usize, cpu_s: f64) -> Cost {
+        let eval_times: f64 = Role::ALL
+            .iter()
+            .map(|&r| setup.behaviour(r).params.eval_time)
+            .sum();
+        Cost {
+            episodes: Role::ALL.len() * episodes_per_behaviour,
+            sim_seconds: episodes_per_behaviour as f64 * eval_times,
+            cpu_s,
+        }
+    }
+}
+
 /// One row of `random.csv` per (cell, behaviour, genome, trial) is too much for a page;
 /// the unit file holds the scores per genome and trial, one line per (behaviour, genome).
 fn random_csv(scores: &[Vec<Vec<f64>>]) -> String {
@@ -462,19 +478,8 @@ pub fn run(
             let c0 = cpu_s();
             let tick = || progress.advance(1);
             let s = random_scores(plan, setup, &genomes, &tick);
-            let cost = Cost {
-                episodes: Role::ALL.len() * plan.genomes * plan.trials,
-                sim_seconds: (plan.genomes * plan.trials) as f64
-                    * Role::ALL
-                        .iter()
-                        .map(|&r| setup.behaviour(r).params.eval_time)
-                        .sum::<f64>(),
-                cpu_s: cpu_s() - c0,
-            };
-            files::write_atomic(
-                &cost_path,
-                (serde_json::to_string_pretty(&cost).expect("cost serialises") + "\n").as_bytes(),
-            )?;
+            let cost = Cost::measured(setup, plan.genomes * plan.trials, cpu_s() - c0);
+            files::write_atomic(&cost_path, &files::pretty_json(&cost))?;
             files::write_atomic(&path, random_csv(&s).as_bytes())?;
             s
         };
@@ -540,20 +545,12 @@ pub fn run(
         if !started_done {
             // Measured by the invocation that evolved them (runs resumed from an earlier
             // invocation count only what this one did).
-            let episodes = Role::ALL.len() * plan.runs * plan.generations * plan.population;
-            let cost = Cost {
-                episodes,
-                sim_seconds: (plan.runs * plan.generations * plan.population) as f64
-                    * Role::ALL
-                        .iter()
-                        .map(|&r| setup.behaviour(r).params.eval_time)
-                        .sum::<f64>(),
-                cpu_s: cpu_s() - c0,
-            };
-            files::write_atomic(
-                &cost_path,
-                (serde_json::to_string_pretty(&cost).expect("cost serialises") + "\n").as_bytes(),
-            )?;
+            let cost = Cost::measured(
+                &setup,
+                plan.runs * plan.generations * plan.population,
+                cpu_s() - c0,
+            );
+            files::write_atomic(&cost_path, &files::pretty_json(&cost))?;
         }
         if let Some(c) = std::fs::read_to_string(&cost_path)
             .ok()
