@@ -53,13 +53,9 @@ impl World {
         let query = self
             .physics
             .query_pipeline_with_filter(self.sensor_filter(i, groups));
-        let handles: Vec<ColliderHandle> = query
+        query
             .intersect_aabb_conservative(aabb)
-            .map(|(h, _)| h)
-            .collect();
-        handles
-            .iter()
-            .map(|&h| &self.physics.colliders[h])
+            .map(|(h, _)| &self.physics.colliders[h])
             .collect()
     }
 
@@ -79,8 +75,7 @@ impl World {
             Aabb::new(centre - reach, centre + reach),
         );
         let mut hits = [None; 7];
-        for (k, deg) in self.cfg.sensors().ir_angles_deg.iter().enumerate() {
-            let (ds, dc) = deg.to_radians().sin_cos();
+        for (k, &[dc, ds]) in self.cfg.ir_dirs().iter().enumerate() {
             let ux = c * dc - s * ds;
             let uy = s * dc + c * ds;
             let ray = Ray::new(
@@ -145,7 +140,7 @@ impl World {
     /// # Panics
     /// If `i` is not a robot index of this world.
     pub fn observe_into(&mut self, i: usize, out: &mut [f64; N_INPUTS]) {
-        let sp = self.cfg.sensors().clone();
+        let sp = self.cfg.sensors();
         for (k, hit) in self.ir_hits(i).into_iter().enumerate() {
             out[IR + k] = match hit {
                 Some(d) => (-sp.ir_decay * d).exp(),
@@ -171,7 +166,7 @@ impl World {
         let pose = self.robot_pose(i);
         let (c, s) = self.heading(i);
         let p = sp.ground_correct_prob;
-        let arena = self.cfg.arena().clone();
+        let arena = self.cfg.arena();
         for k in 0..4 {
             let [f, l] = sp.ground_positions[k];
             let gx = pose.x + c * f - s * l;
@@ -180,7 +175,7 @@ impl World {
                 truth
             } else {
                 let u: f64 = self.rng.random();
-                let cdf = &self.ground_misread_cdf[truth];
+                let cdf = &self.cfg.ground_misread_cdf()[truth];
                 cdf.iter().position(|&c| u < c).unwrap_or(3)
             };
             out[GROUND + k] = arena.area_codes[area];

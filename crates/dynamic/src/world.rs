@@ -59,8 +59,6 @@ pub struct World {
     pub(crate) robots: Vec<Robot>,
     pub(crate) objects: Vec<Object>,
     pub(crate) rng: Xoshiro256PlusPlus,
-    /// Per true area, the cumulative misreading weights over the 4 areas.
-    pub(crate) ground_misread_cdf: [[f64; 4]; 4],
     steps: u64,
 }
 
@@ -184,7 +182,6 @@ impl World {
                 None,
             );
         }
-        let ground_misread_cdf = misread_cdf();
         World {
             cfg,
             params,
@@ -192,7 +189,6 @@ impl World {
             robots: Vec::new(),
             objects: Vec::new(),
             rng: Xoshiro256PlusPlus::seed_from_u64(noise_seed),
-            ground_misread_cdf,
             steps: 0,
         }
     }
@@ -509,19 +505,11 @@ impl World {
     /// Releases and picks at the end of a control step, robots in index order, by the
     /// kinematic level's rules (docs/model.md, Grasping).
     fn grasp(&mut self) {
-        let a = self.cfg.arena().clone();
-        let rr = self.cfg.robot().radius;
-        let reach = rr + a.object_radius + self.cfg.robot().grasp_reach;
-        // The grasp cone (`robot.grasp_half_angle_deg`), as at the kinematic level: the
-        // front half-plane at 90°, else within the half-angle of the heading.
-        let half_angle = self.cfg.robot().grasp_half_angle_deg;
-        let cone = if half_angle == 90.0 {
-            0.0
-        } else {
-            half_angle.to_radians().cos()
-        };
+        let pick2 = self.cfg.pick_distance() * self.cfg.pick_distance();
+        let cone = self.cfg.grasp_cos();
         for i in 0..self.robots.len() {
             let pose = self.robot_pose(i);
+            let a = self.cfg.arena();
             let here = a.area_of(pose.x);
             let role = self.robots[i].role;
             if self.robots[i].held.is_some() {
@@ -534,6 +522,8 @@ impl World {
                 continue;
             }
             let (c, s) = (pose.theta.cos(), pose.theta.sin());
+            // The nearest pickable object by the kinematic level's rule (`sim::pick_d2`),
+            // the lowest index on a tie.
             let mut best: Option<(f64, usize)> = None;
             for k in 0..self.objects.len() {
                 if self.objects[k].held_by.is_some() {
@@ -543,19 +533,11 @@ impl World {
                 if a.area_of(ox) != role.pick_area() {
                     continue;
                 }
-                let (dx, dy) = (ox - pose.x, oy - pose.y);
-                let d = dx.hypot(dy);
-                let dot = dx * c + dy * s;
-                let outside = if cone == 0.0 {
-                    dot < 0.0
-                } else {
-                    dot < cone * d
-                };
-                if d > reach || outside {
+                let Some(d2) = sim::pick_d2(ox - pose.x, oy - pose.y, c, s, cone, pick2) else {
                     continue;
-                }
-                if best.is_none_or(|(bd, _)| d < bd) {
-                    best = Some((d, k));
+                };
+                if best.is_none_or(|(bd, _)| d2 < bd) {
+                    best = Some((d2, k));
                 }
             }
             if let Some((_, k)) = best {
@@ -619,27 +601,4 @@ fn clean(u: f64) -> f64 {
     } else {
         0.0
     }
-}
-
-/// Per true area, the cumulative misreading weights over the 4 areas: another area at
-/// distance d with weight 2^−(d−1) (as the kinematic level).
-fn misread_cdf() -> [[f64; 4]; 4] {
-    let mut out = [[0.0; 4]; 4];
-    for (truth, cdf) in out.iter_mut().enumerate() {
-        let mut w = [0.0; 4];
-        for (other, wo) in w.iter_mut().enumerate() {
-            if other != truth {
-                let dist = truth.abs_diff(other) as i32;
-                *wo = 2f64.powi(-(dist - 1));
-            }
-        }
-        let total: f64 = w.iter().sum();
-        let mut acc = 0.0;
-        for (k, c) in cdf.iter_mut().enumerate() {
-            acc += w[k] / total;
-            *c = acc;
-        }
-        cdf[3] = 1.0;
-    }
-    out
 }

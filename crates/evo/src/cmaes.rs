@@ -181,8 +181,9 @@ impl CmaState {
     pub fn ask(&mut self, p: &CmaParams, rng: &mut impl Rng) -> Vec<Vec<f64>> {
         let n = p.n;
         let sigma = self.sigma;
-        let mean = self.mean.clone();
-        let (b, d) = self.eigen(p).clone();
+        self.eigen(p);
+        let (b, d) = self.eigen.as_ref().expect("built by eigen");
+        let mean = &self.mean;
         (0..p.lambda)
             .map(|_| {
                 let z: Vec<f64> = d

@@ -647,22 +647,13 @@ impl Network {
         self.arbitration.as_ref().map(|a| a.choice)
     }
 
-    /// The number of motor outputs [`Network::forward`] writes: the layout's outputs, or
-    /// for `arbitrated` the subtask networks'.
-    pub fn motor_outputs(&self) -> usize {
-        match &self.arbitration {
-            Some(a) => a.motor[0].len(),
-            None => self.layout.outputs,
-        }
-    }
-
     /// The layout.
     pub fn layout(&self) -> Layout {
         self.layout
     }
 
     /// Computes the outputs for `input` (length `inputs`) into `out` (length `outputs`;
-    /// for `arbitrated`, the subtask networks' outputs: [`Network::motor_outputs`]).
+    /// for `arbitrated`, the chosen subtask network's outputs).
     ///
     /// # Panics
     /// If the slice lengths do not match the layout.
@@ -673,8 +664,10 @@ impl Network {
             outputs,
             kind,
         } = self.layout;
-        if kind != Kind::Ffnn {
-            return self.forward_recurrent(input, out);
+        match kind {
+            Kind::Ffnn => {}
+            Kind::Elman | Kind::Ctrnn => return self.forward_recurrent(input, out),
+            Kind::Arbitrated => return self.forward_arbitrated(input, out),
         }
         assert_eq!(input.len(), inputs);
         assert_eq!(out.len(), outputs);
@@ -718,13 +711,10 @@ impl Network {
             kind,
         } = self.layout;
         assert_eq!(input.len(), inputs);
-        if kind == Kind::Arbitrated {
-            return self.forward_arbitrated(input, out);
-        }
         assert_eq!(out.len(), outputs);
         // The input part W x, then the recurrent part.
         let acc = &mut self.hidden;
-        match self.layout.kind {
+        match kind {
             Kind::Ctrnn => acc.iter_mut().for_each(|a| *a = 0.0),
             _ => acc.copy_from_slice(&self.hb),
         }
@@ -733,7 +723,7 @@ impl Network {
                 *a += w * x;
             }
         }
-        match self.layout.kind {
+        match kind {
             Kind::Elman => {
                 for (a, row) in acc.iter_mut().zip(self.rec.chunks_exact(hidden)) {
                     for (w, prev) in row.iter().zip(&self.state) {
@@ -777,14 +767,25 @@ impl Network {
             .arbitration
             .as_mut()
             .expect("an arbitrated network has its parts");
+        assert_eq!(input.len(), self.layout.inputs);
         assert_eq!(out.len(), a.motor[0].len());
         let mut scores = [0.0; 2];
         a.arbitrator.forward(input, &mut scores);
-        for (net, m) in a.subtasks.nets.iter_mut().zip(a.motor.iter_mut()) {
-            net.forward(input, m);
-        }
         // The higher score wins; a tie (or NaN) chooses the dropper's network.
         a.choice = usize::from(scores[1] > scores[0]);
+        // A subtask network with a state steps whether chosen or not (its state stays
+        // current); a stateless one only when chosen (its outputs are all it has).
+        for (k, (net, m)) in a
+            .subtasks
+            .nets
+            .iter_mut()
+            .zip(a.motor.iter_mut())
+            .enumerate()
+        {
+            if k == a.choice || !net.state.is_empty() {
+                net.forward(input, m);
+            }
+        }
         out.copy_from_slice(&a.motor[a.choice]);
     }
 
@@ -936,6 +937,14 @@ mod tests {
         let t1 = 0.7 * h0 + 0.1 * h1;
         let o2 = tanh(1.0 * tanh(t0 + 0.05) - 1.5 * tanh(t1 + 0.2) + 0.1);
         assert!((out[0] - o2).abs() < 1e-14, "{} vs {o2}", out[0]);
+        // A reset network reads the zero state's outputs (tanh θ) again.
+        n.reset();
+        n.forward(&[1.0], &mut out);
+        assert!(
+            (out[0] - o1).abs() < 1e-14,
+            "after reset: {} vs {o1}",
+            out[0]
+        );
     }
 
     /// Subtasks for the hand-computed arbitrated cases: 1 input, 2 motor outputs.

@@ -43,14 +43,6 @@ pub enum Algorithm {
 }
 
 impl Algorithm {
-    /// Every algorithm.
-    pub const ALL: [Algorithm; 4] = [
-        Algorithm::Ga,
-        Algorithm::Cmaes,
-        Algorithm::MuPlusLambda,
-        Algorithm::OpenaiEs,
-    ];
-
     /// The name in configuration files.
     pub fn name(self) -> &'static str {
         match self {

@@ -740,20 +740,10 @@ impl Config {
     ) -> Result<(), ConfigFileError> {
         use evo::Algorithm;
         let e = &self.evolution;
-        let positive = |key: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(key, format!("must be finite and > 0, got {v}")))
-            }
-        };
-        let non_negative = |key: &str, v: f64| {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                Err(invalid(key, format!("must be finite and ≥ 0, got {v}")))
-            }
-        };
+        // The simulator's rules for numbers, reported with the file and line.
+        let blame = |e: sim::ConfigError| invalid(&e.key, e.message);
+        let positive = |key: &str, v: f64| sim::params::positive(key, v).map_err(blame);
+        let non_negative = |key: &str, v: f64| sim::params::non_negative(key, v).map_err(blame);
         if e.reevaluate > limits::TRIALS.1 {
             return Err(invalid(
                 "evolution.reevaluate",

@@ -84,33 +84,44 @@ pub fn count_step(
     area: impl Fn(usize) -> Area,
     events: &mut [RobotEvents],
 ) {
-    for (i, (b, a)) in before.iter().zip(after).enumerate() {
-        if b == a {
-            continue;
-        }
-        if let Some(k) = *b {
-            if area(k) == Area::Slope {
-                events[i].slope_drops += 1;
-            }
-        }
-        if let Some(k) = *a {
-            if area(k) == Area::Cache {
-                events[i].cache_picks += 1;
-            }
-        }
+    for ((b, a), e) in before.iter().zip(after).zip(events.iter_mut()) {
+        count_change(*b, *a, &area, e);
+    }
+}
+
+/// One robot's events in a step where its held object went from `before` to `after`: a
+/// release on the slope is a drop, a grasp in the cache a pick.
+fn count_change(
+    before: Option<usize>,
+    after: Option<usize>,
+    area: impl Fn(usize) -> Area,
+    e: &mut RobotEvents,
+) {
+    if before == after {
+        return;
+    }
+    if before.is_some_and(|k| area(k) == Area::Slope) {
+        e.slope_drops += 1;
+    }
+    if after.is_some_and(|k| area(k) == Area::Cache) {
+        e.cache_picks += 1;
     }
 }
 
 /// [`count_step`] between consecutive worlds of one episode: `held` is each robot's held
-/// object after the previous call (empty before the first).
+/// object after the previous call (empty before the first), updated in place.
 pub fn count_events(world: &World, held: &mut Vec<Option<usize>>, events: &mut [RobotEvents]) {
-    let now: Vec<Option<usize>> = world.robots().iter().map(|r| r.held).collect();
-    if !held.is_empty() {
-        let arena = world.config().arena();
-        let area = |k: usize| arena.area_of(world.objects()[k].x);
-        count_step(held, &now, area, events);
+    let robots = world.robots();
+    if held.is_empty() {
+        held.extend(robots.iter().map(|r| r.held));
+        return;
     }
-    *held = now;
+    let arena = world.config().arena();
+    let area = |k: usize| arena.area_of(world.objects()[k].x);
+    for ((h, r), e) in held.iter_mut().zip(robots).zip(events.iter_mut()) {
+        count_change(*h, r.held, area, e);
+        *h = r.held;
+    }
 }
 
 /// The partition of `genome`'s team in `role`'s evaluation setup (with

@@ -38,4 +38,5 @@ pub use arena::Area;
 pub use params::{ArenaParams, ConfigError, RobotParams, SensorParams, WorldConfig};
 pub use placement::PlacementError;
 pub use sensors::N_INPUTS;
+pub use step::grasp::pick_d2;
 pub use world::{Command, Object, Pose, Robot, Role, World};

@@ -489,6 +489,23 @@ impl WorldConfig {
     pub fn substep(&self) -> f64 {
         self.dt
     }
+    /// Unit vectors (cos, sin) of the IR ray directions in the robot frame.
+    pub fn ir_dirs(&self) -> &[[f64; 2]; 7] {
+        &self.ir_dirs
+    }
+    /// Maximum robot–object centre distance for a pick, m.
+    pub fn pick_distance(&self) -> f64 {
+        self.pick_distance
+    }
+    /// cos of the grasp cone's half-angle (exactly 0 at 90°: the front half-plane).
+    pub fn grasp_cos(&self) -> f64 {
+        self.grasp_cos
+    }
+    /// Per true area, the cumulative misreading weights over the 4 areas (a misread
+    /// ground sensor reports another area at distance d with weight 2^−(d−1)).
+    pub fn ground_misread_cdf(&self) -> &[[f64; 4]; 4] {
+        &self.ground_misread_cdf
+    }
     /// Largest distance from a robot's centre to the edge of its shape (with a held
     /// object), m.
     #[inline(always)]

@@ -703,4 +703,53 @@ mod tests {
         // The neighbours kept do see robots (the shortcut keeps what matters).
         assert!(finite_neighbours > 10_000, "{finite_neighbours}");
     }
+
+    #[test]
+    fn the_shared_light_rules_by_hand() {
+        use super::{disc_crosses_segment, light_code, noisy_bearing};
+        let codes = [0.2, 0.4, 0.6, 0.8];
+        // Front and back take the diagonals; left is positive l.
+        assert_eq!(light_code(1.0, 0.0, &codes), 0.2);
+        assert_eq!(light_code(1.0, 1.0, &codes), 0.2);
+        assert_eq!(light_code(0.0, -1.0, &codes), 0.4);
+        assert_eq!(light_code(0.0, 1.0, &codes), 0.6);
+        assert_eq!(light_code(-1.0, -1.0, &codes), 0.8);
+        assert_eq!(light_code(-1.0, 0.5, &codes), 0.8);
+        // Noise turns the bearing: straight ahead moved by 90° is straight left.
+        let (f, l) = noisy_bearing(2.0, 0.0, 45.0, 2.0);
+        assert!(f.abs() < 1e-15 && (l - 1.0).abs() < 1e-15, "{f} {l}");
+        let (f, l) = noisy_bearing(0.0, -3.0, 30.0, 0.0);
+        assert!(f.abs() < 1e-15 && (l + 1.0).abs() < 1e-15, "{f} {l}");
+        // A disc of radius 0.2 on the segment, 0.19 and 0.21 off it, and beyond its end.
+        let (a, b) = ([0.0, 0.0], [4.0, 0.0]);
+        assert!(disc_crosses_segment(a, b, [2.0, 0.0], 0.04));
+        assert!(disc_crosses_segment(a, b, [2.0, 0.19], 0.04));
+        assert!(!disc_crosses_segment(a, b, [2.0, -0.21], 0.04));
+        assert!(!disc_crosses_segment(a, b, [4.3, 0.0], 0.04));
+        assert!(disc_crosses_segment(a, b, [4.1, 0.1], 0.04));
+        assert!(!disc_crosses_segment(a, b, [-0.15, 0.15], 0.04));
+    }
+
+    #[test]
+    fn the_pick_rule_by_hand() {
+        use crate::pick_d2;
+        // Heading +x; pick distance 0.5 (squared 0.25).
+        assert_eq!(pick_d2(0.3, 0.4, 1.0, 0.0, 0.0, 0.25), Some(0.25));
+        assert_eq!(pick_d2(0.3, 0.41, 1.0, 0.0, 0.0, 0.25), None);
+        // The front half-plane at 90° (cone 0): beside is in, just behind is out.
+        assert_eq!(pick_d2(0.0, 0.3, 1.0, 0.0, 0.0, 0.25), Some(0.09));
+        assert_eq!(pick_d2(-0.01, 0.3, 1.0, 0.0, 0.0, 0.25), None);
+        // A 60° cone (cos 0.5): 59° off the heading is in, 61° out.
+        let at = |deg: f64| {
+            let t = deg.to_radians();
+            pick_d2(0.4 * t.cos(), 0.4 * t.sin(), 1.0, 0.0, 0.5, 0.25)
+        };
+        assert!(at(59.0).is_some() && at(-59.0).is_some());
+        assert!(at(61.0).is_none() && at(-61.0).is_none());
+        // Heading +y: the same object straight ahead.
+        assert_eq!(
+            pick_d2(0.0, 0.4, 0.0, 1.0, 0.9, 0.25).map(|d| (d * 1e6).round()),
+            Some(160000.0)
+        );
+    }
 }

@@ -417,19 +417,22 @@ pub fn load_genome(path: &Path, setup: &Setup) -> Result<evo::Genome> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read genome file {}", path.display()))?;
     // A header atta wrote names the network the genome was evolved for.
-    let want = setup.layout.describe();
-    if let Some(found) = text
-        .lines()
-        .filter_map(|l| l.trim().strip_prefix('#'))
-        .map(str::trim)
-        .find(|l| l.contains(" network, ") && l.contains(" genes: "))
-    {
-        if found != want {
+    let header = |l: &str| {
+        l.trim()
+            .strip_prefix('#')
+            .and_then(evo::Layout::from_description)
+    };
+    if let Some(found) = text.lines().find_map(header) {
+        if found != setup.layout {
+            let shape = |l: evo::Layout| {
+                let d = l.describe();
+                d.split(',').next().unwrap_or(&d).to_string()
+            };
             bail!(
                 "genome file {} was evolved for a {}; the configuration's controller is a {} (set controller.kind and controller.hidden to match)",
                 path.display(),
-                found.split(',').next().unwrap_or(found),
-                want.split(',').next().unwrap_or(&want)
+                shape(found),
+                shape(setup.layout)
             );
         }
     }

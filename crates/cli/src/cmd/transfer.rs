@@ -77,8 +77,7 @@ pub fn run(a: Args) -> Result<()> {
     });
     let start = std::time::Instant::now();
     let bars = crate::progress::StudyBars::new("transfer");
-    let result =
-        transfer::run(&plan, &out, a.resume, &bars).map(|cells| transfer::summarise(&plan, &cells));
+    let result = transfer::run(&plan, &out, a.resume, &bars);
     super::finish_study(
         &bars,
         result,

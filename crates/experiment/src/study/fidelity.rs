@@ -425,25 +425,19 @@ pub fn run(
         files::write_atomic(&out.join("config.toml"), config_text.as_bytes())?;
         files::write_atomic(&manifest, plan_json.as_bytes())?;
     }
-    let weight = |s: &Setup| -> u64 {
-        Role::ALL
+    let evolved: Vec<(Cell, Setup, Vec<RunJob>)> = evolution_cells(plan)
+        .into_iter()
+        .map(|cell| evolution_jobs(out, plan, &all, cell))
+        .collect::<Result<_, _>>()?;
+    // A random-genome episode counts its cell's mean evaluation time, an evolution its
+    // runs' units (evaluations × evaluation time, re-evaluations included).
+    let random_units =
+        |s: &Setup| (Role::ALL.len() * plan.genomes * plan.trials) as u64 * episode_weight(s);
+    let total: u64 = all.iter().map(|(_, s)| random_units(s)).sum::<u64>()
+        + evolved
             .iter()
-            .map(|&r| s.behaviour(r).params.eval_time)
-            .sum::<f64>()
-            .max(1.0) as u64
-    };
-    let evolved = evolution_cells(plan);
-    let total: u64 = all
-        .iter()
-        .map(|(c, s)| {
-            let evo = if evolved.contains(c) {
-                (plan.runs * plan.generations * plan.population) as u64
-            } else {
-                0
-            };
-            (plan.genomes * plan.trials) as u64 * weight(s) + evo * weight(s)
-        })
-        .sum();
+            .map(|(_, _, jobs)| super::evolution_units(jobs))
+            .sum::<u64>();
     progress.total(total);
     let genomes = random_genomes(plan, &all[0].1);
     let mut results = Results {
@@ -461,18 +455,17 @@ pub fn run(
         let cost_path = out
             .join("random")
             .join(format!("{}.cost.json", cell.stem()));
-        let w = weight(setup);
         let scores = if path.is_file() {
             let text = std::fs::read_to_string(&path)
                 .map_err(|e| files::FileError::new("cannot read", &path, e))?;
-            progress.skip((plan.genomes * plan.trials) as u64 * w);
+            progress.skip(random_units(setup));
             parse_random_csv(&path, &text, plan)?
         } else {
             progress.phase(
                 &format!("random genomes, {}", cell.stem()),
                 "episodes",
                 (Role::ALL.len() * plan.genomes * plan.trials) as u64,
-                w / Role::ALL.len() as u64,
+                episode_weight(setup),
                 0,
             );
             let c0 = cpu_s();
@@ -504,36 +497,8 @@ pub fn run(
     }
     results.cost = costs;
     // Evolutions: ordinary runs, resumed as a study's.
-    for (k, cell) in evolved.iter().enumerate() {
+    for (k, (cell, setup, jobs)) in evolved.iter().enumerate() {
         progress.message(&format!("evolution {}/{}", k + 1, evolved.len()));
-        let mut setup = all
-            .iter()
-            .find(|(c, _)| c == cell)
-            .map(|(_, s)| s.clone())
-            .expect("evolved cells are cells");
-        setup.config.evolution.generations = plan.generations;
-        setup.config.evolution.population = plan.population;
-        setup.config.evolution.elitism = setup.config.evolution.elitism.min(plan.population - 1);
-        setup.config.evolution.tournament_size =
-            setup.config.evolution.tournament_size.min(plan.population);
-        let setup = setup
-            .config
-            .validate(&format!("{} evolution", cell.stem()), None)?;
-        let jobs: Vec<RunJob> = Role::ALL
-            .iter()
-            .flat_map(|&role| {
-                let setup = &setup;
-                (1..=plan.runs as u64).map(move |run| RunJob {
-                    spec: RunSpec {
-                        role,
-                        run,
-                        seed: plan.seed,
-                    },
-                    dir: run_dir(out, *cell, role, run),
-                    setup: setup.clone(),
-                })
-            })
-            .collect();
         let cost_path = out
             .join("evolution")
             .join(format!("{}.cost.json", cell.stem()));
@@ -541,15 +506,13 @@ pub fn run(
             .iter()
             .all(|j| crate::run::is_complete(&j.dir, &j.setup));
         let c0 = cpu_s();
-        super::evolve_runs(&jobs, &mut super::LocalEvaluators { threads }, progress)?;
+        super::evolve_runs(jobs, &mut super::LocalEvaluators { threads }, progress)?;
         if !started_done {
             // Measured by the invocation that evolved them (runs resumed from an earlier
             // invocation count only what this one did).
-            let cost = Cost::measured(
-                &setup,
-                plan.runs * plan.generations * plan.population,
-                cpu_s() - c0,
-            );
+            let per_behaviour =
+                plan.runs * plan.generations * setup.ea.evaluations_per_generation();
+            let cost = Cost::measured(setup, per_behaviour, cpu_s() - c0);
             files::write_atomic(&cost_path, &files::pretty_json(&cost))?;
         }
         if let Some(c) = std::fs::read_to_string(&cost_path)
@@ -567,7 +530,7 @@ pub fn run(
                     run,
                     seed: plan.seed,
                 };
-                let f = crate::run::verify(&run_dir(out, *cell, role, run), &setup, &spec)?;
+                let f = crate::run::verify(&run_dir(out, *cell, role, run), setup, &spec)?;
                 for (m, h) in mean.iter_mut().zip(&f.history) {
                     *m += h.best / plan.runs as f64;
                 }
@@ -581,6 +544,55 @@ pub fn run(
     }
     write_tables(out, &results)?;
     Ok(results)
+}
+
+/// Progress units of one random-genome episode of `setup`: the mean evaluation time of
+/// its behaviours (whole seconds, at least 1).
+fn episode_weight(setup: &Setup) -> u64 {
+    let sum: f64 = Role::ALL
+        .iter()
+        .map(|&r| setup.behaviour(r).params.eval_time)
+        .sum();
+    ((sum / Role::ALL.len() as f64) as u64).max(1)
+}
+
+/// The evolution setup of `cell` (the cell's, at the plan's population and generations)
+/// and its runs, one per behaviour and run.
+fn evolution_jobs(
+    out: &Path,
+    plan: &Plan,
+    all: &[(Cell, Setup)],
+    cell: Cell,
+) -> Result<(Cell, Setup, Vec<RunJob>), StudyError> {
+    let mut setup = all
+        .iter()
+        .find(|(c, _)| *c == cell)
+        .map(|(_, s)| s.clone())
+        .expect("evolved cells are cells");
+    setup.config.evolution.generations = plan.generations;
+    setup.config.evolution.population = plan.population;
+    setup.config.evolution.elitism = setup.config.evolution.elitism.min(plan.population - 1);
+    setup.config.evolution.tournament_size =
+        setup.config.evolution.tournament_size.min(plan.population);
+    let setup = setup
+        .config
+        .validate(&format!("{} evolution", cell.stem()), None)?;
+    let jobs = Role::ALL
+        .iter()
+        .flat_map(|&role| {
+            let setup = &setup;
+            (1..=plan.runs as u64).map(move |run| RunJob {
+                spec: RunSpec {
+                    role,
+                    run,
+                    seed: plan.seed,
+                },
+                dir: run_dir(out, cell, role, run),
+                setup: setup.clone(),
+            })
+        })
+        .collect();
+    Ok((cell, setup, jobs))
 }
 
 /// `random.csv` and `evolution.csv` (deterministic) and `cost.csv` (a measurement).

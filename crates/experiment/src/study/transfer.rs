@@ -177,14 +177,15 @@ fn score(
 /// The transfer folder's manifest.
 const MANIFEST: &str = "transfer.json";
 
-/// Runs (or resumes) the transfer of `plan` into `out`; returns the cells in item order.
+/// Runs (or resumes) the transfer of `plan` into `out`; returns its summary (the cells,
+/// in item order, are in `transfer.csv`).
 /// `resume`: continue a folder this plan started; otherwise `out` must be empty or absent.
 pub fn run(
     plan: &Plan,
     out: &Path,
     resume: bool,
     progress: &dyn Progress,
-) -> Result<Vec<Cell>, StudyError> {
+) -> Result<Summary, StudyError> {
     let study = super::load(&plan.study)?;
     if study.config.model.fidelity != plan.from || plan.from == plan.to {
         return Err(StudyError::Invalid(format!(
@@ -292,12 +293,10 @@ pub fn run(
             from: a,
             to: b,
         };
-        let text = serde_json::to_string_pretty(&cell).expect("cell serialises") + "\n";
-        files::write_atomic(&path, text.as_bytes())?;
+        files::write_atomic(&path, &files::pretty_json(&cell))?;
         cells.push(cell);
     }
-    write_tables(plan, out, &cells)?;
-    Ok(cells)
+    write_tables(plan, out, &cells)
 }
 
 /// A group of items in the summary.
@@ -354,7 +353,7 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// The summary of `cells`.
-pub fn summarise(plan: &Plan, cells: &[Cell]) -> Summary {
+fn summarise(plan: &Plan, cells: &[Cell]) -> Summary {
     let kinds = [
         Kind::Champion(Role::Generalist),
         Kind::Champion(Role::Dropper),
@@ -473,15 +472,15 @@ pub fn summary_md(s: &Summary) -> String {
     md
 }
 
-/// Writes `transfer.csv`, `summary.json`, `summary.md` and the figure from `cells`.
-fn write_tables(plan: &Plan, out: &Path, cells: &[Cell]) -> Result<(), StudyError> {
+/// Writes `transfer.csv`, `summary.json`, `summary.md` and the figure from `cells`;
+/// returns the summary.
+fn write_tables(plan: &Plan, out: &Path, cells: &[Cell]) -> Result<Summary, StudyError> {
     let summary = summarise(plan, cells);
     files::write_atomic(
         &out.join("transfer.csv"),
         transfer_csv(plan, cells).as_bytes(),
     )?;
-    let json = serde_json::to_string_pretty(&summary).expect("summary serialises") + "\n";
-    files::write_atomic(&out.join("summary.json"), json.as_bytes())?;
+    files::write_atomic(&out.join("summary.json"), &files::pretty_json(&summary))?;
     files::write_atomic(&out.join("summary.md"), summary_md(&summary).as_bytes())?;
     let groups: Vec<crate::figures::TransferGroup> = summary
         .groups
@@ -496,5 +495,5 @@ fn write_tables(plan: &Plan, out: &Path, cells: &[Cell]) -> Result<(), StudyErro
         })
         .collect();
     crate::figures::transfer(out, &groups, &[plan.from.name(), plan.to.name()])?;
-    Ok(())
+    Ok(summary)
 }

@@ -447,7 +447,10 @@ impl World {
     }
 
     /// `robots_pass`; with the grid out of line (the grid copy's passes are large, and
-    /// inlined into the step they make the all-pairs copy slower; measured).
+    /// inlined into the step they make the all-pairs copy slower; measured). Being out
+    /// of line, the grid passes are an exception to the inline rule (`cpu`): they run
+    /// the generic code even from the x86-64-v3 copy of the step (same results; the
+    /// instruction counts in docs/performance.md are of this layout).
     #[inline(always)]
     fn robots_pass_of<const GRID: bool>(&mut self, push_objects: bool) -> bool {
         if GRID {

@@ -44,19 +44,9 @@ impl World {
                 if o.held_by.is_some() || a.area_of(o.x) != role.pick_area() {
                     return;
                 }
-                let dx = o.x - r.x;
-                let dy = o.y - r.y;
-                let d2 = dx * dx + dy * dy;
-                // Within the grasp cone: in front of the robot (the half-plane at 90°).
-                let dot = dx * c + dy * s;
-                let outside = if cone == 0.0 {
-                    dot < 0.0
-                } else {
-                    dot < cone * d2.sqrt()
-                };
-                if d2 > pick2 || outside {
+                let Some(d2) = pick_d2(o.x - r.x, o.y - r.y, c, s, cone, pick2) else {
                     return;
-                }
+                };
                 if best.is_none_or(|(b, bk)| d2 < b || (d2 == b && k < bk)) {
                     best = Some((d2, k));
                 }
@@ -75,5 +65,25 @@ impl World {
             }
         }
         picked
+    }
+}
+
+/// The pick rule's geometry (both fidelity levels): the squared distance of an object at
+/// (`dx`, `dy`) from a robot heading (`c`, `s`) if it is within the pick distance
+/// (`pick2` = its square) and inside the grasp cone (cos of its half-angle `cone`;
+/// exactly 0 is the front half-plane), else `None`.
+#[inline(always)]
+pub fn pick_d2(dx: f64, dy: f64, c: f64, s: f64, cone: f64, pick2: f64) -> Option<f64> {
+    let d2 = dx * dx + dy * dy;
+    let dot = dx * c + dy * s;
+    let outside = if cone == 0.0 {
+        dot < 0.0
+    } else {
+        dot < cone * d2.sqrt()
+    };
+    if d2 > pick2 || outside {
+        None
+    } else {
+        Some(d2)
     }
 }

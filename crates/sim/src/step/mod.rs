@@ -12,7 +12,7 @@
 //! `#[inline(always)]`, or it runs outside the x86-64-v3 copy.
 
 mod contacts;
-mod grasp;
+pub(crate) mod grasp;
 mod kinematics;
 mod sliding;
 
