@@ -6,12 +6,12 @@
 
 use evo::seed::{self, Purpose};
 use evo::{Controller, EvalKey, FitnessFn, Genome};
-use rand::{RngExt, SeedableRng};
 use sim::{PlacementError, Role, World, WorldConfig};
 
 use crate::config::{BehaviourParams, Setup};
 use crate::episode;
 use crate::level::Level;
+use crate::starts::BehaviourStart;
 
 /// Stable index of a role in seed derivations and file layouts.
 pub fn role_index(role: Role) -> u64 {
@@ -64,45 +64,25 @@ impl Behaviour {
     }
 
     /// The start world for initial conditions `conditions_seed`, with sensor noise from
-    /// `noise_seed`: each robot's start area drawn uniformly from its start areas (robot
-    /// by robot), then the objects, then the robots, never overlapping.
+    /// `noise_seed` ([`BehaviourStart::build_world`]).
     pub fn build_world(
         &self,
         cfg: &WorldConfig,
         conditions_seed: u64,
         noise_seed: u64,
     ) -> Result<World, PlacementError> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(conditions_seed);
-        let mut world = World::new(cfg.clone(), noise_seed);
-        let starts = &self.params.robot_start;
-        let areas: Vec<_> = (0..self.robots)
-            .map(|_| starts[rng.random_range(0..starts.len())])
-            .collect();
-        world.place_objects(self.params.object_start, self.params.objects, &mut rng)?;
-        for area in areas {
-            world.place_robot(area, self.role, &mut rng)?;
-        }
-        Ok(world)
+        self.start().build_world(cfg, conditions_seed, noise_seed)
     }
 
-    /// Tries the placement for every start area (all robots in it) with a few seeds
-    /// (validation).
+    /// Checks that each start area alone holds the bodies
+    /// ([`BehaviourStart::try_every_area`]).
     pub fn try_all_starts(&self, cfg: &WorldConfig) -> Result<(), PlacementError> {
-        for &area in &self.params.robot_start {
-            let b = Behaviour {
-                role: self.role,
-                params: BehaviourParams {
-                    robot_start: vec![area],
-                    ..self.params.clone()
-                },
-                robots: self.robots,
-                level: self.level.clone(),
-            };
-            for s in 0..8 {
-                b.build_world(cfg, s, 0)?;
-            }
-        }
-        Ok(())
+        self.start().try_every_area(cfg)
+    }
+
+    /// Where its evaluations start.
+    pub fn start(&self) -> BehaviourStart<'_> {
+        self.params.start(self.role, self.robots)
     }
 
     /// Fitness of the final world: objects in the fitness area.
@@ -162,6 +142,15 @@ impl Behaviour {
         let mut nets = vec![net; self.robots];
         episode::run(&mut world, &mut nets, self.steps(cfg), observe);
         Ok(self.fitness(&world))
+    }
+}
+
+impl Setup {
+    /// The behaviour of `role`.
+    pub fn behaviour(&self, role: Role) -> Behaviour {
+        Behaviour::new(role, self.config.behaviour(role).clone())
+            .with_robots(self.config.evolution.team_size)
+            .at_level(self.level())
     }
 }
 

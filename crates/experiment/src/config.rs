@@ -10,6 +10,11 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use sim::{Area, ArenaParams, RobotParams, Role, SensorParams, WorldConfig};
 
+use crate::starts::{self, BehaviourStart};
+use crate::team::Composition;
+
+pub use crate::limits;
+
 /// The default configuration, with a comment for every key.
 pub const DEFAULT_TOML: &str = include_str!("default.toml");
 
@@ -116,6 +121,17 @@ impl BehaviourParams {
                 object_start: Area::Cache,
                 fitness_area: Area::Nest,
             },
+        }
+    }
+
+    /// Where an evaluation of `robots` robots of `role` with these parameters starts.
+    pub fn start(&self, role: Role, robots: usize) -> BehaviourStart<'_> {
+        BehaviourStart {
+            role,
+            robot_start: &self.robot_start,
+            object_start: self.object_start,
+            objects: self.objects,
+            robots,
         }
     }
 }
@@ -461,7 +477,7 @@ impl Config {
                 })
                 .unwrap_or_default();
             let message = e.message().trim_end().replace('\n', "; ");
-            let hint = crate::overrides::unknown_field_hint(&message);
+            let hint = crate::spelling::unknown_field_hint(&message);
             ConfigFileError::Parse {
                 origin: origin.to_string(),
                 message: format!("{at}{message}{hint}"),
@@ -495,7 +511,8 @@ impl Config {
             ))
         })?;
         let mut cfg = Config::from_toml(&text, &path.display().to_string())?;
-        crate::subtasks::resolve_paths(&mut cfg.controller, path.parent());
+        let c = &mut cfg.controller;
+        crate::subtasks::resolve_paths([&mut c.dropper, &mut c.collector], path.parent());
         Ok((cfg, text))
     }
 
@@ -514,22 +531,99 @@ impl Config {
     }
 
     /// Validates into a [`Setup`]; `origin` and `text` (the file's contents, if any) are
-    /// used to name the file and line in errors.
+    /// used to name the file and line in errors. The sections are checked in this order,
+    /// each by its own function, and the first error wins; the subtask controllers' files
+    /// are read last, once everything else is valid.
     pub fn validate(&self, origin: &str, text: Option<&str>) -> Result<Setup, ConfigFileError> {
-        let invalid = |key: &str, message: String| {
-            let line = text
-                .and_then(|t| locate_key(t, key))
-                .map(|l| format!(", line {l}"))
-                .unwrap_or_default();
-            ConfigFileError::Invalid {
-                origin: origin.to_string(),
-                line,
-                key: key.to_string(),
-                message,
-            }
-        };
+        let blame = Blame { origin, text };
+        let world = self.validate_world(&blame)?;
+        self.validate_dynamic(&blame, &world)?;
+        self.validate_controller(&blame)?;
+        self.validate_evolution(&blame)?;
+        self.validate_optimiser(&blame)?;
+        self.validate_study(&blame)?;
+        for role in Role::ALL {
+            self.validate_behaviour(&blame, &world, role)?;
+        }
+        self.validate_posteval(&blame, &world)?;
+        let mut config = self.clone();
+        let c = &mut config.controller;
+        crate::subtasks::resolve_paths([&mut c.dropper, &mut c.collector], None);
+        let subtasks = crate::subtasks::load(c.kind, &c.dropper, &c.collector)
+            .map_err(|(k, m)| blame.invalid(k, m))?;
+        Ok(Setup {
+            config,
+            world,
+            layout: self.controller.layout(),
+            ea: self.evolution.clone(),
+            subtasks,
+        })
+    }
+}
+
+/// Names the file, the key and (when the text is known) the line of a validation error.
+struct Blame<'a> {
+    /// The file's name (or "defaults", "embedded defaults").
+    origin: &'a str,
+    /// The file's contents, if any.
+    text: Option<&'a str>,
+}
+
+impl Blame<'_> {
+    /// The error of `key`.
+    fn invalid(&self, key: &str, message: String) -> ConfigFileError {
+        let line = self
+            .text
+            .and_then(|t| locate_key(t, key))
+            .map(|l| format!(", line {l}"))
+            .unwrap_or_default();
+        ConfigFileError::Invalid {
+            origin: self.origin.to_string(),
+            line,
+            key: key.to_string(),
+            message,
+        }
+    }
+
+    /// The simulator's error, blamed on its key.
+    fn sim(&self, e: sim::ConfigError) -> ConfigFileError {
+        self.invalid(&e.key, e.message)
+    }
+
+    /// Refuses `v` outside the inclusive range `lo..=hi`.
+    fn within(&self, key: &str, v: usize, (lo, hi): (usize, usize)) -> Result<(), ConfigFileError> {
+        if (lo..=hi).contains(&v) {
+            Ok(())
+        } else {
+            Err(self.invalid(key, format!("must be in {lo}..={hi}, got {v}")))
+        }
+    }
+
+    /// Refuses a duration of more than [`limits::STEPS`] control steps (checked before
+    /// any is simulated).
+    fn steps(&self, world: &WorldConfig, key: &str, seconds: f64) -> Result<(), ConfigFileError> {
+        let steps = seconds / world.robot().control_period;
+        if steps.is_finite() && steps <= limits::STEPS as f64 {
+            Ok(())
+        } else {
+            Err(self.invalid(
+                key,
+                format!(
+                    "{seconds:?} s at robot.control_period = {:?} s is {steps:.3e} control steps; at most {} are allowed per evaluation",
+                    world.robot().control_period,
+                    limits::STEPS
+                ),
+            ))
+        }
+    }
+}
+
+impl Config {
+    /// `[world]`, `[robot]` and `[sensors]`: the simulator's sections, validated by the
+    /// simulator into the world's parameters (after the count of lights).
+    fn validate_world(&self, blame: &Blame) -> Result<WorldConfig, ConfigFileError> {
         if self.world.lights.len() > limits::LIGHTS {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "world.lights",
                 format!(
                     "at most {} lights are allowed, got {}",
@@ -538,16 +632,23 @@ impl Config {
                 ),
             ));
         }
-        let world = WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
-            .map_err(|e| invalid(&e.key, e.message))?;
+        WorldConfig::new(self.world.clone(), self.robot.clone(), self.sensors.clone())
+            .map_err(|e| blame.sim(e))
+    }
+
+    /// `[dynamic]`, when `model.fidelity = "dynamic"` (otherwise it is not used).
+    fn validate_dynamic(&self, blame: &Blame, world: &WorldConfig) -> Result<(), ConfigFileError> {
         if self.model.fidelity == crate::level::Fidelity::Dynamic {
-            self.dynamic
-                .validate(&world)
-                .map_err(|e| invalid(&e.key, e.message))?;
+            self.dynamic.validate(world).map_err(|e| blame.sim(e))?;
         }
+        Ok(())
+    }
+
+    /// `[controller]` (its subtask files are read by [`Config::validate`] last).
+    fn validate_controller(&self, blame: &Blame) -> Result<(), ConfigFileError> {
         let c = &self.controller;
         if !(limits::HIDDEN.0..=limits::HIDDEN.1).contains(&c.hidden) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "controller.hidden",
                 format!(
                     "must be in {}..={}, got {}",
@@ -557,41 +658,24 @@ impl Config {
                 ),
             ));
         }
-        // Control steps of one evaluation, checked before any is simulated.
-        let check_steps = |key: &str, seconds: f64| {
-            let steps = seconds / world.robot().control_period;
-            if steps.is_finite() && steps <= limits::STEPS as f64 {
-                Ok(())
-            } else {
-                Err(invalid(
-                    key,
-                    format!(
-                        "{seconds:?} s at robot.control_period = {:?} s is {steps:.3e} control steps; at most {} are allowed per evaluation",
-                        world.robot().control_period,
-                        limits::STEPS
-                    ),
-                ))
-            }
-        };
+        Ok(())
+    }
+
+    /// `[evolution]`: sizes and the genetic operators (the optimiser's keys are
+    /// [`Config::validate_optimiser`]'s).
+    fn validate_evolution(&self, blame: &Blame) -> Result<(), ConfigFileError> {
         let e = &self.evolution;
-        let within = |key: &str, v: usize, (lo, hi): (usize, usize)| {
-            if (lo..=hi).contains(&v) {
-                Ok(())
-            } else {
-                Err(invalid(key, format!("must be in {lo}..={hi}, got {v}")))
-            }
-        };
-        within("evolution.population", e.population, limits::POPULATION)?;
-        within("evolution.generations", e.generations, limits::GENERATIONS)?;
-        within("evolution.team_size", e.team_size, limits::TEAM_SIZE)?;
+        blame.within("evolution.population", e.population, limits::POPULATION)?;
+        blame.within("evolution.generations", e.generations, limits::GENERATIONS)?;
+        blame.within("evolution.team_size", e.team_size, limits::TEAM_SIZE)?;
         if !(e.init_range.is_finite() && e.init_range >= 0.0) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.init_range",
                 format!("must be finite and ≥ 0, got {}", e.init_range),
             ));
         }
         if e.tournament_size == 0 || e.tournament_size > e.population {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.tournament_size",
                 format!(
                     "must be in 1..=population ({}), got {}",
@@ -600,7 +684,7 @@ impl Config {
             ));
         }
         if e.elitism >= e.population {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.elitism",
                 format!(
                     "must be less than the population ({}), got {}",
@@ -609,87 +693,104 @@ impl Config {
             ));
         }
         if !(0.0..=1.0).contains(&e.mutation_prob) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.mutation_prob",
                 format!("must be a probability in [0, 1], got {}", e.mutation_prob),
             ));
         }
         if !(e.mutation_sd.is_finite() && e.mutation_sd >= 0.0) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.mutation_sd",
                 format!("must be finite and ≥ 0, got {}", e.mutation_sd),
             ));
         }
-        self.validate_optimiser(&invalid)?;
-        within("study.runs", self.study.runs, limits::RUNS)?;
-        for role in Role::ALL {
-            let b = self.behaviour(role);
-            let key = |k: &str| format!("{}.{k}", role.name());
-            if !(b.eval_time.is_finite() && b.eval_time > 0.0) {
-                return Err(invalid(
-                    &key("eval_time"),
-                    format!("must be a finite time > 0 s, got {}", b.eval_time),
-                ));
-            }
-            if world.steps_for(b.eval_time) == 0 {
-                return Err(invalid(
-                    &key("eval_time"),
-                    "is shorter than one control period".into(),
-                ));
-            }
-            check_steps(&key("eval_time"), b.eval_time)?;
-            within(&key("objects"), b.objects, limits::OBJECTS)?;
-            if b.robot_start.is_empty() {
-                return Err(invalid(
-                    &key("robot_start"),
-                    "needs at least one area".into(),
-                ));
-            }
-            // The areas must fit the bodies: try a placement.
-            let trial = crate::behaviour::Behaviour::new(role, b.clone());
-            if let Err(err) = trial.try_all_starts(&world) {
-                return Err(invalid(
-                    &key("objects"),
-                    format!("the start areas cannot hold the bodies: {err}"),
-                ));
-            }
-            let team = trial.with_robots(e.team_size);
-            if let Err(err) = team.try_all_starts(&world) {
-                return Err(invalid(
-                    "evolution.team_size",
-                    format!(
-                        "{} {} robots do not fit each of their start areas ({}) with {} objects: {err}",
-                        e.team_size,
-                        role.name(),
-                        b.robot_start
-                            .iter()
-                            .map(|a| a.to_string())
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        b.objects
-                    ),
-                ));
-            }
+        Ok(())
+    }
+
+    /// `[study]`.
+    fn validate_study(&self, blame: &Blame) -> Result<(), ConfigFileError> {
+        blame.within("study.runs", self.study.runs, limits::RUNS)
+    }
+
+    /// `[generalist]`, `[dropper]` or `[collector]`: episode length, objects, and that the
+    /// start areas hold the bodies, alone and as a team of `evolution.team_size`
+    /// ([`crate::starts::BehaviourStart`]).
+    fn validate_behaviour(
+        &self,
+        blame: &Blame,
+        world: &WorldConfig,
+        role: Role,
+    ) -> Result<(), ConfigFileError> {
+        let b = self.behaviour(role);
+        let team_size = self.evolution.team_size;
+        let key = |k: &str| format!("{}.{k}", role.name());
+        if !(b.eval_time.is_finite() && b.eval_time > 0.0) {
+            return Err(blame.invalid(
+                &key("eval_time"),
+                format!("must be a finite time > 0 s, got {}", b.eval_time),
+            ));
         }
+        if world.steps_for(b.eval_time) == 0 {
+            return Err(blame.invalid(
+                &key("eval_time"),
+                "is shorter than one control period".into(),
+            ));
+        }
+        blame.steps(world, &key("eval_time"), b.eval_time)?;
+        blame.within(&key("objects"), b.objects, limits::OBJECTS)?;
+        if b.robot_start.is_empty() {
+            return Err(blame.invalid(&key("robot_start"), "needs at least one area".into()));
+        }
+        // The areas must fit the bodies: try a placement.
+        let alone = b.start(role, 1);
+        if let Err(err) = alone.try_every_area(world) {
+            return Err(blame.invalid(
+                &key("objects"),
+                format!("the start areas cannot hold the bodies: {err}"),
+            ));
+        }
+        let team = b.start(role, team_size);
+        if let Err(err) = team.try_every_area(world) {
+            return Err(blame.invalid(
+                "evolution.team_size",
+                format!(
+                    "{} {} robots do not fit each of their start areas ({}) with {} objects: {err}",
+                    team_size,
+                    role.name(),
+                    b.robot_start
+                        .iter()
+                        .map(|a| a.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    b.objects
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// `[posteval]`: trial length and counts, and that the study's teams (generalist and
+    /// specialist) fit their start areas ([`crate::starts::check_capacity`]).
+    fn validate_posteval(&self, blame: &Blame, world: &WorldConfig) -> Result<(), ConfigFileError> {
         let p = &self.posteval;
         if !(p.time.is_finite() && p.time > 0.0) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "posteval.time",
                 format!("must be a finite time > 0 s, got {}", p.time),
             ));
         }
-        check_steps("posteval.time", p.time)?;
-        within("posteval.trials", p.trials, limits::TRIALS)?;
-        within(
+        blame.steps(world, "posteval.time", p.time)?;
+        blame.within("posteval.trials", p.trials, limits::TRIALS)?;
+        blame.within(
             "posteval.selection_trials",
             p.selection_trials,
             limits::TRIALS,
         )?;
-        within("posteval.objects", p.objects, limits::OBJECTS)?;
-        within("posteval.team_size", p.team_size, (2, limits::TEAM_SIZE.1))?;
+        blame.within("posteval.objects", p.objects, limits::OBJECTS)?;
+        blame.within("posteval.team_size", p.team_size, (2, limits::TEAM_SIZE.1))?;
         let droppers = p.droppers.of(p.team_size);
         if !(1..p.team_size).contains(&droppers) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "posteval.droppers",
                 format!(
                     "a specialist team needs at least one dropper and one collector: must be in 1..={} (posteval.team_size − 1) or \"half\", got {droppers}",
@@ -700,58 +801,44 @@ impl Config {
         // The study's teams must fit their start areas: generalist teams and specialist teams.
         let n = p.team_size;
         for comp in [
-            crate::team::Composition::generalists(1, n),
-            crate::team::Composition::specialists(1, droppers, 1, n - droppers),
+            Composition::generalists(1, n),
+            Composition::specialists(1, droppers, 1, n - droppers),
         ] {
-            let starts = crate::post_eval::member_starts(&comp.members());
-            if let Err(err) = crate::post_eval::check_capacity(&world, p.objects, &starts, p.trials)
-            {
+            let starts = starts::member_starts(&comp.members());
+            if let Err(err) = starts::check_capacity(world, p.objects, &starts, p.trials) {
                 // Blame the objects when the robots alone would fit.
-                let key = if crate::post_eval::check_capacity(&world, 0, &starts, p.trials).is_ok()
-                {
+                let key = if starts::check_capacity(world, 0, &starts, p.trials).is_ok() {
                     "posteval.objects"
                 } else {
                     "posteval.team_size"
                 };
-                return Err(invalid(
+                return Err(blame.invalid(
                     key,
                     format!("the study's team {} does not fit: {err}", comp.name()),
                 ));
             }
         }
-        let mut config = self.clone();
-        crate::subtasks::resolve_paths(&mut config.controller, None);
-        let subtasks = crate::subtasks::load(&config.controller).map_err(|(k, m)| invalid(k, m))?;
-        Ok(Setup {
-            config,
-            world,
-            layout: c.layout(),
-            ea: e.clone(),
-            subtasks,
-        })
+        Ok(())
     }
 }
 
 impl Config {
-    /// The keys of the optimiser (`evolution.algorithm` and its parameters).
-    fn validate_optimiser(
-        &self,
-        invalid: &dyn Fn(&str, String) -> ConfigFileError,
-    ) -> Result<(), ConfigFileError> {
+    /// `[evolution]`: the optimiser's keys (`evolution.algorithm` and its parameters).
+    fn validate_optimiser(&self, blame: &Blame) -> Result<(), ConfigFileError> {
         use evo::Algorithm;
         let e = &self.evolution;
         // The simulator's rules for numbers, reported with the file and line.
-        let blame = |e: sim::ConfigError| invalid(&e.key, e.message);
-        let positive = |key: &str, v: f64| sim::params::positive(key, v).map_err(blame);
-        let non_negative = |key: &str, v: f64| sim::params::non_negative(key, v).map_err(blame);
+        let positive = |key: &str, v: f64| sim::params::positive(key, v).map_err(|e| blame.sim(e));
+        let non_negative =
+            |key: &str, v: f64| sim::params::non_negative(key, v).map_err(|e| blame.sim(e));
         if e.reevaluate > limits::TRIALS.1 {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.reevaluate",
                 format!("must be in 0..={}, got {}", limits::TRIALS.1, e.reevaluate),
             ));
         }
         if e.reevaluate > 0 && (e.reevaluate_top == 0 || e.reevaluate_top > e.population) {
-            return Err(invalid(
+            return Err(blame.invalid(
                 "evolution.reevaluate_top",
                 format!(
                     "must be in 1..=population ({}), got {}",
@@ -761,13 +848,13 @@ impl Config {
         }
         if let Some(g) = e.fidelity_switch {
             if g == 0 {
-                return Err(invalid(
+                return Err(blame.invalid(
                     "evolution.fidelity_switch",
                     "must be ≥ 1 (the generations evolved at the kinematic level); omit it to evolve at model.fidelity throughout".into(),
                 ));
             }
             if self.model.fidelity != crate::level::Fidelity::Dynamic {
-                return Err(invalid(
+                return Err(blame.invalid(
                     "evolution.fidelity_switch",
                     format!("= {g} continues evolution at the dynamic level from generation {g}: it needs model.fidelity = \"dynamic\" (the level after the switch and of everything evaluated after evolution)"),
                 ));
@@ -781,7 +868,7 @@ impl Config {
             Algorithm::Ga => {}
             Algorithm::MuPlusLambda => {
                 if e.parents == 0 || e.parents >= e.population {
-                    return Err(invalid(
+                    return Err(blame.invalid(
                         "evolution.parents",
                         format!(
                             "mu-plus-lambda keeps 1..population−1 parents (population {}), got {}",
@@ -792,7 +879,7 @@ impl Config {
             }
             Algorithm::Cmaes => {
                 if e.population < 4 {
-                    return Err(invalid(
+                    return Err(blame.invalid(
                         "evolution.population",
                         format!(
                             "cmaes needs at least 4 samples per generation, got {}",
@@ -802,7 +889,7 @@ impl Config {
                 }
                 let genes = self.controller.layout().genome_len();
                 if !e.cmaes_separable && genes > limits::CMAES_FULL_GENES {
-                    return Err(invalid(
+                    return Err(blame.invalid(
                         "evolution.cmaes_separable",
                         format!(
                             "full CMA-ES keeps a {genes}×{genes} covariance; above {} genes set evolution.cmaes_separable = true (sep-CMA-ES)",
@@ -813,7 +900,7 @@ impl Config {
             }
             Algorithm::OpenaiEs => {
                 if !e.population.is_multiple_of(2) {
-                    return Err(invalid(
+                    return Err(blame.invalid(
                         "evolution.population",
                         format!(
                             "openai-es evaluates antithetic pairs: the population must be even, got {}",
@@ -825,37 +912,6 @@ impl Config {
         }
         Ok(())
     }
-}
-
-/// Limits on sizes and counts, checked by [`Config::validate`] before anything is
-/// allocated or written (inclusive ranges). They keep every run within memory and time
-/// a workstation or a cluster job can give, far above the study's values.
-pub mod limits {
-    /// `evolution.population`.
-    pub const POPULATION: (usize, usize) = (2, 100_000);
-    /// `evolution.generations`.
-    pub const GENERATIONS: (usize, usize) = (1, 1_000_000);
-    /// `study.runs` (per behaviour).
-    pub const RUNS: (usize, usize) = (1, 10_000);
-    /// `posteval.trials`, `posteval.selection_trials`.
-    pub const TRIALS: (usize, usize) = (1, 100_000);
-    /// Objects of a behaviour and of the post-evaluation.
-    pub const OBJECTS: (usize, usize) = (0, 1_000);
-    /// `controller.hidden`.
-    pub const HIDDEN: (usize, usize) = (1, 1024);
-    /// Control steps of one evaluation or trial (time / control period).
-    pub const STEPS: u64 = 10_000_000;
-    /// Robots in a team (`posteval.team_size`, `evolution.team_size`, `atta team`).
-    pub const TEAM_SIZE: (usize, usize) = (1, 1_000);
-    /// Worker threads (`--threads`; 0 = all cores).
-    pub const THREADS: usize = 1024;
-    /// Genes of a full-covariance CMA-ES (its covariance holds the square of this many
-    /// numbers, and every generation decomposes it); larger genomes use sep-CMA-ES.
-    pub const CMAES_FULL_GENES: usize = 2_000;
-    /// Point lights of the arena (`world.lights`).
-    pub const LIGHTS: usize = 1_000;
-    /// Bytes of a configuration file (a study's file is a few kilobytes).
-    pub const CONFIG_BYTES: u64 = 1 << 20;
 }
 
 /// A validated configuration: what runs, evaluations and studies are built from.
@@ -898,13 +954,6 @@ impl Setup {
             Some(s) => format!("{}\n{}", self.layout.describe(), s.note),
             None => self.layout.describe(),
         }
-    }
-
-    /// The behaviour of `role`.
-    pub fn behaviour(&self, role: Role) -> crate::behaviour::Behaviour {
-        crate::behaviour::Behaviour::new(role, self.config.behaviour(role).clone())
-            .with_robots(self.config.evolution.team_size)
-            .at_level(self.level())
     }
 
     /// The level generation `generation` of an evolution is evaluated at: the kinematic

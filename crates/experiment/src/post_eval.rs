@@ -10,21 +10,21 @@
 
 use evo::seed::{self, Purpose};
 use evo::{Genome, Network};
-use rand::SeedableRng;
 use rayon::prelude::*;
-use sim::{Area, PlacementError, Pose, Role, World, WorldConfig};
+use sim::{Area, PlacementError, Pose, Role, World};
 
 use crate::behaviour::role_index;
 use crate::config::Setup;
 use crate::episode;
-use crate::team::{Composition, Member, TeamError};
+use crate::starts::POSTEVAL_TAG;
+use crate::team::{Composition, TeamError};
 
-/// Seed-derivation tag of post-evaluation trials.
-const POSTEVAL_TAG: u64 = 10;
+pub use crate::starts::{
+    check_capacity, member_starts, CapacityError, TeamStart, CAPACITY_CHECK_TRIALS,
+};
+
 /// Seed-derivation tag of the single-robot selection trials (plus the role index).
 const SELECTION_TAG: u64 = 20;
-/// Start worlds [`check_capacity`] builds at most (the first trials).
-pub const CAPACITY_CHECK_TRIALS: usize = 32;
 
 /// One robot of a team.
 #[derive(Clone, Debug, PartialEq)]
@@ -77,162 +77,9 @@ impl Team {
     }
 }
 
-/// (role, start area) of each member, in world order.
-pub fn member_starts(members: &[Member]) -> Vec<(Role, Area)> {
-    members.iter().map(|m| (m.role, m.start)).collect()
-}
-
 /// Stable 64-bit FNV-1a hash of a team name (seeds the team's sensor noise).
 pub fn name_hash(name: &str) -> u64 {
     seed::fnv1a(name.bytes())
-}
-
-/// Start conditions of a team trial.
-pub struct TeamStart;
-
-impl TeamStart {
-    /// The start world of trial `trial` for robots `starts` (role, start area) in world
-    /// order: `objects` objects in the source, then each robot at a random free pose in
-    /// its area.
-    pub fn build(
-        cfg: &WorldConfig,
-        objects: usize,
-        starts: &[(Role, Area)],
-        master: u64,
-        trial: u64,
-        noise_seed: u64,
-    ) -> Result<World, PlacementError> {
-        Self::build_counted(cfg, objects, starts, master, trial, noise_seed).map_err(|e| e.0)
-    }
-
-    /// [`TeamStart::build`]; a failure also says how many robots were already placed in
-    /// the area that failed.
-    fn build_counted(
-        cfg: &WorldConfig,
-        objects: usize,
-        starts: &[(Role, Area)],
-        master: u64,
-        trial: u64,
-        noise_seed: u64,
-    ) -> Result<World, (PlacementError, usize)> {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed::derive(
-            master,
-            Purpose::Conditions,
-            &[POSTEVAL_TAG, trial],
-        ));
-        let mut w = World::new(cfg.clone(), noise_seed);
-        w.place_objects(Area::Source, objects, &mut rng)
-            .map_err(|e| (e, 0))?;
-        for (i, &(role, area)) in starts.iter().enumerate() {
-            if let Err(e) = w.place_robot(area, role, &mut rng) {
-                let placed = starts[..i].iter().filter(|s| s.1 == area).count();
-                return Err((e, placed));
-            }
-        }
-        Ok(w)
-    }
-}
-
-/// A team that does not fit its start areas.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error(
-    "{robots} robots{with} cannot start in the {area} (x {x0}–{x1} m, {width} m wide: {square_m:.2} m²): {reason}; use a smaller team, fewer objects or a wider arena (world.width)"
-)]
-pub struct CapacityError {
-    /// The area that is too small.
-    pub area: Area,
-    /// Robots that start there.
-    pub robots: usize,
-    /// " and N objects" when objects start there too, else empty.
-    pub with: String,
-    /// Its extent along x, m.
-    pub x0: f64,
-    /// End along x, m.
-    pub x1: f64,
-    /// Its width, m.
-    pub width: f64,
-    /// Its surface, m².
-    pub square_m: f64,
-    /// Why.
-    pub reason: String,
-}
-
-/// Checks that robots `starts` (with `objects` objects in the source) fit their start
-/// areas: first that their bodies' footprints could be packed at all (densest packing of
-/// discs), then by building the start worlds of the first `trials` trials (at most
-/// [`CAPACITY_CHECK_TRIALS`]) exactly as post-evaluation does.
-pub fn check_capacity(
-    cfg: &WorldConfig,
-    objects: usize,
-    starts: &[(Role, Area)],
-    trials: usize,
-) -> Result<(), CapacityError> {
-    let arena = cfg.arena();
-    let rr = cfg.robot().radius;
-    let ro = arena.object_radius;
-    let error = |area: Area, reason: String| {
-        let (x0, x1) = arena.x_range(area);
-        let robots = starts.iter().filter(|s| s.1 == area).count();
-        CapacityError {
-            area,
-            robots,
-            with: if area == Area::Source && objects > 0 {
-                format!(" and {objects} objects")
-            } else {
-                String::new()
-            },
-            x0,
-            x1,
-            width: arena.width,
-            square_m: (x1 - x0) * arena.width,
-            reason,
-        }
-    };
-    for area in [Area::Nest, Area::Source] {
-        let robots = starts.iter().filter(|s| s.1 == area).count();
-        let objs = if area == Area::Source { objects } else { 0 };
-        if robots == 0 {
-            continue;
-        }
-        // Robot centres lie in the area, so their bodies reach up to a radius beyond it.
-        let (x0, x1) = arena.x_range(area);
-        let room = (x1 - x0 + rr) * arena.width;
-        let footprint = std::f64::consts::PI * (robots as f64 * rr * rr + objs as f64 * ro * ro);
-        let densest = std::f64::consts::PI / (2.0 * 3f64.sqrt());
-        if footprint > densest * room {
-            return Err(error(
-                area,
-                format!(
-                    "their bodies cover {footprint:.2} m², more than even the densest packing fits ({:.2} m²)",
-                    densest * room
-                ),
-            ));
-        }
-    }
-    for t in 0..trials.min(CAPACITY_CHECK_TRIALS) {
-        let Err((e, placed)) = TeamStart::build_counted(cfg, objects, starts, 0, t as u64, 0)
-        else {
-            continue;
-        };
-        return Err(match e {
-            PlacementError::NoRoom {
-                area, what: "robot", ..
-            } => error(
-                area,
-                format!(
-                    "random placement found no free spot for robot {} of {} there in {} tries (trial {t})",
-                    placed + 1,
-                    starts.iter().filter(|s| s.1 == area).count(),
-                    sim::placement::MAX_ATTEMPTS
-                ),
-            ),
-            PlacementError::NoRoom { area, .. } | PlacementError::TooSmall { area, .. } => {
-                error(area, format!("{e} (trial {t})"))
-            }
-            PlacementError::Blocked { .. } => error(Area::Source, e.to_string()),
-        });
-    }
-    Ok(())
 }
 
 /// The score of one team trial.
@@ -551,6 +398,7 @@ pub(crate) fn input_driven_genome() -> Genome {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sim::WorldConfig;
 
     fn genome(v: f64) -> Genome {
         Genome(vec![v; evo::Layout::SPEC.genome_len()])

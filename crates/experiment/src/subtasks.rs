@@ -19,8 +19,6 @@ use std::sync::Arc;
 use evo::network::Kind;
 use evo::{Genome, Layout, Network, Subtasks};
 
-use crate::config::ControllerParams;
-
 /// Loaded subtask controllers.
 #[derive(Clone, Debug)]
 pub struct Loaded {
@@ -34,10 +32,11 @@ pub struct Loaded {
 /// The header line prefix of [`Loaded::note`].
 pub const NOTE_PREFIX: &str = "subtask controllers: ";
 
-/// Makes the subtask paths absolute: relative ones are taken relative to `base` (the
-/// configuration file's folder), or to the working folder when `base` is `None`.
-pub fn resolve_paths(c: &mut ControllerParams, base: Option<&Path>) {
-    for p in [&mut c.dropper, &mut c.collector] {
+/// Makes the subtask paths (`controller.dropper`, `controller.collector`) absolute:
+/// relative ones are taken relative to `base` (the configuration file's folder), or to the
+/// working folder when `base` is `None`.
+pub fn resolve_paths(paths: [&mut String; 2], base: Option<&Path>) {
+    for p in paths {
         if p.is_empty() || Path::new(p.as_str()).is_absolute() {
             continue;
         }
@@ -51,17 +50,22 @@ pub fn resolve_paths(c: &mut ControllerParams, base: Option<&Path>) {
     }
 }
 
-/// The subtask controllers of `c` if its kind is `arbitrated` (`None` for other kinds,
-/// which ignore `controller.dropper` and `controller.collector`); errors name the key.
-pub fn load(c: &ControllerParams) -> Result<Option<Loaded>, (&'static str, String)> {
-    if c.kind != Kind::Arbitrated {
+/// The subtask controllers in files `dropper_path` and `collector_path`
+/// (`controller.dropper`, `controller.collector`) if `kind` (`controller.kind`) is
+/// `arbitrated` (`None` for other kinds, which ignore both keys); errors name the key.
+pub fn load(
+    kind: Kind,
+    dropper_path: &str,
+    collector_path: &str,
+) -> Result<Option<Loaded>, (&'static str, String)> {
+    if kind != Kind::Arbitrated {
         return Ok(None);
     }
-    let dropper = read_subtask("controller.dropper", &c.dropper)?;
-    let collector = read_subtask("controller.collector", &c.collector)?;
+    let dropper = read_subtask("controller.dropper", dropper_path)?;
+    let collector = read_subtask("controller.collector", collector_path)?;
     let note = format!(
-        "{NOTE_PREFIX}dropper {} (genome hash {:016x}), collector {} (genome hash {:016x})",
-        c.dropper, dropper.1, c.collector, collector.1
+        "{NOTE_PREFIX}dropper {dropper_path} (genome hash {:016x}), collector {collector_path} (genome hash {:016x})",
+        dropper.1, collector.1
     );
     let nets = Subtasks::new(dropper.0, collector.0)
         .map_err(|e| ("controller.collector", e.to_string()))?;

@@ -19,7 +19,7 @@
 
 use sim::{Area, Role};
 
-use crate::config::limits;
+use crate::limits;
 
 /// One term of a team: `count` clones of run `run`'s genome of `role`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
