@@ -310,13 +310,22 @@ fn tick_font() -> TextStyle<'static> {
     ("sans-serif", FONT_TICK).into_font().color(&BLACK)
 }
 
-/// Positions (x, row) of legend entries laid out in rows across `width` units.
+/// Where a legend entry goes: its x and first row, and its label's lines (one unless the
+/// label is wider than the legend, when it is wrapped and the entry has rows of its own).
+struct LegendSlot {
+    x: i32,
+    row: i32,
+    lines: Vec<String>,
+}
+
+/// Positions of legend entries laid out in rows across `width` units.
 fn legend_layout<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     items: &[LegendItem],
     width: i32,
-) -> Vec<(i32, i32)> {
+) -> Vec<LegendSlot> {
     let font = tick_font();
+    let text_room = (width - SAMPLE_W - SAMPLE_GAP).max(1);
     let (mut x, mut row) = (0, 0);
     items
         .iter()
@@ -324,14 +333,29 @@ fn legend_layout<DB: DrawingBackend>(
             let w = area
                 .estimate_text_size(&it.label, &font)
                 .map_or(it.label.len() as i32 * 8, |(w, _)| w as i32);
+            if w > text_room {
+                // A label wider than the legend: rows of its own, wrapped.
+                if x > 0 {
+                    row += 1;
+                }
+                let lines = wrap(area, &it.label, &font, text_room as u32);
+                let slot = LegendSlot { x: 0, row, lines };
+                row += slot.lines.len() as i32;
+                x = 0;
+                return slot;
+            }
             let need = SAMPLE_W + SAMPLE_GAP + w;
             if x > 0 && x + need > width {
                 x = 0;
                 row += 1;
             }
-            let at = (x, row);
+            let slot = LegendSlot {
+                x,
+                row,
+                lines: vec![it.label.clone()],
+            };
             x += need + ITEM_GAP;
-            at
+            slot
         })
         .collect()
 }
@@ -342,9 +366,9 @@ fn legend_height<DB: DrawingBackend>(
     items: &[LegendItem],
     width: i32,
 ) -> u32 {
-    legend_layout(area, items, width)
-        .last()
-        .map_or(0, |&(_, row)| ((row + 1) * ROW_H) as u32 + UNITS_PER_PT * 4)
+    legend_layout(area, items, width).last().map_or(0, |s| {
+        ((s.row + s.lines.len() as i32) * ROW_H) as u32 + UNITS_PER_PT * 4
+    })
 }
 
 /// Draws `items` in rows across `area` (from its top left, indented by `left` units).
@@ -355,9 +379,9 @@ fn draw_legend_row<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let width = area.dim_in_pixel().0 as i32 - left;
     let font = tick_font().pos(Pos::new(HPos::Left, VPos::Center));
-    for (it, (x, row)) in items.iter().zip(legend_layout(area, items, width)) {
-        let x = x + left;
-        let y = row * ROW_H + ROW_H / 2 + UNITS_PER_PT as i32 * 2;
+    for (it, slot) in items.iter().zip(legend_layout(area, items, width)) {
+        let x = slot.x + left;
+        let y = slot.row * ROW_H + ROW_H / 2 + UNITS_PER_PT as i32 * 2;
         match it.sample {
             Sample::Line(s) => {
                 if s.width > 0 {
@@ -405,16 +429,19 @@ fn draw_legend_row<DB: DrawingBackend>(
                 ))?;
             }
         }
-        area.draw(&Text::new(
-            it.label.clone(),
-            (x + SAMPLE_W + SAMPLE_GAP, y),
-            font.clone(),
-        ))?;
+        for (i, line) in slot.lines.iter().enumerate() {
+            area.draw(&Text::new(
+                line.clone(),
+                (x + SAMPLE_W + SAMPLE_GAP, y + i as i32 * ROW_H),
+                font.clone(),
+            ))?;
+        }
     }
     Ok(())
 }
 
-/// `text` broken at spaces into lines of at most `width` units in `font`.
+/// `text` broken at spaces into lines of at most `width` units in `font` (never before a
+/// `%`, so "95 %" stays on one line).
 fn wrap<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     text: &str,
@@ -428,7 +455,7 @@ fn wrap<DB: DrawingBackend>(
     let mut lines: Vec<String> = Vec::new();
     for word in text.split(' ') {
         match lines.last_mut() {
-            Some(l) if fits(&format!("{l} {word}")) => {
+            Some(l) if word.starts_with('%') || fits(&format!("{l} {word}")) => {
                 l.push(' ');
                 l.push_str(word);
             }
@@ -2318,6 +2345,58 @@ mod tests {
             assert!(
                 (pw as f64 - w / 72.0 * 300.0).abs() < 4.0,
                 "{name}.png: {pw} px"
+            );
+        }
+    }
+
+    #[test]
+    fn a_legend_label_wider_than_the_figure_is_wrapped_inside_it_and_95_percent_stays_whole() {
+        // Regression: the break-even entry of a column-wide budget figure ran past the
+        // figure's right edge, and a wrapped title split "95 %" into "95" and "%".
+        let label = "in-order pairs reach G at 240000: 947802 [595357, 1516182] \
+                     (cost ratio 3.95 [2.48, 6.32])";
+        let mut c = chart();
+        c.title = "Team score vs budget in sim-seconds (30 runs, 95 % bands; marks on \
+                   in-order: worse, ≈ within ±0.50, ? unclear)";
+        c.interval = Some((2.0, 300.0, 150.0, f64::INFINITY, label));
+        let d = tempfile::tempdir().unwrap();
+        lines(d.path(), &c, &budget_series(3)).unwrap();
+        let svg = std::fs::read_to_string(d.path().join("budget.svg")).unwrap();
+        let all = texts(&svg);
+        assert!(all
+            .iter()
+            .all(|t| !t.starts_with('%') && !t.ends_with(" 95")));
+        // The label is on several lines that read back as the label, each inside the
+        // figure (its width estimated with the font the figure uses).
+        let first = all
+            .iter()
+            .position(|t| t.starts_with("in-order pairs reach"))
+            .unwrap();
+        let mut joined = String::new();
+        let mut parts = 0;
+        for t in &all[first..] {
+            if joined.len() >= label.len() {
+                break;
+            }
+            if !joined.is_empty() {
+                joined.push(' ');
+            }
+            joined.push_str(t);
+            parts += 1;
+        }
+        assert_eq!(joined, label);
+        assert!(parts >= 2, "not wrapped: {parts} line");
+        let (w_pt, _) = svg_size_pt(&svg);
+        let mut buf = String::new();
+        let width = (w_pt * UNITS_PER_PT as f64) as u32;
+        let area = SVGBackend::with_string(&mut buf, (width, 1000)).into_drawing_area();
+        for (i, t) in all[first..first + parts].iter().enumerate() {
+            let (x, _) = text_at(&svg, t)[0];
+            let (tw, _) = area.estimate_text_size(t, &tick_font()).unwrap();
+            assert!(
+                x + tw as f64 <= width as f64,
+                "line {i} ({t:?}) ends at {} of {width}",
+                x + tw as f64
             );
         }
     }
