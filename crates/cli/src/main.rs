@@ -3,7 +3,6 @@
 
 #[macro_use]
 mod out;
-mod bench;
 mod cluster;
 mod cmd;
 mod interrupt;

@@ -3,6 +3,7 @@
 //! statistics, figures and replays. All of atta's file IO lives here or in the binary.
 
 pub mod behaviour;
+pub mod bench;
 pub mod config;
 pub mod env;
 pub mod episode;

@@ -1,11 +1,11 @@
-//! `atta bench`: simulator throughput (the measurements are in `crate::bench`).
+//! `atta bench`: simulator throughput (the workloads are in `experiment::bench`).
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use sim::Role;
 
-use crate::bench;
+use experiment::bench;
 
 /// Measure simulator throughput on one thread.
 #[derive(clap::Args)]

@@ -100,7 +100,7 @@ pub fn run(a: Args) -> Result<()> {
     let started = std::time::SystemTime::now();
     crate::provenance::folder(&a.out);
     let bars = crate::progress::StudyBars::new("fidelity");
-    let cpu = || crate::bench::process_cpu_s().unwrap_or(0.0);
+    let cpu = || experiment::bench::process_cpu_s().unwrap_or(0.0);
     let result = fidelity::run(
         &plan,
         &setup.config,

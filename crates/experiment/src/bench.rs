@@ -1,21 +1,53 @@
-//! `atta bench`: simulator throughput on one thread.
+//! The benchmark workloads behind `atta bench`: simulator throughput on one thread.
 //!
 //! Episodes use random 21-8-2 controllers (genes uniform in [−0.5, 0.5], from a fixed
 //! seed, one of 64 per episode in turn) in the study's setups: a generalist 240 s episode
 //! with 7 objects in the source, and a 2-robot 300 s post-evaluation trial. Each case
 //! reports wall time and the process's CPU time (user + system, from `getrusage`).
 //!
-//! `--robots N,…` measures swarms instead (`swarm`): N generalists at constant density,
-//! the arena's width growing with N, reported per robot-step.
+//! `swarm` measures swarms instead: N generalists at constant density, the arena's width
+//! growing with N, reported per robot-step.
+//!
+//! The workloads live here, below the binary, so that anything that links the library
+//! (the CLI, a profiler harness, a test) runs the same episodes. This module measures and
+//! returns figures; it never prints, parses flags or writes files (the CLI does).
 
 use std::time::Instant;
 
+use crate::post_eval::{self, Team, TeamRobot};
+use crate::Setup;
 use evo::seed::{self, Purpose};
 use evo::{ea, Genome};
-use experiment::post_eval::{self, Team, TeamRobot};
-use experiment::Setup;
 use serde_json::json;
 use sim::{Area, Role};
+
+/// Why a benchmark case could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    /// The swarm arena (its width grows with the robots) is not a valid arena.
+    #[error("--width-per-robot {width_per_robot} m gives an arena {width} m wide for {robots} robots: {source}")]
+    Arena {
+        width_per_robot: f64,
+        width: f64,
+        robots: usize,
+        source: sim::ConfigError,
+    },
+    /// Objects or robots did not fit where they start.
+    #[error("placing {what}: {source}")]
+    Placement {
+        what: String,
+        source: sim::PlacementError,
+    },
+    /// The evaluator's thread pool could not be built.
+    #[error("thread pool: {0}")]
+    Threads(#[from] rayon::ThreadPoolBuildError),
+    /// A benchmark genome does not fit the controller.
+    #[error(transparent)]
+    Genome(#[from] evo::GenomeError),
+    /// The timed evolution failed.
+    #[error(transparent)]
+    Run(#[from] crate::run::RunError),
+}
 
 /// Figures of one benchmark case.
 pub struct Case {
@@ -185,15 +217,15 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
 
 /// Wall time of a full evolution run of `role` (the configured population × generations)
 /// with `threads` threads, in a temporary folder that is removed afterwards.
-pub fn evolution(setup: &Setup, role: Role, threads: usize) -> anyhow::Result<f64> {
-    use experiment::run::{evolve, Existing, RunSpec};
+pub fn evolution(setup: &Setup, role: Role, threads: usize) -> Result<f64, BenchError> {
+    use crate::run::{evolve, Existing, RunSpec};
     let dir = std::env::temp_dir().join(format!("atta-bench-{}-{threads}", std::process::id()));
     let spec = RunSpec {
         role,
         run: 1,
         seed: setup.config.study.seed,
     };
-    let fitness = experiment::behaviour::BehaviourFitness::new(setup, role, spec.seed);
+    let fitness = crate::behaviour::BehaviourFitness::new(setup, role, spec.seed);
     let mut ev = evo::LocalEvaluator::new(fitness, threads)?;
     let start = Instant::now();
     let r = evolve(setup, &spec, &dir, &mut ev, Existing::Overwrite, &mut ());
@@ -272,8 +304,7 @@ pub fn swarm_world(
     robots: usize,
     density: Density,
     seed: u64,
-) -> anyhow::Result<sim::World> {
-    use anyhow::Context;
+) -> Result<sim::World, BenchError> {
     let width = density.width_per_robot * robots as f64;
     let w = &setup.world;
     let cfg = sim::WorldConfig::new(
@@ -281,11 +312,11 @@ pub fn swarm_world(
         w.robot().clone(),
         w.sensors().clone(),
     )
-    .with_context(|| {
-        format!(
-            "--width-per-robot {} m gives an arena {width} m wide for {robots} robots",
-            density.width_per_robot
-        )
+    .map_err(|source| BenchError::Arena {
+        width_per_robot: density.width_per_robot,
+        width,
+        robots,
+        source,
     })?;
     let mut place = seed::rng(seed, Purpose::Init, &[robots as u64]);
     let mut world = sim::World::new(cfg, seed ^ robots as u64);
@@ -293,8 +324,9 @@ pub fn swarm_world(
     let objects = (density.objects_per_robot * robots as f64).round() as usize;
     world
         .place_objects(sim::Area::Source, objects, &mut place)
-        .with_context(|| {
-            format!("placing {objects} objects for {robots} robots (--objects-per-robot)")
+        .map_err(|source| BenchError::Placement {
+            what: format!("{objects} objects for {robots} robots (--objects-per-robot)"),
+            source,
         })?;
     for i in 0..robots {
         let area = if i % 2 == 0 {
@@ -304,7 +336,10 @@ pub fn swarm_world(
         };
         world
             .place_robot(area, Role::Generalist, &mut place)
-            .with_context(|| format!("placing robot {} of {robots}", i + 1))?;
+            .map_err(|source| BenchError::Placement {
+                what: format!("robot {} of {robots}", i + 1),
+                source,
+            })?;
     }
     Ok(world)
 }
@@ -318,7 +353,7 @@ pub fn swarm(
     density: Density,
     budget_s: f64,
     fixed: Option<usize>,
-) -> anyhow::Result<SwarmCase> {
+) -> Result<SwarmCase, BenchError> {
     let pool = genomes(setup, 64);
     let t = setup.config.posteval.time;
     let steps = setup.world.steps_for(t);
@@ -349,7 +384,7 @@ pub fn swarm(
         objects = world.objects().len();
         width_m = world.config().arena().width;
         let clocks = Clocks::start();
-        experiment::episode::run(&mut world, &mut nets, steps, &mut |_, _| {});
+        crate::episode::run(&mut world, &mut nets, steps, &mut |_, _| {});
         let (w, c) = clocks.elapsed();
         wall_s += w;
         cpu_s = cpu_s.zip(c).map(|(a, b)| a + b);
