@@ -16,9 +16,9 @@
 # per size) per binary and round; prints each round's CPU µs per robot-step per size, then
 # per size the medians, the speed-up and each binary's median ratio to N = 2.
 #
-# The old revision is exported with `git archive` into target/compare/REV (kept, so a
-# second run reuses its build). Other processes on the machine make wall-clock ratios
-# noisy: run it on a quiet machine for the record, or use more rounds.
+# The old revision is exported with `git archive` into target/compare/REV (under
+# CARGO_TARGET_DIR when set; kept, so a second run reuses its build). Other processes on
+# the machine make wall-clock ratios noisy: run it on a quiet machine, or more rounds.
 set -euo pipefail
 usage() { sed -n '2,21p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 [ $# -ge 1 ] || usage
@@ -39,17 +39,20 @@ done
 root=$(git -C "$(dirname "$0")" rev-parse --show-toplevel)
 cd "$root"
 rev=$(git rev-parse --short "$old_rev^{commit}")
-old_src=$root/target/compare/$rev
+# Each tree builds into its own target folder, whatever CARGO_TARGET_DIR says (an
+# exported one would put both binaries in one place, the second build over the first).
+new_target=${CARGO_TARGET_DIR:-$root/target}
+old_src=$new_target/compare/$rev
 if [ ! -x "$old_src/target/release/atta" ]; then
   echo "building $rev in $old_src ..." >&2
   rm -rf "$old_src" && mkdir -p "$old_src"
   git archive "$rev" | tar -x -C "$old_src"
-  (cd "$old_src" && cargo build --release --quiet --bin atta)
+  (cd "$old_src" && CARGO_TARGET_DIR="$old_src/target" cargo build --release --quiet --bin atta)
 fi
 echo "building the current tree ..." >&2
-cargo build --release --quiet --bin atta
+CARGO_TARGET_DIR="$new_target" cargo build --release --quiet --bin atta
 old=$old_src/target/release/atta
-new=$root/target/release/atta
+new=$new_target/release/atta
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 echo "old: $rev ($old)"
