@@ -154,14 +154,14 @@ impl Default for EaParams {
 /// A random initial population of genomes of length `len`.
 pub fn initial_population(p: &EaParams, len: usize, rng: &mut impl Rng) -> Vec<Genome> {
     (0..p.population)
-        .map(|_| {
-            Genome(
-                (0..len)
-                    .map(|_| rng.random_range(-p.init_range..=p.init_range))
-                    .collect(),
-            )
-        })
+        .map(|_| uniform_genome(p.init_range, len, rng))
         .collect()
+}
+
+/// A genome of `len` genes drawn uniformly in ±`range`, gene by gene (the draws of
+/// generation 0, of an ES's first mean and of `atta fidelity`'s random genomes).
+pub fn uniform_genome(range: f64, len: usize, rng: &mut impl Rng) -> Genome {
+    Genome((0..len).map(|_| rng.random_range(-range..=range)).collect())
 }
 
 /// Indices sorted by decreasing fitness, ties by increasing index.

@@ -103,9 +103,7 @@ fn genomes(x: Vec<Vec<f64>>) -> Vec<Genome> {
 }
 
 fn uniform(p: &EaParams, len: usize, rng: &mut impl Rng) -> Vec<f64> {
-    (0..len)
-        .map(|_| rng.random_range(-p.init_range..=p.init_range))
-        .collect()
+    ea::uniform_genome(p.init_range, len, rng).0
 }
 
 /// Generation 0 of a run with genomes of `len` genes, and the optimiser's state that

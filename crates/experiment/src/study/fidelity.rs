@@ -18,7 +18,6 @@ use std::path::{Path, PathBuf};
 
 use evo::seed::{self, Purpose};
 use evo::Genome;
-use rand::RngExt;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sim::Role;
@@ -149,15 +148,9 @@ pub fn evolution_cells(plan: &Plan) -> Vec<Cell> {
 /// The N random genomes (the same for every cell): genes uniform in ±`init_range`.
 pub fn random_genomes(plan: &Plan, setup: &Setup) -> Vec<Genome> {
     let mut rng = seed::rng(plan.seed, Purpose::Init, &[u64::MAX, 21]);
-    let r = setup.ea.init_range;
+    let len = setup.layout.genome_len();
     (0..plan.genomes)
-        .map(|_| {
-            Genome(
-                (0..setup.layout.genome_len())
-                    .map(|_| rng.random_range(-r..=r))
-                    .collect(),
-            )
-        })
+        .map(|_| evo::ea::uniform_genome(setup.ea.init_range, len, &mut rng))
         .collect()
 }
 
