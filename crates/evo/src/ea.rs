@@ -265,6 +265,33 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     #[test]
+    fn evaluations_per_generation_count_the_re_evaluations() {
+        let p = EaParams {
+            population: 12,
+            ..EaParams::default()
+        };
+        assert_eq!(p.evaluations_per_generation(), 12);
+        // 3 fresh trials of the 5 best candidates on top of the population...
+        let r = EaParams {
+            reevaluate: 3,
+            reevaluate_top: 5,
+            ..p.clone()
+        };
+        assert_eq!(r.evaluations_per_generation(), 12 + 15);
+        // ...at least one candidate, at most the whole population.
+        let none = EaParams {
+            reevaluate_top: 0,
+            ..r.clone()
+        };
+        assert_eq!(none.evaluations_per_generation(), 12 + 3);
+        let all = EaParams {
+            reevaluate_top: 40,
+            ..r
+        };
+        assert_eq!(all.evaluations_per_generation(), 12 + 36);
+    }
+
+    #[test]
     fn tournament_of_two_picks_the_better_of_the_two() {
         let mut rng = ChaCha8Rng::seed_from_u64(4);
         // With two individuals, every tournament sees both and must pick the better.
