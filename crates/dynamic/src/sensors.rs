@@ -265,18 +265,10 @@ fn ray_toi(co: &Collider, ray: &Ray, max: f64) -> Option<f64> {
     if o.y.abs() > cyl.half_height || d.y.abs() > 1e-9 {
         return exact(toi());
     }
-    let (wx, wz) = (-o.x, -o.z);
-    let r = cyl.radius;
-    let c2 = wx * wx + wz * wz - r * r;
-    if c2 <= 0.0 {
-        return Some(0.0);
-    }
-    let b = wx * d.x + wz * d.z;
-    let disc = b * b - c2;
-    if b <= 0.0 || disc < 0.0 {
-        return None;
-    }
-    exact(Some(b - disc.sqrt()))
+    // The kinematic level's ray-to-circle rule, in the floor plane of the collider.
+    exact(sim::arena::ray_to_circle(
+        o.x, o.z, d.x, d.z, 0.0, 0.0, cyl.radius,
+    ))
 }
 
 /// Objects are not in the LiDAR's groups (they are lower than its plane).

@@ -253,6 +253,18 @@ fn fnv(trace: &[u64]) -> u64 {
     })
 }
 
+/// The frozen hash of `episode_trace(8)`: every reading, pose and object position of a
+/// 300-step two-robot episode at the dynamic level. A change that moves any bit of the
+/// dynamic level fails here; re-bless only on purpose (put the printed value here and say
+/// so in the commit).
+const EPISODE_8_HASH: u64 = 0x7eab2aae28df6b4e;
+
+#[test]
+fn an_episode_keeps_its_frozen_hash() {
+    let h = fnv(&episode_trace(8));
+    assert_eq!(h, EPISODE_8_HASH, "dynamic episode hash is now {h:#018x}");
+}
+
 #[test]
 fn an_episode_is_identical_when_re_run_and_on_any_thread() {
     let a = episode_trace(8);

@@ -167,17 +167,10 @@ pub(crate) fn ray_to_walls_within(
 }
 
 /// Distance along the unit ray from `o` to the circle (c, r), or `None` when it misses.
-/// A ray starting inside the circle hits at distance 0.
+/// A ray starting inside the circle hits at distance 0. (The IR and LiDAR rule for a
+/// round body, at both fidelity levels.)
 #[inline(always)]
-pub(crate) fn ray_to_circle(
-    ox: f64,
-    oy: f64,
-    ux: f64,
-    uy: f64,
-    cx: f64,
-    cy: f64,
-    r: f64,
-) -> Option<f64> {
+pub fn ray_to_circle(ox: f64, oy: f64, ux: f64, uy: f64, cx: f64, cy: f64, r: f64) -> Option<f64> {
     let wx = cx - ox;
     let wy = cy - oy;
     let c2 = wx * wx + wy * wy - r * r;
