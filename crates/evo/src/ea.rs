@@ -265,6 +265,45 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     #[test]
+    fn only_keys_away_from_their_defaults_are_written() {
+        // The study's configuration files list the optional keys only when set, so a
+        // default configuration reads as the documented one (and its bytes stay put).
+        let keys = |p: &EaParams| -> Vec<String> {
+            let v = serde_json::to_value(p).unwrap();
+            let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+            k.sort();
+            k
+        };
+        let d = EaParams::default();
+        let base = [
+            "elitism",
+            "generations",
+            "init_range",
+            "mutation_prob",
+            "mutation_sd",
+            "population",
+            "tournament_size",
+        ];
+        assert_eq!(keys(&d), base);
+        let set = EaParams {
+            team_size: 2,
+            algorithm: crate::optimiser::Algorithm::Cmaes,
+            parents: DEFAULT_PARENTS + 1,
+            cmaes_sigma0: 0.25,
+            cmaes_separable: true,
+            es_sigma: 0.1,
+            es_learning_rate: 0.1,
+            es_weight_decay: 0.1,
+            reevaluate: 2,
+            reevaluate_top: DEFAULT_REEVALUATE_TOP + 1,
+            fidelity_switch: Some(3),
+            ..d
+        };
+        let extra = keys(&set).len() - base.len();
+        assert_eq!(extra, 11, "{:?}", keys(&set));
+    }
+
+    #[test]
     fn evaluations_per_generation_count_the_re_evaluations() {
         let p = EaParams {
             population: 12,
