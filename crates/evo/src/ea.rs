@@ -154,14 +154,14 @@ impl Default for EaParams {
 /// A random initial population of genomes of length `len`.
 pub fn initial_population(p: &EaParams, len: usize, rng: &mut impl Rng) -> Vec<Genome> {
     (0..p.population)
-        .map(|_| {
-            Genome(
-                (0..len)
-                    .map(|_| rng.random_range(-p.init_range..=p.init_range))
-                    .collect(),
-            )
-        })
+        .map(|_| uniform_genome(p.init_range, len, rng))
         .collect()
+}
+
+/// A genome of `len` genes drawn uniformly in ±`range`, gene by gene (the draws of
+/// generation 0, of an ES's first mean and of `atta fidelity`'s random genomes).
+pub fn uniform_genome(range: f64, len: usize, rng: &mut impl Rng) -> Genome {
+    Genome((0..len).map(|_| rng.random_range(-range..=range)).collect())
 }
 
 /// Indices sorted by decreasing fitness, ties by increasing index.
@@ -263,6 +263,72 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn only_keys_away_from_their_defaults_are_written() {
+        // The study's configuration files list the optional keys only when set, so a
+        // default configuration reads as the documented one (and its bytes stay put).
+        let keys = |p: &EaParams| -> Vec<String> {
+            let v = serde_json::to_value(p).unwrap();
+            let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+            k.sort();
+            k
+        };
+        let d = EaParams::default();
+        let base = [
+            "elitism",
+            "generations",
+            "init_range",
+            "mutation_prob",
+            "mutation_sd",
+            "population",
+            "tournament_size",
+        ];
+        assert_eq!(keys(&d), base);
+        let set = EaParams {
+            team_size: 2,
+            algorithm: crate::optimiser::Algorithm::Cmaes,
+            parents: DEFAULT_PARENTS + 1,
+            cmaes_sigma0: 0.25,
+            cmaes_separable: true,
+            es_sigma: 0.1,
+            es_learning_rate: 0.1,
+            es_weight_decay: 0.1,
+            reevaluate: 2,
+            reevaluate_top: DEFAULT_REEVALUATE_TOP + 1,
+            fidelity_switch: Some(3),
+            ..d
+        };
+        let extra = keys(&set).len() - base.len();
+        assert_eq!(extra, 11, "{:?}", keys(&set));
+    }
+
+    #[test]
+    fn evaluations_per_generation_count_the_re_evaluations() {
+        let p = EaParams {
+            population: 12,
+            ..EaParams::default()
+        };
+        assert_eq!(p.evaluations_per_generation(), 12);
+        // 3 fresh trials of the 5 best candidates on top of the population...
+        let r = EaParams {
+            reevaluate: 3,
+            reevaluate_top: 5,
+            ..p.clone()
+        };
+        assert_eq!(r.evaluations_per_generation(), 12 + 15);
+        // ...at least one candidate, at most the whole population.
+        let none = EaParams {
+            reevaluate_top: 0,
+            ..r.clone()
+        };
+        assert_eq!(none.evaluations_per_generation(), 12 + 3);
+        let all = EaParams {
+            reevaluate_top: 40,
+            ..r
+        };
+        assert_eq!(all.evaluations_per_generation(), 12 + 36);
+    }
 
     #[test]
     fn tournament_of_two_picks_the_better_of_the_two() {
