@@ -13,7 +13,6 @@ use evo::Genome;
 use serde::{Deserialize, Serialize};
 use sim::Role;
 
-use super::commit::Checkpoint;
 use super::history::{HISTORY, HISTORY_MAGIC, HISTORY_RECORD};
 use super::{RunError, RunSpec, FORMAT};
 use crate::config::{Config, Setup};
@@ -92,14 +91,6 @@ pub(super) fn read_best(dir: &Path, g: usize, len: usize) -> Result<(Genome, Vec
         .and_then(|t| Genome::parse(t, len).map_err(|e| e.to_string()))
         .map_err(|why| RunError::BadCheckpoint { path, why })?;
     Ok((genome, bytes))
-}
-
-/// Whether the run folder holds a finished run of `setup` (by its checkpoint alone; see
-/// [`verify`] for a checked read).
-pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
-    read_json::<Checkpoint>(&dir.join("checkpoint.json"))
-        .map(|c| c.next_generation >= setup.ea.generations)
-        .unwrap_or(false)
 }
 
 /// Names a run folder may hold before its `manifest.json` is in place (the start-up

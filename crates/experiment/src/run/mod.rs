@@ -70,14 +70,16 @@ use crate::files::{FileError, FolderError};
 
 pub use commit::{rebuilt_note, Checkpoint, Derived, Individual, PopulationFile};
 pub use evolve::evolve;
-pub use folder::{best_path, check_atta_folder, final_best, is_complete, manifest, Manifest};
+pub use folder::{best_path, check_atta_folder, final_best, manifest, Manifest};
 pub use history::{
     generations_csv, generations_row, history_bin, history_record, parse_history, read_generations,
     Levels, GENERATIONS_HEADER, GENERATIONS_HEADER_LEVEL, HISTORY, HISTORY_MAGIC, HISTORY_RECORD,
 };
 pub use lockstep::evolve_lockstep;
 pub use state::{GenerationFiles, RunState};
-pub use verify::{checked_history, stale_note, verify, verify_locked, CheckedHistory, Finished};
+pub use verify::{
+    checked_history, is_complete, stale_note, verify, verify_locked, CheckedHistory, Finished,
+};
 
 /// Version of the run-folder format.
 pub const FORMAT: u32 = 2;

@@ -1,7 +1,7 @@
 //! Checked reads of a run folder, as a resume would check it: a finished run
 //! ([`verify`], and [`verify_locked`], which also rebuilds stale derived files under the
-//! folder's lock) and a run's committed history ([`checked_history`]). Studies read their
-//! runs through these.
+//! folder's lock), a run's committed history ([`checked_history`]), and whether a run is
+//! finished by its checkpoint alone ([`is_complete`]). Studies read their runs through these.
 //!
 //! [`verify`] and [`checked_history`] never write; a stale derived file is listed, never
 //! used. Only [`verify_locked`] writes, and only derived files rebuilt from the commit.
@@ -11,11 +11,19 @@ use std::path::Path;
 use evo::{GenerationStats, Genome};
 
 use super::commit::{check_committed, rebuild, Checkpoint, Committed, Derived};
-use super::folder::{check_identity, final_best, is_complete, read_json, refuse_lost_checkpoint};
+use super::folder::{check_identity, final_best, read_json, refuse_lost_checkpoint};
 use super::history::Levels;
 use super::{RunError, RunSpec};
 use crate::config::Setup;
 use crate::files::{self, FolderLock};
+
+/// Whether the run folder holds a finished run of `setup` (by its checkpoint alone; see
+/// [`verify`] for a checked read).
+pub fn is_complete(dir: &Path, setup: &Setup) -> bool {
+    read_json::<Checkpoint>(&dir.join("checkpoint.json"))
+        .map(|c| c.next_generation >= setup.ea.generations)
+        .unwrap_or(false)
+}
 
 /// A finished run, read and checked.
 #[derive(Clone, Debug)]
