@@ -10,7 +10,7 @@ use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
 use experiment::study::budget_answer;
 use sim::Role;
 
-use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
+use super::{ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// What a budget counts.
@@ -151,23 +151,10 @@ pub fn run(a: Args) -> Result<()> {
         &budget::describe_cells(&setup, &plan)?,
         a.out.as_deref(),
     )?;
-    let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
-        cluster::Node::Worker => return Ok(()),
-        cluster::Node::Master(m) => Some(m),
-        cluster::Node::Alone => None,
+    let node = cluster::join(a.runner.mpi, &setup, a.runner.threads)?;
+    let Some((master, dir)) = a.runner.start(node, a.out, "budget-", "study")? else {
+        return Ok(());
     };
-    let chosen = a.out.is_none();
-    let dir = match a.out {
-        Some(d) => d,
-        None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
-        None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
-    };
-    if chosen {
-        crate::interrupt::use_out(&dir);
-    }
-    super::note_new_folder(a.runner.resume, &dir);
-    crate::provenance::folder(&dir);
-    global_threads(a.runner.threads)?;
     for p in plan.accountings(&setup) {
         for note in budget::rounding_notes(&setup, &p) {
             let line = format!("note: {note}");

@@ -208,6 +208,31 @@ pub fn validate_blaming_flags(
     }
 }
 
+/// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.
+pub fn utc_stamp() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
+    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!(
+        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
+}
+
 /// Says so when `--resume` names a folder that does not exist: there is nothing to
 /// continue and a new run or study starts there (how job scripts that always pass
 /// `--resume` start; a mistyped path shows here).
@@ -262,6 +287,42 @@ impl RunnerArgs {
     pub fn check(&self) -> Result<()> {
         check_mpi_flag(self.mpi)?;
         check_threads(self.threads)
+    }
+
+    /// The start every study command shares once its configuration is read: `node` is
+    /// where this process stands in the cluster (`cluster::join`/`join_cells`); the study
+    /// folder is `out`, or `results/<prefix><UTC date-time>` (the interrupt note then
+    /// names it, since resuming needs it; `--resume` needs `out`); a `--resume` of a
+    /// folder that does not exist is noted, the folder's provenance line is registered
+    /// and the global thread pool is built. `None` on an MPI worker: its work is done and
+    /// the command returns.
+    pub fn start(
+        &self,
+        node: cluster::Node,
+        out: Option<PathBuf>,
+        prefix: &str,
+        what: &str,
+    ) -> Result<Option<(Option<cluster::Master>, PathBuf)>> {
+        let master = match node {
+            cluster::Node::Worker => return Ok(None),
+            cluster::Node::Master(m) => Some(m),
+            cluster::Node::Alone => None,
+        };
+        let dir = match out {
+            Some(d) => d,
+            None if self.resume => {
+                bail!("--resume needs --out DIR (the {what} folder to continue)")
+            }
+            None => {
+                let dir = PathBuf::from("results").join(format!("{prefix}{}", utc_stamp()));
+                crate::interrupt::use_out(&dir);
+                dir
+            }
+        };
+        note_new_folder(self.resume, &dir);
+        crate::provenance::folder(&dir);
+        global_threads(self.threads)?;
+        Ok(Some((master, dir)))
     }
 }
 

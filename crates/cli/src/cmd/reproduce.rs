@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use experiment::Setup;
 
-use super::{global_threads, validate_blaming_flags, ConfigArgs, RunnerArgs, StudyEvaluators};
+use super::{validate_blaming_flags, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the whole study: evolve every behaviour K times, post-evaluate teams, write
@@ -59,49 +59,11 @@ pub fn run(a: Args) -> Result<()> {
             setup
         }
     };
-    let master = match cluster::join(a.runner.mpi, &setup, a.runner.threads)? {
-        cluster::Node::Worker => return Ok(()),
-        cluster::Node::Master(m) => Some(m),
-        cluster::Node::Alone => None,
+    let node = cluster::join(a.runner.mpi, &setup, a.runner.threads)?;
+    let Some((master, dir)) = a.runner.start(node, a.out, "", "study")? else {
+        return Ok(());
     };
-    let chosen = a.out.is_none();
-    let dir = match a.out {
-        Some(d) => d,
-        None if a.runner.resume => bail!("--resume needs --out DIR (the study folder to continue)"),
-        None => PathBuf::from("results").join(utc_stamp()),
-    };
-    if chosen {
-        crate::interrupt::use_out(&dir);
-    }
-    super::note_new_folder(a.runner.resume, &dir);
-    crate::provenance::folder(&dir);
-    global_threads(a.runner.threads)?;
     reproduce(&setup, &dir, a.runner.threads, a.runner.resume, master)
-}
-
-/// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.
-pub fn utc_stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs() as i64)
-        .unwrap_or(0);
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
 }
 
 /// The whole study into `dir` (with `--mpi`, `master` lends the other ranks).

@@ -7,7 +7,7 @@ use anyhow::{bail, Result};
 use experiment::overrides::Grid;
 use experiment::study::sweep::Plan;
 
-use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
+use super::{ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
 use crate::{cluster, progress};
 
 /// Run the reproduce study for every combination of configuration values.
@@ -49,23 +49,10 @@ pub fn run(a: Args) -> Result<()> {
         a.out.as_deref(),
     )?;
     let setups: Vec<experiment::Setup> = cells.iter().map(|(_, s)| s.clone()).collect();
-    let master = match cluster::join_cells(a.runner.mpi, &setups, a.runner.threads)? {
-        cluster::Node::Worker => return Ok(()),
-        cluster::Node::Master(m) => Some(m),
-        cluster::Node::Alone => None,
+    let node = cluster::join_cells(a.runner.mpi, &setups, a.runner.threads)?;
+    let Some((master, dir)) = a.runner.start(node, a.out, "sweep-", "sweep")? else {
+        return Ok(());
     };
-    let chosen = a.out.is_none();
-    let dir = match a.out {
-        Some(d) => d,
-        None if a.runner.resume => bail!("--resume needs --out DIR (the sweep folder to continue)"),
-        None => PathBuf::from("results").join(format!("sweep-{}", super::reproduce::utc_stamp())),
-    };
-    if chosen {
-        crate::interrupt::use_out(&dir);
-    }
-    super::note_new_folder(a.runner.resume, &dir);
-    crate::provenance::folder(&dir);
-    global_threads(a.runner.threads)?;
     let y_top = base.config.posteval.objects as f64;
     let plan = Plan::new(base, grid, cells, &dir);
     match mode {
