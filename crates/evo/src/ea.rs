@@ -304,6 +304,63 @@ mod tests {
     }
 
     #[test]
+    fn generation_statistics_by_hand() {
+        let odd = GenerationStats::of(4, &[3.0, 1.0, 2.0]);
+        assert_eq!(
+            (
+                odd.generation,
+                odd.best,
+                odd.mean,
+                odd.median,
+                odd.worst,
+                odd.evaluations
+            ),
+            (4, 3.0, 2.0, 2.0, 1.0, 3)
+        );
+        let even = GenerationStats::of(0, &[4.0, 1.0, 3.0, 2.0]);
+        assert_eq!((even.median, even.mean), (2.5, 2.5));
+        assert!(GenerationStats::of(0, &[]).median.is_nan());
+    }
+
+    /// FNV-1a over the bits of a population's genes.
+    fn population_hash(pop: &[Genome]) -> u64 {
+        pop.iter()
+            .flat_map(|g| g.0.iter())
+            .fold(0xcbf29ce484222325, |h, v| {
+                v.to_bits()
+                    .to_le_bytes()
+                    .iter()
+                    .fold(h, |h, b| (h ^ u64::from(*b)).wrapping_mul(0x100000001b3))
+            })
+    }
+
+    #[test]
+    fn ten_generations_of_the_study_ea_keep_their_frozen_bits() {
+        // The study's operators (uniform start, tournament, elitism, Gaussian mutation) on
+        // a toy fitness, from a fixed seed: any change to what they draw or how moves the
+        // hash. Re-bless only on purpose (put the printed value here; say so in the
+        // commit).
+        let p = EaParams {
+            population: 12,
+            elitism: 2,
+            ..EaParams::default()
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut pop = initial_population(&p, 5, &mut rng);
+        for _ in 0..10 {
+            let fitness: Vec<f64> = pop
+                .iter()
+                .map(|g| g.0.iter().sum::<f64>().round())
+                .collect();
+            pop = breed(&pop, &fitness, &p, &mut rng);
+        }
+        let h = population_hash(&pop);
+        assert_eq!(h, FROZEN_EA_HASH, "the EA's hash is now {h:#018x}");
+    }
+
+    const FROZEN_EA_HASH: u64 = 0x965a_d083_3edf_68fb;
+
+    #[test]
     fn evaluations_per_generation_count_the_re_evaluations() {
         let p = EaParams {
             population: 12,

@@ -862,6 +862,15 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_kind_is_named_as_the_configuration_spells_it() {
+        // `controller.kind` in a configuration file and the name in messages agree.
+        for kind in [Kind::Ffnn, Kind::Elman, Kind::Ctrnn, Kind::Arbitrated] {
+            let spelled = serde_json::to_value(kind).unwrap();
+            assert_eq!(spelled.as_str(), Some(kind.name()));
+        }
+    }
+
+    #[test]
     fn spec_layout_has_194_genes() {
         assert_eq!(Layout::SPEC.genome_len(), 194);
     }
