@@ -196,6 +196,7 @@ pub fn run(a: Args) -> Result<()> {
         CellMode::Merge => budget::merge(&setup, &plan, margin, &dir, &bars),
         _ => budget::run(&setup, &plan, margin, &dir, resume, &mut evaluators, &bars),
     }
+    .map_err(report::ReportError::from)
     .and_then(|r| {
         report::budget::write(&setup, &dir, &r, &bars)?;
         Ok(r)

@@ -47,8 +47,9 @@ pub fn run(a: Args) -> Result<()> {
     }
     let k = setup.config.study.runs;
     study::Progress::total(&bars, study::posteval::units(&setup, k));
-    let result =
-        study::reproduce::post_evaluate(&setup, &a.study, a.force, &bars).and_then(|summary| {
+    let result = study::reproduce::post_evaluate(&setup, &a.study, a.force, &bars)
+        .map_err(report::ReportError::from)
+        .and_then(|summary| {
             report::reproduce::write(&setup, &a.study, &summary, &bars)?;
             Ok(summary)
         });

@@ -78,8 +78,9 @@ fn reproduce(
     let start = std::time::Instant::now();
     let bars = progress::StudyBars::new("study");
     let mut evaluators = StudyEvaluators { threads, master };
-    let result =
-        study::reproduce::run(setup, dir, resume, &mut evaluators, &bars).and_then(|summary| {
+    let result = study::reproduce::run(setup, dir, resume, &mut evaluators, &bars)
+        .map_err(report::ReportError::from)
+        .and_then(|summary| {
             report::reproduce::write(setup, dir, &summary, &bars)?;
             Ok(summary)
         });

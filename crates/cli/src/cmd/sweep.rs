@@ -97,7 +97,7 @@ fn run_cells(
         report::reproduce::FILES,
         &mut evaluators,
         &bars,
-        &mut |setup, cdir, summary, p| report::reproduce::write(setup, cdir, summary, p),
+        &mut |setup, cdir, summary, p| Ok(report::reproduce::write(setup, cdir, summary, p)?),
     );
     bars.finish();
     result?;
@@ -116,10 +116,12 @@ fn run_cells(
 fn merge(plan: &Plan, dir: &std::path::Path, y_top: f64) -> Result<()> {
     use experiment::{report, study};
     let bars = progress::StudyBars::new("sweep merge");
-    let result = study::sweep::merge(plan, dir, report::reproduce::FILES, &bars).and_then(|s| {
-        report::sweep::write(dir, &s, y_top, &bars)?;
-        Ok(s)
-    });
+    let result = study::sweep::merge(plan, dir, report::reproduce::FILES, &bars)
+        .map_err(report::ReportError::from)
+        .and_then(|s| {
+            report::sweep::write(dir, &s, y_top, &bars)?;
+            Ok(s)
+        });
     bars.finish();
     let summary = result?;
     out!(
@@ -155,8 +157,9 @@ fn sweep(
         resume,
         &mut evaluators,
         &bars,
-        &mut |setup, cdir, summary, p| report::reproduce::write(setup, cdir, summary, p),
+        &mut |setup, cdir, summary, p| Ok(report::reproduce::write(setup, cdir, summary, p)?),
     )
+    .map_err(report::ReportError::from)
     .and_then(|s| {
         report::sweep::write(dir, &s, y_top, &bars)?;
         Ok(s)

@@ -102,10 +102,12 @@ pub fn run(a: Args) -> Result<()> {
     }
     super::note_new_folder(a.resume, &a.out);
     let bars = crate::progress::StudyBars::new("team-size");
-    let result = design::run(&plan, &a.out, a.resume, &bars).and_then(|r| {
-        report::team_size::write(&a.out, &r, &bars)?;
-        Ok(r)
-    });
+    let result = design::run(&plan, &a.out, a.resume, &bars)
+        .map_err(report::ReportError::from)
+        .and_then(|r| {
+            report::team_size::write(&a.out, &r, &bars)?;
+            Ok(r)
+        });
     let what = format!(
         "team-size study of {} sizes in {} arena(s)",
         plan.manifest.sizes.len(),

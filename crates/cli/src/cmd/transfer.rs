@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use experiment::level::Fidelity;
+use experiment::report;
 use experiment::study::transfer::{self, Plan};
 
 use super::global_threads;
@@ -77,11 +78,16 @@ pub fn run(a: Args) -> Result<()> {
     });
     let start = std::time::Instant::now();
     let bars = crate::progress::StudyBars::new("transfer");
-    let result = transfer::run(&plan, &out, a.resume, &bars);
+    let result = transfer::run(&plan, &out, a.resume, &bars)
+        .map_err(report::ReportError::from)
+        .and_then(|t| {
+            report::transfer::write(&out, &plan, &t)?;
+            Ok(t)
+        });
     super::finish_study(
         &bars,
         result,
-        transfer::summary_md,
+        |t| transfer::summary_md(&t.summary),
         &format!("transfer to the {to} level"),
         start,
         &out,

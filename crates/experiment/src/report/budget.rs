@@ -7,6 +7,7 @@ use std::path::Path;
 use evo::seed::{self, Purpose};
 use sim::Role;
 
+use super::ReportError;
 use super::{num, p_value, TeamWords};
 use crate::config::Setup;
 use crate::figures::{self, LineChart, Series};
@@ -17,7 +18,7 @@ use crate::study::budget::Unit;
 use crate::study::budget::{self, BudgetResults};
 use crate::study::budget_answer::{self, BreakEvenRow};
 use crate::study::posteval::{TeamSummary, BOOTSTRAP_RESAMPLES};
-use crate::study::{Progress, StudyError};
+use crate::study::Progress;
 
 /// Seed-derivation tag of the figure bands' bootstrap streams.
 const BAND_TAG: u64 = 31;
@@ -28,7 +29,7 @@ pub fn write(
     dir: &Path,
     r: &BudgetResults,
     progress: &dyn Progress,
-) -> Result<(), StudyError> {
+) -> Result<(), ReportError> {
     progress.message("report");
     progress.phase("figures", "files", r.accountings().len() as u64, 0, 0);
     files::write_atomic(&dir.join("budget.csv"), budget_csv(r).as_bytes())?;
@@ -58,7 +59,7 @@ fn figures_of(
     r: &BudgetResults,
     suffix: &str,
     say_unit: bool,
-) -> Result<(), StudyError> {
+) -> Result<(), ReportError> {
     let unit = if say_unit {
         format!(" in {}", r.plan.unit.name())
     } else {

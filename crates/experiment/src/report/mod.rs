@@ -6,8 +6,26 @@ pub mod budget;
 pub mod reproduce;
 pub mod sweep;
 pub mod team_size;
+pub mod transfer;
 
+use crate::figures::FigureError;
+use crate::files::FileError;
 use crate::study::posteval::Comparison;
+use crate::study::StudyError;
+
+/// Errors of writing a report: its files, its figures, or the study results it reads.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// File problem.
+    #[error(transparent)]
+    File(#[from] FileError),
+    /// Figure problem.
+    #[error(transparent)]
+    Figure(#[from] FigureError),
+    /// Reading the study's results failed.
+    #[error(transparent)]
+    Study(#[from] StudyError),
+}
 
 /// A p-value: four decimals, or scientific notation below 1e-4.
 pub fn p_value(p: f64) -> String {

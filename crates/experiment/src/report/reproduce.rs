@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use super::ReportError;
 use super::{comparison_row, num, p_value, unreachable_note, TeamWords, TEST_METHOD};
 use crate::config::Setup;
 use crate::figures::{self, FitnessPanel, TeamScores};
@@ -10,7 +11,7 @@ use crate::files;
 use crate::stats::Describe;
 use crate::study::posteval::TeamSummary;
 use crate::study::reproduce::Summary;
-use crate::study::{Progress, StudyError};
+use crate::study::Progress;
 
 /// The files [`write`] writes into a study folder, in order (the last one last).
 pub const FILES: &[&str] = &[
@@ -30,7 +31,7 @@ pub fn write(
     dir: &Path,
     summary: &Summary,
     progress: &dyn Progress,
-) -> Result<(), StudyError> {
+) -> Result<(), ReportError> {
     progress.message("report");
     progress.phase("figures", "files", 2, 0, 0);
     let words = TeamWords::of_teams(&summary.teams);

@@ -4,11 +4,12 @@
 
 use std::path::Path;
 
+use super::ReportError;
 use super::{num, p_value, TeamWords, TEST_METHOD};
 use crate::figures::{self, SweepCellScores};
 use crate::files;
 use crate::study::sweep::{CellSummary, SweepSummary};
-use crate::study::{Progress, StudyError};
+use crate::study::Progress;
 
 fn gen(v: Option<f64>) -> String {
     v.map(num).unwrap_or_else(|| "never".into())
@@ -177,7 +178,7 @@ pub fn write(
     s: &SweepSummary,
     y_top: f64,
     progress: &dyn Progress,
-) -> Result<(), StudyError> {
+) -> Result<(), ReportError> {
     progress.message("sweep summary");
     progress.phase("sweep figures", "files", 2, 1, 0);
     files::write_atomic(&dir.join("summary.md"), summary_markdown(s).as_bytes())?;

@@ -6,10 +6,11 @@
 use std::path::Path;
 
 use super::p_value;
+use super::ReportError;
 use crate::figures::{self, TeamSizeLine};
 use crate::files;
 use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, INTERACTION_FAMILY, KINDS};
-use crate::study::{Progress, StudyError};
+use crate::study::Progress;
 
 /// The files [`write`] writes.
 pub const FILES: &str =
@@ -164,7 +165,7 @@ pub fn lines(r: &Results) -> Vec<TeamSizeLine> {
 }
 
 /// Writes `team_size.csv`, `team_size.md` and the figure into `dir`, with a progress phase.
-pub fn write(dir: &Path, r: &Results, progress: &dyn Progress) -> Result<(), StudyError> {
+pub fn write(dir: &Path, r: &Results, progress: &dyn Progress) -> Result<(), ReportError> {
     progress.message("team-size tables");
     progress.phase("team-size files", "files", 3, 1, 0);
     files::write_atomic(&dir.join("team_size.csv"), csv(r).as_bytes())?;

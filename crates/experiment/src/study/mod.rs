@@ -33,7 +33,6 @@ use serde::Serialize;
 use sim::Role;
 
 use crate::config::{ConfigFileError, Setup};
-use crate::figures::FigureError;
 use crate::files::{self, FileError, FolderLock};
 use crate::run::{self, Existing, RunError, RunSpec};
 
@@ -51,9 +50,10 @@ pub enum StudyError {
     /// The study's configuration is unusable.
     #[error(transparent)]
     Config(#[from] ConfigFileError),
-    /// Figure problem.
-    #[error(transparent)]
-    Figure(#[from] FigureError),
+    /// A report the study was given to write (e.g. a sweep cell's) failed; the study layer
+    /// knows reports only through this boxed error.
+    #[error("cannot write the report of {0}: {1}")]
+    Report(PathBuf, Box<dyn std::error::Error + Send + Sync>),
     /// Folder already in use.
     #[error("study folder {0} exists and is not empty; pass --resume to continue it")]
     NotEmpty(PathBuf),

@@ -375,9 +375,13 @@ impl Progress for CellProgress<'_> {
     }
 }
 
-/// Writes a finished cell's report: (cell setup, cell folder, its summary, progress).
+/// A report's own error, as the study layer sees it (it knows nothing of figures).
+pub type ReportFailure = Box<dyn std::error::Error + Send + Sync>;
+
+/// Writes a finished cell's report: (cell setup, cell folder, its summary, progress); a
+/// failure becomes [`StudyError::Report`] naming the cell's folder.
 pub type WriteCell<'a> =
-    dyn FnMut(&Setup, &Path, &Summary, &dyn Progress) -> Result<(), StudyError> + 'a;
+    dyn FnMut(&Setup, &Path, &Summary, &dyn Progress) -> Result<(), ReportFailure> + 'a;
 
 /// Runs (or resumes) the whole sweep into `dir`: every cell's study (evolution,
 /// post-evaluation, then `write_cell` writes the cell's report, e.g.
@@ -396,7 +400,8 @@ pub fn run(
     let mut cells = Vec::with_capacity(plan.cells.len());
     for (cell, setup, cdir) in &plan.cells {
         let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
-        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))
+            .map_err(|e| StudyError::Report(cdir.to_path_buf(), e))?;
         commit_cell(setup, cdir)?;
         cells.push(cell_summary(cell, &folder_name(cdir), setup, &summary));
     }
@@ -506,7 +511,8 @@ pub fn run_cells(
             }
         }
         let summary = run_cell(plan, cell, setup, cdir, resume, evaluators, progress)?;
-        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))?;
+        write_cell(setup, cdir, &summary, &cell_progress(plan, cell, progress))
+            .map_err(|e| StudyError::Report(cdir.to_path_buf(), e))?;
         commit_cell(setup, cdir)?;
     }
     evaluators.finish();

@@ -174,18 +174,28 @@ fn score(
     })
 }
 
+/// A finished transfer: its summary and its cells in item order (also in
+/// `transfer.csv`); the figure is drawn by [`crate::report::transfer::write`].
+#[derive(Debug, Clone)]
+pub struct Transfer {
+    /// The summary (also `summary.json`).
+    pub summary: Summary,
+    /// Every item's scores at both levels.
+    pub cells: Vec<Cell>,
+}
+
 /// The transfer folder's manifest.
 const MANIFEST: &str = "transfer.json";
 
-/// Runs (or resumes) the transfer of `plan` into `out`; returns its summary (the cells,
-/// in item order, are in `transfer.csv`).
+/// Runs (or resumes) the transfer of `plan` into `out`; returns its summary and cells (the
+/// caller draws the figure, [`crate::report::transfer::write`]).
 /// `resume`: continue a folder this plan started; otherwise `out` must be empty or absent.
 pub fn run(
     plan: &Plan,
     out: &Path,
     resume: bool,
     progress: &dyn Progress,
-) -> Result<Summary, StudyError> {
+) -> Result<Transfer, StudyError> {
     let study = super::load(&plan.study)?;
     if study.config.model.fidelity != plan.from || plan.from == plan.to {
         return Err(StudyError::Invalid(format!(
@@ -296,7 +306,8 @@ pub fn run(
         files::write_atomic(&path, &files::pretty_json(&cell))?;
         cells.push(cell);
     }
-    write_tables(plan, out, &cells)
+    let summary = write_tables(plan, out, &cells)?;
+    Ok(Transfer { summary, cells })
 }
 
 /// A group of items in the summary.
@@ -348,7 +359,8 @@ pub struct Summary {
     pub keeps_significance: bool,
 }
 
-fn mean(v: &[f64]) -> f64 {
+/// The mean of `v` (a sum over its length, as every transfer table computes it).
+pub(crate) fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
@@ -472,8 +484,8 @@ pub fn summary_md(s: &Summary) -> String {
     md
 }
 
-/// Writes `transfer.csv`, `summary.json`, `summary.md` and the figure from `cells`;
-/// returns the summary.
+/// Writes `transfer.csv`, `summary.json` and `summary.md` from `cells`; returns the
+/// summary.
 fn write_tables(plan: &Plan, out: &Path, cells: &[Cell]) -> Result<Summary, StudyError> {
     let summary = summarise(plan, cells);
     files::write_atomic(
@@ -482,18 +494,5 @@ fn write_tables(plan: &Plan, out: &Path, cells: &[Cell]) -> Result<Summary, Stud
     )?;
     files::write_atomic(&out.join("summary.json"), &files::pretty_json(&summary))?;
     files::write_atomic(&out.join("summary.md"), summary_md(&summary).as_bytes())?;
-    let groups: Vec<crate::figures::TransferGroup> = summary
-        .groups
-        .iter()
-        .map(|g| crate::figures::TransferGroup {
-            name: g.group.clone(),
-            items: cells
-                .iter()
-                .filter(|c| c.kind.name() == g.group)
-                .map(|c| [mean(&c.from), mean(&c.to)])
-                .collect(),
-        })
-        .collect();
-    crate::figures::transfer(out, &groups, &[plan.from.name(), plan.to.name()])?;
     Ok(summary)
 }
