@@ -791,7 +791,7 @@ mod tests {
         assert_eq!(fs::read_to_string(&p).unwrap(), "old");
         assert_eq!(entries(d.path()), vec!["page.html".to_string()]);
         // (Interrupted: `remove_open_temp_files`, tested through the binary in
-        // crates/cli/tests/signals.rs, as it removes every open file of the process.)
+        // crates/cli/tests/integration/signals.rs, as it removes every open file of the process.)
         // More than the buffer: the whole content arrives.
         let big = vec![b'x'; 3 << 20];
         let (f, mut w) = AtomicFile::create(&p).unwrap();

@@ -3,8 +3,7 @@
 //! resumed across the switch equals an uninterrupted one (with the optimiser's state), and
 //! the thread count changes no byte.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// A dropper evolved for `generations` generations, 6 genomes, 20 s evaluations, at the
 /// dynamic level from generation 2 (`switch`: `evolution.fidelity_switch`; `None`: the

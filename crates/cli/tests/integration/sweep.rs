@@ -1,8 +1,7 @@
 //! `atta sweep` end to end: `--set` validation, every output of a tiny sweep, cells equal
 //! to `atta reproduce` studies, determinism across thread counts, kill and resume.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 fn sweep(cfg: &Path, out: &Path, extra: &[&str]) -> String {

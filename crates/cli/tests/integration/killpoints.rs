@@ -5,8 +5,7 @@
 //! which exits like `kill -9`: no clean-up), then resumed (some resumes are stopped
 //! again), and every file is compared with an uninterrupted run.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 

@@ -3,11 +3,9 @@
 //! the same on one and two threads and after a kill and `--resume`, and bad input is
 //! refused before anything is written.
 
-mod common;
-
 use std::path::Path;
 
-use common::*;
+use crate::common::*;
 
 /// A tiny 2-run study (post-evaluation: 3 trials of 20 s) in `dir/study`.
 fn tiny_study(dir: &Path) -> std::path::PathBuf {

@@ -8,8 +8,7 @@
 //! `mpi` feature (`cargo test --release --features mpi --test slurm`); it fails, never
 //! skips, when Slurm cannot start.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};

@@ -1,8 +1,7 @@
 //! `atta bench`: `--episodes N` runs exactly N episodes of every case and reports CPU time
 //! next to wall time (never asserts on how fast anything is).
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[test]
 fn episodes_flag_runs_exactly_that_many_of_every_case() {

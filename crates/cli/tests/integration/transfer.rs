@@ -2,9 +2,7 @@
 //! study's scores, the other level is written beside it, threads do not change a byte,
 //! a stopped transfer resumes to the same bytes, bad input is refused.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn transfer_of_a_tiny_study_end_to_end() {

@@ -3,8 +3,7 @@
 //! operations (`ATTA_FAILPOINT`); its checkpoint carries the optimiser's state; each
 //! generation counts `population` evaluations; frozen hashes guard the results.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 

@@ -2,8 +2,7 @@
 //! printed, and that command finishes the run exactly as an uninterrupted one. A replay
 //! stopped while it writes its files leaves none behind.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 

@@ -4,8 +4,7 @@
 //! run writes, byte for byte; bad selections are refused naming the problem. (The same
 //! under a real Slurm `sbatch --array`: `slurm.rs`.)
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 use std::process::{Child, Stdio};

@@ -2,8 +2,7 @@
 //! damaged folders, stopping early, `--force` safety, output refusal of `replay` and
 //! `heatmap`, and resumed folders keeping their configuration.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::Path;
 

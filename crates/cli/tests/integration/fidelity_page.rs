@@ -2,8 +2,7 @@
 //! says, one and two threads give the same bytes (apart from the cost, a measurement), a
 //! stopped run resumes to the same bytes, and a used folder is refused untouched.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 /// Short episodes so the dynamic level stays quick.

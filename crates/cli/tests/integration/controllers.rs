@@ -3,8 +3,7 @@
 //! a best genome replays to its recorded fitness and evaluates, and a genome of another
 //! kind is refused by name.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 /// "…: score X; wrote …" → X.

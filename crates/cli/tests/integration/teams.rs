@@ -1,8 +1,7 @@
 //! Teams of any size: `posteval.team_size`, `atta team`, replays of any team,
 //! `evolution.team_size`, capacity errors and bad team names, with the real binary.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::{Path, PathBuf};
 
 fn config_with(dir: &Path, name: &str, extra: &str) -> PathBuf {

@@ -4,8 +4,7 @@
 //! `--resume` finishes it identically, and a rank with another configuration is refused.
 //! These tests need Open MPI's `mpirun` and fail (they do not skip) without it.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 #[cfg(not(feature = "mpi"))]
 #[test]

@@ -5,8 +5,7 @@
 //! output; inputs without a limit; resume hints; messages that name the real cause.
 //! (docs/folders.md states the rules.)
 
-mod common;
-use common::*;
+use crate::common::*;
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Output, Stdio};

@@ -1,8 +1,7 @@
 //! `atta replay` and `atta heatmap`: scores equal to the recorded ones, self-contained
 //! pages that work in a real headless Chromium, bad input refused.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::{Path, PathBuf};
 
 /// "…: score X; wrote …" → X.

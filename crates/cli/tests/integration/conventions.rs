@@ -2,9 +2,7 @@
 //! man pages generated from the CLI definition, and plain progress lines when stderr is a
 //! log file rather than a terminal.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 
 #[test]
 fn version_names_the_commit_and_the_build_features() {

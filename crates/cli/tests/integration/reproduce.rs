@@ -1,7 +1,6 @@
 //! `atta reproduce` and `atta posteval` end to end on a tiny study.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 fn reproduce(cfg: &Path, out: &Path, extra: &[&str]) -> String {

@@ -1,8 +1,7 @@
 //! `atta budget` end to end on tiny studies: outputs, snapshots = fresh shorter runs,
 //! determinism across threads, kill and resume, bad input.
 
-mod common;
-use common::*;
+use crate::common::*;
 use std::path::Path;
 
 /// The tiny test configuration (population 6; evaluations of 30/20/20 s).

@@ -1,7 +1,6 @@
 //! Bad input gets one clear error line, a non-zero exit and nothing written.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 /// Runs `evolve` with a config file holding `text`; returns stderr and checks nothing was
 /// written.

@@ -1,7 +1,6 @@
 //! `atta evolve` end to end: determinism, resume, kill -9, refusal, bad input, progress.
 
-mod common;
-use common::*;
+use crate::common::*;
 
 const SMALL: [&str; 4] = ["--population", "20", "--generations", "4"];
 
