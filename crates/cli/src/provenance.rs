@@ -93,6 +93,16 @@ pub fn record(args: &[String], started: SystemTime) {
     }
 }
 
+/// "20261222-010203" of `t`: [`utc`] without its separators, for default study folder
+/// names.
+pub fn stamp(t: SystemTime) -> String {
+    utc(t)
+        .chars()
+        .filter(|c| !matches!(c, '-' | ':' | 'Z'))
+        .map(|c| if c == 'T' { '-' } else { c })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -106,6 +116,8 @@ mod tests {
         assert_eq!(at(951_827_696), "2000-02-29T12:34:56Z");
         // 2026-12-22 00:00:00 UTC = 1797897600.
         assert_eq!(at(1_797_897_600), "2026-12-22T00:00:00Z");
+        let t = SystemTime::UNIX_EPOCH + Duration::from_secs(951_827_696);
+        assert_eq!(stamp(t), "20000229-123456");
     }
 
     #[test]

@@ -208,31 +208,6 @@ pub fn validate_blaming_flags(
     }
 }
 
-/// "YYYYMMDD-HHMMSS" in UTC, for default study folder names.
-pub fn utc_stamp() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map(|d| d.as_secs() as i64)
-        .unwrap_or(0);
-    let (days, rem) = (secs.div_euclid(86_400), secs.rem_euclid(86_400));
-    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = doy - (153 * mp + 2) / 5 + 1;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 };
-    let y = yoe + era * 400 + i64::from(m <= 2);
-    format!(
-        "{y:04}{m:02}{d:02}-{:02}{:02}{:02}",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
-}
-
 /// Says so when `--resume` names a folder that does not exist: there is nothing to
 /// continue and a new run or study starts there (how job scripts that always pass
 /// `--resume` start; a mistyped path shows here).
@@ -314,7 +289,10 @@ impl RunnerArgs {
                 bail!("--resume needs --out DIR (the {what} folder to continue)")
             }
             None => {
-                let dir = PathBuf::from("results").join(format!("{prefix}{}", utc_stamp()));
+                let dir = PathBuf::from("results").join(format!(
+                    "{prefix}{}",
+                    crate::provenance::stamp(std::time::SystemTime::now())
+                ));
                 crate::interrupt::use_out(&dir);
                 dir
             }
