@@ -663,3 +663,261 @@ fn changed_files_in_a_finished_budget_study_are_never_used_and_are_rebuilt_on_re
         "{err}"
     );
 }
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let small = |out: &Path, extra: &[&str]| {
+        let mut a = vec!["--unit", "evaluations"];
+        a.extend_from_slice(extra);
+        budget(&cfg, out, &a)
+    };
+    let two = d.path().join("two");
+    small(&two, &["--candidates", "2"]);
+    let summary = json(&two.join("summary.json"));
+    for (ci, b) in [12, 24, 40].iter().enumerate() {
+        // 2 × 2 candidate pairs × 3 selection trials (posteval.trials), plus the header.
+        let text = std::fs::read_to_string(
+            two.join(format!("cells/budget-{b}/posteval/pair-selection.csv")),
+        )
+        .unwrap();
+        let rows: Vec<Vec<&str>> = text
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        assert_eq!(rows.len(), 12, "{text}");
+        // The pick is the candidate pair with the best selection mean (first on ties).
+        let mut means: Vec<(String, f64)> = Vec::new();
+        for r in &rows {
+            let v: f64 = r[4].parse().unwrap();
+            match means.iter_mut().find(|m| m.0 == r[0]) {
+                Some(m) => m.1 += v / 3.0,
+                None => means.push((r[0].to_string(), v / 3.0)),
+            }
+        }
+        let best = means
+            .iter()
+            .fold(&means[0], |a, m| if m.1 > a.1 + 1e-12 { m } else { a });
+        let picked: Vec<&str> = rows
+            .iter()
+            .filter(|r| r[5] == "true")
+            .map(|r| r[0])
+            .collect();
+        assert_eq!(picked, vec![best.0.as_str(); 3]);
+        let bp = &summary["answer"]["cells"][ci]["best_pair"];
+        assert_eq!(bp["team"], best.0.as_str(), "{bp}");
+        assert_eq!(bp["candidates"], serde_json::json!([2, 2]));
+        assert!((bp["selection_mean"].as_f64().unwrap() - best.1).abs() < 1e-9);
+        let ci95 = &bp["ci95_with_selection"];
+        assert!(ci95["lo"].as_f64().unwrap() <= ci95["hi"].as_f64().unwrap());
+        // The candidates are the top 2 runs by single-robot selection fitness.
+        let sel =
+            std::fs::read_to_string(two.join(format!("cells/budget-{b}/posteval/selection.csv")))
+                .unwrap();
+        let fitness = |role: &str| -> Vec<f64> {
+            sel.lines()
+                .filter(|l| l.starts_with(role))
+                .map(|l| l.split(',').nth(2).unwrap().parse().unwrap())
+                .collect()
+        };
+        let top2 = |f: Vec<f64>| {
+            let mut i: Vec<usize> = (0..f.len()).collect();
+            i.sort_by(|&a, &b| f[b].total_cmp(&f[a]).then(a.cmp(&b)));
+            let mut t = vec![i[0] + 1, i[1] + 1];
+            t.sort();
+            t
+        };
+        let runs = |col: usize| {
+            let mut v: Vec<usize> = rows.iter().map(|r| r[col].parse().unwrap()).collect();
+            v.sort();
+            v.dedup();
+            v
+        };
+        assert_eq!(runs(1), top2(fitness("dropper")));
+        assert_eq!(runs(2), top2(fitness("collector")));
+    }
+    // budget.csv marks the re-evaluated pick as the best pair.
+    let csv = std::fs::read_to_string(two.join("budget.csv")).unwrap();
+    let bp0 = summary["answer"]["cells"][0]["best_pair"]["team"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        csv.lines().any(|l| l.starts_with("12,evaluations,team,")
+            && l.contains(&format!(",{bp0},"))
+            && l.contains(",true,")),
+        "{csv}"
+    );
+    // One candidate: the single-robot pick, no re-evaluation.
+    let one = d.path().join("one");
+    small(&one, &["--candidates", "1"]);
+    assert!(!one
+        .join("cells/budget-12/posteval/pair-selection.csv")
+        .exists());
+    assert!(
+        json(&one.join("summary.json"))["answer"]["cells"][0]["best_pair"]
+            .get("candidates")
+            .is_none()
+    );
+    assert!(!std::fs::read_to_string(one.join("budget.json"))
+        .unwrap()
+        .contains("candidates"));
+    // Resuming keeps the folder's candidates; bad values name the flag.
+    let err = fails(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--budgets",
+        "12,24,40",
+        "--unit",
+        "evaluations",
+        "--runs",
+        "3",
+        "--seed",
+        "5",
+        "--out",
+        s(&two),
+        "--resume",
+        "--candidates",
+        "3",
+    ]);
+    assert!(
+        err.contains("--candidates 3 but the folder has candidates 2"),
+        "{err}"
+    );
+    let fresh = d.path().join("zero");
+    let err = fails(&[
+        "budget",
+        "--config",
+        s(&cfg),
+        "--candidates",
+        "0",
+        "--out",
+        s(&fresh),
+    ]);
+    assert!(err.contains("--candidates"), "{err}");
+    assert!(!fresh.exists());
+}
+
+#[test]
+fn seeds_and_splits_make_a_grid_of_complete_studies_with_their_spread() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let grid = d.path().join("grid");
+    let args = |out: &Path, extra: &[&str]| -> Vec<String> {
+        let mut a: Vec<String> = [
+            "budget",
+            "--config",
+            s(&cfg),
+            "--budgets",
+            "12,24",
+            "--runs",
+            "3",
+            "--unit",
+            "evaluations",
+            "--candidates",
+            "2",
+            "--out",
+            s(out),
+        ]
+        .iter()
+        .map(|v| v.to_string())
+        .collect();
+        a.extend(extra.iter().map(|v| v.to_string()));
+        a
+    };
+    let run = |a: Vec<String>| ok(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let stdout = run(args(&grid, &["--seeds", "5,6", "--split", "0.25,0.5"]));
+    assert!(stdout.contains("Spread across seeds"), "{stdout}");
+    assert!(stdout.contains("budget grid of 4 studies done"), "{stdout}");
+    // Each sub-study is the study of its seed and split made on its own.
+    let single = d.path().join("single");
+    run(args(&single, &["--seed", "6", "--split", "0.25"]));
+    assert_same_tree(&grid.join("split-0.25/seed-6"), &single, &["timing.csv"]);
+    let summary = json(&grid.join("summary.json"));
+    let studies = summary["studies"].as_array().unwrap();
+    assert_eq!(studies.len(), 4);
+    let folders: Vec<&str> = studies
+        .iter()
+        .map(|s| s["folder"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        folders,
+        [
+            "split-0.25/seed-5",
+            "split-0.25/seed-6",
+            "split-0.5/seed-5",
+            "split-0.5/seed-6"
+        ]
+    );
+    // Per sub-study its own answer: the verdicts and break-even of its summary.json.
+    let own = json(&single.join("summary.json"));
+    assert_eq!(
+        studies[1]["accountings"][0]["break_even"],
+        own["answer"]["break_even"]
+    );
+    assert_eq!(
+        studies[1]["accountings"][0]["verdicts"][1],
+        own["answer"]["cells"][1]["main"]["verdict"]
+    );
+    // The spread: per split and reference budget, min ≤ max of the seeds' cost ratios.
+    let spread = summary["spread"].as_array().unwrap();
+    assert_eq!(spread.len(), 2 * 2, "2 splits × 2 reference budgets");
+    for sp in spread {
+        assert_eq!(sp["of"], 2);
+        if let (Some(lo), Some(hi)) = (sp["cost_ratio_min"].as_f64(), sp["cost_ratio_max"].as_f64())
+        {
+            assert!(lo <= hi);
+        }
+        let n: usize = sp["verdicts"][0]
+            .as_str()
+            .unwrap()
+            .split(", ")
+            .map(|v| v.rsplit(' ').next().unwrap().parse::<usize>().unwrap())
+            .sum();
+        assert_eq!(n, 2, "{sp}");
+    }
+    assert!(std::fs::read_to_string(grid.join("summary.md"))
+        .unwrap()
+        .contains("| 0.5 | 6 |"));
+    // Resuming the finished grid (its seeds and splits from grid.json) changes nothing.
+    let before = tree(&grid, &["timing.csv"]);
+    run(args(&grid, &["--resume"]));
+    assert_eq!(before, tree(&grid, &["timing.csv"]));
+    let err = fails(
+        &args(&grid, &["--resume", "--seeds", "5,7"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(
+        err.contains("seeds [5, 6]") && err.contains("[5, 7]"),
+        "{err}"
+    );
+    // Bad grids name the flag and the value, and create nothing.
+    for (flag, extra) in [
+        ("--split", vec!["--split", "0.3,1.2"]),
+        ("seed 1 is given twice", vec!["--seeds", "1,2,1"]),
+        (
+            "--split: share 0.3 is given twice",
+            vec!["--split", "0.3,0.3"],
+        ),
+        ("--seed", vec!["--seeds", "1,2", "--seed", "3"]),
+    ] {
+        let fresh = d.path().join("bad");
+        let err = fails(
+            &args(&fresh, &extra)
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>(),
+        );
+        assert!(err.contains(flag), "{flag}: {err}");
+        assert!(!fresh.exists(), "{flag}");
+    }
+}

@@ -471,6 +471,129 @@ pub fn selected_pair_ci(
     }
 }
 
+/// The `k` runs with the best single-robot selection fitness, best first (ties to the
+/// lower run number, as [`evo::ea::ranking`]): the candidates of a re-evaluated pick.
+pub fn top_candidates(fitness: &[f64], k: usize) -> Vec<usize> {
+    let mut idx = evo::ea::ranking(fitness);
+    idx.truncate(k);
+    idx
+}
+
+/// The candidate pair with the best mean over its re-evaluation trials:
+/// `means[a][b]` is the mean of candidate dropper `a` with candidate collector `b`
+/// (candidates in [`top_candidates`] order). Ties go to the first in that order (the
+/// better dropper by single-robot fitness, then the better collector). `None` when there
+/// is no candidate.
+pub fn best_reevaluated(means: &[Vec<f64>]) -> Option<(usize, usize)> {
+    let mut best: Option<(usize, usize, f64)> = None;
+    for (a, row) in means.iter().enumerate() {
+        for (b, &m) in row.iter().enumerate() {
+            if best.is_none_or(|(_, _, v)| m > v) {
+                best = Some((a, b, m));
+            }
+        }
+    }
+    best.map(|(a, b, _)| (a, b))
+}
+
+/// What a two-stage pick of the best pair saw: single-robot selection fitness of every
+/// dropper and collector run, the candidates re-evaluated as pairs, and their trials.
+pub struct TwoStagePick<'a> {
+    /// Single-robot selection fitness of the dropper runs (run order).
+    pub dropper_selection: &'a [f64],
+    /// Same for the collector runs.
+    pub collector_selection: &'a [f64],
+    /// The dropper runs re-evaluated ([`top_candidates`] of `dropper_selection`).
+    pub droppers: &'a [usize],
+    /// The collector runs re-evaluated.
+    pub collectors: &'a [usize],
+    /// `reevaluation[a][b]`: the selection-trial scores of the pair of candidate dropper
+    /// `droppers[a]` with candidate collector `collectors[b]`.
+    pub reevaluation: &'a [Vec<Vec<f64>>],
+}
+
+/// Percentile bootstrap interval at `level` of the test score of the pair a study picks
+/// in two stages — the top runs by single-robot fitness become candidates, every
+/// candidate pair is re-evaluated as a team on its own selection trials, and the pair
+/// with the best re-evaluation mean is picked ([`best_reevaluated`]) — over the
+/// selection, the re-evaluation and the test trials (`trials[i][j]`: dropper run i with
+/// collector run j). Each resample: draws K_d dropper runs and K_c collector runs with
+/// replacement; its candidates are its own top runs by single-robot fitness (as many as
+/// the study's), less those that rank below every study candidate (their pairs were not
+/// re-evaluated; they only enter a resample that missed study candidates), and a
+/// resample that draws no candidate of a role is drawn again; resamples each candidate
+/// pair's re-evaluation trials and picks by their means, as the study does; then averages
+/// a resample of the picked pair's test trials. What it does not cover: pairs of runs that
+/// were never candidates are never picked.
+pub fn reevaluated_pair_ci(
+    pick: &TwoStagePick<'_>,
+    trials: &[Vec<Vec<f64>>],
+    resamples: usize,
+    level: f64,
+    seed: u64,
+) -> Interval {
+    let nan = Interval {
+        lo: f64::NAN,
+        hi: f64::NAN,
+        level,
+    };
+    let (kd, kc) = (pick.dropper_selection.len(), pick.collector_selection.len());
+    let (nd, nc) = (pick.droppers.len(), pick.collectors.len());
+    let shaped = trials.len() == kd
+        && trials
+            .iter()
+            .all(|row| row.len() == kc && row.iter().all(|t| !t.is_empty()))
+        && pick.reevaluation.len() == nd
+        && pick
+            .reevaluation
+            .iter()
+            .all(|row| row.len() == nc && row.iter().all(|t| !t.is_empty()))
+        && pick.droppers.iter().all(|&i| i < kd)
+        && pick.collectors.iter().all(|&j| j < kc);
+    if nd == 0 || nc == 0 || resamples == 0 || !shaped {
+        return nan;
+    }
+    // The candidates a resample keeps: its drawn runs that are study candidates, in the
+    // study's candidate order (= their single-robot rank among the drawn runs).
+    let drawn_candidates = |draw: &mut Draw, k: usize, candidates: &[usize]| loop {
+        let mut seen = vec![false; k];
+        for _ in 0..k {
+            seen[draw.below(k)] = true;
+        }
+        let kept: Vec<usize> = (0..candidates.len())
+            .filter(|&a| seen[candidates[a]])
+            .collect();
+        if !kept.is_empty() {
+            break kept;
+        }
+    };
+    let mut draw = Draw::new(seed);
+    let mut stats: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let ds = drawn_candidates(&mut draw, kd, pick.droppers);
+            let cs = drawn_candidates(&mut draw, kc, pick.collectors);
+            let means: Vec<Vec<f64>> = ds
+                .iter()
+                .map(|&a| {
+                    cs.iter()
+                        .map(|&b| mean(&draw.resample(&pick.reevaluation[a][b])))
+                        .collect()
+                })
+                .collect();
+            let (a, b) = best_reevaluated(&means).unwrap_or((0, 0));
+            let (i, j) = (pick.droppers[ds[a]], pick.collectors[cs[b]]);
+            mean(&draw.resample(&trials[i][j]))
+        })
+        .collect();
+    stats.sort_by(f64::total_cmp);
+    let tail = (1.0 - level) / 2.0;
+    Interval {
+        lo: quantile(&stats, tail),
+        hi: quantile(&stats, 1.0 - tail),
+        level,
+    }
+}
+
 /// BCa (bias-corrected and accelerated) bootstrap interval of mean(x) − mean(y) at
 /// `level`: `resamples` independent resamples of each group, the bias correction from
 /// the share of resampled differences below the estimate (ties counting ½) and the
@@ -1055,5 +1178,64 @@ mod tests {
         assert!(selected_pair_ci(&sel_d, &sel_c, &[], 100, 0.95, 1)
             .lo
             .is_nan());
+    }
+
+    #[test]
+    fn the_reevaluated_pairs_interval_repeats_the_selection_and_the_reevaluation() {
+        // Single-robot fitness favours D2 and C1, but the re-evaluation of the four
+        // candidate pairs shows D1+C2 best (5 objects in every selection and test trial,
+        // the others 0). Both runs of each role are candidates, so a resample picks D1+C2
+        // exactly when it draws D1 and C2: probability 3/4 · 3/4 = 9/16, by hand.
+        let sel_d = [0.0, 1.0];
+        let sel_c = [1.0, 0.0];
+        let t = |v: f64| vec![v; 10];
+        let table = vec![vec![t(0.0), t(5.0)], vec![t(0.0), t(0.0)]];
+        // Candidates in single-robot order (D2, D1) and (C1, C2): re-evaluation [a][b].
+        let (droppers, collectors) = (top_candidates(&sel_d, 2), top_candidates(&sel_c, 2));
+        assert_eq!(
+            (droppers.clone(), collectors.clone()),
+            (vec![1, 0], vec![0, 1])
+        );
+        let reevaluation: Vec<Vec<Vec<f64>>> = droppers
+            .iter()
+            .map(|&i| collectors.iter().map(|&j| table[i][j].clone()).collect())
+            .collect();
+        let pick = TwoStagePick {
+            dropper_selection: &sel_d,
+            collector_selection: &sel_c,
+            droppers: &droppers,
+            collectors: &collectors,
+            reevaluation: &reevaluation,
+        };
+        let wide = reevaluated_pair_ci(&pick, &table, 10_000, 0.2, 7);
+        assert_eq!((wide.lo, wide.hi), (0.0, 5.0));
+        let narrow = reevaluated_pair_ci(&pick, &table, 10_000, 0.06, 7);
+        assert_eq!((narrow.lo, narrow.hi), (5.0, 5.0));
+        // The single-robot pick's interval sees D2 or C1 picked whenever drawn (P(D1+C2)
+        // = 1/4 · 1/4): its 0.97 quantile is still 0.
+        let single = selected_pair_ci(&sel_d, &sel_c, &table, 10_000, 0.06, 7);
+        assert_eq!((single.lo, single.hi), (0.0, 0.0));
+        // One candidate each (D2, C1): every resample keeps them (one that misses a
+        // candidate is drawn again), so only the picked pair's trials vary.
+        let one = TwoStagePick {
+            droppers: &[1],
+            collectors: &[0],
+            reevaluation: &[vec![t(0.0)]],
+            ..pick
+        };
+        let i = reevaluated_pair_ci(&one, &table, 1000, 0.95, 7);
+        assert_eq!((i.lo, i.hi), (0.0, 0.0));
+        // Bad shapes give no interval.
+        let bad = TwoStagePick {
+            reevaluation: &[],
+            ..pick
+        };
+        assert!(reevaluated_pair_ci(&bad, &table, 100, 0.95, 1).lo.is_nan());
+        // Ties of re-evaluation means go to the first candidate pair.
+        assert_eq!(
+            best_reevaluated(&[vec![1.0, 2.0], vec![2.0, 0.0]]),
+            Some((0, 1))
+        );
+        assert_eq!(best_reevaluated(&[]), None);
     }
 }

@@ -228,6 +228,7 @@ fn a_sim_seconds_budget_counts_both_levels_episodes_alike() {
             runs: 2,
             independent: false,
             both: false,
+            candidates: 1,
         };
         let one = short("dynamic");
         let two = switched(3);

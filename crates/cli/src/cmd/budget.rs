@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use experiment::study::budget::{self, Plan, Unit, DEFAULT_BUDGETS};
 use experiment::study::budget_answer;
+use experiment::study::budget_grid::{self, Grid};
 use sim::Role;
 
 use super::{global_threads, ArrayArgs, CellMode, ConfigArgs, RunnerArgs, StudyEvaluators};
@@ -48,11 +49,24 @@ pub struct Args {
     #[arg(long, value_enum)]
     unit: Option<UnitArg>,
     /// The dropper's share F of a budget (the collector gets 1 − F) [default: 0.5].
-    #[arg(long)]
-    split: Option<f64>,
+    /// Several, comma-separated (e.g. 0.3,0.5,0.7): a complete study per share in
+    /// `split-F/` and a summary comparing their answers.
+    #[arg(long, value_delimiter = ',')]
+    split: Option<Vec<f64>>,
+    /// Master seeds, comma-separated (e.g. 1,2,3): a complete study per seed in `seed-S/`
+    /// (with several --split values, `split-F/seed-S/`) and a summary of the spread of the
+    /// answer between seeds. Instead of --seed.
+    #[arg(long, value_delimiter = ',', conflicts_with = "seed")]
+    seeds: Option<Vec<u64>>,
     /// Fresh runs for every budget instead of snapshots of runs shared by all budgets.
     #[arg(long)]
     independent: bool,
+    /// Candidates per role of the best pair: the top K dropper and top K collector runs by
+    /// single-robot selection fitness are re-evaluated as K² pairs on `posteval.trials`
+    /// selection trials of their own, and the pair with the best mean is the best pair;
+    /// 1: the best single-robot dropper with the best single-robot collector [default: 3].
+    #[arg(long)]
+    candidates: Option<usize>,
     /// Equivalence margin of the TOST that decides whether specialists catch up, in
     /// objects in the nest (team mean over its trials). Not part of the study's plan: a
     /// resumed study may be answered with another margin [default: 0.5].
@@ -72,6 +86,32 @@ pub fn run(a: Args) -> Result<()> {
     if a.cfg.generations.is_some() {
         bail!("--generations: `atta budget` derives the generations of every run from --budgets");
     }
+    // Several seeds or splits (or a resumed grid folder): a grid of sub-studies.
+    let folder_grid = match a
+        .out
+        .as_deref()
+        .filter(|_| a.runner.resume || a.array.merge)
+    {
+        Some(d) => budget_grid::read(d)?,
+        None => None,
+    };
+    let grid = Grid {
+        seeds: a
+            .seeds
+            .clone()
+            .or_else(|| folder_grid.as_ref().map(|g| g.seeds.clone()))
+            .unwrap_or_default(),
+        splits: a
+            .split
+            .clone()
+            .or_else(|| folder_grid.as_ref().map(|g| g.splits.clone()))
+            .unwrap_or_else(|| vec![0.5]),
+    };
+    if grid.is_grid() || folder_grid.is_some() {
+        return run_grid(a, grid);
+    }
+    let split = grid.splits.first().copied();
+    let split = a.split.as_ref().and(split);
     let unit = a.unit.map(|u| match u {
         UnitArg::Evaluations | UnitArg::Both => Unit::Evaluations,
         UnitArg::SimSeconds => Unit::SimSeconds,
@@ -85,14 +125,22 @@ pub fn run(a: Args) -> Result<()> {
         // A resumed (or merged) study keeps the configuration and the plan of its folder.
         Some(d) => {
             let setup = a.cfg.setup_resumed(&d.join("config.toml"), false)?;
-            let plan = resumed_plan(d, &a.budgets, a.runs, (unit, both), a.split, a.independent)?;
+            let plan = resumed_plan(
+                d,
+                &a.budgets,
+                a.runs,
+                (unit, both),
+                split,
+                a.independent,
+                a.candidates,
+            )?;
             (setup, plan)
         }
         None => {
             let setup = a.cfg.setup()?;
             let unit = unit.unwrap_or(Unit::Evaluations);
             let both = both.unwrap_or(true);
-            let budgets = a.budgets.unwrap_or_else(|| {
+            let budgets = a.budgets.clone().unwrap_or_else(|| {
                 let scale = unit.cost(&setup, Role::Generalist);
                 DEFAULT_BUDGETS
                     .iter()
@@ -102,49 +150,17 @@ pub fn run(a: Args) -> Result<()> {
             let plan = Plan {
                 budgets,
                 unit,
-                split: a.split.unwrap_or(0.5),
-                // --runs, else `study.runs` when the --config file sets it, else 10.
-                runs: a.runs.unwrap_or_else(|| {
-                    let sets_runs = a.cfg.config.as_ref().is_some_and(|p| {
-                        std::fs::read_to_string(p).is_ok_and(|text| {
-                            experiment::config::locate_key(&text, "study.runs").is_some()
-                        })
-                    });
-                    if sets_runs {
-                        setup.config.study.runs
-                    } else {
-                        10
-                    }
-                }),
+                split: split.unwrap_or(0.5),
+                runs: runs_of(&a, &setup),
                 independent: a.independent,
                 both,
+                candidates: a.candidates.unwrap_or(budget::DEFAULT_CANDIDATES),
             };
             (setup, plan)
         }
     };
-    plan.check()?;
-    // A budget that buys more generations than a run may have is the budget's fault.
-    let (_, max_gens) = experiment::config::limits::GENERATIONS;
-    for p in plan.accountings(&setup) {
-        for &b in &p.budgets {
-            if let Some(a) = budget::allocate(&setup, &p, b)
-                .iter()
-                .find(|a| a.generations > max_gens)
-            {
-                bail!(
-                    "--budgets: budget {b} {} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
-                    p.unit.name(),
-                    a.behaviour,
-                    a.generations,
-                    setup.ea.population
-                );
-            }
-        }
-    }
-    let margin = a.margin.unwrap_or(budget_answer::DEFAULT_MARGIN);
-    if !(margin.is_finite() && margin > 0.0) {
-        bail!("--margin must be a positive number of objects, got {margin}");
-    }
+    check_plan(&setup, &plan)?;
+    let margin = margin_of(&a)?;
     let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
     let mode = a.array.mode(
         cells,
@@ -225,6 +241,176 @@ pub fn run(a: Args) -> Result<()> {
     )
 }
 
+/// Checks a plan, and that no budget buys more generations than a run may have (the
+/// budget's fault).
+fn check_plan(setup: &experiment::Setup, plan: &Plan) -> Result<()> {
+    plan.check()?;
+    let (_, max_gens) = experiment::config::limits::GENERATIONS;
+    for p in plan.accountings(setup) {
+        for &b in &p.budgets {
+            if let Some(a) = budget::allocate(setup, &p, b)
+                .iter()
+                .find(|a| a.generations > max_gens)
+            {
+                bail!(
+                    "--budgets: budget {b} {} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
+                    p.unit.name(),
+                    a.behaviour,
+                    a.generations,
+                    setup.ea.population
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// --runs, else `study.runs` when the --config file sets it, else 10.
+fn runs_of(a: &Args, setup: &experiment::Setup) -> usize {
+    a.runs.unwrap_or_else(|| {
+        let sets_runs = a.cfg.config.as_ref().is_some_and(|p| {
+            std::fs::read_to_string(p)
+                .is_ok_and(|text| experiment::config::locate_key(&text, "study.runs").is_some())
+        });
+        if sets_runs {
+            setup.config.study.runs
+        } else {
+            10
+        }
+    })
+}
+
+fn margin_of(a: &Args) -> Result<f64> {
+    let margin = a.margin.unwrap_or(budget_answer::DEFAULT_MARGIN);
+    if !(margin.is_finite() && margin > 0.0) {
+        bail!("--margin must be a positive number of objects, got {margin}");
+    }
+    Ok(margin)
+}
+
+/// `atta budget` with several seeds or splits: every sub-study of the grid in turn into
+/// its folder (each resumable, with its own progress bars and report), then the grid's
+/// summary.
+fn run_grid(a: Args, grid: Grid) -> Result<()> {
+    use experiment::report;
+    grid.check()?;
+    if a.array.cells.is_some() || a.array.array_task || a.array.merge || a.runner.mpi {
+        bail!(
+            "--seeds/--split with several values run their sub-studies one after another in this process: not with --cells, --array-task, --merge or --mpi (run each sub-study on its own with --seed and --split instead)"
+        );
+    }
+    let margin = margin_of(&a)?;
+    let unit = a.unit.map(|u| match u {
+        UnitArg::Evaluations | UnitArg::Both => Unit::Evaluations,
+        UnitArg::SimSeconds => Unit::SimSeconds,
+    });
+    let both = a.unit.map(|u| u == UnitArg::Both);
+    let resume = a.runner.resume;
+    let chosen = a.out.is_none();
+    let dir = match a.out.clone() {
+        Some(d) => d,
+        None if resume => bail!("--resume needs --out DIR (the study folder to continue)"),
+        None => PathBuf::from("results").join(format!("budget-{}", super::reproduce::utc_stamp())),
+    };
+    if chosen {
+        crate::interrupt::use_out(&dir);
+    }
+    super::note_new_folder(resume, &dir);
+    budget_grid::prepare(&grid, &dir, resume)?;
+    global_threads(a.runner.threads)?;
+    let start = std::time::Instant::now();
+    let cells = grid.cells();
+    let mut results = Vec::new();
+    for (i, cell) in cells.iter().enumerate() {
+        let sub = dir.join(&cell.folder);
+        let (setup, plan) = if resume && sub.join("budget.json").is_file() {
+            let setup = a.cfg.setup_resumed(&sub.join("config.toml"), false)?;
+            let plan = resumed_plan(
+                &sub,
+                &a.budgets,
+                a.runs,
+                (unit, both),
+                Some(cell.split),
+                a.independent,
+                a.candidates,
+            )?;
+            (setup, plan)
+        } else {
+            let mut config = a.cfg.setup()?.config;
+            if let Some(s) = cell.seed {
+                config.study.seed = s;
+            }
+            let setup = config.validate("budget study", None)?;
+            let unit = unit.unwrap_or(Unit::Evaluations);
+            let budgets = a.budgets.clone().unwrap_or_else(|| {
+                let scale = unit.cost(&setup, Role::Generalist);
+                DEFAULT_BUDGETS
+                    .iter()
+                    .map(|&b| (b as f64 * scale).round() as u64)
+                    .collect()
+            });
+            let plan = Plan {
+                budgets,
+                unit,
+                split: cell.split,
+                runs: runs_of(&a, &setup),
+                independent: a.independent,
+                both: both.unwrap_or(true),
+                candidates: a.candidates.unwrap_or(budget::DEFAULT_CANDIDATES),
+            };
+            (setup, plan)
+        };
+        check_plan(&setup, &plan)?;
+        crate::provenance::folder(&sub);
+        let bars = progress::StudyBars::new(&format!(
+            "budget {} ({} of {})",
+            cell.folder.display(),
+            i + 1,
+            cells.len()
+        ));
+        let mut evaluators = StudyEvaluators {
+            threads: a.runner.threads,
+            master: None,
+        };
+        let result = budget::run(&setup, &plan, margin, &sub, resume, &mut evaluators, &bars)
+            .and_then(|r| {
+                report::budget::write(&setup, &sub, &r, &bars)?;
+                Ok(r)
+            });
+        bars.finish();
+        let r = result?;
+        outln!(
+            "{}: {} (results in {})",
+            cell.folder.display(),
+            report::budget::conclusion_text(&r),
+            sub.display()
+        );
+        results.push(r);
+    }
+    let summary = budget_grid::summarise(&grid, margin, &results);
+    report::budget_grid::write(&dir, &summary)?;
+    crate::provenance::folder(&dir);
+    out!(
+        "{}",
+        report::wrap_long_lines(
+            &report::budget_grid::markdown(&summary),
+            super::SUMMARY_WIDTH
+        )
+    );
+    outln!(
+        "budget grid of {} studies done in {:.1} s; results in {} (grid.json, summary.md, summary.json, and a complete budget study in each of {})",
+        cells.len(),
+        start.elapsed().as_secs_f64(),
+        dir.display(),
+        cells
+            .iter()
+            .map(|c| c.folder.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    Ok(())
+}
+
 /// The plan of the budget study in `dir` (its `budget.json`); a flag given that
 /// contradicts it is an error naming the flag and both values.
 fn resumed_plan(
@@ -234,6 +420,7 @@ fn resumed_plan(
     (unit, both): (Option<Unit>, Option<bool>),
     split: Option<f64>,
     independent: bool,
+    candidates: Option<usize>,
 ) -> Result<Plan> {
     let path = dir.join("budget.json");
     let text = std::fs::read_to_string(&path)
@@ -265,6 +452,12 @@ fn resumed_plan(
         conflicts.push(format!(
             "--split {f} but the folder has split {}",
             plan.split
+        ));
+    }
+    if let Some(k) = candidates.filter(|&k| k != plan.candidates) {
+        conflicts.push(format!(
+            "--candidates {k} but the folder has candidates {}",
+            plan.candidates
         ));
     }
     if independent && !plan.independent {

@@ -342,7 +342,7 @@ fn ratio(r: Option<f64>, missing: &str) -> String {
 
 /// The break-even of one reference budget in words: "4000 [2500, 9000]" (budgets) and
 /// "4.00 [2.50, 9.00]" (cost ratio).
-fn break_even_cells(row: &BreakEvenRow) -> (String, String) {
+pub(crate) fn break_even_cells(row: &BreakEvenRow) -> (String, String) {
     let be = &row.break_even;
     let lo_ratio = match be.lo {
         Reach::AtOrBelow(_) => {
@@ -616,7 +616,13 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             100.0 * row.break_even.share_not_reached
         ));
     }
-    md.push_str(&words.say("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|---|---|\n"));
+    let pick = if r.plan.candidates > 1 {
+        let k = r.plan.candidates.min(r.plan.runs);
+        format!("The best pair is picked in two stages: the top {k} dropper and top {k} collector runs by single-robot selection fitness are re-evaluated as {} pairs on {} selection trials each (trial streams of their own, never the test trials; `posteval/pair-selection.csv`), and the pair with the best mean is the best pair. Its rank among the combinations (by team mean over the test trials) shows how well that pick works, and its interval is over its selection, its re-evaluation and its test trials (each bootstrap resample draws the dropper and the collector runs again, keeps the drawn candidates, resamples every candidate pair's selection trials and repeats the pick, then resamples the picked pair's test trials; pairs of runs that were never candidates are never picked).", k * k, setup.config.posteval.trials)
+    } else {
+        "The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).".to_string()
+    };
+    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|---|---|\n")));
     for c in &a.cells {
         let k = &c.combinations;
         let (bp, bm, rank, sel) = c.best_pair.as_ref().map_or(

@@ -3,6 +3,7 @@
 //! round.
 
 pub mod budget;
+pub mod budget_grid;
 pub mod reproduce;
 pub mod sweep;
 pub mod team_size;

@@ -99,6 +99,31 @@ pub struct Plan {
     /// `eval_time` ([`Plan::sim_seconds`]). Absent in a single-accounting plan.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub both: bool,
+    /// Candidates per role of the best pair: the top `candidates` dropper and collector
+    /// runs by single-robot selection fitness are re-evaluated as pairs on their own
+    /// selection trials and the pair with the best mean is picked
+    /// ([`posteval::reevaluate_pairs`]). 1: the pick of the single-robot fitness alone
+    /// (absent from budget.json, as in studies made before candidates existed).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub candidates: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(k: &usize) -> bool {
+    *k == 1
+}
+
+/// Candidates per role of the best pair's re-evaluation without `--candidates`.
+pub const DEFAULT_CANDIDATES: usize = 3;
+
+/// Selection trials of each candidate pair of the best pair's re-evaluation: as many as
+/// its test trials (`posteval.trials`), on trial streams of their own
+/// ([`posteval::PAIR_SELECTION_TRIAL0`]).
+pub fn pair_selection_trials(setup: &Setup) -> usize {
+    setup.config.posteval.trials
 }
 
 impl Plan {
@@ -122,6 +147,12 @@ impl Plan {
         }
         if self.runs == 0 {
             return bad("--runs must be at least 1".into());
+        }
+        if self.candidates == 0 {
+            return bad(
+                "--candidates must be at least 1 (1: the best pair by single-robot fitness alone)"
+                    .into(),
+            );
         }
         if self.both && self.unit != Unit::Evaluations {
             return bad("--unit both: the budgets count evaluations (the sim-seconds budgets follow from them)".into());
@@ -394,9 +425,23 @@ pub fn units(setup: &Setup, plan: &Plan, dir: &Path) -> Result<u64, StudyError> 
 
 /// Work units of the post-evaluation of every cell of every accounting.
 fn posteval_units(setup: &Setup, plan: &Plan) -> u64 {
-    plan.accountings(setup).len() as u64
-        * plan.budgets.len() as u64
-        * posteval::units(setup, plan.runs)
+    plan.accountings(setup).len() as u64 * plan.budgets.len() as u64 * cell_units(setup, plan)
+}
+
+/// Work units of one cell's post-evaluation: [`posteval::units`] and the best pair's
+/// re-evaluation (with more than one candidate).
+fn cell_units(setup: &Setup, plan: &Plan) -> u64 {
+    posteval::units(setup, plan.runs)
+        + if plan.candidates > 1 {
+            posteval::reevaluation_units(
+                setup,
+                plan.runs,
+                plan.candidates,
+                pair_selection_trials(setup),
+            )
+        } else {
+            0
+        }
 }
 
 /// The results of one budget cell.
@@ -417,6 +462,9 @@ pub struct CellResult {
     /// pair).
     #[serde(skip)]
     pub selection: (Vec<f64>, Vec<f64>),
+    /// The re-evaluation of the best pair's candidates (with `plan.candidates` > 1).
+    #[serde(skip)]
+    pub reevaluation: Option<posteval::Reevaluation>,
 }
 
 /// Everything a budget study found (`summary.json`).
@@ -552,7 +600,13 @@ pub struct CellSeal {
     pub selection_csv: Seal,
     /// `posteval/scores.csv`.
     pub scores_csv: Seal,
+    /// `posteval/pair-selection.csv` (a budget cell whose best pair was re-evaluated).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pair_selection_csv: Option<Seal>,
 }
+
+/// File of a cell's best-pair re-evaluation, in its `posteval/`.
+pub const PAIR_SELECTION_CSV: &str = "pair-selection.csv";
 
 fn genomes_seal(g: &Genomes) -> Seal {
     let mut seal = Seal::default();
@@ -573,6 +627,7 @@ pub(crate) fn cell_seal(cdir: &Path, genomes: &Genomes) -> Option<CellSeal> {
         genomes: genomes_seal(genomes),
         selection_csv: seal("selection.csv")?,
         scores_csv: seal("scores.csv")?,
+        pair_selection_csv: seal(PAIR_SELECTION_CSV),
     })
 }
 
@@ -955,9 +1010,14 @@ fn post_evaluate_accounting(
         } else {
             format!("budget {b}")
         };
-        let cell = if cell_is_committed(&cdir, &genomes) {
-            progress.skip(posteval::units(setup, plan.runs));
-            load_cell(setup, &pdir)?
+        let reevaluated = plan.candidates > 1;
+        let committed = cell_is_committed(&cdir, &genomes)
+            && pdir.join(PAIR_SELECTION_CSV).is_file() == reevaluated;
+        let (mut cell, reevaluation) = if committed {
+            progress.skip(cell_units(setup, plan));
+            let cell = load_cell(setup, &pdir)?;
+            let r = posteval::read_reevaluation(&pdir.join(PAIR_SELECTION_CSV))?;
+            (cell, r)
         } else {
             if pdir.join("scores.csv").is_file() {
                 progress.note(&format!(
@@ -975,10 +1035,44 @@ fn post_evaluate_accounting(
                 progress,
                 trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
             )?;
+            let r = if reevaluated {
+                Some(posteval::reevaluate_pairs(
+                    setup,
+                    &genomes,
+                    (&cell.dropper_selection, &cell.collector_selection),
+                    plan.candidates,
+                    pair_selection_trials(setup),
+                    seed,
+                    &name,
+                    progress,
+                    trials.as_deref_mut().map(|e| e as &mut dyn evo::Evaluator),
+                )?)
+            } else {
+                None
+            };
             posteval::write_cell(&pdir, &cell)?;
+            let pair_csv = pdir.join(PAIR_SELECTION_CSV);
+            match &r {
+                Some(r) => {
+                    files::write_atomic(&pair_csv, posteval::reevaluation_csv(setup, r).as_bytes())?
+                }
+                None => {
+                    if pair_csv.is_file() {
+                        std::fs::remove_file(&pair_csv)
+                            .map_err(|e| StudyError::BadResult(pair_csv.clone(), e.to_string()))?;
+                    }
+                }
+            }
             commit_cell(&cdir, &genomes)?;
-            cell
+            (cell, r)
         };
+        // The re-evaluated pick replaces the single-robot one.
+        if let Some((d, c)) = reevaluation.as_ref().and_then(|r| r.pick()) {
+            cell.best_pair = crate::post_eval::specialist_name(setup, d + 1, c + 1);
+            for t in &mut cell.teams {
+                t.best_pair = t.team == cell.best_pair;
+            }
+        }
         cells.push(CellResult {
             budget: b,
             allocations: allocate(setup, plan, b),
@@ -986,6 +1080,7 @@ fn post_evaluate_accounting(
             best_pair: cell.best_pair,
             teams: cell.teams,
             selection: (cell.dropper_selection, cell.collector_selection),
+            reevaluation,
         });
     }
     let teams: Vec<CellTeams<'_>> = cells
@@ -994,6 +1089,7 @@ fn post_evaluate_accounting(
             budget: c.budget,
             teams: &c.teams,
             selection: Some((&c.selection.0, &c.selection.1)),
+            reevaluation: c.reevaluation.as_ref(),
         })
         .collect();
     let answer = budget_answer::answer(&teams, margin, plan.independent, seed);
@@ -1027,6 +1123,7 @@ mod tests {
             runs: 2,
             independent: false,
             both: false,
+            candidates: 1,
         }
     }
 

@@ -80,7 +80,8 @@ pub struct Combinations {
     pub ci95: Interval,
 }
 
-/// The best pair of one budget: picked by single-robot selection trials.
+/// The best pair of one budget: picked by single-robot selection trials, or (with
+/// candidates) by re-evaluating the pairs of the top runs as teams.
 #[derive(Clone, Debug, Serialize)]
 pub struct BestPair {
     /// Team name.
@@ -92,10 +93,17 @@ pub struct BestPair {
     /// Number of combinations.
     pub of: usize,
     /// 95 % percentile bootstrap interval of the picked pair's score over its selection
-    /// and its trials ([`inference::selected_pair_ci`]); absent without the selection
-    /// fitness.
+    /// and its trials ([`inference::selected_pair_ci`]; with a re-evaluation also over
+    /// it, [`inference::reevaluated_pair_ci`]); absent without the selection fitness.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub ci95_with_selection: Option<Interval>,
+    /// Candidate dropper and collector runs re-evaluated as pairs (absent: picked by
+    /// single-robot fitness alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub candidates: Option<[usize; 2]>,
+    /// The picked pair's mean over its re-evaluation (selection) trials.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub selection_mean: Option<f64>,
 }
 
 /// Everything tested at one budget.
@@ -170,6 +178,9 @@ pub struct CellTeams<'a> {
     /// Single-robot selection fitness of the dropper runs and the collector runs (run
     /// order), which picked the best pair; `None` when not known.
     pub selection: Option<(&'a [f64], &'a [f64])>,
+    /// The re-evaluation of the best pair's candidates, which picked it; `None`: picked by
+    /// the single-robot selection fitness alone.
+    pub reevaluation: Option<&'a super::posteval::Reevaluation>,
 }
 
 fn means(teams: &[TeamSummary], kind: &str) -> Vec<f64> {
@@ -327,14 +338,37 @@ fn cell_tests(c: &CellTeams<'_>, margin: f64, master: u64, ci: u64) -> CellTests
                 .chunks(kc.max(1))
                 .map(|row| row.iter().map(|t| t.scores.clone()).collect())
                 .collect();
-            inference::selected_pair_ci(
-                sd,
-                sc,
-                &trials,
-                RESAMPLES,
-                1.0 - ALPHA,
-                stream(master, SELECTION_TAG, ci),
-            )
+            match c.reevaluation {
+                Some(r) => inference::reevaluated_pair_ci(
+                    &inference::TwoStagePick {
+                        dropper_selection: sd,
+                        collector_selection: sc,
+                        droppers: &r.droppers,
+                        collectors: &r.collectors,
+                        reevaluation: &r.scores,
+                    },
+                    &trials,
+                    RESAMPLES,
+                    1.0 - ALPHA,
+                    stream(master, SELECTION_TAG, ci),
+                ),
+                None => inference::selected_pair_ci(
+                    sd,
+                    sc,
+                    &trials,
+                    RESAMPLES,
+                    1.0 - ALPHA,
+                    stream(master, SELECTION_TAG, ci),
+                ),
+            }
+        }),
+        candidates: c
+            .reevaluation
+            .map(|r| [r.droppers.len(), r.collectors.len()]),
+        selection_mean: c.reevaluation.and_then(|r| {
+            let m = r.means();
+            let (a, b) = inference::best_reevaluated(&m)?;
+            Some(m[a][b])
         }),
     });
     CellTests {
@@ -387,11 +421,13 @@ mod tests {
                 budget: 1000,
                 teams: &cells[0],
                 selection: None,
+                reevaluation: None,
             },
             CellTeams {
                 budget: 10000,
                 teams: &cells[1],
                 selection: None,
+                reevaluation: None,
             },
         ];
         let a = answer(&teams, 0.5, false, 1);
@@ -434,6 +470,7 @@ mod tests {
                 budget,
                 teams: t,
                 selection: None,
+                reevaluation: None,
             })
             .collect();
         let a = answer(&teams, 0.5, false, 3);
@@ -453,6 +490,7 @@ mod tests {
             budget: 1000,
             teams: &low[0],
             selection: None,
+            reevaluation: None,
         }];
         let b = answer(&one, 0.5, false, 3);
         assert_eq!(

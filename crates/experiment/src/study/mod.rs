@@ -20,6 +20,7 @@
 pub mod array;
 pub mod budget;
 pub mod budget_answer;
+pub mod budget_grid;
 pub mod fidelity;
 pub mod posteval;
 pub mod reproduce;

@@ -393,6 +393,208 @@ pub fn post_evaluate_on(
     })
 }
 
+/// Trial index of the first pair-selection trial: the re-evaluation of candidate pairs
+/// ([`reevaluate_pairs`]) runs trials `PAIR_SELECTION_TRIAL0 + k` of the post-evaluation's
+/// trial streams, never one of its test trials `0..posteval.trials`.
+pub const PAIR_SELECTION_TRIAL0: usize = 1 << 30;
+
+/// The re-evaluation of the best pair's candidates: the top dropper and collector runs by
+/// single-robot selection fitness, every pair of them evaluated as a team on its own
+/// selection trials (disjoint from the test trials). The pick is the pair with the best
+/// mean ([`crate::inference::best_reevaluated`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Reevaluation {
+    /// Candidate dropper runs (0-based), best single-robot fitness first.
+    pub droppers: Vec<usize>,
+    /// Candidate collector runs (0-based), best first.
+    pub collectors: Vec<usize>,
+    /// `scores[a][b]`: selection-trial scores of candidate dropper `a` with candidate
+    /// collector `b`, in trial order.
+    pub scores: Vec<Vec<Vec<f64>>>,
+}
+
+impl Reevaluation {
+    /// Mean of each candidate pair's selection trials, `[a][b]`.
+    pub fn means(&self) -> Vec<Vec<f64>> {
+        self.scores
+            .iter()
+            .map(|row| row.iter().map(|t| Describe::of(t).mean).collect())
+            .collect()
+    }
+
+    /// The picked pair as (dropper run, collector run), 0-based.
+    pub fn pick(&self) -> Option<(usize, usize)> {
+        crate::inference::best_reevaluated(&self.means())
+            .map(|(a, b)| (self.droppers[a], self.collectors[b]))
+    }
+}
+
+/// Work units of re-evaluating `candidates` × `candidates` pairs (at most K runs a role) on
+/// `trials` selection trials each.
+pub fn reevaluation_units(setup: &Setup, k: usize, candidates: usize, trials: usize) -> u64 {
+    let c = candidates.min(k) as u64;
+    c * c * trials as u64 * team_weight(setup)
+}
+
+/// Re-evaluates the pairs of the top `candidates` dropper and collector runs by their
+/// single-robot selection fitness (`dropper_selection`, `collector_selection`) as teams
+/// on `trials` pair-selection trials each ([`PAIR_SELECTION_TRIAL0`]), with a progress
+/// phase; on `evaluator` (a [`TrialFitness`] evaluator) when given, else on this
+/// process's threads, with the same results.
+#[allow(clippy::too_many_arguments)]
+pub fn reevaluate_pairs(
+    setup: &Setup,
+    genomes: &Genomes,
+    (dropper_selection, collector_selection): (&[f64], &[f64]),
+    candidates: usize,
+    trials: usize,
+    master: u64,
+    label: &str,
+    progress: &dyn Progress,
+    evaluator: Option<&mut dyn evo::Evaluator>,
+) -> Result<Reevaluation, StudyError> {
+    let droppers = crate::inference::top_candidates(dropper_selection, candidates);
+    let collectors = crate::inference::top_candidates(collector_selection, candidates);
+    let size = setup.config.posteval.team_size;
+    let nd = setup.config.posteval.droppers.of(size);
+    let mut teams = Vec::new();
+    for &d in &droppers {
+        for &c in &collectors {
+            let comp = crate::team::Composition::specialists(d + 1, nd, c + 1, size - nd);
+            teams.push(team(genomes, &comp).map_err(|e| StudyError::Invalid(e.to_string()))?);
+        }
+    }
+    let steps = (teams.len() * trials) as u64;
+    let prefix = if label.is_empty() {
+        String::new()
+    } else {
+        format!("{label} ")
+    };
+    progress.phase(
+        &format!("{prefix}pair selection"),
+        "trials",
+        steps,
+        team_weight(setup),
+        0,
+    );
+    let jobs: Vec<(usize, usize)> = (0..teams.len())
+        .flat_map(|t| (0..trials).map(move |k| (t, k)))
+        .collect();
+    let flat: Vec<f64> = match evaluator {
+        None => {
+            use rayon::prelude::*;
+            let objects = setup.config.posteval.objects;
+            jobs.par_iter()
+                .with_max_len(1)
+                .map(|&(t, k)| {
+                    let r = post_eval::trial_score(
+                        setup,
+                        &teams[t],
+                        objects,
+                        master,
+                        PAIR_SELECTION_TRIAL0 + k,
+                    );
+                    progress.advance(1);
+                    r.map(|r| r.score)
+                })
+                .collect::<Result<_, _>>()?
+        }
+        Some(e) => {
+            let tasks: Vec<(Genome, evo::EvalKey)> = jobs
+                .iter()
+                .map(|&(t, k)| team_task(&teams[t], t, PAIR_SELECTION_TRIAL0 + k))
+                .collect();
+            let v = evaluate_tasks(e, &tasks)?;
+            progress.advance(steps);
+            v
+        }
+    };
+    let nc = collectors.len();
+    let scores = (0..droppers.len())
+        .map(|a| {
+            (0..nc)
+                .map(|b| flat[(a * nc + b) * trials..(a * nc + b + 1) * trials].to_vec())
+                .collect()
+        })
+        .collect();
+    Ok(Reevaluation {
+        droppers,
+        collectors,
+        scores,
+    })
+}
+
+/// `pair-selection.csv`: one row per (candidate pair, selection trial), candidate pairs in
+/// the order of [`Reevaluation`] (dropper-major, best single-robot fitness first); `picked`
+/// marks the pair chosen.
+pub fn reevaluation_csv(setup: &Setup, r: &Reevaluation) -> String {
+    let pick = r.pick();
+    let mut s = String::from("team,dropper_run,collector_run,trial,score,picked\n");
+    for (a, &d) in r.droppers.iter().enumerate() {
+        for (b, &c) in r.collectors.iter().enumerate() {
+            let name = post_eval::specialist_name(setup, d + 1, c + 1);
+            let picked = pick == Some((d, c));
+            for (k, v) in r.scores[a][b].iter().enumerate() {
+                s.push_str(&format!("{name},{},{},{k},{v},{picked}\n", d + 1, c + 1));
+            }
+        }
+    }
+    s
+}
+
+/// Reads `pair-selection.csv` back ([`reevaluation_csv`]; numbers parse back to the same
+/// bits). `None` when the file is not there.
+pub fn read_reevaluation(path: &Path) -> Result<Option<Reevaluation>, StudyError> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(None);
+    };
+    let bad = |m: &str| StudyError::BadResult(path.into(), m.into());
+    let (mut droppers, mut collectors) = (Vec::<usize>::new(), Vec::<usize>::new());
+    let mut cells: Vec<((usize, usize), Vec<f64>)> = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() != 6 {
+            return Err(bad("expected 6 columns"));
+        }
+        let run = |v: &str| -> Result<usize, StudyError> {
+            v.parse::<usize>()
+                .ok()
+                .filter(|&r| r >= 1)
+                .map(|r| r - 1)
+                .ok_or_else(|| bad("bad run number"))
+        };
+        let (d, c) = (run(f[1])?, run(f[2])?);
+        let v: f64 = f[4].parse().map_err(|_| bad("bad score"))?;
+        if !droppers.contains(&d) {
+            droppers.push(d);
+        }
+        if !collectors.contains(&c) {
+            collectors.push(c);
+        }
+        match cells.last_mut() {
+            Some((key, t)) if *key == (d, c) => t.push(v),
+            _ => cells.push(((d, c), vec![v])),
+        }
+    }
+    let nc = collectors.len();
+    if cells.len() != droppers.len() * nc || cells.is_empty() {
+        return Err(bad("not every candidate pair"));
+    }
+    let mut scores = vec![vec![Vec::new(); nc]; droppers.len()];
+    for (i, ((d, c), t)) in cells.into_iter().enumerate() {
+        let (a, b) = (i / nc, i % nc);
+        if droppers[a] != d || collectors[b] != c {
+            return Err(bad("candidate pairs out of order"));
+        }
+        scores[a][b] = t;
+    }
+    Ok(Some(Reevaluation {
+        droppers,
+        collectors,
+        scores,
+    }))
+}
+
 /// `selection.csv` of a cell.
 pub fn selection_csv(cell: &Cell) -> String {
     let mut sel = String::from("behaviour,run,mean_fitness,best\n");
@@ -748,6 +950,141 @@ mod tests {
         let mut e = evo::LocalEvaluator::new(TrialFitness::new(&setup, 10), 1).unwrap();
         let other = post_evaluate_on(&setup, &genomes, 10, "", &(), Some(&mut e)).unwrap();
         assert_ne!(other.rows, local.rows);
+    }
+
+    #[test]
+    fn reevaluating_the_top_candidates_picks_better_pairs_when_single_robot_fitness_is_uninformative(
+    ) {
+        use rand::{RngExt, SeedableRng};
+        // 300 synthetic cells of 10 droppers and 10 collectors: a pair's true score is the
+        // sum of its dropper's and collector's qualities (uniform in [0, 1)); single-robot
+        // fitness is drawn independently of them (it tells nothing); every selection trial
+        // of a pair is its true score plus uniform noise in [−0.5, 0.5). Picking the best
+        // single-robot dropper and collector is a random pair (expected score 1.0); the best
+        // of the 9 re-evaluated pairs of 3 random candidates a role is better (about 1.4:
+        // the best of 3 qualities a role is 0.75 in expectation, less what noise costs).
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut single, mut twostage, mut better) = (0.0, 0.0, 0);
+        let cells = 300;
+        for _ in 0..cells {
+            let u: Vec<f64> = (0..10).map(|_| rng.random()).collect();
+            let v: Vec<f64> = (0..10).map(|_| rng.random()).collect();
+            let sd: Vec<f64> = (0..10).map(|_| rng.random()).collect();
+            let sc: Vec<f64> = (0..10).map(|_| rng.random()).collect();
+            let droppers = crate::inference::top_candidates(&sd, 3);
+            let collectors = crate::inference::top_candidates(&sc, 3);
+            let scores = droppers
+                .iter()
+                .map(|&i| {
+                    collectors
+                        .iter()
+                        .map(|&j| {
+                            (0..10)
+                                .map(|_| u[i] + v[j] + rng.random::<f64>() - 0.5)
+                                .collect()
+                        })
+                        .collect()
+                })
+                .collect();
+            let r = Reevaluation {
+                droppers,
+                collectors,
+                scores,
+            };
+            let (d, c) = r.pick().unwrap();
+            let (d1, c1) = (post_eval::argmax(&sd), post_eval::argmax(&sc));
+            // One candidate each is the single-robot pick.
+            assert_eq!((r.droppers[0], r.collectors[0]), (d1, c1));
+            single += u[d1] + v[c1];
+            twostage += u[d] + v[c];
+            better += usize::from(u[d] + v[c] >= u[d1] + v[c1]);
+        }
+        let (single, twostage) = (single / cells as f64, twostage / cells as f64);
+        assert!((single - 1.0).abs() < 0.1, "single-robot pick {single}");
+        assert!(twostage > single + 0.25, "{twostage} vs {single}");
+        assert!(better > cells * 3 / 4, "{better} of {cells}");
+    }
+
+    #[test]
+    fn pair_selection_trials_are_not_test_trials_and_the_file_reads_back() {
+        let mut c = crate::Config::default();
+        c.posteval.time = 5.0;
+        c.posteval.trials = 2;
+        c.posteval.selection_trials = 1;
+        c.dropper.eval_time = 5.0;
+        c.collector.eval_time = 5.0;
+        let setup = c.validate("test", None).unwrap();
+        let base = post_eval::input_driven_genome();
+        let g = |k: usize| {
+            Genome(
+                base.0
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| v + 0.05 * ((i * 7 + k * 13) % 5) as f64 - 0.1)
+                    .collect(),
+            )
+        };
+        let genomes = Genomes {
+            generalist: vec![g(0), g(1), g(2)],
+            dropper: vec![g(3), g(4), g(5)],
+            collector: vec![g(6), g(7), g(8)],
+        };
+        let sel = ([0.0, 2.0, 1.0], [5.0, 3.0, 4.0]);
+        let rec = Recorder::default();
+        let r =
+            reevaluate_pairs(&setup, &genomes, (&sel.0, &sel.1), 2, 2, 9, "b", &rec, None).unwrap();
+        assert_eq!(
+            (r.droppers.clone(), r.collectors.clone()),
+            (vec![1, 2], vec![0, 2])
+        );
+        assert_eq!(r.scores.len(), 2);
+        assert!(r
+            .scores
+            .iter()
+            .all(|row| row.len() == 2 && row.iter().all(|t| t.len() == 2)));
+        let log = rec.0.into_inner().unwrap();
+        assert_eq!(log[0], ("b pair selection".to_string(), 8, 10));
+        assert_eq!(log.iter().skip(1).map(|e| e.1).sum::<u64>(), 8);
+        assert_eq!(reevaluation_units(&setup, 3, 2, 2), 8 * 10);
+        // Trial k of the pair selection is trial 2^30 + k of the team's streams.
+        let team = team(&genomes, &crate::team::Composition::parse("D2+C1").unwrap()).unwrap();
+        let own = post_eval::trial_score(&setup, &team, 7, 9, PAIR_SELECTION_TRIAL0 + 1).unwrap();
+        assert_eq!(r.scores[0][0][1].to_bits(), own.score.to_bits());
+        // The same on an evaluator of tasks (as over MPI ranks), on two threads.
+        let mut e = evo::LocalEvaluator::new(TrialFitness::new(&setup, 9), 2).unwrap();
+        let tasks = reevaluate_pairs(
+            &setup,
+            &genomes,
+            (&sel.0, &sel.1),
+            2,
+            2,
+            9,
+            "",
+            &(),
+            Some(&mut e),
+        )
+        .unwrap();
+        assert_eq!(tasks, r);
+        // pair-selection.csv reads back to the same bits and marks the pick.
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("pair-selection.csv");
+        let text = reevaluation_csv(&setup, &r);
+        std::fs::write(&path, &text).unwrap();
+        assert_eq!(read_reevaluation(&path).unwrap(), Some(r.clone()));
+        let (pd, pc) = r.pick().unwrap();
+        let picked = post_eval::specialist_name(&setup, pd + 1, pc + 1);
+        assert!(text
+            .lines()
+            .filter(|l| l.ends_with(",true"))
+            .all(|l| l.starts_with(&format!("{picked},"))));
+        assert_eq!(text.lines().count(), 1 + 8);
+        assert_eq!(read_reevaluation(&d.path().join("none.csv")).unwrap(), None);
+        std::fs::write(
+            &path,
+            "team,dropper_run,collector_run,trial,score,picked\nD1+C1,1,1,0,x,true\n",
+        )
+        .unwrap();
+        assert!(read_reevaluation(&path).is_err());
     }
 
     #[test]
