@@ -470,6 +470,12 @@ fn same_budget_study_on_one_and_two_threads() {
     let (a, b) = (d.path().join("a"), d.path().join("b"));
     budget(&cfg, &a, &["--threads", "1"]);
     budget(&cfg, &b, &["--threads", "2"]);
+    // The default candidates re-evaluate pairs in every cell of both accountings: the
+    // pair selection is covered too.
+    for cell in ["cells/budget-12", "cells/sim-seconds/budget-1200"] {
+        let p = a.join(cell).join("posteval/pair-selection.csv");
+        assert!(p.is_file(), "{}", p.display());
+    }
     assert_same_tree(&a, &b, &["timing.csv"]);
     let c = d.path().join("c");
     ok(&[
@@ -757,6 +763,25 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
     // One candidate: the single-robot pick, no re-evaluation.
     let one = d.path().join("one");
     small(&one, &["--candidates", "1"]);
+    // The pick changes nothing else: the same runs, trials and tests of generalist
+    // against in-order pairs, and the same break-even.
+    let single = json(&one.join("summary.json"));
+    for (ci, _) in [12, 24, 40].iter().enumerate() {
+        let cell = |s: &serde_json::Value| s["answer"]["cells"][ci]["main"].clone();
+        assert_eq!(cell(&summary), cell(&single));
+    }
+    assert_eq!(
+        summary["answer"]["break_even"],
+        single["answer"]["break_even"]
+    );
+    for f in ["scores.csv", "selection.csv"] {
+        let p = format!("cells/budget-24/posteval/{f}");
+        assert_eq!(
+            std::fs::read(two.join(&p)).unwrap(),
+            std::fs::read(one.join(&p)).unwrap(),
+            "{f}"
+        );
+    }
     assert!(!one
         .join("cells/budget-12/posteval/pair-selection.csv")
         .exists());
@@ -920,4 +945,303 @@ fn seeds_and_splits_make_a_grid_of_complete_studies_with_their_spread() {
         assert!(err.contains(flag), "{flag}: {err}");
         assert!(!fresh.exists(), "{flag}");
     }
+}
+
+/// FNV-1a of every file of a study folder but its figures, `timing.csv` and
+/// `provenance.jsonl`: each file's relative path, a NUL, its bytes, a NUL, in path order.
+fn results_hash(dir: &Path) -> u64 {
+    let mut h = evo::seed::FNV1A_START;
+    for (path, bytes) in tree(dir, &["timing.csv"]) {
+        if path.starts_with("figures") {
+            continue;
+        }
+        h = evo::seed::fnv1a_extend(h, path.to_string_lossy().bytes());
+        h = evo::seed::fnv1a_extend(h, [0]);
+        h = evo::seed::fnv1a_extend(h, bytes);
+        h = evo::seed::fnv1a_extend(h, [0]);
+    }
+    h
+}
+
+#[test]
+fn one_candidate_is_the_single_robot_pick_with_the_files_of_before_candidates() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let one = d.path().join("one");
+    budget(&cfg, &one, &["--candidates", "1"]);
+    // No re-evaluation anywhere, and nothing in the plan or the answer says candidates.
+    assert!(tree(&one, &[])
+        .keys()
+        .all(|k| !k.ends_with("pair-selection.csv") && !k.ends_with("grid.json")));
+    assert!(!std::fs::read_to_string(one.join("budget.json"))
+        .unwrap()
+        .contains("candidates"));
+    let summary = std::fs::read_to_string(one.join("summary.json")).unwrap();
+    assert!(
+        !summary.contains("\"candidates\"") && !summary.contains("selection_mean"),
+        "{summary}"
+    );
+    // The best pair of every cell of both accountings is the best single-robot dropper
+    // with the best single-robot collector (selection.csv's `best` column, computed apart).
+    let csv = std::fs::read_to_string(one.join("budget.csv")).unwrap();
+    for (unit, cells) in [
+        ("evaluations", "cells"),
+        ("sim-seconds", "cells/sim-seconds"),
+    ] {
+        let budgets: &[u64] = if unit == "evaluations" {
+            &[12, 24, 40]
+        } else {
+            &[360, 720, 1200]
+        };
+        for b in budgets {
+            let sel = std::fs::read_to_string(
+                one.join(format!("{cells}/budget-{b}/posteval/selection.csv")),
+            )
+            .unwrap();
+            let best = |role: &str| -> usize {
+                let (mut run, mut top) = (0, f64::NEG_INFINITY);
+                for l in sel.lines().filter(|l| l.starts_with(role)) {
+                    let f: Vec<&str> = l.split(',').collect();
+                    let v: f64 = f[2].parse().unwrap();
+                    if v > top {
+                        (run, top) = (f[1].parse().unwrap(), v);
+                    }
+                }
+                run
+            };
+            let want = format!("D{}+C{}", best("dropper"), best("collector"));
+            let marked: Vec<&str> = csv
+                .lines()
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .filter(|r| {
+                    r[0] == b.to_string() && r[1] == unit && r[2] == "team" && r[8] == "true"
+                })
+                .map(|r| r[4])
+                .collect();
+            assert_eq!(marked, vec![want.as_str()], "{unit} {b}");
+        }
+    }
+    // Frozen: the files (all but the figures and the timing log) of this study as the
+    // build before candidates existed wrote them with the same command without
+    // --candidates (re-bless only on purpose: a change here changes every
+    // single-robot-pick study).
+    assert_eq!(results_hash(&one), FROZEN_SINGLE_ROBOT_PICK);
+}
+
+/// [`results_hash`] of `atta budget --config tiny.toml --budgets 12,24,40 --runs 3 --seed 5`
+/// (both accountings) made by the build before candidates existed.
+const FROZEN_SINGLE_ROBOT_PICK: u64 = 17140652228101372687;
+
+/// `atta budget` of a grid (`--seeds`/`--split` in `extra`) on the tiny configuration:
+/// budgets 12 and 24 evaluations, 3 runs.
+fn grid_args(cfg: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut a: Vec<String> = [
+        "budget",
+        "--config",
+        s(cfg),
+        "--budgets",
+        "12,24",
+        "--runs",
+        "3",
+        "--unit",
+        "evaluations",
+        "--out",
+        s(out),
+    ]
+    .iter()
+    .map(|v| v.to_string())
+    .collect();
+    a.extend(extra.iter().map(|v| v.to_string()));
+    a
+}
+
+fn strs(a: &[String]) -> Vec<&str> {
+    a.iter().map(String::as_str).collect()
+}
+
+#[test]
+fn a_seeds_grid_stopped_at_file_operations_resumes_to_the_grid_made_at_once() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let clean = d.path().join("clean");
+    let stdout = ok(&strs(&grid_args(
+        &cfg,
+        &clean,
+        &["--seeds", "5,6", "--candidates", "2"],
+    )));
+    assert!(stdout.contains("Spread across seeds"), "{stdout}");
+    assert!(stdout.contains("budget grid of 2 studies done"), "{stdout}");
+    // One folder per seed, no split folders; each sub-study has its seed and its own
+    // pair selection.
+    let mut top: Vec<String> = std::fs::read_dir(&clean)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n != "provenance.jsonl")
+        .collect();
+    top.sort();
+    assert_eq!(
+        top,
+        [
+            "grid.json",
+            "seed-5",
+            "seed-6",
+            "summary.json",
+            "summary.md"
+        ]
+    );
+    for seed in [5, 6] {
+        let sub = clean.join(format!("seed-{seed}"));
+        let toml = std::fs::read_to_string(sub.join("config.toml")).unwrap();
+        assert!(toml.contains(&format!("seed = {seed}")), "{toml}");
+        assert!(sub
+            .join("cells/budget-24/posteval/pair-selection.csv")
+            .is_file());
+        assert!(sub.join("summary.md").is_file());
+    }
+    assert_ne!(
+        std::fs::read(clean.join("seed-5/budget.csv")).unwrap(),
+        std::fs::read(clean.join("seed-6/budget.csv")).unwrap()
+    );
+    let summary = json(&clean.join("summary.json"));
+    let seeds: Vec<u64> = summary["studies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["master_seed"].as_u64().unwrap())
+        .collect();
+    assert_eq!(seeds, [5, 6]);
+    assert_eq!(summary["grid"]["splits"], serde_json::json!([0.5]));
+    let spread = summary["spread"].as_array().unwrap();
+    assert_eq!(spread.len(), 2, "one split × 2 reference budgets");
+    assert!(spread.iter().all(|sp| sp["of"] == 2 && sp["split"] == 0.5));
+    // The same grid stopped (like kill -9) before every 150th file operation of each
+    // process and resumed until it finishes: the same files.
+    let out = d.path().join("stopped");
+    let (mut stops, mut mid_grid) = (0, false);
+    loop {
+        let mut a = grid_args(
+            &cfg,
+            &out,
+            &["--seeds", "5,6", "--candidates", "2", "--threads", "1"],
+        );
+        if out.exists() {
+            a.push("--resume".into());
+        }
+        let o = atta()
+            .args(&a)
+            .env("ATTA_FAILPOINT", "150")
+            .env("ATTA_NO_FSYNC", "1")
+            .output()
+            .unwrap();
+        if o.status.success() {
+            break;
+        }
+        assert_eq!(
+            o.status.code(),
+            Some(86),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        stops += 1;
+        assert!(stops < 400, "the grid makes no progress");
+        mid_grid |= out.join("seed-5/summary.md").is_file() && !out.join("summary.md").exists();
+    }
+    assert!(stops > 2 && mid_grid, "{stops} stops, mid-grid {mid_grid}");
+    assert_same_tree(&clean, &out, &["timing.csv"]);
+    // Resuming the finished grid with its seeds from grid.json changes nothing; another
+    // --seeds is refused, naming both.
+    let before = tree(&clean, &["timing.csv"]);
+    ok(&["budget", "--out", s(&clean), "--resume"]);
+    assert_eq!(before, tree(&clean, &["timing.csv"]));
+    let err = fails(&strs(&grid_args(
+        &cfg,
+        &clean,
+        &["--resume", "--seeds", "5,7"],
+    )));
+    assert!(
+        err.contains("grid.json") && err.contains("seeds [5, 6]") && err.contains("[5, 7]"),
+        "{err}"
+    );
+    assert_eq!(before, tree(&clean, &["timing.csv"]));
+}
+
+#[test]
+fn a_split_grid_makes_a_study_per_share_and_refuses_what_a_grid_cannot_do() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = tiny(d.path());
+    let out = d.path().join("split");
+    let stdout = ok(&strs(&grid_args(
+        &cfg,
+        &out,
+        &["--split", "0.3,0.7", "--seed", "5", "--candidates", "2"],
+    )));
+    assert!(stdout.contains("Spread across splits"), "{stdout}");
+    for (f, dropper_gens) in [("0.3", 1), ("0.7", 2)] {
+        let sub = out.join(format!("split-{f}"));
+        let plan = json(&sub.join("budget.json"));
+        assert_eq!(plan["plan"]["split"].as_f64().unwrap().to_string(), f);
+        assert_eq!(plan["plan"]["candidates"], 2);
+        // 24 evaluations: the dropper gets 0.3 · 24 = 7 (1 generation of 6) or 0.7 · 24 =
+        // 16 (2 generations).
+        let g =
+            std::fs::read_to_string(sub.join("evolution/dropper/run-1/generations.csv")).unwrap();
+        assert_eq!(g.lines().count(), 1 + dropper_gens, "{f}: {g}");
+        assert!(!sub.join("seed-5").exists());
+    }
+    let summary = json(&out.join("summary.json"));
+    let folders: Vec<&str> = summary["studies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["folder"].as_str().unwrap())
+        .collect();
+    assert_eq!(folders, ["split-0.3", "split-0.7"]);
+    // One seed: the spread is across the splits (both of them).
+    let spread = summary["spread"].as_array().unwrap();
+    assert_eq!(spread.len(), 2);
+    assert!(spread
+        .iter()
+        .all(|sp| sp["of"] == 2 && sp["split"].is_null()));
+    let md = std::fs::read_to_string(out.join("summary.md")).unwrap();
+    assert!(
+        md.contains("| 0.3 | 5 |") && md.contains("| 0.7 | 5 |"),
+        "{md}"
+    );
+    // Resuming with another --split is refused naming both; the folder stays as it was.
+    let before = tree(&out, &[]);
+    let err = fails(&strs(&grid_args(
+        &cfg,
+        &out,
+        &["--resume", "--split", "0.3,0.5"],
+    )));
+    assert!(
+        err.contains("splits [0.3, 0.7]") && err.contains("[0.3, 0.5]"),
+        "{err}"
+    );
+    // A grid runs in one process: MPI (said also in a build without it), job-array cells
+    // and the merge are refused.
+    for extra in [vec!["--mpi"], vec!["--cells", "1-2"], vec!["--array-task"]] {
+        let fresh = d.path().join("refused");
+        let mut e = vec!["--seeds", "1,2"];
+        e.extend(extra.iter().copied());
+        let err = fails(&strs(&grid_args(&cfg, &fresh, &e)));
+        assert!(
+            err.contains("--seeds/--split with several values") && err.contains(extra[0]),
+            "{extra:?}: {err}"
+        );
+        assert!(!fresh.exists(), "{extra:?}");
+    }
+    let err = fails(&["budget", "--out", s(&out), "--merge"]);
+    assert!(err.contains("--merge"), "{err}");
+    assert_eq!(before, tree(&out, &[]));
+    // A bad plan of a sub-study is refused before the grid folder is made.
+    let fresh = d.path().join("bad");
+    let err = fails(&strs(&grid_args(
+        &cfg,
+        &fresh,
+        &["--seeds", "1,2", "--candidates", "0"],
+    )));
+    assert!(err.contains("--candidates must be at least 1"), "{err}");
+    assert!(!fresh.exists());
 }

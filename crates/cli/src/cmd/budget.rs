@@ -82,7 +82,6 @@ pub struct Args {
 
 pub fn run(a: Args) -> Result<()> {
     use experiment::report;
-    a.runner.check()?;
     if a.cfg.generations.is_some() {
         bail!("--generations: `atta budget` derives the generations of every run from --budgets");
     }
@@ -108,8 +107,16 @@ pub fn run(a: Args) -> Result<()> {
             .unwrap_or_else(|| vec![0.5]),
     };
     if grid.is_grid() || folder_grid.is_some() {
+        // Said before anything else about these flags (also in a build without MPI).
+        if a.array.cells.is_some() || a.array.array_task || a.array.merge || a.runner.mpi {
+            bail!(
+                "--seeds/--split with several values run their sub-studies one after another in this process: not with --cells, --array-task, --merge or --mpi (run each sub-study on its own with --seed and --split instead)"
+            );
+        }
+        a.runner.check()?;
         return run_grid(a, grid);
     }
+    a.runner.check()?;
     let split = grid.splits.first().copied();
     let split = a.split.as_ref().and(split);
     let unit = a.unit.map(|u| match u {
@@ -294,11 +301,6 @@ fn margin_of(a: &Args) -> Result<f64> {
 fn run_grid(a: Args, grid: Grid) -> Result<()> {
     use experiment::report;
     grid.check()?;
-    if a.array.cells.is_some() || a.array.array_task || a.array.merge || a.runner.mpi {
-        bail!(
-            "--seeds/--split with several values run their sub-studies one after another in this process: not with --cells, --array-task, --merge or --mpi (run each sub-study on its own with --seed and --split instead)"
-        );
-    }
     let margin = margin_of(&a)?;
     let unit = a.unit.map(|u| match u {
         UnitArg::Evaluations | UnitArg::Both => Unit::Evaluations,
@@ -315,13 +317,11 @@ fn run_grid(a: Args, grid: Grid) -> Result<()> {
     if chosen {
         crate::interrupt::use_out(&dir);
     }
-    super::note_new_folder(resume, &dir);
-    budget_grid::prepare(&grid, &dir, resume)?;
-    global_threads(a.runner.threads)?;
-    let start = std::time::Instant::now();
+    // Every sub-study's configuration and plan is checked before anything is written.
+    budget_grid::check_folder(&grid, &dir, resume)?;
     let cells = grid.cells();
-    let mut results = Vec::new();
-    for (i, cell) in cells.iter().enumerate() {
+    let mut studies = Vec::new();
+    for cell in &cells {
         let sub = dir.join(&cell.folder);
         let (setup, plan) = if resume && sub.join("budget.json").is_file() {
             let setup = a.cfg.setup_resumed(&sub.join("config.toml"), false)?;
@@ -336,11 +336,12 @@ fn run_grid(a: Args, grid: Grid) -> Result<()> {
             )?;
             (setup, plan)
         } else {
-            let mut config = a.cfg.setup()?.config;
-            if let Some(s) = cell.seed {
-                config.study.seed = s;
+            // The sub-study's master seed as `--seed` would give it.
+            let setup = ConfigArgs {
+                seed: cell.seed.or(a.cfg.seed),
+                ..a.cfg.clone()
             }
-            let setup = config.validate("budget study", None)?;
+            .setup()?;
             let unit = unit.unwrap_or(Unit::Evaluations);
             let budgets = a.budgets.clone().unwrap_or_else(|| {
                 let scale = unit.cost(&setup, Role::Generalist);
@@ -361,6 +362,23 @@ fn run_grid(a: Args, grid: Grid) -> Result<()> {
             (setup, plan)
         };
         check_plan(&setup, &plan)?;
+        studies.push((sub, setup, plan));
+    }
+    super::note_new_folder(resume, &dir);
+    budget_grid::prepare(&grid, &dir, resume)?;
+    global_threads(a.runner.threads)?;
+    let start = std::time::Instant::now();
+    let mut results = Vec::new();
+    for (i, (cell, (sub, setup, plan))) in cells.iter().zip(studies).enumerate() {
+        for p in plan.accountings(&setup) {
+            for note in budget::rounding_notes(&setup, &p) {
+                let line = format!("note: {}: {note}", cell.folder.display());
+                outln!(
+                    "{}",
+                    report::wrap_long_lines(&line, super::SUMMARY_WIDTH).trim_end()
+                );
+            }
+        }
         crate::provenance::folder(&sub);
         let bars = progress::StudyBars::new(&format!(
             "budget {} ({} of {})",

@@ -622,7 +622,14 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
     } else {
         "The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).".to_string()
     };
-    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|---|---|\n")));
+    // With candidates the table also has the pick's re-evaluation (selection) mean.
+    let reevaluated = r.plan.candidates > 1;
+    let (sel_head, sel_rule) = if reevaluated {
+        (" its selection mean |", "---|")
+    } else {
+        ("", "")
+    };
+    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean |{sel_head} its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|{sel_rule}---|---|\n")));
     for c in &a.cells {
         let k = &c.combinations;
         let (bp, bm, rank, sel) = c.best_pair.as_ref().map_or(
@@ -642,8 +649,14 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
                 )
             },
         );
+        let sel_mean = if reevaluated {
+            let m = c.best_pair.as_ref().and_then(|b| b.selection_mean);
+            format!(" {} |", m.map_or("n/a".into(), |m| format!("{m:.2}")))
+        } else {
+            String::new()
+        };
         md.push_str(&format!(
-            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} | {rank} | {sel} |\n",
+            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} |{sel_mean} {rank} | {sel} |\n",
             c.budget, k.droppers, k.collectors, k.mean, k.mean_difference, k.ci95.lo, k.ci95.hi
         ));
     }

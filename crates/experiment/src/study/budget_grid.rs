@@ -121,42 +121,57 @@ impl Grid {
     }
 }
 
-/// Creates the grid folder `dir` with its `grid.json`, or (with `resume`) checks that
-/// the folder's grid is this one. A fresh grid needs a missing or empty folder.
-pub fn prepare(grid: &Grid, dir: &Path, resume: bool) -> Result<(), StudyError> {
+/// Checks, writing nothing, that the grid can start in `dir` (a missing or empty folder,
+/// or one with only the temporary files of an interrupted start) or, with `resume`,
+/// continue there (the folder's `grid.json` has this grid; a folder without one is
+/// refused unless it could start there).
+pub fn check_folder(grid: &Grid, dir: &Path, resume: bool) -> Result<(), StudyError> {
     grid.check()?;
     let path = dir.join("grid.json");
-    let text = crate::files::pretty_json(&grid.manifest());
     if path.is_file() {
         if !resume {
             return Err(StudyError::NotEmpty(dir.into()));
         }
-        let found: GridManifest = std::fs::read(&path)
-            .ok()
-            .and_then(|b| serde_json::from_slice(&b).ok())
-            .ok_or_else(|| StudyError::BadResult(path.clone(), "not a grid manifest".into()))?;
-        if found.grid != *grid {
+        let found = read(dir)?.expect("grid.json is there");
+        if found != *grid {
             return Err(StudyError::Invalid(format!(
-                "cannot resume {}: its grid is seeds {:?}, splits {:?}; now seeds {:?}, splits {:?} (a resumed grid keeps its --seeds and --split)",
+                "cannot resume {}: its grid.json has seeds {:?}, splits {:?}, but now seeds {:?}, splits {:?} are given (a resumed grid keeps its --seeds and --split)",
                 dir.display(),
-                found.grid.seeds,
-                found.grid.splits,
+                found.seeds,
+                found.splits,
                 grid.seeds,
                 grid.splits
             )));
         }
         return Ok(());
     }
-    if crate::files::is_non_empty_dir(dir) {
+    // A folder holding only what an interrupted start-up left (a temporary grid.json)
+    // counts as empty.
+    let names = crate::files::entries(dir);
+    if !names.iter().all(|n| crate::files::is_temp_name(n)) {
         return Err(if resume {
             StudyError::NotAStudy(dir.into(), "no grid.json".into())
         } else {
             StudyError::NotEmpty(dir.into())
         });
     }
+    Ok(())
+}
+
+/// Creates the grid folder `dir` with its `grid.json`, or (with `resume`) checks that
+/// the folder's grid is this one ([`check_folder`]).
+pub fn prepare(grid: &Grid, dir: &Path, resume: bool) -> Result<(), StudyError> {
+    check_folder(grid, dir, resume)?;
+    let path = dir.join("grid.json");
+    if path.is_file() {
+        return Ok(());
+    }
+    for n in crate::files::entries(dir) {
+        crate::files::remove_file(&dir.join(n))?;
+    }
     std::fs::create_dir_all(dir)
         .map_err(|e| crate::files::FileError::new("cannot create", dir, e))?;
-    crate::files::write_atomic(&path, &text)?;
+    crate::files::write_atomic(&path, &crate::files::pretty_json(&grid.manifest()))?;
     Ok(())
 }
 
