@@ -677,12 +677,30 @@ fn json(path: &Path) -> serde_json::Value {
 #[test]
 fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
     let d = tempfile::tempdir().unwrap();
-    let cfg = tiny(d.path());
+    // 600 s post-evaluation trials: long enough for some teams to score (with 30 s every
+    // tiny team scores 0 and every pick is a tie), and with seed 3 the re-evaluation
+    // picks another pair than the first candidates.
+    let cfg = config_file(d.path(), "long.toml", &tiny_config(3, 600.0));
     let small = |out: &Path, extra: &[&str]| {
-        let mut a = vec!["--unit", "evaluations"];
+        let mut a = vec![
+            "budget",
+            "--config",
+            s(&cfg),
+            "--budgets",
+            "12,24,40",
+            "--runs",
+            "3",
+            "--seed",
+            "3",
+            "--unit",
+            "evaluations",
+            "--out",
+            s(out),
+        ];
         a.extend_from_slice(extra);
-        budget(&cfg, out, &a)
+        ok(&a)
     };
+    let mut not_first = 0;
     let two = d.path().join("two");
     small(&two, &["--candidates", "2"]);
     let summary = json(&two.join("summary.json"));
@@ -716,6 +734,7 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
             .map(|r| r[0])
             .collect();
         assert_eq!(picked, vec![best.0.as_str(); 3]);
+        not_first += usize::from(best.0 != rows[0][0]);
         let bp = &summary["answer"]["cells"][ci]["best_pair"];
         assert_eq!(bp["team"], best.0.as_str(), "{bp}");
         assert_eq!(bp["candidates"], serde_json::json!([2, 2]));
@@ -748,6 +767,9 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
         assert_eq!(runs(1), top2(fitness("dropper")));
         assert_eq!(runs(2), top2(fitness("collector")));
     }
+    // Not every pick is the first candidate pair (the single-robot pick): the test sees
+    // the re-evaluation decide.
+    assert!(not_first > 0, "every cell picked its first candidate pair");
     // budget.csv marks the re-evaluated pick as the best pair.
     let csv = std::fs::read_to_string(two.join("budget.csv")).unwrap();
     let bp0 = summary["answer"]["cells"][0]["best_pair"]["team"]
@@ -774,6 +796,12 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
         summary["answer"]["break_even"],
         single["answer"]["break_even"]
     );
+    let picks = |s: &serde_json::Value| -> Vec<serde_json::Value> {
+        (0..3)
+            .map(|ci| s["answer"]["cells"][ci]["best_pair"]["team"].clone())
+            .collect()
+    };
+    assert_ne!(picks(&summary), picks(&single));
     for f in ["scores.csv", "selection.csv"] {
         let p = format!("cells/budget-24/posteval/{f}");
         assert_eq!(
@@ -805,7 +833,7 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
         "--runs",
         "3",
         "--seed",
-        "5",
+        "3",
         "--out",
         s(&two),
         "--resume",
