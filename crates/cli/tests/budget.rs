@@ -770,6 +770,17 @@ fn candidates_are_reevaluated_as_pairs_and_the_best_of_them_is_the_best_pair() {
     // Not every pick is the first candidate pair (the single-robot pick): the test sees
     // the re-evaluation decide.
     assert!(not_first > 0, "every cell picked its first candidate pair");
+    // summary.md says how the pair was picked and shows its selection mean.
+    let md = std::fs::read_to_string(two.join("summary.md")).unwrap();
+    let sel_mean = summary["answer"]["cells"][0]["best_pair"]["selection_mean"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        md.contains("re-evaluated as 4 pairs on 3 selection trials each")
+            && md.contains("| its mean | its selection mean | its rank | [95 % over selection, re-evaluation and trials] |")
+            && md.contains(&format!(" | {sel_mean:.2} | ")),
+        "{md}"
+    );
     // budget.csv marks the re-evaluated pick as the best pair.
     let csv = std::fs::read_to_string(two.join("budget.csv")).unwrap();
     let bp0 = summary["answer"]["cells"][0]["best_pair"]["team"]

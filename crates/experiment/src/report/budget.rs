@@ -624,12 +624,16 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
     };
     // With candidates the table also has the pick's re-evaluation (selection) mean.
     let reevaluated = r.plan.candidates > 1;
-    let (sel_head, sel_rule) = if reevaluated {
-        (" its selection mean |", "---|")
+    let (sel_head, sel_rule, over) = if reevaluated {
+        (
+            " its selection mean |",
+            "---|",
+            "selection, re-evaluation and trials",
+        )
     } else {
-        ("", "")
+        ("", "", "selection and trials")
     };
-    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean |{sel_head} its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|{sel_rule}---|---|\n")));
+    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean |{sel_head} its rank | [95 % over {over}] |\n|---|---|---|---|---|---|{sel_rule}---|---|\n")));
     for c in &a.cells {
         let k = &c.combinations;
         let (bp, bm, rank, sel) = c.best_pair.as_ref().map_or(
