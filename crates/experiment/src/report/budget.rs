@@ -343,7 +343,7 @@ fn ratio(r: Option<f64>, missing: &str) -> String {
 
 /// The break-even of one reference budget in words: "4000 [2500, 9000]" (budgets) and
 /// "4.00 [2.50, 9.00]" (cost ratio).
-fn break_even_cells(row: &BreakEvenRow) -> (String, String) {
+pub(crate) fn break_even_cells(row: &BreakEvenRow) -> (String, String) {
     let be = &row.break_even;
     let lo_ratio = match be.lo {
         Reach::AtOrBelow(_) => {
@@ -617,7 +617,24 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             100.0 * row.break_even.share_not_reached
         ));
     }
-    md.push_str(&words.say("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean | its rank | [95 % over selection and trials] |\n|---|---|---|---|---|---|---|---|\n"));
+    let pick = if r.plan.candidates > 1 {
+        let k = r.plan.candidates.min(r.plan.runs);
+        format!("The best pair is picked in two stages: the top {k} dropper and top {k} collector runs by single-robot selection fitness are re-evaluated as {} pairs on {} selection trials each (trial streams of their own, never the test trials; `posteval/pair-selection.csv`), and the pair with the best mean is the best pair. Its rank among the combinations (by team mean over the test trials) shows how well that pick works, and its interval is over its selection, its re-evaluation and its test trials (each bootstrap resample draws the dropper and the collector runs again, keeps the drawn candidates, resamples every candidate pair's selection trials and repeats the pick, then resamples the picked pair's test trials; pairs of runs that were never candidates are never picked).", k * k, setup.config.posteval.trials)
+    } else {
+        "The best pair is picked by single-robot selection trials; its rank among the combinations (by team mean) shows how well that pick works, and its interval is over its selection and its trials (each bootstrap resample draws the dropper and the collector runs again, repeats the pick among them and resamples the picked pair's trials).".to_string()
+    };
+    // With candidates the table also has the pick's re-evaluation (selection) mean.
+    let reevaluated = r.plan.candidates > 1;
+    let (sel_head, sel_rule, over) = if reevaluated {
+        (
+            " its selection mean |",
+            "---|",
+            "selection, re-evaluation and trials",
+        )
+    } else {
+        ("", "", "selection and trials")
+    };
+    md.push_str(&words.say(&format!("\n## All combinations and the best pair\n\nThe K² combinations Di+Cj are not K² independent values: their interval is a crossed bootstrap over dropper and collector runs (and generalist runs), and they get no p-value. {pick}\n\n| budget | all Di+Cj | mean | G − all [crossed 95 %] | best pair | its mean |{sel_head} its rank | [95 % over {over}] |\n|---|---|---|---|---|---|{sel_rule}---|---|\n")));
     for c in &a.cells {
         let k = &c.combinations;
         let (bp, bm, rank, sel) = c.best_pair.as_ref().map_or(
@@ -637,8 +654,14 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
                 )
             },
         );
+        let sel_mean = if reevaluated {
+            let m = c.best_pair.as_ref().and_then(|b| b.selection_mean);
+            format!(" {} |", m.map_or("n/a".into(), |m| format!("{m:.2}")))
+        } else {
+            String::new()
+        };
         md.push_str(&format!(
-            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} | {rank} | {sel} |\n",
+            "| {} | {} × {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {bp} | {bm} |{sel_mean} {rank} | {sel} |\n",
             c.budget, k.droppers, k.collectors, k.mean, k.mean_difference, k.ci95.lo, k.ci95.hi
         ));
     }
