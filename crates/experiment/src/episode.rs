@@ -1,10 +1,9 @@
 //! Running robots with their neural controllers in the loop at the control rate, in a
-//! world of either fidelity level ([`Foraging`]).
+//! world of either fidelity level ([`Foraging`], which both levels implement: see
+//! [`crate::level`]).
 
 use evo::Network;
-use sim::{Command, N_INPUTS};
-
-use crate::level::Foraging;
+use sim::{Area, Command, N_INPUTS};
 
 /// Sensor readings of every robot in one step.
 pub type Readings = [[f64; N_INPUTS]];
@@ -35,4 +34,17 @@ pub fn run<W: Foraging>(
         world.step(&commands);
         observe(world, &readings);
     }
+}
+
+/// What an episode needs from a world, at either level: its robots' readings, a control
+/// step, and the objects per area.
+pub trait Foraging {
+    /// Number of robots.
+    fn robot_count(&self) -> usize;
+    /// The 21 readings of robot `i` (draws sensor noise).
+    fn observe_into(&mut self, i: usize, out: &mut [f64; N_INPUTS]);
+    /// One control step; robot `i` obeys `commands[i]`.
+    fn step(&mut self, commands: &[Command]);
+    /// Objects whose centre is in `area`.
+    fn count_in(&self, area: Area) -> usize;
 }

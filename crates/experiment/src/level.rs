@@ -10,6 +10,8 @@
 use serde::{Deserialize, Serialize};
 use sim::{Area, Command, N_INPUTS};
 
+pub use crate::episode::Foraging;
+
 /// Which world simulates evaluations (`model.fidelity`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -88,19 +90,6 @@ impl Level {
             }
         }
     }
-}
-
-/// What an episode needs from a world, at either level: its robots' readings, a control
-/// step, and the objects per area.
-pub trait Foraging {
-    /// Number of robots.
-    fn robot_count(&self) -> usize;
-    /// The 21 readings of robot `i` (draws sensor noise).
-    fn observe_into(&mut self, i: usize, out: &mut [f64; N_INPUTS]);
-    /// One control step; robot `i` obeys `commands[i]`.
-    fn step(&mut self, commands: &[Command]);
-    /// Objects whose centre is in `area`.
-    fn count_in(&self, area: Area) -> usize;
 }
 
 impl Foraging for sim::World {
