@@ -1,5 +1,7 @@
 //! The evolutionary algorithm of the study (docs/model.md): uniform initialisation, tournament selection,
-//! elitism, Gaussian per-gene mutation, no crossover.
+//! elitism, Gaussian per-gene mutation, no crossover; and the `[evolution]` parameters of
+//! every optimiser (`EaParams`, `Algorithm`: which optimiser, dispatched by
+//! `crate::optimiser`).
 //!
 //! The EA is a pure function of (population, fitnesses, RNG): IO and evaluation live
 //! elsewhere, so any evaluator (threads, MPI) gives the same next generation.
@@ -9,6 +11,39 @@ use rand::{Rng, RngExt};
 use rand_distr::{Distribution, Normal};
 
 use crate::genome::Genome;
+
+/// `evolution.algorithm`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Algorithm {
+    /// The study's EA: tournament selection, elitism, Gaussian per-gene mutation.
+    #[default]
+    Ga,
+    /// CMA-ES (or sep-CMA-ES with `cmaes_separable`).
+    Cmaes,
+    /// (μ+λ)-ES with re-evaluation and the GA's mutation.
+    MuPlusLambda,
+    /// OpenAI-ES: antithetic sampling, centred-rank fitness shaping, Adam.
+    OpenaiEs,
+}
+
+impl Algorithm {
+    /// The name in configuration files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algorithm::Ga => "ga",
+            Algorithm::Cmaes => "cmaes",
+            Algorithm::MuPlusLambda => "mu-plus-lambda",
+            Algorithm::OpenaiEs => "openai-es",
+        }
+    }
+}
+
+impl std::fmt::Display for Algorithm {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Parameters of the EA: the `[evolution]` section of a configuration file (validated by
 /// the caller's configuration layer).
@@ -37,7 +72,7 @@ pub struct EaParams {
     /// `mu-plus-lambda` or `openai-es`. This and the keys below are written only when
     /// they differ from their defaults.
     #[serde(skip_serializing_if = "is_default")]
-    pub algorithm: crate::optimiser::Algorithm,
+    pub algorithm: Algorithm,
     /// `mu-plus-lambda`: parents μ kept each generation (1 ≤ μ < population).
     #[serde(skip_serializing_if = "is_default_parents")]
     pub parents: usize,
@@ -137,7 +172,7 @@ impl Default for EaParams {
             mutation_prob: 0.02,
             mutation_sd: 0.2,
             team_size: 1,
-            algorithm: crate::optimiser::Algorithm::Ga,
+            algorithm: Algorithm::Ga,
             parents: DEFAULT_PARENTS,
             cmaes_sigma0: DEFAULT_CMAES_SIGMA0,
             cmaes_separable: false,
@@ -287,7 +322,7 @@ mod tests {
         assert_eq!(keys(&d), base);
         let set = EaParams {
             team_size: 2,
-            algorithm: crate::optimiser::Algorithm::Cmaes,
+            algorithm: Algorithm::Cmaes,
             parents: DEFAULT_PARENTS + 1,
             cmaes_sigma0: 0.25,
             cmaes_separable: true,

@@ -27,38 +27,7 @@ use crate::ea::{self, EaParams};
 use crate::es::{EsParams, EsState};
 use crate::genome::Genome;
 
-/// `evolution.algorithm`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Algorithm {
-    /// The study's EA: tournament selection, elitism, Gaussian per-gene mutation.
-    #[default]
-    Ga,
-    /// CMA-ES (or sep-CMA-ES with `cmaes_separable`).
-    Cmaes,
-    /// (μ+λ)-ES with re-evaluation and the GA's mutation.
-    MuPlusLambda,
-    /// OpenAI-ES: antithetic sampling, centred-rank fitness shaping, Adam.
-    OpenaiEs,
-}
-
-impl Algorithm {
-    /// The name in configuration files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::Ga => "ga",
-            Algorithm::Cmaes => "cmaes",
-            Algorithm::MuPlusLambda => "mu-plus-lambda",
-            Algorithm::OpenaiEs => "openai-es",
-        }
-    }
-}
-
-impl std::fmt::Display for Algorithm {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
+pub use crate::ea::Algorithm;
 
 /// The state an optimiser carries from one generation to the next beyond the
 /// population (none for `ga` and `mu-plus-lambda`): the state that sampled a generation,
