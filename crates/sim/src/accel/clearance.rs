@@ -61,8 +61,18 @@ pub(crate) struct Clearance {
 }
 
 impl Clearance {
-    /// Measures the clearances now (see the module docs).
-    fn certify(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) {
+    /// Measures the clearances now (see the module docs); returns whether they certify, that
+    /// is whether every robot's clearance is positive.
+    ///
+    /// It stops at the first gap within the margin: that robot's clearance (the smallest of
+    /// its gaps, less the margin) is then not positive whatever its other gaps are, so the
+    /// certificate fails as the full measurement would, and the caller marks it not valid
+    /// (nothing stored here is read until a measurement certifies). Robot pairs are
+    /// measured first (robots in lasting contact fail there), each pair's distance once
+    /// for both robots (`hypot` is symmetric: the two differences are exact negatives),
+    /// each robot's gap with its own order of subtraction; the positions are stored only
+    /// when the certificate holds.
+    fn certify(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) -> bool {
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         let margin = MARGIN_M * (lx + ly).max(1.0);
         let ro = cfg.arena.object_radius;
@@ -70,43 +80,60 @@ impl Clearance {
         let ext = cfg.robot_extent();
         // The radius around a robot's centre that holds its shape (with a held object).
         let reach_of = |held: Option<usize>| if held.is_some() { ext } else { rr };
+        // Whether a gap alone fails the certificate: `gap - margin` is monotonic in `gap`,
+        // and a robot's clearance is the smallest of its gaps less the margin.
+        let touches = |gap: f64| gap - margin <= 0.0;
         let c = self;
-        c.robot_at.clear();
-        c.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
-        c.object_at.clear();
-        c.object_at.extend(objects.iter().map(|o| (o.x, o.y)));
-        c.object_moved = 0.0;
         c.robot_gap.clear();
-        // A body at a non-finite position (never produced by the model) never certifies:
-        // `min` would drop its NaN distances.
-        let finite = c
-            .robot_at
-            .iter()
-            .chain(&c.object_at)
-            .all(|&(x, y)| (x + y).is_finite());
+        c.robot_gap.resize(robots.len(), f64::INFINITY);
         for (i, r) in robots.iter().enumerate() {
             let reach = reach_of(r.held);
-            let mut gap = f64::INFINITY;
-            for (j, other) in robots.iter().enumerate() {
-                if j != i {
-                    let d = (other.x - r.x).hypot(other.y - r.y);
-                    gap = gap.min(d - reach - reach_of(other.held));
+            for (j, other) in robots.iter().enumerate().skip(i + 1) {
+                let other_reach = reach_of(other.held);
+                let d = (other.x - r.x).hypot(other.y - r.y);
+                let (gi, gj) = (d - reach - other_reach, d - other_reach - reach);
+                if touches(gi) || touches(gj) {
+                    return false;
                 }
+                c.robot_gap[i] = c.robot_gap[i].min(gi);
+                c.robot_gap[j] = c.robot_gap[j].min(gj);
             }
+        }
+        for (r, gap) in robots.iter().zip(&mut c.robot_gap) {
             // Every free object has the same radius: the nearest centre gives the gap.
             let mut d2 = f64::INFINITY;
             for o in objects.iter().filter(|o| o.held_by.is_none()) {
                 let (dx, dy) = (o.x - r.x, o.y - r.y);
                 d2 = d2.min(dx * dx + dy * dy);
             }
-            gap = gap.min(d2.sqrt() - reach - ro);
-            c.robot_gap.push(if finite && !gap.is_nan() {
-                gap - margin
-            } else {
-                f64::NEG_INFINITY
-            });
+            let object_gap = d2.sqrt() - reach_of(r.held) - ro;
+            if touches(object_gap) {
+                return false;
+            }
+            *gap = gap.min(object_gap);
         }
+        // A body at a non-finite position (never produced by the model) never certifies:
+        // `min` would drop its NaN distances.
+        let robot_at = robots.iter().map(|r| (r.x, r.y));
+        let object_at = objects.iter().map(|o| (o.x, o.y));
+        if !robot_at
+            .clone()
+            .chain(object_at.clone())
+            .all(|(x, y)| (x + y).is_finite())
+        {
+            return false;
+        }
+        // `min` dropped any NaN gap: none is NaN.
+        for gap in &mut c.robot_gap {
+            *gap -= margin;
+        }
+        c.robot_at.clear();
+        c.robot_at.extend(robot_at);
+        c.object_at.clear();
+        c.object_at.extend(object_at);
+        c.object_moved = 0.0;
         c.valid = true;
+        true
     }
 
     /// Folds the displacement of the dirty (moved) free objects into the objects' maximum,
@@ -155,15 +182,16 @@ impl Clearance {
             self.wait -= 1;
             return false;
         }
-        self.certify(cfg, robots, objects);
-        if self.certified_clear(robots, objects, dirty) {
+        if self.certify(cfg, robots, objects) && self.certified_clear(robots, objects, dirty) {
             #[cfg(test)]
             {
                 self.skipped += 1;
             }
             return true;
         }
+        // Not valid; nothing moved since the measurement (as if folded).
         self.valid = false;
+        self.unfolded = false;
         self.wait = RETRY_AFTER;
         false
     }

@@ -377,8 +377,15 @@ impl Index {
         mut test: impl FnMut(&Object, bool) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            let mut rest = objects.get(from..)?.iter().zip(flags.get(from..)?);
-            return rest.position(|(o, &f)| test(o, f)).map(|k| from + k);
+            // A plain loop: `position` on the zipped slices is left out of line (outside
+            // the x86-64-v3 copy, the inline rule), a `for` loop is not.
+            let rest = objects.get(from..)?.iter().zip(flags.get(from..)?);
+            for (k, (o, &f)) in rest.enumerate() {
+                if test(o, f) {
+                    return Some(from + k);
+                }
+            }
+            return None;
         }
         let mut best: Option<usize> = None;
         self.objects_near::<GRID>(objects.len(), x, y, half, |k| {
