@@ -16,8 +16,8 @@ use sim::{
 
 /// The speed-ups whose bits are set in `bits` (bit 0: v3, 1: clearance, 2: neighbour
 /// lists, 3: woken sets, 4: pass journal, 5: IR prefilter, 6: LiDAR near bearing, 7: turn
-/// memo).
-fn speed_ups(bits: u8) -> SpeedUps {
+/// memo, 8: settled objects).
+fn speed_ups(bits: u16) -> SpeedUps {
     let on = |k: u32| bits & (1 << k) != 0;
     SpeedUps {
         v3: on(0),
@@ -28,6 +28,7 @@ fn speed_ups(bits: u8) -> SpeedUps {
         ir_prefilter: on(5),
         lidar_near_bearing: on(6),
         turn_memo: on(7),
+        settled_objects: on(8),
     }
 }
 
@@ -94,7 +95,7 @@ fn same_bits_with(
     width_per_robot: f64,
     objects: f64,
     steps: usize,
-    switches: (u8, u8),
+    switches: (u16, u16),
 ) {
     let mut a = swarm(seed, robots, width_per_robot, objects);
     let mut g = a.clone();
@@ -140,7 +141,7 @@ fn same_bits(seed: u64, robots: usize, width_per_robot: f64, objects: f64, steps
         width_per_robot,
         objects,
         steps,
-        (u8::MAX, u8::MAX),
+        (u16::MAX, u16::MAX),
     );
 }
 
@@ -162,7 +163,7 @@ fn grid_equals_all_pairs_bit_for_bit_in_random_worlds() {
         0.5f64..2.5,
         0.5f64..4.0,
         20usize..60,
-        any::<(u8, u8)>(),
+        any::<(u16, u16)>(),
     );
     runner
         .run(

@@ -158,13 +158,13 @@ fn run(s: &Scenario, mut w: World) -> u64 {
 }
 
 /// The configurations a scenario runs under. Small worlds (`every`): every combination of
-/// the speed-ups each broad phase uses (the others stay on): all pairs 2^5, the grid 2^7.
+/// the speed-ups each broad phase uses (the others stay on): all pairs 2^6, the grid 2^7.
 /// Large worlds: all on, each one off alone, and all off (the random worlds of
 /// `broad_phase.rs` draw further combinations).
 fn configurations(every: bool) -> Vec<(BroadPhase, SpeedUps)> {
     let mut out = Vec::new();
     for bp in [BroadPhase::AllPairs, BroadPhase::Grid] {
-        let switches = if bp == BroadPhase::Grid { 7 } else { 5 };
+        let switches = if bp == BroadPhase::Grid { 7 } else { 6 };
         let all = (1u32 << switches) - 1;
         let combinations: Vec<u32> = if every {
             (0..=all).collect()
@@ -189,6 +189,7 @@ fn configurations(every: bool) -> Vec<(BroadPhase, SpeedUps)> {
                 s.pass_journal = on(6);
             } else {
                 s.clearance = on(4);
+                s.settled_objects = on(5);
             }
             out.push((bp, s));
         }

@@ -340,6 +340,7 @@ fn with_every_structural_setting_on_all_pairs_and_the_grid_give_the_same_bits() 
     let none = sim::SpeedUps {
         v3: false,
         clearance: false,
+        settled_objects: false,
         neighbour_lists: false,
         woken_sets: false,
         pass_journal: false,

@@ -65,6 +65,9 @@ pub struct SpeedUps {
     pub v3: bool,
     /// All pairs: skip robot passes the clearance certificate proves find nothing.
     pub clearance: bool,
+    /// All pairs: skip an objects pass when the last one found nothing and no free object
+    /// moved since (it would find nothing again).
+    pub settled_objects: bool,
     /// Grid: per-robot neighbour lists built once per control step.
     pub neighbour_lists: bool,
     /// Grid: visit only the contact checks that may find something (off: every check of
@@ -87,6 +90,7 @@ impl SpeedUps {
     pub const ALL: SpeedUps = SpeedUps {
         v3: true,
         clearance: true,
+        settled_objects: true,
         neighbour_lists: true,
         woken_sets: true,
         pass_journal: true,
@@ -99,6 +103,7 @@ impl SpeedUps {
     pub const NONE: SpeedUps = SpeedUps {
         v3: false,
         clearance: false,
+        settled_objects: false,
         neighbour_lists: false,
         woken_sets: false,
         pass_journal: false,

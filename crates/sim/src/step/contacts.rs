@@ -420,22 +420,32 @@ impl World {
     /// them back exactly where they were, changed no dirty flag and left the woken sets as
     /// it found them (a jam that has come to rest in a loop, see `Journal`) would be
     /// repeated identically by every pass left in its phase, so the phase ends there.
+    ///
+    /// All pairs: an objects pass reads only the free objects and the dirty flags, which
+    /// only moving a free object changes; so after an objects pass that found nothing,
+    /// another finds nothing again until a free object moves (`settled`). A robots pass
+    /// that moved nothing moved no free object, and the robots passes of the blocking
+    /// phase never move one (they push the robots back).
     #[inline(always)]
     fn resolve_phases<const GRID: bool>(&mut self) {
+        let skip = !GRID && self.accel.speed_ups.settled_objects;
+        let mut settled = false;
         for _ in 0..ITERATIONS {
             self.begin_pass::<GRID>();
             let robots = self.robots_pass_of::<GRID>(true);
-            let objects = self.objects_pass_of::<GRID>();
+            let objects = !(skip && settled && !robots) && self.objects_pass_of::<GRID>();
             if !robots && !objects {
                 return;
             }
+            settled = !objects;
             if self.pass_changed_nothing::<GRID>() {
                 break;
             }
         }
         for _ in 0..BLOCK_ITERATIONS {
             self.begin_pass::<GRID>();
-            let objects = self.objects_pass_of::<GRID>();
+            let objects = !(skip && settled) && self.objects_pass_of::<GRID>();
+            settled = !objects;
             let robots = self.robots_pass_of::<GRID>(false);
             if !robots && !objects {
                 return;
