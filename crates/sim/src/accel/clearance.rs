@@ -24,7 +24,8 @@
 //! distances, agree with the real geometry wherever the certificate claims a gap.
 //!
 //! When a fresh certificate still shows a robot touching something, certification pauses
-//! for a few passes (`RETRY_AFTER`), so scenes in lasting contact pay little for it.
+//! for a few passes (`RETRY_AFTER`), twice as many after each further failure in a row
+//! (up to `MAX_DOUBLINGS` times), so scenes in lasting contact pay little for it.
 //! Only the all-pairs path (small worlds) uses it; the grid has its own woken sets. It
 //! never moves a body; it reads positions and the dirty flags.
 
@@ -34,8 +35,11 @@ use crate::params::WorldConfig;
 /// Safety margin of every certified gap, m per m of arena size (length + width), and at
 /// least this many metres: rounding errors of the positions are ~1e-16 of their size.
 const MARGIN_M: f64 = 1e-6;
-/// After a fresh certificate failed (something touches), passes to wait before trying again.
+/// After a fresh certificate failed (something touches), passes to wait before trying again;
+/// doubled after each further failure in a row, up to `RETRY_AFTER << MAX_DOUBLINGS`.
 const RETRY_AFTER: u32 = 4;
+/// Doublings of the wait after failures in a row.
+const MAX_DOUBLINGS: u32 = 4;
 
 /// Positions and clearances at the last certification (see the module docs).
 #[derive(Clone, Debug, Default)]
@@ -45,6 +49,8 @@ pub(crate) struct Clearance {
     pub(crate) valid: bool,
     /// Passes left before certification is tried again after a failure.
     wait: u32,
+    /// Fresh certificates that failed in a row.
+    failures: u32,
     /// Robot centres at certification.
     robot_at: Vec<(f64, f64)>,
     /// Per robot, its clearance at certification, m, less the margin.
@@ -183,6 +189,7 @@ impl Clearance {
             return false;
         }
         if self.certify(cfg, robots, objects) && self.certified_clear(robots, objects, dirty) {
+            self.failures = 0;
             #[cfg(test)]
             {
                 self.skipped += 1;
@@ -192,7 +199,8 @@ impl Clearance {
         // Not valid; nothing moved since the measurement (as if folded).
         self.valid = false;
         self.unfolded = false;
-        self.wait = RETRY_AFTER;
+        self.wait = RETRY_AFTER << self.failures.min(MAX_DOUBLINGS);
+        self.failures += 1;
         false
     }
 
