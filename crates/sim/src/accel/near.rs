@@ -322,7 +322,15 @@ impl Index {
         mut test: impl FnMut(usize) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            return (from..robots.len()).find(|&j| test(j));
+            // Plain loops on all pairs: with `find` or `position` the robot–object scan ran
+            // as an out-of-line `try_fold`, outside the x86-64-v3 copy (the inline rule;
+            // measured). The compiler still calls this `test` out of line for robots.
+            for j in from..robots.len() {
+                if test(j) {
+                    return Some(j);
+                }
+            }
+            return None;
         }
         let mut best: Option<usize> = None;
         self.robots_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |j, _| {
@@ -346,12 +354,13 @@ impl Index {
         mut test: impl FnMut(usize, &Object) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            let rest = objects.get(from..)?;
-            return rest
-                .iter()
-                .enumerate()
-                .position(|(k, o)| test(from + k, o))
-                .map(|k| from + k);
+            // A plain loop (see `first_robot_near_robot`).
+            for (k, o) in objects.get(from..)?.iter().enumerate() {
+                if test(from + k, o) {
+                    return Some(from + k);
+                }
+            }
+            return None;
         }
         let mut best: Option<usize> = None;
         self.objects_near_robot::<GRID>(robots, objects, i, half, Reach::Contact, |k, o| {
@@ -377,8 +386,7 @@ impl Index {
         mut test: impl FnMut(&Object, bool) -> bool,
     ) -> Option<usize> {
         if !GRID {
-            // A plain loop: `position` on the zipped slices is left out of line (outside
-            // the x86-64-v3 copy, the inline rule), a `for` loop is not.
+            // A plain loop (see `first_robot_near_robot`).
             let rest = objects.get(from..)?.iter().zip(flags.get(from..)?);
             for (k, (o, &f)) in rest.enumerate() {
                 if test(o, f) {
