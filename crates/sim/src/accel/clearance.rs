@@ -24,7 +24,8 @@
 //! distances, agree with the real geometry wherever the certificate claims a gap.
 //!
 //! When a fresh certificate still shows a robot touching something, certification pauses
-//! for a few passes (`RETRY_AFTER`), so scenes in lasting contact pay little for it.
+//! for a few passes (`RETRY_AFTER`), twice as many after each further failure in a row
+//! (up to `MAX_DOUBLINGS` times), so scenes in lasting contact pay little for it.
 //! Only the all-pairs path (small worlds) uses it; the grid has its own woken sets. It
 //! never moves a body; it reads positions and the dirty flags.
 
@@ -34,8 +35,11 @@ use crate::params::WorldConfig;
 /// Safety margin of every certified gap, m per m of arena size (length + width), and at
 /// least this many metres: rounding errors of the positions are ~1e-16 of their size.
 const MARGIN_M: f64 = 1e-6;
-/// After a fresh certificate failed (something touches), passes to wait before trying again.
+/// After a fresh certificate failed (something touches), passes to wait before trying again;
+/// doubled after each further failure in a row, up to `RETRY_AFTER << MAX_DOUBLINGS`.
 const RETRY_AFTER: u32 = 4;
+/// Doublings of the wait after failures in a row.
+const MAX_DOUBLINGS: u32 = 4;
 
 /// Positions and clearances at the last certification (see the module docs).
 #[derive(Clone, Debug, Default)]
@@ -45,6 +49,8 @@ pub(crate) struct Clearance {
     pub(crate) valid: bool,
     /// Passes left before certification is tried again after a failure.
     wait: u32,
+    /// Fresh certificates that failed in a row.
+    failures: u32,
     /// Robot centres at certification.
     robot_at: Vec<(f64, f64)>,
     /// Per robot, its clearance at certification, m, less the margin.
@@ -61,8 +67,18 @@ pub(crate) struct Clearance {
 }
 
 impl Clearance {
-    /// Measures the clearances now (see the module docs).
-    fn certify(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) {
+    /// Measures the clearances now (see the module docs); returns whether they certify, that
+    /// is whether every robot's clearance is positive.
+    ///
+    /// It stops at the first gap within the margin: that robot's clearance (the smallest of
+    /// its gaps, less the margin) is then not positive whatever its other gaps are, so the
+    /// certificate fails as the full measurement would, and the caller marks it not valid
+    /// (nothing stored here is read until a measurement certifies). Robot pairs are
+    /// measured first (robots in lasting contact fail there), each pair's distance once
+    /// for both robots (`hypot` is symmetric: the two differences are exact negatives),
+    /// each robot's gap with its own order of subtraction; the positions are stored only
+    /// when the certificate holds.
+    fn certify(&mut self, cfg: &WorldConfig, robots: &[Robot], objects: &[Object]) -> bool {
         let (lx, ly) = (cfg.arena.length, cfg.arena.width);
         let margin = MARGIN_M * (lx + ly).max(1.0);
         let ro = cfg.arena.object_radius;
@@ -70,43 +86,60 @@ impl Clearance {
         let ext = cfg.robot_extent();
         // The radius around a robot's centre that holds its shape (with a held object).
         let reach_of = |held: Option<usize>| if held.is_some() { ext } else { rr };
+        // Whether a gap alone fails the certificate: `gap - margin` is monotonic in `gap`,
+        // and a robot's clearance is the smallest of its gaps less the margin.
+        let touches = |gap: f64| gap - margin <= 0.0;
         let c = self;
-        c.robot_at.clear();
-        c.robot_at.extend(robots.iter().map(|r| (r.x, r.y)));
-        c.object_at.clear();
-        c.object_at.extend(objects.iter().map(|o| (o.x, o.y)));
-        c.object_moved = 0.0;
         c.robot_gap.clear();
-        // A body at a non-finite position (never produced by the model) never certifies:
-        // `min` would drop its NaN distances.
-        let finite = c
-            .robot_at
-            .iter()
-            .chain(&c.object_at)
-            .all(|&(x, y)| (x + y).is_finite());
+        c.robot_gap.resize(robots.len(), f64::INFINITY);
         for (i, r) in robots.iter().enumerate() {
             let reach = reach_of(r.held);
-            let mut gap = f64::INFINITY;
-            for (j, other) in robots.iter().enumerate() {
-                if j != i {
-                    let d = (other.x - r.x).hypot(other.y - r.y);
-                    gap = gap.min(d - reach - reach_of(other.held));
+            for (j, other) in robots.iter().enumerate().skip(i + 1) {
+                let other_reach = reach_of(other.held);
+                let d = (other.x - r.x).hypot(other.y - r.y);
+                let (gi, gj) = (d - reach - other_reach, d - other_reach - reach);
+                if touches(gi) || touches(gj) {
+                    return false;
                 }
+                c.robot_gap[i] = c.robot_gap[i].min(gi);
+                c.robot_gap[j] = c.robot_gap[j].min(gj);
             }
+        }
+        for (r, gap) in robots.iter().zip(&mut c.robot_gap) {
             // Every free object has the same radius: the nearest centre gives the gap.
             let mut d2 = f64::INFINITY;
             for o in objects.iter().filter(|o| o.held_by.is_none()) {
                 let (dx, dy) = (o.x - r.x, o.y - r.y);
                 d2 = d2.min(dx * dx + dy * dy);
             }
-            gap = gap.min(d2.sqrt() - reach - ro);
-            c.robot_gap.push(if finite && !gap.is_nan() {
-                gap - margin
-            } else {
-                f64::NEG_INFINITY
-            });
+            let object_gap = d2.sqrt() - reach_of(r.held) - ro;
+            if touches(object_gap) {
+                return false;
+            }
+            *gap = gap.min(object_gap);
         }
+        // A body at a non-finite position (never produced by the model) never certifies:
+        // `min` would drop its NaN distances.
+        let robot_at = robots.iter().map(|r| (r.x, r.y));
+        let object_at = objects.iter().map(|o| (o.x, o.y));
+        if !robot_at
+            .clone()
+            .chain(object_at.clone())
+            .all(|(x, y)| (x + y).is_finite())
+        {
+            return false;
+        }
+        // `min` dropped any NaN gap: none is NaN.
+        for gap in &mut c.robot_gap {
+            *gap -= margin;
+        }
+        c.robot_at.clear();
+        c.robot_at.extend(robot_at);
+        c.object_at.clear();
+        c.object_at.extend(object_at);
+        c.object_moved = 0.0;
         c.valid = true;
+        true
     }
 
     /// Folds the displacement of the dirty (moved) free objects into the objects' maximum,
@@ -155,16 +188,19 @@ impl Clearance {
             self.wait -= 1;
             return false;
         }
-        self.certify(cfg, robots, objects);
-        if self.certified_clear(robots, objects, dirty) {
+        if self.certify(cfg, robots, objects) && self.certified_clear(robots, objects, dirty) {
+            self.failures = 0;
             #[cfg(test)]
             {
                 self.skipped += 1;
             }
             return true;
         }
+        // Not valid; nothing moved since the measurement (as if folded).
         self.valid = false;
-        self.wait = RETRY_AFTER;
+        self.unfolded = false;
+        self.wait = RETRY_AFTER << self.failures.min(MAX_DOUBLINGS);
+        self.failures += 1;
         false
     }
 
