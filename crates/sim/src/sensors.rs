@@ -492,12 +492,12 @@ impl World {
     fn read_ground(&mut self, robot: usize, out: &mut [f64; N_INPUTS]) {
         let me = &self.robots[robot];
         let (c, s) = me.heading;
-        let (x, y) = (me.x, me.y);
+        let x = me.x;
         let p = self.cfg.sensors.ground_correct_prob;
         for k in 0..4 {
+            // The areas are bands along x: a sensor's area needs only its x.
             let [f, l] = self.cfg.sensors.ground_positions[k];
             let gx = x + c * f - s * l;
-            let _gy = y + s * f + c * l;
             let truth = self.cfg.arena.area_of(gx).index();
             let area = if p >= 1.0 || noise::uniform(&mut self.rng) < p {
                 truth

@@ -37,6 +37,45 @@ fn wall_half_a_metre_ahead_reads_half_in_front_lidar_sector_and_ir_sees_nothing(
 }
 
 #[test]
+fn a_lidar_range_that_is_not_a_power_of_two_scales_readings_by_it() {
+    // The default 1 m range divides by multiplying with its exact reciprocal; any other
+    // range takes the division. The scene of the test above with a 1.5 m range.
+    let cfg = WorldConfig::new(
+        sim::ArenaParams::default(),
+        sim::RobotParams::default(),
+        SensorParams {
+            lidar_range: 1.5,
+            ..SensorParams::default().noiseless()
+        },
+    )
+    .unwrap();
+    let mut w = World::new(cfg, 1);
+    w.add_robot(
+        Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let s = w.observe(0);
+    assert!(
+        (s[LIDAR] - 0.5 / 1.5).abs() < 1e-12,
+        "front sector {}",
+        s[LIDAR]
+    );
+    let diag = 0.5 / (22.5f64.to_radians()).cos();
+    assert!((s[LIDAR + 1] - diag / 1.5).abs() < 1e-12);
+    // Sideways the side walls are 2 m away, but the far wall is within 1.5 m at the
+    // sectors' 67.5° edges; behind, 7 m: the cap.
+    let edge = 0.5 / (67.5f64.to_radians()).cos();
+    assert!((s[LIDAR + 2] - edge / 1.5).abs() < 1e-12, "side {}", s[LIDAR + 2]);
+    assert!((s[LIDAR + 6] - edge / 1.5).abs() < 1e-12);
+    assert_eq!(s[LIDAR + 4], 1.0);
+}
+
+#[test]
 fn object_a_tenth_of_a_metre_before_the_front_ray_reads_exp_minus_2_72() {
     let mut w = world();
     w.add_robot(
