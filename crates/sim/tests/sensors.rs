@@ -70,7 +70,11 @@ fn a_lidar_range_that_is_not_a_power_of_two_scales_readings_by_it() {
     // Sideways the side walls are 2 m away, but the far wall is within 1.5 m at the
     // sectors' 67.5° edges; behind, 7 m: the cap.
     let edge = 0.5 / (67.5f64.to_radians()).cos();
-    assert!((s[LIDAR + 2] - edge / 1.5).abs() < 1e-12, "side {}", s[LIDAR + 2]);
+    assert!(
+        (s[LIDAR + 2] - edge / 1.5).abs() < 1e-12,
+        "side {}",
+        s[LIDAR + 2]
+    );
     assert!((s[LIDAR + 6] - edge / 1.5).abs() < 1e-12);
     assert_eq!(s[LIDAR + 4], 1.0);
 }
