@@ -145,24 +145,7 @@ pub fn run(a: Args) -> Result<()> {
         }
         None => {
             let setup = a.cfg.setup()?;
-            let unit = unit.unwrap_or(Unit::Evaluations);
-            let both = both.unwrap_or(true);
-            let budgets = a.budgets.clone().unwrap_or_else(|| {
-                let scale = unit.cost(&setup, Role::Generalist);
-                DEFAULT_BUDGETS
-                    .iter()
-                    .map(|&b| (b as f64 * scale).round() as u64)
-                    .collect()
-            });
-            let plan = Plan {
-                budgets,
-                unit,
-                split: split.unwrap_or(0.5),
-                runs: runs_of(&a, &setup),
-                independent: a.independent,
-                both,
-                candidates: a.candidates.unwrap_or(budget::DEFAULT_CANDIDATES),
-            };
+            let plan = new_plan(&a, &setup, unit, both, split.unwrap_or(0.5));
             (setup, plan)
         }
     };
@@ -283,6 +266,34 @@ fn margin_of(a: &Args) -> Result<f64> {
     Ok(margin)
 }
 
+/// The plan of a new budget study from the flags: the default budgets (in the unit's
+/// cost of a generalist evaluation) unless `--budgets`, both accountings unless `--unit`.
+fn new_plan(
+    a: &Args,
+    setup: &experiment::Setup,
+    unit: Option<Unit>,
+    both: Option<bool>,
+    split: f64,
+) -> Plan {
+    let unit = unit.unwrap_or(Unit::Evaluations);
+    let budgets = a.budgets.clone().unwrap_or_else(|| {
+        let scale = unit.cost(setup, Role::Generalist);
+        DEFAULT_BUDGETS
+            .iter()
+            .map(|&b| (b as f64 * scale).round() as u64)
+            .collect()
+    });
+    Plan {
+        budgets,
+        unit,
+        split,
+        runs: runs_of(a, setup),
+        independent: a.independent,
+        both: both.unwrap_or(true),
+        candidates: a.candidates.unwrap_or(budget::DEFAULT_CANDIDATES),
+    }
+}
+
 /// `atta budget` with several seeds or splits: every sub-study of the grid in turn into
 /// its folder (each resumable, with its own progress bars and report), then the grid's
 /// summary.
@@ -333,23 +344,7 @@ fn run_grid(a: Args, grid: Grid) -> Result<()> {
                 ..a.cfg.clone()
             }
             .setup()?;
-            let unit = unit.unwrap_or(Unit::Evaluations);
-            let budgets = a.budgets.clone().unwrap_or_else(|| {
-                let scale = unit.cost(&setup, Role::Generalist);
-                DEFAULT_BUDGETS
-                    .iter()
-                    .map(|&b| (b as f64 * scale).round() as u64)
-                    .collect()
-            });
-            let plan = Plan {
-                budgets,
-                unit,
-                split: cell.split,
-                runs: runs_of(&a, &setup),
-                independent: a.independent,
-                both: both.unwrap_or(true),
-                candidates: a.candidates.unwrap_or(budget::DEFAULT_CANDIDATES),
-            };
+            let plan = new_plan(&a, &setup, unit, both, cell.split);
             (setup, plan)
         };
         check_plan(&setup, &plan)?;
