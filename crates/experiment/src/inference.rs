@@ -26,7 +26,7 @@
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
-use crate::stats::{self, quantile};
+use crate::stats::{self, mean, quantile};
 
 /// Largest m + n for which p-values are computed from the exact distribution.
 pub const EXACT_LIMIT: usize = 100;
@@ -407,10 +407,6 @@ impl Draw {
     fn resample(&mut self, v: &[f64]) -> Vec<f64> {
         (0..v.len()).map(|_| v[self.below(v.len())]).collect()
     }
-}
-
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
 }
 
 /// Percentile bootstrap interval at `level` of the score of the pair a study *picks*,

@@ -173,6 +173,11 @@ pub fn a12_magnitude(a: f64) -> &'static str {
     }
 }
 
+/// The mean of `v`: its sum over its length (NaN when empty).
+pub fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
 /// Percentile-bootstrap confidence interval (`level`, e.g. 0.95) of mean(x) − mean(y):
 /// `resamples` times, both samples are resampled with replacement (independently) and the
 /// difference of their means is taken; the interval is the (1 ± level)/2 quantiles

@@ -5,7 +5,8 @@ use std::path::Path;
 
 use super::ReportError;
 use crate::figures::{self, TransferGroup};
-use crate::study::transfer::{mean, Plan, Transfer};
+use crate::stats::mean;
+use crate::study::transfer::{Plan, Transfer};
 
 /// Draws `transfer.png` (and its SVG and PDF) into `out`.
 pub fn write(out: &Path, plan: &Plan, t: &Transfer) -> Result<(), ReportError> {

@@ -21,7 +21,7 @@ use crate::config::Setup;
 use crate::files;
 use crate::level::Fidelity;
 use crate::post_eval::{self, Team};
-use crate::stats;
+use crate::stats::{self, mean};
 
 /// Seed of the bootstrap resampling of the summary.
 const BOOTSTRAP_SEED: u64 = 21;
@@ -357,11 +357,6 @@ pub struct Summary {
     pub keeps_direction: bool,
     /// Whether p < 0.05 holds at both levels or at neither.
     pub keeps_significance: bool,
-}
-
-/// The mean of `v` (a sum over its length, as every transfer table computes it).
-pub(crate) fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
 }
 
 /// The summary of `cells`.
