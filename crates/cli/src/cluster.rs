@@ -505,11 +505,7 @@ mod imp {
                 trial: 0,
             };
             for role in Role::ALL {
-                let spec = RunSpec {
-                    role,
-                    run: 2,
-                    seed: 9,
-                };
+                let spec = RunSpec::new(role, 2, 9);
                 let worker = fitness_for(&[&setup], fitness_id(0, &spec)).unwrap();
                 assert_eq!(worker.behaviour().role, role);
                 let master = BehaviourFitness::new(&setup, role, 9);
@@ -652,11 +648,7 @@ mod imp {
                     .map(|i| (i as f64 * 0.3).cos())
                     .collect(),
             );
-            let spec = RunSpec {
-                role: Role::Collector,
-                run: 1,
-                seed: 4,
-            };
+            let spec = RunSpec::new(Role::Collector, 1, 4);
             let key = EvalKey {
                 run: 1,
                 generation: 0,

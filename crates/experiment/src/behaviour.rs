@@ -262,11 +262,14 @@ pub fn untag_key(key: EvalKey) -> Option<(Role, EvalKey)> {
 /// The fitness functions of all three behaviours under one setup and master seed, for a
 /// batch whose keys are tagged with their behaviour ([`tag_key`]): a task is evaluated by
 /// its behaviour's [`BehaviourFitness`] with the untagged key, so its fitness is bit-for-bit
-/// the one a batch of that behaviour alone gives. An untagged key evaluates to NaN (a bug:
-/// the caller did not tag it), which no genome can earn.
+/// the one a batch of that behaviour alone gives; a pair task of coevolution
+/// ([`crate::coevolution::pair_key`]) by [`crate::coevolution::PairFitness`]. An untagged
+/// key evaluates to NaN (a bug: the caller did not tag it), which no genome can earn.
 #[derive(Clone, Debug)]
 pub struct StepFitness {
     by_role: Vec<BehaviourFitness>,
+    /// Coevolution's pair tasks ([`crate::coevolution::pair_key`]).
+    pairs: crate::coevolution::PairFitness,
 }
 
 impl StepFitness {
@@ -277,6 +280,7 @@ impl StepFitness {
                 .into_iter()
                 .map(|r| BehaviourFitness::new(setup, r, master))
                 .collect(),
+            pairs: crate::coevolution::PairFitness::new(setup, master),
         }
     }
 }
@@ -285,7 +289,8 @@ impl FitnessFn for StepFitness {
     fn fitness(&self, genome: &Genome, key: EvalKey) -> f64 {
         match untag_key(key) {
             Some((role, key)) => self.by_role[role_index(role) as usize].fitness(genome, key),
-            None => f64::NAN,
+            // A pair task of coevolution, or NaN.
+            None => self.pairs.fitness(genome, key),
         }
     }
 }

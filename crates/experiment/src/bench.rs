@@ -220,11 +220,7 @@ pub fn team(setup: &Setup, budget_s: f64, fixed: Option<usize>) -> Case {
 pub fn evolution(setup: &Setup, role: Role, threads: usize) -> Result<f64, BenchError> {
     use crate::run::{evolve, Existing, RunSpec};
     let dir = std::env::temp_dir().join(format!("atta-bench-{}-{threads}", std::process::id()));
-    let spec = RunSpec {
-        role,
-        run: 1,
-        seed: setup.config.study.seed,
-    };
+    let spec = RunSpec::new(role, 1, setup.config.study.seed);
     let fitness = crate::behaviour::BehaviourFitness::new(setup, role, spec.seed);
     let mut ev = evo::LocalEvaluator::new(fitness, threads)?;
     let start = Instant::now();

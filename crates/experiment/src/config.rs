@@ -223,6 +223,30 @@ impl Default for PostEvalParams {
     }
 }
 
+/// `[coevolution]`: cooperative coevolution of a dropper and a collector population
+/// evaluated as pairs (docs/model.md, "Cooperative coevolution"); off by default, and
+/// then the section is not written.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoevolutionParams {
+    /// Whether a study also evolves `study.runs` coevolution runs (a third kind of team).
+    pub enabled: bool,
+    /// Duration of one pair evaluation, s.
+    pub eval_time: f64,
+    /// Objects in the source at the start of a pair evaluation.
+    pub objects: usize,
+}
+
+impl Default for CoevolutionParams {
+    fn default() -> Self {
+        CoevolutionParams {
+            enabled: false,
+            eval_time: 240.0,
+            objects: 7,
+        }
+    }
+}
+
 /// The whole configuration file, as written (unvalidated).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -267,6 +291,9 @@ pub struct Config {
     /// defaults).
     #[serde(default, skip_serializing_if = "is_default")]
     pub dynamic: dynamic::DynamicParams,
+    /// `[coevolution]` (written only when not the defaults).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub coevolution: CoevolutionParams,
 }
 
 fn is_default<T: Default + PartialEq>(v: &T) -> bool {
@@ -288,6 +315,7 @@ impl Default for Config {
             posteval: PostEvalParams::default(),
             model: crate::level::ModelParams::default(),
             dynamic: dynamic::DynamicParams::default(),
+            coevolution: CoevolutionParams::default(),
         }
     }
 }
@@ -546,6 +574,7 @@ impl Config {
             self.validate_behaviour(&blame, &world, role)?;
         }
         self.validate_posteval(&blame, &world)?;
+        self.validate_coevolution(&blame, &world)?;
         let mut config = self.clone();
         let c = &mut config.controller;
         crate::subtasks::resolve_paths([&mut c.dropper, &mut c.collector], None);
@@ -817,6 +846,58 @@ impl Config {
                     format!("the study's team {} does not fit: {err}", comp.name()),
                 ));
             }
+        }
+        Ok(())
+    }
+
+    /// `[coevolution]` (when enabled): the pair evaluation's length and objects, that the
+    /// pair fits its start areas, and the settings coevolution evolves pairs under (one
+    /// robot per population member in evolution, pairs in post-evaluation).
+    fn validate_coevolution(
+        &self,
+        blame: &Blame,
+        world: &WorldConfig,
+    ) -> Result<(), ConfigFileError> {
+        let c = &self.coevolution;
+        if !c.enabled {
+            return Ok(());
+        }
+        if !(c.eval_time.is_finite() && c.eval_time > 0.0) || world.steps_for(c.eval_time) == 0 {
+            return Err(blame.invalid(
+                "coevolution.eval_time",
+                format!(
+                    "must be a finite time of at least one control period, got {}",
+                    c.eval_time
+                ),
+            ));
+        }
+        blame.steps(world, "coevolution.eval_time", c.eval_time)?;
+        blame.within("coevolution.objects", c.objects, limits::OBJECTS)?;
+        if self.evolution.team_size != 1 {
+            return Err(blame.invalid(
+                "evolution.team_size",
+                format!(
+                    "coevolution evaluates each member as one robot of a dropper-collector pair: must be 1 with coevolution.enabled, got {}",
+                    self.evolution.team_size
+                ),
+            ));
+        }
+        if self.posteval.team_size != 2 {
+            return Err(blame.invalid(
+                "posteval.team_size",
+                format!(
+                    "coevolution evolves pairs, post-evaluated as pairs: must be 2 with coevolution.enabled, got {}",
+                    self.posteval.team_size
+                ),
+            ));
+        }
+        let pair = starts::PAIR_STARTS;
+        let trials = starts::CAPACITY_CHECK_TRIALS;
+        if let Err(err) = starts::check_capacity(world, c.objects, &pair, trials) {
+            return Err(blame.invalid(
+                "coevolution.objects",
+                format!("the coevolved pair's start areas cannot hold the bodies: {err}"),
+            ));
         }
         Ok(())
     }

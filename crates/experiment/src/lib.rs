@@ -4,6 +4,7 @@
 
 pub mod behaviour;
 pub mod bench;
+pub mod coevolution;
 pub mod config;
 pub mod env;
 pub mod episode;

@@ -370,6 +370,30 @@ pub fn study_teams(
     teams
 }
 
+/// The coevolved pair of coevolution run `run` (1-based), named `P<run>`: its collector in
+/// the nest (robot 0), its dropper in the source, as the pair `D1+C1` starts.
+pub fn coevolved_team(run: usize, dropper: &Genome, collector: &Genome) -> Team {
+    let robot = |(role, start): (Role, Area), genome: &Genome| TeamRobot {
+        role,
+        start,
+        genome: genome.clone(),
+    };
+    let [c, d] = crate::starts::PAIR_STARTS;
+    Team {
+        name: format!("P{run}"),
+        robots: vec![robot(c, collector), robot(d, dropper)],
+    }
+}
+
+/// The run of a coevolved pair's name (`P3` → 3; `None`: not such a name).
+pub fn coevolved_run(name: &str) -> Option<usize> {
+    let digits = name.strip_prefix('P')?;
+    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
+        return None;
+    }
+    digits.parse().ok().filter(|&r| r > 0)
+}
+
 /// Name of the study's specialist team of dropper run `d` with collector run `c`.
 pub fn specialist_name(setup: &Setup, d: usize, c: usize) -> String {
     let size = setup.config.posteval.team_size;

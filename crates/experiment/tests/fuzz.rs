@@ -123,11 +123,7 @@ fn tiny_run(dir: &Path) -> experiment::Setup {
 }
 
 fn spec() -> RunSpec {
-    RunSpec {
-        role: Role::Dropper,
-        run: 1,
-        seed: 1,
-    }
+    RunSpec::new(Role::Dropper, 1, 1)
 }
 
 #[test]

@@ -71,11 +71,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     crate::provenance::folder(&a.out);
     let run = a.run.or(recorded.as_ref().map(|m| m.run)).unwrap_or(1);
-    let spec = RunSpec {
-        role,
-        run,
-        seed: setup.config.study.seed,
-    };
+    let spec = RunSpec::new(role, run, setup.config.study.seed);
     super::note_new_folder(a.resume, &a.out);
     let existing = if a.resume {
         Existing::Resume

@@ -424,6 +424,18 @@ impl experiment::study::Evaluators for StudyEvaluators {
         })
     }
 
+    fn pair_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, experiment::study::StudyError> {
+        let threads = self.threads;
+        match self.step_evaluator(setup, master)? {
+            Some(e) => Ok(e),
+            None => experiment::study::local_step_evaluator(setup, master, threads),
+        }
+    }
+
     fn trials<'s>(
         &'s mut self,
         setup: &Setup,

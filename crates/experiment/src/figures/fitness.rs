@@ -162,7 +162,7 @@ pub(super) fn draw_posteval<DB: DrawingBackend>(
     teams: &[TeamScores],
     title: &str,
     y_top: f64,
-    legend: &[String; 3],
+    legend: &[String; 4],
 ) -> Drawn<DB> {
     root.fill(&WHITE)?;
     let n = teams.len().max(1);
@@ -199,7 +199,7 @@ pub(super) fn draw_posteval<DB: DrawingBackend>(
         .draw()?;
     y_grid(&mut chart, &y_ticks)?;
     for (i, t) in teams.iter().enumerate() {
-        let c = GROUP_COLOURS[t.group.min(2)];
+        let c = GROUP_COLOURS[t.group.min(3)];
         let d = crate::stats::Describe::of(&t.scores);
         let x = i as f64;
         let w = 0.3;
@@ -269,7 +269,7 @@ pub fn posteval(
     teams: &[TeamScores],
     title: &str,
     y_top: f64,
-    legend: &[String; 3],
+    legend: &[String; 4],
 ) -> Result<(), FigureError> {
     write_figure(dir, "posteval", (Width::Page.units(), inches(3.2)), |r| {
         draw_posteval(r, teams, title, y_top, legend).map_err(|e| e.to_string())

@@ -81,9 +81,13 @@ pub const SERIES_COLOURS: [RGBColor; 6] = [
 ];
 
 /// Team groups: generalist pairs (blue), in-order dropper–collector pairs (vermillion),
-/// other combinations (grey).
-pub(super) const GROUP_COLOURS: [RGBColor; 3] =
-    [OKABE_ITO[5], OKABE_ITO[6], RGBColor(136, 136, 136)];
+/// other combinations (grey), coevolved pairs (bluish green).
+pub(super) const GROUP_COLOURS: [RGBColor; 4] = [
+    OKABE_ITO[5],
+    OKABE_ITO[6],
+    RGBColor(136, 136, 136),
+    OKABE_ITO[3],
+];
 
 /// Grey of every run when there are more runs than [`SERIES_COLOURS`].
 pub(super) const MANY_RUNS: RGBColor = RGBColor(140, 140, 140);

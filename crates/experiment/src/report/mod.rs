@@ -216,8 +216,8 @@ impl TeamWords {
     }
 
     /// The post-evaluation figure's legend: generalist teams, in-order specialist teams,
-    /// other specialist teams.
-    pub fn posteval_legend(&self) -> [String; 3] {
+    /// other specialist teams, coevolved pairs.
+    pub fn posteval_legend(&self) -> [String; 4] {
         let same = match self.specialist_counts() {
             _ if self.pairs() => "in-order dropper–collector (Di+Ci)".to_string(),
             Some(c) => format!("in-order dropper–collector ({c})"),
@@ -227,6 +227,7 @@ impl TeamWords {
             self.generalists(),
             same,
             "dropper–collector (other combinations)".into(),
+            "coevolved dropper–collector (Pi)".into(),
         ]
     }
 

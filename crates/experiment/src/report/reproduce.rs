@@ -45,7 +45,11 @@ pub fn write(
         .evolution
         .iter()
         .map(|e| {
-            let mut p = fitness_panel(setup, e.behaviour, e.histories.clone());
+            let mut p = if e.coevolved {
+                coevolved_panel(setup, e.behaviour, e.histories.clone())
+            } else {
+                fitness_panel(setup, e.behaviour, e.histories.clone())
+            };
             p.population = e.population_means.clone();
             p
         })
@@ -108,6 +112,22 @@ pub fn fitness_panel(setup: &Setup, role: sim::Role, runs: Vec<Vec<f64>>) -> Fit
     }
 }
 
+/// The fitness-figure panel of the coevolved populations of `role` (their fitness is the
+/// pair's score).
+pub fn coevolved_panel(setup: &Setup, role: sim::Role, runs: Vec<Vec<f64>>) -> FitnessPanel {
+    let c = &setup.config.coevolution;
+    FitnessPanel {
+        title: format!(
+            "coevolved {role} (pairs, {} s, {} objects)",
+            c.eval_time, c.objects
+        ),
+        y_label: "best fitness (pair's objects in nest)".into(),
+        runs,
+        population: Vec::new(),
+        y_top: c.objects as f64,
+    }
+}
+
 /// Studies with more teams than this show pooled groups in the figure and the printed
 /// table (every team stays in `summary.md` and `summary.json`).
 const MAX_TEAMS_SHOWN: usize = 24;
@@ -117,6 +137,7 @@ fn kind_group(kind: &str) -> usize {
     match kind {
         "generalist" => 0,
         "in-order" => 1,
+        "coevolved" => 3,
         _ => 2,
     }
 }
@@ -156,6 +177,10 @@ fn pooled_groups(s: &Summary) -> Vec<(String, usize, Vec<f64>)> {
             2,
             other,
         ));
+    }
+    let (n, coevolved) = pool(&|t| t.kind == "coevolved");
+    if n > 0 {
+        out.push((format!("coevolved Pi ({n} teams)"), 3, coevolved));
     }
     out
 }
@@ -251,7 +276,8 @@ fn summary_markdown(setup: &Setup, s: &Summary) -> String {
     for e in &s.evolution {
         let runs: Vec<String> = e.final_best.iter().map(|v| num(*v)).collect();
         md.push_str(&format!(
-            "| {} | {} | {:.2} | {} | {} |\n",
+            "| {}{} | {} | {:.2} | {} | {} |\n",
+            if e.coevolved { "coevolved " } else { "" },
             e.behaviour,
             runs.join(", "),
             e.final_mean,

@@ -19,7 +19,6 @@ use super::history::{
     HISTORY_RECORD,
 };
 use super::{RunError, RunSpec, FORMAT};
-use crate::behaviour::role_index;
 use crate::config::Setup;
 use crate::files::{self, FileError, Seal};
 
@@ -321,7 +320,7 @@ pub(super) fn best_text(
     let best = ea::ranking(fitness)[0];
     let header = format!(
         "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}",
-        spec.role,
+        spec.kind_name(),
         spec.run,
         spec.seed,
         fitness[best],
@@ -351,7 +350,7 @@ pub(super) fn breed(
     let mut rng = seed::rng(
         spec.seed,
         Purpose::Breed,
-        &[role_index(spec.role), spec.run, generation as u64 + 1],
+        &[spec.stream(), spec.run, generation as u64 + 1],
     );
     evo::optimiser::next(&setup.ea, state, population, fitness, &mut rng)
         .expect("the optimiser state was checked when the run was opened")
@@ -359,7 +358,7 @@ pub(super) fn breed(
 
 /// The start of a run (nothing committed yet).
 pub(super) fn fresh(setup: &Setup, spec: &RunSpec) -> Committed {
-    let r = role_index(spec.role);
+    let r = spec.stream();
     let mut rng = seed::rng(spec.seed, Purpose::Init, &[r, spec.run]);
     let (population, optimiser) =
         evo::optimiser::initial(&setup.ea, setup.layout.genome_len(), &mut rng);

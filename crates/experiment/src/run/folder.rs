@@ -31,6 +31,9 @@ pub struct Manifest {
     pub run: u64,
     /// Master seed.
     pub seed: u64,
+    /// One population of a coevolution run (written only when true).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub coevolved: bool,
     /// Genome length.
     pub genome_length: usize,
     /// Gene order.
@@ -54,6 +57,7 @@ pub fn manifest(setup: &Setup, spec: &RunSpec) -> Manifest {
         behaviour: spec.role,
         run: spec.run,
         seed: spec.seed,
+        coevolved: spec.coevolved,
         genome_length: setup.layout.genome_len(),
         genome_layout: setup.layout.describe(),
         population: setup.ea.population,
@@ -188,12 +192,23 @@ pub(super) fn check_identity(
     extendable: bool,
 ) -> Result<(), RunError> {
     let m: Manifest = read_json(&dir.join("manifest.json"))?;
-    if (m.behaviour, m.run, m.seed) != (spec.role, spec.run, spec.seed) {
+    let found = RunSpec {
+        role: m.behaviour,
+        run: m.run,
+        seed: m.seed,
+        coevolved: m.coevolved,
+    };
+    if found != *spec {
         return Err(RunError::Mismatch {
             dir: dir.into(),
             why: format!(
                 "it holds {} run {} with seed {}, not {} run {} with seed {}",
-                m.behaviour, m.run, m.seed, spec.role, spec.run, spec.seed
+                found.kind_name(),
+                m.run,
+                m.seed,
+                spec.kind_name(),
+                spec.run,
+                spec.seed
             ),
         });
     }

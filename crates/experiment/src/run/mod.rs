@@ -46,10 +46,12 @@
 //! | `state.rs` | [`RunState`], a run advanced a generation at a time, and the [`GenerationFiles`] it hands out |
 //! | `evolve.rs` | [`evolve`], one run's loop, and the writer that overlaps file work with evaluation |
 //! | `lockstep.rs` | [`evolve_lockstep`], several runs of one seed evaluated as one batch per step |
+//! | `coevolve.rs` | [`coevolve`], the two populations of a coevolution run, evaluated as pairs |
 //!
 //! This module never decides a fitness (the evaluator does) and never writes outside a
 //! run folder; a run's files depend only on its configuration and seed.
 
+mod coevolve;
 mod commit;
 mod evolve;
 mod folder;
@@ -68,6 +70,7 @@ use sim::Role;
 
 use crate::files::{FileError, FolderError};
 
+pub use coevolve::{coevolve, coevolved_specs};
 pub use commit::{rebuilt_note, Checkpoint, Derived, Individual, PopulationFile};
 pub use evolve::evolve;
 pub use folder::{best_path, check_atta_folder, final_best, manifest, Manifest};
@@ -84,7 +87,8 @@ pub use verify::{
 /// Version of the run-folder format.
 pub const FORMAT: u32 = 2;
 
-/// What identifies a run: behaviour, run number (1-based) and master seed.
+/// What identifies a run: behaviour, run number (1-based), master seed, and whether it is
+/// one population of a coevolution run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RunSpec {
     /// Behaviour evolved.
@@ -93,6 +97,45 @@ pub struct RunSpec {
     pub run: u64,
     /// Master seed.
     pub seed: u64,
+    /// The dropper or collector population of a coevolution run ([`crate::coevolution`]):
+    /// its own random streams, folder and manifest entry.
+    pub coevolved: bool,
+}
+
+impl RunSpec {
+    /// Run `run` of `role` under master seed `seed`, evolved alone.
+    pub fn new(role: Role, run: u64, seed: u64) -> RunSpec {
+        RunSpec {
+            role,
+            run,
+            seed,
+            coevolved: false,
+        }
+    }
+
+    /// The population of `role` (dropper or collector) of coevolution run `run`.
+    pub fn coevolved(role: Role, run: u64, seed: u64) -> RunSpec {
+        RunSpec {
+            coevolved: true,
+            ..RunSpec::new(role, run, seed)
+        }
+    }
+
+    /// The index of the run's random streams: the role's index
+    /// ([`crate::behaviour::role_index`]), plus 3 for a coevolved population.
+    pub fn stream(&self) -> u64 {
+        crate::behaviour::role_index(self.role) + if self.coevolved { 3 } else { 0 }
+    }
+
+    /// What the run evolves, as folders and genome headers name it: `dropper`, or
+    /// `coevolved-dropper` for a coevolved population.
+    pub fn kind_name(&self) -> String {
+        if self.coevolved {
+            format!("coevolved-{}", self.role.name())
+        } else {
+            self.role.name().to_string()
+        }
+    }
 }
 
 /// How to treat an existing output folder.

@@ -323,7 +323,7 @@ impl<'a> RunState<'a> {
         stats.evaluations += extra;
         let header = format!(
             "atta genome\n{} run {}, seed {}, generation {generation}, individual {best}, fitness {}\n{}{}",
-            spec.role,
+            spec.kind_name(),
             spec.run,
             spec.seed,
             fitness[best],

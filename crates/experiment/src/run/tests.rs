@@ -24,11 +24,7 @@ fn evaluator(setup: &Setup, threads: usize) -> impl Evaluator {
 }
 
 fn spec(run: u64) -> RunSpec {
-    RunSpec {
-        role: Role::Dropper,
-        run,
-        seed: 5,
-    }
+    RunSpec::new(Role::Dropper, run, 5)
 }
 
 /// Every file below `dir` but `timing.csv`, by relative path.
@@ -185,7 +181,7 @@ fn a_lockstep_of_all_behaviours_writes_the_files_of_each_behaviour_alone() {
     c.evolution.population = 5;
     c.evolution.generations = 3;
     let s3 = c.validate("test", None).unwrap();
-    let run = |role, run| RunSpec { role, run, seed: 5 };
+    let run = |role, run| RunSpec::new(role, run, 5);
     let specs = [
         run(Role::Generalist, 1),
         run(Role::Dropper, 1),
@@ -333,11 +329,7 @@ fn reevaluated_champions_are_the_best_mean_over_fresh_trials() {
     let s3 = setup_of(3);
     let f = crate::behaviour::BehaviourFitness::new(&s3, Role::Collector, 5);
     let mut ev = evo::LocalEvaluator::new(f.clone(), 2).unwrap();
-    let spec = |run| RunSpec {
-        role: Role::Collector,
-        run,
-        seed: 5,
-    };
+    let spec = |run| RunSpec::new(Role::Collector, run, 5);
     let a = d.path().join("a");
     evolve(&s3, &spec(1), &a, &mut ev, Existing::Refuse, &mut ()).unwrap();
     // Each generation counts its population and the candidates' fresh trials.

@@ -340,6 +340,11 @@ fn cell_runs(setup: &Setup, study: &Plan, plan: &Plan, dir: &Path, ci: usize) ->
 
 /// The runs to evolve, in order.
 pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, StudyError> {
+    if setup.config.coevolution.enabled {
+        return Err(StudyError::Invalid(
+            "coevolution.enabled: `atta budget` does not allocate budgets to coevolution runs; use `atta reproduce` or `atta sweep` for coevolved pairs, or set coevolution.enabled = false".into(),
+        ));
+    }
     let seed = setup.config.study.seed;
     let k = plan.runs as u64;
     let mut out = Vec::new();
@@ -359,11 +364,7 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
                 let s = setup_with(setup, most_at(ci, i))?;
                 for r in 1..=k {
                     out.push(RunJob {
-                        spec: RunSpec {
-                            role: a.behaviour,
-                            run: ci as u64 * k + r,
-                            seed,
-                        },
+                        spec: RunSpec::new(a.behaviour, ci as u64 * k + r, seed),
                         dir: super::run_dir(&cell_dir(dir, b), a.behaviour, r),
                         setup: s.clone(),
                     });
@@ -379,7 +380,7 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
             let s = setup_with(setup, most)?;
             for r in 1..=k {
                 out.push(RunJob {
-                    spec: RunSpec { role, run: r, seed },
+                    spec: RunSpec::new(role, r, seed),
                     dir: super::run_dir(dir, role, r),
                     setup: s.clone(),
                 });

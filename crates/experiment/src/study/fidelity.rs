@@ -518,11 +518,7 @@ pub fn run(
         for &role in &Role::ALL {
             let mut mean = vec![0.0; plan.generations];
             for run in 1..=plan.runs as u64 {
-                let spec = RunSpec {
-                    role,
-                    run,
-                    seed: plan.seed,
-                };
+                let spec = RunSpec::new(role, run, plan.seed);
                 let f = crate::run::verify(&run_dir(out, *cell, role, run), setup, &spec)?;
                 for (m, h) in mean.iter_mut().zip(&f.history) {
                     *m += h.best / plan.runs as f64;
@@ -575,11 +571,7 @@ fn evolution_jobs(
         .flat_map(|&role| {
             let setup = &setup;
             (1..=plan.runs as u64).map(move |run| RunJob {
-                spec: RunSpec {
-                    role,
-                    run,
-                    seed: plan.seed,
-                },
+                spec: RunSpec::new(role, run, plan.seed),
                 dir: run_dir(out, cell, role, run),
                 setup: setup.clone(),
             })

@@ -162,6 +162,18 @@ pub trait Evaluators {
     ) -> Result<Option<Box<dyn evo::Evaluator + 's>>, StudyError> {
         Ok(None)
     }
+    /// The evaluator of coevolution's pair tasks under `setup` and master seed `master`
+    /// (a [`crate::behaviour::StepFitness`] evaluator: pair tasks are tagged); by default
+    /// [`Evaluators::step_evaluator`]'s.
+    fn pair_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+        self.step_evaluator(setup, master)?.ok_or_else(|| {
+            StudyError::Evaluator("these evaluators cannot evaluate coevolution's pairs".into())
+        })
+    }
     /// The study's evaluations are over: release remote workers, if any.
     fn finish(&mut self) {}
 }
@@ -187,6 +199,26 @@ impl Evaluators for LocalEvaluators {
             .map_err(|e| StudyError::Evaluator(e.to_string()))?;
         Ok(Box::new(local))
     }
+
+    fn pair_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+        local_step_evaluator(setup, master, self.threads)
+    }
+}
+
+/// A [`crate::behaviour::StepFitness`] evaluator on `threads` local threads.
+pub fn local_step_evaluator(
+    setup: &Setup,
+    master: u64,
+    threads: usize,
+) -> Result<Box<dyn evo::Evaluator>, StudyError> {
+    let fitness = crate::behaviour::StepFitness::new(setup, master);
+    let local = evo::LocalEvaluator::new(fitness, threads)
+        .map_err(|e| StudyError::Evaluator(e.to_string()))?;
+    Ok(Box::new(local))
 }
 
 /// One run of a study: what it is, where it lives and the setup it evolves under (its
@@ -204,8 +236,12 @@ pub struct RunJob {
 impl RunJob {
     /// Work units of one generation: evaluations × evaluation time.
     pub fn units_per_generation(&self) -> u64 {
-        (self.setup.ea.evaluations_per_generation() as f64
-            * self.setup.behaviour(self.spec.role).params.eval_time) as u64
+        let evaluations = self.setup.ea.evaluations_per_generation() as f64;
+        if self.spec.coevolved {
+            // A pair evaluation: two robots for `coevolution.eval_time`.
+            return (evaluations * 2.0 * self.setup.config.coevolution.eval_time) as u64;
+        }
+        (evaluations * self.setup.behaviour(self.spec.role).params.eval_time) as u64
     }
 
     /// Work units of the whole run.
@@ -214,15 +250,24 @@ impl RunJob {
     }
 
     fn label(&self) -> String {
+        if self.spec.coevolved {
+            return format!("coevolution run {}", self.spec.run);
+        }
         format!("{} run {}", self.spec.role, self.spec.run)
     }
 }
 
 /// Path of run `k` (1-based) of `role` below `dir`.
 pub fn run_dir(dir: &Path, role: Role, k: u64) -> PathBuf {
+    spec_dir(dir, &RunSpec::new(role, k, 0))
+}
+
+/// Path of run `spec` below `dir`: `evolution/<behaviour>/run-<k>`, with
+/// `coevolved-dropper` and `coevolved-collector` for the populations of coevolution runs.
+pub fn spec_dir(dir: &Path, spec: &RunSpec) -> PathBuf {
     dir.join("evolution")
-        .join(role.name())
-        .join(format!("run-{k}"))
+        .join(spec.kind_name())
+        .join(format!("run-{}", spec.run))
 }
 
 /// Names a study folder may hold before its manifest is in place (the start-up window):
@@ -391,11 +436,25 @@ pub fn finished_runs(
     dir: &Path,
     role: Role,
 ) -> Result<Vec<run::Finished>, StudyError> {
+    finished_of(setup, dir, role, false)
+}
+
+/// [`finished_runs`] of `role`'s runs alone (`coevolved` false) or of `role`'s populations
+/// of the coevolution runs.
+pub fn finished_of(
+    setup: &Setup,
+    dir: &Path,
+    role: Role,
+    coevolved: bool,
+) -> Result<Vec<run::Finished>, StudyError> {
     let seed = setup.config.study.seed;
     (1..=setup.config.study.runs as u64)
         .map(|k| {
-            let spec = RunSpec { role, run: k, seed };
-            Ok(run::verify(&run_dir(dir, role, k), setup, &spec)?)
+            let spec = RunSpec {
+                coevolved,
+                ..RunSpec::new(role, k, seed)
+            };
+            Ok(run::verify(&spec_dir(dir, &spec), setup, &spec)?)
         })
         .collect()
 }
@@ -410,7 +469,7 @@ pub fn run_histories(
     runs(setup)
         .into_iter()
         .map(|spec| {
-            let d = run_dir(dir, spec.role, spec.run);
+            let d = spec_dir(dir, &spec);
             Ok((spec, run::checked_history(&d, setup, &spec)?))
         })
         .collect()
@@ -432,8 +491,16 @@ pub fn evolve_runs(
     let mixed = lockstep && evaluators.mixed_steps();
     let mut groups: Vec<Vec<&RunJob>> = Vec::new();
     for job in jobs {
-        let joins = lockstep
-            && groups.last().is_some_and(|g: &Vec<&RunJob>| {
+        // A coevolution run's two populations are one group (and only they).
+        let coevolved = |g: &Vec<&RunJob>| g[0].spec.coevolved || job.spec.coevolved;
+        let pairs = |g: &Vec<&RunJob>| {
+            let f = g[0].spec;
+            g.len() == 1 && f.coevolved && job.spec.coevolved && f.run == job.spec.run
+        };
+        let joins = groups.last().is_some_and(pairs)
+            || lockstep
+                && groups.last().is_some_and(|g: &Vec<&RunJob>| {
+                    !coevolved(g) && {
                 let f = g[0];
                 let same = (f.spec.seed, f.setup.ea.generations)
                     == (job.spec.seed, job.setup.ea.generations);
@@ -442,7 +509,8 @@ pub fn evolve_runs(
                 } else {
                     mixed && f.setup.config == job.setup.config
                 }
-            });
+                    }
+                });
         match groups.last_mut() {
             Some(g) if joins => g.push(job),
             _ => groups.push(vec![job]),
@@ -479,6 +547,29 @@ pub fn evolve_runs(
         };
         let mut bar = RunBar::new(progress, label, &todo);
         let setup = &first.setup;
+        if first.spec.coevolved {
+            // Both populations (a finished one is opened and left as it is).
+            let [d, c] = [group[0], group[group.len() - 1]];
+            if group.len() != 2 || d.spec.role != Role::Dropper || c.spec.role != Role::Collector
+            {
+                return Err(StudyError::Invalid(format!(
+                    "coevolution run {}: its dropper and collector populations must be evolved together",
+                    first.spec.run
+                )));
+            }
+            let mut bar = RunBar::new(progress, d.label(), &group);
+            let mut evaluator = evaluators.pair_evaluator(setup, first.spec.seed)?;
+            run::coevolve(
+                setup,
+                d.spec.run,
+                d.spec.seed,
+                [&d.dir, &c.dir],
+                evaluator.as_mut(),
+                Existing::Resume,
+                &mut bar,
+            )?;
+            continue;
+        }
         if todo.len() == 1 {
             let mut evaluator = evaluators.evaluator(setup, &first.spec)?;
             run::evolve(

@@ -31,6 +31,8 @@ pub struct Genomes {
     pub dropper: Vec<Genome>,
     /// Collector runs.
     pub collector: Vec<Genome>,
+    /// Coevolution runs: (dropper, collector) of each (empty without coevolution).
+    pub coevolved: Vec<[Genome; 2]>,
 }
 
 /// A team's post-evaluation summary.
@@ -51,8 +53,12 @@ pub struct TeamSummary {
 
 /// Kind of a team name ([`crate::team::Composition::kind`]): `generalist` (Gi, Gixn),
 /// `in-order` (Di+Ci, Dixa+Cixb), `combination` (other dropper–collector teams) or
-/// `mixed`; `unknown` for a name that is not team notation.
+/// `mixed`; `coevolved` for a coevolved pair (Pi); `unknown` for a name that is not team
+/// notation.
 pub fn team_kind(name: &str) -> &'static str {
+    if post_eval::coevolved_run(name).is_some() {
+        return "coevolved";
+    }
     crate::team::Composition::parse(name).map_or("unknown", |c| c.kind())
 }
 
@@ -74,16 +80,21 @@ pub fn team(
 }
 
 /// The study's teams of `genomes` under `setup` (`posteval.team_size`,
-/// `posteval.droppers`; see [`post_eval::study_teams`]).
+/// `posteval.droppers`; see [`post_eval::study_teams`]), then the coevolved pairs
+/// `P1..PK` when the study has coevolution runs.
 pub fn study_teams(setup: &Setup, genomes: &Genomes) -> Vec<post_eval::Team> {
     let p = &setup.config.posteval;
-    post_eval::study_teams(
+    let mut teams = post_eval::study_teams(
         &genomes.generalist,
         &genomes.dropper,
         &genomes.collector,
         p.team_size,
         p.droppers.of(p.team_size),
-    )
+    );
+    for (k, [d, c]) in genomes.coevolved.iter().enumerate() {
+        teams.push(post_eval::coevolved_team(k + 1, d, c));
+    }
+    teams
 }
 
 /// The post-evaluation of one set of genomes.
@@ -112,7 +123,8 @@ pub fn units(setup: &Setup, k: usize) -> u64 {
 
 fn phase_sizes(setup: &Setup, k: usize) -> (u64, u64, u64) {
     let sel = (2 * k * setup.config.posteval.selection_trials) as u64;
-    let teams = (k + k * k) as u64;
+    let coevolved = if setup.config.coevolution.enabled { k } else { 0 };
+    let teams = (k + k * k + coevolved) as u64;
     (sel, teams, teams * setup.config.posteval.trials as u64)
 }
 
@@ -230,6 +242,13 @@ fn team_of(genome: &Genome, key: evo::EvalKey, len: usize) -> Option<post_eval::
         return None;
     }
     let name: String = g[robots * len..].iter().map(|&b| b as u8 as char).collect();
+    if let Some(run) = post_eval::coevolved_run(&name) {
+        if robots != 2 {
+            return None;
+        }
+        let (c, d) = (Genome(g[..len].to_vec()), Genome(g[len..2 * len].to_vec()));
+        return Some(post_eval::coevolved_team(run, &d, &c));
+    }
     let members = crate::team::Composition::parse(&name).ok()?.members();
     if members.len() != robots {
         return None;
@@ -672,7 +691,8 @@ pub fn pooled_scores(cell: &Cell, f: impl Fn(&TeamSummary) -> bool) -> Vec<f64> 
 pub struct Comparison {
     /// What is compared.
     pub label: String,
-    /// Team means of the first group (generalist pairs).
+    /// Team means of the first group (generalist pairs; coevolved pairs in the last
+    /// comparison of a study with coevolution).
     pub a: Describe,
     /// Team means of the second group.
     pub b: Describe,
@@ -743,7 +763,9 @@ pub const MAIN_COMPARISON: &str = "generalist pairs vs in-order dropper-collecto
 type TeamFilter = dyn Fn(&TeamSummary) -> bool;
 
 /// The comparisons of a cell: generalist pairs vs in-order pairs (the study's question,
-/// first), vs the best pair, vs all dropper–collector combinations.
+/// first), vs the best pair, vs all separately evolved dropper–collector combinations;
+/// with coevolved pairs also generalist pairs vs coevolved pairs and coevolved pairs vs
+/// in-order pairs.
 pub fn comparisons(cell: &Cell, master: u64) -> Vec<Comparison> {
     let g = |t: &TeamSummary| t.kind == "generalist";
     let groups: [(&str, &TeamFilter); 3] = [
@@ -753,23 +775,39 @@ pub fn comparisons(cell: &Cell, master: u64) -> Vec<Comparison> {
         }),
         (
             "generalist pairs vs all dropper-collector combinations",
-            &|t| t.kind != "generalist",
+            &|t| t.kind == "in-order" || t.kind == "combination",
         ),
     ];
-    groups
+    let compare = |label: &str, a: &TeamFilter, b: &TeamFilter| {
+        Comparison::of(
+            label,
+            &team_means(cell, a),
+            &team_means(cell, b),
+            &pooled_scores(cell, a),
+            &pooled_scores(cell, b),
+            master,
+        )
+    };
+    let mut out: Vec<Comparison> = groups
         .iter()
-        .map(|(label, f)| {
-            Comparison::of(
-                label,
-                &team_means(cell, g),
-                &team_means(cell, f),
-                &pooled_scores(cell, g),
-                &pooled_scores(cell, f),
-                master,
-            )
-        })
-        .collect()
+        .map(|(label, f)| compare(label, &g, *f))
+        .collect();
+    // With coevolution: the coevolved pairs against both other kinds.
+    if cell.teams.iter().any(|t| t.kind == "coevolved") {
+        let coevolved = |t: &TeamSummary| t.kind == "coevolved";
+        let in_order = |t: &TeamSummary| t.kind == "in-order";
+        out.push(compare(COEVOLVED_COMPARISON, &g, &coevolved));
+        out.push(compare(
+            "coevolved pairs vs in-order dropper-collector pairs",
+            &coevolved,
+            &in_order,
+        ));
+    }
+    out
 }
+
+/// Label of the comparison of generalist pairs with coevolved pairs.
+pub const COEVOLVED_COMPARISON: &str = "generalist pairs vs coevolved dropper-collector pairs";
 
 /// Sets `p_holm` of the comparisons with `label` across cells (Holm over those p-values).
 pub fn holm_across<'a>(cells: impl IntoIterator<Item = &'a mut Vec<Comparison>>, label: &str) {

@@ -36,15 +36,19 @@ pub struct StudyManifest {
     pub runs: usize,
 }
 
-/// All runs of a study, in the order they are evolved.
+/// All runs of a study, in the order they are evolved: every behaviour's runs, then (with
+/// `coevolution.enabled`) each coevolution run's dropper and collector populations.
 pub fn runs(setup: &Setup) -> Vec<RunSpec> {
     let seed = setup.config.study.seed;
-    Role::ALL
+    let k = setup.config.study.runs as u64;
+    let mut runs: Vec<RunSpec> = Role::ALL
         .iter()
-        .flat_map(|&role| {
-            (1..=setup.config.study.runs as u64).map(move |run| RunSpec { role, run, seed })
-        })
-        .collect()
+        .flat_map(|&role| (1..=k).map(move |run| RunSpec::new(role, run, seed)))
+        .collect();
+    if setup.config.coevolution.enabled {
+        runs.extend((1..=k).flat_map(|run| crate::run::coevolved_specs(run, seed)));
+    }
+    runs
 }
 
 /// The run jobs of a study in `dir`.
@@ -53,7 +57,7 @@ pub fn jobs(setup: &Setup, dir: &Path) -> Vec<RunJob> {
         .into_iter()
         .map(|spec| RunJob {
             spec,
-            dir: super::run_dir(dir, spec.role, spec.run),
+            dir: super::spec_dir(dir, &spec),
             setup: setup.clone(),
         })
         .collect()
@@ -109,20 +113,35 @@ pub fn load(dir: &Path) -> Result<Setup, StudyError> {
     Ok(cfg.validate(&path.display().to_string(), Some(&text))?)
 }
 
-/// The final best genomes of `role`'s runs, each run checked ([`super::finished_runs`]).
-fn final_genomes(setup: &Setup, dir: &Path, role: Role) -> Result<Vec<Genome>, StudyError> {
-    Ok(super::finished_runs(setup, dir, role)?
+/// The final best genomes of `role`'s runs (or of its coevolved populations), each run
+/// checked ([`super::finished_of`]).
+fn final_genomes(
+    setup: &Setup,
+    dir: &Path,
+    role: Role,
+    coevolved: bool,
+) -> Result<Vec<Genome>, StudyError> {
+    Ok(super::finished_of(setup, dir, role, coevolved)?
         .into_iter()
         .map(|f| f.best)
         .collect())
 }
 
-/// The final best genomes of a study's runs.
+/// The final best genomes of a study's runs (with coevolution, each coevolution run's
+/// dropper and collector too).
 pub fn genomes(setup: &Setup, dir: &Path) -> Result<Genomes, StudyError> {
+    let coevolved = if setup.config.coevolution.enabled {
+        let d = final_genomes(setup, dir, Role::Dropper, true)?;
+        let c = final_genomes(setup, dir, Role::Collector, true)?;
+        d.into_iter().zip(c).map(|(d, c)| [d, c]).collect()
+    } else {
+        Vec::new()
+    };
     Ok(Genomes {
-        generalist: final_genomes(setup, dir, Role::Generalist)?,
-        dropper: final_genomes(setup, dir, Role::Dropper)?,
-        collector: final_genomes(setup, dir, Role::Collector)?,
+        generalist: final_genomes(setup, dir, Role::Generalist, false)?,
+        dropper: final_genomes(setup, dir, Role::Dropper, false)?,
+        collector: final_genomes(setup, dir, Role::Collector, false)?,
+        coevolved,
     })
 }
 
@@ -136,6 +155,9 @@ pub fn teams(setup: &Setup, dir: &Path) -> Result<Vec<Team>, StudyError> {
 pub struct EvolutionSummary {
     /// Behaviour.
     pub behaviour: Role,
+    /// The coevolved populations of this behaviour (written only when true).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub coevolved: bool,
     /// Per generation: mean, min and max over runs of the best fitness.
     pub per_generation: Vec<GenerationSpread>,
     /// Final best fitness of each run.
@@ -211,6 +233,7 @@ pub fn evolution_summary(role: Role, histories: Vec<Vec<f64>>) -> EvolutionSumma
     let final_best: Vec<f64> = histories.iter().filter_map(|h| h.last().copied()).collect();
     EvolutionSummary {
         behaviour: role,
+        coevolved: false,
         per_generation,
         final_mean: final_best.iter().sum::<f64>() / final_best.len().max(1) as f64,
         final_min: final_best.iter().copied().fold(f64::INFINITY, f64::min),
@@ -269,10 +292,14 @@ pub fn post_evaluate_on(
     )?;
     posteval::write_cell(&dir.join("posteval"), &cell)?;
     let comparisons = posteval::comparisons(&cell, seed);
-    let evolution = Role::ALL
+    let coevolved = [Role::Dropper, Role::Collector].map(|r| (r, true));
+    let kinds = Role::ALL.map(|r| (r, false));
+    let kinds = kinds
         .iter()
-        .map(|&role| {
-            let runs = super::finished_runs(setup, dir, role)?;
+        .chain(coevolved.iter().filter(|_| setup.config.coevolution.enabled));
+    let evolution = kinds
+        .map(|&(role, coevolved)| {
+            let runs = super::finished_of(setup, dir, role, coevolved)?;
             let of = |f: fn(&evo::ea::GenerationStats) -> f64| -> Vec<Vec<f64>> {
                 runs.iter()
                     .map(|r| r.history.iter().map(f).collect())
@@ -280,6 +307,7 @@ pub fn post_evaluate_on(
             };
             Ok(EvolutionSummary {
                 population_means: of(|s| s.mean),
+                coevolved,
                 ..evolution_summary(role, of(|s| s.best))
             })
         })

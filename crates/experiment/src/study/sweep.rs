@@ -339,6 +339,14 @@ impl Evaluators for KeepWorkers<'_> {
         self.0.step_evaluator(setup, master)
     }
 
+    fn pair_evaluator<'s>(
+        &'s mut self,
+        setup: &Setup,
+        master: u64,
+    ) -> Result<Box<dyn evo::Evaluator + 's>, StudyError> {
+        self.0.pair_evaluator(setup, master)
+    }
+
     fn trials<'s>(
         &'s mut self,
         setup: &Setup,
