@@ -599,7 +599,7 @@ fn study_files<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict
     let histories = py
         .detach(|| study::run_histories(&s, &dir))
         .map_err(|e| value_error(&e))?;
-    let runs: Vec<(&str, u64, HistoryRows, Vec<String>)> = histories
+    let runs: Vec<(String, u64, HistoryRows, Vec<String>)> = histories
         .into_iter()
         .filter_map(|(spec, h)| Some((spec, h?)))
         .map(|(spec, h)| {
@@ -617,13 +617,13 @@ fn study_files<'py>(py: Python<'py>, dir: PathBuf) -> PyResult<Bound<'py, PyDict
                     )
                 })
                 .collect();
-            let d = study::run_dir(&dir, spec.role, spec.run);
+            let d = study::spec_dir(&dir, &spec);
             let notes = h
                 .stale
                 .iter()
                 .map(|&x| experiment::run::stale_note(&d, x))
                 .collect();
-            (spec.role.name(), spec.run, rows, notes)
+            (spec.kind_name(), spec.run, rows, notes)
         })
         .collect();
     let d = PyDict::new(py);

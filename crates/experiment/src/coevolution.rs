@@ -25,8 +25,8 @@ use sim::{Area, Role, WorldConfig};
 
 use crate::config::Setup;
 use crate::level::Level;
-pub use crate::starts::PAIR_STARTS;
 use crate::starts::TeamStart;
+pub use crate::starts::PAIR_STARTS;
 
 /// Seed-derivation tag of the pair evaluations of coevolution.
 const COEVOLUTION_TAG: u64 = 60;
@@ -129,9 +129,14 @@ impl PairFitness {
     /// of `role`'s population: the objects in the nest at the end.
     pub fn score(&self, dropper: &Genome, collector: &Genome, role: Role, key: EvalKey) -> f64 {
         let (conditions, noise) = pair_seeds(self.master, role, key);
-        let Ok(start) =
-            TeamStart::build(&self.world, self.objects, &PAIR_STARTS, conditions, 0, noise)
-        else {
+        let Ok(start) = TeamStart::build(
+            &self.world,
+            self.objects,
+            &PAIR_STARTS,
+            conditions,
+            0,
+            noise,
+        ) else {
             return 0.0;
         };
         let (Ok(c), Ok(d)) = (

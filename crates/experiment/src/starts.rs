@@ -20,7 +20,8 @@ pub(crate) const POSTEVAL_TAG: u64 = 10;
 /// The robots of a dropper–collector pair in world order, as the study places them: the
 /// collector in the nest (robot 0), the dropper in the source (robot 1) — the start
 /// layout of the team `D1+C1` and of a coevolved pair.
-pub const PAIR_STARTS: [(Role, Area); 2] = [(Role::Collector, Area::Nest), (Role::Dropper, Area::Source)];
+pub const PAIR_STARTS: [(Role, Area); 2] =
+    [(Role::Collector, Area::Nest), (Role::Dropper, Area::Source)];
 /// Start worlds [`check_capacity`] builds at most (the first trials).
 pub const CAPACITY_CHECK_TRIALS: usize = 32;
 

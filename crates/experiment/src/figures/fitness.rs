@@ -113,7 +113,8 @@ pub(super) fn draw_fitness<DB: DrawingBackend>(
     }
     let main = with_note(root, BEST_CAN_DROP)?;
     let plots = with_legend(&main, &items, (MARGIN + Y_LABEL_AREA) as i32)?;
-    let areas = plots.split_evenly((1, panels.len().max(1)));
+    let (rows, columns) = grid(panels.len());
+    let areas = plots.split_evenly((rows, columns));
     for (area, p) in areas.iter().zip(panels) {
         let gens = p.runs.iter().map(Vec::len).max().unwrap_or(1).max(2);
         let x_ticks = integer_ticks(gens - 1, 8);
@@ -256,9 +257,19 @@ pub(super) fn draw_posteval<DB: DrawingBackend>(
     root.present()
 }
 
-/// Writes `fitness.{svg,pdf,png}` into `dir` (a page wide).
+/// Rows and columns of the fitness figure's panels: one row of up to three, then rows of
+/// three (a study with coevolution has five panels).
+fn grid(panels: usize) -> (usize, usize) {
+    let columns = panels.clamp(1, 3);
+    (panels.max(1).div_ceil(columns), columns)
+}
+
+/// Writes `fitness.{svg,pdf,png}` into `dir` (a page wide; 3 in high per row of panels
+/// after the first, 2.5 in more).
 pub fn fitness(dir: &Path, panels: &[FitnessPanel]) -> Result<(), FigureError> {
-    write_figure(dir, "fitness", (Width::Page.units(), inches(3.0)), |r| {
+    let rows = grid(panels.len()).0;
+    let height = inches(3.0 + 2.5 * (rows - 1) as f64);
+    write_figure(dir, "fitness", (Width::Page.units(), height), |r| {
         draw_fitness(r, panels).map_err(|e| e.to_string())
     })
 }

@@ -118,7 +118,7 @@ pub fn coevolved_panel(setup: &Setup, role: sim::Role, runs: Vec<Vec<f64>>) -> F
     let c = &setup.config.coevolution;
     FitnessPanel {
         title: format!(
-            "coevolved {role} (pairs, {} s, {} objects)",
+            "coevolved {role} (pairs, {} s, {} obj.)",
             c.eval_time, c.objects
         ),
         y_label: "best fitness (pair's objects in nest)".into(),

@@ -501,14 +501,14 @@ pub fn evolve_runs(
             || lockstep
                 && groups.last().is_some_and(|g: &Vec<&RunJob>| {
                     !coevolved(g) && {
-                let f = g[0];
-                let same = (f.spec.seed, f.setup.ea.generations)
-                    == (job.spec.seed, job.setup.ea.generations);
-                same && if f.spec.role == job.spec.role {
-                    true
-                } else {
-                    mixed && f.setup.config == job.setup.config
-                }
+                        let f = g[0];
+                        let same = (f.spec.seed, f.setup.ea.generations)
+                            == (job.spec.seed, job.setup.ea.generations);
+                        same && if f.spec.role == job.spec.role {
+                            true
+                        } else {
+                            mixed && f.setup.config == job.setup.config
+                        }
                     }
                 });
         match groups.last_mut() {
@@ -550,8 +550,7 @@ pub fn evolve_runs(
         if first.spec.coevolved {
             // Both populations (a finished one is opened and left as it is).
             let [d, c] = [group[0], group[group.len() - 1]];
-            if group.len() != 2 || d.spec.role != Role::Dropper || c.spec.role != Role::Collector
-            {
+            if group.len() != 2 || d.spec.role != Role::Dropper || c.spec.role != Role::Collector {
                 return Err(StudyError::Invalid(format!(
                     "coevolution run {}: its dropper and collector populations must be evolved together",
                     first.spec.run

@@ -123,7 +123,11 @@ pub fn units(setup: &Setup, k: usize) -> u64 {
 
 fn phase_sizes(setup: &Setup, k: usize) -> (u64, u64, u64) {
     let sel = (2 * k * setup.config.posteval.selection_trials) as u64;
-    let coevolved = if setup.config.coevolution.enabled { k } else { 0 };
+    let coevolved = if setup.config.coevolution.enabled {
+        k
+    } else {
+        0
+    };
     let teams = (k + k * k + coevolved) as u64;
     (sel, teams, teams * setup.config.posteval.trials as u64)
 }

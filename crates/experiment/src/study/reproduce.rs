@@ -294,9 +294,11 @@ pub fn post_evaluate_on(
     let comparisons = posteval::comparisons(&cell, seed);
     let coevolved = [Role::Dropper, Role::Collector].map(|r| (r, true));
     let kinds = Role::ALL.map(|r| (r, false));
-    let kinds = kinds
-        .iter()
-        .chain(coevolved.iter().filter(|_| setup.config.coevolution.enabled));
+    let kinds = kinds.iter().chain(
+        coevolved
+            .iter()
+            .filter(|_| setup.config.coevolution.enabled),
+    );
     let evolution = kinds
         .map(|&(role, coevolved)| {
             let runs = super::finished_of(setup, dir, role, coevolved)?;
