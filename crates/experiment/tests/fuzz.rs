@@ -244,6 +244,7 @@ fn a_budget_or_sweep_cell_counts_only_while_its_files_are_what_its_seal_says() {
         generalist: vec![g.clone()],
         dropper: vec![g.clone()],
         collector: vec![g],
+        coevolved: Vec::new(),
     };
     let cell = d.path().join("cell");
     std::fs::create_dir_all(cell.join("posteval")).unwrap();

@@ -223,6 +223,7 @@ pub fn run(a: Args) -> Result<()> {
 /// budget's fault).
 fn check_plan(setup: &experiment::Setup, plan: &Plan) -> Result<()> {
     plan.check()?;
+    budget::refuse_coevolution(setup)?;
     let (_, max_gens) = experiment::config::limits::GENERATIONS;
     for p in plan.accountings(setup) {
         for &b in &p.budgets {

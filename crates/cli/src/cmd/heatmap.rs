@@ -10,8 +10,8 @@ pub struct Args {
     /// Study folder.
     #[arg(long)]
     study: PathBuf,
-    /// Team in team notation (G1, D1+C2, G1x4, D2x3+C1x5, …), built from the study's
-    /// final genomes.
+    /// Team in team notation (G1, D1+C2, G1x4, D2x3+C1x5, …; P2, a coevolved pair), built
+    /// from the study's final genomes.
     #[arg(long)]
     team: String,
     /// Objects in the source at the start (default: the study's posteval.objects).

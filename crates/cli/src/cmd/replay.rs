@@ -46,7 +46,8 @@ pub struct Args {
     #[arg(long, requires_all = ["team", "trial"], conflicts_with_all = ["genome", "config", "seed", "behaviour", "run", "generation", "individual"])]
     study: Option<PathBuf>,
     /// Team in team notation, built from the study's final genomes: a team it
-    /// post-evaluated (G1, D1+C2, …) or any other (G1x4, D2x3+C1x5; see `atta team`).
+    /// post-evaluated (G1, D1+C2, …; P2, a coevolved pair) or any other (G1x4, D2x3+C1x5;
+    /// see `atta team`).
     #[arg(long, requires = "study")]
     team: Option<String>,
     /// Objects in the source at the start (with --study; default: the study's
@@ -291,9 +292,9 @@ pub fn run(a: Args) -> Result<()> {
             let setup = super::team::evaluation_setup(&study, &a.set)?;
             let name = a.team.context("--study needs --team")?;
             let trial = a.trial.context("--study needs --trial")?;
-            let comp = experiment::team::Composition::parse(&name).context("--team")?;
+            let name = super::team::team_name(&name)?;
             super::team::check_objects(a.objects)?;
-            let t = replay::find_team(&experiment::study::genomes(&study, &dir)?, &comp.name())?;
+            let t = replay::find_team(&experiment::study::genomes(&study, &dir)?, &name)?;
             let objects = a.objects.unwrap_or(setup.config.posteval.objects);
             super::team::check_fits(&setup, &t, objects)?;
             let frames = replay::team_trial_frames(&setup);

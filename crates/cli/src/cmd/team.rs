@@ -19,7 +19,8 @@ pub struct Args {
     #[arg(long)]
     study: PathBuf,
     /// Team in team notation: G1x4 (four clones of generalist run 1), D2x3+C1x5 (three
-    /// of dropper run 2, five of collector run 1), G1 (the generalist pair), D1+C2.
+    /// of dropper run 2, five of collector run 1), G1 (the generalist pair), D1+C2; or P2
+    /// (coevolution run 2's pair, in a study with `coevolution.enabled`).
     #[arg(long)]
     team: String,
     /// Trials (default: the study's posteval.trials); trial k starts as the study's
@@ -88,6 +89,15 @@ pub fn check_fits(setup: &Setup, team: &Team, objects: usize) -> Result<()> {
     .with_context(|| format!("--team {}: the team does not fit", team.name))
 }
 
+/// A `--team` value's normalised name: a coevolved pair (`P2`) as it is, team notation
+/// normalised (`C1+D2` → `D2+C1`); malformed notation is an error naming the flag.
+pub fn team_name(text: &str) -> Result<String> {
+    if experiment::post_eval::coevolved_run(text).is_some() {
+        return Ok(text.to_string());
+    }
+    Ok(Composition::parse(text).context("--team")?.name())
+}
+
 pub fn run(a: Args) -> Result<()> {
     global_threads(a.threads)?;
     check_objects(a.objects)?;
@@ -100,11 +110,11 @@ pub fn run(a: Args) -> Result<()> {
     if let Some(out) = &a.out {
         super::check_output_file(out, "--out", a.force)?;
     }
-    let comp = Composition::parse(&a.team).context("--team")?;
+    let name = team_name(&a.team)?;
     let study = experiment::study::load(&a.study)?;
     let genomes = experiment::study::genomes(&study, &a.study)?;
     let setup = evaluation_setup(&study, &a.set)?;
-    let team = experiment::study::posteval::team(&genomes, &comp).context("--team")?;
+    let team = experiment::replay::find_team(&genomes, &name).context("--team")?;
     let objects = a.objects.unwrap_or(setup.config.posteval.objects);
     let trials = a.trials.unwrap_or(setup.config.posteval.trials);
     check_fits(&setup, &team, objects)?;

@@ -405,3 +405,46 @@ fn force_stopped_at_every_file_operation_never_loses_the_old_folder_half_way() {
     eprintln!("--force: {} kill points", n - 1);
     assert!(n > 10, "only {n} kill points");
 }
+
+#[test]
+fn a_coevolution_study_stopped_at_every_file_operation_resumes_to_the_same_files() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(
+        d.path(),
+        "coevolution.toml",
+        &format!("{STUDY}\n[coevolution]\nenabled = true\neval_time = 5.0\n"),
+    );
+    let args = |dir: &Path, resume: bool| -> Vec<String> {
+        let mut v: Vec<String> = ["reproduce", "--config", s(&cfg), "--threads", "1", "--out"]
+            .iter()
+            .map(|x| x.to_string())
+            .collect();
+        v.push(s(dir).to_string());
+        if resume {
+            v.push("--resume".into());
+        }
+        v
+    };
+    let (out, clean) = (d.path().join("study"), d.path().join("clean"));
+    assert!(!run_until(&refs(&args(&clean, false)), 0));
+    let rows = |role: &str| {
+        let p = out.join(format!("evolution/coevolved-{role}/run-1/generations.csv"));
+        std::fs::read_to_string(p).map_or(0, |t| t.lines().count())
+    };
+    let (mut n, mut lagging, mut tried) = (1, 0, 0);
+    while run_until(&refs(&args(&out, false)), n) {
+        // Killed between the two populations' commits: the dropper is a generation ahead.
+        lagging += usize::from(rows("dropper") > rows("collector"));
+        assert!(!run_until(&refs(&args(&out, true)), 0));
+        assert_same_tree(&out, &clean, &["timing.csv"]);
+        std::fs::remove_dir_all(&out).unwrap();
+        n += 1;
+        tried += 1;
+    }
+    eprintln!("coevolution study: {tried} kill points, {lagging} with the populations apart");
+    assert!(
+        lagging > 0,
+        "no kill point left the populations a generation apart"
+    );
+    assert!(tried >= 250, "only {tried} kill points");
+}

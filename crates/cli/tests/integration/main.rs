@@ -8,6 +8,7 @@ mod common;
 mod array;
 mod bench;
 mod budget;
+mod coevolution;
 mod config;
 mod controllers;
 mod conventions;

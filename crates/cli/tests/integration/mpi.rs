@@ -162,6 +162,39 @@ mod with_mpi {
     }
 
     #[test]
+    fn a_coevolution_study_over_two_ranks_equals_the_single_process_study() {
+        let d = tempfile::tempdir().unwrap();
+        let text = format!(
+            "{}\n[coevolution]\nenabled = true\neval_time = 20.0\n",
+            tiny_config(2, 20.0)
+        );
+        let cfg = config_file(d.path(), "coevolution.toml", &text);
+        let args = |out: &Path| {
+            vec![
+                "reproduce".to_string(),
+                "--config".into(),
+                s(&cfg).into(),
+                "--runs".into(),
+                "2".into(),
+                "--threads".into(),
+                "1".into(),
+                "--out".into(),
+                s(out).into(),
+            ]
+        };
+        let (a, b) = (d.path().join("single"), d.path().join("mpi"));
+        ok(&args(&a).iter().map(String::as_str).collect::<Vec<_>>());
+        let mut m = args(&b);
+        m.push("--mpi".into());
+        let stdout = mpirun_ok(2, &m.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(stdout.contains("study of 10 runs done"), "{stdout}");
+        assert_same_tree(&a, &b, &["timing.csv"]);
+        // The pairs were evaluated over both ranks.
+        let run = b.join("evolution/coevolved-collector/run-2");
+        assert_eq!(threads_logged(&run), vec!["2"; 2]);
+    }
+
+    #[test]
     fn a_sweep_over_two_ranks_equals_the_single_process_sweep() {
         let d = tempfile::tempdir().unwrap();
         let cfg = config_file(d.path(), "tiny.toml", &tiny_config(3, 30.0));

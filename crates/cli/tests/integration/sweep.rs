@@ -254,3 +254,48 @@ fn sweep_is_identical_on_one_and_two_threads_and_after_kill_and_resume() {
     );
     assert_same_tree(&a, &c, &["timing.csv"]);
 }
+
+#[test]
+fn a_sweep_over_coevolution_adds_the_coevolved_pairs_to_its_cell_only() {
+    let d = tempfile::tempdir().unwrap();
+    let cfg = config_file(d.path(), "tiny.toml", &tiny_config(2, 20.0));
+    let out = d.path().join("sweep");
+    let stdout = ok(&[
+        "sweep",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--threads",
+        "2",
+        "--set",
+        "coevolution.enabled=false,true",
+        "--out",
+        s(&out),
+    ]);
+    assert!(stdout.contains("sweep of 2 cells done"), "{stdout}");
+    let cells = out.join("cells");
+    let (off, on) = (
+        cells.join("01-enabled=false"),
+        cells.join("02-enabled=true"),
+    );
+    assert!(on.join("evolution/coevolved-dropper/run-2/best").is_dir());
+    assert!(!off.join("evolution/coevolved-dropper").exists());
+    let summary = std::fs::read_to_string(on.join("summary.json")).unwrap();
+    assert!(summary.contains("\"team\": \"P2\""), "{summary}");
+    assert!(summary.contains("generalist pairs vs coevolved dropper-collector pairs"));
+    // The cell without coevolution is the plain study: the section is not even written.
+    let config = std::fs::read_to_string(off.join("config.toml")).unwrap();
+    assert!(!config.contains("coevolution"), "{config}");
+    let plain = d.path().join("plain");
+    ok(&[
+        "reproduce",
+        "--config",
+        s(&cfg),
+        "--runs",
+        "2",
+        "--out",
+        s(&plain),
+    ]);
+    assert_same_tree(&off, &plain, &["timing.csv"]);
+}

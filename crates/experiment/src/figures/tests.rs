@@ -144,7 +144,12 @@ fn post_evaluation_boxes_show_the_mean_and_say_what_they_are() {
             group: i % 3,
         })
         .collect();
-    let legend = ["G teams".into(), "in-order".into(), "others".into()];
+    let legend = [
+        "G teams".into(),
+        "in-order".into(),
+        "others".into(),
+        "coevolved".into(),
+    ];
     posteval(d.path(), &teams, "title", 7.0, &legend).unwrap();
     let svg = std::fs::read_to_string(d.path().join("posteval.svg")).unwrap();
     // One diamond (a polygon) per team, at the mean 3, not the median 2.
@@ -330,6 +335,7 @@ fn every_figure(dir: &Path) -> Vec<&'static str> {
         "generalist pairs".into(),
         "in-order".into(),
         "others".into(),
+        "coevolved".into(),
     ];
     posteval(dir, &teams, "Post-evaluation: 10 trials of 300 s per team, 2 robots, 8 objects (* = best dropper + best collector)", 8.0, &legend).unwrap();
     lines(dir, &chart(), &budget_series(3)).unwrap();

@@ -115,11 +115,25 @@ pub fn record_evaluation_with(
 }
 
 /// The team `name` (team notation: `G1`, `D1+C2`, `G1x4`, `D2x3+C1x5`) built from a
-/// study's final genomes; the name need not be one of the teams the study post-evaluated.
+/// study's final genomes (or `Pk`, coevolution run k's pair); the name need not be one of
+/// the teams the study post-evaluated.
 pub fn find_team(
     genomes: &crate::study::posteval::Genomes,
     name: &str,
 ) -> Result<Team, ReplayError> {
+    if let Some(run) = post_eval::coevolved_run(name) {
+        let Some([d, c]) = genomes.coevolved.get(run - 1) else {
+            return Err(crate::team::TeamError::Malformed {
+                text: name.into(),
+                what: format!(
+                    "the study has no coevolution run {run} (it has {}; coevolution.enabled in its configuration)",
+                    genomes.coevolved.len()
+                ),
+            }
+            .into());
+        };
+        return Ok(post_eval::coevolved_team(run, d, c));
+    }
     let comp = crate::team::Composition::parse(name)?;
     Ok(crate::study::posteval::team(genomes, &comp)?)
 }
@@ -212,6 +226,9 @@ pub fn record_team_trial_with(
 /// specialists, its number of droppers).
 pub(super) fn is_study_team(setup: &Setup, name: &str) -> bool {
     let p = &setup.config.posteval;
+    if post_eval::coevolved_run(name).is_some() {
+        return setup.config.coevolution.enabled;
+    }
     let Ok(c) = crate::team::Composition::parse(name) else {
         return false;
     };

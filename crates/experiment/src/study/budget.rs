@@ -340,11 +340,7 @@ fn cell_runs(setup: &Setup, study: &Plan, plan: &Plan, dir: &Path, ci: usize) ->
 
 /// The runs to evolve, in order.
 pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, StudyError> {
-    if setup.config.coevolution.enabled {
-        return Err(StudyError::Invalid(
-            "coevolution.enabled: `atta budget` does not allocate budgets to coevolution runs; use `atta reproduce` or `atta sweep` for coevolved pairs, or set coevolution.enabled = false".into(),
-        ));
-    }
+    refuse_coevolution(setup)?;
     let seed = setup.config.study.seed;
     let k = plan.runs as u64;
     let mut out = Vec::new();
@@ -427,6 +423,17 @@ pub fn units(setup: &Setup, plan: &Plan, dir: &Path) -> Result<u64, StudyError> 
 /// Work units of the post-evaluation of every cell of every accounting.
 fn posteval_units(setup: &Setup, plan: &Plan) -> u64 {
     plan.accountings(setup).len() as u64 * plan.budgets.len() as u64 * cell_units(setup, plan)
+}
+
+/// A budget study does not allocate budgets to coevolution runs: `coevolution.enabled` is
+/// refused, naming the key, before anything is written.
+pub fn refuse_coevolution(setup: &Setup) -> Result<(), StudyError> {
+    if setup.config.coevolution.enabled {
+        return Err(StudyError::Invalid(
+            "coevolution.enabled: `atta budget` does not allocate budgets to coevolution runs; use `atta reproduce` or `atta sweep` for coevolved pairs, or set coevolution.enabled = false".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// Work units of one cell's post-evaluation: [`posteval::units`] and the best pair's
@@ -765,6 +772,7 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
+    refuse_coevolution(setup)?;
     let _lock = prepare(setup, plan, dir, resume)?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
@@ -862,6 +870,7 @@ pub fn run_cells(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     plan.check()?;
+    refuse_coevolution(setup)?;
     let _inside = super::array::join(|| prepare_shared(setup, plan, dir))?;
     let chosen: Vec<RunJob> = jobs(setup, plan, dir)?
         .into_iter()
@@ -899,6 +908,7 @@ pub fn merge(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
+    refuse_coevolution(setup)?;
     if !dir.join("budget.json").is_file() {
         return Err(StudyError::Invalid(format!(
             "cannot merge {}: not a budget study folder (no budget.json); evolve its runs with `atta budget … --cells I-J` first",

@@ -886,6 +886,7 @@ mod tests {
             generalist: vec![g(0.1), g(0.2)],
             dropper: vec![g(0.3), g(0.4)],
             collector: vec![g(0.5), g(0.6)],
+            coevolved: Vec::new(),
         };
         let rec = Recorder::default();
         let cell = post_evaluate(&setup, &genomes, 1, "budget 7", &rec).unwrap();
@@ -940,6 +941,7 @@ mod tests {
             generalist: vec![g(0), g(1)],
             dropper: vec![g(2), g(3)],
             collector: vec![g(4), g(5)],
+            coevolved: Vec::new(),
         };
         // A team task carries the team: names (they seed the noise), roles, genes.
         let len = setup.layout.genome_len();
@@ -1070,6 +1072,7 @@ mod tests {
             generalist: vec![g(0), g(1), g(2)],
             dropper: vec![g(3), g(4), g(5)],
             collector: vec![g(6), g(7), g(8)],
+            coevolved: Vec::new(),
         };
         let sel = ([0.0, 2.0, 1.0], [5.0, 3.0, 4.0]);
         let rec = Recorder::default();

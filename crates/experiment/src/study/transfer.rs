@@ -53,6 +53,8 @@ pub enum Kind {
     SameRunPair,
     /// A dropper–collector team of two different runs (Di+Cj).
     MixedPair,
+    /// A coevolved pair (Pk, with `coevolution.enabled`).
+    CoevolvedPair,
 }
 
 impl Kind {
@@ -63,6 +65,7 @@ impl Kind {
             Kind::GeneralistTeam => "generalist teams".into(),
             Kind::SameRunPair => "same-run dropper-collector teams".into(),
             Kind::MixedPair => "other dropper-collector teams".into(),
+            Kind::CoevolvedPair => "coevolved dropper-collector teams".into(),
         }
     }
 }
@@ -131,7 +134,9 @@ fn jobs(setup: &Setup, dir: &Path) -> Result<Vec<Job>, StudyError> {
                     .and_then(|m| m.run)
             })
         };
-        let kind = if first(Role::Generalist).is_some() {
+        let kind = if let Some(k) = crate::post_eval::coevolved_run(&t.name) {
+            (Kind::CoevolvedPair, k)
+        } else if first(Role::Generalist).is_some() {
             (Kind::GeneralistTeam, run_of(Role::Generalist).unwrap_or(0))
         } else {
             let (d, c) = (run_of(Role::Dropper), run_of(Role::Collector));
@@ -368,6 +373,7 @@ fn summarise(plan: &Plan, cells: &[Cell]) -> Summary {
         Kind::GeneralistTeam,
         Kind::SameRunPair,
         Kind::MixedPair,
+        Kind::CoevolvedPair,
     ];
     let mut groups = Vec::new();
     for (i, kind) in kinds.into_iter().enumerate() {
