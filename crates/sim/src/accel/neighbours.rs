@@ -416,7 +416,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use crate::accel::clearance::tests::bits;
-    use crate::{Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams};
+    use crate::{Area, ArenaParams, BroadPhase, Command, Pose, RobotParams, Role, SensorParams};
     use crate::{SpeedUps, World, WorldConfig};
 
     /// A crowded grid world: 24 robots of every role over all areas of a 7.5 m × 12 m
@@ -516,5 +516,60 @@ mod tests {
         );
         // ... and robots carried objects (picks and drops happened with lists in use).
         assert!(picks > 0);
+    }
+
+    /// Regression (a missed mutant: the squared displacement `dx² + 2·dy`, negative for a
+    /// move towards −y, so the lists were never set aside): a robot that drives farther
+    /// than the skin in one control step — a 2 s control period, 40 sub-steps, so it covers
+    /// about 0.56 m — towards a free object 0.7 m ahead, beyond the lists' reach of 0.59 m
+    /// at the build, along each of +x, −x, +y and −y. It stops at the object: centres
+    /// never closer than the radii's sum 0.271 m (0.171 + 0.10), the object pushed or
+    /// picked, and the same bits as all pairs, with the lists set aside mid-step.
+    #[test]
+    fn a_robot_driving_past_the_skin_in_one_step_meets_the_object_the_lists_lack() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let robot = RobotParams {
+            control_period: 2.0,
+            substeps: 40,
+            ..RobotParams::default()
+        };
+        let cfg = WorldConfig::new(ArenaParams::default(), robot, SensorParams::default()).unwrap();
+        // Robot centre, heading; the object 0.7 m ahead (the nest: no slope, no friction).
+        let runs = [
+            (0.3, 2.0, 0.0),
+            (1.3, 2.0, PI),
+            (1.0, 1.4, FRAC_PI_2),
+            (1.0, 2.6, -FRAC_PI_2),
+        ];
+        for (x, y, theta) in runs {
+            let (ox, oy) = (x + 0.7 * theta.cos(), y + 0.7 * theta.sin());
+            let mut lists = World::new(cfg.clone(), 3);
+            lists
+                .add_robot(Pose { x, y, theta }, Role::Generalist)
+                .unwrap();
+            lists.add_object(ox, oy).unwrap();
+            lists.set_broad_phase(BroadPhase::Grid);
+            let mut all_pairs = lists.clone();
+            all_pairs.set_broad_phase(BroadPhase::AllPairs);
+            let go = [Command {
+                linear: 1.0,
+                angular: 0.0,
+            }];
+            for step in 0..3 {
+                lists.step(&go);
+                all_pairs.step(&go);
+                let (r, o) = (&lists.robots()[0], &lists.objects()[0]);
+                let gap = (o.x - r.x).hypot(o.y - r.y);
+                assert!(gap >= 0.271 - 1e-9, "heading {theta}, step {step}: {gap}");
+                assert!(
+                    bits(&lists) == bits(&all_pairs),
+                    "heading {theta}, step {step}"
+                );
+            }
+            let (r, o) = (&lists.robots()[0], &lists.objects()[0]);
+            assert!(o.held_by.is_some() || (o.x - ox).hypot(o.y - oy) > 0.1);
+            assert!((r.x - x).hypot(r.y - y) > 0.45, "heading {theta}");
+            assert!(lists.uses_grid() && lists.accel.index.lists.set_aside > 0);
+        }
     }
 }
