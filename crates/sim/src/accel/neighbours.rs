@@ -572,4 +572,51 @@ mod tests {
             assert!(lists.uses_grid() && lists.accel.index.lists.set_aside > 0);
         }
     }
+
+    /// Regression (a missed mutant: the object lists reaching `contact − SKIN` instead of
+    /// `contact + SKIN`): with an IR range of 0.05 m the sensors no longer stretch the
+    /// object lists, so they reach the contact distance of a carried object (0.171 +
+    /// 2 · 0.10 + 0.10 = 0.471 m) plus the skin because of the skin alone. A generalist in
+    /// the source picks the object touching its front, then turns on the spot (its centre
+    /// never moves, so nothing sets the lists aside) towards a free object 0.42 m to its
+    /// left: the carried object, 0.271 m ahead of the centre, sweeps into it and pushes it,
+    /// with the same bits as all pairs.
+    #[test]
+    fn with_a_short_ir_range_the_object_lists_still_reach_a_carried_objects_contacts() {
+        let mut sensors = SensorParams::default();
+        sensors.ir_range = 0.05;
+        let cfg =
+            WorldConfig::new(ArenaParams::default(), RobotParams::default(), sensors).unwrap();
+        let mut lists = World::new(cfg, 5);
+        let pose = Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        lists.add_robot(pose, Role::Generalist).unwrap();
+        lists.add_object(7.0 + 0.171 + 0.10 + 0.01, 2.0).unwrap();
+        lists.add_object(7.0, 2.42).unwrap();
+        lists.set_broad_phase(BroadPhase::Grid);
+        let mut all_pairs = lists.clone();
+        all_pairs.set_broad_phase(BroadPhase::AllPairs);
+        for step in 0..30 {
+            let turn = [Command {
+                linear: 0.0,
+                angular: if step == 0 { 0.0 } else { 1.0 },
+            }];
+            lists.step(&turn);
+            all_pairs.step(&turn);
+            assert!(bits(&lists) == bits(&all_pairs), "step {step}");
+        }
+        let (r, free) = (&lists.robots()[0], &lists.objects()[1]);
+        assert_eq!(r.held, Some(0));
+        assert!((r.x, r.y) == (7.0, 2.0), "{} {}", r.x, r.y);
+        assert!(
+            (free.x - 7.0).hypot(free.y - 2.42) > 0.05,
+            "{} {}",
+            free.x,
+            free.y
+        );
+        assert!(lists.uses_grid() && lists.accel.index.lists.builds > 0);
+    }
 }
