@@ -184,6 +184,34 @@ fn a_robot_driving_into_a_wall_stops_at_it() {
     assert!(r.x <= 7.5 - R + 1e-9 && r.x > 7.5 - R - 1e-6, "x {}", r.x);
 }
 
+/// Regression (two missed mutants: `>` for `>=` in the east and north wall tests): a body
+/// exactly touching a wall (x + r = length, the most `add_robot` accepts) is inside the
+/// arena, so nothing shifts it. Four robots at rest, each touching one wall (x = R,
+/// x = 7.5 − R, y = R, y = 4 − R; each sum and difference exact in floating point), stay
+/// exactly where they were placed.
+#[test]
+fn a_robot_at_rest_touching_a_wall_is_not_moved() {
+    let mut w = world();
+    let poses = [(R, 2.0), (7.5 - R, 2.0), (3.0, R), (3.0, 4.0 - R)];
+    for (x, y) in poses {
+        w.add_robot(Pose { x, y, theta: 0.0 }, Role::Generalist)
+            .unwrap();
+    }
+    assert_eq!(7.5 - R + R, 7.5);
+    assert_eq!(4.0 - R + R, 4.0);
+    for _ in 0..10 {
+        w.step(&[Command::default(); 4]);
+    }
+    for (r, (x, y)) in w.robots().iter().zip(poses) {
+        assert!(
+            r.x == x && r.y == y,
+            "({}, {}) placed at ({x}, {y})",
+            r.x,
+            r.y
+        );
+    }
+}
+
 #[test]
 fn robots_do_not_pass_through_each_other() {
     let mut w = world();
