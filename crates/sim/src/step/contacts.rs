@@ -512,3 +512,25 @@ impl World {
                 .pass_changed_nothing(&a.wake, &self.robots, &self.objects)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{overlap, SKIN};
+
+    /// Regression (a missed mutant: a depth of `rr · SKIN` for `rr + SKIN`): circles with
+    /// (nearly) the same centre, closer than 1e-12 m, have no normal of their own; they are
+    /// separated along +x by their whole contact distance plus the skin (radii 0.171 m
+    /// and 0.10 m: 0.271 m + 1e-9 m). Bodies are never placed so, but the model must not
+    /// divide by a zero distance if they meet so.
+    #[test]
+    fn coincident_circles_are_separated_along_x_by_their_contact_distance() {
+        let rr = 0.171 + 0.10;
+        for dx in [0.0, 1e-13, -1e-13] {
+            assert_eq!(
+                overlap(1.0, 2.0, 0.171, 1.0 + dx, 2.0, 0.10),
+                Some((1.0, 0.0, rr + SKIN)),
+                "{dx}"
+            );
+        }
+    }
+}
