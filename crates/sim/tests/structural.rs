@@ -66,6 +66,76 @@ fn a_robot_pressing_into_a_wall_with_friction_1_stops_along_it() {
     }
 }
 
+/// Regression (a missed mutant: `==` for `>` in the body's test against the x = length
+/// wall): friction acts at every wall, not only at y = 0. A robot touching each of the other
+/// three walls (1e-4 m away), driving 30° into it, slides along it without friction and
+/// stops along it with friction 1.
+#[test]
+fn wall_friction_acts_at_every_wall() {
+    let into = 30f64.to_radians();
+    // Start (x, y), heading, and the direction along the wall (unit vector).
+    let walls = [
+        // y = 4 (nest): along +x, turned towards +y.
+        ((0.3, 4.0 - R - 1e-4), into, (1.0, 0.0)),
+        // x = 0 (nest): along +y, turned towards −x.
+        ((R + 1e-4, 0.5), PI / 2.0 + into, (0.0, 1.0)),
+        // x = 7.5 (source): along +y, turned towards +x.
+        ((7.5 - R - 1e-4, 0.5), PI / 2.0 - into, (0.0, 1.0)),
+    ];
+    for ((x, y), theta, (ux, uy)) in walls {
+        let along = |friction| {
+            let mut w = robot_with(|r| r.wall_friction = friction);
+            w.add_robot(pose(x, y, theta), Role::Generalist).unwrap();
+            drive(&mut w, 3.0, FWD);
+            let r = &w.robots()[0];
+            (r.x - x) * ux + (r.y - y) * uy
+        };
+        let (slides, stops) = (along(0.0), along(1.0));
+        assert!(
+            slides > 0.7 * 0.31 * into.cos() * 3.0,
+            "({x}, {y}): {slides}"
+        );
+        assert!(
+            stops.abs() < 1e-3,
+            "({x}, {y}): moved {stops} m along the wall"
+        );
+    }
+}
+
+/// Regression (a missed mutant: the carried object's y taken as `y − hold · sin θ`):
+/// friction acts when the carried object, not the body, presses into a wall. A generalist
+/// in the source picks the object touching its front (held 0.271 m ahead), heading 60°
+/// from the x = 7.5 wall or 30° from the y = 4 wall with the object's edge 0.0645 m from
+/// it, and drives on: the object reaches the wall with the body still 0.0645 m from it.
+/// Without friction the robot then slides on along the wall; with friction 1 it stops
+/// there, about 0.11 m (0.0645 · tan 60°) along the wall from where it started.
+#[test]
+fn wall_friction_acts_when_the_carried_object_presses_into_the_wall() {
+    let (h60, h30) = (60f64.to_radians(), 30f64.to_radians());
+    // Start (x, y) (the object's edge 0.271 · cos 60° + 0.10 = 0.271 · sin 30° + 0.10 =
+    // 0.2355 m from the centre towards the wall), heading, the direction along the wall.
+    let walls = [((7.2, 2.0), h60, (0.0, 1.0)), ((6.6, 3.7), h30, (1.0, 0.0))];
+    for ((x, y), theta, (ux, uy)) in walls {
+        let along = |friction| {
+            let mut w = robot_with(|r| r.wall_friction = friction);
+            w.add_robot(pose(x, y, theta), Role::Generalist).unwrap();
+            let d = R + RO + 0.01;
+            w.add_object(x + d * theta.cos(), y + d * theta.sin())
+                .unwrap();
+            w.step(&[Command::default()]);
+            assert_eq!(w.robots()[0].held, Some(0));
+            drive(&mut w, 3.0, FWD);
+            let r = &w.robots()[0];
+            let gap = (7.5 - r.x).min(4.0 - r.y) - R;
+            assert!(gap > 0.05, "the body reached the wall: ({}, {})", r.x, r.y);
+            (r.x - x) * ux + (r.y - y) * uy
+        };
+        let (slides, stops) = (along(0.0), along(1.0));
+        assert!(slides > 0.3, "({x}, {y}): {slides}");
+        assert!((0.1..0.13).contains(&stops), "({x}, {y}): {stops}");
+    }
+}
+
 #[test]
 fn wall_friction_does_not_touch_a_robot_away_from_walls() {
     let run = |friction| {
