@@ -583,8 +583,10 @@ mod tests {
     /// with the same bits as all pairs.
     #[test]
     fn with_a_short_ir_range_the_object_lists_still_reach_a_carried_objects_contacts() {
-        let mut sensors = SensorParams::default();
-        sensors.ir_range = 0.05;
+        let sensors = SensorParams {
+            ir_range: 0.05,
+            ..SensorParams::default()
+        };
         let cfg =
             WorldConfig::new(ArenaParams::default(), RobotParams::default(), sensors).unwrap();
         let mut lists = World::new(cfg, 5);
