@@ -416,7 +416,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use crate::accel::clearance::tests::bits;
-    use crate::{Area, ArenaParams, BroadPhase, Command, RobotParams, Role, SensorParams};
+    use crate::{Area, ArenaParams, BroadPhase, Command, Pose, RobotParams, Role, SensorParams};
     use crate::{SpeedUps, World, WorldConfig};
 
     /// A crowded grid world: 24 robots of every role over all areas of a 7.5 m × 12 m
@@ -516,5 +516,109 @@ mod tests {
         );
         // ... and robots carried objects (picks and drops happened with lists in use).
         assert!(picks > 0);
+    }
+
+    /// Regression (a missed mutant: the squared displacement `dx² + 2·dy`, negative for a
+    /// move towards −y, so the lists were never set aside): a robot that drives farther
+    /// than the skin in one control step — a 2 s control period, 40 sub-steps, so it covers
+    /// about 0.56 m — towards a free object 0.7 m ahead, beyond the lists' reach of 0.59 m
+    /// at the build, along each of +x, −x, +y and −y. It stops at the object: centres
+    /// never closer than the radii's sum 0.271 m (0.171 + 0.10), the object pushed or
+    /// picked, and the same bits as all pairs, with the lists set aside mid-step.
+    #[test]
+    fn a_robot_driving_past_the_skin_in_one_step_meets_the_object_the_lists_lack() {
+        use std::f64::consts::{FRAC_PI_2, PI};
+        let robot = RobotParams {
+            control_period: 2.0,
+            substeps: 40,
+            ..RobotParams::default()
+        };
+        let cfg = WorldConfig::new(ArenaParams::default(), robot, SensorParams::default()).unwrap();
+        // Robot centre, heading; the object 0.7 m ahead (the nest: no slope, no friction).
+        let runs = [
+            (0.3, 2.0, 0.0),
+            (1.3, 2.0, PI),
+            (1.0, 1.4, FRAC_PI_2),
+            (1.0, 2.6, -FRAC_PI_2),
+        ];
+        for (x, y, theta) in runs {
+            let (ox, oy) = (x + 0.7 * theta.cos(), y + 0.7 * theta.sin());
+            let mut lists = World::new(cfg.clone(), 3);
+            lists
+                .add_robot(Pose { x, y, theta }, Role::Generalist)
+                .unwrap();
+            lists.add_object(ox, oy).unwrap();
+            lists.set_broad_phase(BroadPhase::Grid);
+            let mut all_pairs = lists.clone();
+            all_pairs.set_broad_phase(BroadPhase::AllPairs);
+            let go = [Command {
+                linear: 1.0,
+                angular: 0.0,
+            }];
+            for step in 0..3 {
+                lists.step(&go);
+                all_pairs.step(&go);
+                let (r, o) = (&lists.robots()[0], &lists.objects()[0]);
+                let gap = (o.x - r.x).hypot(o.y - r.y);
+                assert!(gap >= 0.271 - 1e-9, "heading {theta}, step {step}: {gap}");
+                assert!(
+                    bits(&lists) == bits(&all_pairs),
+                    "heading {theta}, step {step}"
+                );
+            }
+            let (r, o) = (&lists.robots()[0], &lists.objects()[0]);
+            assert!(o.held_by.is_some() || (o.x - ox).hypot(o.y - oy) > 0.1);
+            assert!((r.x - x).hypot(r.y - y) > 0.45, "heading {theta}");
+            assert!(lists.uses_grid() && lists.accel.index.lists.set_aside > 0);
+        }
+    }
+
+    /// Regression (a missed mutant: the object lists reaching `contact − SKIN` instead of
+    /// `contact + SKIN`): with an IR range of 0.05 m the sensors no longer stretch the
+    /// object lists, so they reach the contact distance of a carried object (0.171 +
+    /// 2 · 0.10 + 0.10 = 0.471 m) plus the skin because of the skin alone. A generalist in
+    /// the source picks the object touching its front, then turns on the spot (its centre
+    /// never moves, so nothing sets the lists aside) towards a free object 0.42 m to its
+    /// left: the carried object, 0.271 m ahead of the centre, sweeps into it and pushes it,
+    /// with the same bits as all pairs.
+    #[test]
+    fn with_a_short_ir_range_the_object_lists_still_reach_a_carried_objects_contacts() {
+        let sensors = SensorParams {
+            ir_range: 0.05,
+            ..SensorParams::default()
+        };
+        let cfg =
+            WorldConfig::new(ArenaParams::default(), RobotParams::default(), sensors).unwrap();
+        let mut lists = World::new(cfg, 5);
+        let pose = Pose {
+            x: 7.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        lists.add_robot(pose, Role::Generalist).unwrap();
+        lists.add_object(7.0 + 0.171 + 0.10 + 0.01, 2.0).unwrap();
+        lists.add_object(7.0, 2.42).unwrap();
+        lists.set_broad_phase(BroadPhase::Grid);
+        let mut all_pairs = lists.clone();
+        all_pairs.set_broad_phase(BroadPhase::AllPairs);
+        for step in 0..30 {
+            let turn = [Command {
+                linear: 0.0,
+                angular: if step == 0 { 0.0 } else { 1.0 },
+            }];
+            lists.step(&turn);
+            all_pairs.step(&turn);
+            assert!(bits(&lists) == bits(&all_pairs), "step {step}");
+        }
+        let (r, free) = (&lists.robots()[0], &lists.objects()[1]);
+        assert_eq!(r.held, Some(0));
+        assert!((r.x, r.y) == (7.0, 2.0), "{} {}", r.x, r.y);
+        assert!(
+            (free.x - 7.0).hypot(free.y - 2.42) > 0.05,
+            "{} {}",
+            free.x,
+            free.y
+        );
+        assert!(lists.uses_grid() && lists.accel.index.lists.builds > 0);
     }
 }
