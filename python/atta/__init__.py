@@ -473,7 +473,8 @@ def evaluate(
 class Study:
     """A study folder's tables (pandas DataFrames; ``None`` when the file is missing)."""
 
-    #: ``behaviour, run, generation, best, mean, median, worst, evaluations``, all runs.
+    #: ``behaviour, run, generation, best, mean, median, worst, evaluations``, all runs
+    #: (``behaviour`` ``coevolved-dropper``/``coevolved-collector`` for coevolution runs).
     generations: Any
     #: ``posteval/scores.csv``: one row per (team, trial).
     scores: Any

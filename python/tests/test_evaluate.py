@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import atta
-from conftest import run_cli
+from conftest import BEHAVIOURS, run_cli
 
 
 def scoring_genomes(behaviour, count, trials=4):
@@ -232,3 +232,26 @@ def test_load_trajectory_reads_both_files_consistently(atta_bin, tiny_study, tmp
         r = t.robots[(t.robots.time_s == o.time_s) & (t.robots.robot == o.held_by)]
         assert r.held_object.tolist() == [o.object]
     assert len(t.robots[t.robots.held_object >= 0]) == len(holders)
+
+
+def test_load_study_names_the_coevolved_populations(atta_bin, tmp_path):
+    cfg = tmp_path / "coevolution.toml"
+    cfg.write_text(
+        "[evolution]\npopulation = 4\ngenerations = 2\n\n[study]\nseed = 4\nruns = 1\n"
+        + BEHAVIOURS.format(g=5.0, d=5.0, c=5.0)
+        + "\n[posteval]\ntime = 5.0\ntrials = 2\nselection_trials = 1\n"
+        + "\n[coevolution]\nenabled = true\neval_time = 5.0\n"
+    )
+    out = tmp_path / "study"
+    run_cli(atta_bin, "reproduce", "--config", cfg, "--out", out, "--threads", 1)
+    s = atta.load_study(out)
+    # 5 kinds of run x 1 run x 2 generations.
+    assert len(s.generations) == 10
+    assert set(s.generations.behaviour) == {
+        "generalist", "dropper", "collector", "coevolved-dropper", "coevolved-collector"
+    }
+    rows = s.generations[s.generations.behaviour == "coevolved-collector"]
+    text = generations_csv(out, "coevolved-collector", 1).read_text().splitlines()
+    expected = [[float(v) for v in line.split(",")] for line in text[1:]]
+    assert rows[list(atta.GENERATION_COLUMNS)].astype(float).values.tolist() == expected
+    assert "P1" in set(s.scores.team)

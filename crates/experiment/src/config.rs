@@ -1121,7 +1121,7 @@ mod tests {
             assert!(full[section].get(key).is_none());
         }
         // Whole sections written only when not at their defaults.
-        for section in ["model", "dynamic"] {
+        for section in ["model", "dynamic", "coevolution"] {
             let t = written.as_table_mut().unwrap();
             assert!(t.remove(section).is_some(), "[{section}] is documented");
             assert!(full.get(section).is_none());

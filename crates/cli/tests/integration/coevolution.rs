@@ -112,7 +112,10 @@ fn a_coevolution_study_reports_the_coevolved_pairs_and_replays_them_with_their_s
         s(&tr),
     ]);
     let csv = std::fs::read_to_string(tr.join("transfer.csv")).unwrap();
-    assert!(csv.contains("coevolved_pair"), "{csv}");
+    let pairs = csv
+        .lines()
+        .filter(|l| l.contains(",coevolved dropper-collector teams,"));
+    assert_eq!(pairs.count(), 2, "{csv}");
 }
 
 #[test]

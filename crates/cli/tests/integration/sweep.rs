@@ -297,5 +297,6 @@ fn a_sweep_over_coevolution_adds_the_coevolved_pairs_to_its_cell_only() {
         "--out",
         s(&plain),
     ]);
-    assert_same_tree(&off, &plain, &["timing.csv"]);
+    // (A cell also holds the sweep's marker of a finished cell, posteval.json.)
+    assert_same_tree(&off, &plain, &["timing.csv", "posteval.json"]);
 }

@@ -135,6 +135,32 @@ fn legend_and_runs_share_colours_beyond_six_runs() {
 }
 
 #[test]
+fn coevolved_pairs_get_their_own_colour_and_legend_entry() {
+    let d = tempfile::tempdir().unwrap();
+    let teams: Vec<TeamScores> = [("G1", 0), ("D1+C1", 1), ("P1", 3)]
+        .iter()
+        .map(|&(name, group)| TeamScores {
+            name: name.into(),
+            scores: vec![1.0, 2.0, 6.0],
+            group,
+        })
+        .collect();
+    let legend = [
+        "G".into(),
+        "in-order".into(),
+        "others".into(),
+        "coevolved".into(),
+    ];
+    posteval(d.path(), &teams, "title", 7.0, &legend).unwrap();
+    let svg = std::fs::read_to_string(d.path().join("posteval.svg")).unwrap();
+    let t = texts(&svg);
+    assert!(t.iter().any(|s| s == "coevolved"), "{t:?}");
+    assert!(!t.iter().any(|s| s == "others"), "{t:?}");
+    // Bluish green (Okabe–Ito), which no other group uses.
+    assert!(svg.contains("#009E73"), "coevolved colour missing");
+}
+
+#[test]
 fn post_evaluation_boxes_show_the_mean_and_say_what_they_are() {
     let d = tempfile::tempdir().unwrap();
     let teams: Vec<TeamScores> = (0..4)
@@ -160,10 +186,11 @@ fn post_evaluation_boxes_show_the_mean_and_say_what_they_are() {
             .any(|s| s.contains("whiskers: min–max") && s.contains("diamond: mean")),
         "{t:?}"
     );
-    // The legend says what the groups are, as given.
-    for l in &legend {
+    // The legend says what the groups present are, as given (no coevolved team here).
+    for l in &legend[..3] {
         assert!(t.iter().any(|s| s == l), "{l}: {t:?}");
     }
+    assert!(!t.iter().any(|s| s == &legend[3]), "{t:?}");
 }
 
 #[test]
