@@ -64,17 +64,11 @@ fn a_coevolution_study_reports_the_coevolved_pairs_and_replays_them_with_their_s
             s(&page),
             "--force",
         ]);
-        let score: f64 = out
-            .split(": score ")
-            .nth(1)
-            .unwrap()
-            .split(';')
-            .next()
-            .unwrap()
-            .trim()
-            .parse()
-            .unwrap();
-        assert_eq!(score, f[2].parse::<f64>().unwrap(), "{line}: {out}");
+        assert_eq!(
+            printed_score(&out),
+            f[2].parse::<f64>().unwrap(),
+            "{line}: {out}"
+        );
     }
     // `atta team` scores the pair as post-evaluation did (same trials, same scores).
     let out = ok(&["team", "--study", s(&st), "--team", "P1"]);

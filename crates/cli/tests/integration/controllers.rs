@@ -6,12 +6,6 @@
 use crate::common::*;
 use std::path::Path;
 
-/// "…: score X; wrote …" → X.
-fn printed_score(stdout: &str) -> f64 {
-    let after = stdout.split(": score ").nth(1).expect("score in output");
-    after.split(';').next().unwrap().trim().parse().unwrap()
-}
-
 /// `atta evolve` of `behaviour` (seed 4) with `cfg` into `a` on one thread and into `b`
 /// on two; asserts the two folders are the same bytes (timings aside).
 fn evolve_on_one_and_two_threads(behaviour: &str, cfg: &Path, a: &Path, b: &Path) {

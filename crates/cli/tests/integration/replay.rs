@@ -4,12 +4,6 @@
 use crate::common::*;
 use std::path::{Path, PathBuf};
 
-/// "…: score X; wrote …" → X.
-fn printed_score(stdout: &str) -> f64 {
-    let after = stdout.split(": score ").nth(1).expect("score in output");
-    after.split(';').next().unwrap().trim().parse().unwrap()
-}
-
 fn study(dir: &Path) -> PathBuf {
     let cfg = config_file(dir, "tiny.toml", &tiny_config(2, 40.0));
     let out = dir.join("study");

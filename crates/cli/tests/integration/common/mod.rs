@@ -195,3 +195,9 @@ pub fn evolve_args<'a>(cfg: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&
     v.extend_from_slice(extra);
     v
 }
+
+/// The score `atta replay` prints ("…: score X; wrote …" → X).
+pub fn printed_score(stdout: &str) -> f64 {
+    let after = stdout.split(": score ").nth(1).expect("score in output");
+    after.split(';').next().unwrap().trim().parse().unwrap()
+}
