@@ -321,3 +321,44 @@ fn a_budget_study_refuses_coevolution_naming_the_key() {
     let err = study::budget::jobs(&s, &plan, Path::new("x")).unwrap_err();
     assert!(err.to_string().contains("coevolution.enabled"), "{err}");
 }
+
+/// Frozen expected values (re-bless only on purpose, saying why in the commit): the seeds
+/// of a pair evaluation and the files of a tiny coevolution run. A change made the same
+/// way everywhere (a seed path, the pairing, the task encoding) passes every comparison
+/// above but not this.
+#[test]
+fn the_seeds_and_a_tiny_coevolution_run_are_frozen() {
+    let key = |trial| EvalKey {
+        run: 2,
+        generation: 5,
+        individual: 3,
+        trial,
+    };
+    let seeds: Vec<(u64, u64)> = [(Role::Dropper, 0), (Role::Collector, 0), (Role::Dropper, 1)]
+        .iter()
+        .map(|&(r, t)| experiment::coevolution::pair_seeds(7, r, key(t)))
+        .collect();
+    let hash = |bytes: &[u8]| evo::seed::fnv1a(bytes.iter().copied());
+    let mut all = Vec::new();
+    for (c, n) in &seeds {
+        all.extend(c.to_le_bytes());
+        all.extend(n.to_le_bytes());
+    }
+    assert_eq!(hash(&all), FROZEN_SEEDS, "pair seeds changed: {seeds:?}");
+    let s = setup(3);
+    let d = tempfile::tempdir().unwrap();
+    study(&s, d.path(), 2);
+    let mut bytes = Vec::new();
+    for run in 1..=2 {
+        for role in [Role::Dropper, Role::Collector] {
+            let dir = folder(d.path(), role, run);
+            for f in ["generations.csv", "population.json", "best/gen-0002.genome"] {
+                bytes.extend(std::fs::read(dir.join(f)).unwrap());
+            }
+        }
+    }
+    assert_eq!(hash(&bytes), FROZEN_RUN, "the tiny coevolution run changed");
+}
+
+const FROZEN_SEEDS: u64 = 0x3283c795efba779c;
+const FROZEN_RUN: u64 = 0x620968f80e601d96;
