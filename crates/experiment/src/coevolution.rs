@@ -162,7 +162,7 @@ impl FitnessFn for PairFitness {
             return f64::NAN;
         };
         let half = genome.0.len() / 2;
-        if genome.0.len() % 2 != 0 {
+        if !genome.0.len().is_multiple_of(2) {
             return f64::NAN;
         }
         let dropper = Genome(genome.0[..half].to_vec());

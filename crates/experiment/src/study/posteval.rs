@@ -794,7 +794,7 @@ pub fn comparisons(cell: &Cell, master: u64) -> Vec<Comparison> {
     };
     let mut out: Vec<Comparison> = groups
         .iter()
-        .map(|(label, f)| compare(label, &g, *f))
+        .map(|(label, f)| compare(label, &g, f))
         .collect();
     // With coevolution: the coevolved pairs against both other kinds.
     if cell.teams.iter().any(|t| t.kind == "coevolved") {
