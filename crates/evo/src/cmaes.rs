@@ -14,6 +14,14 @@
 //! is by decreasing fitness, ties by index). sep-CMA-ES keeps only the diagonal of C and
 //! scales c1 and cμ by (n + 2)/3 (cμ capped at 1 − c1), so for n = 1 the two coincide.
 //!
+//! Restarts (`evolution.cmaes_restarts`, off by default): after each update
+//! [`CmaState::stagnation`] checks Hansen's termination criteria ([`Criterion`]: TolX,
+//! TolFun, TolHistFun, ConditionCov, NoEffectAxis, NoEffectCoord, with the values of
+//! the IPOP/BIPOP papers) and [`CmaState::restart`] starts a new distribution with the
+//! same λ: a new mean, σ₀, C = I, paths 0, update counter 0. The bookkeeping the criteria
+//! need ([`Restarts`]: the generation bests of the current distribution, the restart
+//! count) is part of the state; a state without restarts serialises as before.
+//!
 //! Everything is a pure function of the state, the fitnesses and the caller's RNG: no
 //! clock, no global state, no threads, no IO. The eigendecomposition is a cache rebuilt
 //! from C when needed (it is not serialised), so a state read back from a checkpoint
@@ -106,8 +114,12 @@ pub struct CmaState {
     pub pc: Vec<f64>,
     /// Evolution path of σ.
     pub ps: Vec<f64>,
-    /// Updates done so far.
+    /// Updates done so far (since the last restart).
     pub updates: u64,
+    /// With `evolution.cmaes_restarts`: what the restart criteria need and the restarts
+    /// so far; `None` (not written) without restarts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub restarts: Option<Restarts>,
     /// Cache: eigenvectors B (row-major, columns are vectors) and the square roots of the
     /// eigenvalues D of C, rebuilt from `cov` when missing.
     #[serde(skip)]
@@ -123,7 +135,104 @@ impl PartialEq for CmaState {
             && bits(&self.pc) == bits(&o.pc)
             && bits(&self.ps) == bits(&o.ps)
             && self.updates == o.updates
+            && self.restarts == o.restarts
     }
+}
+
+/// Why a distribution is restarted: Hansen's termination criteria (Auger & Hansen 2005,
+/// Hansen 2009; pycma's names), checked in this order after each update, the first that
+/// holds being recorded. `H` = 10 + ⌈30n/λ⌉ generations; "range" = max − min; fitness is
+/// maximised, and the criteria are symmetric in its sign.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Criterion {
+    /// σ·|p_c,i| < 10⁻¹²·σ₀ and σ·√C_ii < 10⁻¹²·σ₀ for every coordinate i: the
+    /// distribution has collapsed to a point.
+    TolX,
+    /// At least 10 generations of this distribution, and the range of the generation
+    /// bests of its last ≤ H generations together with every fitness of the current
+    /// generation is < 10⁻¹²: the whole generation scores what the bests scored (with an
+    /// integer fitness: the same count, e.g. every sample 0).
+    TolFun,
+    /// At least H generations of this distribution, and the range of the bests of the last
+    /// H generations is < 10⁻¹²: the best did not change.
+    TolHistFun,
+    /// The condition number of C (largest / smallest eigenvalue) is > 10¹⁴.
+    ConditionCov,
+    /// Adding 0.2σ√C_ii to coordinate i leaves m_i unchanged (floating point), for
+    /// some i.
+    NoEffectCoord,
+    /// Adding 0.1σ√λ_k b_k (principal axis k = updates mod n, one axis per generation,
+    /// cycling) leaves the mean unchanged in every coordinate.
+    NoEffectAxis,
+}
+
+impl Criterion {
+    /// The name used in files and messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Criterion::TolX => "tolx",
+            Criterion::TolFun => "tolfun",
+            Criterion::TolHistFun => "tolhistfun",
+            Criterion::ConditionCov => "conditioncov",
+            Criterion::NoEffectCoord => "noeffectcoord",
+            Criterion::NoEffectAxis => "noeffectaxis",
+        }
+    }
+}
+
+impl std::fmt::Display for Criterion {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// TolX, relative to σ₀.
+pub const TOL_X: f64 = 1e-12;
+/// TolFun and TolHistFun (absolute, in fitness units).
+pub const TOL_FUN: f64 = 1e-12;
+/// Generations a distribution runs before TolFun is checked.
+pub const TOL_FUN_MIN_GENERATIONS: usize = 10;
+/// ConditionCov's bound on the condition number of C.
+pub const CONDITION_COV: f64 = 1e14;
+
+/// The history window H = 10 + ⌈30n/λ⌉ of TolFun and TolHistFun.
+pub fn history_len(p: &CmaParams) -> usize {
+    10 + (30 * p.n).div_ceil(p.lambda)
+}
+
+/// A restart: the criterion that fired and the first generation sampled by the new
+/// distribution (generations counted from 0 over the whole run).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restart {
+    /// The first generation of the new distribution.
+    pub generation: u64,
+    /// Why.
+    pub criterion: Criterion,
+}
+
+/// The restart bookkeeping of a state with `evolution.cmaes_restarts`.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Restarts {
+    /// Restarts so far.
+    pub count: u64,
+    /// The last restart (none yet: absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last: Option<Restart>,
+    /// Generations told over the whole run (every distribution).
+    pub generations: u64,
+    /// The best fitness of each of the last ≤ H generations of the current distribution,
+    /// oldest first.
+    pub best: Vec<f64>,
+}
+
+fn range(v: impl Iterator<Item = f64>) -> f64 {
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
+    hi - lo
 }
 
 /// Smallest eigenvalue of C used in sampling and in C^{-1/2} (rounding can make a
@@ -150,6 +259,7 @@ impl CmaState {
             pc: vec![0.0; n],
             ps: vec![0.0; n],
             updates: 0,
+            restarts: None,
             eigen: None,
         }
     }
@@ -158,7 +268,93 @@ impl CmaState {
     pub fn fits(&self, p: &CmaParams) -> bool {
         let n = p.n;
         let cov = if p.separable { n } else { n * n };
-        self.mean.len() == n && self.pc.len() == n && self.ps.len() == n && self.cov.len() == cov
+        self.mean.len() == n
+            && self.pc.len() == n
+            && self.ps.len() == n
+            && self.cov.len() == cov
+            && self
+                .restarts
+                .as_ref()
+                .is_none_or(|r| r.best.len() <= history_len(p))
+    }
+
+    /// A state with restarts on (no restart yet).
+    pub fn with_restarts(mut self) -> CmaState {
+        self.restarts = Some(Restarts::default());
+        self
+    }
+
+    /// With restarts on, after [`CmaState::tell`] of a generation with these `fitness`
+    /// values: records the generation's best and returns the first [`Criterion`] that
+    /// holds (`sigma0`: the σ₀ of TolX). Without restarts: `None`, nothing recorded.
+    pub fn stagnation(&mut self, p: &CmaParams, sigma0: f64, fitness: &[f64]) -> Option<Criterion> {
+        let h = history_len(p);
+        let r = self.restarts.as_mut()?;
+        r.generations += 1;
+        r.best
+            .push(fitness.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        if r.best.len() > h {
+            r.best.remove(0);
+        }
+        let bests = r.best.len();
+        let flat_bests = range(r.best.iter().copied()) < TOL_FUN;
+        let flat_all = range(r.best.iter().chain(fitness).copied()) < TOL_FUN;
+        // The eigendecomposition of the updated C (the next `ask` samples with it).
+        self.eigen(p);
+        let (b, d) = self.eigen.as_ref().expect("built by eigen");
+        let n = p.n;
+        let cov = &self.cov;
+        let diag = |i: usize| if p.separable { cov[i] } else { cov[i * n + i] };
+        let (sigma, tolx) = (self.sigma, TOL_X * sigma0);
+        if (0..n).all(|i| sigma * self.pc[i].abs() < tolx && sigma * diag(i).sqrt() < tolx) {
+            return Some(Criterion::TolX);
+        }
+        if bests >= TOL_FUN_MIN_GENERATIONS && flat_all {
+            return Some(Criterion::TolFun);
+        }
+        if bests >= h && flat_bests {
+            return Some(Criterion::TolHistFun);
+        }
+        let (dmin, dmax) = d
+            .iter()
+            .fold((f64::INFINITY, 0f64), |(lo, hi), &v| (lo.min(v), hi.max(v)));
+        if (dmax / dmin).powi(2) > CONDITION_COV {
+            return Some(Criterion::ConditionCov);
+        }
+        let mean = &self.mean;
+        let coord = |i: usize| mean[i] + 0.2 * sigma * diag(i).sqrt() == mean[i];
+        if (0..n).any(coord) {
+            return Some(Criterion::NoEffectCoord);
+        }
+        let axis = (self.updates % n as u64) as usize;
+        let step = 0.1 * sigma * d[axis];
+        let component = |j: usize| match (p.separable, j == axis) {
+            (true, true) => 1.0,
+            (true, false) => 0.0,
+            (false, _) => b[j * n + axis],
+        };
+        if (0..n).all(|j| mean[j] + step * component(j) == mean[j]) {
+            return Some(Criterion::NoEffectAxis);
+        }
+        None
+    }
+
+    /// Restarts the distribution after `criterion` fired: mean `mean`, step size
+    /// `sigma0`, C = I, paths 0, update counter 0, the generation bests cleared; the
+    /// restart is counted and recorded (the next generation is the new distribution's
+    /// first). A state without restarts is not changed.
+    pub fn restart(&mut self, p: &CmaParams, mean: Vec<f64>, sigma0: f64, criterion: Criterion) {
+        let Some(mut r) = self.restarts.take() else {
+            return;
+        };
+        r.count += 1;
+        r.last = Some(Restart {
+            generation: r.generations,
+            criterion,
+        });
+        r.best.clear();
+        *self = CmaState::new(mean, sigma0, p.separable);
+        self.restarts = Some(r);
     }
 
     fn eigen(&mut self, p: &CmaParams) -> &(Vec<f64>, Vec<f64>) {
@@ -535,5 +731,165 @@ mod tests {
         assert_eq!(back, s);
         let mut r2 = rng.clone();
         assert_eq!(back.ask(&p, &mut r2), s.ask(&p, &mut rng));
+    }
+    /// A state with restarts on and the bests `bests` recorded, for the criteria tests.
+    fn watched(mean: Vec<f64>, separable: bool, bests: &[f64]) -> CmaState {
+        let mut s = CmaState::new(mean, 0.5, separable).with_restarts();
+        s.restarts.as_mut().unwrap().best = bests.to_vec();
+        s
+    }
+
+    /// Each criterion of [`Criterion`] fires on a state built to meet it (and only it),
+    /// and just short of its bound it does not (docs/optimisers.md, "Restarts").
+    #[test]
+    fn each_restart_criterion_fires_at_its_documented_bound() {
+        let p = CmaParams::new(4, 8, false);
+        assert_eq!(history_len(&p), 10 + 15);
+        let varied: Vec<f64> = (0..8).map(f64::from).collect();
+        let check = |mut s: CmaState, fitness: &[f64]| s.stagnation(&p, 0.5, fitness);
+        // A healthy state: nothing.
+        assert_eq!(check(watched(vec![0.3; 4], false, &[]), &varied), None);
+        // TolX: σ·√C_ii and σ·|p_c,i| below 1e-12·σ₀ = 5e-13 in every coordinate.
+        let mut s = watched(vec![0.3; 4], false, &[]);
+        s.sigma = 4e-13;
+        assert_eq!(check(s.clone(), &varied), Some(Criterion::TolX));
+        s.pc[2] = 2.0; // σ·|p_c| = 8e-13
+        assert_eq!(check(s.clone(), &varied), None);
+        s.pc[2] = 0.0;
+        s.sigma = 6e-13;
+        assert_eq!(check(s, &varied), None);
+        // TolFun: 10 generations whose bests and the whole current generation are equal.
+        let flat = [2.0; 8];
+        assert_eq!(
+            check(watched(vec![0.3; 4], false, &[2.0; 9]), &flat),
+            Some(Criterion::TolFun)
+        );
+        assert_eq!(check(watched(vec![0.3; 4], false, &[2.0; 8]), &flat), None);
+        let mut nearly = flat;
+        nearly[5] = 2.0 - 1e-11;
+        assert_eq!(
+            check(watched(vec![0.3; 4], false, &[2.0; 9]), &nearly),
+            None
+        );
+        // TolHistFun: H = 25 equal bests, the current generation varied.
+        let best7 = [7.0; 24];
+        assert_eq!(
+            check(watched(vec![0.3; 4], false, &best7), &varied),
+            Some(Criterion::TolHistFun)
+        );
+        assert_eq!(
+            check(watched(vec![0.3; 4], false, &best7[1..]), &varied),
+            None
+        );
+        let mut one_off = best7;
+        one_off[0] = 6.0;
+        assert_eq!(check(watched(vec![0.3; 4], false, &one_off), &varied), None);
+        // The window keeps the last H bests: the old 6 drops out a generation later.
+        let mut s = watched(vec![0.3; 4], false, &one_off);
+        assert_eq!(s.stagnation(&p, 0.5, &varied), None);
+        assert_eq!(s.restarts.as_ref().unwrap().best.len(), 25);
+        assert_eq!(s.stagnation(&p, 0.5, &varied), Some(Criterion::TolHistFun));
+        assert_eq!(s.restarts.as_ref().unwrap().generations, 2);
+        // ConditionCov: eigenvalues 1 and 1e-15 (condition 1e15 > 1e14); 1e-13 is not.
+        for (small, want) in [(1e-15, Some(Criterion::ConditionCov)), (1e-13, None)] {
+            let mut s = watched(vec![0.3; 4], false, &[]);
+            s.cov[5] = small;
+            assert_eq!(check(s, &varied), want, "{small}");
+        }
+        // NoEffectCoord: 0.2σ√C_ii = 0.1 is lost on m_i = 1e17 (ulp 16), not on 1e15
+        // (ulp 0.125).
+        for (m, want) in [(1e17, Some(Criterion::NoEffectCoord)), (1e15, None)] {
+            let mut mean = vec![0.3; 4];
+            mean[1] = m;
+            assert_eq!(check(watched(mean, false, &[]), &varied), want, "{m}");
+        }
+        // NoEffectAxis: C = [[1, ρ], [ρ, 1]], ρ = 1 − 2e-10, around m = (1e10, 1e10)
+        // (ulp 1.9e-6): along the short axis (√λ = 1.4e-5) 0.1σ√λ b moves m by 5e-7 in
+        // each coordinate, lost; along the long axis it moves it. Checked on axis
+        // `updates` mod n.
+        let p2 = CmaParams::new(2, 8, false);
+        let mut s = watched(vec![1e10; 2], false, &[]);
+        let rho = 1.0 - 2e-10;
+        s.cov = vec![1.0, rho, rho, 1.0];
+        s.eigen(&p2);
+        let d = &s.eigen.as_ref().unwrap().1;
+        let short = if d[0] < d[1] { 0 } else { 1 };
+        for (axis, want) in [(short, Some(Criterion::NoEffectAxis)), (1 - short, None)] {
+            let mut s = s.clone();
+            s.updates = axis as u64;
+            assert_eq!(s.stagnation(&p2, 0.5, &varied), want, "axis {axis}");
+        }
+        // sep-CMA-ES: the axes are the coordinates; 0.1σ = 0.05 is lost on 1e15 (half an
+        // ulp: 0.0625) where NoEffectCoord's 0.2σ is not.
+        let ps = CmaParams::new(4, 8, true);
+        let mut mean = vec![0.3; 4];
+        mean[3] = 1e15;
+        for (updates, want) in [(3, Some(Criterion::NoEffectAxis)), (4 + 2, None)] {
+            let mut s = watched(mean.clone(), true, &[]);
+            s.updates = updates;
+            assert_eq!(s.stagnation(&ps, 0.5, &varied), want, "updates {updates}");
+        }
+        // Without restarts nothing is checked or recorded.
+        let mut off = CmaState::new(vec![0.3; 4], 4e-13, false);
+        assert_eq!(off.stagnation(&p, 0.5, &flat), None);
+        assert_eq!(off.restarts, None);
+    }
+
+    #[test]
+    fn a_restart_resets_the_distribution_and_counts() {
+        let p = CmaParams::new(3, 6, false);
+        let mut s = watched(vec![0.1, 0.2, 0.3], false, &[1.0, 2.0]);
+        s.sigma = 1e-9;
+        s.cov[1] = 0.5;
+        s.pc = vec![1.0; 3];
+        s.ps = vec![2.0; 3];
+        s.updates = 40;
+        s.restarts.as_mut().unwrap().generations = 41;
+        s.restart(&p, vec![0.4, -0.4, 0.0], 0.5, Criterion::TolX);
+        let mut want = CmaState::new(vec![0.4, -0.4, 0.0], 0.5, false);
+        want.restarts = Some(Restarts {
+            count: 1,
+            last: Some(Restart {
+                generation: 41,
+                criterion: Criterion::TolX,
+            }),
+            generations: 41,
+            best: Vec::new(),
+        });
+        assert_eq!(s, want);
+        // Without restarts, `restart` changes nothing.
+        let mut off = CmaState::new(vec![0.1; 3], 0.2, false);
+        off.restart(&p, vec![0.0; 3], 0.5, Criterion::TolX);
+        assert_eq!(off, CmaState::new(vec![0.1; 3], 0.2, false));
+    }
+
+    #[test]
+    fn a_state_without_restarts_serialises_as_before() {
+        // The fields of a checkpoint written before restarts existed, and nothing more.
+        let s = CmaState::new(vec![0.5, -0.25], 0.5, true);
+        let text = serde_json::to_string(&s).unwrap();
+        assert_eq!(
+            text,
+            r#"{"mean":[0.5,-0.25],"sigma":0.5,"cov":[1.0,1.0],"pc":[0.0,0.0],"ps":[0.0,0.0],"updates":0}"#
+        );
+        let back: CmaState = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, s);
+        assert!(back.restarts.is_none());
+        // With restarts: one more field, read back.
+        let mut on = s.with_restarts();
+        on.restart(
+            &CmaParams::new(2, 4, true),
+            vec![0.0; 2],
+            0.5,
+            Criterion::TolFun,
+        );
+        let text = serde_json::to_string(&on).unwrap();
+        assert!(
+            text.ends_with(
+                r#""updates":0,"restarts":{"count":1,"last":{"generation":0,"criterion":"tolfun"},"generations":0,"best":[]}}"#
+            ),
+            "{text}"
+        );
+        assert_eq!(serde_json::from_str::<CmaState>(&text).unwrap(), on);
     }
 }

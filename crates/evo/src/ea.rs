@@ -82,6 +82,10 @@ pub struct EaParams {
     /// `cmaes`: sep-CMA-ES (diagonal covariance) instead of the full covariance.
     #[serde(skip_serializing_if = "is_default")]
     pub cmaes_separable: bool,
+    /// `cmaes`: restart the distribution (same λ, new mean uniform in ±`init_range`,
+    /// σ₀, C = I) when it stagnates (`crate::cmaes::Criterion`).
+    #[serde(skip_serializing_if = "is_default")]
+    pub cmaes_restarts: bool,
     /// `openai-es`: noise standard deviation σ.
     #[serde(skip_serializing_if = "is_default_es_sigma")]
     pub es_sigma: f64,
@@ -176,6 +180,7 @@ impl Default for EaParams {
             parents: DEFAULT_PARENTS,
             cmaes_sigma0: DEFAULT_CMAES_SIGMA0,
             cmaes_separable: false,
+            cmaes_restarts: false,
             es_sigma: DEFAULT_ES_SIGMA,
             es_learning_rate: DEFAULT_ES_LEARNING_RATE,
             es_weight_decay: DEFAULT_ES_WEIGHT_DECAY,
@@ -326,6 +331,7 @@ mod tests {
             parents: DEFAULT_PARENTS + 1,
             cmaes_sigma0: 0.25,
             cmaes_separable: true,
+            cmaes_restarts: true,
             es_sigma: 0.1,
             es_learning_rate: 0.1,
             es_weight_decay: 0.1,
@@ -335,7 +341,7 @@ mod tests {
             ..d
         };
         let extra = keys(&set).len() - base.len();
-        assert_eq!(extra, 11, "{:?}", keys(&set));
+        assert_eq!(extra, 12, "{:?}", keys(&set));
     }
 
     #[test]

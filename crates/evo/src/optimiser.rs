@@ -10,7 +10,10 @@
 //!   (`mutation_prob`, `mutation_sd`); every member of a generation is evaluated afresh,
 //!   so a lucky evaluation does not survive on its old score. No state either.
 //! - `cmaes`: CMA-ES or sep-CMA-ES ([`crate::cmaes`]) with λ = population; state: mean,
-//!   step size, covariance and paths.
+//!   step size, covariance and paths. With `cmaes_restarts`, a distribution that meets a
+//!   stagnation criterion is restarted (same λ) around a new mean drawn uniformly in
+//!   ±`init_range` from the step's stream, before the next generation is sampled; the
+//!   state then also holds the restart count and the recent generation bests.
 //! - `openai-es`: OpenAI-ES ([`crate::es`]) with λ = population (even); state: centre and
 //!   Adam's moments.
 //!
@@ -22,7 +25,7 @@
 
 use rand::{Rng, RngExt};
 
-use crate::cmaes::{CmaParams, CmaState};
+use crate::cmaes::{CmaParams, CmaState, Restarts};
 use crate::ea::{self, EaParams};
 use crate::es::{EsParams, EsState};
 use crate::genome::Genome;
@@ -39,6 +42,17 @@ pub enum OptimiserState {
     Cmaes(CmaState),
     /// OpenAI-ES.
     OpenaiEs(EsState),
+}
+
+impl OptimiserState {
+    /// CMA-ES's restart bookkeeping (`evolution.cmaes_restarts`); `None` for other
+    /// optimisers and without restarts.
+    pub fn cmaes_restarts(&self) -> Option<&Restarts> {
+        match self {
+            OptimiserState::Cmaes(s) => s.restarts.as_ref(),
+            OptimiserState::OpenaiEs(_) => None,
+        }
+    }
 }
 
 /// A state that does not belong to the configured optimiser (e.g. a checkpoint of another
@@ -88,6 +102,9 @@ pub fn initial(
         Algorithm::Ga | Algorithm::MuPlusLambda => (ea::initial_population(p, len, rng), None),
         Algorithm::Cmaes => {
             let mut s = CmaState::new(uniform(p, len, rng), p.cmaes_sigma0, p.cmaes_separable);
+            if p.cmaes_restarts {
+                s = s.with_restarts();
+            }
             let x = s.ask(&cma_params(p, len), rng);
             (genomes(x), Some(OptimiserState::Cmaes(s)))
         }
@@ -109,7 +126,9 @@ pub fn check_state(
     let ok = match (p.algorithm, state) {
         (Algorithm::Ga | Algorithm::MuPlusLambda, None) => true,
         (Algorithm::Cmaes, Some(OptimiserState::Cmaes(s))) => {
-            s.fits(&cma_params(p, len)) && s.sigma.is_finite()
+            s.fits(&cma_params(p, len))
+                && s.sigma.is_finite()
+                && s.restarts.is_some() == p.cmaes_restarts
         }
         (Algorithm::OpenaiEs, Some(OptimiserState::OpenaiEs(s))) => s.fits(len),
         _ => false,
@@ -147,6 +166,9 @@ pub fn next(
             let cp = cma_params(p, len);
             let mut s = s.clone();
             s.tell(&cp, &x, fitness);
+            if let Some(criterion) = s.stagnation(&cp, p.cmaes_sigma0, fitness) {
+                s.restart(&cp, uniform(p, len, rng), p.cmaes_sigma0, criterion);
+            }
             let next = s.ask(&cp, rng);
             (genomes(next), Some(OptimiserState::Cmaes(s)))
         }
