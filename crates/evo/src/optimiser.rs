@@ -465,4 +465,159 @@ mod tests {
             );
         }
     }
+    /// Like [`run`], also returning the final state.
+    fn run_state(
+        p: &EaParams,
+        f: fn(&[f64]) -> f64,
+        len: usize,
+        seed: u64,
+    ) -> (f64, Option<OptimiserState>) {
+        let (mut pop, mut state) = initial(p, len, &mut ChaCha8Rng::seed_from_u64(seed));
+        let mut best = f64::INFINITY;
+        for g in 0..p.generations {
+            let fit: Vec<f64> = pop.iter().map(|x| -f(&x.0)).collect();
+            best = fit.iter().map(|v| -v).fold(best, f64::min);
+            if g + 1 == p.generations {
+                break;
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (g as u64 + 1) << 20);
+            (pop, state) = next(p, state.as_ref(), &pop, &fit, &mut rng).unwrap();
+        }
+        (best, state)
+    }
+
+    fn restarts(state: &Option<OptimiserState>) -> &crate::cmaes::Restarts {
+        state.as_ref().unwrap().cmaes_restarts().unwrap()
+    }
+
+    /// The documented Rastrigin case (docs/optimisers.md, "Restarts"): n = 5, λ = 10,
+    /// σ₀ = 1, mean in ±5.12, 20 000 evaluations. Without restarts CMA-ES settles in a
+    /// local optimum; with them it tries about ten and keeps the best.
+    #[test]
+    fn restarts_find_better_optima_of_rastrigin_with_a_small_population() {
+        let p = EaParams {
+            init_range: 5.12,
+            cmaes_sigma0: 1.0,
+            ..params(Algorithm::Cmaes, 10, 2000)
+        };
+        let with = EaParams {
+            cmaes_restarts: true,
+            ..p.clone()
+        };
+        let (mut sum_off, mut sum_on) = (0.0, 0.0);
+        for seed in 1..=10 {
+            let (off, _) = run_state(&p, rastrigin, 5, seed);
+            let (on, state) = run_state(&with, rastrigin, 5, seed);
+            let r = restarts(&state);
+            assert!(r.count >= 9, "seed {seed}: {r:?}");
+            assert!(
+                on <= off + 1e-9,
+                "seed {seed}: {on} with restarts, {off} without"
+            );
+            (sum_off, sum_on) = (sum_off + off, sum_on + on);
+        }
+        // Mean best f over the 10 seeds: 4.08 without restarts, 1.49 with.
+        assert!(sum_on < 0.5 * sum_off, "{sum_on} vs {sum_off}");
+    }
+
+    /// On a plateau (every fitness 0) TolFun fires after each distribution's 10th
+    /// generation: restarts come after generations 9, 19, 29, … and each new
+    /// distribution starts at σ₀ around a mean uniform in ±`init_range`.
+    #[test]
+    fn restarts_on_a_plateau_come_every_ten_generations() {
+        let p = EaParams {
+            cmaes_restarts: true,
+            ..params(Algorithm::Cmaes, 10, 35)
+        };
+        let (mut pop, mut state) = initial(&p, 5, &mut ChaCha8Rng::seed_from_u64(3));
+        let mut seen = Vec::new();
+        for g in 0..34u64 {
+            let fit = vec![0.0; 10];
+            let mut rng = ChaCha8Rng::seed_from_u64(g + 1);
+            let before = restarts(&state).count;
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut rng).unwrap();
+            let r = restarts(&state);
+            if r.count > before {
+                let last = r.last.unwrap();
+                assert_eq!(last.criterion, crate::cmaes::Criterion::TolFun);
+                assert_eq!(last.generation, g + 1);
+                seen.push(last.generation);
+                let Some(OptimiserState::Cmaes(s)) = &state else {
+                    unreachable!()
+                };
+                assert_eq!((s.sigma, s.updates), (p.cmaes_sigma0, 0));
+                assert!(s.mean.iter().all(|m| m.abs() <= p.init_range));
+                assert!(s.pc.iter().chain(&s.ps).all(|&v| v == 0.0));
+            }
+        }
+        assert_eq!(seen, [10, 20, 30]);
+        assert_eq!(restarts(&state).count, 3);
+        assert_eq!(pop.len(), 10);
+    }
+
+    /// Until a criterion fires, a run with restarts samples exactly the genomes of one
+    /// without (the criteria draw nothing).
+    #[test]
+    fn restarts_change_nothing_before_the_first_restart() {
+        let p = params(Algorithm::Cmaes, 10, 40);
+        let with = EaParams {
+            cmaes_restarts: true,
+            ..p.clone()
+        };
+        let mut a = ChaCha8Rng::seed_from_u64(12);
+        let mut b = a.clone();
+        let (mut x, mut sx) = initial(&p, 6, &mut a);
+        let (mut y, mut sy) = initial(&with, 6, &mut b);
+        for _ in 0..40 {
+            assert_eq!(x, y);
+            let fit: Vec<f64> = x.iter().map(|g| -sphere(&g.0)).collect();
+            (x, sx) = next(&p, sx.as_ref(), &x, &fit, &mut a).unwrap();
+            (y, sy) = next(&with, sy.as_ref(), &y, &fit, &mut b).unwrap();
+        }
+        assert_eq!(restarts(&sy).count, 0);
+        assert_eq!(restarts(&sy).generations, 40);
+        assert!(sx.unwrap().cmaes_restarts().is_none());
+    }
+
+    /// A state with restarts written mid-run (after a restart, with a partial history of
+    /// bests) and read back continues with the same bits, through the next restarts.
+    #[test]
+    fn a_state_with_restarts_round_trips_mid_run() {
+        let p = EaParams {
+            cmaes_restarts: true,
+            ..params(Algorithm::Cmaes, 8, 40)
+        };
+        let plateau = |g: &Genome| if g.0[0] > 3.0 { 1.0 } else { 0.0 };
+        let (mut pop, mut state) = initial(&p, 4, &mut ChaCha8Rng::seed_from_u64(21));
+        let step = |g: u64| ChaCha8Rng::seed_from_u64(1000 + g);
+        for g in 0..14 {
+            let fit: Vec<f64> = pop.iter().map(plateau).collect();
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut step(g)).unwrap();
+        }
+        assert_eq!(restarts(&state).count, 1);
+        assert_eq!(restarts(&state).best.len(), 4);
+        let text = serde_json::to_string_pretty(&state).unwrap();
+        let mut back: Option<OptimiserState> = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, state);
+        let mut pop2 = pop.clone();
+        for g in 14..40 {
+            let fit: Vec<f64> = pop.iter().map(plateau).collect();
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut step(g)).unwrap();
+            let fit2: Vec<f64> = pop2.iter().map(plateau).collect();
+            (pop2, back) = next(&p, back.as_ref(), &pop2, &fit2, &mut step(g)).unwrap();
+            assert_eq!(pop, pop2);
+        }
+        assert_eq!(back, state);
+        assert_eq!(restarts(&state).count, 4);
+        // A state of a run without restarts is refused by a configuration with them, and
+        // the other way round.
+        let off = EaParams {
+            cmaes_restarts: false,
+            ..p.clone()
+        };
+        assert!(check_state(&off, 4, state.as_ref()).is_err());
+        let plain = initial(&off, 4, &mut ChaCha8Rng::seed_from_u64(1)).1;
+        assert!(check_state(&p, 4, plain.as_ref()).is_err());
+        assert!(check_state(&off, 4, plain.as_ref()).is_ok());
+    }
 }
