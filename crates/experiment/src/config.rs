@@ -423,6 +423,29 @@ pub fn locate_key(text: &str, dotted: &str) -> Option<usize> {
 /// value such as `world.area_codes` or a light's coordinates: the deserialiser takes the
 /// first values and would drop the rest without a word). Too short is refused by the
 /// deserialiser itself.
+/// The dotted key set on line `line` (1-based) of TOML `text` (`section.key = …` under
+/// its `[section]`), if the line sets one: names the key of a type error.
+pub fn key_at_line(text: &str, line: usize) -> Option<String> {
+    let mut section = String::new();
+    for raw in text.lines().take(line.checked_sub(1)?) {
+        let l = raw.trim();
+        if l.starts_with('[') {
+            section = l.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+        }
+    }
+    let (key, _) = text.lines().nth(line - 1)?.split_once('=')?;
+    let key = key.trim();
+    let bare = |c: char| c.is_ascii_alphanumeric() || c == '_' || c == '-' || c == '.';
+    if key.is_empty() || !key.chars().all(bare) {
+        return None;
+    }
+    Some(if section.is_empty() {
+        key.to_string()
+    } else {
+        format!("{section}.{key}")
+    })
+}
+
 fn check_array_lengths(cfg: &Config, text: &str, origin: &str) -> Result<(), ConfigFileError> {
     fn walk(key: &str, given: &toml::Value, read: &toml::Value) -> Option<(String, usize, usize)> {
         match (given, read) {
@@ -473,7 +496,15 @@ impl Config {
                     let before = &text[..sp.start.min(text.len())];
                     let line = before.matches('\n').count() + 1;
                     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-                    format!("line {line}, column {col}: ")
+                    // The key of a wrong value (not of a syntax error on the line).
+                    let key = key_at_line(text, line)
+                        .filter(|_| {
+                            let m = e.message();
+                            m.starts_with("invalid") || m.starts_with("unknown variant")
+                        })
+                        .map(|k| format!("{k}: "))
+                        .unwrap_or_default();
+                    format!("line {line}, column {col}: {key}")
                 })
                 .unwrap_or_default();
             let message = e.message().trim_end().replace('\n', "; ");
@@ -1027,6 +1058,7 @@ mod tests {
             ("evolution", "parents"),
             ("evolution", "cmaes_sigma0"),
             ("evolution", "cmaes_separable"),
+            ("evolution", "cmaes_restarts"),
             ("evolution", "es_sigma"),
             ("evolution", "es_learning_rate"),
             ("evolution", "es_weight_decay"),
@@ -1057,6 +1089,29 @@ mod tests {
             "{text}"
         );
         assert_eq!(Config::from_toml(&text, "x").unwrap(), c);
+    }
+
+    #[test]
+    fn a_value_of_the_wrong_type_names_its_key() {
+        let t = "[world]\nlength = 3\n\n[evolution]\ncmaes_restarts = \"yes\"\n";
+        assert_eq!(
+            key_at_line(t, 5).as_deref(),
+            Some("evolution.cmaes_restarts")
+        );
+        assert_eq!(key_at_line(t, 2).as_deref(), Some("world.length"));
+        assert_eq!(key_at_line(t, 3), None);
+        assert_eq!(key_at_line(t, 0), None);
+        let err = Config::from_toml(t, "x.toml").unwrap_err().to_string();
+        assert!(
+            err.contains("line 5, column 18: evolution.cmaes_restarts: invalid type")
+                && err.contains("expected a boolean"),
+            "{err}"
+        );
+        // A key that exists with a good value is read.
+        let ok = Config::from_toml("[evolution]\ncmaes_restarts = true\n", "x").unwrap();
+        assert!(ok.evolution.cmaes_restarts);
+        assert!(ok.to_toml().contains("cmaes_restarts = true"));
+        assert!(!Config::default().to_toml().contains("cmaes_restarts"));
     }
 
     #[test]

@@ -158,6 +158,112 @@ fn stopped_at_file_operations_and_resumed_equals_uninterrupted() {
     }
 }
 
+/// `evolution.cmaes_restarts` (docs/optimisers.md, "Restarts"): a generalist run of 8
+/// CMA-ES samples whose every evaluation scores 0 meets TolFun after its 10th generation
+/// and restarts; the restart is reported and counted in the checkpoint, the run folder is
+/// the same on 1 and 2 threads and after being stopped at every third file operation and
+/// resumed, and up to the restart it is the run without restarts.
+#[test]
+fn cmaes_restarts_are_reported_and_resume_byte_identically() {
+    let d = tempfile::tempdir().unwrap();
+    let keys = "algorithm = \"cmaes\"\n";
+    let tail = "\n[generalist]\neval_time = 60.0\n";
+    let cfg = config(
+        d.path(),
+        "restarts.toml",
+        &format!("{keys}cmaes_restarts = true{tail}"),
+    );
+    let plain = config(d.path(), "plain.toml", &format!("{keys}{tail}"));
+    let args = |cfg: &Path, out: &Path, threads: &str| -> Vec<String> {
+        [
+            "evolve",
+            "--behaviour",
+            "generalist",
+            "--seed",
+            "1",
+            "--config",
+            s(cfg),
+            "--out",
+            s(out),
+            "--threads",
+            threads,
+            "--generations",
+            "12",
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    let run = |a: &[String]| {
+        let o = atta().args(a).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let clean = d.path().join("clean");
+    let err = run(&args(&cfg, &clean, "1"));
+    assert!(
+        err.contains(
+            "note: generalist run 1: CMA-ES restart 1 (tolfun) after generation 9: generation 10 is sampled around a new mean"
+        ),
+        "{err}"
+    );
+    let cp: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(clean.join("checkpoint.json")).unwrap()).unwrap();
+    let r = &cp["optimiser"]["cmaes"]["restarts"];
+    assert_eq!(r["count"], 1, "{r}");
+    assert_eq!(r["last"]["generation"], 10);
+    assert_eq!(r["last"]["criterion"], "tolfun");
+    let csv = std::fs::read_to_string(clean.join("generations.csv")).unwrap();
+    assert!(csv.starts_with("generation,best,mean,median,worst,evaluations\n"));
+    assert!(csv
+        .lines()
+        .skip(1)
+        .all(|l| l.starts_with(|c: char| c.is_ascii_digit()) && l.contains(",0,0,0,0,")));
+    let toml = std::fs::read_to_string(clean.join("config.toml")).unwrap();
+    assert!(toml.contains("cmaes_restarts = true"), "{toml}");
+    // 2 threads: the same folder.
+    let two = d.path().join("two");
+    run(&args(&cfg, &two, "2"));
+    assert_same_tree(&clean, &two, &["timing.csv"]);
+    // Without restarts: the same generations 0–10 (the restart's new mean is drawn from
+    // the step's stream after generation 9), no restart state, no key in config.toml.
+    let off = d.path().join("off");
+    run(&args(&plain, &off, "1"));
+    for g in 0..=10 {
+        let f = format!("best/gen-{g:04}.genome");
+        let same = std::fs::read(clean.join(&f)).unwrap() == std::fs::read(off.join(&f)).unwrap();
+        assert_eq!(same, g < 10, "{f}");
+    }
+    assert!(!std::fs::read_to_string(off.join("checkpoint.json"))
+        .unwrap()
+        .contains("restarts"));
+    assert!(!std::fs::read_to_string(off.join("config.toml"))
+        .unwrap()
+        .contains("cmaes_restarts"));
+    // Stopped at every third file operation and resumed: the uninterrupted folder.
+    let out = d.path().join("killed");
+    let a = args(&cfg, &out, "1");
+    let mut stopped = 0;
+    for n in (1..400).step_by(3) {
+        let _ = std::fs::remove_dir_all(&out);
+        let o = atta()
+            .args(&a)
+            .env("ATTA_NO_FSYNC", "1")
+            .env("ATTA_FAILPOINT", n.to_string())
+            .output()
+            .unwrap();
+        match o.status.code() {
+            Some(KILLED) => stopped += 1,
+            Some(0) => break,
+            other => panic!("kill point {n}: exit {other:?}"),
+        }
+        let mut resume = a.clone();
+        resume.push("--resume".into());
+        run(&resume);
+        assert_same_tree(&clean, &out, &["timing.csv"]);
+    }
+    assert!(stopped >= 20, "only {stopped} kill points");
+}
+
 #[test]
 fn bad_optimiser_keys_are_refused_by_name() {
     let d = tempfile::tempdir().unwrap();
@@ -179,6 +285,11 @@ fn bad_optimiser_keys_are_refused_by_name() {
         ),
         ("cmaes_sigma0 = 0.0", "evolution.cmaes_sigma0", "> 0"),
         ("es_sigma = -1.0", "evolution.es_sigma", "> 0"),
+        (
+            "cmaes_restarts = \"yes\"",
+            "evolution.cmaes_restarts",
+            "expected a boolean",
+        ),
     ] {
         let size = if keys.contains("population") {
             ""

@@ -103,6 +103,9 @@ pub fn evolve(
             .absorb(&fitness?, t0, evaluator.parallelism())?
             .into_iter()
             .collect();
+        for note in pending.iter().filter_map(GenerationFiles::note) {
+            progress.note(note);
+        }
     }
     for files in pending {
         progress.generation(&files.write()?);

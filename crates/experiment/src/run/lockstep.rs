@@ -136,6 +136,9 @@ pub fn evolve_lockstep(
             .into_iter()
             .filter_map(|(spec, f)| f.map(|f| (spec, f)))
             .unzip();
+        for note in pending.iter().filter_map(GenerationFiles::note) {
+            progress.note(note);
+        }
     }
     for (files, spec) in pending.into_iter().zip(&pending_runs) {
         progress.run_generation(spec, &files.write()?);

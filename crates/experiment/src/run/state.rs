@@ -345,6 +345,7 @@ impl<'a> RunState<'a> {
         );
         let evaluated = std::mem::replace(&mut self.population, next);
         let evaluated_state = std::mem::replace(&mut self.optimiser, next_state);
+        let note = restart_note(&spec, evaluated_state.as_ref(), self.optimiser.as_ref());
         self.generation += 1;
         let population = PopulationFile {
             generation,
@@ -377,6 +378,7 @@ impl<'a> RunState<'a> {
             timing_line: format!(",{},{},{}", stats.evaluations, parallelism, self.host),
             started,
             stats,
+            note,
         })
     }
 
@@ -389,6 +391,27 @@ impl<'a> RunState<'a> {
             evaluated_now: self.generation - self.first,
         })
     }
+}
+
+/// With `evolution.cmaes_restarts`: the line telling of a restart between the state that
+/// sampled a generation and the one that samples the next, if there was one.
+fn restart_note(
+    spec: &RunSpec,
+    evaluated: Option<&evo::OptimiserState>,
+    next: Option<&evo::OptimiserState>,
+) -> Option<String> {
+    let before = evaluated?.cmaes_restarts()?.count;
+    let r = next?.cmaes_restarts()?;
+    let last = r.last.filter(|_| r.count > before)?;
+    Some(format!(
+        "{} run {}: CMA-ES restart {} ({}) after generation {}: generation {} is sampled around a new mean",
+        spec.role,
+        spec.run,
+        r.count,
+        last.criterion,
+        last.generation - 1,
+        last.generation
+    ))
 }
 
 /// The files of one evaluated generation, made by [`RunState::absorb`] and not written
@@ -409,12 +432,20 @@ pub struct GenerationFiles {
     timing_line: String,
     started: Instant,
     stats: GenerationStats,
+    /// Something to tell the user about the step (a CMA-ES restart).
+    note: Option<String>,
 }
 
 impl GenerationFiles {
     /// The generation's statistics.
     pub fn stats(&self) -> &GenerationStats {
         &self.stats
+    }
+
+    /// What the user should hear of the step from this generation to the next (a
+    /// CMA-ES restart, [`super::Progress::note`]).
+    pub fn note(&self) -> Option<&str> {
+        self.note.as_deref()
     }
 
     /// Writes the files in order (the checkpoint, the commit, last) and returns the
