@@ -836,6 +836,54 @@ mod tests {
     }
 
     #[test]
+    fn a_criterion_is_named_as_checkpoints_spell_it() {
+        use Criterion::*;
+        let all = [
+            TolX,
+            TolFun,
+            TolHistFun,
+            ConditionCov,
+            NoEffectCoord,
+            NoEffectAxis,
+        ];
+        let names: Vec<String> = all.iter().map(|c| c.to_string()).collect();
+        assert_eq!(
+            names,
+            [
+                "tolx",
+                "tolfun",
+                "tolhistfun",
+                "conditioncov",
+                "noeffectcoord",
+                "noeffectaxis"
+            ]
+        );
+        for c in all {
+            assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{c}\""));
+        }
+    }
+
+    #[test]
+    fn a_state_with_one_wrong_size_does_not_fit() {
+        let p = CmaParams::new(3, 6, false);
+        let good = CmaState::new(vec![0.0; 3], 0.5, false).with_restarts();
+        assert!(good.fits(&p));
+        assert!(!good.fits(&CmaParams::new(3, 6, true)));
+        let damaged: [fn(&mut CmaState); 5] = [
+            |s| s.mean.push(0.0),
+            |s| s.cov.pop().map(drop).unwrap_or(()),
+            |s| s.pc.push(0.0),
+            |s| s.ps.pop().map(drop).unwrap_or(()),
+            |s| s.restarts.as_mut().unwrap().best = vec![0.0; 10 + 90 / 6 + 1], // H + 1
+        ];
+        for (i, damage) in damaged.iter().enumerate() {
+            let mut s = good.clone();
+            damage(&mut s);
+            assert!(!s.fits(&p), "damage {i}");
+        }
+    }
+
+    #[test]
     fn a_restart_resets_the_distribution_and_counts() {
         let p = CmaParams::new(3, 6, false);
         let mut s = watched(vec![0.1, 0.2, 0.3], false, &[1.0, 2.0]);

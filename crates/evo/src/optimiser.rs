@@ -619,5 +619,14 @@ mod tests {
         let plain = initial(&off, 4, &mut ChaCha8Rng::seed_from_u64(1)).1;
         assert!(check_state(&p, 4, plain.as_ref()).is_err());
         assert!(check_state(&off, 4, plain.as_ref()).is_ok());
+        // More bests than the criteria keep (H = 25 here): a damaged state.
+        let h = crate::cmaes::history_len(&CmaParams::new(4, 8, false));
+        for (len, fits) in [(h, true), (h + 1, false)] {
+            let mut s = state.clone();
+            if let Some(OptimiserState::Cmaes(c)) = &mut s {
+                c.restarts.as_mut().unwrap().best = vec![0.0; len];
+            }
+            assert_eq!(check_state(&p, 4, s.as_ref()).is_ok(), fits, "{len}");
+        }
     }
 }
