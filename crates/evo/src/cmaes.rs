@@ -162,8 +162,9 @@ pub enum Criterion {
     /// Adding 0.2σ√C_ii to coordinate i leaves m_i unchanged (floating point), for
     /// some i.
     NoEffectCoord,
-    /// Adding 0.1σ√λ_k b_k (principal axis k = updates mod n, one axis per generation,
-    /// cycling) leaves the mean unchanged in every coordinate.
+    /// Adding 0.1σ√e_k b_k (eigenvalue e_k and unit eigenvector b_k of C; axis
+    /// k = updates mod n, one axis per generation, cycling) leaves the mean unchanged in
+    /// every coordinate.
     NoEffectAxis,
 }
 
@@ -804,7 +805,7 @@ mod tests {
             assert_eq!(check(watched(mean, false, &[]), &varied), want, "{m}");
         }
         // NoEffectAxis: C = [[1, ρ], [ρ, 1]], ρ = 1 − 2e-10, around m = (1e10, 1e10)
-        // (ulp 1.9e-6): along the short axis (√λ = 1.4e-5) 0.1σ√λ b moves m by 5e-7 in
+        // (ulp 1.9e-6): along the short axis (√e = 1.4e-5) 0.1σ√e b moves m by 5e-7 in
         // each coordinate, lost; along the long axis it moves it. Checked on axis
         // `updates` mod n.
         let p2 = CmaParams::new(2, 8, false);
