@@ -759,6 +759,18 @@ mod tests {
         s.pc[2] = 0.0;
         s.sigma = 6e-13;
         assert_eq!(check(s, &varied), None);
+        // Strictly below: σ·√C_ii or σ·|p_c,i| exactly at 1e-12·σ₀ is not TolX.
+        let mut s = watched(vec![0.3; 4], false, &[]);
+        s.sigma = TOL_X * 0.5;
+        assert_eq!(check(s.clone(), &varied), None);
+        s.cov = vec![0.0; 16];
+        for i in 0..4 {
+            s.cov[i * 4 + i] = 0.25;
+        }
+        s.pc[1] = 1.0;
+        assert_eq!(check(s.clone(), &varied), None);
+        s.pc[1] = 0.5;
+        assert_eq!(check(s, &varied), Some(Criterion::TolX));
         // TolFun: 10 generations whose bests and the whole current generation are equal.
         let flat = [2.0; 8];
         assert_eq!(
@@ -771,6 +783,18 @@ mod tests {
         assert_eq!(
             check(watched(vec![0.3; 4], false, &[2.0; 9]), &nearly),
             None
+        );
+        // Strictly below: a range of exactly 1e-12 is not flat.
+        let mut edge = [0.0; 8];
+        edge[2] = TOL_FUN;
+        assert_eq!(check(watched(vec![0.3; 4], false, &[0.0; 9]), &edge), None);
+        let mut hist = [TOL_FUN; 24];
+        hist[3] = 0.0;
+        let below: Vec<f64> = varied.iter().map(|v| -v).collect(); // best 0
+        assert_eq!(check(watched(vec![0.3; 4], false, &hist), &below), None);
+        assert_eq!(
+            check(watched(vec![0.3; 4], false, &[0.0; 24]), &below),
+            Some(Criterion::TolHistFun)
         );
         // TolHistFun: H = 25 equal bests, the current generation varied.
         let best7 = [7.0; 24];
