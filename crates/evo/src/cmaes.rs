@@ -821,9 +821,20 @@ mod tests {
             s.cov[5] = small;
             assert_eq!(check(s, &varied), want, "{small}");
         }
+        // Strictly above: a condition number of exactly 1e14 (sep: C_00 = 1e14, the
+        // others 1) is not ConditionCov.
+        let ps = CmaParams::new(4, 8, true);
+        let mut s = watched(vec![0.3; 4], true, &[]);
+        s.cov[0] = 1e14;
+        assert_eq!(s.stagnation(&ps, 0.5, &varied), None);
         // NoEffectCoord: 0.2σ√C_ii = 0.1 is lost on m_i = 1e17 (ulp 16), not on 1e15
-        // (ulp 0.125).
-        for (m, want) in [(1e17, Some(Criterion::NoEffectCoord)), (1e15, None)] {
+        // (ulp 0.125); on 2^50 (ulp 0.25 above, 0.125 below) adding it is lost
+        // (subtracting it would not be: the criterion adds, as Hansen's).
+        for (m, want) in [
+            (1e17, Some(Criterion::NoEffectCoord)),
+            (1e15, None),
+            (2f64.powi(50), Some(Criterion::NoEffectCoord)),
+        ] {
             let mut mean = vec![0.3; 4];
             mean[1] = m;
             assert_eq!(check(watched(mean, false, &[]), &varied), want, "{m}");
