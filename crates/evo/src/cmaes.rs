@@ -839,22 +839,24 @@ mod tests {
             mean[1] = m;
             assert_eq!(check(watched(mean, false, &[]), &varied), want, "{m}");
         }
-        // NoEffectAxis: C = [[1, ρ], [ρ, 1]], ρ = 1 − 2e-10, around m = (1e10, 1e10)
-        // (ulp 1.9e-6): along the short axis (√e = 1.4e-5) 0.1σ√e b moves m by 5e-7 in
-        // each coordinate, lost; along the long axis it moves it. Checked on axis
-        // `updates` mod n.
-        let p2 = CmaParams::new(2, 8, false);
-        let mut s = watched(vec![1e10; 2], false, &[]);
+        // NoEffectAxis: C = [[1, 0, 0], [0, 1, ρ], [0, ρ, 1]], ρ = 1 − 2e-10, around
+        // m = (0.3, 1e10, 1e10) (ulp 1.9e-6 in the last two): along the short axis
+        // (0, 1, ∓1)/√2 (√e = 1.4e-5) 0.1σ√e b moves m by 5e-7 in the last two
+        // coordinates, lost, and not at all in the first; along the other two axes it
+        // moves m. Checked on axis `updates` mod n.
+        let p3 = CmaParams::new(3, 8, false);
+        let mut s = watched(vec![0.3, 1e10, 1e10], false, &[]);
         let rho = 1.0 - 2e-10;
-        s.cov = vec![1.0, rho, rho, 1.0];
-        s.eigen(&p2);
-        let d = &s.eigen.as_ref().unwrap().1;
-        let short = if d[0] < d[1] { 0 } else { 1 };
-        for (axis, want) in [(short, Some(Criterion::NoEffectAxis)), (1 - short, None)] {
+        s.cov = vec![1.0, 0.0, 0.0, 0.0, 1.0, rho, 0.0, rho, 1.0];
+        s.eigen(&p3);
+        let d = s.eigen.as_ref().unwrap().1.clone();
+        for (axis, &di) in d.iter().enumerate() {
+            let want = (di < 1e-3).then_some(Criterion::NoEffectAxis);
             let mut s = s.clone();
-            s.updates = axis as u64;
-            assert_eq!(s.stagnation(&p2, 0.5, &varied), want, "axis {axis}");
+            s.updates = axis as u64 + 3; // the cycle wraps
+            assert_eq!(s.stagnation(&p3, 0.5, &varied), want, "axis {axis}");
         }
+        assert_eq!(d.iter().filter(|&&di| di < 1e-3).count(), 1);
         // sep-CMA-ES: the axes are the coordinates; 0.1σ = 0.05 is lost on 1e15 (half an
         // ulp: 0.0625) where NoEffectCoord's 0.2σ is not.
         let ps = CmaParams::new(4, 8, true);
