@@ -839,6 +839,12 @@ mod tests {
             mean[1] = m;
             assert_eq!(check(watched(mean, false, &[]), &varied), want, "{m}");
         }
+        // With C_11 = 4 (sep) the step on 2^50 is 0.2σ·2 = 0.2: not lost.
+        let mut mean = vec![0.3; 4];
+        mean[1] = 2f64.powi(50);
+        let mut s = watched(mean, true, &[]);
+        s.cov[1] = 4.0;
+        assert_eq!(s.stagnation(&ps, 0.5, &varied), None);
         // NoEffectAxis: C = [[1, 0, 0], [0, 1, ρ], [0, ρ, 1]], ρ = 1 − 2e-10, around
         // m = (0.3, 1e10, 1e10) (ulp 1.9e-6 in the last two): along the short axis
         // (0, 1, ∓1)/√2 (√e = 1.4e-5) 0.1σ√e b moves m by 5e-7 in the last two
