@@ -10,7 +10,10 @@
 //!   (`mutation_prob`, `mutation_sd`); every member of a generation is evaluated afresh,
 //!   so a lucky evaluation does not survive on its old score. No state either.
 //! - `cmaes`: CMA-ES or sep-CMA-ES ([`crate::cmaes`]) with λ = population; state: mean,
-//!   step size, covariance and paths.
+//!   step size, covariance and paths. With `cmaes_restarts`, a distribution that meets a
+//!   stagnation criterion is restarted (same λ) around a new mean drawn uniformly in
+//!   ±`init_range` from the step's stream, before the next generation is sampled; the
+//!   state then also holds the restart count and the recent generation bests.
 //! - `openai-es`: OpenAI-ES ([`crate::es`]) with λ = population (even); state: centre and
 //!   Adam's moments.
 //!
@@ -22,7 +25,7 @@
 
 use rand::{Rng, RngExt};
 
-use crate::cmaes::{CmaParams, CmaState};
+use crate::cmaes::{CmaParams, CmaState, Restarts};
 use crate::ea::{self, EaParams};
 use crate::es::{EsParams, EsState};
 use crate::genome::Genome;
@@ -39,6 +42,17 @@ pub enum OptimiserState {
     Cmaes(CmaState),
     /// OpenAI-ES.
     OpenaiEs(EsState),
+}
+
+impl OptimiserState {
+    /// CMA-ES's restart bookkeeping (`evolution.cmaes_restarts`); `None` for other
+    /// optimisers and without restarts.
+    pub fn cmaes_restarts(&self) -> Option<&Restarts> {
+        match self {
+            OptimiserState::Cmaes(s) => s.restarts.as_ref(),
+            OptimiserState::OpenaiEs(_) => None,
+        }
+    }
 }
 
 /// A state that does not belong to the configured optimiser (e.g. a checkpoint of another
@@ -88,6 +102,9 @@ pub fn initial(
         Algorithm::Ga | Algorithm::MuPlusLambda => (ea::initial_population(p, len, rng), None),
         Algorithm::Cmaes => {
             let mut s = CmaState::new(uniform(p, len, rng), p.cmaes_sigma0, p.cmaes_separable);
+            if p.cmaes_restarts {
+                s = s.with_restarts();
+            }
             let x = s.ask(&cma_params(p, len), rng);
             (genomes(x), Some(OptimiserState::Cmaes(s)))
         }
@@ -109,7 +126,9 @@ pub fn check_state(
     let ok = match (p.algorithm, state) {
         (Algorithm::Ga | Algorithm::MuPlusLambda, None) => true,
         (Algorithm::Cmaes, Some(OptimiserState::Cmaes(s))) => {
-            s.fits(&cma_params(p, len)) && s.sigma.is_finite()
+            s.fits(&cma_params(p, len))
+                && s.sigma.is_finite()
+                && s.restarts.is_some() == p.cmaes_restarts
         }
         (Algorithm::OpenaiEs, Some(OptimiserState::OpenaiEs(s))) => s.fits(len),
         _ => false,
@@ -147,6 +166,9 @@ pub fn next(
             let cp = cma_params(p, len);
             let mut s = s.clone();
             s.tell(&cp, &x, fitness);
+            if let Some(criterion) = s.stagnation(&cp, p.cmaes_sigma0, fitness) {
+                s.restart(&cp, uniform(p, len, rng), p.cmaes_sigma0, criterion);
+            }
             let next = s.ask(&cp, rng);
             (genomes(next), Some(OptimiserState::Cmaes(s)))
         }
@@ -441,6 +463,170 @@ mod tests {
                 next(&p, back.as_ref(), &pop, &fit, &mut r2).unwrap(),
                 next(&p, state.as_ref(), &pop, &fit, &mut rng).unwrap()
             );
+        }
+    }
+    /// Like [`run`], also returning the final state.
+    fn run_state(
+        p: &EaParams,
+        f: fn(&[f64]) -> f64,
+        len: usize,
+        seed: u64,
+    ) -> (f64, Option<OptimiserState>) {
+        let (mut pop, mut state) = initial(p, len, &mut ChaCha8Rng::seed_from_u64(seed));
+        let mut best = f64::INFINITY;
+        for g in 0..p.generations {
+            let fit: Vec<f64> = pop.iter().map(|x| -f(&x.0)).collect();
+            best = fit.iter().map(|v| -v).fold(best, f64::min);
+            if g + 1 == p.generations {
+                break;
+            }
+            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (g as u64 + 1) << 20);
+            (pop, state) = next(p, state.as_ref(), &pop, &fit, &mut rng).unwrap();
+        }
+        (best, state)
+    }
+
+    fn restarts(state: &Option<OptimiserState>) -> &crate::cmaes::Restarts {
+        state.as_ref().unwrap().cmaes_restarts().unwrap()
+    }
+
+    /// The documented Rastrigin case (docs/optimisers.md, "Restarts"): n = 5, λ = 10,
+    /// σ₀ = 1, mean in ±5.12, 20 000 evaluations. Without restarts CMA-ES settles in a
+    /// local optimum; with them it tries about ten and keeps the best.
+    #[test]
+    fn restarts_find_better_optima_of_rastrigin_with_a_small_population() {
+        let p = EaParams {
+            init_range: 5.12,
+            cmaes_sigma0: 1.0,
+            ..params(Algorithm::Cmaes, 10, 2000)
+        };
+        let with = EaParams {
+            cmaes_restarts: true,
+            ..p.clone()
+        };
+        let (mut sum_off, mut sum_on) = (0.0, 0.0);
+        for seed in 1..=10 {
+            let (off, _) = run_state(&p, rastrigin, 5, seed);
+            let (on, state) = run_state(&with, rastrigin, 5, seed);
+            let r = restarts(&state);
+            assert!(r.count >= 9, "seed {seed}: {r:?}");
+            assert!(
+                on <= off + 1e-9,
+                "seed {seed}: {on} with restarts, {off} without"
+            );
+            (sum_off, sum_on) = (sum_off + off, sum_on + on);
+        }
+        // Mean best f over the 10 seeds: 4.08 without restarts, 1.49 with.
+        assert!(sum_on < 0.5 * sum_off, "{sum_on} vs {sum_off}");
+    }
+
+    /// On a plateau (every fitness 0) TolFun fires after each distribution's 10th
+    /// generation: restarts come after generations 9, 19, 29, … and each new
+    /// distribution starts at σ₀ around a mean uniform in ±`init_range`.
+    #[test]
+    fn restarts_on_a_plateau_come_every_ten_generations() {
+        let p = EaParams {
+            cmaes_restarts: true,
+            ..params(Algorithm::Cmaes, 10, 35)
+        };
+        let (mut pop, mut state) = initial(&p, 5, &mut ChaCha8Rng::seed_from_u64(3));
+        let mut seen = Vec::new();
+        for g in 0..34u64 {
+            let fit = vec![0.0; 10];
+            let mut rng = ChaCha8Rng::seed_from_u64(g + 1);
+            let before = restarts(&state).count;
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut rng).unwrap();
+            let r = restarts(&state);
+            if r.count > before {
+                let last = r.last.unwrap();
+                assert_eq!(last.criterion, crate::cmaes::Criterion::TolFun);
+                assert_eq!(last.generation, g + 1);
+                seen.push(last.generation);
+                let Some(OptimiserState::Cmaes(s)) = &state else {
+                    unreachable!()
+                };
+                assert_eq!((s.sigma, s.updates), (p.cmaes_sigma0, 0));
+                assert!(s.mean.iter().all(|m| m.abs() <= p.init_range));
+                assert!(s.pc.iter().chain(&s.ps).all(|&v| v == 0.0));
+            }
+        }
+        assert_eq!(seen, [10, 20, 30]);
+        assert_eq!(restarts(&state).count, 3);
+        assert_eq!(pop.len(), 10);
+    }
+
+    /// Until a criterion fires, a run with restarts samples exactly the genomes of one
+    /// without (the criteria draw nothing).
+    #[test]
+    fn restarts_change_nothing_before_the_first_restart() {
+        let p = params(Algorithm::Cmaes, 10, 40);
+        let with = EaParams {
+            cmaes_restarts: true,
+            ..p.clone()
+        };
+        let mut a = ChaCha8Rng::seed_from_u64(12);
+        let mut b = a.clone();
+        let (mut x, mut sx) = initial(&p, 6, &mut a);
+        let (mut y, mut sy) = initial(&with, 6, &mut b);
+        for _ in 0..40 {
+            assert_eq!(x, y);
+            let fit: Vec<f64> = x.iter().map(|g| -sphere(&g.0)).collect();
+            (x, sx) = next(&p, sx.as_ref(), &x, &fit, &mut a).unwrap();
+            (y, sy) = next(&with, sy.as_ref(), &y, &fit, &mut b).unwrap();
+        }
+        assert_eq!(restarts(&sy).count, 0);
+        assert_eq!(restarts(&sy).generations, 40);
+        assert!(sx.unwrap().cmaes_restarts().is_none());
+    }
+
+    /// A state with restarts written mid-run (after a restart, with a partial history of
+    /// bests) and read back continues with the same bits, through the next restarts.
+    #[test]
+    fn a_state_with_restarts_round_trips_mid_run() {
+        let p = EaParams {
+            cmaes_restarts: true,
+            ..params(Algorithm::Cmaes, 8, 40)
+        };
+        let plateau = |g: &Genome| if g.0[0] > 3.0 { 1.0 } else { 0.0 };
+        let (mut pop, mut state) = initial(&p, 4, &mut ChaCha8Rng::seed_from_u64(21));
+        let step = |g: u64| ChaCha8Rng::seed_from_u64(1000 + g);
+        for g in 0..14 {
+            let fit: Vec<f64> = pop.iter().map(plateau).collect();
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut step(g)).unwrap();
+        }
+        assert_eq!(restarts(&state).count, 1);
+        assert_eq!(restarts(&state).best.len(), 4);
+        let text = serde_json::to_string_pretty(&state).unwrap();
+        let mut back: Option<OptimiserState> = serde_json::from_str(&text).unwrap();
+        assert_eq!(back, state);
+        let mut pop2 = pop.clone();
+        for g in 14..40 {
+            let fit: Vec<f64> = pop.iter().map(plateau).collect();
+            (pop, state) = next(&p, state.as_ref(), &pop, &fit, &mut step(g)).unwrap();
+            let fit2: Vec<f64> = pop2.iter().map(plateau).collect();
+            (pop2, back) = next(&p, back.as_ref(), &pop2, &fit2, &mut step(g)).unwrap();
+            assert_eq!(pop, pop2);
+        }
+        assert_eq!(back, state);
+        assert_eq!(restarts(&state).count, 4);
+        // A state of a run without restarts is refused by a configuration with them, and
+        // the other way round.
+        let off = EaParams {
+            cmaes_restarts: false,
+            ..p.clone()
+        };
+        assert!(check_state(&off, 4, state.as_ref()).is_err());
+        let plain = initial(&off, 4, &mut ChaCha8Rng::seed_from_u64(1)).1;
+        assert!(check_state(&p, 4, plain.as_ref()).is_err());
+        assert!(check_state(&off, 4, plain.as_ref()).is_ok());
+        // More bests than the criteria keep (H = 25 here): a damaged state.
+        let h = crate::cmaes::history_len(&CmaParams::new(4, 8, false));
+        for (len, fits) in [(h, true), (h + 1, false)] {
+            let mut s = state.clone();
+            if let Some(OptimiserState::Cmaes(c)) = &mut s {
+                c.restarts.as_mut().unwrap().best = vec![0.0; len];
+            }
+            assert_eq!(check_state(&p, 4, s.as_ref()).is_ok(), fits, "{len}");
         }
     }
 }
