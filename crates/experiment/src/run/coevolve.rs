@@ -125,6 +125,9 @@ pub fn coevolve(
             }
         }
         for (files, &i) in done.into_iter().zip(&stepping) {
+            if let Some(note) = files.note() {
+                progress.note(note);
+            }
             let stats = files.write()?;
             progress.run_generation(&specs[i], &stats);
         }
