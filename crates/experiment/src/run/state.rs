@@ -405,7 +405,7 @@ fn restart_note(
     let last = r.last.filter(|_| r.count > before)?;
     Some(format!(
         "{} run {}: CMA-ES restart {} ({}) after generation {}: generation {} is sampled around a new mean",
-        spec.role,
+        spec.kind_name(),
         spec.run,
         r.count,
         last.criterion,
