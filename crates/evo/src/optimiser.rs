@@ -227,18 +227,7 @@ mod tests {
     /// Runs `p` on `f` (minimised: fitness −f) through [`initial`] and [`next`], one
     /// stream per step as a run derives them; the lowest f seen.
     fn run(p: &EaParams, f: fn(&[f64]) -> f64, len: usize, seed: u64) -> f64 {
-        let (mut pop, mut state) = initial(p, len, &mut ChaCha8Rng::seed_from_u64(seed));
-        let mut best = f64::INFINITY;
-        for g in 0..p.generations {
-            let fit: Vec<f64> = pop.iter().map(|x| -f(&x.0)).collect();
-            best = fit.iter().map(|v| -v).fold(best, f64::min);
-            if g + 1 == p.generations {
-                break;
-            }
-            let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (g as u64 + 1) << 20);
-            (pop, state) = next(p, state.as_ref(), &pop, &fit, &mut rng).unwrap();
-        }
-        best
+        run_state(p, f, len, seed).0
     }
 
     fn params(algorithm: Algorithm, population: usize, generations: usize) -> EaParams {
@@ -465,6 +454,7 @@ mod tests {
             );
         }
     }
+
     /// Like [`run`], also returning the final state.
     fn run_state(
         p: &EaParams,
