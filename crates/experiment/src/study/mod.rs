@@ -539,14 +539,6 @@ pub fn evolve_runs(
         let Some(first) = todo.first() else {
             continue;
         };
-        let roles = todo.iter().any(|j| j.spec.role != first.spec.role);
-        let label = match todo.len() {
-            1 => first.label(),
-            n if roles => format!("all behaviours, {n} runs"),
-            n => format!("{} {n} runs", first.spec.role),
-        };
-        let mut bar = RunBar::new(progress, label, &todo);
-        let setup = &first.setup;
         if first.spec.coevolved {
             // Both populations (a finished one is opened and left as it is).
             let [d, c] = [group[0], group[group.len() - 1]];
@@ -557,9 +549,9 @@ pub fn evolve_runs(
                 )));
             }
             let mut bar = RunBar::new(progress, d.label(), &group);
-            let mut evaluator = evaluators.pair_evaluator(setup, first.spec.seed)?;
+            let mut evaluator = evaluators.pair_evaluator(&first.setup, first.spec.seed)?;
             run::coevolve(
-                setup,
+                &first.setup,
                 d.spec.run,
                 d.spec.seed,
                 [&d.dir, &c.dir],
@@ -569,6 +561,14 @@ pub fn evolve_runs(
             )?;
             continue;
         }
+        let roles = todo.iter().any(|j| j.spec.role != first.spec.role);
+        let label = match todo.len() {
+            1 => first.label(),
+            n if roles => format!("all behaviours, {n} runs"),
+            n => format!("{} {n} runs", first.spec.role),
+        };
+        let mut bar = RunBar::new(progress, label, &todo);
+        let setup = &first.setup;
         if todo.len() == 1 {
             let mut evaluator = evaluators.evaluator(setup, &first.spec)?;
             run::evolve(
