@@ -362,3 +362,21 @@ fn the_seeds_and_a_tiny_coevolution_run_are_frozen() {
 
 const FROZEN_SEEDS: u64 = 0x3283c795efba779c;
 const FROZEN_RUN: u64 = 0x620968f80e601d96;
+
+#[test]
+fn with_reevaluated_champions_each_population_writes_its_champion_as_the_partner() {
+    let mut s = setup(2);
+    s.config.evolution.reevaluate = 2;
+    s.config.evolution.reevaluate_top = 2;
+    let s = s.config.validate("test", None).unwrap();
+    let d = tempfile::tempdir().unwrap();
+    study(&s, d.path(), 2);
+    for role in [Role::Dropper, Role::Collector] {
+        let dir = folder(d.path(), role, 1);
+        let text = std::fs::read_to_string(best_path(&dir, 1)).unwrap();
+        assert!(text.contains("# champion: mean fitness"), "{text}");
+        // Each generation counts the population and its candidates' fresh trials.
+        let rows = std::fs::read_to_string(dir.join("generations.csv")).unwrap();
+        assert!(rows.lines().skip(1).all(|l| l.ends_with(",10")), "{rows}");
+    }
+}

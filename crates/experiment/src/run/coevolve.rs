@@ -78,13 +78,17 @@ pub fn coevolve(
             .map(|&i| partners(setup, &specs[1 - i], states[1 - i].dir(), g))
             .collect::<Result<_, _>>()?;
         let t0 = Instant::now();
-        let mut done: Vec<GenerationFiles> = Vec::new();
-        // One batch per evaluation phase (two with `evolution.reevaluate`).
-        while done.len() < stepping.len() {
+        // The files of each stepping population's finished generation (by `stepping` index).
+        let mut done: Vec<Option<GenerationFiles>> = stepping.iter().map(|_| None).collect();
+        // One batch per evaluation phase (two with `evolution.reevaluate`) of the populations
+        // whose generation is not finished yet.
+        while done.iter().any(Option::is_none) {
+            let open: Vec<usize> = (0..stepping.len()).filter(|&k| done[k].is_none()).collect();
             let mut genomes: Vec<Genome> = Vec::new();
             let mut keys: Vec<EvalKey> = Vec::new();
             let mut counts = Vec::new();
-            for (&i, partners) in stepping.iter().zip(&partners) {
+            for &k in &open {
+                let (i, partners) = (stepping[k], &partners[k]);
                 let tasks = states[i].tasks();
                 counts.push(tasks.len());
                 for t in tasks {
@@ -110,7 +114,7 @@ pub fn coevolve(
                 .collect();
             let fitness = evaluator.evaluate(&tasks)?;
             let mut rest = fitness.as_slice();
-            for (&i, n) in stepping.iter().zip(counts) {
+            for (&k, n) in open.iter().zip(counts) {
                 if rest.len() < n {
                     return Err(RunError::FitnessCount {
                         expected: n,
@@ -119,12 +123,10 @@ pub fn coevolve(
                 }
                 let (mine, others) = rest.split_at(n);
                 rest = others;
-                if let Some(files) = states[i].absorb(mine, t0, evaluator.parallelism())? {
-                    done.push(files);
-                }
+                done[k] = states[stepping[k]].absorb(mine, t0, evaluator.parallelism())?;
             }
         }
-        for (files, &i) in done.into_iter().zip(&stepping) {
+        for (files, &i) in done.into_iter().flatten().zip(&stepping) {
             if let Some(note) = files.note() {
                 progress.note(note);
             }
