@@ -58,6 +58,7 @@ fn team_roles(
                         role: role(r)?,
                         run: None,
                         count: 1,
+                        coevolved: false,
                     })
                 })
                 .collect::<PyResult<Vec<Term>>>()?;

@@ -17,7 +17,7 @@ use crate::behaviour::role_index;
 use crate::config::Setup;
 use crate::episode;
 use crate::starts::POSTEVAL_TAG;
-use crate::team::{Composition, TeamError};
+use crate::team::{Composition, Member, TeamError, Term};
 
 pub use crate::starts::{
     check_capacity, member_starts, CapacityError, TeamStart, CAPACITY_CHECK_TRIALS,
@@ -48,12 +48,13 @@ pub struct Team {
 }
 
 impl Team {
-    /// The team of `composition` with each robot's genome from `genome(role, run)`; the
-    /// composition must name runs, and every run must exist (`runs(role)` of each role).
+    /// The team of `composition` with each robot's genome from `genome(member)`; the
+    /// composition must name runs, and every run must exist (`runs(term)`: the runs of
+    /// the term's role, of coevolution runs for a coevolved term).
     pub fn new(
         composition: &Composition,
-        runs: impl Fn(Role) -> usize,
-        genome: impl Fn(Role, usize) -> Genome,
+        runs: impl Fn(&Term) -> usize,
+        genome: impl Fn(&Member) -> Genome,
     ) -> Result<Team, TeamError> {
         composition.check_runs(runs)?;
         let robots = composition
@@ -62,7 +63,7 @@ impl Team {
             .map(|m| TeamRobot {
                 role: m.role,
                 start: m.start,
-                genome: genome(m.role, m.run.unwrap_or(1)),
+                genome: genome(m),
             })
             .collect();
         Ok(Team {
@@ -340,13 +341,14 @@ pub fn study_teams(
     size: usize,
     droppers: usize,
 ) -> Vec<Team> {
-    let runs = |r: Role| match r {
+    let runs = |t: &Term| match t.role {
         Role::Generalist => g.len(),
         Role::Dropper => d.len(),
         Role::Collector => c.len(),
     };
-    let genome = |r: Role, run: usize| {
-        match r {
+    let genome = |m: &Member| {
+        let run = m.run.unwrap_or(1);
+        match m.role {
             Role::Generalist => &g[run - 1],
             Role::Dropper => &d[run - 1],
             Role::Collector => &c[run - 1],
@@ -368,30 +370,6 @@ pub fn study_teams(
         }
     }
     teams
-}
-
-/// The coevolved pair of coevolution run `run` (1-based), named `P<run>`: its collector in
-/// the nest (robot 0), its dropper in the source, as the pair `D1+C1` starts.
-pub fn coevolved_team(run: usize, dropper: &Genome, collector: &Genome) -> Team {
-    let robot = |(role, start): (Role, Area), genome: &Genome| TeamRobot {
-        role,
-        start,
-        genome: genome.clone(),
-    };
-    let [c, d] = crate::starts::PAIR_STARTS;
-    Team {
-        name: format!("P{run}"),
-        robots: vec![robot(c, collector), robot(d, dropper)],
-    }
-}
-
-/// The run of a coevolved pair's name (`P3` → 3; `None`: not such a name).
-pub fn coevolved_run(name: &str) -> Option<usize> {
-    let digits = name.strip_prefix('P')?;
-    if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
-        return None;
-    }
-    digits.parse().ok().filter(|&r| r > 0)
 }
 
 /// Name of the study's specialist team of dropper run `d` with collector run `c`.
@@ -438,7 +416,7 @@ mod tests {
     }
 
     fn pair(g: &Genome, name: &str) -> Team {
-        Team::new(&Composition::parse(name).unwrap(), |_| 9, |_, _| g.clone()).unwrap()
+        Team::new(&Composition::parse(name).unwrap(), |_| 9, |_| g.clone()).unwrap()
     }
 
     #[test]

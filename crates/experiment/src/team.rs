@@ -10,6 +10,12 @@
 //! then droppers, then collectors, by run; so `C1x5+D2x3` and `D2x3+C1x5` are one team,
 //! named `D2x3+C1x5`, and `D1x1+C1x1` is `D1+C1`.
 //!
+//! A coevolved pair is written `P<run>` (coevolution run `<run>`'s dropper and collector,
+//! evolved together; [`crate::coevolution`]); `P<run>x<count>` is `count` robots, half
+//! of them clones of that dropper and half of that collector (`count` even). Its robots
+//! are droppers and collectors like any other and start where those do; in a name its
+//! terms come after the separately evolved ones (`G1x2+P1` is named `G1x2+P1`).
+//!
 //! Start areas generalise the study's rule: generalists alternate nest, source, nest, …
 //! (in name order), droppers start in the source, collectors in the nest. In the world the
 //! robots that start in the nest come first, then those in the source, each group in name
@@ -30,6 +36,9 @@ pub struct Term {
     pub run: Option<usize>,
     /// How many robots.
     pub count: usize,
+    /// Whether the genome is a coevolution run's (`P` terms: a dropper term and a
+    /// collector term of one run with equal counts) rather than a run evolved alone.
+    pub coevolved: bool,
 }
 
 /// One robot of a team, in world order.
@@ -41,6 +50,8 @@ pub struct Member {
     pub run: Option<usize>,
     /// Where it starts.
     pub start: Area,
+    /// Whether it carries a coevolution run's genome ([`Term::coevolved`]).
+    pub coevolved: bool,
 }
 
 /// A team name that cannot be used.
@@ -64,6 +75,16 @@ pub enum TeamError {
         /// The run asked for.
         run: usize,
         /// Runs the study has of that role.
+        runs: usize,
+    },
+    /// A coevolution run the study does not have.
+    #[error("team {team}: the study has no coevolution run {run} ({}; coevolution.enabled in its configuration)", if *runs == 0 { "it has none".to_string() } else { format!("it has runs 1 to {runs}") })]
+    UnknownPair {
+        /// The team.
+        team: String,
+        /// The run asked for.
+        run: usize,
+        /// Coevolution runs the study has.
         runs: usize,
     },
 }
@@ -115,13 +136,15 @@ impl Composition {
             }
             let mut chars = term.chars();
             let letter = chars.next().unwrap_or(' ');
-            let role = match letter.to_ascii_uppercase() {
+            let upper = letter.to_ascii_uppercase();
+            let role = match upper {
                 'G' => Role::Generalist,
                 'D' => Role::Dropper,
-                'C' => Role::Collector,
+                // A coevolved pair: split into its dropper and collector terms below.
+                'C' | 'P' => Role::Collector,
                 _ => {
                     return Err(bad(format!(
-                        "unknown role `{letter}` in term `{term}`: a term starts with G (generalist), D (dropper) or C (collector)"
+                        "unknown role `{letter}` in term `{term}`: a term starts with G (generalist), D (dropper), C (collector) or P (coevolved pair)"
                     )))
                 }
             };
@@ -162,8 +185,36 @@ impl Composition {
                     n
                 }
             };
+            if upper == 'P' {
+                if run.is_none() {
+                    return Err(bad(format!(
+                        "term `{term}`: a coevolved pair needs its run number (e.g. P1)"
+                    )));
+                }
+                let count = if count_text.is_some() { count } else { 2 };
+                if count % 2 == 1 {
+                    return Err(bad(format!(
+                        "term `{term}`: a coevolved pair's robots come as droppers and collectors in equal numbers; give an even robot count"
+                    )));
+                }
+                for role in [Role::Dropper, Role::Collector] {
+                    counted.push(true);
+                    terms.push(Term {
+                        role,
+                        run,
+                        count: count / 2,
+                        coevolved: true,
+                    });
+                }
+                continue;
+            }
             counted.push(count_text.is_some());
-            terms.push(Term { role, run, count });
+            terms.push(Term {
+                role,
+                run,
+                count,
+                coevolved: false,
+            });
         }
         if terms.iter().any(|t| t.run.is_some()) && terms.iter().any(|t| t.run.is_none()) {
             return Err(bad(
@@ -191,13 +242,13 @@ impl Composition {
         for t in terms {
             match merged
                 .iter_mut()
-                .find(|m| m.role == t.role && m.run == t.run)
+                .find(|m| m.role == t.role && m.run == t.run && m.coevolved == t.coevolved)
             {
                 Some(m) => m.count = m.count.saturating_add(t.count),
                 None => merged.push(t),
             }
         }
-        merged.sort_by_key(|t| (role_order(t.role), t.run));
+        merged.sort_by_key(|t| (t.coevolved, role_order(t.role), t.run));
         Composition { terms: merged }
     }
 
@@ -207,7 +258,19 @@ impl Composition {
             role: Role::Generalist,
             run: Some(run),
             count: n,
+            coevolved: false,
         }])
+    }
+
+    /// `n` robots of coevolution run `run`'s pair (`n` even): `n/2` clones of its dropper
+    /// and `n/2` of its collector; named `P<run>` for `n` = 2.
+    pub fn coevolved(run: usize, n: usize) -> Composition {
+        Composition::from_terms([Role::Dropper, Role::Collector].map(|role| Term {
+            role,
+            run: Some(run),
+            count: n / 2,
+            coevolved: true,
+        }))
     }
 
     /// `droppers` clones of dropper run `d` with `collectors` clones of collector run `c`.
@@ -217,11 +280,13 @@ impl Composition {
                 role: Role::Dropper,
                 run: Some(d),
                 count: droppers,
+                coevolved: false,
             },
             Term {
                 role: Role::Collector,
                 run: Some(c),
                 count: collectors,
+                coevolved: false,
             },
         ];
         Composition::from_terms(terms.into_iter().filter(|t| t.count > 0))
@@ -237,13 +302,29 @@ impl Composition {
         self.terms.iter().map(|t| t.count).sum()
     }
 
-    /// The normalised name: `G1` for a generalist pair, `G1x4`, `D1+C2`, `D2x3+C1x5`.
+    /// The normalised name: `G1` for a generalist pair, `G1x4`, `D1+C2`, `D2x3+C1x5`,
+    /// `P1` for a coevolved pair, `P1x4`.
     pub fn name(&self) -> String {
         let pair = self.terms.len() == 1
             && self.terms[0].role == Role::Generalist
             && self.terms[0].count == 2;
+        // A coevolved pair's two terms are named once, at its dropper term.
+        let pairs = self
+            .terms
+            .iter()
+            .filter(|t| t.coevolved && t.role == Role::Dropper)
+            .map(|t| {
+                let robots = 2 * t.count;
+                let run = t.run.map_or(String::new(), |r| r.to_string());
+                if robots == 2 {
+                    format!("P{run}")
+                } else {
+                    format!("P{run}x{robots}")
+                }
+            });
         self.terms
             .iter()
+            .filter(|t| !t.coevolved)
             .map(|t| {
                 let mut s = role_letter(t.role).to_string();
                 if let Some(r) = t.run {
@@ -254,6 +335,7 @@ impl Composition {
                 }
                 s
             })
+            .chain(pairs)
             .collect::<Vec<_>>()
             .join("+")
     }
@@ -287,6 +369,7 @@ impl Composition {
                     role: t.role,
                     run: t.run,
                     start,
+                    coevolved: t.coevolved,
                 };
                 if start == Area::Nest {
                     nest.push(m);
@@ -313,10 +396,18 @@ impl Composition {
 
     /// Kind for summaries: `generalist` (only generalists), `in-order` (droppers and
     /// collectors all of one run), `combination` (droppers and collectors otherwise),
-    /// `mixed` (anything else: generalists with specialists, or one specialist role).
+    /// `coevolved` (one coevolved pair's robots), `mixed` (anything else: generalists with
+    /// specialists, one specialist role, coevolved robots with others).
     pub fn kind(&self) -> &'static str {
         let (g, d, c) = self.counts();
-        if d == 0 && c == 0 {
+        let coevolved = self.terms.iter().filter(|t| t.coevolved).count();
+        if coevolved > 0 {
+            if coevolved == self.terms.len() && coevolved == 2 {
+                "coevolved"
+            } else {
+                "mixed"
+            }
+        } else if d == 0 && c == 0 {
             "generalist"
         } else if g == 0 && d > 0 && c > 0 {
             let first = self.terms[0].run;
@@ -330,12 +421,20 @@ impl Composition {
         }
     }
 
-    /// Checks every run exists: `runs(role)` is the number of runs of that role.
-    pub fn check_runs(&self, runs: impl Fn(Role) -> usize) -> Result<(), TeamError> {
+    /// Checks every run exists: `runs(term)` is the number of runs of that term's role
+    /// (of coevolution runs for a coevolved term).
+    pub fn check_runs(&self, runs: impl Fn(&Term) -> usize) -> Result<(), TeamError> {
         for t in &self.terms {
-            let have = runs(t.role);
+            let have = runs(t);
             match t.run {
                 Some(r) if r <= have => {}
+                Some(run) if t.coevolved => {
+                    return Err(TeamError::UnknownPair {
+                        team: self.name(),
+                        run,
+                        runs: have,
+                    })
+                }
                 Some(run) => {
                     return Err(TeamError::UnknownRun {
                         team: self.name(),
@@ -491,6 +590,7 @@ mod tests {
     fn unknown_runs_name_the_role_and_the_runs_there_are() {
         let c = Composition::parse("D2x3+C4x5").unwrap();
         let e = c.check_runs(|_| 3).unwrap_err().to_string();
+        assert!(err("E1").contains("P (coevolved pair)"));
         assert_eq!(
             e,
             "team D2x3+C4x5: the study has no collector run 4 (it has runs 1 to 3)"
@@ -538,6 +638,58 @@ mod tests {
         let m = Composition::parse("G1+G2+G3").unwrap().members();
         let runs: Vec<(Option<usize>, Area)> = m.iter().map(|x| (x.run, x.start)).collect();
         assert_eq!(runs, [(Some(1), Nest), (Some(3), Nest), (Some(2), Source)]);
+    }
+
+    #[test]
+    fn a_coevolved_pair_is_a_dropper_and_a_collector_of_one_coevolution_run() {
+        assert_eq!(name("P1"), "P1");
+        assert_eq!(name("p3x2"), "P3");
+        assert_eq!(name("P2x6"), "P2x6");
+        assert_eq!(name("P1+P1"), "P1x4");
+        assert_eq!(name("P2+G1x2+D1+C1"), "G1x2+D1+C1+P2");
+        assert_eq!(name("P2+P1"), "P1+P2");
+        assert_eq!(Composition::coevolved(4, 2).name(), "P4");
+        assert_eq!(Composition::coevolved(4, 6).name(), "P4x6");
+        for s in ["P1", "P2x6", "G1x2+D1+C1+P2", "P1+P2"] {
+            assert_eq!(name(&name(s)), name(s), "{s}");
+        }
+        let c = Composition::parse("P2x6").unwrap();
+        assert_eq!((c.size(), c.counts()), (6, (0, 3, 3)));
+        assert_eq!(c.kind(), "coevolved");
+        assert_eq!(Composition::parse("P1+P2").unwrap().kind(), "mixed");
+        assert_eq!(Composition::parse("D1+C1+P1").unwrap().kind(), "mixed");
+        // Its robots start as the pair D1+C1's: the collector in the nest, robot 0.
+        let m = Composition::parse("P3").unwrap().members();
+        let got: Vec<_> = m
+            .iter()
+            .map(|x| (x.role, x.start, x.run, x.coevolved))
+            .collect();
+        assert_eq!(
+            got,
+            [
+                (Role::Collector, Area::Nest, Some(3), true),
+                (Role::Dropper, Area::Source, Some(3), true)
+            ]
+        );
+        // The coevolved dropper is not the separately evolved one of the same run.
+        let m = Composition::parse("D3+P3").unwrap().members();
+        assert_eq!(m.iter().filter(|x| x.role == Role::Dropper).count(), 2);
+        assert_eq!(m.iter().filter(|x| x.coevolved).count(), 2);
+        // Its runs are checked against the coevolution runs.
+        let e = c.check_runs(|t| if t.coevolved { 1 } else { 9 });
+        assert_eq!(
+            e.unwrap_err().to_string(),
+            "team P2x6: the study has no coevolution run 2 (it has runs 1 to 1; coevolution.enabled in its configuration)"
+        );
+        let e = c.check_runs(|t| if t.coevolved { 0 } else { 9 });
+        assert!(e.unwrap_err().to_string().contains("(it has none;"));
+        assert!(c.check_runs(|t| if t.coevolved { 2 } else { 0 }).is_ok());
+        let e = err("P");
+        assert!(e.contains("needs its run number"), "{e}");
+        let e = err("P1x3");
+        assert!(e.contains("even robot count"), "{e}");
+        let e = err("P1x0");
+        assert!(e.contains("zero robots"), "{e}");
     }
 
     #[test]

@@ -306,22 +306,6 @@ fn coevolution_settings_that_cannot_work_are_refused_naming_the_key() {
     assert!(on.to_toml().contains("[coevolution]"));
 }
 
-#[test]
-fn a_budget_study_refuses_coevolution_naming_the_key() {
-    let s = setup(1);
-    let plan = study::budget::Plan {
-        budgets: vec![12],
-        unit: study::budget::Unit::Evaluations,
-        split: 0.5,
-        runs: 2,
-        independent: false,
-        both: false,
-        candidates: 1,
-    };
-    let err = study::budget::jobs(&s, &plan, Path::new("x")).unwrap_err();
-    assert!(err.to_string().contains("coevolution.enabled"), "{err}");
-}
-
 /// Frozen expected values (re-bless only on purpose, saying why in the commit): the seeds
 /// of a pair evaluation and the files of a tiny coevolution run. A change made the same
 /// way everywhere (a seed path, the pairing, the task encoding) passes every comparison

@@ -151,7 +151,7 @@ pub fn run(a: Args) -> Result<()> {
     };
     check_plan(&setup, &plan)?;
     let margin = margin_of(&a)?;
-    let cells = budget::jobs(&setup, &plan, std::path::Path::new(""))?.len();
+    let cells = budget::array_cell_count(&setup, &plan)?;
     let mode = a.array.mode(
         cells,
         &budget::describe_cells(&setup, &plan)?,
@@ -223,7 +223,6 @@ pub fn run(a: Args) -> Result<()> {
 /// budget's fault).
 fn check_plan(setup: &experiment::Setup, plan: &Plan) -> Result<()> {
     plan.check()?;
-    budget::refuse_coevolution(setup)?;
     let (_, max_gens) = experiment::config::limits::GENERATIONS;
     for p in plan.accountings(setup) {
         for &b in &p.budgets {
@@ -235,6 +234,16 @@ fn check_plan(setup: &experiment::Setup, plan: &Plan) -> Result<()> {
                     "--budgets: budget {b} {} buys the {} {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
                     p.unit.name(),
                     a.behaviour,
+                    a.generations,
+                    setup.ea.population
+                );
+            }
+            if let Some(a) =
+                budget::allocate_coevolution(setup, &p, b).filter(|a| a.generations > max_gens)
+            {
+                bail!(
+                    "--budgets: budget {b} {} buys the coevolution runs {} generations (population {}); a run may have at most {max_gens}: give smaller budgets",
+                    p.unit.name(),
                     a.generations,
                     setup.ea.population
                 );

@@ -89,12 +89,9 @@ pub fn check_fits(setup: &Setup, team: &Team, objects: usize) -> Result<()> {
     .with_context(|| format!("--team {}: the team does not fit", team.name))
 }
 
-/// A `--team` value's normalised name: a coevolved pair (`P2`) as it is, team notation
-/// normalised (`C1+D2` → `D2+C1`); malformed notation is an error naming the flag.
+/// A `--team` value's normalised name (`C1+D2` → `D2+C1`, `P2x2` → `P2`); malformed
+/// notation is an error naming the flag.
 pub fn team_name(text: &str) -> Result<String> {
-    if experiment::post_eval::coevolved_run(text).is_some() {
-        return Ok(text.to_string());
-    }
     Ok(Composition::parse(text).context("--team")?.name())
 }
 

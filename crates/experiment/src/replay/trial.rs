@@ -121,19 +121,6 @@ pub fn find_team(
     genomes: &crate::study::posteval::Genomes,
     name: &str,
 ) -> Result<Team, ReplayError> {
-    if let Some(run) = post_eval::coevolved_run(name) {
-        let Some([d, c]) = genomes.coevolved.get(run - 1) else {
-            return Err(crate::team::TeamError::Malformed {
-                text: name.into(),
-                what: format!(
-                    "the study has no coevolution run {run} (it has {}; coevolution.enabled in its configuration)",
-                    genomes.coevolved.len()
-                ),
-            }
-            .into());
-        };
-        return Ok(post_eval::coevolved_team(run, d, c));
-    }
     let comp = crate::team::Composition::parse(name)?;
     Ok(crate::study::posteval::team(genomes, &comp)?)
 }
@@ -226,9 +213,6 @@ pub fn record_team_trial_with(
 /// specialists, its number of droppers).
 pub(super) fn is_study_team(setup: &Setup, name: &str) -> bool {
     let p = &setup.config.posteval;
-    if post_eval::coevolved_run(name).is_some() {
-        return setup.config.coevolution.enabled;
-    }
     let Ok(c) = crate::team::Composition::parse(name) else {
         return false;
     };
@@ -240,6 +224,7 @@ pub(super) fn is_study_team(setup: &Setup, name: &str) -> bool {
             "in-order" | "combination" => {
                 c.terms().len() == 2 && d == droppers && k + d == p.team_size
             }
+            "coevolved" => setup.config.coevolution.enabled && c.size() == 2,
             _ => false,
         }
 }

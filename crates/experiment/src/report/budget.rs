@@ -147,9 +147,10 @@ fn band(values: &[f64], master: u64, indices: &[u64]) -> [f64; 2] {
     stats::bootstrap_mean_ci(values, BOOTSTRAP_RESAMPLES, 0.95, s)
 }
 
-/// The four team groups of the budget figure: label and selector.
+/// The team groups of the budget figure: label and selector (the coevolved pairs' last,
+/// drawn only in a study with coevolution runs).
 type Group = (&'static str, fn(&TeamSummary) -> bool);
-const GROUPS: [Group; 4] = [
+const GROUPS: [Group; 5] = [
     ("generalist pairs", |t| t.kind == "generalist"),
     ("in-order dropper-collector pairs", |t| t.kind == "in-order"),
     (
@@ -157,9 +158,17 @@ const GROUPS: [Group; 4] = [
         |t| t.best_pair,
     ),
     ("all dropper-collector combinations", |t| {
-        t.kind != "generalist"
+        t.kind == "in-order" || t.kind == "combination"
+    }),
+    ("coevolved dropper-collector pairs", |t| {
+        t.kind == "coevolved"
     }),
 ];
+
+/// Whether the cells of `r` have coevolved pairs.
+fn has_coevolved(r: &BudgetResults) -> bool {
+    r.answer.coevolved.is_some()
+}
 
 /// How the summaries name the teams of a budget study (every budget has the same teams).
 fn words(r: &BudgetResults) -> TeamWords {
@@ -168,7 +177,8 @@ fn words(r: &BudgetResults) -> TeamWords {
 
 fn team_series(r: &BudgetResults) -> Vec<Series> {
     let words = words(r);
-    GROUPS
+    let groups = if has_coevolved(r) { 5 } else { 4 };
+    GROUPS[..groups]
         .iter()
         .enumerate()
         .map(|(gi, (name, f))| Series {
@@ -224,7 +234,7 @@ fn team_series(r: &BudgetResults) -> Vec<Series> {
 fn crossed_table(teams: &[TeamSummary]) -> Vec<Vec<f64>> {
     let spec: Vec<f64> = teams
         .iter()
-        .filter(|t| t.kind != "generalist")
+        .filter(|t| t.kind == "in-order" || t.kind == "combination")
         .map(|t| t.stats.mean)
         .collect();
     let k = teams.iter().filter(|t| t.kind == "in-order").count().max(1);
@@ -316,8 +326,27 @@ fn accounting_csv(r: &BudgetResults, s: &mut String) {
                 ));
             }
         }
+        if let Some(a) = &c.coevolution {
+            for (name, fitness) in ["coevolved-dropper", "coevolved-collector"]
+                .iter()
+                .zip(&c.coevolved_fitness)
+            {
+                for (k, v) in fitness.iter().enumerate() {
+                    s.push_str(&format!(
+                        "{},{unit},evolution,{name},,{},{},{},,,{v}\n",
+                        c.budget,
+                        k + 1,
+                        a.generations,
+                        a.evaluations / 2
+                    ));
+                }
+            }
+        }
         for t in &c.teams {
-            let run = t.team.trim_start_matches(['G', 'D']).replace("+C", "+");
+            let run = t
+                .team
+                .trim_start_matches(['G', 'D', 'P'])
+                .replace("+C", "+");
             s.push_str(&format!(
                 "{},{unit},team,{},{},{run},,,{},{},{}\n",
                 c.budget, t.kind, t.team, t.best_pair, t.stats.n, t.stats.mean
@@ -434,6 +463,20 @@ fn conclusion_pairs(r: &BudgetResults) -> String {
             " To reach what generalist pairs score at {} {unit} ({:.2} objects) they need {b} {unit} (95 % CI over runs): a cost ratio of {ratio}.",
             row.reference, row.break_even.target
         ));
+    }
+    if let Some(p) = &a.coevolved {
+        let range = format!("{first}–{last} {unit}");
+        text.push_str(&match p.catches_up_from {
+            Some(b) if b == first => format!(
+                " Coevolved dropper–collector pairs match generalist pairs at every budget in the range ({range})."
+            ),
+            Some(b) => format!(
+                " Coevolved dropper–collector pairs catch up with generalist pairs from {b} {unit} on."
+            ),
+            None => format!(
+                " Coevolved dropper–collector pairs do not catch up with generalist pairs in the range ({range})."
+            ),
+        });
     }
     if !a.test_can_reach_significance {
         text.push_str(&format!(
@@ -556,6 +599,19 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             ));
         }
     }
+    for c in &r.cells {
+        if let Some(a) = &c.coevolution {
+            md.push_str(&format!(
+                "| {} | coevolution (both populations) | {} | {} | {} | {}{} |\n",
+                c.budget,
+                num(a.share),
+                a.generations,
+                a.evaluations,
+                num(a.used),
+                if a.rounded { " (rounded)" } else { "" }
+            ));
+        }
+    }
     let notes = budget::rounding_notes(setup, &r.plan);
     if !notes.is_empty() {
         md.push('\n');
@@ -617,6 +673,7 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             100.0 * row.break_even.share_not_reached
         ));
     }
+    md.push_str(&coevolved_markdown(r));
     let pick = if r.plan.candidates > 1 {
         let k = r.plan.candidates.min(r.plan.runs);
         format!("The best pair is picked in two stages: the top {k} dropper and top {k} collector runs by single-robot selection fitness are re-evaluated as {} pairs on {} selection trials each (trial streams of their own, never the test trials; `posteval/pair-selection.csv`), and the pair with the best mean is the best pair. Its rank among the combinations (by team mean over the test trials) shows how well that pick works, and its interval is over its selection, its re-evaluation and its test trials (each bootstrap resample draws the dropper and the collector runs again, keeps the drawn candidates, resamples every candidate pair's selection trials and repeats the pick, then resamples the picked pair's test trials; pairs of runs that were never candidates are never picked).", k * k, setup.config.posteval.trials)
@@ -680,8 +737,78 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
             ));
         }
     }
+    for c in &r.cells {
+        if let Some(a) = &c.coevolution {
+            for (name, f) in ["coevolved dropper", "coevolved collector"]
+                .iter()
+                .zip(&c.coevolved_fitness)
+            {
+                let d = Describe::of(f);
+                md.push_str(&format!(
+                    "| {} | {name} | {} | {:.2} | {} | {} |\n",
+                    c.budget,
+                    a.generations,
+                    d.mean,
+                    num(d.min),
+                    num(d.max)
+                ));
+            }
+        }
+    }
     let suffix = figures.unwrap_or("");
     md.push_str(&format!("\n![team score against budget](figures/budget{suffix}.png)\n\n![best fitness against evaluations](figures/budget-fitness{suffix}.png)\n"));
+    md
+}
+
+/// The coevolved pairs' section of one accounting's summary (empty without them): per
+/// budget the tests of generalist pairs against coevolved pairs, then their break-even.
+fn coevolved_markdown(r: &BudgetResults) -> String {
+    let Some(p) = &r.answer.coevolved else {
+        return String::new();
+    };
+    let unit = r.plan.unit.name();
+    let mut md = format!(
+        "\n## Generalist pairs vs coevolved pairs per budget\n\nThe coevolution runs (a dropper population and a collector population evolved together, scored as pairs) get the whole budget, as the generalist does and as the dropper and the collector together do: a generation of both populations costs 2 × population member evaluations, each one pair episode (in sim-seconds two robots for `coevolution.eval_time`). The K coevolved pairs Pk are tested against the K generalist pairs as the in-order pairs are, with Holm families of their own across the budgets. Coevolved pairs catch up {}.\n\n| budget | G pairs | mean | Pk | mean | mean difference [BCa 95 %] | shift [exact CI, level] | U | p (exact) | Holm p | TOST p | Holm TOST p | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        p.catches_up_from
+            .map_or("nowhere in the range".to_string(), |b| format!("from {b} {unit} on"))
+    );
+    for c in &r.answer.cells {
+        let Some(m) = c.coevolved.as_ref().map(|t| &t.0) else {
+            continue;
+        };
+        md.push_str(&format!(
+            "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {:+.2} [{:+.2}, {:+.2}, {:.1} %] | {} | {} | {} | {} | {} | {:.3} | {} |\n",
+            c.budget,
+            m.generalist.n,
+            m.generalist.mean,
+            m.in_order.n,
+            m.in_order.mean,
+            m.mean_difference,
+            m.mean_difference_bca95.lo,
+            m.mean_difference_bca95.hi,
+            m.shift,
+            m.shift_ci95.lo,
+            m.shift_ci95.hi,
+            100.0 * m.shift_ci95.level,
+            num(m.mann_whitney.u_x),
+            p_value(m.mann_whitney.p_value),
+            p_value(m.p_holm),
+            p_value(m.tost.p_value),
+            p_value(m.tost_p_holm),
+            m.a12,
+            m.verdict
+        ));
+    }
+    md.push_str(&format!("\nBreak-even of the coevolved pairs (run k's Pk at every budget as its curve, as for the in-order pairs):\n\n| reference ({unit}) | G pairs' score | break-even ({unit}) [95 % CI] | cost ratio [95 % CI] | resamples not reached |\n|---|---|---|---|---|\n"));
+    for row in &p.break_even {
+        let (b, ratio) = break_even_cells(row);
+        md.push_str(&format!(
+            "| {} | {:.2} | {b} | {ratio} | {:.1} % |\n",
+            row.reference,
+            row.break_even.target,
+            100.0 * row.break_even.share_not_reached
+        ));
+    }
     md
 }
 
@@ -751,6 +878,38 @@ fn accounting_table(r: &BudgetResults, alone: bool) -> String {
             "{:>11} {:>8.2} {:>30} {:>30}\n",
             row.reference, row.break_even.target, b, ratio
         ));
+    }
+    if a.coevolved.is_some() {
+        out.push_str(&format!(
+            "{:>11} {:>8} {:>8} {:>24} {:>9} {:>9} {:>9}  {}\n",
+            "coevolved",
+            words.g(),
+            "Pk",
+            "shift G − Pk [CI]",
+            "p exact",
+            "Holm p",
+            "TOST p",
+            "verdict"
+        ));
+        for c in &a.cells {
+            let Some(m) = c.coevolved.as_ref().map(|t| &t.0) else {
+                continue;
+            };
+            out.push_str(&format!(
+                "{:>11} {:>8.2} {:>8.2} {:>24} {:>9} {:>9} {:>9}  {}\n",
+                c.budget,
+                m.generalist.mean,
+                m.in_order.mean,
+                format!(
+                    "{:+.2} [{:+.2}, {:+.2}]",
+                    m.shift, m.shift_ci95.lo, m.shift_ci95.hi
+                ),
+                p_value(m.mann_whitney.p_value),
+                p_value(m.p_holm),
+                p_value(m.tost_p_holm),
+                m.verdict
+            ));
+        }
     }
     if alone {
         out.push_str(&accounting_text(r));

@@ -1,6 +1,7 @@
 //! The files of a team-size study ([`crate::study::team_size`]): `team_size.csv` (one row
 //! per team and arena), `team_size.md` (per arena and size: team scores, per robot, the
-//! Mann–Whitney test with Holm across the arena's sizes, A12) and the figure
+//! Mann–Whitney test with Holm across the arena's sizes, A12; in a study with coevolution
+//! runs a section comparing generalist with coevolved teams the same way) and the figure
 //! `team_size.{svg,png}`; and the table printed at the end.
 
 use std::path::Path;
@@ -9,7 +10,9 @@ use super::p_value;
 use super::ReportError;
 use crate::figures::{self, TeamSizeLine};
 use crate::files;
-use crate::study::team_size::{Arena, Results, SizeComparison, ALPHA, INTERACTION_FAMILY, KINDS};
+use crate::study::team_size::{
+    Arena, Interaction, Results, SizeComparison, ALPHA, INTERACTION_FAMILY, KINDS,
+};
 use crate::study::Progress;
 
 /// The files [`write`] writes.
@@ -36,13 +39,24 @@ pub fn csv(r: &Results) -> String {
     s
 }
 
-/// `G` or `D+C` for a kind.
+/// `G`, `D+C` or `P` for a kind.
 fn short(kind: &str) -> &'static str {
     if kind == KINDS[0] {
         "G"
+    } else if kind == KINDS[2] {
+        "P"
     } else {
         "D+C"
     }
+}
+
+/// The kinds of `r`'s rows, in [`KINDS`] order.
+fn kinds_of(r: &Results) -> Vec<&'static str> {
+    KINDS
+        .iter()
+        .copied()
+        .filter(|k| r.rows.iter().any(|t| t.kind == *k))
+        .collect()
 }
 
 fn verdict(c: &SizeComparison) -> &'static str {
@@ -96,6 +110,7 @@ pub fn markdown(r: &Results) -> String {
         md.push_str(&row(c));
     }
     md.push_str(&interaction_markdown(r));
+    md.push_str(&coevolved_markdown(r));
     if let Some(c) = r.comparisons.iter().find(|c| c.min_p >= ALPHA) {
         md.push_str(&format!(
             "\nWith {} runs per kind the test cannot reach p < {ALPHA} whatever the scores (smallest possible p = {:.3}); use a study with more runs.\n",
@@ -110,30 +125,86 @@ fn interaction_markdown(r: &Results) -> String {
     let mut md = format!(
         "\n## Do specialists degrade less as teams grow? (size × kind interaction)\n\nPer run and kind, the least-squares slope of the score per robot against log2 N (objects per robot per doubling of the team, over the sizes of the study); specialist slopes against generalist slopes on runs: Hodges–Lehmann shift (specialist − generalist; positive = specialists lose less) with its exact interval, exact two-sided Mann–Whitney test, Holm over a fixed family of {INTERACTION_FAMILY} tests (one per arena kind, fixed and density, whatever `--sizes` and `--arena` are). The per-size rows above are description: their p-values are Holm-adjusted within the arena's sizes only. At N = 2 both arenas are the same arena: that row is one cell, listed under each arena for the slopes.\n\n| arena | G slope (mean) | D+C slope (mean) | shift [exact CI, level] | p (exact) | p Holm | verdict |\n|---|---|---|---|---|---|---|\n"
     );
-    for i in &r.interactions {
-        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-        let verdict = if i.p_holm >= ALPHA {
-            "no significant interaction"
-        } else if i.shift > 0.0 {
-            "specialists degrade less"
+    let mut any = false;
+    for i in r.interactions.iter().filter(|i| i.kind == KINDS[1]) {
+        md.push_str(&interaction_row(i));
+        any = true;
+    }
+    if !any {
+        md.push_str("| (fewer than two sizes: no slope) | | | | | | |\n");
+    }
+    md
+}
+
+fn interaction_row(i: &Interaction) -> String {
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let verdict = if i.p_holm >= ALPHA {
+        "no significant interaction"
+    } else if i.shift > 0.0 {
+        "specialists degrade less"
+    } else {
+        "specialists degrade more"
+    };
+    format!(
+        "| {} | {:+.3} | {:+.3} | {:+.3} [{:+.3}, {:+.3}, {:.1} %] | {} | {} | {} |\n",
+        i.arena.name(),
+        mean(&i.generalist_slopes),
+        mean(&i.specialist_slopes),
+        i.shift,
+        i.shift_ci95.lo,
+        i.shift_ci95.hi,
+        100.0 * i.shift_ci95.level,
+        p_value(i.mann_whitney.p_value),
+        p_value(i.p_holm),
+        verdict
+    )
+}
+
+/// The coevolved teams' section of `team_size.md` (empty without coevolution runs).
+fn coevolved_markdown(r: &Results) -> String {
+    if !r.comparisons.iter().any(|c| c.coevolved.is_some()) {
+        return String::new();
+    }
+    let mut md = format!(
+        "\n## Coevolved teams\n\nFor every N and coevolution run i the coevolved team Pi×N: N/2 clones of the dropper and N/2 of the collector that run i evolved together, on the same trials. Generalist teams against coevolved teams on team scores, as above (two-sided Mann–Whitney U of the generalist teams, p Holm-adjusted across the sizes of the arena in a family of its own, A12 = P(a generalist team scores higher)); then the size × kind interaction of the coevolved teams (P slope against G slope, Holm over its own family of {INTERACTION_FAMILY} arena kinds).\n\n| arena | N | objects | G teams: mean (min–max) | P teams: mean (min–max) | P per robot | U | p | p Holm | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|\n"
+    );
+    for c in &r.comparisons {
+        let Some(p) = &c.coevolved else { continue };
+        let verdict = if c.min_p >= ALPHA {
+            "too few runs to tell"
+        } else if p.p_holm >= ALPHA {
+            "no significant difference"
+        } else if c.generalist.mean > p.coevolved.mean {
+            "generalists better"
         } else {
-            "specialists degrade more"
+            "coevolved teams better"
         };
         md.push_str(&format!(
-            "| {} | {:+.3} | {:+.3} | {:+.3} [{:+.3}, {:+.3}, {:.1} %] | {} | {} | {} |\n",
-            i.arena.name(),
-            mean(&i.generalist_slopes),
-            mean(&i.specialist_slopes),
-            i.shift,
-            i.shift_ci95.lo,
-            i.shift_ci95.hi,
-            100.0 * i.shift_ci95.level,
-            p_value(i.mann_whitney.p_value),
-            p_value(i.p_holm),
+            "| {} | {} | {} | {:.2} ({:.1}–{:.1}) | {:.2} ({:.1}–{:.1}) | {:.3} | {} | {} | {} | {:.2} | {} |\n",
+            c.arena.name(),
+            c.size,
+            c.objects,
+            c.generalist.mean,
+            c.generalist.min,
+            c.generalist.max,
+            p.coevolved.mean,
+            p.coevolved.min,
+            p.coevolved.max,
+            p.coevolved.mean / c.size as f64,
+            super::num(p.mann_whitney.u_x),
+            p_value(p.mann_whitney.p_value),
+            p_value(p.p_holm),
+            p.a12,
             verdict
         ));
     }
-    if r.interactions.is_empty() {
+    md.push_str("\n| arena | G slope (mean) | P slope (mean) | shift [exact CI, level] | p (exact) | p Holm | verdict |\n|---|---|---|---|---|---|---|\n");
+    let mut any = false;
+    for i in r.interactions.iter().filter(|i| i.kind == KINDS[2]) {
+        md.push_str(&interaction_row(i));
+        any = true;
+    }
+    if !any {
         md.push_str("| (fewer than two sizes: no slope) | | | | | | |\n");
     }
     md
@@ -143,19 +214,24 @@ fn interaction_markdown(r: &Results) -> String {
 pub fn lines(r: &Results) -> Vec<TeamSizeLine> {
     let mut out = Vec::new();
     for arena in &r.manifest.arenas {
-        for (k, kind) in KINDS.iter().enumerate() {
+        for (k, kind) in kinds_of(r).into_iter().enumerate() {
             let points = r
                 .comparisons
                 .iter()
                 .filter(|c| c.arena == *arena)
-                .map(|c| {
-                    let d = if k == 0 { &c.generalist } else { &c.specialist };
-                    (c.size, d.mean / c.size as f64)
+                .filter_map(|c| {
+                    let d = match k {
+                        0 => &c.generalist,
+                        1 => &c.specialist,
+                        _ => &c.coevolved.as_ref()?.coevolved,
+                    };
+                    Some((c.size, d.mean / c.size as f64))
                 })
                 .collect();
             out.push(TeamSizeLine {
                 name: format!("{}, {} arena", short(kind), arena.name()),
-                group: k,
+                // The post-evaluation figure's colours: coevolved pairs are its group 3.
+                group: if k == 2 { 3 } else { k },
                 dashed: *arena == Arena::Density,
                 points,
             });
@@ -212,9 +288,28 @@ pub fn summary_table(r: &Results) -> String {
             c.a12
         ));
     }
-    for i in &r.interactions {
+    for c in &r.comparisons {
+        let Some(p) = &c.coevolved else { continue };
         s.push_str(&format!(
-            "size × kind, {} arena: specialist − generalist slope of score per robot per doubling {:+.3} [{:+.3}, {:+.3}], exact p {}, Holm p {} (family: {INTERACTION_FAMILY} arena kinds)\n",
+            "coevolved, {} arena, N = {}: P team {:.2} ({:.3} per robot) vs G team {:.2}, p {}, Holm p {}, A12 {:.2}\n",
+            c.arena.name(),
+            c.size,
+            p.coevolved.mean,
+            p.coevolved.mean / c.size as f64,
+            c.generalist.mean,
+            p_value(p.mann_whitney.p_value),
+            p_value(p.p_holm),
+            p.a12
+        ));
+    }
+    for i in &r.interactions {
+        let who = if i.kind == KINDS[2] {
+            "coevolved"
+        } else {
+            "specialist"
+        };
+        s.push_str(&format!(
+            "size × kind, {} arena: {who} − generalist slope of score per robot per doubling {:+.3} [{:+.3}, {:+.3}], exact p {}, Holm p {} (family: {INTERACTION_FAMILY} arena kinds)\n",
             i.arena.name(),
             i.shift,
             i.shift_ci95.lo,

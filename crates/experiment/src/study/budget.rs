@@ -79,6 +79,15 @@ impl Unit {
             Unit::SimSeconds => setup.behaviour(role).params.eval_time,
         }
     }
+
+    /// What one evaluation of a coevolution run's member costs in this unit: one
+    /// evaluation, or the pair's two robots for `coevolution.eval_time`.
+    pub fn pair_cost(self, setup: &Setup) -> f64 {
+        match self {
+            Unit::Evaluations => 1.0,
+            Unit::SimSeconds => 2.0 * setup.config.coevolution.eval_time,
+        }
+    }
 }
 
 /// The design of a budget study.
@@ -220,6 +229,44 @@ pub struct Allocation {
     pub rounded: bool,
 }
 
+/// What a study's coevolution runs get of one budget (with `coevolution.enabled`): the
+/// coevolved pair gets the whole budget, as the generalist does and as the dropper and
+/// collector do together; a generation of its two populations costs
+/// 2 × `evolution.population` member evaluations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairAllocation {
+    /// The pair's share of the budget (all of it), in the budget's unit.
+    pub share: f64,
+    /// Generations of both populations: ⌊share / (2 × population × cost)⌋, at least 1.
+    pub generations: usize,
+    /// Member evaluations used by both populations: generations × 2 × population.
+    pub evaluations: u64,
+    /// The same in the budget's unit ([`Unit::pair_cost`] each).
+    pub used: f64,
+    /// Whether rounding made `used` differ from `share`.
+    pub rounded: bool,
+}
+
+/// What the coevolution runs get of `budget` (`None` without `coevolution.enabled`).
+pub fn allocate_coevolution(setup: &Setup, plan: &Plan, budget: u64) -> Option<PairAllocation> {
+    if !setup.config.coevolution.enabled {
+        return None;
+    }
+    let per_generation = 2 * setup.ea.evaluations_per_generation();
+    let share = budget as f64;
+    let cost = plan.unit.pair_cost(setup);
+    let generations = ((share / (per_generation as f64 * cost) + 1e-9).floor() as usize).max(1);
+    let evaluations = (generations * per_generation) as u64;
+    let used = evaluations as f64 * cost;
+    Some(PairAllocation {
+        share,
+        generations,
+        evaluations,
+        used,
+        rounded: (used - share).abs() > 1e-9 * share.max(1.0),
+    })
+}
+
 /// What each behaviour (in [`Role::ALL`] order) gets of `budget`.
 pub fn allocate(setup: &Setup, plan: &Plan, budget: u64) -> Vec<Allocation> {
     let pop = setup.ea.evaluations_per_generation() as f64;
@@ -271,6 +318,17 @@ pub fn rounding_notes(setup: &Setup, plan: &Plan) -> Vec<String> {
                 ));
             }
         }
+        if let Some(a) = allocate_coevolution(setup, plan, b).filter(|a| a.rounded) {
+            out.push(format!(
+                "budget {b} {unit}: the coevolution runs' share of {} {unit} buys {} generation(s) of 2 × {} member evaluations ({} evaluations = {} {unit}, rounded {})",
+                a.share,
+                a.generations,
+                setup.ea.evaluations_per_generation(),
+                a.evaluations,
+                a.used,
+                if a.used < a.share { "down" } else { "up to the minimum of one generation" }
+            ));
+        }
     }
     out
 }
@@ -282,6 +340,9 @@ pub struct CellPlan {
     pub budget: u64,
     /// Per behaviour.
     pub allocations: Vec<Allocation>,
+    /// The coevolution runs' (with `coevolution.enabled`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub coevolution: Option<PairAllocation>,
 }
 
 /// `budget.json`.
@@ -315,32 +376,45 @@ fn setup_with(setup: &Setup, generations: usize) -> Result<Setup, StudyError> {
 struct CellRuns {
     /// Per behaviour (Role::ALL order): the K run folders and the generation count.
     runs: Vec<(Role, Vec<PathBuf>, usize)>,
+    /// With coevolution: the K coevolution runs' (dropper, collector) population folders
+    /// and their generation count.
+    coevolved: Option<(Vec<[PathBuf; 2]>, usize)>,
+}
+
+/// The two populations of coevolution run `run` below `dir` (dropper, collector).
+fn coevolved_dirs(dir: &Path, run: u64, seed: u64) -> [PathBuf; 2] {
+    run::coevolved_specs(run, seed).map(|spec| super::spec_dir(dir, &spec))
 }
 
 /// The runs of cell `ci` of `plan` (one accounting of `study`): with `independent` they
 /// live in the study's (evaluations) cell of the same index, shared by both accountings.
 fn cell_runs(setup: &Setup, study: &Plan, plan: &Plan, dir: &Path, ci: usize) -> CellRuns {
     let b = plan.budgets[ci];
+    let base = if plan.independent {
+        cell_dir(dir, study.budgets[ci])
+    } else {
+        dir.to_path_buf()
+    };
     let runs = allocate(setup, plan, b)
         .into_iter()
         .map(|a| {
-            let base = if plan.independent {
-                cell_dir(dir, study.budgets[ci])
-            } else {
-                dir.to_path_buf()
-            };
             let dirs = (1..=plan.runs as u64)
                 .map(|k| super::run_dir(&base, a.behaviour, k))
                 .collect();
             (a.behaviour, dirs, a.generations)
         })
         .collect();
-    CellRuns { runs }
+    let coevolved = allocate_coevolution(setup, plan, b).map(|a| {
+        let dirs = (1..=plan.runs as u64)
+            .map(|k| coevolved_dirs(&base, k, 0))
+            .collect();
+        (dirs, a.generations)
+    });
+    CellRuns { runs, coevolved }
 }
 
 /// The runs to evolve, in order.
 pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, StudyError> {
-    refuse_coevolution(setup)?;
     let seed = setup.config.study.seed;
     let k = plan.runs as u64;
     let mut out = Vec::new();
@@ -354,6 +428,29 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
             .max()
             .unwrap_or(1)
     };
+    // The coevolution runs' generations at cell `ci`, the most any accounting needs.
+    let pair_most_at = |ci: usize| {
+        accountings
+            .iter()
+            .filter_map(|p| allocate_coevolution(setup, p, p.budgets[ci]))
+            .map(|a| a.generations)
+            .max()
+    };
+    // Coevolution run `run` (folder number `folder`) below `base`: its two populations,
+    // dropper first (evolved together, [`super::evolve_runs`]).
+    let pair = |base: &Path, folder: u64, run: u64, s: &Setup| {
+        run::coevolved_specs(run, seed).map(|spec| RunJob {
+            dir: super::spec_dir(
+                base,
+                &RunSpec {
+                    run: folder,
+                    ..spec
+                },
+            ),
+            spec,
+            setup: s.clone(),
+        })
+    };
     if plan.independent {
         for (ci, &b) in plan.budgets.iter().enumerate() {
             for (i, a) in allocate(setup, plan, b).into_iter().enumerate() {
@@ -364,6 +461,12 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
                         dir: super::run_dir(&cell_dir(dir, b), a.behaviour, r),
                         setup: s.clone(),
                     });
+                }
+            }
+            if let Some(g) = pair_most_at(ci) {
+                let s = setup_with(setup, g)?;
+                for r in 1..=k {
+                    out.extend(pair(&cell_dir(dir, b), r, ci as u64 * k + r, &s));
                 }
             }
         }
@@ -382,8 +485,39 @@ pub fn jobs(setup: &Setup, plan: &Plan, dir: &Path) -> Result<Vec<RunJob>, Study
                 });
             }
         }
+        if let Some(most) = (0..plan.budgets.len()).filter_map(pair_most_at).max() {
+            let s = setup_with(setup, most)?;
+            for r in 1..=k {
+                out.extend(pair(dir, r, r, &s));
+            }
+        }
     }
     Ok(out)
+}
+
+/// How many array cells a budget study has ([`describe_cells`]).
+pub fn array_cell_count(setup: &Setup, plan: &Plan) -> Result<usize, StudyError> {
+    Ok(array_cells(jobs(setup, plan, Path::new(""))?).len())
+}
+
+/// The array cells of a budget study: one per evolutionary run, in [`jobs`] order, a
+/// coevolution run's two populations being one cell (they are evolved together).
+fn array_cells(jobs: Vec<RunJob>) -> Vec<Vec<RunJob>> {
+    let mut out: Vec<Vec<RunJob>> = Vec::new();
+    for j in jobs {
+        match out.last_mut() {
+            Some(g)
+                if g.len() == 1
+                    && g[0].spec.coevolved
+                    && j.spec.coevolved
+                    && g[0].spec.run == j.spec.run =>
+            {
+                g.push(j)
+            }
+            _ => out.push(vec![j]),
+        }
+    }
+    out
 }
 
 /// The manifest of a plan.
@@ -398,6 +532,7 @@ pub fn manifest(setup: &Setup, plan: &Plan) -> BudgetManifest {
             .map(|&b| CellPlan {
                 budget: b,
                 allocations: allocate(setup, plan, b),
+                coevolution: allocate_coevolution(setup, plan, b),
             })
             .collect(),
         sim_seconds_cells: if plan.both {
@@ -407,6 +542,7 @@ pub fn manifest(setup: &Setup, plan: &Plan) -> BudgetManifest {
                 .map(|&b| CellPlan {
                     budget: b,
                     allocations: allocate(setup, &twin, b),
+                    coevolution: allocate_coevolution(setup, &twin, b),
                 })
                 .collect()
         } else {
@@ -423,17 +559,6 @@ pub fn units(setup: &Setup, plan: &Plan, dir: &Path) -> Result<u64, StudyError> 
 /// Work units of the post-evaluation of every cell of every accounting.
 fn posteval_units(setup: &Setup, plan: &Plan) -> u64 {
     plan.accountings(setup).len() as u64 * plan.budgets.len() as u64 * cell_units(setup, plan)
-}
-
-/// A budget study does not allocate budgets to coevolution runs: `coevolution.enabled` is
-/// refused, naming the key, before anything is written.
-pub fn refuse_coevolution(setup: &Setup) -> Result<(), StudyError> {
-    if setup.config.coevolution.enabled {
-        return Err(StudyError::Invalid(
-            "coevolution.enabled: `atta budget` does not allocate budgets to coevolution runs; use `atta reproduce` or `atta sweep` for coevolved pairs, or set coevolution.enabled = false".into(),
-        ));
-    }
-    Ok(())
 }
 
 /// Work units of one cell's post-evaluation: [`posteval::units`] and the best pair's
@@ -461,6 +586,13 @@ pub struct CellResult {
     pub allocations: Vec<Allocation>,
     /// Best fitness of each run's snapshot, per behaviour (Role::ALL order).
     pub snapshot_fitness: Vec<Vec<f64>>,
+    /// What the coevolution runs got (with `coevolution.enabled`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coevolution: Option<PairAllocation>,
+    /// Best fitness of each coevolution run's snapshot: the dropper populations', then
+    /// the collector populations' (empty without coevolution).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub coevolved_fitness: Vec<Vec<f64>>,
     /// Best pair of the cell.
     pub best_pair: String,
     /// The cell's teams.
@@ -557,16 +689,31 @@ fn verified_histories(
         .collect()
 }
 
+/// Best fitness per behaviour (or population), per run.
+type Fitness = Vec<Vec<f64>>;
+
 /// The snapshot genomes of a cell (best of generation `generations − 1` of each run, whose
-/// files [`verified_histories`] checked) and their best fitness (from the checked history).
+/// files [`verified_histories`] checked), their best fitness (from the checked history)
+/// and that of the coevolution runs' populations (droppers, then collectors).
 fn snapshots(
     setup: &Setup,
     runs: &CellRuns,
     histories: &HashMap<PathBuf, Vec<evo::GenerationStats>>,
-) -> Result<(Genomes, Vec<Vec<f64>>), StudyError> {
+) -> Result<(Genomes, Fitness, Fitness), StudyError> {
     let len = setup.layout.genome_len();
     let mut g = Genomes::default();
     let mut fitness = Vec::new();
+    let best_of = |d: &PathBuf, gens: usize| {
+        let h = histories
+            .get(d)
+            .ok_or_else(|| StudyError::BadResult(d.clone(), "not a run of this study".into()))?;
+        h.get(gens - 1).map(|s| s.best).ok_or_else(|| {
+            StudyError::BadResult(
+                d.join("generations.csv"),
+                format!("no generation {}", gens - 1),
+            )
+        })
+    };
     for (role, dirs, gens) in &runs.runs {
         let genomes = dirs
             .iter()
@@ -574,17 +721,7 @@ fn snapshots(
             .collect::<Result<Vec<_>, _>>()?;
         let f = dirs
             .iter()
-            .map(|d| {
-                let h = histories.get(d).ok_or_else(|| {
-                    StudyError::BadResult(d.clone(), "not a run of this study".into())
-                })?;
-                h.get(gens - 1).map(|s| s.best).ok_or_else(|| {
-                    StudyError::BadResult(
-                        d.join("generations.csv"),
-                        format!("no generation {}", gens - 1),
-                    )
-                })
-            })
+            .map(|d| best_of(d, *gens))
             .collect::<Result<Vec<_>, StudyError>>()?;
         fitness.push(f);
         match role {
@@ -593,7 +730,24 @@ fn snapshots(
             Role::Collector => g.collector = genomes,
         }
     }
-    Ok((g, fitness))
+    let mut coevolved = Vec::new();
+    if let Some((pairs, gens)) = &runs.coevolved {
+        for [d, c] in pairs {
+            g.coevolved.push([
+                read_genome(d, gens - 1, len)?,
+                read_genome(c, gens - 1, len)?,
+            ]);
+        }
+        for i in 0..2 {
+            coevolved.push(
+                pairs
+                    .iter()
+                    .map(|p| best_of(&p[i], *gens))
+                    .collect::<Result<Vec<_>, StudyError>>()?,
+            );
+        }
+    }
+    Ok((g, fitness, coevolved))
 }
 
 /// `posteval.json` of a budget cell (and of a sweep cell): the commit record of its
@@ -618,7 +772,13 @@ pub const PAIR_SELECTION_CSV: &str = "pair-selection.csv";
 
 fn genomes_seal(g: &Genomes) -> Seal {
     let mut seal = Seal::default();
-    for genome in g.generalist.iter().chain(&g.dropper).chain(&g.collector) {
+    for genome in g
+        .generalist
+        .iter()
+        .chain(&g.dropper)
+        .chain(&g.collector)
+        .chain(g.coevolved.iter().flatten())
+    {
         seal.extend(genome.to_text("").as_bytes());
     }
     seal
@@ -772,7 +932,6 @@ pub fn run(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
-    refuse_coevolution(setup)?;
     let _lock = prepare(setup, plan, dir, resume)?;
     progress.total(units(setup, plan, dir)?);
     super::evolve_runs(&jobs(setup, plan, dir)?, evaluators, progress)?;
@@ -819,18 +978,24 @@ fn prepare_shared(
     )
 }
 
-/// What the array cells of a budget study are, for messages: one per evolutionary run,
-/// numbered in the order [`jobs`] evolves them ("the budget study has 6 array cells, one
-/// per evolutionary run: 1-2 generalist, 3-4 dropper, 5-6 collector").
+/// What the array cells of a budget study are, for messages: one per evolutionary run
+/// (a coevolution run's two populations are one), numbered in the order [`jobs`] evolves
+/// them ("the budget study has 6 array cells, one per evolutionary run: 1-2 generalist,
+/// 3-4 dropper, 5-6 collector").
 pub fn describe_cells(setup: &Setup, plan: &Plan) -> Result<String, StudyError> {
-    let jobs = jobs(setup, plan, Path::new(""))?;
+    let cells = array_cells(jobs(setup, plan, Path::new(""))?);
     let mut groups: Vec<(usize, usize, String)> = Vec::new();
-    for (i, j) in jobs.iter().enumerate() {
-        let name = if plan.independent {
-            let b = plan.budgets[((j.spec.run - 1) / plan.runs as u64) as usize];
-            format!("{} budget {b}", j.spec.role)
+    for (i, j) in cells.iter().map(|c| &c[0]).enumerate() {
+        let what = if j.spec.coevolved {
+            "coevolution".to_string()
         } else {
             j.spec.role.to_string()
+        };
+        let name = if plan.independent {
+            let b = plan.budgets[((j.spec.run - 1) / plan.runs as u64) as usize];
+            format!("{what} budget {b}")
+        } else {
+            what
         };
         match groups.last_mut() {
             Some(g) if g.2 == name => g.1 = i + 1,
@@ -849,7 +1014,7 @@ pub fn describe_cells(setup: &Setup, plan: &Plan) -> Result<String, StudyError> 
         .collect();
     Ok(format!(
         "the budget study has {} array cells, one per evolutionary run: {}",
-        jobs.len(),
+        cells.len(),
         list.join(", ")
     ))
 }
@@ -870,13 +1035,12 @@ pub fn run_cells(
     progress: &dyn Progress,
 ) -> Result<(), StudyError> {
     plan.check()?;
-    refuse_coevolution(setup)?;
     let _inside = super::array::join(|| prepare_shared(setup, plan, dir))?;
-    let chosen: Vec<RunJob> = jobs(setup, plan, dir)?
+    let chosen: Vec<RunJob> = array_cells(jobs(setup, plan, dir)?)
         .into_iter()
         .enumerate()
         .filter(|(i, _)| selected.contains(&(i + 1)))
-        .map(|(_, j)| j)
+        .flat_map(|(_, j)| j)
         .collect();
     if !resume {
         if let Some(j) = chosen
@@ -908,7 +1072,6 @@ pub fn merge(
     progress: &dyn Progress,
 ) -> Result<BudgetResults, StudyError> {
     plan.check()?;
-    refuse_coevolution(setup)?;
     if !dir.join("budget.json").is_file() {
         return Err(StudyError::Invalid(format!(
             "cannot merge {}: not a budget study folder (no budget.json); evolve its runs with `atta budget … --cells I-J` first",
@@ -916,9 +1079,13 @@ pub fn merge(
         )));
     }
     let _lock = prepare_shared(setup, plan, dir)?;
-    let jobs = jobs(setup, plan, dir)?;
+    let cells = array_cells(jobs(setup, plan, dir)?);
     let mut missing = Vec::new();
-    for (i, j) in jobs.iter().enumerate() {
+    for (i, j) in cells
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| c.iter().map(move |j| (i, j)))
+    {
         let why = if !crate::files::is_non_empty_dir(&j.dir) {
             Some("not started".to_string())
         } else {
@@ -948,7 +1115,7 @@ pub fn merge(
         }
     }
     if !missing.is_empty() {
-        return Err(super::array::refuse_merge(dir, jobs.len(), &missing));
+        return Err(super::array::refuse_merge(dir, cells.len(), &missing));
     }
     progress.total(posteval_units(setup, plan));
     post_evaluate_budgets(
@@ -1012,7 +1179,7 @@ fn post_evaluate_accounting(
     let mut cells = Vec::new();
     for (ci, &b) in plan.budgets.iter().enumerate() {
         let runs = cell_runs(setup, study, plan, dir, ci);
-        let (genomes, snapshot_fitness) = snapshots(setup, &runs, histories)?;
+        let (genomes, snapshot_fitness, coevolved_fitness) = snapshots(setup, &runs, histories)?;
         let cdir = base.join(format!("budget-{b}"));
         let pdir = cdir.join("posteval");
         // One accounting keeps the messages of a single-accounting study.
@@ -1088,6 +1255,8 @@ fn post_evaluate_accounting(
             budget: b,
             allocations: allocate(setup, plan, b),
             snapshot_fitness,
+            coevolution: allocate_coevolution(setup, plan, b),
+            coevolved_fitness,
             best_pair: cell.best_pair,
             teams: cell.teams,
             selection: (cell.dropper_selection, cell.collector_selection),
@@ -1211,6 +1380,94 @@ mod tests {
             notes[0].contains("(100 evaluations = 24000 sim-seconds, rounded down)"),
             "{notes:?}"
         );
+    }
+
+    #[test]
+    fn coevolution_runs_get_the_whole_budget_at_two_member_evaluations_per_pair() {
+        let mut c = crate::Config::default();
+        c.evolution.population = 10;
+        c.coevolution.enabled = true;
+        let s = c.validate("test", None).unwrap();
+        assert_eq!(
+            allocate_coevolution(&setup(10), &plan(&[100], Unit::Evaluations, 0.5), 100),
+            None
+        );
+        // Evaluations: a generation of both populations is 2 × 10 member evaluations.
+        let p = plan(&[100, 400], Unit::Evaluations, 0.5);
+        let a = allocate_coevolution(&s, &p, 400).unwrap();
+        assert_eq!(
+            (a.share, a.generations, a.evaluations, a.used),
+            (400.0, 20, 400, 400.0)
+        );
+        assert!(!a.rounded);
+        // Sim-seconds: each member evaluation is two robots for 240 s (480 robot-seconds).
+        let t = plan(&[96_000, 1000], Unit::SimSeconds, 0.5);
+        let a = allocate_coevolution(&s, &t, 96_000).unwrap();
+        assert_eq!((a.generations, a.evaluations, a.used), (10, 200, 96_000.0));
+        let a = allocate_coevolution(&s, &t, 1000).unwrap();
+        assert_eq!((a.generations, a.rounded), (1, true));
+        let notes = rounding_notes(&s, &t);
+        assert!(
+            notes.iter().any(|n| n.contains("budget 1000 sim-seconds: the coevolution runs' share of 1000 sim-seconds buys 1 generation(s) of 2 × 10 member evaluations (20 evaluations = 9600 sim-seconds, rounded up")),
+            "{notes:?}"
+        );
+        // Shared runs: each coevolution run's two populations follow the three behaviours,
+        // dropper first, evolved to the largest budget; array cells count a pair once.
+        let j = jobs(&s, &p, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 10);
+        let pairs: Vec<(bool, Role, u64, usize)> = j[6..]
+            .iter()
+            .map(|j| {
+                (
+                    j.spec.coevolved,
+                    j.spec.role,
+                    j.spec.run,
+                    j.setup.ea.generations,
+                )
+            })
+            .collect();
+        assert_eq!(
+            pairs,
+            [
+                (true, Role::Dropper, 1, 20),
+                (true, Role::Collector, 1, 20),
+                (true, Role::Dropper, 2, 20),
+                (true, Role::Collector, 2, 20)
+            ]
+        );
+        assert_eq!(j[9].dir, Path::new("D/evolution/coevolved-collector/run-2"));
+        assert_eq!(array_cell_count(&s, &p).unwrap(), 8);
+        assert_eq!(
+            describe_cells(&s, &p).unwrap(),
+            "the budget study has 8 array cells, one per evolutionary run: 1-2 generalist, 3-4 dropper, 5-6 collector, 7-8 coevolution"
+        );
+        let runs = cell_runs(&s, &p, &p, Path::new("D"), 0);
+        let (dirs, gens) = runs.coevolved.unwrap();
+        assert_eq!(gens, 5);
+        assert_eq!(dirs[1][0], Path::new("D/evolution/coevolved-dropper/run-2"));
+        // Independent: per cell, numbered as the other runs are, in the cell's folder.
+        let mut q = p.clone();
+        q.independent = true;
+        let j = jobs(&s, &q, Path::new("D")).unwrap();
+        assert_eq!(j.len(), 20);
+        assert_eq!((j[19].spec.run, j[19].spec.coevolved), (4, true));
+        assert_eq!(
+            j[19].dir,
+            Path::new("D/cells/budget-400/evolution/coevolved-collector/run-2")
+        );
+        assert_eq!(
+            (j[6].setup.ea.generations, j[19].setup.ea.generations),
+            (5, 20)
+        );
+        assert!(describe_cells(&s, &q)
+            .unwrap()
+            .ends_with("13-14 collector budget 400, 15-16 coevolution budget 400"));
+        let m = manifest(&s, &p);
+        assert_eq!(
+            m.cells[1].coevolution.as_ref().map(|a| a.generations),
+            Some(20)
+        );
+        assert!(manifest(&setup(10), &p).cells[1].coevolution.is_none());
     }
 
     #[test]

@@ -28,6 +28,8 @@ const CROSSED_TAG: u64 = 32;
 const BREAK_EVEN_TAG: u64 = 33;
 const BCA_TAG: u64 = 34;
 const SELECTION_TAG: u64 = 35;
+const COEVOLVED_BCA_TAG: u64 = 36;
+const COEVOLVED_BREAK_EVEN_TAG: u64 = 37;
 
 /// Generalist pairs against in-order pairs at one budget (K vs K team means).
 #[derive(Clone, Debug, Serialize)]
@@ -62,6 +64,36 @@ pub struct MainTest {
     /// Verdict: `worse`, `better`, `equivalent` or `inconclusive` (in-order pairs
     /// relative to generalist pairs; [`verdict`]).
     pub verdict: &'static str,
+}
+
+/// Generalist pairs against coevolved pairs at one budget (K vs K team means): the tests
+/// of [`MainTest`], with their own Holm families across the budgets. Written like a
+/// [`MainTest`] whose `in_order` is named `coevolved` (the coevolved pairs' team means).
+#[derive(Clone, Debug)]
+pub struct CoevolvedTest(pub MainTest);
+
+impl Serialize for CoevolvedTest {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        let mut v = serde_json::to_value(&self.0).map_err(serde::ser::Error::custom)?;
+        if let Some(m) = v.as_object_mut() {
+            if let Some(d) = m.remove("in_order") {
+                m.insert("coevolved".into(), d);
+            }
+        }
+        v.serialize(s)
+    }
+}
+
+/// The coevolved pairs' answer (a study with coevolution runs): where they catch up with
+/// generalist pairs, and their break-even budgets and cost ratios, computed as the
+/// in-order pairs' are.
+#[derive(Clone, Debug, Serialize)]
+pub struct CoevolvedAnswer {
+    /// The smallest budget from which on coevolved pairs are shown equivalent within
+    /// ±margin or better; None if there is none.
+    pub catches_up_from: Option<u64>,
+    /// Per reference budget.
+    pub break_even: Vec<BreakEvenRow>,
 }
 
 /// All dropper–collector combinations at one budget.
@@ -117,6 +149,9 @@ pub struct CellTests {
     pub combinations: Combinations,
     /// The pick of the best pair, and how it ranks.
     pub best_pair: Option<BestPair>,
+    /// Generalist pairs vs coevolved pairs (a study with coevolution runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coevolved: Option<CoevolvedTest>,
 }
 
 /// The break-even of one reference budget: the budget at which in-order pairs reach the
@@ -148,6 +183,9 @@ pub struct Answer {
     pub catches_up_from: Option<u64>,
     /// Whether the exact test can reach p < 0.05 at all with K vs K runs.
     pub test_can_reach_significance: bool,
+    /// The coevolved pairs' catch-up and break-even (a study with coevolution runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub coevolved: Option<CoevolvedAnswer>,
 }
 
 /// The verdict of a budget from its Holm-adjusted tests: `equivalent` when the TOST
@@ -200,38 +238,80 @@ pub fn answer(cells: &[CellTeams<'_>], margin: f64, independent: bool, master: u
         .enumerate()
         .map(|(ci, c)| cell_tests(c, margin, master, ci as u64))
         .collect();
-    let p: Vec<f64> = tests.iter().map(|t| t.main.mann_whitney.p_value).collect();
-    let q: Vec<f64> = tests.iter().map(|t| t.main.tost.p_value).collect();
+    let budgets: Vec<u64> = cells.iter().map(|c| c.budget).collect();
+    let catches_up_from = holm_and_catch_up(
+        &mut tests.iter_mut().map(|t| &mut t.main).collect::<Vec<_>>(),
+        &budgets,
+    );
+    let break_even = break_even_rows(cells, "in-order", independent, master, BREAK_EVEN_TAG);
+    let coevolved = if tests.iter().all(|t| t.coevolved.is_some()) && !tests.is_empty() {
+        let mut main: Vec<&mut MainTest> = tests
+            .iter_mut()
+            .filter_map(|t| t.coevolved.as_mut().map(|c| &mut c.0))
+            .collect();
+        Some(CoevolvedAnswer {
+            catches_up_from: holm_and_catch_up(&mut main, &budgets),
+            break_even: break_even_rows(
+                cells,
+                "coevolved",
+                independent,
+                master,
+                COEVOLVED_BREAK_EVEN_TAG,
+            ),
+        })
+    } else {
+        None
+    };
+    Answer {
+        margin,
+        test_can_reach_significance: tests.iter().all(|t| t.main.min_p < ALPHA),
+        cells: tests,
+        break_even,
+        catches_up_from,
+        coevolved,
+    }
+}
+
+/// Holm's correction of `tests` (one per budget, increasing) across the budgets, one
+/// family for the difference test and one for the TOST, their verdicts, and the smallest
+/// budget from which on every verdict is `equivalent` or `better`.
+fn holm_and_catch_up(tests: &mut [&mut MainTest], budgets: &[u64]) -> Option<u64> {
+    let p: Vec<f64> = tests.iter().map(|t| t.mann_whitney.p_value).collect();
+    let q: Vec<f64> = tests.iter().map(|t| t.tost.p_value).collect();
     for ((t, ph), qh) in tests.iter_mut().zip(stats::holm(&p)).zip(stats::holm(&q)) {
-        t.main.p_holm = ph;
-        t.main.tost_p_holm = qh;
-        t.main.verdict = verdict(ph, t.main.shift, qh);
+        t.p_holm = ph;
+        t.tost_p_holm = qh;
+        t.verdict = verdict(ph, t.shift, qh);
     }
     let ok: Vec<bool> = tests
         .iter()
-        .map(|t| matches!(t.main.verdict, "equivalent" | "better"))
+        .map(|t| matches!(t.verdict, "equivalent" | "better"))
         .collect();
     let from = ok.iter().rposition(|&o| !o).map_or(0, |i| i + 1);
-    let catches_up_from = tests.get(from).map(|t| t.budget);
+    budgets.get(from).copied()
+}
+
+/// The break-even of every reference budget for the teams of `kind` (`in-order` or
+/// `coevolved`): run k's curve is its team's mean at every budget.
+fn break_even_rows(
+    cells: &[CellTeams<'_>],
+    kind: &str,
+    independent: bool,
+    master: u64,
+    tag: u64,
+) -> Vec<BreakEvenRow> {
     let budgets: Vec<f64> = cells.iter().map(|c| c.budget as f64).collect();
-    let k = cells
-        .first()
-        .map_or(0, |c| means(c.teams, "in-order").len());
-    // Per-run curves: run k's in-order pair at every budget.
+    let k = cells.first().map_or(0, |c| means(c.teams, kind).len());
+    // Per-run curves: run k's team at every budget.
     let runs: Vec<Vec<f64>> = (0..k)
         .map(|r| {
             cells
                 .iter()
-                .map(|c| {
-                    means(c.teams, "in-order")
-                        .get(r)
-                        .copied()
-                        .unwrap_or(f64::NAN)
-                })
+                .map(|c| means(c.teams, kind).get(r).copied().unwrap_or(f64::NAN))
                 .collect()
         })
         .collect();
-    let break_even = cells
+    cells
         .iter()
         .enumerate()
         .map(|(ci, c)| {
@@ -243,7 +323,7 @@ pub fn answer(cells: &[CellTeams<'_>], margin: f64, independent: bool, master: u
                 independent,
                 RESAMPLES,
                 1.0 - ALPHA,
-                stream(master, BREAK_EVEN_TAG, ci as u64),
+                stream(master, tag, ci as u64),
             );
             let ratio = |r: Reach| match r {
                 Reach::At(b) | Reach::AtOrBelow(b) => Some(b / c.budget as f64),
@@ -262,45 +342,48 @@ pub fn answer(cells: &[CellTeams<'_>], margin: f64, independent: bool, master: u
                 break_even: be,
             }
         })
-        .collect();
-    Answer {
-        margin,
-        test_can_reach_significance: tests.iter().all(|t| t.main.min_p < ALPHA),
-        cells: tests,
-        break_even,
-        catches_up_from,
+        .collect()
+}
+
+/// The tests of generalist pairs `g` against the team means `d` of a specialist kind at
+/// cell `ci` (before Holm: `p_holm` and `tost_p_holm` are the unadjusted p).
+fn main_test(g: &[f64], d: &[f64], margin: f64, master: u64, ci: u64, bca_tag: u64) -> MainTest {
+    let mw = inference::mann_whitney(g, d, Alternative::TwoSided);
+    let tost = inference::tost(g, d, margin);
+    let shift = inference::hodges_lehmann(g, d);
+    let (dg, dd) = (Describe::of(g), Describe::of(d));
+    MainTest {
+        mean_difference: dg.mean - dd.mean,
+        mean_difference_bca95: inference::bca_mean_difference(
+            g,
+            d,
+            RESAMPLES,
+            1.0 - ALPHA,
+            stream(master, bca_tag, ci),
+        ),
+        shift,
+        shift_ci95: inference::hodges_lehmann_ci(g, d, 1.0 - ALPHA),
+        shift_ci90: inference::hodges_lehmann_ci(g, d, 1.0 - 2.0 * ALPHA),
+        p_holm: mw.p_value,
+        min_p: inference::min_exact_p(g.len(), d.len()),
+        a12: stats::a12(g, d),
+        verdict: verdict(mw.p_value, shift, tost.p_value),
+        mann_whitney: mw,
+        tost_p_holm: tost.p_value,
+        tost,
+        generalist: dg,
+        in_order: dd,
     }
 }
 
 fn cell_tests(c: &CellTeams<'_>, margin: f64, master: u64, ci: u64) -> CellTests {
     let g = means(c.teams, "generalist");
     let d = means(c.teams, "in-order");
-    let mw = inference::mann_whitney(&g, &d, Alternative::TwoSided);
-    let tost = inference::tost(&g, &d, margin);
-    let shift = inference::hodges_lehmann(&g, &d);
-    let (dg, dd) = (Describe::of(&g), Describe::of(&d));
-    let main = MainTest {
-        mean_difference: dg.mean - dd.mean,
-        mean_difference_bca95: inference::bca_mean_difference(
-            &g,
-            &d,
-            RESAMPLES,
-            1.0 - ALPHA,
-            stream(master, BCA_TAG, ci),
-        ),
-        shift,
-        shift_ci95: inference::hodges_lehmann_ci(&g, &d, 1.0 - ALPHA),
-        shift_ci90: inference::hodges_lehmann_ci(&g, &d, 1.0 - 2.0 * ALPHA),
-        p_holm: mw.p_value,
-        min_p: inference::min_exact_p(g.len(), d.len()),
-        a12: stats::a12(&g, &d),
-        verdict: verdict(mw.p_value, shift, tost.p_value),
-        mann_whitney: mw,
-        tost_p_holm: tost.p_value,
-        tost,
-        generalist: dg.clone(),
-        in_order: dd,
-    };
+    let main = main_test(&g, &d, margin, master, ci, BCA_TAG);
+    let p = means(c.teams, "coevolved");
+    let coevolved = (!p.is_empty())
+        .then(|| CoevolvedTest(main_test(&g, &p, margin, master, ci, COEVOLVED_BCA_TAG)));
+    let dg = main.generalist.clone();
     // The combination table: row = dropper run, column = collector run.
     let specialists: Vec<&TeamSummary> = c
         .teams
@@ -376,6 +459,7 @@ fn cell_tests(c: &CellTeams<'_>, margin: f64, master: u64, ci: u64) -> CellTests
         main,
         combinations,
         best_pair,
+        coevolved,
     }
 }
 
@@ -449,6 +533,52 @@ mod tests {
         // higher, each with 8 collectors.
         let b = a.cells[1].best_pair.as_ref().unwrap();
         assert_eq!((b.rank, b.of), (57, 64));
+        assert!(a.coevolved.is_none() && a.cells[0].coevolved.is_none());
+
+        // With coevolved pairs: level with G at 1000 already, far below at 10000 — their
+        // own tests and Holm families, the in-order answer unchanged, and neither the
+        // combinations nor the best pair see them.
+        let mut with = cells.clone();
+        let coevolved = [&level, &low];
+        for (t, p) in with.iter_mut().zip(coevolved) {
+            for (k, v) in p.iter().enumerate() {
+                t.push(team(format!("P{}", k + 1), v + 1.6));
+            }
+        }
+        let teams: Vec<CellTeams> = [1000, 10000]
+            .iter()
+            .zip(&with)
+            .map(|(&budget, t)| CellTeams {
+                budget,
+                teams: t,
+                selection: None,
+                reevaluation: None,
+            })
+            .collect();
+        let b = answer(&teams, 0.5, false, 1);
+        let p: Vec<&MainTest> = b
+            .cells
+            .iter()
+            .map(|c| &c.coevolved.as_ref().unwrap().0)
+            .collect();
+        assert_eq!((p[0].verdict, p[1].verdict), ("equivalent", "worse"));
+        assert_eq!(p[1].p_holm, 2.0 * 2.0 / 12870.0);
+        assert_eq!(p[1].in_order.n, 8);
+        assert!((p[0].in_order.mean - 3.32).abs() < 1e-12);
+        assert_eq!(b.coevolved.as_ref().unwrap().catches_up_from, None);
+        assert_eq!(b.coevolved.as_ref().unwrap().break_even.len(), 2);
+        assert_eq!(b.catches_up_from, a.catches_up_from);
+        assert_eq!(b.cells[1].main.p_holm, a.cells[1].main.p_holm);
+        assert_eq!(b.cells[1].combinations.mean, a.cells[1].combinations.mean);
+        assert_eq!(b.cells[1].best_pair.as_ref().unwrap().of, 64);
+        // Written with the coevolved pairs' statistics under `coevolved`.
+        let json = serde_json::to_value(&b.cells[0]).unwrap();
+        let c = &json["coevolved"];
+        assert_eq!(c["coevolved"]["n"], 8);
+        assert!(
+            c.get("in_order").is_none() && c["verdict"] == "equivalent",
+            "{c}"
+        );
     }
 
     #[test]

@@ -52,13 +52,9 @@ pub struct TeamSummary {
 }
 
 /// Kind of a team name ([`crate::team::Composition::kind`]): `generalist` (Gi, Gixn),
-/// `in-order` (Di+Ci, Dixa+Cixb), `combination` (other dropper–collector teams) or
-/// `mixed`; `coevolved` for a coevolved pair (Pi); `unknown` for a name that is not team
-/// notation.
+/// `in-order` (Di+Ci, Dixa+Cixb), `combination` (other dropper–collector teams),
+/// `coevolved` (Pi, Pixn) or `mixed`; `unknown` for a name that is not team notation.
 pub fn team_kind(name: &str) -> &'static str {
-    if post_eval::coevolved_run(name).is_some() {
-        return "coevolved";
-    }
     crate::team::Composition::parse(name).map_or("unknown", |c| c.kind())
 }
 
@@ -74,8 +70,21 @@ pub fn team(
     };
     post_eval::Team::new(
         composition,
-        |r| of(r).len(),
-        |r, run| of(r)[run - 1].clone(),
+        |t| {
+            if t.coevolved {
+                genomes.coevolved.len()
+            } else {
+                of(t.role).len()
+            }
+        },
+        |m| {
+            let run = m.run.unwrap_or(1) - 1;
+            if m.coevolved {
+                genomes.coevolved[run][usize::from(m.role == Role::Collector)].clone()
+            } else {
+                of(m.role)[run].clone()
+            }
+        },
     )
 }
 
@@ -91,8 +100,9 @@ pub fn study_teams(setup: &Setup, genomes: &Genomes) -> Vec<post_eval::Team> {
         p.team_size,
         p.droppers.of(p.team_size),
     );
-    for (k, [d, c]) in genomes.coevolved.iter().enumerate() {
-        teams.push(post_eval::coevolved_team(k + 1, d, c));
+    for k in 1..=genomes.coevolved.len() {
+        let pair = crate::team::Composition::coevolved(k, 2);
+        teams.push(team(genomes, &pair).expect("the study has run k"));
     }
     teams
 }
@@ -246,13 +256,6 @@ fn team_of(genome: &Genome, key: evo::EvalKey, len: usize) -> Option<post_eval::
         return None;
     }
     let name: String = g[robots * len..].iter().map(|&b| b as u8 as char).collect();
-    if let Some(run) = post_eval::coevolved_run(&name) {
-        if robots != 2 {
-            return None;
-        }
-        let (c, d) = (Genome(g[..len].to_vec()), Genome(g[len..2 * len].to_vec()));
-        return Some(post_eval::coevolved_team(run, &d, &c));
-    }
     let members = crate::team::Composition::parse(&name).ok()?.members();
     if members.len() != robots {
         return None;

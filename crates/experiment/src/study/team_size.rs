@@ -1,8 +1,9 @@
 //! The team-size design: score per robot against team size over one finished study's
 //! genomes. For every team size N and every run i it scores the generalist team `GixN`
-//! and the in-order specialist team `Dix(N/2)+Cix(N/2)` over the study's post-evaluation
-//! trials (trial k starts as the study's trial k, as `atta team` does), in one or both
-//! arenas:
+//! and the in-order specialist team `Dix(N/2)+Cix(N/2)` (and, in a study with coevolution
+//! runs, the coevolved team `PixN`: N/2 clones of coevolution run i's dropper and N/2 of
+//! its collector) over the study's post-evaluation trials (trial k starts as the study's
+//! trial k, as `atta team` does), in one or both arenas:
 //!
 //! - [`Arena::Fixed`]: the study's arena and `posteval.objects` (density grows with N);
 //! - [`Arena::Density`]: the arena widened with the team — `world.width` = W0 · N/2, each
@@ -68,16 +69,27 @@ impl Arena {
     }
 }
 
-/// Team kinds, in table order: the generalist team and the in-order specialist team.
-pub const KINDS: [&str; 2] = ["generalist", "in-order"];
+/// Team kinds, in table order: the generalist team, the in-order specialist team and (in
+/// a study with coevolution runs) the coevolved team.
+pub const KINDS: [&str; 3] = ["generalist", "in-order", "coevolved"];
 
-/// The names of run `run`'s two teams of `n` robots (normalised: `G1` for `G1x2`,
-/// `D1+C1` for `D1x1+C1x1`): generalists, then specialists.
-pub fn compositions(n: usize, run: usize) -> [Composition; 2] {
-    [
+/// The team kinds of a study: the first two [`KINDS`], all three with `coevolved`.
+pub fn kinds(coevolved: bool) -> &'static [&'static str] {
+    &KINDS[..if coevolved { 3 } else { 2 }]
+}
+
+/// The names of run `run`'s teams of `n` robots (normalised: `G1` for `G1x2`, `D1+C1`
+/// for `D1x1+C1x1`, `P1` for `P1x2`): generalists, specialists, then with `coevolved` the
+/// coevolved pair's robots.
+pub fn compositions(n: usize, run: usize, coevolved: bool) -> Vec<Composition> {
+    let mut out = vec![
         Composition::generalists(run, n),
         Composition::specialists(run, n / 2, run, n / 2),
-    ]
+    ];
+    if coevolved {
+        out.push(Composition::coevolved(run, n));
+    }
+    out
 }
 
 /// Checks and sorts a list of team sizes (duplicates dropped): each even, at least 2, at
@@ -212,7 +224,8 @@ impl Manifest {
     }
 }
 
-/// The fingerprint of a study: FNV-1a of its configuration and final genomes.
+/// The fingerprint of a study: FNV-1a of its configuration and final genomes (the
+/// coevolved pairs' after the others).
 pub fn fingerprint(setup: &Setup, genomes: &Genomes) -> String {
     let mut h = seed::fnv1a(setup.config.to_toml().bytes());
     for g in genomes
@@ -220,6 +233,7 @@ pub fn fingerprint(setup: &Setup, genomes: &Genomes) -> String {
         .iter()
         .chain(&genomes.dropper)
         .chain(&genomes.collector)
+        .chain(genomes.coevolved.iter().flatten())
     {
         h = seed::fnv1a_extend(h, post_eval::genome_hash(g).to_le_bytes());
     }
@@ -236,8 +250,9 @@ pub struct SizeCell {
     pub setup: Setup,
     /// Objects in the source at the start.
     pub objects: usize,
-    /// Per run (in run order): the generalist team and the in-order specialist team.
-    pub teams: Vec<[Team; 2]>,
+    /// Per run (in run order): the generalist team, the in-order specialist team and (in
+    /// a study with coevolution runs) the coevolved team, in [`KINDS`] order.
+    pub teams: Vec<Vec<Team>>,
 }
 
 /// What a team-size study scores, checked before anything is written.
@@ -275,19 +290,20 @@ impl Plan {
             return Err(StudyError::Invalid("--arena: give an arena".into()));
         }
         let runs = study.config.study.runs;
+        let coevolved = !genomes.coevolved.is_empty();
         let mut cells = Vec::new();
         for &arena in arenas {
             for &n in &sizes {
                 let (setup, objects) = arena_setup(study, arena, n)?;
                 let mut teams = Vec::with_capacity(runs);
                 for run in 1..=runs {
-                    let [g, dc] = compositions(n, run);
                     let team = |c: &Composition| {
                         study_posteval::team(genomes, c).map_err(|e| {
                             StudyError::Invalid(format!("--study {}: {e}", study_dir.display()))
                         })
                     };
-                    teams.push([team(&g)?, team(&dc)?]);
+                    let comps = compositions(n, run, coevolved);
+                    teams.push(comps.iter().map(team).collect::<Result<Vec<_>, _>>()?);
                 }
                 // Every run's teams start alike: checking run 1's checks them all.
                 for team in teams.first().into_iter().flatten() {
@@ -336,7 +352,15 @@ impl Plan {
     }
 
     fn cell_units(&self, c: &SizeCell) -> u64 {
-        (c.teams.len() * 2 * self.manifest.trials) as u64 * self.trial_weight(c)
+        (c.teams.len() * self.kinds() * self.manifest.trials) as u64 * self.trial_weight(c)
+    }
+
+    /// Teams per run and size: 2, or 3 in a study with coevolution runs.
+    pub fn kinds(&self) -> usize {
+        self.cells
+            .first()
+            .and_then(|c| c.teams.first())
+            .map_or(2, Vec::len)
     }
 }
 
@@ -378,7 +402,7 @@ pub struct TeamScore {
     pub arena: Arena,
     /// Robots.
     pub size: usize,
-    /// `generalist` or `in-order`.
+    /// `generalist`, `in-order` or `coevolved`.
     pub kind: &'static str,
     /// Evolutionary run (1-based).
     pub run: usize,
@@ -415,6 +439,22 @@ pub struct SizeComparison {
     pub a12: f64,
     /// The smallest p the test can reach with these group sizes.
     pub min_p: f64,
+    /// In a study with coevolution runs: the generalist teams against the coevolved teams.
+    pub coevolved: Option<CoevolvedComparison>,
+}
+
+/// One (arena, size) of a study with coevolution runs: generalist teams against coevolved
+/// teams on team means (Holm across the arena's sizes, a family of its own).
+#[derive(Clone, Debug, Serialize)]
+pub struct CoevolvedComparison {
+    /// Team scores of the coevolved teams (one per coevolution run).
+    pub coevolved: Describe,
+    /// Two-sided Mann–Whitney U test of the generalist against the coevolved team scores.
+    pub mann_whitney: MannWhitney,
+    /// Holm-adjusted p across the sizes of this arena.
+    pub p_holm: f64,
+    /// Vargha–Delaney A12 of generalist over coevolved teams.
+    pub a12: f64,
 }
 
 /// The size × kind interaction in one arena: does the score per robot of specialist
@@ -426,9 +466,11 @@ pub struct SizeComparison {
 pub struct Interaction {
     /// The arena.
     pub arena: Arena,
+    /// The specialist kind compared with the generalist teams: `in-order` or `coevolved`.
+    pub kind: &'static str,
     /// Per-run slopes of the generalist teams.
     pub generalist_slopes: Vec<f64>,
-    /// Per-run slopes of the in-order specialist teams.
+    /// Per-run slopes of the specialist teams (of `kind`).
     pub specialist_slopes: Vec<f64>,
     /// Hodges–Lehmann shift of the specialist slopes over the generalist ones (positive:
     /// specialists lose less per robot as teams grow).
@@ -437,18 +479,28 @@ pub struct Interaction {
     pub shift_ci95: crate::inference::Interval,
     /// Two-sided exact Mann–Whitney test of the slopes.
     pub mann_whitney: crate::inference::RankTest,
-    /// Holm-adjusted p in the family of [`INTERACTION_FAMILY`] tests (one per arena
-    /// kind, whatever `--sizes` and `--arena` are; an arena not studied counts as a test
-    /// with p = 1).
+    /// Holm-adjusted p in the family of the kind's [`INTERACTION_FAMILY`] tests (one per
+    /// arena kind, whatever `--sizes` and `--arena` are; an arena not studied counts as a
+    /// test with p = 1). The coevolved teams' tests are a family of their own.
     pub p_holm: f64,
 }
 
-/// The Holm family of the interaction tests: one per arena kind (fixed, density).
+/// The Holm family of the interaction tests of one specialist kind: one per arena kind
+/// (fixed, density).
 pub const INTERACTION_FAMILY: usize = 2;
 
 /// The interaction tests of `rows`, one per arena of `arenas` that has at least two
-/// sizes; Holm over a family of [`INTERACTION_FAMILY`].
+/// sizes, for in-order teams and (when `rows` has them) for coevolved teams; Holm over a
+/// family of [`INTERACTION_FAMILY`] per specialist kind.
 pub fn interactions(rows: &[TeamScore], arenas: &[Arena]) -> Vec<Interaction> {
+    let mut out = interactions_of(rows, arenas, KINDS[1]);
+    if rows.iter().any(|t| t.kind == KINDS[2]) {
+        out.extend(interactions_of(rows, arenas, KINDS[2]));
+    }
+    out
+}
+
+fn interactions_of(rows: &[TeamScore], arenas: &[Arena], kind: &'static str) -> Vec<Interaction> {
     use crate::inference::{self, Alternative};
     let mut out: Vec<Interaction> = Vec::new();
     for &arena in arenas {
@@ -472,13 +524,14 @@ pub fn interactions(rows: &[TeamScore], arenas: &[Arena]) -> Vec<Interaction> {
                 })
                 .collect()
         };
-        let (g, d) = (of(KINDS[0]), of(KINDS[1]));
+        let (g, d) = (of(KINDS[0]), of(kind));
         if g.is_empty() || g.iter().chain(&d).any(|v| v.is_nan()) {
             continue;
         }
         let mw = inference::mann_whitney(&d, &g, Alternative::TwoSided);
         out.push(Interaction {
             arena,
+            kind,
             shift: inference::hodges_lehmann(&d, &g),
             shift_ci95: inference::hodges_lehmann_ci(&d, &g, 1.0 - ALPHA),
             p_holm: mw.p_value,
@@ -509,10 +562,10 @@ pub struct Results {
     pub interactions: Vec<Interaction>,
 }
 
-/// The team scores (mean over trials) of a cell's rows, checked against its two teams and
+/// The team scores (mean over trials) of a cell's rows, checked against its teams and
 /// `trials`; an error says what is wrong.
-fn cell_scores(rows: &[TrialScore], teams: &[Team; 2], trials: usize) -> Result<[f64; 2], String> {
-    let mut out = [0.0; 2];
+fn cell_scores(rows: &[TrialScore], teams: &[Team], trials: usize) -> Result<Vec<f64>, String> {
+    let mut out = vec![0.0; teams.len()];
     for (k, team) in teams.iter().enumerate() {
         let mine: Vec<&TrialScore> = rows.iter().filter(|r| r.team == team.name).collect();
         let ok = mine.len() == trials && mine.iter().enumerate().all(|(i, r)| r.trial == i);
@@ -525,8 +578,12 @@ fn cell_scores(rows: &[TrialScore], teams: &[Team; 2], trials: usize) -> Result<
         }
         out[k] = mine.iter().map(|r| r.score).sum::<f64>() / trials as f64;
     }
-    if rows.len() != 2 * trials {
-        return Err(format!("it holds {} rows, not {}", rows.len(), 2 * trials));
+    if rows.len() != teams.len() * trials {
+        return Err(format!(
+            "it holds {} rows, not {}",
+            rows.len(),
+            teams.len() * trials
+        ));
     }
     Ok(out)
 }
@@ -617,6 +674,8 @@ pub fn run(
     files::ensure_dir(&dir.join(CELLS))?;
     progress.total(plan.units());
     let trials = plan.manifest.trials;
+    let kinds = plan.kinds();
+    let per_run = (kinds * trials) as u64;
     let mut rows = Vec::new();
     let mut comparisons = Vec::new();
     for (i, c) in plan.cells.iter().enumerate() {
@@ -640,15 +699,15 @@ pub fn run(
             .collect();
         let n_done = done.iter().filter(|&&d| d).count() as u64;
         let weight = plan.trial_weight(c);
-        progress.skip(n_done * 2 * trials as u64 * weight);
+        progress.skip(n_done * per_run * weight);
         progress.phase(
             &format!("{} arena, {} robots", c.arena.name(), c.size),
             "trials",
-            (c.teams.len() * 2 * trials) as u64,
+            c.teams.len() as u64 * per_run,
             weight,
-            n_done * 2 * trials as u64,
+            n_done * per_run,
         );
-        let mut means: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        let mut means: Vec<Vec<f64>> = vec![Vec::new(); kinds];
         for (r, teams) in c.teams.iter().enumerate() {
             let run = r + 1;
             let path = cell_path(dir, c.arena, c.size, run);
@@ -668,7 +727,7 @@ pub fn run(
                         post_eval::evaluate_team(&c.setup, t, c.objects, trials, plan.seed, &tick)
                     })
                     .collect();
-                let mut all = Vec::with_capacity(2 * trials);
+                let mut all = Vec::with_capacity(kinds * trials);
                 for s in scored {
                     all.extend(s?);
                 }
@@ -699,6 +758,15 @@ pub fn run(
             }
         }
         let mw = stats::mann_whitney(&means[0], &means[1]);
+        let coevolved = means.get(2).map(|p| {
+            let mw = stats::mann_whitney(&means[0], p);
+            CoevolvedComparison {
+                coevolved: Describe::of(p),
+                p_holm: mw.p_value,
+                mann_whitney: mw,
+                a12: stats::a12(&means[0], p),
+            }
+        });
         comparisons.push(SizeComparison {
             arena: c.arena,
             size: c.size,
@@ -709,6 +777,7 @@ pub fn run(
             mann_whitney: mw,
             a12: stats::a12(&means[0], &means[1]),
             min_p: stats::min_mann_whitney_p(means[0].len(), means[1].len()),
+            coevolved,
         });
     }
     // Holm across the sizes of each arena.
@@ -722,6 +791,17 @@ pub fn run(
             .collect();
         for (&i, h) in idx.iter().zip(stats::holm(&p)) {
             comparisons[i].p_holm = h;
+        }
+        let p: Vec<f64> = idx
+            .iter()
+            .filter_map(|&i| comparisons[i].coevolved.as_ref())
+            .map(|c| c.mann_whitney.p_value)
+            .collect();
+        let mut holm = stats::holm(&p).into_iter();
+        for &i in &idx {
+            if let Some(c) = comparisons[i].coevolved.as_mut() {
+                c.p_holm = holm.next().unwrap_or(c.p_holm);
+            }
         }
     }
     let interactions = interactions(&rows, &plan.manifest.arenas);
@@ -743,7 +823,7 @@ mod tests {
         // every specialist slope is above every generalist slope, 6 vs 6 runs.
         let mut rows = Vec::new();
         for run in 1..=6 {
-            for (k, kind) in KINDS.iter().enumerate() {
+            for (k, kind) in kinds(false).iter().enumerate() {
                 for &size in &[2usize, 4, 8] {
                     let slope = if k == 0 { -0.4 } else { -0.1 };
                     let noise = 0.01 * (run as f64 - 3.5);
@@ -764,6 +844,7 @@ mod tests {
         }
         let i = interactions(&rows, &[Arena::Fixed]);
         assert_eq!(i.len(), 1);
+        assert_eq!(i[0].kind, "in-order");
         assert!((i[0].generalist_slopes[0] - (-0.4 - 0.025)).abs() < 1e-12);
         assert!((i[0].shift - 0.3).abs() < 1e-12, "{}", i[0].shift);
         // Exact: complete separation of 6 vs 6 = 2 / C(12, 6); Holm over the two arena
@@ -776,6 +857,28 @@ mod tests {
         }
         let j = interactions(&rows, &[Arena::Fixed]);
         assert!(j[0].mann_whitney.p_value > 0.5, "{:?}", j[0].mann_whitney);
+        // Coevolved teams that lose 0.2 per doubling: a test of their own, in a Holm
+        // family of their own (the in-order test's p does not enter it).
+        let coevolved: Vec<TeamScore> = rows
+            .iter()
+            .filter(|r| r.kind == KINDS[0])
+            .map(|r| {
+                let per_robot = 1.5 + (-0.2 + 0.01 * (r.run as f64 - 3.5)) * (r.size as f64).log2();
+                TeamScore {
+                    kind: KINDS[2],
+                    score_per_robot: per_robot,
+                    score: per_robot * r.size as f64,
+                    ..r.clone()
+                }
+            })
+            .collect();
+        rows.extend(coevolved);
+        let k = interactions(&rows, &[Arena::Fixed]);
+        assert_eq!(k.len(), 2);
+        assert_eq!((k[0].kind, k[1].kind), ("in-order", "coevolved"));
+        assert_eq!(k[0].p_holm, j[0].p_holm);
+        assert!((k[1].shift - 0.2).abs() < 1e-12, "{}", k[1].shift);
+        assert!((k[1].p_holm - 4.0 / 924.0).abs() < 1e-15, "{}", k[1].p_holm);
     }
 
     #[test]
@@ -806,9 +909,18 @@ mod tests {
 
     #[test]
     fn team_names_are_the_normalised_ones_of_the_study() {
-        let names = |n, r| compositions(n, r).map(|c| c.name());
-        assert_eq!(names(2, 1), ["G1", "D1+C1"]);
-        assert_eq!(names(8, 3), ["G3x8", "D3x4+C3x4"]);
+        let names = |n, r, p| {
+            compositions(n, r, p)
+                .into_iter()
+                .map(|c| c.name())
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(names(2, 1, false), ["G1", "D1+C1"]);
+        assert_eq!(names(8, 3, false), ["G3x8", "D3x4+C3x4"]);
+        assert_eq!(names(2, 1, true), ["G1", "D1+C1", "P1"]);
+        assert_eq!(names(8, 3, true), ["G3x8", "D3x4+C3x4", "P3x8"]);
+        assert_eq!(kinds(false), ["generalist", "in-order"]);
+        assert_eq!(kinds(true), ["generalist", "in-order", "coevolved"]);
     }
 
     #[test]

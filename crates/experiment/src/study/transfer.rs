@@ -134,8 +134,8 @@ fn jobs(setup: &Setup, dir: &Path) -> Result<Vec<Job>, StudyError> {
                     .and_then(|m| m.run)
             })
         };
-        let kind = if let Some(k) = crate::post_eval::coevolved_run(&t.name) {
-            (Kind::CoevolvedPair, k)
+        let kind = if comp.as_ref().is_some_and(|c| c.kind() == "coevolved") {
+            (Kind::CoevolvedPair, run_of(Role::Dropper).unwrap_or(0))
         } else if first(Role::Generalist).is_some() {
             (Kind::GeneralistTeam, run_of(Role::Generalist).unwrap_or(0))
         } else {
