@@ -562,6 +562,34 @@ pub struct Results {
     pub interactions: Vec<Interaction>,
 }
 
+/// Holm's correction of the per-size tests across the sizes of each arena: one family
+/// for generalist vs in-order teams and one for generalist vs coevolved teams.
+fn holm_per_arena(comparisons: &mut [SizeComparison], arenas: &[Arena]) {
+    for arena in arenas {
+        let idx: Vec<usize> = (0..comparisons.len())
+            .filter(|&i| comparisons[i].arena == *arena)
+            .collect();
+        let p: Vec<f64> = idx
+            .iter()
+            .map(|&i| comparisons[i].mann_whitney.p_value)
+            .collect();
+        for (&i, h) in idx.iter().zip(stats::holm(&p)) {
+            comparisons[i].p_holm = h;
+        }
+        let p: Vec<f64> = idx
+            .iter()
+            .filter_map(|&i| comparisons[i].coevolved.as_ref())
+            .map(|c| c.mann_whitney.p_value)
+            .collect();
+        let mut holm = stats::holm(&p).into_iter();
+        for &i in &idx {
+            if let Some(c) = comparisons[i].coevolved.as_mut() {
+                c.p_holm = holm.next().unwrap_or(c.p_holm);
+            }
+        }
+    }
+}
+
 /// The team scores (mean over trials) of a cell's rows, checked against its teams and
 /// `trials`; an error says what is wrong.
 fn cell_scores(rows: &[TrialScore], teams: &[Team], trials: usize) -> Result<Vec<f64>, String> {
@@ -780,30 +808,7 @@ pub fn run(
             coevolved,
         });
     }
-    // Holm across the sizes of each arena.
-    for arena in &plan.manifest.arenas {
-        let idx: Vec<usize> = (0..comparisons.len())
-            .filter(|&i| comparisons[i].arena == *arena)
-            .collect();
-        let p: Vec<f64> = idx
-            .iter()
-            .map(|&i| comparisons[i].mann_whitney.p_value)
-            .collect();
-        for (&i, h) in idx.iter().zip(stats::holm(&p)) {
-            comparisons[i].p_holm = h;
-        }
-        let p: Vec<f64> = idx
-            .iter()
-            .filter_map(|&i| comparisons[i].coevolved.as_ref())
-            .map(|c| c.mann_whitney.p_value)
-            .collect();
-        let mut holm = stats::holm(&p).into_iter();
-        for &i in &idx {
-            if let Some(c) = comparisons[i].coevolved.as_mut() {
-                c.p_holm = holm.next().unwrap_or(c.p_holm);
-            }
-        }
-    }
+    holm_per_arena(&mut comparisons, &plan.manifest.arenas);
     let interactions = interactions(&rows, &plan.manifest.arenas);
     Ok(Results {
         manifest: plan.manifest.clone(),
@@ -879,6 +884,75 @@ mod tests {
         assert_eq!(k[0].p_holm, j[0].p_holm);
         assert!((k[1].shift - 0.2).abs() < 1e-12, "{}", k[1].shift);
         assert!((k[1].p_holm - 4.0 / 924.0).abs() < 1e-15, "{}", k[1].p_holm);
+    }
+
+    #[test]
+    fn each_arena_corrects_its_sizes_in_one_family_per_specialist_kind() {
+        let g = [1.0, 2.0, 3.0, 4.0];
+        let comparison = |arena, size, d: &[f64], p: &[f64]| {
+            let mw = stats::mann_whitney(&g, d);
+            let pw = stats::mann_whitney(&g, p);
+            SizeComparison {
+                arena,
+                size,
+                objects: 7,
+                generalist: Describe::of(&g),
+                specialist: Describe::of(d),
+                p_holm: mw.p_value,
+                mann_whitney: mw,
+                a12: 0.5,
+                min_p: 0.03,
+                coevolved: Some(CoevolvedComparison {
+                    coevolved: Describe::of(p),
+                    p_holm: pw.p_value,
+                    mann_whitney: pw,
+                    a12: 0.5,
+                }),
+            }
+        };
+        let (low, same) = ([-4.0, -3.0, -2.0, -1.0], [1.5, 2.5, 3.5, 4.5]);
+        let mut c = vec![
+            comparison(Arena::Fixed, 2, &low, &same),
+            comparison(Arena::Fixed, 4, &same, &low),
+            comparison(Arena::Density, 4, &low, &low),
+        ];
+        let raw: Vec<(f64, f64)> = c
+            .iter()
+            .map(|c| {
+                let p = c.coevolved.as_ref().unwrap().mann_whitney.p_value;
+                (c.mann_whitney.p_value, p)
+            })
+            .collect();
+        holm_per_arena(&mut c, &[Arena::Fixed, Arena::Density]);
+        let holm = |v: &[f64]| stats::holm(v);
+        let fixed = holm(&[raw[0].0, raw[1].0]);
+        let fixed_p = holm(&[raw[0].1, raw[1].1]);
+        assert_eq!((c[0].p_holm, c[1].p_holm), (fixed[0], fixed[1]));
+        let got: Vec<f64> = c
+            .iter()
+            .map(|c| c.coevolved.as_ref().unwrap().p_holm)
+            .collect();
+        assert_eq!(got, [fixed_p[0], fixed_p[1], raw[2].1]);
+        assert_eq!(c[2].p_holm, raw[2].0);
+        // The two families differ: the in-order and coevolved p-values are not pooled.
+        assert!(c[0].p_holm < fixed_p[0] && got[1] < c[1].p_holm, "{c:?}");
+    }
+
+    #[test]
+    fn the_fingerprint_covers_the_coevolved_pairs() {
+        let setup = crate::Config::default().validate("test", None).unwrap();
+        let g = |v: f64| evo::Genome(vec![v; 3]);
+        let mut genomes = Genomes {
+            generalist: vec![g(1.0)],
+            dropper: vec![g(2.0)],
+            collector: vec![g(3.0)],
+            coevolved: Vec::new(),
+        };
+        let alone = fingerprint(&setup, &genomes);
+        genomes.coevolved.push([g(4.0), g(5.0)]);
+        let with = fingerprint(&setup, &genomes);
+        genomes.coevolved[0][1] = g(6.0);
+        assert!(alone != with && with != fingerprint(&setup, &genomes));
     }
 
     #[test]
