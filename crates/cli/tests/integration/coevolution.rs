@@ -304,4 +304,42 @@ fn a_budget_study_gives_coevolution_runs_the_whole_budget_and_tests_their_pairs(
         s(&two),
     ]);
     assert_same_tree(&out, &two, &["timing.csv"]);
+    // As a job array: a coevolution run's two populations are one array cell, and the
+    // merge gives the one-process study.
+    let array = d.path().join("array");
+    let cells = |extra: &[&'static str]| {
+        let mut v = vec![
+            "budget".to_string(),
+            "--config".into(),
+            s(&cfg).into(),
+            "--budgets".into(),
+            "12,24".into(),
+            "--runs".into(),
+            "2".into(),
+            "--candidates".into(),
+            "1".into(),
+            "--threads".into(),
+            "1".into(),
+            "--out".into(),
+            s(&array).into(),
+        ];
+        v.extend(extra.iter().map(|e| e.to_string()));
+        v
+    };
+    let run = |v: Vec<String>| ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    let err = fails(
+        &cells(&["--cells", "9"])
+            .iter()
+            .map(String::as_str)
+            .collect::<Vec<_>>(),
+    );
+    assert!(
+        err.contains("the budget study has 8 array cells, one per evolutionary run: 1-2 generalist, 3-4 dropper, 5-6 collector, 7-8 coevolution"),
+        "{err}"
+    );
+    run(cells(&["--cells", "1-6"]));
+    run(cells(&["--cells", "7"]));
+    run(cells(&["--cells", "8"]));
+    run(cells(&["--merge"]));
+    assert_same_tree(&out, &array, &["timing.csv"]);
 }
