@@ -628,28 +628,7 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
     md.push_str(&words.say("| budget | G pairs | mean | Di+Ci | mean | mean difference [BCa 95 %] | shift [exact CI, level] | U | p (exact) | Holm p | TOST p | Holm TOST p | A12 | verdict |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n"));
     for c in &a.cells {
         let m = &c.main;
-        md.push_str(&format!(
-            "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {:+.2} [{:+.2}, {:+.2}, {:.1} %] | {} | {} | {} | {} | {} | {:.3} | {} |\n",
-            c.budget,
-            m.generalist.n,
-            m.generalist.mean,
-            m.in_order.n,
-            m.in_order.mean,
-            m.mean_difference,
-            m.mean_difference_bca95.lo,
-            m.mean_difference_bca95.hi,
-            m.shift,
-            m.shift_ci95.lo,
-            m.shift_ci95.hi,
-            100.0 * m.shift_ci95.level,
-            num(m.mann_whitney.u_x),
-            p_value(m.mann_whitney.p_value),
-            p_value(m.p_holm),
-            p_value(m.tost.p_value),
-            p_value(m.tost_p_holm),
-            m.a12,
-            m.verdict
-        ));
+        md.push_str(&test_row(c.budget, m));
     }
     if !a.test_can_reach_significance {
         md.push_str(&format!(
@@ -665,13 +644,7 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
         if r.plan.independent { ", each budget's runs on their own with --independent" } else { ", whole" }
     )));
     for row in &a.break_even {
-        let (b, ratio) = break_even_cells(row);
-        md.push_str(&format!(
-            "| {} | {:.2} | {b} | {ratio} | {:.1} % |\n",
-            row.reference,
-            row.break_even.target,
-            100.0 * row.break_even.share_not_reached
-        ));
+        md.push_str(&break_even_row(row));
     }
     md.push_str(&coevolved_markdown(r));
     let pick = if r.plan.candidates > 1 {
@@ -760,6 +733,44 @@ fn accounting_markdown(setup: &Setup, r: &BudgetResults, figures: Option<&str>) 
     md
 }
 
+/// A row of a per-budget test table of `summary.md`: generalist pairs against the
+/// specialist kind of `m`.
+fn test_row(budget: u64, m: &budget_answer::MainTest) -> String {
+    format!(
+        "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {:+.2} [{:+.2}, {:+.2}, {:.1} %] | {} | {} | {} | {} | {} | {:.3} | {} |\n",
+        budget,
+        m.generalist.n,
+        m.generalist.mean,
+        m.in_order.n,
+        m.in_order.mean,
+        m.mean_difference,
+        m.mean_difference_bca95.lo,
+        m.mean_difference_bca95.hi,
+        m.shift,
+        m.shift_ci95.lo,
+        m.shift_ci95.hi,
+        100.0 * m.shift_ci95.level,
+        num(m.mann_whitney.u_x),
+        p_value(m.mann_whitney.p_value),
+        p_value(m.p_holm),
+        p_value(m.tost.p_value),
+        p_value(m.tost_p_holm),
+        m.a12,
+        m.verdict
+    )
+}
+
+/// A row of a break-even table of `summary.md`.
+fn break_even_row(row: &BreakEvenRow) -> String {
+    let (b, ratio) = break_even_cells(row);
+    format!(
+        "| {} | {:.2} | {b} | {ratio} | {:.1} % |\n",
+        row.reference,
+        row.break_even.target,
+        100.0 * row.break_even.share_not_reached
+    )
+}
+
 /// The coevolved pairs' section of one accounting's summary (empty without them): per
 /// budget the tests of generalist pairs against coevolved pairs, then their break-even.
 fn coevolved_markdown(r: &BudgetResults) -> String {
@@ -776,38 +787,11 @@ fn coevolved_markdown(r: &BudgetResults) -> String {
         let Some(m) = c.coevolved.as_ref().map(|t| &t.0) else {
             continue;
         };
-        md.push_str(&format!(
-            "| {} | {} | {:.2} | {} | {:.2} | {:+.2} [{:+.2}, {:+.2}] | {:+.2} [{:+.2}, {:+.2}, {:.1} %] | {} | {} | {} | {} | {} | {:.3} | {} |\n",
-            c.budget,
-            m.generalist.n,
-            m.generalist.mean,
-            m.in_order.n,
-            m.in_order.mean,
-            m.mean_difference,
-            m.mean_difference_bca95.lo,
-            m.mean_difference_bca95.hi,
-            m.shift,
-            m.shift_ci95.lo,
-            m.shift_ci95.hi,
-            100.0 * m.shift_ci95.level,
-            num(m.mann_whitney.u_x),
-            p_value(m.mann_whitney.p_value),
-            p_value(m.p_holm),
-            p_value(m.tost.p_value),
-            p_value(m.tost_p_holm),
-            m.a12,
-            m.verdict
-        ));
+        md.push_str(&test_row(c.budget, m));
     }
     md.push_str(&format!("\nBreak-even of the coevolved pairs (run k's Pk at every budget as its curve, as for the in-order pairs):\n\n| reference ({unit}) | G pairs' score | break-even ({unit}) [95 % CI] | cost ratio [95 % CI] | resamples not reached |\n|---|---|---|---|---|\n"));
     for row in &p.break_even {
-        let (b, ratio) = break_even_cells(row);
-        md.push_str(&format!(
-            "| {} | {:.2} | {b} | {ratio} | {:.1} % |\n",
-            row.reference,
-            row.break_even.target,
-            100.0 * row.break_even.share_not_reached
-        ));
+        md.push_str(&break_even_row(row));
     }
     md
 }

@@ -125,15 +125,24 @@ fn interaction_markdown(r: &Results) -> String {
     let mut md = format!(
         "\n## Do specialists degrade less as teams grow? (size × kind interaction)\n\nPer run and kind, the least-squares slope of the score per robot against log2 N (objects per robot per doubling of the team, over the sizes of the study); specialist slopes against generalist slopes on runs: Hodges–Lehmann shift (specialist − generalist; positive = specialists lose less) with its exact interval, exact two-sided Mann–Whitney test, Holm over a fixed family of {INTERACTION_FAMILY} tests (one per arena kind, fixed and density, whatever `--sizes` and `--arena` are). The per-size rows above are description: their p-values are Holm-adjusted within the arena's sizes only. At N = 2 both arenas are the same arena: that row is one cell, listed under each arena for the slopes.\n\n| arena | G slope (mean) | D+C slope (mean) | shift [exact CI, level] | p (exact) | p Holm | verdict |\n|---|---|---|---|---|---|---|\n"
     );
-    let mut any = false;
-    for i in r.interactions.iter().filter(|i| i.kind == KINDS[1]) {
-        md.push_str(&interaction_row(i));
-        any = true;
-    }
-    if !any {
-        md.push_str("| (fewer than two sizes: no slope) | | | | | | |\n");
-    }
+    md.push_str(&interaction_rows(r, KINDS[1]));
     md
+}
+
+/// The interaction table's rows of the specialist kind `kind` (a placeholder row without
+/// slopes).
+fn interaction_rows(r: &Results, kind: &str) -> String {
+    let rows: String = r
+        .interactions
+        .iter()
+        .filter(|i| i.kind == kind)
+        .map(interaction_row)
+        .collect();
+    if rows.is_empty() {
+        "| (fewer than two sizes: no slope) | | | | | | |\n".to_string()
+    } else {
+        rows
+    }
 }
 
 fn interaction_row(i: &Interaction) -> String {
@@ -199,14 +208,7 @@ fn coevolved_markdown(r: &Results) -> String {
         ));
     }
     md.push_str("\n| arena | G slope (mean) | P slope (mean) | shift [exact CI, level] | p (exact) | p Holm | verdict |\n|---|---|---|---|---|---|---|\n");
-    let mut any = false;
-    for i in r.interactions.iter().filter(|i| i.kind == KINDS[2]) {
-        md.push_str(&interaction_row(i));
-        any = true;
-    }
-    if !any {
-        md.push_str("| (fewer than two sizes: no slope) | | | | | | |\n");
-    }
+    md.push_str(&interaction_rows(r, KINDS[2]));
     md
 }
 
