@@ -705,6 +705,65 @@ mod tests {
     }
 
     #[test]
+    fn ir_queries_reach_a_body_at_the_range_edge_just_past_a_grid_cell_boundary() {
+        use crate::{BroadPhase, Pose, Role, SensorParams, World, WorldConfig};
+        // A body whose centre is range + both radii − 0.5 µm ahead along a 0° ray is hit
+        // 0.5 µm inside the range. Put that centre just past a cell boundary of its grid
+        // (`Index::rebuild`: object cells 2 × (extent + object radius), robot cells
+        // max(2 × extent, LiDAR range + radius)): the grid's square must reach over the
+        // boundary, which only the query margin does, and read what all pairs read.
+        let mut sensors = SensorParams::default().noiseless();
+        sensors.ir_angles_deg[3] = 0.0;
+        let cfg = WorldConfig::new(Default::default(), Default::default(), sensors).unwrap();
+        let (rr, ro, range) = (
+            cfg.robot.radius,
+            cfg.arena.object_radius,
+            cfg.sensors.ir_range,
+        );
+        let ext = cfg.robot_extent();
+        let object_cell = 2.0 * (ext + ro);
+        let robot_cell = (2.0 * ext).max(cfg.sensors.lidar_range + rr);
+        for (is_robot, cell, r) in [(false, object_cell, ro), (true, robot_cell, rr)] {
+            let far = 4.0 * cell + 1e-9;
+            let me = Pose {
+                x: far - (rr + range + r - 5e-7),
+                y: 2.0,
+                theta: 0.0,
+            };
+            let mut seen = Vec::new();
+            for bp in [BroadPhase::AllPairs, BroadPhase::Grid] {
+                let mut w = World::new(cfg.clone(), 1);
+                w.set_broad_phase(bp);
+                w.add_robot(me, Role::Dropper).unwrap();
+                if is_robot {
+                    let at = Pose {
+                        x: far,
+                        y: 2.0,
+                        theta: 0.0,
+                    };
+                    w.add_robot(at, Role::Collector).unwrap();
+                } else {
+                    w.add_object(far, 2.0).unwrap();
+                }
+                let s = w.observe(0);
+                let hit = w.ir_hits(0)[3];
+                seen.push((s[super::IR + 3], hit));
+            }
+            let (all_pairs, grid) = (seen[0], seen[1]);
+            assert!(
+                all_pairs.0 > 0.0 && all_pairs.1.is_some_and(|t| t < range),
+                "robot {is_robot}: {all_pairs:?}"
+            );
+            assert_eq!(
+                grid.0.to_bits(),
+                all_pairs.0.to_bits(),
+                "robot {is_robot}: grid {grid:?}, all pairs {all_pairs:?}"
+            );
+            assert_eq!(grid.1, all_pairs.1, "robot {is_robot}");
+        }
+    }
+
+    #[test]
     fn the_shared_light_rules_by_hand() {
         use super::{disc_crosses_segment, light_code, noisy_bearing};
         let codes = [0.2, 0.4, 0.6, 0.8];

@@ -170,6 +170,59 @@ fn picks_the_nearest_and_never_two() {
     assert_eq!(held, 1);
 }
 
+/// Regression (a missed mutant: the tie rule `d2 < b || (d2 == b && k < bk)` with `||`
+/// for `&&`, so a lower index won over a nearer object, and a later one an exact tie):
+/// two objects in front, 0.25 m ahead and 0.125 m to either side (the same squared
+/// distance to the bit), give the lower index; with the second 0.11 m to the side
+/// instead, the nearer one wins whichever index it has; on every broad phase (the grid
+/// hands candidates in its own order).
+#[test]
+fn an_exact_tie_picks_the_lower_index_and_otherwise_the_nearest_wins() {
+    use sim::{BroadPhase, SpeedUps};
+    let no_lists = SpeedUps {
+        neighbour_lists: false,
+        ..SpeedUps::ALL
+    };
+    let setups = [
+        (BroadPhase::AllPairs, SpeedUps::ALL),
+        (BroadPhase::Grid, SpeedUps::ALL),
+        (BroadPhase::Grid, no_lists),
+    ];
+    // Object centres in the order added, and the index that must be picked.
+    let cases = [
+        ([(7.25, 2.125), (7.25, 1.875)], 0),
+        ([(7.25, 1.875), (7.25, 2.125)], 0),
+        ([(7.25, 2.125), (7.25, 1.89)], 1),
+        ([(7.25, 1.89), (7.25, 2.125)], 0),
+    ];
+    for (bp, speed_ups) in setups {
+        for (objects, picked) in cases {
+            let mut w = world();
+            w.set_broad_phase(bp);
+            w.set_speed_ups(speed_ups);
+            w.add_robot(
+                Pose {
+                    x: 7.0,
+                    y: 2.0,
+                    theta: 0.0,
+                },
+                Role::Generalist,
+            )
+            .unwrap();
+            for (x, y) in objects {
+                w.add_object(x, y).unwrap();
+            }
+            w.step(&[]);
+            assert_eq!(
+                w.robots()[0].held,
+                Some(picked),
+                "{bp:?}, lists {}: {objects:?}",
+                speed_ups.neighbour_lists
+            );
+        }
+    }
+}
+
 #[test]
 fn dropper_releases_on_entering_the_slope_and_the_object_slides_to_the_cache() {
     let mut w = world();

@@ -242,3 +242,24 @@ fn robots_do_not_pass_through_each_other() {
     let (a, b) = (&w.robots()[0], &w.robots()[1]);
     assert!((a.x - (3.5 - R)).abs() < 1e-6 && (b.x - (3.5 + R)).abs() < 1e-6);
 }
+
+#[test]
+fn simulated_time_is_the_steps_times_the_control_period() {
+    let mut w = world();
+    w.add_robot(
+        Pose {
+            x: 3.0,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    assert_eq!(w.time(), 0.0);
+    for _ in 0..7 {
+        w.step(&[FWD]);
+    }
+    assert_eq!(w.steps(), 7);
+    // 7 control periods of 0.1 s.
+    assert!((w.time() - 0.7).abs() < 1e-12, "time {}", w.time());
+}

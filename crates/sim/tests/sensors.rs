@@ -575,3 +575,101 @@ fn a_robot_straddling_two_lidar_sectors_is_seen_by_both() {
         }
     }
 }
+
+#[test]
+fn a_long_ir_range_sees_bodies_more_than_a_metre_away() {
+    // The readings' prefilter keeps a body whose centre is within range + both radii of
+    // the robot's centre; beyond 1 m that limit's square is larger than the limit (an
+    // IR range of 1.5 m, a decay of 2/m so the readings are far from 0). Mid-arena, every
+    // wall more than range + radius away, so only the bodies can be seen.
+    let cfg = WorldConfig::new(
+        sim::ArenaParams::default(),
+        sim::RobotParams::default(),
+        SensorParams {
+            ir_range: 1.5,
+            ir_decay: 2.0,
+            ..SensorParams::default().noiseless()
+        },
+    )
+    .unwrap();
+    for bp in [sim::BroadPhase::AllPairs, sim::BroadPhase::Grid] {
+        let mut w = World::new(cfg.clone(), 1);
+        w.set_broad_phase(bp);
+        let me = Pose {
+            x: 3.75,
+            y: 2.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        // An object on the −3° ray (s4), its edge 1.2 m from the body edge, and a robot on
+        // the 34° ray (s6), its edge 1.1 m from the body edge.
+        let on_ray = |deg: f64, d: f64| {
+            let a = me.theta + deg.to_radians();
+            (me.x + d * a.cos(), me.y + d * a.sin())
+        };
+        let (ox, oy) = on_ray(-3.0, R + 1.2 + RO);
+        w.add_object(ox, oy).unwrap();
+        let (rx, ry) = on_ray(34.0, R + 1.1 + R);
+        w.add_robot(
+            Pose {
+                x: rx,
+                y: ry,
+                theta: 0.0,
+            },
+            Role::Collector,
+        )
+        .unwrap();
+        let s = w.observe(0);
+        assert!(
+            (s[IR + 3] - (-2.0f64 * 1.2).exp()).abs() < 1e-9,
+            "{bp:?}: s4 reads {}",
+            s[IR + 3]
+        );
+        assert!(
+            (s[IR + 5] - (-2.0f64 * 1.1).exp()).abs() < 1e-9,
+            "{bp:?}: s6 reads {}",
+            s[IR + 5]
+        );
+        let hits = w.ir_hits(0);
+        for k in 0..7 {
+            let expect = hits[k].map_or(0.0, |d| (-2.0 * d).exp());
+            assert!((s[IR + k] - expect).abs() < 1e-12, "{bp:?}: ray {k}");
+        }
+    }
+}
+
+#[test]
+fn a_robot_just_inside_the_lidar_range_is_seen() {
+    // The LiDAR's square-root-free prefilter skips robots clearly beyond range + radius;
+    // a robot whose edge is half a micrometre inside the 1 m range still reads below 1.
+    for bp in [sim::BroadPhase::AllPairs, sim::BroadPhase::Grid] {
+        let mut w = world();
+        w.set_broad_phase(bp);
+        let me = Pose {
+            x: 3.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        let d = 1.0 + R - 5e-7;
+        w.add_robot(
+            Pose {
+                x: me.x + d,
+                y: me.y,
+                theta: 0.0,
+            },
+            Role::Collector,
+        )
+        .unwrap();
+        let s = w.observe(0);
+        assert!(s[LIDAR] < 1.0, "{bp:?}: front sector {}", s[LIDAR]);
+        assert!(
+            (s[LIDAR] - (d - R)).abs() < 1e-12,
+            "{bp:?}: front sector {}",
+            s[LIDAR]
+        );
+        for k in 1..8 {
+            assert_eq!(s[LIDAR + k], 1.0, "{bp:?}: sector {k}");
+        }
+    }
+}

@@ -102,11 +102,12 @@ fn wall_friction_acts_at_every_wall() {
     }
 }
 
-/// Regression (a missed mutant: the carried object's y taken as `y − hold · sin θ`):
-/// friction acts when the carried object, not the body, presses into a wall. A generalist
-/// in the source picks the object touching its front (held 0.271 m ahead), heading 60°
-/// from the x = 7.5 wall or 30° from the y = 4 wall with the object's edge 0.0645 m from
-/// it, and drives on: the object reaches the wall with the body still 0.0645 m from it.
+/// Regression (missed mutants: the carried object's y taken as `y − hold · sin θ`; its
+/// test against the y = 0 wall as `oy + ro < 0`): friction acts when the carried object,
+/// not the body, presses into a wall. A generalist in the source picks the object touching
+/// its front (held 0.271 m ahead), heading 60° from the x = 7.5 wall or 30° from the y = 4
+/// or the y = 0 wall with the object's edge 0.0645 m from it, and drives on: the object
+/// reaches the wall with the body still 0.0645 m from it.
 /// Without friction the robot then slides on along the wall; with friction 1 it stops
 /// there, about 0.11 m (0.0645 · tan 60°) along the wall from where it started.
 #[test]
@@ -114,7 +115,11 @@ fn wall_friction_acts_when_the_carried_object_presses_into_the_wall() {
     let (h60, h30) = (60f64.to_radians(), 30f64.to_radians());
     // Start (x, y) (the object's edge 0.271 · cos 60° + 0.10 = 0.271 · sin 30° + 0.10 =
     // 0.2355 m from the centre towards the wall), heading, the direction along the wall.
-    let walls = [((7.2, 2.0), h60, (0.0, 1.0)), ((6.6, 3.7), h30, (1.0, 0.0))];
+    let walls = [
+        ((7.2, 2.0), h60, (0.0, 1.0)),
+        ((6.6, 3.7), h30, (1.0, 0.0)),
+        ((6.6, 0.3), -h30, (1.0, 0.0)),
+    ];
     for ((x, y), theta, (ux, uy)) in walls {
         let along = |friction| {
             let mut w = robot_with(|r| r.wall_friction = friction);
@@ -126,7 +131,7 @@ fn wall_friction_acts_when_the_carried_object_presses_into_the_wall() {
             assert_eq!(w.robots()[0].held, Some(0));
             drive(&mut w, 3.0, FWD);
             let r = &w.robots()[0];
-            let gap = (7.5 - r.x).min(4.0 - r.y) - R;
+            let gap = (7.5 - r.x).min(4.0 - r.y).min(r.y) - R;
             assert!(gap > 0.05, "the body reached the wall: ({}, {})", r.x, r.y);
             (r.x - x) * ux + (r.y - y) * uy
         };
@@ -134,6 +139,48 @@ fn wall_friction_acts_when_the_carried_object_presses_into_the_wall() {
         assert!(slides > 0.3, "({x}, {y}): {slides}");
         assert!((0.1..0.13).contains(&stops), "({x}, {y}): {stops}");
     }
+}
+
+/// Regression (a missed mutant: the carried object's test against the x = 0 wall as
+/// `ox + ro < 0`): the test above at the x = 0 wall, mirrored, which needs a nest narrower
+/// than a carrying robot's reach (here 0.1 m; a collector carrying its object into the
+/// nest releases it): a collector in the cache at x = 0.3 heading 120° picks the object
+/// touching its front, 0.0645 m from the wall, and drives on. Without friction it slides
+/// along +y; with friction 1 it stops about 0.11 m along.
+#[test]
+fn wall_friction_acts_when_the_carried_object_presses_into_the_x_0_wall() {
+    let theta = 120f64.to_radians();
+    let (x, y) = (0.3, 2.0);
+    let along = |friction| {
+        let arena = ArenaParams {
+            nest_end: 0.1,
+            ..ArenaParams::default()
+        };
+        let robot = RobotParams {
+            wall_friction: friction,
+            ..RobotParams::default()
+        };
+        let mut w = world_with(arena, robot, SensorParams::default());
+        w.add_robot(pose(x, y, theta), Role::Collector).unwrap();
+        let d = R + RO + 0.01;
+        w.add_object(x + d * theta.cos(), y + d * theta.sin())
+            .unwrap();
+        w.step(&[Command::default()]);
+        assert_eq!(w.robots()[0].held, Some(0));
+        drive(&mut w, 3.0, FWD);
+        let r = &w.robots()[0];
+        assert_eq!(r.held, Some(0));
+        assert!(
+            r.x - R > 0.05,
+            "the body reached the wall: ({}, {})",
+            r.x,
+            r.y
+        );
+        r.y - y
+    };
+    let (slides, stops) = (along(0.0), along(1.0));
+    assert!(slides > 0.3, "{slides}");
+    assert!((0.1..0.13).contains(&stops), "{stops}");
 }
 
 #[test]

@@ -299,6 +299,39 @@ pub(crate) mod tests {
     }
 
     #[test]
+    fn a_moved_free_object_counts_its_l1_displacement() {
+        use crate::Pose;
+        // One robot, one free object 2 m away: the certificate holds; the object then
+        // moves 0.01 m along x and 0.02 m along −y (marked dirty): the fold records 0.03 m
+        // (not more, so the certificate still holds), and a NaN position counts as
+        // infinitely far.
+        let mut w = World::new(WorldConfig::spec_default(), 1);
+        let me = Pose {
+            x: 3.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        w.add_object(5.0, 2.0).unwrap();
+        let c = &mut w.accel.clearance;
+        assert!(c.certify(&w.cfg, &w.robots, &w.objects));
+        assert_eq!(c.object_moved, 0.0);
+        w.objects[0].x += 0.01;
+        w.objects[0].y -= 0.02;
+        c.unfolded = true;
+        assert!(c.certified_clear(&w.robots, &w.objects, &[true]));
+        assert!(
+            (c.object_moved - 0.03).abs() < 1e-12,
+            "moved {}",
+            c.object_moved
+        );
+        w.objects[0].x = f64::NAN;
+        c.unfolded = true;
+        assert!(!c.certified_clear(&w.robots, &w.objects, &[true]));
+        assert_eq!(c.object_moved, f64::INFINITY);
+    }
+
+    #[test]
     fn skipping_certified_passes_changes_no_bit() {
         let mut skipped = 0;
         for seed in 0..12 {

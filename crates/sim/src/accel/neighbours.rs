@@ -621,4 +621,78 @@ mod tests {
         );
         assert!(lists.uses_grid() && lists.accel.index.lists.builds > 0);
     }
+
+    /// Regression (a missed mutant: `for_each_object_near` reaching `half` less, not
+    /// plus, the free objects' largest displacement since the build): an object built at
+    /// (3.0, 2.0) that then moved 0.05 m along +x is within 0.2 m of (3.24, 2.0) now,
+    /// 0.24 m from its centre at the build, and must be among the candidates there.
+    #[test]
+    fn an_object_moved_since_the_build_is_found_where_it_is_now() {
+        use crate::accel::grid::Grid;
+        let cfg = WorldConfig::spec_default();
+        let mut w = World::new(cfg.clone(), 1);
+        let me = Pose {
+            x: 6.5,
+            y: 3.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        w.add_object(3.0, 2.0).unwrap();
+        w.add_object(3.0, 1.0).unwrap();
+        let mut nb = super::Neighbours::default();
+        nb.build(&cfg, &w.robots, &w.objects);
+        assert!(nb.valid);
+        w.objects[0].x += 0.05;
+        nb.object_moved(0, w.objects[0].x, w.objects[0].y);
+        assert!((nb.moved_object - 0.05).abs() < 1e-12);
+        // The lists can tell (the grid is asked only when they cannot).
+        assert!(nb.objects_around(3.24, 2.0, 0.2).is_some());
+        let mut grid = Grid::new(1.0, cfg.arena.length, cfg.arena.width);
+        grid.rebuild(w.objects.iter().map(|o| (o.x, o.y)));
+        let mut found = Vec::new();
+        nb.for_each_object_near(&grid, 3.24, 2.0, 0.2, |k| found.push(k));
+        assert!(found.contains(&0), "{found:?}");
+    }
+
+    /// Regression (a missed mutant: the robot lists' contact distance `2 / extent` for
+    /// `2 · extent`, smaller only for an extent above 1 m, and the skin then measured from
+    /// it): robots of radius 1 m (extent 1.2 m, lists reaching 2.52 m) start 2.3 m apart and
+    /// drive at each other for 0.8 s control steps, each covering about 0.19 m a step:
+    /// they stop at contact (centres 2 m apart) with the same bits as all pairs.
+    #[test]
+    fn robots_a_metre_in_radius_meet_through_the_lists() {
+        use std::f64::consts::PI;
+        let robot = RobotParams {
+            radius: 1.0,
+            control_period: 0.8,
+            substeps: 16,
+            ..RobotParams::default()
+        };
+        let cfg = WorldConfig::new(ArenaParams::default(), robot, SensorParams::default()).unwrap();
+        let mut lists = World::new(cfg, 7);
+        for (x, theta) in [(2.6, 0.0), (4.9, PI)] {
+            lists
+                .add_robot(Pose { x, y: 2.0, theta }, Role::Collector)
+                .unwrap();
+        }
+        lists.set_broad_phase(BroadPhase::Grid);
+        let mut all_pairs = lists.clone();
+        all_pairs.set_broad_phase(BroadPhase::AllPairs);
+        let go = [Command {
+            linear: 1.0,
+            angular: 0.0,
+        }; 2];
+        for step in 0..4 {
+            lists.step(&go);
+            all_pairs.step(&go);
+            let (a, b) = (&lists.robots()[0], &lists.robots()[1]);
+            let gap = (b.x - a.x).hypot(b.y - a.y);
+            assert!(gap >= 2.0 - 1e-9, "step {step}: centres {gap} apart");
+            assert!(bits(&lists) == bits(&all_pairs), "step {step}");
+        }
+        let (a, b) = (&lists.robots()[0], &lists.robots()[1]);
+        assert!(a.x > 2.7 && b.x < 4.8, "{} {}", a.x, b.x);
+        assert!((b.x - a.x).hypot(b.y - a.y) < 2.0 + 1e-6, "not in contact");
+        assert!(lists.uses_grid() && lists.accel.index.lists.builds > 0);
+    }
 }
