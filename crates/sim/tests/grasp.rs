@@ -223,6 +223,41 @@ fn an_exact_tie_picks_the_lower_index_and_otherwise_the_nearest_wins() {
     }
 }
 
+/// Regression (a missed mutant: the neighbour lists' `pick_fits` as `pick_distance >
+/// contact`, so picks asked the lists even when the pick distance outreaches them): with a
+/// 0.5 m grasp reach (pick distance 0.771 m) a generalist picks the object 0.65 m ahead,
+/// beyond the object lists' 0.59 m, on every broad phase.
+#[test]
+fn a_grasp_reach_beyond_the_neighbour_lists_still_picks() {
+    use sim::{ArenaParams, BroadPhase, RobotParams, SensorParams, World, WorldConfig};
+    let robot = RobotParams {
+        grasp_reach: 0.5,
+        ..RobotParams::default()
+    };
+    let cfg = WorldConfig::new(
+        ArenaParams::default(),
+        robot,
+        SensorParams::default().noiseless(),
+    )
+    .unwrap();
+    for bp in [BroadPhase::AllPairs, BroadPhase::Grid] {
+        let mut w = World::new(cfg.clone(), 1);
+        w.set_broad_phase(bp);
+        w.add_robot(
+            Pose {
+                x: 7.0,
+                y: 1.0,
+                theta: PI / 2.0,
+            },
+            Role::Generalist,
+        )
+        .unwrap();
+        w.add_object(7.0, 1.65).unwrap();
+        w.step(&[]);
+        assert_eq!(w.robots()[0].held, Some(0), "{bp:?}");
+    }
+}
+
 #[test]
 fn dropper_releases_on_entering_the_slope_and_the_object_slides_to_the_cache() {
     let mut w = world();

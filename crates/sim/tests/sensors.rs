@@ -673,3 +673,56 @@ fn a_robot_just_inside_the_lidar_range_is_seen() {
         }
     }
 }
+
+#[test]
+fn ir_hits_after_a_switch_back_to_the_grid_see_where_the_robots_are_now() {
+    // The grid is built, then the world steps on all pairs (the grid goes stale, still
+    // holding as many bodies) while a robot drives 1.1 m towards another and into its IR
+    // range, then the grid is chosen again: `ir_hits` must not ask the stale grid (which
+    // has the mover in a cell the other's query does not visit).
+    let mut w = world();
+    w.set_broad_phase(sim::BroadPhase::Grid);
+    let still = Pose {
+        x: 3.6,
+        y: 2.0,
+        theta: 0.0,
+    };
+    w.add_robot(still, Role::Dropper).unwrap();
+    w.add_robot(
+        Pose {
+            x: 5.2,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    assert_eq!(w.ir_hits(0)[3], None);
+    let _ = w.observe(0);
+    w.set_broad_phase(sim::BroadPhase::AllPairs);
+    let cmds = [
+        sim::Command::default(),
+        sim::Command {
+            linear: 1.0,
+            angular: 0.0,
+        },
+    ];
+    for _ in 0..36 {
+        w.step(&cmds);
+    }
+    let gap = w.robots()[1].x - still.x - 2.0 * R;
+    assert!(gap > 0.05 && gap < 0.2, "gap {gap}");
+    w.set_broad_phase(sim::BroadPhase::Grid);
+    let hits = w.ir_hits(0);
+    let front = hits[3].expect("the front ray sees the robot ahead");
+    assert!(
+        front > gap && front < gap + 0.01,
+        "front hit {front}, gap {gap}"
+    );
+    let decay = SensorParams::default().ir_decay;
+    let s = w.observe(0);
+    for k in 0..7 {
+        let expect = hits[k].map_or(0.0, |d| (-decay * d).exp());
+        assert!((s[IR + k] - expect).abs() < 1e-12, "ray {k}");
+    }
+}

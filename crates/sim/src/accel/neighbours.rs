@@ -622,8 +622,8 @@ mod tests {
         assert!(lists.uses_grid() && lists.accel.index.lists.builds > 0);
     }
 
-    /// Regression (a missed mutant: `for_each_object_near` reaching `half` less, not
-    /// plus, the free objects' largest displacement since the build): an object built at
+    /// `for_each_object_near` reaches `half` plus, not less, the free objects' largest
+    /// displacement since the build (a mutant of `objects_around`): an object built at
     /// (3.0, 2.0) that then moved 0.05 m along +x is within 0.2 m of (3.24, 2.0) now,
     /// 0.24 m from its centre at the build, and must be among the candidates there.
     #[test]
