@@ -726,3 +726,34 @@ fn ir_hits_after_a_switch_back_to_the_grid_see_where_the_robots_are_now() {
         assert!((s[IR + k] - expect).abs() < 1e-12, "ray {k}");
     }
 }
+
+#[test]
+fn a_lidar_range_that_is_not_a_power_of_two_divides_to_the_bit() {
+    // Only a power-of-two range may multiply by its reciprocal (the same number then); a
+    // 3 m range, whose mantissa is not zero but whose lowest exponent bit is clear (the
+    // 1 m default's is set), divides. The far wall 2.45 m ahead: 2.45 / 3 and
+    // 2.45 · (1/3) differ in the last bit.
+    let cfg = WorldConfig::new(
+        sim::ArenaParams::default(),
+        sim::RobotParams::default(),
+        SensorParams {
+            lidar_range: 3.0,
+            ..SensorParams::default().noiseless()
+        },
+    )
+    .unwrap();
+    let mut w = World::new(cfg, 1);
+    let x = 5.05;
+    w.add_robot(
+        Pose {
+            x,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let d: f64 = 7.5 - x;
+    assert_ne!((d / 3.0).to_bits(), (d * (1.0 / 3.0)).to_bits());
+    assert_eq!(w.observe(0)[LIDAR].to_bits(), (d / 3.0).to_bits());
+}
