@@ -575,3 +575,185 @@ fn a_robot_straddling_two_lidar_sectors_is_seen_by_both() {
         }
     }
 }
+
+#[test]
+fn a_long_ir_range_sees_bodies_more_than_a_metre_away() {
+    // The readings' prefilter keeps a body whose centre is within range + both radii of
+    // the robot's centre; beyond 1 m that limit's square is larger than the limit (an
+    // IR range of 1.5 m, a decay of 2/m so the readings are far from 0). Mid-arena, every
+    // wall more than range + radius away, so only the bodies can be seen.
+    let cfg = WorldConfig::new(
+        sim::ArenaParams::default(),
+        sim::RobotParams::default(),
+        SensorParams {
+            ir_range: 1.5,
+            ir_decay: 2.0,
+            ..SensorParams::default().noiseless()
+        },
+    )
+    .unwrap();
+    for bp in [sim::BroadPhase::AllPairs, sim::BroadPhase::Grid] {
+        let mut w = World::new(cfg.clone(), 1);
+        w.set_broad_phase(bp);
+        let me = Pose {
+            x: 3.75,
+            y: 2.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        // An object on the −3° ray (s4), its edge 1.2 m from the body edge, and a robot on
+        // the 34° ray (s6), its edge 1.1 m from the body edge.
+        let on_ray = |deg: f64, d: f64| {
+            let a = me.theta + deg.to_radians();
+            (me.x + d * a.cos(), me.y + d * a.sin())
+        };
+        let (ox, oy) = on_ray(-3.0, R + 1.2 + RO);
+        w.add_object(ox, oy).unwrap();
+        let (rx, ry) = on_ray(34.0, R + 1.1 + R);
+        w.add_robot(
+            Pose {
+                x: rx,
+                y: ry,
+                theta: 0.0,
+            },
+            Role::Collector,
+        )
+        .unwrap();
+        let s = w.observe(0);
+        assert!(
+            (s[IR + 3] - (-2.0f64 * 1.2).exp()).abs() < 1e-9,
+            "{bp:?}: s4 reads {}",
+            s[IR + 3]
+        );
+        assert!(
+            (s[IR + 5] - (-2.0f64 * 1.1).exp()).abs() < 1e-9,
+            "{bp:?}: s6 reads {}",
+            s[IR + 5]
+        );
+        let hits = w.ir_hits(0);
+        for k in 0..7 {
+            let expect = hits[k].map_or(0.0, |d| (-2.0 * d).exp());
+            assert!((s[IR + k] - expect).abs() < 1e-12, "{bp:?}: ray {k}");
+        }
+    }
+}
+
+#[test]
+fn a_robot_just_inside_the_lidar_range_is_seen() {
+    // The LiDAR's square-root-free prefilter skips robots clearly beyond range + radius;
+    // a robot whose edge is half a micrometre inside the 1 m range still reads below 1.
+    for bp in [sim::BroadPhase::AllPairs, sim::BroadPhase::Grid] {
+        let mut w = world();
+        w.set_broad_phase(bp);
+        let me = Pose {
+            x: 3.0,
+            y: 2.0,
+            theta: 0.0,
+        };
+        w.add_robot(me, Role::Dropper).unwrap();
+        let d = 1.0 + R - 5e-7;
+        w.add_robot(
+            Pose {
+                x: me.x + d,
+                y: me.y,
+                theta: 0.0,
+            },
+            Role::Collector,
+        )
+        .unwrap();
+        let s = w.observe(0);
+        assert!(s[LIDAR] < 1.0, "{bp:?}: front sector {}", s[LIDAR]);
+        assert!(
+            (s[LIDAR] - (d - R)).abs() < 1e-12,
+            "{bp:?}: front sector {}",
+            s[LIDAR]
+        );
+        for k in 1..8 {
+            assert_eq!(s[LIDAR + k], 1.0, "{bp:?}: sector {k}");
+        }
+    }
+}
+
+#[test]
+fn ir_hits_after_a_switch_back_to_the_grid_see_where_the_robots_are_now() {
+    // The grid is built, then the world steps on all pairs (the grid goes stale, still
+    // holding as many bodies) while a robot drives 1.1 m towards another and into its IR
+    // range, then the grid is chosen again: `ir_hits` must not ask the stale grid (which
+    // has the mover in a cell the other's query does not visit).
+    let mut w = world();
+    w.set_broad_phase(sim::BroadPhase::Grid);
+    let still = Pose {
+        x: 3.6,
+        y: 2.0,
+        theta: 0.0,
+    };
+    w.add_robot(still, Role::Dropper).unwrap();
+    w.add_robot(
+        Pose {
+            x: 5.2,
+            y: 2.0,
+            theta: PI,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    assert_eq!(w.ir_hits(0)[3], None);
+    let _ = w.observe(0);
+    w.set_broad_phase(sim::BroadPhase::AllPairs);
+    let cmds = [
+        sim::Command::default(),
+        sim::Command {
+            linear: 1.0,
+            angular: 0.0,
+        },
+    ];
+    for _ in 0..36 {
+        w.step(&cmds);
+    }
+    let gap = w.robots()[1].x - still.x - 2.0 * R;
+    assert!(gap > 0.05 && gap < 0.2, "gap {gap}");
+    w.set_broad_phase(sim::BroadPhase::Grid);
+    let hits = w.ir_hits(0);
+    let front = hits[3].expect("the front ray sees the robot ahead");
+    assert!(
+        front > gap && front < gap + 0.01,
+        "front hit {front}, gap {gap}"
+    );
+    let decay = SensorParams::default().ir_decay;
+    let s = w.observe(0);
+    for k in 0..7 {
+        let expect = hits[k].map_or(0.0, |d| (-decay * d).exp());
+        assert!((s[IR + k] - expect).abs() < 1e-12, "ray {k}");
+    }
+}
+
+#[test]
+fn a_lidar_range_that_is_not_a_power_of_two_divides_to_the_bit() {
+    // Only a power-of-two range may multiply by its reciprocal (the same number then); a
+    // 3 m range, whose mantissa is not zero but whose lowest exponent bit is clear (the
+    // 1 m default's is set), divides. The far wall 2.45 m ahead: 2.45 / 3 and
+    // 2.45 · (1/3) differ in the last bit.
+    let cfg = WorldConfig::new(
+        sim::ArenaParams::default(),
+        sim::RobotParams::default(),
+        SensorParams {
+            lidar_range: 3.0,
+            ..SensorParams::default().noiseless()
+        },
+    )
+    .unwrap();
+    let mut w = World::new(cfg, 1);
+    let x = 5.05;
+    w.add_robot(
+        Pose {
+            x,
+            y: 2.0,
+            theta: 0.0,
+        },
+        Role::Dropper,
+    )
+    .unwrap();
+    let d: f64 = 7.5 - x;
+    assert_ne!((d / 3.0).to_bits(), (d * (1.0 / 3.0)).to_bits());
+    assert_eq!(w.observe(0)[LIDAR].to_bits(), (d / 3.0).to_bits());
+}
