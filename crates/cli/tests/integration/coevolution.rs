@@ -200,6 +200,33 @@ fn coevolution_with_other_team_sizes_is_refused_naming_the_key() {
     assert!(!d.path().join("x").exists());
 }
 
+/// `atta budget` on `cfg` with budgets 12 and 24, 2 runs, 1 candidate, into `out`, then
+/// `extra` (the coevolution budget study of this file and of `mpi`).
+pub fn coevolution_budget(cfg: &Path, out: &Path, extra: &[&str]) -> Vec<String> {
+    let mut v: Vec<String> = [
+        "budget",
+        "--config",
+        s(cfg),
+        "--budgets",
+        "12,24",
+        "--runs",
+        "2",
+        "--candidates",
+        "1",
+        "--out",
+        s(out),
+    ]
+    .iter()
+    .map(|a| a.to_string())
+    .collect();
+    v.extend(extra.iter().map(|e| e.to_string()));
+    v
+}
+
+fn run_ok(args: &[String]) -> String {
+    ok(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
 #[test]
 fn a_budget_study_gives_coevolution_runs_the_whole_budget_and_tests_their_pairs() {
     let d = tempfile::tempdir().unwrap();
@@ -207,21 +234,7 @@ fn a_budget_study_gives_coevolution_runs_the_whole_budget_and_tests_their_pairs(
     let out = d.path().join("budget");
     // Population 6: a coevolution generation is 2 x 6 member evaluations, so budgets 12
     // and 24 evaluations buy 1 and 2 generations (the generalist 2 and 4).
-    let printed = ok(&[
-        "budget",
-        "--config",
-        s(&cfg),
-        "--budgets",
-        "12,24",
-        "--runs",
-        "2",
-        "--candidates",
-        "1",
-        "--threads",
-        "1",
-        "--out",
-        s(&out),
-    ]);
+    let printed = run_ok(&coevolution_budget(&cfg, &out, &["--threads", "1"]));
     assert!(printed.contains("  coevolved "), "{printed}");
     let plan: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap()).unwrap();
@@ -288,45 +301,17 @@ fn a_budget_study_gives_coevolution_runs_the_whole_budget_and_tests_their_pairs(
     assert_eq!(md, std::fs::read_to_string(out.join("summary.md")).unwrap());
     // On two threads: the same bytes.
     let two = d.path().join("two");
-    ok(&[
-        "budget",
-        "--config",
-        s(&cfg),
-        "--budgets",
-        "12,24",
-        "--runs",
-        "2",
-        "--candidates",
-        "1",
-        "--threads",
-        "2",
-        "--out",
-        s(&two),
-    ]);
+    run_ok(&coevolution_budget(&cfg, &two, &["--threads", "2"]));
     assert_same_tree(&out, &two, &["timing.csv"]);
     // As a job array: a coevolution run's two populations are one array cell, and the
     // merge gives the one-process study.
     let array = d.path().join("array");
-    let cells = |extra: &[&'static str]| {
-        let mut v = vec![
-            "budget".to_string(),
-            "--config".into(),
-            s(&cfg).into(),
-            "--budgets".into(),
-            "12,24".into(),
-            "--runs".into(),
-            "2".into(),
-            "--candidates".into(),
-            "1".into(),
-            "--threads".into(),
-            "1".into(),
-            "--out".into(),
-            s(&array).into(),
-        ];
+    let cells = |extra: &[&str]| {
+        let mut v = coevolution_budget(&cfg, &array, &["--threads", "1"]);
         v.extend(extra.iter().map(|e| e.to_string()));
         v
     };
-    let run = |v: Vec<String>| ok(&v.iter().map(String::as_str).collect::<Vec<_>>());
+    let run = |v: Vec<String>| run_ok(&v);
     let err = fails(
         &cells(&["--cells", "9"])
             .iter()

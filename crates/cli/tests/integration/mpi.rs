@@ -193,23 +193,8 @@ mod with_mpi {
         let run = b.join("evolution/coevolved-collector/run-2");
         assert_eq!(threads_logged(&run), vec!["2"; 2]);
         // A budget study with coevolution runs, over two ranks: the single-process study.
-        let budget = |out: &Path| {
-            vec![
-                "budget".to_string(),
-                "--config".into(),
-                s(&cfg).into(),
-                "--budgets".into(),
-                "12,24".into(),
-                "--runs".into(),
-                "2".into(),
-                "--candidates".into(),
-                "1".into(),
-                "--threads".into(),
-                "1".into(),
-                "--out".into(),
-                s(out).into(),
-            ]
-        };
+        let budget =
+            |out: &Path| crate::coevolution::coevolution_budget(&cfg, out, &["--threads", "1"]);
         let (a, b) = (d.path().join("budget-single"), d.path().join("budget-mpi"));
         ok(&budget(&a).iter().map(String::as_str).collect::<Vec<_>>());
         let mut m = budget(&b);
